@@ -1,0 +1,370 @@
+//! `ferrobot bench …`: figures measured side by side with the baseline a user would pick,
+//! after verifying every result against the known answer.
+
+use crate::output::{MachineInfo, emit};
+use anyhow::{Context, bail};
+use clap::Subcommand;
+use ferrobot_core::{Cell, GridMap, movingai, seeded_rng};
+use ferrobot_plan::grid::{AStar, Connectivity, DStarLite, GridPlanner, JumpPointSearch, SearchGrid, SearchLimits};
+use rand::Rng;
+use serde::Serialize;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// Benchmark commands.
+#[derive(Subcommand, Debug)]
+pub enum BenchCommand {
+    /// Our A* and JPS against the `pathfinding` crate's A* on every scenario of a MovingAI file.
+    Grid {
+        /// The MovingAI map.
+        #[arg(long)]
+        map: PathBuf,
+        /// Its scenario file.
+        #[arg(long)]
+        scen: PathBuf,
+        /// Timed rounds (each runs every planner once over all scenarios, order rotating).
+        #[arg(long, default_value_t = 7)]
+        rounds: usize,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Incremental D* Lite against fresh A* while cells on the path close.
+    Replan {
+        /// The map.
+        #[arg(long)]
+        map: PathBuf,
+        /// Seed for the start/goal pairs and blocked cells.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Number of start/goal pairs.
+        #[arg(long, default_value_t = 20)]
+        pairs: usize,
+        /// Replans per pair.
+        #[arg(long, default_value_t = 10)]
+        replans: usize,
+        /// Timed repetitions of the whole sequence (median reported).
+        #[arg(long, default_value_t = 5)]
+        rounds: usize,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// Runs a benchmark.
+pub fn run(command: BenchCommand) -> anyhow::Result<()> {
+    match command {
+        BenchCommand::Grid { map, scen, rounds, json } => bench_grid(map, scen, rounds, json),
+        BenchCommand::Replan { map, seed, pairs, replans, rounds, json } => {
+            bench_replan(map, seed, pairs, replans, rounds, json)
+        }
+    }
+}
+
+fn median(values: &mut [f64]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n == 0 {
+        return f64::NAN;
+    }
+    if n % 2 == 1 { values[n / 2] } else { (values[n / 2 - 1] + values[n / 2]) / 2.0 }
+}
+
+/// Fixed-point unit for the `pathfinding` baseline, which needs integer (`Ord`) costs:
+/// 1e9 per cell keeps the rounding of √2 below 1e-6 cells on the longest benchmark paths.
+const UNIT: u64 = 1_000_000_000;
+const DIAGONAL: u64 = 1_414_213_562;
+
+/// The `pathfinding` crate's A* with the same successor rule (8-connected, no corner cutting)
+/// and the same octile heuristic in fixed point. Successors come from a fixed array, no
+/// allocation per expansion, to give the baseline its best showing.
+struct PathfindingAstar<'m> {
+    width: usize,
+    height: usize,
+    free: &'m [bool],
+}
+
+impl PathfindingAstar<'_> {
+    fn plan(&self, start: (usize, usize), goal: (usize, usize)) -> Option<(Vec<(usize, usize)>, u64)> {
+        let (w, h, free) = (self.width as i64, self.height as i64, self.free);
+        let open = |x: i64, y: i64| x >= 0 && y >= 0 && x < w && y < h && free[(y * w + x) as usize];
+        pathfinding::directed::astar::astar(
+            &start,
+            |&(x, y)| {
+                let (x, y) = (x as i64, y as i64);
+                let mut out = [((0usize, 0usize), 0u64); 8];
+                let mut n = 0;
+                let (on, os, ow, oe) = (open(x, y - 1), open(x, y + 1), open(x - 1, y), open(x + 1, y));
+                let mut push = |nx: i64, ny: i64, c: u64| {
+                    out[n] = ((nx as usize, ny as usize), c);
+                    n += 1;
+                };
+                if on {
+                    push(x, y - 1, UNIT);
+                }
+                if os {
+                    push(x, y + 1, UNIT);
+                }
+                if ow {
+                    push(x - 1, y, UNIT);
+                }
+                if oe {
+                    push(x + 1, y, UNIT);
+                }
+                if on && ow && open(x - 1, y - 1) {
+                    push(x - 1, y - 1, DIAGONAL);
+                }
+                if on && oe && open(x + 1, y - 1) {
+                    push(x + 1, y - 1, DIAGONAL);
+                }
+                if os && ow && open(x - 1, y + 1) {
+                    push(x - 1, y + 1, DIAGONAL);
+                }
+                if os && oe && open(x + 1, y + 1) {
+                    push(x + 1, y + 1, DIAGONAL);
+                }
+                out.into_iter().take(n)
+            },
+            |&(x, y)| {
+                let (dx, dy) = (x.abs_diff(goal.0) as u64, y.abs_diff(goal.1) as u64);
+                let (small, large) = if dx < dy { (dx, dy) } else { (dy, dx) };
+                large * UNIT + small * (DIAGONAL - UNIT)
+            },
+            |&p| p == goal,
+        )
+    }
+}
+
+#[derive(Serialize)]
+struct PlannerFigures {
+    median_ms: f64,
+    ms_per_path: f64,
+    expansions: usize,
+    rounds_ms: Vec<f64>,
+}
+
+#[derive(Serialize)]
+struct GridBench {
+    map: String,
+    scenarios: usize,
+    verified: bool,
+    ours_astar: PlannerFigures,
+    ours_jps: PlannerFigures,
+    pathfinding_astar: PlannerFigures,
+    astar_speedup_vs_pathfinding: f64,
+    jps_speedup_vs_astar: f64,
+    jps_speedup_vs_pathfinding: f64,
+    machine: MachineInfo,
+}
+
+fn bench_grid(map_path: PathBuf, scen_path: PathBuf, rounds: usize, json: bool) -> anyhow::Result<()> {
+    if rounds < 5 {
+        bail!("--rounds must be at least 5 (the median of fewer is too noisy on a shared machine)");
+    }
+    let map = GridMap::load(&map_path)?;
+    let scenarios = movingai::read_scenarios(&scen_path)?;
+    scenarios.validate(&map)?;
+    let queries: Vec<_> = scenarios.scenarios.iter().map(|s| (s.start, s.goal, s.optimal_length, s.tolerance, s.line)).collect();
+    let grid = SearchGrid::new(&map, Connectivity::Eight);
+    // The baseline's passability: the start's class only, as in our search.
+    let free: Vec<bool> = map.cells().iter().map(|c| matches!(c, Cell::Free | Cell::Cost(_))).collect();
+    let baseline = PathfindingAstar { width: map.width(), height: map.height(), free: &free };
+    let mut astar = AStar::new(&grid);
+    let mut jps = JumpPointSearch::new(&grid)?;
+
+    // Correctness first: every planner's every path is checked against the known optimum.
+    let mut expansions = [0usize; 2];
+    for &(start, goal, optimal, tolerance, line) in &queries {
+        for (k, planner) in [&mut astar as &mut dyn GridPlanner, &mut jps].into_iter().enumerate() {
+            let path = planner.plan(start, goal, &SearchLimits::NONE).with_context(|| format!("{}:{line}", scen_path.display()))?;
+            let measured = grid.verify_path(&path.cells).map_err(|e| anyhow::anyhow!("{}:{line}: {e}", scen_path.display()))?;
+            if (measured - optimal).abs() > tolerance {
+                bail!("{}:{line}: {} found {measured}, optimum {optimal}", scen_path.display(), planner.name());
+            }
+            expansions[k] += path.expansions;
+        }
+        let (cells, cost) = baseline.plan(start, goal).with_context(|| format!("{}:{line}: pathfinding found no path", scen_path.display()))?;
+        let measured = grid.verify_path(&cells).map_err(|e| anyhow::anyhow!("{}:{line}: pathfinding: {e}", scen_path.display()))?;
+        if (measured - optimal).abs() > tolerance || (cost as f64 / UNIT as f64 - optimal).abs() > tolerance {
+            bail!("{}:{line}: pathfinding found {measured}, optimum {optimal}", scen_path.display());
+        }
+    }
+
+    // Timing: rounds rotate the order (A B C, B C A, …) so no planner always runs on a warm cache.
+    let mut times: [Vec<f64>; 3] = [Vec::new(), Vec::new(), Vec::new()];
+    let mut sink = 0.0f64;
+    for round in 0..rounds {
+        for slot in 0..3 {
+            let which = (slot + round) % 3;
+            let began = Instant::now();
+            for &(start, goal, ..) in &queries {
+                sink += match which {
+                    0 => astar.plan(start, goal, &SearchLimits::NONE).map(|p| p.length).unwrap_or(0.0),
+                    1 => jps.plan(start, goal, &SearchLimits::NONE).map(|p| p.length).unwrap_or(0.0),
+                    _ => baseline.plan(start, goal).map(|p| p.1 as f64).unwrap_or(0.0),
+                };
+            }
+            times[which].push(began.elapsed().as_secs_f64() * 1e3);
+        }
+    }
+    std::hint::black_box(sink);
+    let n = queries.len().max(1) as f64;
+    let figures = |rounds_ms: &Vec<f64>, expansions: usize| {
+        let median_ms = median(&mut rounds_ms.clone());
+        PlannerFigures { median_ms, ms_per_path: median_ms / n, expansions, rounds_ms: rounds_ms.clone() }
+    };
+    let ours_astar = figures(&times[0], expansions[0]);
+    let ours_jps = figures(&times[1], expansions[1]);
+    let pathfinding_astar = figures(&times[2], 0);
+    emit(
+        json,
+        &GridBench {
+            map: map_path.display().to_string(),
+            scenarios: queries.len(),
+            verified: true,
+            astar_speedup_vs_pathfinding: pathfinding_astar.median_ms / ours_astar.median_ms,
+            jps_speedup_vs_astar: ours_astar.median_ms / ours_jps.median_ms,
+            jps_speedup_vs_pathfinding: pathfinding_astar.median_ms / ours_jps.median_ms,
+            ours_astar,
+            ours_jps,
+            pathfinding_astar,
+            machine: MachineInfo::read(),
+        },
+    )
+}
+
+#[derive(Serialize)]
+struct ReplanBench {
+    map: String,
+    seed: u64,
+    pairs: usize,
+    replans: usize,
+    blocked_cells: usize,
+    verified_equal_lengths: usize,
+    fresh_astar_ms: f64,
+    dstar_lite_ms: f64,
+    dstar_lite_initial_ms: f64,
+    astar_expansions: usize,
+    dstar_lite_expansions: usize,
+    dstar_lite_speedup_vs_astar: f64,
+    machine: MachineInfo,
+}
+
+/// One scripted episode: the robot walks along its path; every few steps it discovers cells
+/// just ahead of it blocked (as a robot's sensors would) and both planners replan.
+struct Episode {
+    start: (usize, usize),
+    goal: (usize, usize),
+}
+
+fn bench_replan(map_path: PathBuf, seed: u64, pairs: usize, replans: usize, rounds: usize, json: bool) -> anyhow::Result<()> {
+    let map = GridMap::load(&map_path)?;
+    let base = SearchGrid::new(&map, Connectivity::Eight);
+    let free: Vec<(usize, usize)> =
+        (0..map.height()).flat_map(|y| (0..map.width()).map(move |x| (x, y))).filter(|&(x, y)| map.is_traversable(x, y)).collect();
+    if free.len() < 2 {
+        bail!("{}: the map needs at least two free cells", map_path.display());
+    }
+    // Pairs far apart (≥ a quarter of the map's diagonal) and connected.
+    let mut rng = seeded_rng(seed);
+    let mut episodes = Vec::new();
+    let min_distance = (map.width() + map.height()) / 4;
+    let mut probe = AStar::new(&base);
+    while episodes.len() < pairs {
+        let start = free[rng.random_range(0..free.len())];
+        let goal = free[rng.random_range(0..free.len())];
+        if start.0.abs_diff(goal.0) + start.1.abs_diff(goal.1) < min_distance {
+            continue;
+        }
+        if probe.plan(start, goal, &SearchLimits::NONE).is_ok() {
+            episodes.push(Episode { start, goal });
+        }
+    }
+    let mut astar_runs = Vec::new();
+    let mut dstar_runs = Vec::new();
+    let mut report = None;
+    for _ in 0..rounds {
+        let mut astar_time = Duration::ZERO;
+        let mut dstar_time = Duration::ZERO;
+        let mut initial_time = Duration::ZERO;
+        let (mut verified, mut blocked, mut astar_expansions, mut dstar_expansions, mut replans_done) = (0, 0, 0, 0, 0);
+        let mut block_rng = seeded_rng(seed ^ 0x9e37_79b9_7f4a_7c15);
+        for episode in &episodes {
+            let mut current = map.clone();
+            let mut dstar = DStarLite::new(base.clone());
+            let began = Instant::now();
+            let mut path = dstar.replan(episode.start, episode.goal, &SearchLimits::NONE)?;
+            initial_time += began.elapsed();
+            for _ in 0..replans {
+                // Walk 5–15 cells, then find 2–4 cells 3–12 steps ahead blocked.
+                let walk = block_rng.random_range(5..=15).min(path.cells.len().saturating_sub(1));
+                let robot = path.cells[walk];
+                let ahead: Vec<(usize, usize)> = path.cells[walk..].iter().copied().skip(3).take(10).filter(|&c| c != episode.goal).collect();
+                if ahead.len() < 4 {
+                    break;
+                }
+                let count = block_rng.random_range(2..=4);
+                let first = block_rng.random_range(0..ahead.len() - count);
+                let changes: Vec<_> = ahead[first..first + count].iter().map(|&c| (c, Cell::Lethal)).collect();
+                for &(c, cell) in &changes {
+                    current.set(c.0, c.1, cell)?;
+                }
+                blocked += changes.len();
+                let grid = SearchGrid::new(&current, Connectivity::Eight);
+                let mut fresh = AStar::new(&grid);
+                let began = Instant::now();
+                let fresh_result = fresh.plan(robot, episode.goal, &SearchLimits::NONE);
+                astar_time += began.elapsed();
+                let began = Instant::now();
+                dstar.update_cells(&changes);
+                let repaired = dstar.replan(robot, episode.goal, &SearchLimits::NONE);
+                dstar_time += began.elapsed();
+                replans_done += 1;
+                match (fresh_result, repaired) {
+                    (Ok(a), Ok(d)) => {
+                        let measured = grid.verify_path(&d.cells).map_err(|e| anyhow::anyhow!("D* Lite path invalid: {e}"))?;
+                        if (a.length - d.length).abs() > 1e-6 || (measured - d.length).abs() > 1e-6 {
+                            bail!("D* Lite length {} differs from A* {} (robot {robot:?}, goal {:?})", d.length, a.length, episode.goal);
+                        }
+                        verified += 1;
+                        astar_expansions += a.expansions;
+                        dstar_expansions += d.expansions;
+                        path = d;
+                    }
+                    (Err(ferrobot_plan::PlanError::NoPath { .. }), Err(ferrobot_plan::PlanError::NoPath { .. })) => {
+                        verified += 1;
+                        break;
+                    }
+                    (a, d) => bail!("A* and D* Lite disagree: {:?} vs {:?}", a.map(|p| p.length), d.map(|p| p.length)),
+                }
+            }
+        }
+        astar_runs.push(astar_time.as_secs_f64() * 1e3);
+        dstar_runs.push(dstar_time.as_secs_f64() * 1e3);
+        report = Some((verified, blocked, astar_expansions, dstar_expansions, replans_done, initial_time.as_secs_f64() * 1e3));
+    }
+    let Some((verified, blocked, astar_expansions, dstar_expansions, replans_done, initial_ms)) = report else {
+        bail!("--rounds must be at least 1");
+    };
+    let fresh_astar_ms = median(&mut astar_runs);
+    let dstar_lite_ms = median(&mut dstar_runs);
+    emit(
+        json,
+        &ReplanBench {
+            map: map_path.display().to_string(),
+            seed,
+            pairs,
+            replans: replans_done,
+            blocked_cells: blocked,
+            verified_equal_lengths: verified,
+            fresh_astar_ms,
+            dstar_lite_ms,
+            dstar_lite_initial_ms: initial_ms,
+            astar_expansions,
+            dstar_lite_expansions: dstar_expansions,
+            dstar_lite_speedup_vs_astar: fresh_astar_ms / dstar_lite_ms,
+            machine: MachineInfo::read(),
+        },
+    )
+}

@@ -1,0 +1,80 @@
+//! `ferrobot`: the command line for every ferrobot capability.
+//!
+//! Shape: `ferrobot <area> <verb>`. Every command that computes a figure takes `--json` and then
+//! prints exactly one JSON object on stdout; progress and logs go to stderr. Bad input exits with
+//! code 2 and one clear error line.
+
+mod bench;
+mod demo;
+mod map;
+mod output;
+mod plan;
+mod rl;
+mod kin;
+mod bt;
+mod sim;
+mod swarm;
+// (module list: add `mod <area>;` above this line)
+
+use clap::{Parser, Subcommand};
+
+/// ferrobot: an autonomy stack for robots.
+#[derive(Parser, Debug)]
+#[command(name = "ferrobot", version, about, propagate_version = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Inspect and draw maps (MovingAI, ROS map_server, PNG, ASCII).
+    #[command(subcommand)]
+    Map(map::MapCommand),
+    /// Plan paths: grid search over MovingAI scenarios.
+    #[command(subcommand)]
+    Plan(plan::PlanCommand),
+    /// Benchmarks against the baselines users would otherwise pick.
+    #[command(subcommand)]
+    Bench(bench::BenchCommand),
+    /// Demonstrations that produce a picture.
+    #[command(subcommand)]
+    Demo(demo::DemoCommand),
+    /// Reinforcement learning: Gymnasium-exact envs, training, evaluation, throughput.
+    #[command(subcommand)]
+    Rl(rl::RlCommand),
+    /// Kinematics: FK/IK of URDF arms (closed form for UR-style), C-space maps, accuracy checks.
+    #[command(subcommand)]
+    Kin(kin::KinCommand),
+    /// Behavior trees: check and run BT.CPP v4 / Nav2 XML, benchmark against py_trees.
+    #[command(subcommand)]
+    Bt(bt::BtCommand),
+    /// The 2-D robot simulator: run YAML scenarios, render GIFs, measure throughput.
+    #[command(subcommand)]
+    Sim(sim::SimCommand),
+    /// Swarms and robot teams: ORCA, formations with a leader, flocking, multi-agent path finding.
+    #[command(subcommand)]
+    Swarm(swarm::SwarmCommand),
+    // (command list: add variants above this line)
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Map(command) => map::run(command),
+        Command::Plan(command) => plan::run(command),
+        Command::Bench(command) => bench::run(command),
+        Command::Demo(command) => demo::run(command),
+        Command::Rl(command) => rl::run(command),
+        Command::Kin(command) => kin::run(command),
+        Command::Bt(command) => bt::run(command),
+        Command::Sim(command) => sim::run(command),
+        Command::Swarm(command) => swarm::run(command),
+        // (dispatch: add arms above this line)
+    };
+    if let Err(error) = result {
+        // One line, the whole cause chain: the user sees what and where without a backtrace.
+        eprintln!("error: {error:#}");
+        std::process::exit(2);
+    }
+}

@@ -1,0 +1,43 @@
+//! Printing results: one JSON object on stdout with `--json`, a readable summary otherwise.
+
+use serde::Serialize;
+
+/// Prints `value` as one JSON line (with `--json`) or as `key: value` lines for people.
+pub fn emit<T: Serialize>(json: bool, value: &T) -> anyhow::Result<()> {
+    let value = serde_json::to_value(value)?;
+    if json {
+        println!("{}", serde_json::to_string(&value)?);
+    } else if let serde_json::Value::Object(map) = &value {
+        for (key, v) in map {
+            match v {
+                serde_json::Value::String(s) => println!("{key}: {s}"),
+                other => println!("{key}: {other}"),
+            }
+        }
+    } else {
+        println!("{value:#}");
+    }
+    Ok(())
+}
+
+/// Machine facts every benchmark prints next to its figures.
+#[derive(Serialize)]
+pub struct MachineInfo {
+    /// Logical CPUs available.
+    pub nproc: usize,
+    /// CPU model from /proc/cpuinfo.
+    pub cpu: String,
+}
+
+impl MachineInfo {
+    /// Reads the facts of this machine.
+    pub fn read() -> Self {
+        let cpu = std::fs::read_to_string("/proc/cpuinfo")
+            .ok()
+            .and_then(|text| {
+                text.lines().find(|l| l.starts_with("model name")).and_then(|l| l.split(':').nth(1)).map(|s| s.trim().to_string())
+            })
+            .unwrap_or_else(|| "unknown".into());
+        Self { nproc: std::thread::available_parallelism().map_or(1, |n| n.get()), cpu }
+    }
+}

@@ -1,0 +1,102 @@
+use std::path::PathBuf;
+
+/// Everything that can go wrong in `ferrobot-core`. Every variant says where.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum CoreError {
+    /// A file could not be opened or read.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// A line of a text format did not hold what the format requires.
+    #[error("{path}:{line}: expected {expected}, found `{found}`")]
+    Syntax {
+        /// The file (or `<string>` for in-memory input).
+        path: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// What the format requires at this place.
+        expected: String,
+        /// What was there instead (shortened).
+        found: String,
+    },
+    /// A map cell holds a character the format does not define.
+    #[error("{path}:{line}:{column}: unknown terrain `{ch}` ({allowed})")]
+    Terrain {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// The character found.
+        ch: char,
+        /// The characters this format allows.
+        allowed: &'static str,
+    },
+    /// A value is out of its allowed range or inconsistent with the rest of the input.
+    #[error("{path}:{line}: {message}")]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number (0 when the problem is not tied to a line).
+        line: usize,
+        /// What is wrong, in a sentence.
+        message: String,
+    },
+    /// An image could not be decoded or encoded.
+    #[error("{path}: image: {message}")]
+    Image {
+        /// The file.
+        path: PathBuf,
+        /// The decoder's reason.
+        message: String,
+    },
+    /// A query asked for a cell outside the map.
+    #[error("cell ({x}, {y}) is outside the {width}×{height} map")]
+    OutOfBounds {
+        /// Column.
+        x: i64,
+        /// Row.
+        y: i64,
+        /// Map width in cells.
+        width: usize,
+        /// Map height in cells.
+        height: usize,
+    },
+    /// A graph refers to a node it does not define.
+    #[error("{path}:{line}: unknown node `{node}`")]
+    UnknownNode {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// The name used.
+        node: String,
+    },
+    /// A hardware adapter refused or failed a request.
+    #[error("{device}: {message}")]
+    Hardware {
+        /// Which device (e.g. `drive base`).
+        device: &'static str,
+        /// What happened.
+        message: String,
+    },
+}
+
+/// Shorthand for results in this crate.
+pub type Result<T, E = CoreError> = std::result::Result<T, E>;
+
+/// Shortens user input quoted in an error so one bad line can't flood a terminal.
+pub(crate) fn shorten(text: &str) -> String {
+    const MAX: usize = 60;
+    let mut out: String = text.chars().take(MAX).collect();
+    if text.chars().count() > MAX {
+        out.push('…');
+    }
+    out
+}

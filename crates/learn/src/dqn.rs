@@ -1,0 +1,337 @@
+//! Deep Q-learning (Mnih et al. 2015) with a target network, Huber loss, gradient clipping and
+//! an optional double-DQN target (van Hasselt et al. 2016), following Stable-Baselines3's
+//! `DQN` step for step so its zoo hyperparameters carry over.
+
+use crate::env::Env;
+use crate::error::LearnError;
+use crate::nn::{Adam, Mlp, Network};
+use nalgebra::DMatrix;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// DQN hyperparameters; the defaults are the RL-Zoo's for CartPole-v1.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct DqnConfig {
+    /// Adam learning rate.
+    pub learning_rate: f32,
+    /// Replay capacity (transitions).
+    pub buffer_size: usize,
+    /// Random actions, and no training, for this many steps.
+    pub learning_starts: usize,
+    /// Minibatch size.
+    pub batch_size: usize,
+    /// Discount γ.
+    pub gamma: f32,
+    /// Train every this many environment steps…
+    pub train_freq: usize,
+    /// …with this many gradient steps.
+    pub gradient_steps: usize,
+    /// Copy the online network into the target every this many environment steps.
+    pub target_update_interval: usize,
+    /// Share of training over which ε falls from its initial to its final value.
+    pub exploration_fraction: f64,
+    /// ε at the start.
+    pub exploration_initial_eps: f64,
+    /// ε after the decay.
+    pub exploration_final_eps: f64,
+    /// Hidden layer sizes.
+    pub hidden: Vec<usize>,
+    /// Global gradient-norm clip.
+    pub max_grad_norm: f32,
+    /// Double DQN: the online network picks the next action, the target network values it.
+    pub double: bool,
+    /// Seed of initialization, exploration, replay sampling and the env's first reset.
+    pub seed: u64,
+}
+
+impl Default for DqnConfig {
+    fn default() -> Self {
+        // rl-baselines3-zoo hyperparams/dqn.yml, CartPole-v1.
+        Self {
+            learning_rate: 2.3e-3,
+            buffer_size: 100_000,
+            learning_starts: 1000,
+            batch_size: 64,
+            gamma: 0.99,
+            train_freq: 256,
+            gradient_steps: 128,
+            target_update_interval: 10,
+            exploration_fraction: 0.16,
+            exploration_initial_eps: 1.0,
+            exploration_final_eps: 0.04,
+            hidden: vec![256, 256],
+            max_grad_norm: 10.0,
+            double: false,
+            seed: 0,
+        }
+    }
+}
+
+/// A uniform experience replay of `(obs, action, reward, next_obs, terminated)`.
+///
+/// Only `terminated` stops bootstrapping: a time-limit truncation keeps the next state's value
+/// (Stable-Baselines3's `handle_timeout_termination`).
+#[derive(Debug, Clone)]
+pub struct ReplayBuffer {
+    obs_dim: usize,
+    capacity: usize,
+    len: usize,
+    next: usize,
+    obs: Vec<f32>,
+    next_obs: Vec<f32>,
+    actions: Vec<usize>,
+    rewards: Vec<f32>,
+    terminated: Vec<bool>,
+}
+
+impl ReplayBuffer {
+    /// An empty buffer for `obs_dim`-element observations.
+    pub fn new(obs_dim: usize, capacity: usize) -> Self {
+        let capacity = capacity.max(1);
+        Self {
+            obs_dim,
+            capacity,
+            len: 0,
+            next: 0,
+            obs: vec![0.0; obs_dim * capacity],
+            next_obs: vec![0.0; obs_dim * capacity],
+            actions: vec![0; capacity],
+            rewards: vec![0.0; capacity],
+            terminated: vec![false; capacity],
+        }
+    }
+
+    /// Stored transitions.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether nothing is stored.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Stores a transition, overwriting the oldest once full.
+    pub fn push(&mut self, obs: &[f32], action: usize, reward: f32, next_obs: &[f32], terminated: bool) {
+        let i = self.next;
+        let d = self.obs_dim;
+        self.obs[i * d..(i + 1) * d].copy_from_slice(obs);
+        self.next_obs[i * d..(i + 1) * d].copy_from_slice(next_obs);
+        self.actions[i] = action;
+        self.rewards[i] = reward;
+        self.terminated[i] = terminated;
+        self.next = (self.next + 1) % self.capacity;
+        self.len = (self.len + 1).min(self.capacity);
+    }
+}
+
+/// A trained Q-network; acts greedily.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DqnAgent {
+    /// The online network.
+    pub q_net: Mlp,
+}
+
+impl DqnAgent {
+    /// The greedy action for `obs` (ties to the lowest index).
+    pub fn act(&self, obs: &[f32]) -> usize {
+        argmax(&self.q_net.predict(obs))
+    }
+}
+
+fn argmax(values: &[f32]) -> usize {
+    let mut best = 0;
+    for (i, v) in values.iter().enumerate() {
+        if *v > values[best] {
+            best = i;
+        }
+    }
+    best
+}
+
+struct Learner {
+    online: Mlp,
+    target: Mlp,
+    adam: Adam,
+    batch_obs: DMatrix<f32>,
+    batch_next: DMatrix<f32>,
+    grad: DMatrix<f32>,
+    indices: Vec<usize>,
+}
+
+impl Learner {
+    fn gradient_step(&mut self, buffer: &ReplayBuffer, config: &DqnConfig, rng: &mut ChaCha8Rng) {
+        let (b, d) = (config.batch_size, buffer.obs_dim);
+        self.indices.clear();
+        self.indices.extend((0..b).map(|_| rng.random_range(0..buffer.len)));
+        for (column, &i) in self.indices.iter().enumerate() {
+            self.batch_obs.column_mut(column).copy_from_slice(&buffer.obs[i * d..(i + 1) * d]);
+            self.batch_next.column_mut(column).copy_from_slice(&buffer.next_obs[i * d..(i + 1) * d]);
+        }
+        // Targets y = r + γ (1 − terminated) Q_target(s', a*), a* = argmax of target (or online
+        // for double DQN); no gradient flows through them.
+        let next_actions: Option<Vec<usize>> = config
+            .double
+            .then(|| self.online.forward(&self.batch_next).column_iter().map(|c| argmax(c.as_slice())).collect());
+        let next_q = self.target.forward(&self.batch_next);
+        let targets: Vec<f32> = self
+            .indices
+            .iter()
+            .enumerate()
+            .map(|(column, &i)| {
+                let q = next_q.column(column);
+                let value = match &next_actions {
+                    Some(actions) => q[actions[column]],
+                    None => q.max(),
+                };
+                let keep = if buffer.terminated[i] { 0.0 } else { 1.0 };
+                buffer.rewards[i] + config.gamma * keep * value
+            })
+            .collect();
+        let q = self.online.forward(&self.batch_obs);
+        self.grad.fill(0.0);
+        for (column, &i) in self.indices.iter().enumerate() {
+            let action = buffer.actions[i];
+            // Huber (smooth L1, β = 1), averaged over the batch.
+            let error = q[(action, column)] - targets[column];
+            self.grad[(action, column)] = error.clamp(-1.0, 1.0) / b as f32;
+        }
+        self.online.backward(&self.grad);
+        self.online.clip_grad_norm(config.max_grad_norm);
+        self.online.adam_step(&mut self.adam);
+    }
+}
+
+/// Trains DQN on `env` for `total_steps` environment steps, calling `on_episode(step, return)`
+/// after each finished episode.
+pub fn train_dqn<E: Env<Observation = Vec<f32>, Action = usize>>(
+    env: &mut E,
+    config: &DqnConfig,
+    total_steps: usize,
+    mut on_episode: impl FnMut(usize, f64),
+) -> Result<DqnAgent, LearnError> {
+    let n_actions = env
+        .action_space()
+        .n()
+        .ok_or(LearnError::Parameter { name: "env", message: "DQN needs a Discrete action space".into() })?;
+    let obs_dim = env.observation_space().flat_dim();
+    if config.batch_size == 0 || config.train_freq == 0 || config.target_update_interval == 0 {
+        return Err(LearnError::Parameter {
+            name: "dqn",
+            message: "batch_size, train_freq and target_update_interval must be positive".into(),
+        });
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+    let mut sizes = vec![obs_dim];
+    sizes.extend(&config.hidden);
+    sizes.push(n_actions);
+    let online = Mlp::new(&sizes, &mut rng);
+    let mut learner = Learner {
+        target: online.clone(),
+        online,
+        adam: Adam::new(config.learning_rate),
+        batch_obs: DMatrix::zeros(obs_dim, config.batch_size),
+        batch_next: DMatrix::zeros(obs_dim, config.batch_size),
+        grad: DMatrix::zeros(n_actions, config.batch_size),
+        indices: Vec::with_capacity(config.batch_size),
+    };
+    let mut buffer = ReplayBuffer::new(obs_dim, config.buffer_size.min(total_steps.max(1)));
+    let (mut obs, _) = env.reset(Some(config.seed));
+    let mut episode_return = 0.0;
+    let decay_steps = config.exploration_fraction * total_steps as f64;
+    for step in 1..=total_steps {
+        let progress = (step - 1) as f64 / decay_steps.max(1.0);
+        let epsilon = if progress >= 1.0 {
+            config.exploration_final_eps
+        } else {
+            config.exploration_initial_eps + (config.exploration_final_eps - config.exploration_initial_eps) * progress
+        };
+        let action = if step <= config.learning_starts || rng.random::<f64>() < epsilon {
+            rng.random_range(0..n_actions)
+        } else {
+            argmax(&learner.online.predict(&obs))
+        };
+        let transition = env.step(&action);
+        episode_return += transition.reward;
+        buffer.push(&obs, action, transition.reward as f32, &transition.obs, transition.terminated);
+        if transition.done() {
+            on_episode(step, episode_return);
+            episode_return = 0.0;
+            obs = env.reset(None).0;
+        } else {
+            obs = transition.obs;
+        }
+        if step % config.target_update_interval == 0 {
+            learner.target.soft_update_from(&learner.online, 1.0);
+        }
+        if step > config.learning_starts && step % config.train_freq == 0 {
+            for _ in 0..config.gradient_steps {
+                learner.gradient_step(&buffer, config, &mut rng);
+            }
+        }
+    }
+    Ok(DqnAgent { q_net: learner.online })
+}
+
+/// Runs `agent` greedily for `episodes` episodes (reset with `seed`, `seed + 1`, …) and returns
+/// each episode's return. `env` must end episodes (a time limit).
+pub fn evaluate_dqn<E: Env<Observation = Vec<f32>, Action = usize>>(
+    env: &mut E,
+    agent: &DqnAgent,
+    episodes: usize,
+    seed: u64,
+) -> Vec<f64> {
+    (0..episodes)
+        .map(|episode| {
+            let (mut obs, _) = env.reset(Some(seed.wrapping_add(episode as u64)));
+            let mut total = 0.0;
+            loop {
+                let step = env.step(&agent.act(&obs));
+                total += step.reward;
+                if step.done() {
+                    break total;
+                }
+                obs = step.obs;
+            }
+        })
+        .collect()
+}
+
+/// Seconds per DQN gradient step (sample, target forward, online forward, Huber backward,
+/// clipping, Adam) for `obs_dim` inputs and `n_actions` outputs with `config`'s network and
+/// batch, over a replay of random transitions: the figure `ferrobot rl bench` compares with
+/// Stable-Baselines3's `DQN.train`. Returns the median of `rounds` timings of `steps` steps.
+pub fn time_dqn_update(config: &DqnConfig, obs_dim: usize, n_actions: usize, steps: usize, rounds: usize) -> f64 {
+    let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+    let mut sizes = vec![obs_dim];
+    sizes.extend(&config.hidden);
+    sizes.push(n_actions);
+    let online = Mlp::new(&sizes, &mut rng);
+    let mut learner = Learner {
+        target: online.clone(),
+        online,
+        adam: Adam::new(config.learning_rate),
+        batch_obs: DMatrix::zeros(obs_dim, config.batch_size),
+        batch_next: DMatrix::zeros(obs_dim, config.batch_size),
+        grad: DMatrix::zeros(n_actions, config.batch_size),
+        indices: Vec::with_capacity(config.batch_size),
+    };
+    let mut buffer = ReplayBuffer::new(obs_dim, 10_000);
+    for _ in 0..10_000 {
+        let obs: Vec<f32> = (0..obs_dim).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let next: Vec<f32> = (0..obs_dim).map(|_| rng.random_range(-1.0..1.0)).collect();
+        buffer.push(&obs, rng.random_range(0..n_actions), 1.0, &next, rng.random_bool(0.05));
+    }
+    let mut timings: Vec<f64> = (0..rounds.max(1) + 1)
+        .map(|_| {
+            let start = std::time::Instant::now();
+            for _ in 0..steps.max(1) {
+                learner.gradient_step(&buffer, config, &mut rng);
+            }
+            start.elapsed().as_secs_f64() / steps.max(1) as f64
+        })
+        .skip(1) // the first round warms caches and buffers
+        .collect();
+    timings.sort_by(f64::total_cmp);
+    timings[timings.len() / 2]
+}

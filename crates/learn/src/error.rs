@@ -1,0 +1,44 @@
+//! The crate's one error type.
+
+use std::path::PathBuf;
+
+/// Why a learning task could not be built or run. Every variant says where.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum LearnError {
+    /// A file could not be read or written. (The cause is the error's source, so chains such as
+    /// anyhow's `{:#}` print it once.)
+    #[error("cannot access {path}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// A line of a text input (golden trajectories, grid, instance) is malformed.
+    #[error("{path}:{line}: {message}")]
+    Parse {
+        /// The file (or `<input>` for in-memory text).
+        path: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// A parameter is out of its valid range.
+    #[error("invalid parameter `{name}`: {message}")]
+    Parameter {
+        /// The parameter's name.
+        name: &'static str,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// An environment id is unknown.
+    #[error("unknown environment `{id}` (known: {known})")]
+    UnknownEnv {
+        /// The id given.
+        id: String,
+        /// The ids this crate knows.
+        known: String,
+    },
+}

@@ -1,0 +1,703 @@
+//! Training runs as the command line drives them: pick an environment and algorithm by name,
+//! train for a step budget with a progress bar, evaluate deterministically, and write the
+//! checkpoint, hyperparameters, learning-curve CSV and PNG to a folder.
+
+use crate::classic::CartPole;
+use crate::classic::{MountainCarContinuous, Pendulum};
+use crate::curve::{LearningCurve, write_file};
+use crate::dqn::{DqnAgent, DqnConfig, evaluate_dqn, train_dqn};
+use crate::error::LearnError;
+use crate::gridworld::GridWorld;
+use crate::nn::Mlp;
+use crate::pick_and_sort::PickAndSort;
+use crate::ppo::{PpoAgent, PpoConfig, evaluate_ppo, train_ppo};
+use crate::sac::{SacAgent, SacConfig, evaluate_sac, train_sac};
+use crate::safetensors::{Tensor, TensorData, from_safetensors, to_safetensors};
+use crate::tabular::{
+    QTable, Schedule, TabularAlgorithm, TabularConfig, evaluate_greedy, train_tabular, value_iteration,
+};
+use crate::td3::{ActionNoise, Td3Agent, Td3Config, evaluate_td3, train_td3};
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::time::Instant;
+
+/// Environments [`train_run`] knows, by the names the CLI accepts.
+pub const RUN_ENVS: &[&str] = &["gridworld", "pick-and-sort", "CartPole-v1", "Pendulum-v1", "MountainCarContinuous-v0"];
+/// Algorithms [`train_run`] knows.
+pub const RUN_ALGOS: &[&str] = &["q-learning", "sarsa", "dqn", "double-dqn", "ppo", "td3", "ddpg", "sac"];
+
+/// What to train.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TrainRequest {
+    /// Environment name (one of [`RUN_ENVS`]).
+    pub env: String,
+    /// Algorithm name (one of [`RUN_ALGOS`]).
+    pub algo: String,
+    /// Environment steps of training.
+    pub steps: usize,
+    /// Seed of everything random in the run.
+    pub seed: u64,
+    /// Episodes of the deterministic evaluation after training (at least 1).
+    pub eval_episodes: usize,
+}
+
+/// The figures of a finished run (the CLI prints them as JSON).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct RunSummary {
+    /// Environment name.
+    pub env: String,
+    /// Algorithm name.
+    pub algo: String,
+    /// Training steps.
+    pub steps: usize,
+    /// Mean undiscounted return of the evaluation episodes.
+    pub eval_mean_return: f64,
+    /// Their standard deviation (population).
+    pub eval_std_return: f64,
+    /// Number of evaluation episodes.
+    pub eval_episodes: usize,
+    /// Wall-clock seconds of training and evaluation.
+    pub wall_s: f64,
+    /// Task-specific figures: the known optimum, the learned path or order.
+    #[serde(flatten)]
+    pub extra: BTreeMap<String, serde_json::Value>,
+}
+
+/// The hyperparameter file written next to the checkpoint (`checkpoint.json`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct CheckpointInfo {
+    /// What was trained.
+    pub request: TrainRequest,
+    /// Tabular hyperparameters, for tabular algorithms.
+    #[serde(default)]
+    pub tabular: Option<TabularConfig>,
+    /// DQN hyperparameters, for `dqn` and `double-dqn`.
+    #[serde(default)]
+    pub dqn: Option<DqnConfig>,
+    /// TD3 hyperparameters, for `td3` and `ddpg`.
+    #[serde(default)]
+    pub td3: Option<Td3Config>,
+    /// PPO hyperparameters, for `ppo`.
+    #[serde(default)]
+    pub ppo: Option<PpoConfig>,
+    /// SAC hyperparameters, for `sac`.
+    #[serde(default)]
+    pub sac: Option<SacConfig>,
+    /// Episode time limit used in training and evaluation.
+    pub max_episode_steps: usize,
+}
+
+fn unknown(kind: &'static str, name: &str, known: &[&str]) -> LearnError {
+    LearnError::Parameter { name: kind, message: format!("`{name}` is not one of {}", known.join(", ")) }
+}
+
+fn algorithm(name: &str) -> Result<TabularAlgorithm, LearnError> {
+    match name {
+        "q-learning" => Ok(TabularAlgorithm::QLearning),
+        "sarsa" => Ok(TabularAlgorithm::Sarsa),
+        _ => Err(unknown("algo", name, RUN_ALGOS)),
+    }
+}
+
+fn mean_std(values: &[f64]) -> (f64, f64) {
+    let n = values.len().max(1) as f64;
+    let mean = values.iter().sum::<f64>() / n;
+    let var = values.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n;
+    (mean, var.sqrt())
+}
+
+fn progress_bar(steps: usize, show: bool) -> indicatif::ProgressBar {
+    if !show {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(steps as u64);
+    let style = indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} steps  {msg}")
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> ");
+    bar.set_style(style);
+    bar
+}
+
+fn tabular_defaults(env: &str, steps: usize, seed: u64) -> (TabularConfig, usize) {
+    match env {
+        // Undiscounted, so the greedy policy minimizes total terrain cost exactly.
+        "gridworld" => (
+            TabularConfig {
+                total_steps: steps,
+                alpha: Schedule::Constant(0.2),
+                gamma: 1.0,
+                epsilon: Schedule::Linear { start: 0.5, end: 0.01, fraction: 0.8 },
+                seed,
+            },
+            100,
+        ),
+        // Deterministic transitions: alpha = 1 makes every update exact.
+        _ => (
+            TabularConfig {
+                total_steps: steps,
+                alpha: Schedule::Constant(1.0),
+                gamma: 1.0,
+                epsilon: Schedule::Linear { start: 1.0, end: 0.05, fraction: 0.8 },
+                seed,
+            },
+            64,
+        ),
+    }
+}
+
+/// A tabular task behind one interface: the grid world or the pick-and-sort robot.
+enum TabularTask {
+    Grid(GridWorld),
+    Sort(PickAndSort),
+}
+
+impl TabularTask {
+    fn new(env: &str) -> Result<Self, LearnError> {
+        match env {
+            "gridworld" => Ok(Self::Grid(GridWorld::exercise())),
+            "pick-and-sort" => Ok(Self::Sort(PickAndSort::example())),
+            _ => Err(unknown("env", env, RUN_ENVS)),
+        }
+    }
+
+    fn evaluate(&self, q: &QTable, episodes: usize, seed: u64, max_steps: usize) -> Vec<f64> {
+        match self {
+            Self::Grid(world) => evaluate_greedy(&mut world.clone().with_time_limit(max_steps), q, episodes, seed),
+            Self::Sort(task) => {
+                evaluate_greedy(&mut crate::wrappers::TimeLimit::new(task.clone(), max_steps), q, episodes, seed)
+            }
+        }
+    }
+
+    fn extra(&self, q: &QTable) -> BTreeMap<String, serde_json::Value> {
+        let mut extra = BTreeMap::new();
+        match self {
+            Self::Grid(world) => {
+                let optimum = value_iteration(world, 1.0, 1e-12, 10_000);
+                extra.insert("optimal_return".into(), serde_json::json!(optimum.values[world.index(world.start())]));
+                extra.insert("greedy_path".into(), serde_json::json!(world.greedy_path(q)));
+            }
+            Self::Sort(task) => {
+                let (best_order, best_return) = task.brute_force();
+                let order = task.greedy_order(q);
+                extra.insert("optimal_return".into(), serde_json::json!(best_return));
+                extra.insert("optimal_order".into(), serde_json::json!(best_order));
+                extra.insert("action_sequence".into(), serde_json::json!(order));
+                extra.insert("node_sequence".into(), serde_json::json!(task.node_sequence(&order)));
+            }
+        }
+        extra
+    }
+}
+
+fn io_error(path: &Path) -> impl Fn(std::io::Error) -> LearnError + '_ {
+    move |source| LearnError::Io { path: path.to_path_buf(), source }
+}
+
+/// Trains as `request` says, evaluates the greedy policy, and writes `out_dir/checkpoint.safetensors`,
+/// `checkpoint.json`, `curve.csv` and `curve.png`. `show_progress` draws a progress bar on stderr.
+pub fn train_run(request: &TrainRequest, out_dir: &Path, show_progress: bool) -> Result<RunSummary, LearnError> {
+    let started = Instant::now();
+    if request.eval_episodes == 0 {
+        return Err(LearnError::Parameter { name: "eval_episodes", message: "must be at least 1".into() });
+    }
+    if request.algo == "dqn" || request.algo == "double-dqn" {
+        return train_deep(request, out_dir, show_progress, started);
+    }
+    if request.algo == "td3" || request.algo == "ddpg" {
+        return train_continuous(request, out_dir, show_progress, started);
+    }
+    if request.algo == "ppo" {
+        return train_policy_gradient(request, out_dir, show_progress, started);
+    }
+    if request.algo == "sac" {
+        return train_soft_actor_critic(request, out_dir, show_progress, started);
+    }
+    let task = TabularTask::new(&request.env)?;
+    let algo = algorithm(&request.algo)?;
+    let (config, max_steps) = tabular_defaults(&request.env, request.steps, request.seed);
+    let bar = progress_bar(request.steps, show_progress);
+    let mut curve = LearningCurve::default();
+    let mut on_episode = |step: usize, episode_return: f64| {
+        curve.push(step, episode_return);
+        bar.set_position(step as u64);
+        if curve.points.len() % 64 == 0 {
+            bar.set_message(format!("return (last 100) {:.2}", curve.recent_mean(100)));
+        }
+    };
+    let outcome = match &task {
+        TabularTask::Grid(world) => {
+            train_tabular(&mut world.clone().with_time_limit(max_steps), algo, &config, &mut on_episode)?
+        }
+        TabularTask::Sort(sort) => train_tabular(
+            &mut crate::wrappers::TimeLimit::new(sort.clone(), max_steps),
+            algo,
+            &config,
+            &mut on_episode,
+        )?,
+    };
+    bar.finish_and_clear();
+    let returns = task.evaluate(&outcome.q, request.eval_episodes, request.seed.wrapping_add(1_000_000), max_steps);
+    let (mean, std) = mean_std(&returns);
+    std::fs::create_dir_all(out_dir).map_err(io_error(out_dir))?;
+    let info = CheckpointInfo {
+        request: request.clone(),
+        tabular: Some(config),
+        dqn: None,
+        td3: None,
+        ppo: None,
+        sac: None,
+        max_episode_steps: max_steps,
+    };
+    save_q(out_dir, &outcome.q, &info)?;
+    curve.write_csv(&out_dir.join("curve.csv"))?;
+    curve.write_png(&out_dir.join("curve.png"), 640, 360)?;
+    Ok(RunSummary {
+        env: request.env.clone(),
+        algo: request.algo.clone(),
+        steps: request.steps,
+        eval_mean_return: mean,
+        eval_std_return: std,
+        eval_episodes: request.eval_episodes,
+        wall_s: started.elapsed().as_secs_f64(),
+        extra: task.extra(&outcome.q),
+    })
+}
+
+fn save_q(dir: &Path, q: &QTable, info: &CheckpointInfo) -> Result<(), LearnError> {
+    let tensor = Tensor {
+        shape: vec![q.n_states(), q.n_actions()],
+        data: TensorData::F64((0..q.n_states()).flat_map(|s| q.row(s).to_vec()).collect()),
+    };
+    let tensors = BTreeMap::from([("q".to_string(), tensor)]);
+    let metadata = BTreeMap::from([
+        ("env".to_string(), info.request.env.clone()),
+        ("algo".to_string(), info.request.algo.clone()),
+    ]);
+    write_file(&dir.join("checkpoint.safetensors"), &to_safetensors(&tensors, &metadata))?;
+    let json = serde_json::to_string_pretty(info)
+        .map_err(|e| LearnError::Parameter { name: "checkpoint", message: e.to_string() })?;
+    write_file(&dir.join("checkpoint.json"), json.as_bytes())
+}
+
+/// Loads a checkpoint folder written by [`train_run`] and evaluates its greedy policy for
+/// `episodes` episodes.
+pub fn evaluate_run(dir: &Path, episodes: usize) -> Result<RunSummary, LearnError> {
+    let started = Instant::now();
+    let info_path = dir.join("checkpoint.json");
+    let text = std::fs::read_to_string(&info_path).map_err(io_error(&info_path))?;
+    let info: CheckpointInfo = serde_json::from_str(&text).map_err(|e| LearnError::Parse {
+        path: info_path.clone(),
+        line: e.line(),
+        message: e.to_string(),
+    })?;
+    let tensor_path = dir.join("checkpoint.safetensors");
+    let bytes = std::fs::read(&tensor_path).map_err(io_error(&tensor_path))?;
+    let (tensors, _) = from_safetensors(&bytes, &tensor_path)?;
+    if info.dqn.is_some() {
+        return evaluate_deep(&info, &tensors, &tensor_path, episodes, started);
+    }
+    if info.td3.is_some() {
+        return evaluate_continuous(&info, &tensors, &tensor_path, episodes, started);
+    }
+    if info.ppo.is_some() {
+        return evaluate_policy_gradient(&info, &tensors, &tensor_path, episodes, started);
+    }
+    if info.sac.is_some() {
+        return evaluate_soft_actor_critic(&info, &tensors, &tensor_path, episodes, started);
+    }
+    let bad = |message: &str| LearnError::Parse { path: tensor_path.clone(), line: 1, message: message.to_string() };
+    let tensor = tensors.get("q").ok_or_else(|| bad("no tensor `q`"))?;
+    let (TensorData::F64(values), [n_states, n_actions]) = (&tensor.data, tensor.shape.as_slice()) else {
+        return Err(bad("tensor `q` must be F64 of shape [states, actions]"));
+    };
+    let mut q = QTable::new(*n_states, *n_actions);
+    for (i, value) in values.iter().enumerate() {
+        q.set(i / n_actions, i % n_actions, *value);
+    }
+    let task = TabularTask::new(&info.request.env)?;
+    let returns = task.evaluate(&q, episodes.max(1), info.request.seed.wrapping_add(2_000_000), info.max_episode_steps);
+    let (mean, std) = mean_std(&returns);
+    Ok(RunSummary {
+        env: info.request.env.clone(),
+        algo: info.request.algo.clone(),
+        steps: info.request.steps,
+        eval_mean_return: mean,
+        eval_std_return: std,
+        eval_episodes: episodes.max(1),
+        wall_s: started.elapsed().as_secs_f64(),
+        extra: task.extra(&q),
+    })
+}
+
+fn deep_env(env: &str) -> Result<crate::wrappers::TimeLimit<CartPole>, LearnError> {
+    match env {
+        "CartPole-v1" => Ok(CartPole::make()),
+        _ => Err(LearnError::Parameter { name: "env", message: format!("`{env}` has no DQN setup; use CartPole-v1") }),
+    }
+}
+
+/// Layers saved under `{prefix}.{2i}.weight` / `.bias`, Stable-Baselines3's `nn.Sequential`
+/// names (Linear layers at even indices, ReLUs between).
+fn insert_network(tensors: &mut BTreeMap<String, Tensor>, prefix: &str, network: &Mlp) {
+    for (i, (shape, weight, bias)) in network.parameters().into_iter().enumerate() {
+        let name = format!("{prefix}.{}", 2 * i);
+        tensors.insert(format!("{name}.bias"), Tensor { shape: vec![shape[0]], data: TensorData::F32(bias) });
+        tensors.insert(format!("{name}.weight"), Tensor { shape, data: TensorData::F32(weight) });
+    }
+}
+
+fn read_network(tensors: &BTreeMap<String, Tensor>, prefix: &str, path: &Path) -> Result<Mlp, LearnError> {
+    let mut parameters = Vec::new();
+    for i in 0.. {
+        let name = format!("{prefix}.{}", 2 * i);
+        let (Some(weight), Some(bias)) = (tensors.get(&format!("{name}.weight")), tensors.get(&format!("{name}.bias")))
+        else {
+            break;
+        };
+        let (TensorData::F32(w), TensorData::F32(b)) = (&weight.data, &bias.data) else {
+            return Err(LearnError::Parse {
+                path: path.to_path_buf(),
+                line: 1,
+                message: format!("{name} must be F32"),
+            });
+        };
+        parameters.push((weight.shape.clone(), w.clone(), b.clone()));
+    }
+    Mlp::from_parameters(&parameters).ok_or_else(|| LearnError::Parse {
+        path: path.to_path_buf(),
+        line: 1,
+        message: format!("the {prefix} tensors do not form a network"),
+    })
+}
+
+fn write_deep_run(
+    out_dir: &Path,
+    info: &CheckpointInfo,
+    tensors: &BTreeMap<String, Tensor>,
+    curve: &LearningCurve,
+) -> Result<(), LearnError> {
+    std::fs::create_dir_all(out_dir).map_err(io_error(out_dir))?;
+    let metadata = BTreeMap::from([
+        ("env".to_string(), info.request.env.clone()),
+        ("algo".to_string(), info.request.algo.clone()),
+    ]);
+    write_file(&out_dir.join("checkpoint.safetensors"), &to_safetensors(tensors, &metadata))?;
+    let json = serde_json::to_string_pretty(info)
+        .map_err(|e| LearnError::Parameter { name: "checkpoint", message: e.to_string() })?;
+    write_file(&out_dir.join("checkpoint.json"), json.as_bytes())?;
+    curve.write_csv(&out_dir.join("curve.csv"))?;
+    curve.write_png(&out_dir.join("curve.png"), 640, 360)
+}
+
+fn summary(
+    info: &CheckpointInfo,
+    returns: &[f64],
+    started: Instant,
+    extra: BTreeMap<String, serde_json::Value>,
+) -> RunSummary {
+    let (mean, std) = mean_std(returns);
+    RunSummary {
+        env: info.request.env.clone(),
+        algo: info.request.algo.clone(),
+        steps: info.request.steps,
+        eval_mean_return: mean,
+        eval_std_return: std,
+        eval_episodes: returns.len(),
+        wall_s: started.elapsed().as_secs_f64(),
+        extra,
+    }
+}
+
+fn train_deep(
+    request: &TrainRequest,
+    out_dir: &Path,
+    show_progress: bool,
+    started: Instant,
+) -> Result<RunSummary, LearnError> {
+    let mut env = deep_env(&request.env)?;
+    let config = DqnConfig { double: request.algo == "double-dqn", seed: request.seed, ..DqnConfig::default() };
+    let bar = progress_bar(request.steps, show_progress);
+    let mut curve = LearningCurve::default();
+    let agent = train_dqn(&mut env, &config, request.steps, |step, episode_return| {
+        curve.push(step, episode_return);
+        bar.set_position(step as u64);
+        bar.set_message(format!("return (last 20) {:.1}", curve.recent_mean(20)));
+    })?;
+    bar.finish_and_clear();
+    let returns = evaluate_dqn(&mut env, &agent, request.eval_episodes, request.seed.wrapping_add(1_000_000));
+    let info = CheckpointInfo {
+        request: request.clone(),
+        tabular: None,
+        dqn: Some(config),
+        td3: None,
+        ppo: None,
+        sac: None,
+        max_episode_steps: CartPole::MAX_EPISODE_STEPS,
+    };
+    let mut tensors = BTreeMap::new();
+    insert_network(&mut tensors, "q_net.q_net", &agent.q_net);
+    write_deep_run(out_dir, &info, &tensors, &curve)?;
+    let extra = BTreeMap::from([("train_episodes".to_string(), serde_json::json!(curve.points.len()))]);
+    Ok(summary(&info, &returns, started, extra))
+}
+
+fn evaluate_deep(
+    info: &CheckpointInfo,
+    tensors: &BTreeMap<String, Tensor>,
+    path: &Path,
+    episodes: usize,
+    started: Instant,
+) -> Result<RunSummary, LearnError> {
+    let q_net = read_network(tensors, "q_net.q_net", path)?;
+    let mut env = deep_env(&info.request.env)?;
+    let returns =
+        evaluate_dqn(&mut env, &DqnAgent { q_net }, episodes.max(1), info.request.seed.wrapping_add(2_000_000));
+    Ok(summary(info, &returns, started, BTreeMap::new()))
+}
+
+/// A continuous-control env by name, with its time limit.
+enum ContinuousEnv {
+    Pendulum(crate::wrappers::TimeLimit<Pendulum>),
+    MountainCar(crate::wrappers::TimeLimit<MountainCarContinuous>),
+}
+
+impl ContinuousEnv {
+    fn new(env: &str) -> Result<Self, LearnError> {
+        match env {
+            "Pendulum-v1" => Ok(Self::Pendulum(Pendulum::make())),
+            "MountainCarContinuous-v0" => Ok(Self::MountainCar(MountainCarContinuous::make())),
+            _ => Err(LearnError::Parameter {
+                name: "env",
+                message: format!("`{env}` has no TD3 setup; use Pendulum-v1 or MountainCarContinuous-v0"),
+            }),
+        }
+    }
+
+    fn max_episode_steps(&self) -> usize {
+        match self {
+            Self::Pendulum(_) => Pendulum::MAX_EPISODE_STEPS,
+            Self::MountainCar(_) => MountainCarContinuous::MAX_EPISODE_STEPS,
+        }
+    }
+
+    fn train(
+        &mut self,
+        config: &Td3Config,
+        steps: usize,
+        on_episode: impl FnMut(usize, f64),
+    ) -> Result<Td3Agent, LearnError> {
+        match self {
+            Self::Pendulum(env) => train_td3(env, config, steps, on_episode),
+            Self::MountainCar(env) => train_td3(env, config, steps, on_episode),
+        }
+    }
+
+    fn evaluate(&mut self, agent: &Td3Agent, episodes: usize, seed: u64) -> Vec<f64> {
+        match self {
+            Self::Pendulum(env) => evaluate_td3(env, agent, episodes, seed),
+            Self::MountainCar(env) => evaluate_td3(env, agent, episodes, seed),
+        }
+    }
+
+    fn train_sac(
+        &mut self,
+        config: &SacConfig,
+        steps: usize,
+        on_episode: impl FnMut(usize, f64),
+    ) -> Result<SacAgent, LearnError> {
+        match self {
+            Self::Pendulum(env) => train_sac(env, config, steps, on_episode),
+            Self::MountainCar(env) => train_sac(env, config, steps, on_episode),
+        }
+    }
+
+    fn evaluate_sac(&mut self, agent: &SacAgent, episodes: usize, seed: u64) -> Vec<f64> {
+        match self {
+            Self::Pendulum(env) => evaluate_sac(env, agent, episodes, seed),
+            Self::MountainCar(env) => evaluate_sac(env, agent, episodes, seed),
+        }
+    }
+}
+
+/// The RL-Zoo's settings per env: Pendulum-v1 with Gaussian noise σ = 0.1 after 10 k random
+/// steps; MountainCarContinuous-v0 with Ornstein–Uhlenbeck noise σ = 0.5 (the exploration that
+/// finds the goal), γ = 0.99 and SB3's defaults otherwise.
+fn continuous_config(env: &str, algo: &str, seed: u64) -> Td3Config {
+    let base = match env {
+        "MountainCarContinuous-v0" => Td3Config {
+            gamma: 0.99,
+            learning_starts: 100,
+            buffer_size: 1_000_000,
+            action_noise: ActionNoise::ornstein_uhlenbeck(0.5),
+            ..Td3Config::default()
+        },
+        _ => Td3Config::default(),
+    };
+    let mut config = Td3Config { seed, ..base };
+    if algo == "ddpg" {
+        // As Td3Config::ddpg: one critic, no delay, no target smoothing.
+        config.twin_critics = false;
+        config.policy_delay = 1;
+        config.target_policy_noise = 0.0;
+    }
+    config
+}
+
+fn train_continuous(
+    request: &TrainRequest,
+    out_dir: &Path,
+    show_progress: bool,
+    started: Instant,
+) -> Result<RunSummary, LearnError> {
+    let mut env = ContinuousEnv::new(&request.env)?;
+    let config = continuous_config(&request.env, &request.algo, request.seed);
+    let bar = progress_bar(request.steps, show_progress);
+    let mut curve = LearningCurve::default();
+    let agent = env.train(&config, request.steps, |step, episode_return| {
+        curve.push(step, episode_return);
+        bar.set_position(step as u64);
+        bar.set_message(format!("return (last 10) {:.1}", curve.recent_mean(10)));
+    })?;
+    bar.finish_and_clear();
+    let returns = env.evaluate(&agent, request.eval_episodes, request.seed.wrapping_add(1_000_000));
+    let info = CheckpointInfo {
+        request: request.clone(),
+        tabular: None,
+        dqn: None,
+        td3: Some(config),
+        ppo: None,
+        sac: None,
+        max_episode_steps: env.max_episode_steps(),
+    };
+    let mut tensors = BTreeMap::new();
+    insert_network(&mut tensors, "actor.mu", &agent.actor);
+    let vector = |values: &[f32]| Tensor { shape: vec![values.len()], data: TensorData::F32(values.to_vec()) };
+    tensors.insert("action_low".into(), vector(&agent.low));
+    tensors.insert("action_high".into(), vector(&agent.high));
+    write_deep_run(out_dir, &info, &tensors, &curve)?;
+    let extra = BTreeMap::from([("train_episodes".to_string(), serde_json::json!(curve.points.len()))]);
+    Ok(summary(&info, &returns, started, extra))
+}
+
+fn evaluate_continuous(
+    info: &CheckpointInfo,
+    tensors: &BTreeMap<String, Tensor>,
+    path: &Path,
+    episodes: usize,
+    started: Instant,
+) -> Result<RunSummary, LearnError> {
+    let actor = read_network(tensors, "actor.mu", path)?.with_tanh_output();
+    let bound = |name: &str| match tensors.get(name).map(|t| &t.data) {
+        Some(TensorData::F32(values)) => Ok(values.clone()),
+        _ => Err(LearnError::Parse { path: path.to_path_buf(), line: 1, message: format!("no F32 tensor `{name}`") }),
+    };
+    let agent = Td3Agent { actor, low: bound("action_low")?, high: bound("action_high")? };
+    let mut env = ContinuousEnv::new(&info.request.env)?;
+    let returns = env.evaluate(&agent, episodes.max(1), info.request.seed.wrapping_add(2_000_000));
+    Ok(summary(info, &returns, started, BTreeMap::new()))
+}
+
+fn train_policy_gradient(
+    request: &TrainRequest,
+    out_dir: &Path,
+    show_progress: bool,
+    started: Instant,
+) -> Result<RunSummary, LearnError> {
+    deep_env(&request.env)?;
+    let config = PpoConfig { seed: request.seed, ..PpoConfig::default() };
+    let bar = progress_bar(request.steps, show_progress);
+    let mut curve = LearningCurve::default();
+    let agent = train_ppo(CartPole::make, &config, request.steps, |step, episode_return| {
+        curve.push(step, episode_return);
+        bar.set_position(step as u64);
+        bar.set_message(format!("return (last 20) {:.1}", curve.recent_mean(20)));
+    })?;
+    bar.finish_and_clear();
+    let returns =
+        evaluate_ppo(&mut CartPole::make(), &agent, request.eval_episodes, request.seed.wrapping_add(1_000_000));
+    let info = CheckpointInfo {
+        request: request.clone(),
+        tabular: None,
+        dqn: None,
+        td3: None,
+        ppo: Some(config),
+        sac: None,
+        max_episode_steps: CartPole::MAX_EPISODE_STEPS,
+    };
+    let mut tensors = BTreeMap::new();
+    insert_network(&mut tensors, "actor", &agent.actor);
+    insert_network(&mut tensors, "critic", &agent.critic);
+    write_deep_run(out_dir, &info, &tensors, &curve)?;
+    let extra = BTreeMap::from([("train_episodes".to_string(), serde_json::json!(curve.points.len()))]);
+    Ok(summary(&info, &returns, started, extra))
+}
+
+fn evaluate_policy_gradient(
+    info: &CheckpointInfo,
+    tensors: &BTreeMap<String, Tensor>,
+    path: &Path,
+    episodes: usize,
+    started: Instant,
+) -> Result<RunSummary, LearnError> {
+    let actor = read_network(tensors, "actor", path)?.with_tanh_hidden();
+    let critic = read_network(tensors, "critic", path)?.with_tanh_hidden();
+    let mut env = deep_env(&info.request.env)?;
+    let returns =
+        evaluate_ppo(&mut env, &PpoAgent { actor, critic }, episodes.max(1), info.request.seed.wrapping_add(2_000_000));
+    Ok(summary(info, &returns, started, BTreeMap::new()))
+}
+
+fn train_soft_actor_critic(
+    request: &TrainRequest,
+    out_dir: &Path,
+    show_progress: bool,
+    started: Instant,
+) -> Result<RunSummary, LearnError> {
+    let mut env = ContinuousEnv::new(&request.env)?;
+    let config = SacConfig { seed: request.seed, ..SacConfig::default() };
+    let bar = progress_bar(request.steps, show_progress);
+    let mut curve = LearningCurve::default();
+    let agent = env.train_sac(&config, request.steps, |step, episode_return| {
+        curve.push(step, episode_return);
+        bar.set_position(step as u64);
+        bar.set_message(format!("return (last 10) {:.1}", curve.recent_mean(10)));
+    })?;
+    bar.finish_and_clear();
+    let returns = env.evaluate_sac(&agent, request.eval_episodes, request.seed.wrapping_add(1_000_000));
+    let info = CheckpointInfo {
+        request: request.clone(),
+        tabular: None,
+        dqn: None,
+        td3: None,
+        ppo: None,
+        sac: Some(config),
+        max_episode_steps: env.max_episode_steps(),
+    };
+    let mut tensors = BTreeMap::new();
+    insert_network(&mut tensors, "actor.net", &agent.actor);
+    let vector = |values: &[f32]| Tensor { shape: vec![values.len()], data: TensorData::F32(values.to_vec()) };
+    tensors.insert("action_low".into(), vector(&agent.low));
+    tensors.insert("action_high".into(), vector(&agent.high));
+    write_deep_run(out_dir, &info, &tensors, &curve)?;
+    let extra = BTreeMap::from([("train_episodes".to_string(), serde_json::json!(curve.points.len()))]);
+    Ok(summary(&info, &returns, started, extra))
+}
+
+fn evaluate_soft_actor_critic(
+    info: &CheckpointInfo,
+    tensors: &BTreeMap<String, Tensor>,
+    path: &Path,
+    episodes: usize,
+    started: Instant,
+) -> Result<RunSummary, LearnError> {
+    let actor = read_network(tensors, "actor.net", path)?;
+    let bound = |name: &str| match tensors.get(name).map(|t| &t.data) {
+        Some(TensorData::F32(values)) => Ok(values.clone()),
+        _ => Err(LearnError::Parse { path: path.to_path_buf(), line: 1, message: format!("no F32 tensor `{name}`") }),
+    };
+    let agent = SacAgent { actor, low: bound("action_low")?, high: bound("action_high")? };
+    let mut env = ContinuousEnv::new(&info.request.env)?;
+    let returns = env.evaluate_sac(&agent, episodes.max(1), info.request.seed.wrapping_add(2_000_000));
+    Ok(summary(info, &returns, started, BTreeMap::new()))
+}

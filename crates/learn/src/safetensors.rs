@@ -1,0 +1,130 @@
+//! Checkpoint tensors in the safetensors format (Hugging Face): an 8-byte little-endian header
+//! length, a JSON header naming each tensor's dtype, shape and byte range, then the raw
+//! little-endian data. Written by hand: the format is this small.
+
+use crate::error::LearnError;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// A tensor's values, row-major.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TensorData {
+    /// `F32` values (network weights).
+    F32(Vec<f32>),
+    /// `F64` values (tabular action values).
+    F64(Vec<f64>),
+}
+
+impl TensorData {
+    fn len(&self) -> usize {
+        match self {
+            TensorData::F32(v) => v.len(),
+            TensorData::F64(v) => v.len(),
+        }
+    }
+
+    fn element_size(&self) -> usize {
+        match self {
+            TensorData::F32(_) => 4,
+            TensorData::F64(_) => 8,
+        }
+    }
+}
+
+/// A named tensor with its shape.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tensor {
+    /// The array shape; its product is the number of values.
+    pub shape: Vec<usize>,
+    /// The values.
+    pub data: TensorData,
+}
+
+/// Tensors by name and the string metadata of a safetensors file.
+pub type SafetensorsContent = (BTreeMap<String, Tensor>, BTreeMap<String, String>);
+
+/// Serializes tensors (sorted by name) with optional string metadata.
+pub fn to_safetensors(tensors: &BTreeMap<String, Tensor>, metadata: &BTreeMap<String, String>) -> Vec<u8> {
+    let mut header = serde_json::Map::new();
+    if !metadata.is_empty() {
+        header.insert("__metadata__".into(), serde_json::json!(metadata));
+    }
+    let mut offset = 0usize;
+    for (name, tensor) in tensors {
+        let end = offset + tensor.data.element_size() * tensor.data.len();
+        let dtype = match tensor.data {
+            TensorData::F32(_) => "F32",
+            TensorData::F64(_) => "F64",
+        };
+        header.insert(
+            name.clone(),
+            serde_json::json!({"dtype": dtype, "shape": tensor.shape, "data_offsets": [offset, end]}),
+        );
+        offset = end;
+    }
+    let mut header = serde_json::Value::Object(header).to_string().into_bytes();
+    // Pad the header with spaces so the data starts 8-byte aligned, as the reference does.
+    while (8 + header.len()) % 8 != 0 {
+        header.push(b' ');
+    }
+    let mut out = Vec::with_capacity(8 + header.len() + offset);
+    out.extend_from_slice(&(header.len() as u64).to_le_bytes());
+    out.extend_from_slice(&header);
+    for tensor in tensors.values() {
+        match &tensor.data {
+            TensorData::F32(values) => values.iter().for_each(|v| out.extend_from_slice(&v.to_le_bytes())),
+            TensorData::F64(values) => values.iter().for_each(|v| out.extend_from_slice(&v.to_le_bytes())),
+        }
+    }
+    out
+}
+
+/// Parses F32/F64 tensors and metadata from safetensors bytes; `path` names the input in errors.
+pub fn from_safetensors(bytes: &[u8], path: &Path) -> Result<SafetensorsContent, LearnError> {
+    let bad = |message: String| LearnError::Parse { path: path.to_path_buf(), line: 1, message };
+    let length = bytes
+        .get(..8)
+        .map(|b| u64::from_le_bytes(b.try_into().unwrap_or([0; 8])) as usize)
+        .ok_or_else(|| bad("shorter than the 8-byte header length".into()))?;
+    let header = bytes.get(8..8 + length).ok_or_else(|| bad(format!("header of {length} bytes runs past the end")))?;
+    let header: serde_json::Map<String, serde_json::Value> =
+        serde_json::from_slice(header).map_err(|e| bad(format!("header is not a JSON object: {e}")))?;
+    let data = &bytes[8 + length..];
+    let mut tensors = BTreeMap::new();
+    let mut metadata = BTreeMap::new();
+    for (name, entry) in header {
+        if name == "__metadata__" {
+            if let Some(map) = entry.as_object() {
+                for (key, value) in map {
+                    metadata.insert(key.clone(), value.as_str().unwrap_or_default().to_string());
+                }
+            }
+            continue;
+        }
+        let element_size = match entry["dtype"].as_str() {
+            Some("F32") => 4,
+            Some("F64") => 8,
+            _ => {
+                return Err(bad(format!(
+                    "tensor `{name}` has dtype {}; only F32 and F64 are supported",
+                    entry["dtype"]
+                )));
+            }
+        };
+        let shape: Vec<usize> = serde_json::from_value(entry["shape"].clone())
+            .map_err(|e| bad(format!("tensor `{name}`: bad shape: {e}")))?;
+        let offsets: [usize; 2] = serde_json::from_value(entry["data_offsets"].clone())
+            .map_err(|e| bad(format!("tensor `{name}`: bad offsets: {e}")))?;
+        let raw = data.get(offsets[0]..offsets[1]).ok_or_else(|| bad(format!("tensor `{name}` runs past the end")))?;
+        if raw.len() != element_size * shape.iter().product::<usize>() {
+            return Err(bad(format!("tensor `{name}`: {} bytes for shape {shape:?}", raw.len())));
+        }
+        let data = if element_size == 4 {
+            TensorData::F32(raw.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect())
+        } else {
+            TensorData::F64(raw.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap_or([0; 8]))).collect())
+        };
+        tensors.insert(name, Tensor { shape, data });
+    }
+    Ok((tensors, metadata))
+}

@@ -1,0 +1,395 @@
+//! Tabular reinforcement learning: Q-learning, SARSA, ε-greedy schedules and value iteration.
+
+use crate::env::Env;
+use crate::error::LearnError;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// A value that changes with training progress: exploration rates, learning rates.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum Schedule {
+    /// The same value throughout.
+    Constant(f64),
+    /// From `start` to `end` linearly over the first `fraction` of training, then `end`.
+    Linear {
+        /// Value at the start.
+        start: f64,
+        /// Value from `fraction` of training on.
+        end: f64,
+        /// Share of training over which the value moves, in `(0, 1]`.
+        fraction: f64,
+    },
+    /// `max(end, start · decay^t)` with `t` the training step.
+    Exponential {
+        /// Value at the start.
+        start: f64,
+        /// Floor.
+        end: f64,
+        /// Factor per step, in `(0, 1]`.
+        decay: f64,
+    },
+}
+
+impl Schedule {
+    /// The value at `step` of `total` steps.
+    pub fn value(&self, step: usize, total: usize) -> f64 {
+        match *self {
+            Schedule::Constant(value) => value,
+            Schedule::Linear { start, end, fraction } => {
+                let span = (fraction * total as f64).max(1.0);
+                let progress = step as f64 / span;
+                if progress >= 1.0 { end } else { start + (end - start) * progress }
+            }
+            Schedule::Exponential { start, end, decay } => (start * decay.powf(step as f64)).max(end),
+        }
+    }
+}
+
+/// Action values `Q(s, a)` of a finite MDP, stored row-major by state.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct QTable {
+    n_states: usize,
+    n_actions: usize,
+    values: Vec<f64>,
+}
+
+impl QTable {
+    /// A table of zeros.
+    pub fn new(n_states: usize, n_actions: usize) -> Self {
+        Self { n_states, n_actions, values: vec![0.0; n_states * n_actions] }
+    }
+
+    /// Number of states.
+    pub fn n_states(&self) -> usize {
+        self.n_states
+    }
+
+    /// Number of actions.
+    pub fn n_actions(&self) -> usize {
+        self.n_actions
+    }
+
+    /// `Q(state, action)`.
+    pub fn get(&self, state: usize, action: usize) -> f64 {
+        self.values[state * self.n_actions + action]
+    }
+
+    /// Sets `Q(state, action)`.
+    pub fn set(&mut self, state: usize, action: usize, value: f64) {
+        self.values[state * self.n_actions + action] = value;
+    }
+
+    /// The values of one state.
+    pub fn row(&self, state: usize) -> &[f64] {
+        &self.values[state * self.n_actions..(state + 1) * self.n_actions]
+    }
+
+    /// `max_a Q(state, a)`.
+    pub fn max(&self, state: usize) -> f64 {
+        self.row(state).iter().copied().fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// The greedy action; ties go to the lowest index, so evaluation is deterministic.
+    pub fn greedy(&self, state: usize) -> usize {
+        let row = self.row(state);
+        let mut best = 0;
+        for (action, &value) in row.iter().enumerate() {
+            if value > row[best] {
+                best = action;
+            }
+        }
+        best
+    }
+
+    /// A greedy action with ties broken uniformly at random (training: a zero-initialized table
+    /// must not always try action 0 first).
+    fn greedy_random_ties(&self, state: usize, rng: &mut ChaCha8Rng) -> usize {
+        let best = self.max(state);
+        let row = self.row(state);
+        let ties = row.iter().filter(|&&v| v == best).count();
+        let mut pick = rng.random_range(0..ties.max(1));
+        for (action, &value) in row.iter().enumerate() {
+            if value == best {
+                if pick == 0 {
+                    return action;
+                }
+                pick -= 1;
+            }
+        }
+        0
+    }
+
+    fn epsilon_greedy(&self, state: usize, epsilon: f64, rng: &mut ChaCha8Rng) -> usize {
+        if rng.random::<f64>() < epsilon {
+            rng.random_range(0..self.n_actions)
+        } else {
+            self.greedy_random_ties(state, rng)
+        }
+    }
+}
+
+/// Hyperparameters of [`q_learning`] and [`sarsa`].
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TabularConfig {
+    /// Environment steps to train for (the last episode is cut when the budget runs out).
+    pub total_steps: usize,
+    /// Learning rate α (per step, may decay).
+    pub alpha: Schedule,
+    /// Discount γ in `[0, 1]`; 1 suits episodic shortest-path tasks.
+    pub gamma: f64,
+    /// Exploration rate ε of the ε-greedy behaviour policy, scheduled over steps.
+    pub epsilon: Schedule,
+    /// Seed of the agent's random choices; the environment is reset with this seed once.
+    pub seed: u64,
+}
+
+impl Default for TabularConfig {
+    fn default() -> Self {
+        Self {
+            total_steps: 100_000,
+            alpha: Schedule::Constant(0.1),
+            gamma: 0.99,
+            epsilon: Schedule::Linear { start: 0.5, end: 0.01, fraction: 0.8 },
+            seed: 0,
+        }
+    }
+}
+
+/// A trained table and the learning curve that produced it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TabularOutcome {
+    /// The learned action values.
+    pub q: QTable,
+    /// Undiscounted return of each finished training episode.
+    pub episode_returns: Vec<f64>,
+    /// Length of each finished training episode.
+    pub episode_lengths: Vec<usize>,
+    /// Environment step at which each finished episode ended.
+    pub episode_end_steps: Vec<usize>,
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Target {
+    /// Off-policy: bootstrap from `max_a Q(s', a)`.
+    Max,
+    /// On-policy: bootstrap from `Q(s', a')` with `a'` the next behaviour action.
+    Sarsa,
+}
+
+fn check_config(config: &TabularConfig) -> Result<(), LearnError> {
+    if !(0.0..=1.0).contains(&config.gamma) {
+        return Err(LearnError::Parameter { name: "gamma", message: format!("{} is not in [0, 1]", config.gamma) });
+    }
+    Ok(())
+}
+
+fn table_size<E: Env<Observation = usize, Action = usize>>(env: &E) -> Result<(usize, usize), LearnError> {
+    let n_states = env.observation_space().n().ok_or(LearnError::Parameter {
+        name: "env",
+        message: "tabular agents need a Discrete observation space".into(),
+    })?;
+    let n_actions = env
+        .action_space()
+        .n()
+        .ok_or(LearnError::Parameter { name: "env", message: "tabular agents need a Discrete action space".into() })?;
+    Ok((n_states, n_actions))
+}
+
+fn train<E: Env<Observation = usize, Action = usize>>(
+    env: &mut E,
+    config: &TabularConfig,
+    target: Target,
+    mut on_episode: impl FnMut(usize, f64),
+) -> Result<TabularOutcome, LearnError> {
+    check_config(config)?;
+    let (n_states, n_actions) = table_size(env)?;
+    let mut q = QTable::new(n_states, n_actions);
+    let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+    let mut outcome = TabularOutcome {
+        q: QTable::new(0, 0),
+        episode_returns: Vec::new(),
+        episode_lengths: Vec::new(),
+        episode_end_steps: Vec::new(),
+    };
+    let total = config.total_steps;
+    let mut step = 0;
+    let mut seed = Some(config.seed);
+    while step < total {
+        let (mut state, _) = env.reset(seed.take());
+        let mut action = q.epsilon_greedy(state, config.epsilon.value(step, total), &mut rng);
+        let mut episode_return = 0.0;
+        let mut length = 0;
+        loop {
+            let transition = env.step(&action);
+            step += 1;
+            length += 1;
+            episode_return += transition.reward;
+            let next = transition.obs;
+            let next_action = q.epsilon_greedy(next, config.epsilon.value(step, total), &mut rng);
+            // A terminal state has value 0; a truncated one keeps its value (bootstrap).
+            let bootstrap = if transition.terminated {
+                0.0
+            } else {
+                match target {
+                    Target::Max => q.max(next),
+                    Target::Sarsa => q.get(next, next_action),
+                }
+            };
+            let alpha = config.alpha.value(step, total);
+            let old = q.get(state, action);
+            q.set(state, action, old + alpha * (transition.reward + config.gamma * bootstrap - old));
+            state = next;
+            action = next_action;
+            if transition.done() {
+                outcome.episode_returns.push(episode_return);
+                outcome.episode_lengths.push(length);
+                outcome.episode_end_steps.push(step);
+                on_episode(step, episode_return);
+                break;
+            }
+            if step >= total {
+                break;
+            }
+        }
+    }
+    outcome.q = q;
+    Ok(outcome)
+}
+
+/// Watkins' Q-learning (Sutton & Barto 2018, §6.5) with an ε-greedy behaviour policy.
+pub fn q_learning<E: Env<Observation = usize, Action = usize>>(
+    env: &mut E,
+    config: &TabularConfig,
+) -> Result<TabularOutcome, LearnError> {
+    train(env, config, Target::Max, |_, _| {})
+}
+
+/// SARSA (Sutton & Barto 2018, §6.4): on-policy TD control with an ε-greedy policy.
+pub fn sarsa<E: Env<Observation = usize, Action = usize>>(
+    env: &mut E,
+    config: &TabularConfig,
+) -> Result<TabularOutcome, LearnError> {
+    train(env, config, Target::Sarsa, |_, _| {})
+}
+
+/// Which tabular learner [`train_tabular`] runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum TabularAlgorithm {
+    /// Off-policy Q-learning.
+    QLearning,
+    /// On-policy SARSA.
+    Sarsa,
+}
+
+/// Runs `algorithm`, calling `on_episode(step, episode_return)` after every finished episode
+/// (progress bars, learning curves).
+pub fn train_tabular<E: Env<Observation = usize, Action = usize>>(
+    env: &mut E,
+    algorithm: TabularAlgorithm,
+    config: &TabularConfig,
+    on_episode: impl FnMut(usize, f64),
+) -> Result<TabularOutcome, LearnError> {
+    let target = match algorithm {
+        TabularAlgorithm::QLearning => Target::Max,
+        TabularAlgorithm::Sarsa => Target::Sarsa,
+    };
+    train(env, config, target, on_episode)
+}
+
+/// Runs the greedy policy of `q` for `episodes` episodes (reset with `seed`, `seed + 1`, …) and
+/// returns each episode's undiscounted return. Wrap `env` in a time limit: a greedy policy can
+/// loop forever.
+pub fn evaluate_greedy<E: Env<Observation = usize, Action = usize>>(
+    env: &mut E,
+    q: &QTable,
+    episodes: usize,
+    seed: u64,
+) -> Vec<f64> {
+    (0..episodes)
+        .map(|episode| {
+            let (mut state, _) = env.reset(Some(seed.wrapping_add(episode as u64)));
+            let mut total = 0.0;
+            loop {
+                let step = env.step(&q.greedy(state));
+                total += step.reward;
+                state = step.obs;
+                if step.done() {
+                    break total;
+                }
+            }
+        })
+        .collect()
+}
+
+/// One possible outcome of an action in a [`FiniteMdp`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Transition {
+    /// Probability of this outcome.
+    pub probability: f64,
+    /// The state it leads to.
+    pub next_state: usize,
+    /// Its reward.
+    pub reward: f64,
+    /// Whether `next_state` is terminal (its value is 0).
+    pub terminal: bool,
+}
+
+/// A finite MDP with a known model, for exact solution by [`value_iteration`].
+pub trait FiniteMdp {
+    /// Number of states.
+    fn n_states(&self) -> usize;
+    /// Number of actions (the same in every state).
+    fn n_actions(&self) -> usize;
+    /// The outcomes of `action` in `state`; probabilities sum to 1.
+    fn transitions(&self, state: usize, action: usize) -> Vec<Transition>;
+}
+
+/// The exact solution of a finite MDP.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ValueIterationOutcome {
+    /// Optimal action values.
+    pub q: QTable,
+    /// Optimal state values `V*(s) = max_a Q*(s, a)`.
+    pub values: Vec<f64>,
+    /// Sweeps until the largest change fell below the tolerance.
+    pub iterations: usize,
+}
+
+/// Value iteration (Bellman 1957; Sutton & Barto 2018, §4.4): repeats
+/// `V(s) ← max_a Σ p (r + γ V(s'))` until no value changes by more than `tolerance`.
+///
+/// With `gamma = 1` it solves stochastic shortest-path problems whose every improper policy
+/// has unbounded cost (each step costs something), such as the terrain grid.
+pub fn value_iteration(
+    mdp: &impl FiniteMdp,
+    gamma: f64,
+    tolerance: f64,
+    max_iterations: usize,
+) -> ValueIterationOutcome {
+    let (n_states, n_actions) = (mdp.n_states(), mdp.n_actions());
+    let model: Vec<Vec<Transition>> =
+        (0..n_states * n_actions).map(|i| mdp.transitions(i / n_actions, i % n_actions)).collect();
+    let mut values = vec![0.0; n_states];
+    let mut q = QTable::new(n_states, n_actions);
+    let mut iterations = 0;
+    while iterations < max_iterations {
+        iterations += 1;
+        let mut delta: f64 = 0.0;
+        for state in 0..n_states {
+            for action in 0..n_actions {
+                let value: f64 = model[state * n_actions + action]
+                    .iter()
+                    .map(|t| t.probability * (t.reward + if t.terminal { 0.0 } else { gamma * values[t.next_state] }))
+                    .sum();
+                q.set(state, action, value);
+            }
+            let best = q.max(state);
+            delta = delta.max((best - values[state]).abs());
+            values[state] = best;
+        }
+        if delta <= tolerance {
+            break;
+        }
+    }
+    ValueIterationOutcome { q, values, iterations }
+}

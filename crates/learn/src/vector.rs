@@ -1,0 +1,107 @@
+//! Several copies of an environment stepped together, with automatic resets.
+
+use crate::env::{Env, Info, Space};
+
+/// The result of one [`VecEnv::step`], one entry per sub-environment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VecStep<O> {
+    /// The next observation of each env: the first observation of a new episode where that env's
+    /// episode just ended (see [`final_obs`](Self::final_obs)).
+    pub obs: Vec<O>,
+    /// Rewards.
+    pub rewards: Vec<f64>,
+    /// Terminal-state flags.
+    pub terminated: Vec<bool>,
+    /// Truncation flags.
+    pub truncated: Vec<bool>,
+    /// For an env whose episode ended on this step, the episode's last observation (needed to
+    /// bootstrap truncated episodes); `None` elsewhere.
+    pub final_obs: Vec<Option<O>>,
+    /// Each env's step info (for an env that reset, the info of the ending step).
+    pub infos: Vec<Info>,
+}
+
+/// `n` environments stepped in lockstep, each reset automatically when its episode ends.
+///
+/// Resets happen in the same step (Gymnasium's `AutoresetMode.SAME_STEP`, Stable-Baselines3's
+/// convention): the returned observation already belongs to the new episode and the old
+/// episode's last observation is in [`VecStep::final_obs`]. `reset(Some(seed))` seeds env `i`
+/// with `seed + i`, as Gymnasium's vector envs do.
+#[derive(Debug, Clone)]
+pub struct VecEnv<E> {
+    envs: Vec<E>,
+}
+
+impl<E: Env> VecEnv<E> {
+    /// Wraps the given environments (at least one).
+    pub fn new(envs: Vec<E>) -> Self {
+        assert!(!envs.is_empty(), "a VecEnv needs at least one environment");
+        Self { envs }
+    }
+
+    /// `n` environments built by `make`.
+    pub fn from_fn(n: usize, make: impl FnMut() -> E) -> Self {
+        Self::new(std::iter::repeat_with(make).take(n).collect())
+    }
+
+    /// Number of sub-environments.
+    pub fn len(&self) -> usize {
+        self.envs.len()
+    }
+
+    /// Always false: a VecEnv holds at least one env.
+    pub fn is_empty(&self) -> bool {
+        self.envs.is_empty()
+    }
+
+    /// The sub-environments.
+    pub fn envs(&self) -> &[E] {
+        &self.envs
+    }
+
+    /// The observation space of one sub-environment.
+    pub fn single_observation_space(&self) -> Space {
+        self.envs[0].observation_space()
+    }
+
+    /// The action space of one sub-environment.
+    pub fn single_action_space(&self) -> Space {
+        self.envs[0].action_space()
+    }
+
+    /// Resets every env; env `i` gets `seed + i` when a seed is given.
+    pub fn reset(&mut self, seed: Option<u64>) -> Vec<E::Observation> {
+        self.envs.iter_mut().enumerate().map(|(i, env)| env.reset(seed.map(|s| s.wrapping_add(i as u64))).0).collect()
+    }
+
+    /// Steps env `i` with `actions[i]`, resetting those whose episode ends.
+    pub fn step(&mut self, actions: &[E::Action]) -> VecStep<E::Observation> {
+        assert_eq!(actions.len(), self.envs.len(), "one action per sub-environment");
+        let n = self.envs.len();
+        let mut out = VecStep {
+            obs: Vec::with_capacity(n),
+            rewards: Vec::with_capacity(n),
+            terminated: Vec::with_capacity(n),
+            truncated: Vec::with_capacity(n),
+            final_obs: Vec::with_capacity(n),
+            infos: Vec::with_capacity(n),
+        };
+        for (env, action) in self.envs.iter_mut().zip(actions) {
+            let step = env.step(action);
+            let done = step.done();
+            out.rewards.push(step.reward);
+            out.terminated.push(step.terminated);
+            out.truncated.push(step.truncated);
+            out.infos.push(step.info);
+            if done {
+                let (first, _) = env.reset(None);
+                out.final_obs.push(Some(step.obs));
+                out.obs.push(first);
+            } else {
+                out.final_obs.push(None);
+                out.obs.push(step.obs);
+            }
+        }
+        out
+    }
+}

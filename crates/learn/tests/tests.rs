@@ -1,0 +1,20 @@
+//! The one integration-test binary of ferrobot-learn.
+
+#[path = "tests/dqn.rs"]
+mod dqn;
+#[path = "tests/golden.rs"]
+mod golden;
+#[path = "tests/gridworld.rs"]
+mod gridworld;
+#[path = "tests/pick_and_sort.rs"]
+mod pick_and_sort;
+#[path = "tests/ppo.rs"]
+mod ppo;
+#[path = "tests/run.rs"]
+mod run;
+#[path = "tests/sac.rs"]
+mod sac;
+#[path = "tests/td3.rs"]
+mod td3;
+#[path = "tests/vector.rs"]
+mod vector;

@@ -1,0 +1,83 @@
+//! Training runs write a checkpoint that evaluates to the same figures, a CSV and a PNG.
+
+use ferrobot_learn::{Tensor, TensorData, TrainRequest, evaluate_run, from_safetensors, to_safetensors, train_run};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("ferrobot_learn_{name}_{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    dir
+}
+
+#[test]
+fn gridworld_run_reaches_the_optimum_and_reloads() {
+    let dir = scratch("grid");
+    let request =
+        TrainRequest { env: "gridworld".into(), algo: "q-learning".into(), steps: 60_000, seed: 0, eval_episodes: 100 };
+    let summary = train_run(&request, &dir, false).unwrap();
+    assert_eq!(summary.eval_mean_return, -10.0);
+    assert_eq!(summary.eval_std_return, 0.0);
+    assert_eq!(summary.extra["optimal_return"], serde_json::json!(-10.0));
+    let csv = std::fs::read_to_string(dir.join("curve.csv")).unwrap();
+    assert!(csv.starts_with("episode,step,return,return_mean_100\n"));
+    let png = std::fs::read(dir.join("curve.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    let reloaded = evaluate_run(&dir, 100).unwrap();
+    assert_eq!(reloaded.eval_mean_return, summary.eval_mean_return);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn pick_and_sort_run_reports_the_node_sequence() {
+    let dir = scratch("sort");
+    let request = TrainRequest {
+        env: "pick-and-sort".into(),
+        algo: "q-learning".into(),
+        steps: 20_000,
+        seed: 1,
+        eval_episodes: 100,
+    };
+    let summary = train_run(&request, &dir, false).unwrap();
+    assert_eq!(summary.extra["action_sequence"], summary.extra["optimal_order"]);
+    assert_eq!(summary.eval_mean_return, summary.extra["optimal_return"].as_f64().unwrap());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn same_seed_same_checkpoint_bytes() {
+    let (a, b) = (scratch("det_a"), scratch("det_b"));
+    let request =
+        TrainRequest { env: "gridworld".into(), algo: "sarsa".into(), steps: 5_000, seed: 4, eval_episodes: 1 };
+    train_run(&request, &a, false).unwrap();
+    train_run(&request, &b, false).unwrap();
+    for file in ["checkpoint.safetensors", "curve.csv", "curve.png"] {
+        assert_eq!(std::fs::read(a.join(file)).unwrap(), std::fs::read(b.join(file)).unwrap(), "{file}");
+    }
+    std::fs::remove_dir_all(&a).ok();
+    std::fs::remove_dir_all(&b).ok();
+}
+
+#[test]
+fn unknown_names_are_errors_not_panics() {
+    let request = TrainRequest { env: "gridworld".into(), algo: "ppo2".into(), steps: 10, seed: 0, eval_episodes: 1 };
+    let error = train_run(&request, &scratch("bad"), false).unwrap_err();
+    assert!(error.to_string().starts_with("invalid parameter `algo`: `ppo2` is not one of"), "{error}");
+    assert!(evaluate_run(Path::new("/nonexistent/ferrobot"), 1).is_err());
+}
+
+#[test]
+fn safetensors_round_trip() {
+    let tensors = BTreeMap::from([
+        ("w".to_string(), Tensor { shape: vec![2, 3], data: TensorData::F32(vec![1.0, -2.0, 3.5, 0.0, 1e-8, 7.0]) }),
+        ("q".to_string(), Tensor { shape: vec![1], data: TensorData::F64(vec![std::f64::consts::PI]) }),
+    ]);
+    let metadata = BTreeMap::from([("env".to_string(), "CartPole-v1".to_string())]);
+    let bytes = to_safetensors(&tensors, &metadata);
+    let header_len = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
+    assert_eq!((8 + header_len) % 8, 0, "data is 8-byte aligned");
+    let (back, meta) = from_safetensors(&bytes, Path::new("x.safetensors")).unwrap();
+    assert_eq!(back, tensors);
+    assert_eq!(meta, metadata);
+    assert!(from_safetensors(&bytes[..5], Path::new("x.safetensors")).is_err());
+}

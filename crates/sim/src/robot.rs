@@ -1,0 +1,262 @@
+//! Robot models: drive kinematics with limits, slip and odometry drift, and sensor settings.
+
+use crate::arm::ArmSpec;
+use crate::control::Controller;
+use crate::geometry::Vec2;
+use ferrobot_core::{Pose2, Twist2};
+use serde::{Deserialize, Serialize};
+
+/// A velocity command in the body frame: forward `vx` (m/s), sideways `vy` (m/s, holonomic
+/// bases only) and yaw rate `omega` (rad/s).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Command {
+    /// Forward speed (m/s).
+    pub vx: f64,
+    /// Leftward speed (m/s); ignored by non-holonomic bases.
+    pub vy: f64,
+    /// Yaw rate (rad/s), counter-clockwise positive.
+    pub omega: f64,
+}
+
+impl Command {
+    /// Stand still.
+    pub const STOP: Command = Command { vx: 0.0, vy: 0.0, omega: 0.0 };
+
+    /// A forward-and-turn command (m/s, rad/s).
+    pub fn new(vx: f64, omega: f64) -> Self {
+        Self { vx, vy: 0.0, omega }
+    }
+}
+
+impl From<Twist2> for Command {
+    fn from(t: Twist2) -> Self {
+        Command::new(t.linear, t.angular)
+    }
+}
+
+/// How a base moves, with its limits.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum DriveModel {
+    /// Two driven wheels on a common axle: commands become wheel speeds, which are limited,
+    /// slip, and are integrated back into motion.
+    DifferentialDrive {
+        /// Wheel radius (m).
+        wheel_radius_m: f64,
+        /// Distance between the wheels (m).
+        track_m: f64,
+        /// Top forward speed (m/s).
+        max_linear_mps: f64,
+        /// Top yaw rate (rad/s).
+        max_angular_radps: f64,
+        /// Forward acceleration limit (m/s²).
+        max_linear_accel_mps2: f64,
+        /// Yaw acceleration limit (rad/s²).
+        max_angular_accel_radps2: f64,
+    },
+    /// An ideal unicycle: forward speed and yaw rate applied directly, within limits.
+    Unicycle {
+        /// Top forward speed (m/s).
+        max_linear_mps: f64,
+        /// Top yaw rate (rad/s).
+        max_angular_radps: f64,
+    },
+    /// A base that moves in any direction (mecanum/omni wheels, or an idealized swarm agent).
+    Holonomic {
+        /// Top speed in any direction (m/s).
+        max_speed_mps: f64,
+        /// Top yaw rate (rad/s).
+        max_angular_radps: f64,
+    },
+    /// A base that does not move (a fixed arm's pedestal).
+    Fixed,
+}
+
+impl DriveModel {
+    /// TurtleBot3 Burger: wheel radius 0.033 m, track 0.160 m, 0.22 m/s, 2.84 rad/s
+    /// (ROBOTIS e-Manual), acceleration limits 2.5 m/s² and 3.2 rad/s² (Nav2's TurtleBot3 config).
+    pub const TURTLEBOT3_BURGER: DriveModel = DriveModel::DifferentialDrive {
+        wheel_radius_m: 0.033,
+        track_m: 0.160,
+        max_linear_mps: 0.22,
+        max_angular_radps: 2.84,
+        max_linear_accel_mps2: 2.5,
+        max_angular_accel_radps2: 3.2,
+    };
+
+    /// The fastest the base can translate (m/s).
+    pub fn max_speed_mps(&self) -> f64 {
+        match *self {
+            DriveModel::DifferentialDrive { max_linear_mps, .. } | DriveModel::Unicycle { max_linear_mps, .. } => {
+                max_linear_mps
+            }
+            DriveModel::Holonomic { max_speed_mps, .. } => max_speed_mps,
+            DriveModel::Fixed => 0.0,
+        }
+    }
+
+    /// The fastest the base can turn (rad/s).
+    pub fn max_angular_radps(&self) -> f64 {
+        match *self {
+            DriveModel::DifferentialDrive { max_angular_radps, .. }
+            | DriveModel::Unicycle { max_angular_radps, .. }
+            | DriveModel::Holonomic { max_angular_radps, .. } => max_angular_radps,
+            DriveModel::Fixed => 0.0,
+        }
+    }
+}
+
+/// A planar laser scanner's settings.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LidarSpec {
+    /// Number of beams.
+    pub beams: usize,
+    /// Field of view (rad); 2π is a full turn (beams then do not repeat the first bearing).
+    pub fov_rad: f64,
+    /// Shortest range reported (m).
+    pub range_min_m: f64,
+    /// Longest range (m); beams that hit nothing read `inf`.
+    pub range_max_m: f64,
+    /// Standard deviation of Gaussian range noise (m).
+    pub noise_std_m: f64,
+    /// Sensor position in the robot frame (m).
+    pub offset: Vec2,
+}
+
+impl LidarSpec {
+    /// The TurtleBot3's LDS-01: 360 beams over 360°, 0.12–3.5 m.
+    pub const LDS01: LidarSpec = LidarSpec {
+        beams: 360,
+        fov_rad: std::f64::consts::TAU,
+        range_min_m: 0.12,
+        range_max_m: 3.5,
+        noise_std_m: 0.0,
+        offset: Vec2::new(0.0, 0.0),
+    };
+
+    /// Bearing of the first beam in the sensor frame (rad): centred on the forward axis.
+    pub fn angle_min_rad(&self) -> f64 {
+        if self.is_full_turn() { 0.0 } else { -self.fov_rad / 2.0 }
+    }
+
+    /// Angle between beams (rad).
+    pub fn angle_increment_rad(&self) -> f64 {
+        if self.is_full_turn() || self.beams < 2 {
+            self.fov_rad / self.beams.max(1) as f64
+        } else {
+            self.fov_rad / (self.beams - 1) as f64
+        }
+    }
+
+    fn is_full_turn(&self) -> bool {
+        (self.fov_rad - std::f64::consts::TAU).abs() < 1e-12
+    }
+}
+
+/// Odometry error model: each step's measured wheel travel is off by a Gaussian fraction.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct OdometrySpec {
+    /// Standard deviation of the relative error of distance travelled (fraction, e.g. 0.01).
+    pub linear_noise: f64,
+    /// Standard deviation of the relative error of rotation (fraction).
+    pub angular_noise: f64,
+}
+
+/// IMU noise model (gyro z and planar accelerometer).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ImuSpec {
+    /// Gyro white noise (rad/s).
+    pub gyro_noise_std: f64,
+    /// Constant gyro bias (rad/s).
+    pub gyro_bias: f64,
+    /// Accelerometer white noise (m/s²).
+    pub accel_noise_std: f64,
+}
+
+/// One IMU reading.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ImuReading {
+    /// Yaw rate (rad/s).
+    pub gyro_z_radps: f64,
+    /// Forward acceleration (m/s²).
+    pub accel_x_mps2: f64,
+    /// Leftward (centripetal) acceleration (m/s²).
+    pub accel_y_mps2: f64,
+}
+
+/// What a camera sees.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum CameraKind {
+    /// Looks forward from the robot: each column is a ray; with `height > 1` objects are drawn
+    /// as upright columns whose height falls off with distance (a 2-D image), with height 1 a
+    /// 1-D colour strip.
+    FirstPerson,
+    /// Looks down on the robot: a square window of the world centred on it, heading up.
+    TopDown,
+}
+
+/// A colour camera's settings.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CameraSpec {
+    /// First-person or top-down.
+    pub kind: CameraKind,
+    /// Image width (px).
+    pub width: u32,
+    /// Image height (px).
+    pub height: u32,
+    /// Horizontal field of view (rad), first-person only.
+    pub fov_rad: f64,
+    /// Side of the square window (m), top-down only; also the first-person view distance.
+    pub view_m: f64,
+}
+
+/// Everything needed to put one robot in a world.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobotSpec {
+    /// Name (unique in the world).
+    pub name: String,
+    /// Starting pose (m, rad).
+    pub pose: Pose2,
+    /// Footprint radius (m).
+    pub radius_m: f64,
+    /// Drawing and camera colour (RGB).
+    pub colour: [u8; 3],
+    /// Drive kinematics and limits.
+    pub drive: DriveModel,
+    /// Standard deviation of per-wheel slip (fraction of wheel speed lost each step).
+    pub slip_std: f64,
+    /// Steps between a command and its effect (actuation latency).
+    pub latency_steps: usize,
+    /// Laser scanner, if fitted.
+    pub lidar: Option<LidarSpec>,
+    /// Odometry error model.
+    pub odometry: OdometrySpec,
+    /// IMU, if fitted.
+    pub imu: Option<ImuSpec>,
+    /// Camera, if fitted.
+    pub camera: Option<CameraSpec>,
+    /// Arm with gripper, if fitted.
+    pub arm: Option<ArmSpec>,
+    /// What drives the robot when nobody sends commands.
+    pub controller: Controller,
+}
+
+impl RobotSpec {
+    /// A TurtleBot3 Burger (radius 0.105 m) with an LDS-01 LiDAR at `pose`, no controller.
+    pub fn turtlebot3_burger(name: &str, pose: Pose2) -> Self {
+        Self {
+            name: name.to_string(),
+            pose,
+            radius_m: 0.105,
+            colour: [40, 40, 40],
+            drive: DriveModel::TURTLEBOT3_BURGER,
+            slip_std: 0.0,
+            latency_steps: 0,
+            lidar: Some(LidarSpec::LDS01),
+            odometry: OdometrySpec::default(),
+            imu: None,
+            camera: None,
+            arm: None,
+            controller: Controller::Idle,
+        }
+    }
+}

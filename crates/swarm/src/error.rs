@@ -1,0 +1,51 @@
+//! The crate's one error type.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in `ferrobot-swarm`. Every variant says where.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SwarmError {
+    /// A map, scenario or image could not be read (the core loader's reason, with its location).
+    #[error(transparent)]
+    Core(#[from] ferrobot_core::CoreError),
+    /// A file could not be opened or read.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// A line of a text input did not hold what the format requires.
+    #[error("{path}:{line}: expected {expected}, found `{found}`")]
+    Syntax {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// What the format requires here.
+        expected: String,
+        /// What was there instead.
+        found: String,
+    },
+    /// A parameter is out of its allowed range.
+    #[error("invalid {name}: {message}")]
+    Parameter {
+        /// The parameter's name (as the CLI or struct field spells it).
+        name: &'static str,
+        /// What is wrong, in a sentence.
+        message: String,
+    },
+    /// A MAPF instance is malformed (agents on walls, shared starts or goals, too few agents in the file).
+    #[error("{source_name}: {message}")]
+    Instance {
+        /// Where the instance came from (scenario file or `<instance>`).
+        source_name: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// Shorthand for results in this crate.
+pub type Result<T> = std::result::Result<T, SwarmError>;
