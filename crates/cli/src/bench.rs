@@ -5,7 +5,7 @@ use crate::output::{MachineInfo, emit};
 use anyhow::{Context, bail};
 use clap::Subcommand;
 use ferrobot_core::{Cell, GridMap, movingai, seeded_rng};
-use ferrobot_plan::grid::{AStar, Connectivity, DStarLite, GridPlanner, JumpPointSearch, SearchGrid, SearchLimits};
+use ferrobot_plan::grid::{AStar, AStarBuffers, Connectivity, DStarLite, GridPlanner, JumpPointSearch, SearchGrid, SearchLimits};
 use rand::Rng;
 use serde::Serialize;
 use std::path::PathBuf;
@@ -290,8 +290,11 @@ fn bench_replan(map_path: PathBuf, seed: u64, pairs: usize, replans: usize, roun
         let mut initial_time = Duration::ZERO;
         let (mut verified, mut blocked, mut astar_expansions, mut dstar_expansions, mut replans_done) = (0, 0, 0, 0, 0);
         let mut block_rng = seeded_rng(seed ^ 0x9e37_79b9_7f4a_7c15);
+        // A* keeps its buffers across replans, as a replanning robot would: no fresh allocation
+        // (and first-touch page faults) inside the timed region.
+        let mut buffers = AStarBuffers::default();
         for episode in &episodes {
-            let mut current = map.clone();
+            let mut grid = base.clone();
             let mut dstar = DStarLite::new(base.clone());
             let began = Instant::now();
             let mut path = dstar.replan(episode.start, episode.goal, &SearchLimits::NONE)?;
@@ -308,14 +311,14 @@ fn bench_replan(map_path: PathBuf, seed: u64, pairs: usize, replans: usize, roun
                 let first = block_rng.random_range(0..ahead.len() - count);
                 let changes: Vec<_> = ahead[first..first + count].iter().map(|&c| (c, Cell::Lethal)).collect();
                 for &(c, cell) in &changes {
-                    current.set(c.0, c.1, cell)?;
+                    grid.update(c.0, c.1, cell);
                 }
                 blocked += changes.len();
-                let grid = SearchGrid::new(&current, Connectivity::Eight);
-                let mut fresh = AStar::new(&grid);
+                let mut fresh = AStar::with_buffers(&grid, std::mem::take(&mut buffers));
                 let began = Instant::now();
                 let fresh_result = fresh.plan(robot, episode.goal, &SearchLimits::NONE);
                 astar_time += began.elapsed();
+                buffers = fresh.into_buffers();
                 let began = Instant::now();
                 dstar.update_cells(&changes);
                 let repaired = dstar.replan(robot, episode.goal, &SearchLimits::NONE);

@@ -29,10 +29,11 @@ pub enum RlCommand {
     },
     /// Train an agent, evaluate it deterministically and write checkpoint, CSV and PNG to DIR.
     Train {
-        /// Environment: gridworld, pick-and-sort.
+        /// Environment: gridworld, pick-and-sort (tabular); CartPole-v1 (dqn, double-dqn, ppo);
+        /// Pendulum-v1, MountainCarContinuous-v0 (td3, ddpg, sac).
         #[arg(long)]
         env: String,
-        /// Algorithm: q-learning, sarsa.
+        /// Algorithm: q-learning, sarsa, dqn, double-dqn, ppo, td3, ddpg, sac.
         #[arg(long)]
         algo: String,
         /// Training budget in environment steps.

@@ -123,7 +123,8 @@ fn parse_silent(text: &str) -> anyhow::Result<(usize, f64)> {
     let (robot, time) =
         text.split_once('@').with_context(|| format!("--silent `{text}`: expected ROBOT@SECONDS, e.g. 3@8"))?;
     let robot = robot.trim().parse().with_context(|| format!("--silent `{text}`: robot must be an integer"))?;
-    let time: f64 = time.trim().parse().with_context(|| format!("--silent `{text}`: time must be a number of seconds"))?;
+    let time: f64 =
+        time.trim().parse().with_context(|| format!("--silent `{text}`: time must be a number of seconds"))?;
     anyhow::ensure!(time.is_finite() && time >= 0.0, "--silent `{text}`: time must be ≥ 0 s");
     Ok((robot, time))
 }

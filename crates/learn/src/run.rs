@@ -160,6 +160,16 @@ impl TabularTask {
         }
     }
 
+    /// `(states, actions)` of the task's Q-table.
+    fn table_size(&self) -> (usize, usize) {
+        use crate::env::Env;
+        let (observations, actions) = match self {
+            Self::Grid(world) => (world.observation_space(), world.action_space()),
+            Self::Sort(task) => (task.observation_space(), task.action_space()),
+        };
+        (observations.n().unwrap_or(0), actions.n().unwrap_or(0))
+    }
+
     fn evaluate(&self, q: &QTable, episodes: usize, seed: u64, max_steps: usize) -> Vec<f64> {
         match self {
             Self::Grid(world) => evaluate_greedy(&mut world.clone().with_time_limit(max_steps), q, episodes, seed),
@@ -316,6 +326,13 @@ pub fn evaluate_run(dir: &Path, episodes: usize) -> Result<RunSummary, LearnErro
         q.set(i / n_actions, i % n_actions, *value);
     }
     let task = TabularTask::new(&info.request.env)?;
+    if task.table_size() != (*n_states, *n_actions) {
+        return Err(bad(&format!(
+            "tensor `q` is {n_states}×{n_actions}; {} needs {:?}",
+            info.request.env,
+            task.table_size()
+        )));
+    }
     let returns = task.evaluate(&q, episodes.max(1), info.request.seed.wrapping_add(2_000_000), info.max_episode_steps);
     let (mean, std) = mean_std(&returns);
     Ok(RunSummary {
@@ -369,6 +386,36 @@ fn read_network(tensors: &BTreeMap<String, Tensor>, prefix: &str, path: &Path) -
         line: 1,
         message: format!("the {prefix} tensors do not form a network"),
     })
+}
+
+/// A loaded network must fit the environment it will act in (or `predict` would panic).
+fn check_network(network: &Mlp, inputs: usize, outputs: usize, name: &str, path: &Path) -> Result<(), LearnError> {
+    let sizes = network.sizes();
+    if sizes.first() != Some(&inputs) || sizes.last() != Some(&outputs) {
+        return Err(LearnError::Parse {
+            path: path.to_path_buf(),
+            line: 1,
+            message: format!(
+                "network `{name}` has layer sizes {sizes:?}; the env needs {inputs} inputs and {outputs} outputs"
+            ),
+        });
+    }
+    Ok(())
+}
+
+fn check_bounds(low: &[f32], high: &[f32], act_dim: usize, path: &Path) -> Result<(), LearnError> {
+    if low.len() != act_dim || high.len() != act_dim {
+        return Err(LearnError::Parse {
+            path: path.to_path_buf(),
+            line: 1,
+            message: format!(
+                "action bounds have {} and {} values; the env has {act_dim} actions",
+                low.len(),
+                high.len()
+            ),
+        });
+    }
+    Ok(())
 }
 
 fn write_deep_run(
@@ -450,6 +497,7 @@ fn evaluate_deep(
     started: Instant,
 ) -> Result<RunSummary, LearnError> {
     let q_net = read_network(tensors, "q_net.q_net", path)?;
+    check_network(&q_net, 4, 2, "q_net.q_net", path)?;
     let mut env = deep_env(&info.request.env)?;
     let returns =
         evaluate_dqn(&mut env, &DqnAgent { q_net }, episodes.max(1), info.request.seed.wrapping_add(2_000_000));
@@ -471,6 +519,15 @@ impl ContinuousEnv {
                 name: "env",
                 message: format!("`{env}` has no TD3 setup; use Pendulum-v1 or MountainCarContinuous-v0"),
             }),
+        }
+    }
+
+    /// `(observation, action)` sizes.
+    fn dims(&self) -> (usize, usize) {
+        use crate::env::Env;
+        match self {
+            Self::Pendulum(env) => (env.observation_space().flat_dim(), env.action_space().flat_dim()),
+            Self::MountainCar(env) => (env.observation_space().flat_dim(), env.action_space().flat_dim()),
         }
     }
 
@@ -594,6 +651,9 @@ fn evaluate_continuous(
     };
     let agent = Td3Agent { actor, low: bound("action_low")?, high: bound("action_high")? };
     let mut env = ContinuousEnv::new(&info.request.env)?;
+    let (obs_dim, act_dim) = env.dims();
+    check_network(&agent.actor, obs_dim, act_dim, "actor.mu", path)?;
+    check_bounds(&agent.low, &agent.high, act_dim, path)?;
     let returns = env.evaluate(&agent, episodes.max(1), info.request.seed.wrapping_add(2_000_000));
     Ok(summary(info, &returns, started, BTreeMap::new()))
 }
@@ -642,6 +702,8 @@ fn evaluate_policy_gradient(
 ) -> Result<RunSummary, LearnError> {
     let actor = read_network(tensors, "actor", path)?.with_tanh_hidden();
     let critic = read_network(tensors, "critic", path)?.with_tanh_hidden();
+    check_network(&actor, 4, 2, "actor", path)?;
+    check_network(&critic, 4, 1, "critic", path)?;
     let mut env = deep_env(&info.request.env)?;
     let returns =
         evaluate_ppo(&mut env, &PpoAgent { actor, critic }, episodes.max(1), info.request.seed.wrapping_add(2_000_000));
@@ -698,6 +760,9 @@ fn evaluate_soft_actor_critic(
     };
     let agent = SacAgent { actor, low: bound("action_low")?, high: bound("action_high")? };
     let mut env = ContinuousEnv::new(&info.request.env)?;
+    let (obs_dim, act_dim) = env.dims();
+    check_network(&agent.actor, obs_dim, 2 * act_dim, "actor.net", path)?;
+    check_bounds(&agent.low, &agent.high, act_dim, path)?;
     let returns = env.evaluate_sac(&agent, episodes.max(1), info.request.seed.wrapping_add(2_000_000));
     Ok(summary(info, &returns, started, BTreeMap::new()))
 }

@@ -35,8 +35,10 @@ pub struct Td3Config {
     /// Clip of that noise.
     pub target_noise_clip: f32,
     /// Exploration noise added to the actor's scaled action.
+    #[serde(default = "default_noise")]
     pub action_noise: ActionNoise,
     /// Two critics with the minimum as target (TD3); one critic (DDPG) when false.
+    #[serde(default = "default_twin")]
     pub twin_critics: bool,
     /// Hidden layer sizes of actor and critics.
     pub hidden: Vec<usize>,
@@ -58,12 +60,20 @@ impl Default for Td3Config {
             policy_delay: 2,
             target_policy_noise: 0.2,
             target_noise_clip: 0.5,
-            action_noise: ActionNoise::Gaussian { std: 0.1 },
-            twin_critics: true,
+            action_noise: default_noise(),
+            twin_critics: default_twin(),
             hidden: vec![400, 300],
             seed: 0,
         }
     }
+}
+
+fn default_noise() -> ActionNoise {
+    ActionNoise::Gaussian { std: 0.1 }
+}
+
+fn default_twin() -> bool {
+    true
 }
 
 impl Td3Config {

@@ -2,7 +2,7 @@
 //! in a cluttered, walled room.
 
 use crate::control::{Controller, Wander};
-use crate::geometry::{Shape, Vec2};
+use crate::geometry::{Primitive, Shape, Vec2};
 use crate::robot::{LidarSpec, RobotSpec};
 use crate::world::{Obstacle, Scenario, World};
 use ferrobot_core::{Pose2, seeded_rng};
@@ -52,22 +52,34 @@ pub fn cluttered_world(robots: usize, beams: usize, seed: u64) -> World {
     })
 }
 
-/// What one benchmark run measured.
+/// What one benchmark run measured. Timings are medians of five interleaved rounds (world steps,
+/// single BVH rays, brute-force rays, in turn), so load from other processes hits all alike.
 #[derive(Clone, Debug, Serialize)]
 pub struct BenchReport {
     /// World steps per second of wall time.
     pub steps_per_s: f64,
-    /// LiDAR beams cast per second (robots × beams × steps / wall time).
+    /// LiDAR beams cast per second inside those steps (robots × beams × steps / wall time).
     pub rays_per_s: f64,
     /// Robot-steps per second (robots × steps / wall time).
     pub robot_steps_per_s: f64,
+    /// Independent single rays per second through [`World::cast_ray`], each walking the BVHs
+    /// from the root (scans of ≥ 64 beams use the faster swept cast instead).
+    pub single_rays_per_s: f64,
+    /// The baseline: single rays per second tested against every primitive in a loop.
+    pub brute_force_rays_per_s: f64,
+    /// `single_rays_per_s / brute_force_rays_per_s`.
+    pub bvh_speedup: f64,
+    /// Beams checked against the brute-force answer before timing.
+    pub verified_beams: usize,
+    /// Beams whose range differed from brute force by more than 1e-9 m (must be 0).
+    pub mismatched_beams: usize,
     /// Robots in the world.
     pub robots: usize,
     /// Beams per LiDAR.
     pub beams: usize,
-    /// Steps run.
+    /// Steps run (over all rounds).
     pub steps: u64,
-    /// Wall time of the timed part (s).
+    /// Wall time of all timed steps (s).
     pub wall_s: f64,
     /// Static primitives in the BVH.
     pub static_primitives: usize,
@@ -75,44 +87,107 @@ pub struct BenchReport {
     pub collisions: u64,
     /// Trajectory hash, so a benchmark run is also a determinism check.
     pub trajectory_hash: String,
-    /// Independent single rays per second through [`World::cast_ray`] (each walks the BVHs from
-    /// the root), from the robots' final poses; scans use the faster swept cast instead.
-    pub single_rays_per_s: f64,
 }
 
-/// Runs `steps` steps of [`cluttered_world`] on the calling thread and times them.
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Runs [`cluttered_world`] on the calling thread: checks every robot's scan against a
+/// brute-force cast, then times `steps` steps in five rounds interleaved with single-ray rounds.
 pub fn run_benchmark(robots: usize, beams: usize, steps: u64, seed: u64) -> BenchReport {
     let mut world = cluttered_world(robots, beams, seed);
     let robots = world.robots.len();
-    world.run(steps.min(10)); // warm caches
-    let start = Instant::now();
-    world.run(steps);
-    let wall_s = start.elapsed().as_secs_f64().max(1e-9);
-    let steps_per_s = steps as f64 / wall_s;
-    let rays = 200_000usize;
-    let origins: Vec<Vec2> = world.robots.iter().map(|r| Vec2::new(r.pose.x, r.pose.y)).collect();
-    let start = Instant::now();
-    let mut hits = 0usize;
-    if !origins.is_empty() {
-        for k in 0..rays {
-            let angle = k as f64 * 2.399_963_229_728_653; // golden angle: spread bearings evenly
-            let me = Some(crate::bvh::Owner::new(crate::bvh::Owner::ROBOT, k % origins.len()));
-            hits += usize::from(world.cast_ray(origins[k % origins.len()], angle, 3.5, me).is_some());
+    world.run(10);
+    // Correctness first: every beam of every scan equals the brute-force nearest hit.
+    let everything = world.all_primitives();
+    let (mut verified, mut mismatched) = (0, 0);
+    for (i, r) in world.robots.iter().enumerate() {
+        let Some(lidar) = r.spec.lidar else { continue };
+        let origin = lidar.offset.transformed(&r.pose);
+        for (k, &range) in r.scan.iter().enumerate() {
+            let angle = r.pose.theta + lidar.angle_min_rad() + lidar.angle_increment_rad() * k as f64;
+            let me = crate::bvh::Owner::new(crate::bvh::Owner::ROBOT, i);
+            let brute = brute_force(&everything, origin, Vec2::from_angle(angle), lidar.range_max_m, me);
+            let expected = brute.map_or(f64::INFINITY, |d| d.clamp(lidar.range_min_m, lidar.range_max_m));
+            verified += 1;
+            if !(range == expected || (range - expected).abs() <= 1e-9) {
+                mismatched += 1;
+            }
         }
     }
-    let single_wall = start.elapsed().as_secs_f64().max(1e-9);
+    let rounds = 5u64;
+    let per_round = (steps / rounds).max(1);
+    let rays = 40_000usize;
+    let (mut step_rates, mut single_rates, mut brute_rates) = (Vec::new(), Vec::new(), Vec::new());
+    let mut wall_s = 0.0;
+    let mut hits = 0usize;
+    for _ in 0..rounds {
+        let start = Instant::now();
+        world.run(per_round);
+        let t = start.elapsed().as_secs_f64().max(1e-9);
+        wall_s += t;
+        step_rates.push(per_round as f64 / t);
+        let origins: Vec<Vec2> = world.robots.iter().map(|r| Vec2::new(r.pose.x, r.pose.y)).collect();
+        if origins.is_empty() {
+            continue;
+        }
+        let everything = world.all_primitives();
+        for brute in [false, true] {
+            let start = Instant::now();
+            for k in 0..rays {
+                let angle = k as f64 * 2.399_963_229_728_653; // golden angle: bearings spread evenly
+                let me = crate::bvh::Owner::new(crate::bvh::Owner::ROBOT, k % origins.len());
+                let origin = origins[k % origins.len()];
+                hits += usize::from(if brute {
+                    brute_force(&everything, origin, Vec2::from_angle(angle), 3.5, me).is_some()
+                } else {
+                    world.cast_ray(origin, angle, 3.5, Some(me)).is_some()
+                });
+            }
+            let rate = rays as f64 / start.elapsed().as_secs_f64().max(1e-9);
+            if brute { brute_rates.push(rate) } else { single_rates.push(rate) }
+        }
+    }
     std::hint::black_box(hits);
+    let steps_per_s = median(step_rates);
+    let single = if single_rates.is_empty() { 0.0 } else { median(single_rates) };
+    let brute = if brute_rates.is_empty() { 0.0 } else { median(brute_rates) };
     BenchReport {
-        single_rays_per_s: if origins.is_empty() { 0.0 } else { rays as f64 / single_wall },
         steps_per_s,
         rays_per_s: steps_per_s * (robots * beams) as f64,
         robot_steps_per_s: steps_per_s * robots as f64,
+        single_rays_per_s: single,
+        brute_force_rays_per_s: brute,
+        bvh_speedup: if brute > 0.0 { single / brute } else { 0.0 },
+        verified_beams: verified,
+        mismatched_beams: mismatched,
         robots,
         beams,
-        steps,
+        steps: per_round * rounds,
         wall_s,
         static_primitives: world.static_primitive_count(),
         collisions: world.collisions(),
         trajectory_hash: format!("{:016x}", world.trajectory_hash()),
     }
+}
+
+/// The nearest hit among all primitives, tested one by one: the baseline and the reference.
+fn brute_force(
+    all: &[(Primitive, crate::bvh::Owner)],
+    origin: Vec2,
+    dir: Vec2,
+    range: f64,
+    me: crate::bvh::Owner,
+) -> Option<f64> {
+    let mut best: Option<f64> = None;
+    for (p, o) in all {
+        if *o != me
+            && let Some(t) = p.ray_cast(origin, dir, best.unwrap_or(range))
+        {
+            best = Some(t);
+        }
+    }
+    best
 }

@@ -137,7 +137,9 @@ impl Bvh {
         let inv = Vec2::new(1.0 / dir.x, 1.0 / dir.y);
         let mut best = t_max;
         let mut hit = None;
-        let mut stack = [0u32; 64];
+        // Far children wait on the stack with their entry distance, so a pop can be rejected
+        // without testing the box again.
+        let mut stack = [(0u32, 0f64); 64];
         let mut top = 0usize;
         let mut node = 0usize;
         slab(&self.nodes[0].bounds, origin, inv, best)?;
@@ -161,8 +163,8 @@ impl Bvh {
                 match (tl, tr) {
                     (Some(a), Some(b)) => {
                         // Visit the nearer child first so `best` shrinks early and prunes the other.
-                        let (near, far) = if a <= b { (l, r) } else { (r, l) };
-                        stack[top] = far as u32;
+                        let (near, far, t_far) = if a <= b { (l, r, b) } else { (r, l, a) };
+                        stack[top] = (far as u32, t_far);
                         top += 1;
                         node = near;
                         continue;
@@ -184,9 +186,9 @@ impl Bvh {
                     return hit;
                 }
                 top -= 1;
-                let candidate = stack[top] as usize;
-                if slab(&self.nodes[candidate].bounds, origin, inv, best).is_some() {
-                    node = candidate;
+                let (candidate, t_enter) = stack[top];
+                if t_enter <= best {
+                    node = candidate as usize;
                     break;
                 }
             }

@@ -191,7 +191,6 @@ impl Renderer {
     }
 
     fn draw_legend(&self, pm: &mut Pixmap, world: &World) {
-        let id = Transform::identity();
         let x0 = MARGIN * 2.0 + self.world_w;
         let mut y = MARGIN;
         text(pm, &world.name.to_uppercase(), x0 as i32, y as i32, 1, TEXT);
@@ -248,7 +247,6 @@ impl Renderer {
                 seen.push(label);
             }
         }
-        let _ = id;
     }
 
     /// One frame of `world` as it is now.

@@ -702,6 +702,9 @@ impl Checker<'_> {
                 if b == 0 {
                     return Err(self.error(f("lidar.beams"), "must be at least 1"));
                 }
+                if b > 100_000 {
+                    return Err(self.error(f("lidar.beams"), format!("{b} beams is more than the 100000 supported")));
+                }
                 lidar.beams = b;
             }
             if let Some(fov) = l.fov_deg {

@@ -238,7 +238,7 @@ pub struct World {
     pub map: Option<GridMap>,
     /// Static obstacles.
     pub obstacles: Vec<Obstacle>,
-    /// Movable objects.
+    /// Movable objects (call [`World::refresh_objects`] after moving one by hand).
     pub objects: Vec<Object>,
     /// Drop zones.
     pub bins: Vec<Bin>,
@@ -261,6 +261,9 @@ pub struct World {
     hash: u64,
     seed: u64,
 }
+
+/// Scans with at least this many beams are swept (see `sweep_scan`); smaller ones cast per beam.
+const SWEEP_MIN_BEAMS: usize = 64;
 
 /// Longest static segment put in the BVH (m).
 const MAX_PIECE_M: f64 = 0.5;
@@ -726,6 +729,14 @@ impl World {
         found
     }
 
+    /// Every primitive in the world's trees (static, free objects, robots) with its owner.
+    pub fn all_primitives(&self) -> Vec<(Primitive, Owner)> {
+        [&self.statics, &self.object_bvh, &self.robot_bvh]
+            .iter()
+            .flat_map(|t| t.items().map(|(p, o)| (*p, o)))
+            .collect()
+    }
+
     /// Whether a disc of `radius` (m) at `p` would touch no wall, obstacle, map cell or free
     /// object (robots are not considered).
     pub fn is_free(&self, p: Vec2, radius: f64) -> bool {
@@ -748,6 +759,12 @@ impl World {
             return Some(Owner::new(Owner::MAP, 0));
         }
         self.obstacles.iter().position(|o| o.shape.contains(&o.pose, p)).map(|i| Owner::new(Owner::OBSTACLE, i))
+    }
+
+    /// Rebuilds the objects' tree and the scans after objects were edited directly.
+    pub fn refresh_objects(&mut self) {
+        self.rebuild_objects();
+        self.sense();
     }
 
     fn rebuild_objects(&mut self) {
@@ -798,7 +815,11 @@ impl World {
         range_m: f64,
         ignore: Option<Owner>,
     ) -> Option<crate::bvh::RayHit> {
-        let dir = Vec2::from_angle(angle);
+        self.cast_dir(origin, Vec2::from_angle(angle), range_m, ignore)
+    }
+
+    /// [`World::cast_ray`] along a unit direction vector `dir`.
+    pub fn cast_dir(&self, origin: Vec2, dir: Vec2, range_m: f64, ignore: Option<Owner>) -> Option<crate::bvh::RayHit> {
         let mut best = self.statics.cast_ray(origin, dir, range_m, None);
         let mut limit = best.map_or(range_m, |h| h.distance_m);
         if let Some(h) = self.object_bvh.cast_ray(origin, dir, limit, None) {
@@ -823,7 +844,18 @@ impl World {
             }
             let origin = lidar.offset.transformed(&r.pose);
             r.scan.resize(lidar.beams, f64::INFINITY);
-            self.sweep_scan(i, origin, r.pose.theta, &lidar, &r.beam_dirs, &mut r.scan, &mut scratch);
+            if lidar.beams >= SWEEP_MIN_BEAMS {
+                self.sweep_scan(i, origin, r.pose.theta, &lidar, &r.beam_dirs, &mut r.scan, &mut scratch);
+            } else {
+                // Few beams: gathering and binning every primitive in range costs more than
+                // walking the trees once per beam.
+                let (sin_h, cos_h) = r.pose.theta.sin_cos();
+                let me = Some(Owner::new(Owner::ROBOT, i));
+                for (range, d) in r.scan.iter_mut().zip(&r.beam_dirs) {
+                    let dir = Vec2::new(cos_h * d.x - sin_h * d.y, sin_h * d.x + cos_h * d.y);
+                    *range = self.cast_dir(origin, dir, lidar.range_max_m, me).map_or(f64::INFINITY, |h| h.distance_m);
+                }
+            }
             for range in r.scan.iter_mut() {
                 if range.is_finite() {
                     let mut d = *range;

@@ -174,8 +174,8 @@ pub fn auction(costs: &CostMatrix) -> (Vec<usize>, usize) {
         while let Some(i) = unassigned.pop() {
             // Value of slot j to robot i: −cost − price. Find the best and second best.
             let (mut best, mut best_value, mut second_value) = (0, f64::NEG_INFINITY, f64::NEG_INFINITY);
-            for j in 0..m {
-                let value = -costs.get(i, j) - price[j];
+            for (j, &p) in price.iter().enumerate() {
+                let value = -costs.get(i, j) - p;
                 if value > best_value {
                     second_value = best_value;
                     best_value = value;

@@ -10,12 +10,12 @@ pub enum SwarmError {
     #[error(transparent)]
     Core(#[from] ferrobot_core::CoreError),
     /// A file could not be opened or read.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Io {
         /// The file.
         path: PathBuf,
-        /// The operating system's reason.
-        source: std::io::Error,
+        /// The operating system's reason (shown in the message, not chained, so it prints once).
+        error: std::io::Error,
     },
     /// A line of a text input did not hold what the format requires.
     #[error("{path}:{line}: expected {expected}, found `{found}`")]

@@ -241,7 +241,10 @@ fn validate(config: &FormationConfig) -> Result<()> {
     if config.spacing_m < 2.0 * config.radius_m * 1.5 {
         return Err(SwarmError::Parameter {
             name: "spacing_m",
-            message: format!("{} m is too tight for robots of radius {} m (need ≥ 3 radii)", config.spacing_m, config.radius_m),
+            message: format!(
+                "{} m is too tight for robots of radius {} m (need ≥ 3 radii)",
+                config.spacing_m, config.radius_m
+            ),
         });
     }
     if let Some((r, _)) = config.silent_robot
@@ -272,12 +275,7 @@ fn start_positions(config: &FormationConfig) -> Vec<(f64, f64)> {
 
 /// Slots (relative to the leader) for `count` followers: the shape, shifted so none is near
 /// the leader, rotated (in 5° steps) until none is near a lost robot.
-fn plan_offsets(
-    config: &FormationConfig,
-    count: usize,
-    leader: (f64, f64),
-    avoid: &[(f64, f64)],
-) -> Vec<(f64, f64)> {
+fn plan_offsets(config: &FormationConfig, count: usize, leader: (f64, f64), avoid: &[(f64, f64)]) -> Vec<(f64, f64)> {
     let mut offsets = config.shape.slots(count, config.spacing_m);
     let clearance = 2.0 * config.radius_m + 0.3;
     // Keep the leader's own spot free: push the whole shape up until it clears the origin.
@@ -520,11 +518,6 @@ pub fn run_formation_with_bus(config: &FormationConfig, bus: &mut impl MessageBu
             break;
         }
     }
-    if !converged && std::env::var("FORM_DEBUG").is_ok() {
-        for r in 0..n {
-            eprintln!("robot {r} at {:?} slot {:?} active {} silent {} arrived {}", sim.position(r), leader.slot[r], leader.active[r], silent[r], leader.arrived[r]);
-        }
-    }
     let formation_error_m = (1..n)
         .filter(|&r| leader.active[r])
         .filter_map(|r| {
@@ -536,7 +529,8 @@ pub fn run_formation_with_bus(config: &FormationConfig, bus: &mut impl MessageBu
     Ok(FormationReport {
         robots: n,
         converged,
-        time_s: step as f64 * dt,
+        // Rounded to the microsecond so reports print as the step multiples they are.
+        time_s: (step as f64 * dt * 1e6).round() / 1e6,
         formation_error_m: if leader.plan == 0 { f64::INFINITY } else { formation_error_m },
         collisions,
         messages: bus.published(),

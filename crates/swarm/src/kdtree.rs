@@ -36,13 +36,11 @@ pub(crate) struct NeighbourList {
     pub(crate) items: Vec<(f64, u32)>,
     pub(crate) len: usize,
     capacity: usize,
-    /// Traversal stack of the last query, kept to avoid re-initialising one per query.
-    stack: Vec<(u32, f64)>,
 }
 
 impl NeighbourList {
     pub(crate) fn with_capacity(capacity: usize) -> Self {
-        Self { items: vec![(0.0, 0); capacity.max(1)], len: 0, capacity, stack: Vec::with_capacity(64) }
+        Self { items: vec![(0.0, 0); capacity.max(1)], len: 0, capacity }
     }
 
     #[inline]
@@ -52,7 +50,7 @@ impl NeighbourList {
 
     /// Inserts keeping the list sorted; when full, the range shrinks to the farthest kept.
     #[inline]
-    fn insert(&mut self, dist_sq: f64, id: u32, range_sq: &mut f64) {
+    pub(crate) fn insert(&mut self, dist_sq: f64, id: u32, range_sq: &mut f64) {
         if self.capacity == 0 {
             return;
         }
@@ -102,8 +100,7 @@ impl AgentKdTree {
             min_y = min_y.min(p[1]);
             max_y = max_y.max(p[1]);
         }
-        self.nodes[node] =
-            Node { begin: begin as u32, end: end as u32, left: 0, right: 0, min_x, max_x, min_y, max_y };
+        self.nodes[node] = Node { begin: begin as u32, end: end as u32, left: 0, right: 0, min_x, max_x, min_y, max_y };
         if end - begin <= MAX_LEAF_SIZE {
             return;
         }
@@ -141,6 +138,60 @@ impl AgentKdTree {
         self.build_recursive(begin + left_size, end, right_node, next_free);
     }
 
+    /// Number of nodes.
+    pub(crate) fn node_count(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// Node `index` as `(begin, end, [min_x, max_x, min_y, max_y])` when it is a leaf.
+    #[inline]
+    pub(crate) fn leaf(&self, index: usize) -> Option<(usize, usize, [f64; 4])> {
+        let n = &self.nodes[index];
+        (n.left == 0).then_some((n.begin as usize, n.end as usize, [n.min_x, n.max_x, n.min_y, n.max_y]))
+    }
+
+    /// Positions in tree order.
+    #[inline]
+    pub(crate) fn xy(&self) -> &[[f64; 2]] {
+        &self.xy
+    }
+
+    /// Collects the tree positions of every agent whose distance to the box `b`
+    /// (`[min_x, max_x, min_y, max_y]`) is below `range_sq`, in tree order.
+    pub(crate) fn collect_near_box(&self, b: [f64; 4], range_sq: f64, stack: &mut Vec<u32>, out: &mut Vec<u32>) {
+        out.clear();
+        stack.clear();
+        if self.nodes.is_empty() {
+            return;
+        }
+        let box_box = |n: &Node| {
+            let dx = (n.min_x - b[1]).max(0.0) + (b[0] - n.max_x).max(0.0);
+            let dy = (n.min_y - b[3]).max(0.0) + (b[2] - n.max_y).max(0.0);
+            dx * dx + dy * dy
+        };
+        stack.push(0);
+        while let Some(index) = stack.pop() {
+            let n = &self.nodes[index as usize];
+            if box_box(n) >= range_sq {
+                continue;
+            }
+            if n.left == 0 {
+                for k in n.begin..n.end {
+                    let p = self.xy[k as usize];
+                    let dx = (b[0] - p[0]).max(0.0) + (p[0] - b[1]).max(0.0);
+                    let dy = (b[2] - p[1]).max(0.0) + (p[1] - b[3]).max(0.0);
+                    if dx * dx + dy * dy < range_sq {
+                        out.push(k);
+                    }
+                }
+            } else {
+                // Right first so the left subtree (lower tree positions) comes out first.
+                stack.push(n.right);
+                stack.push(n.left);
+            }
+        }
+    }
+
     /// Agent ids in tree order (spatially coherent: iterating in this order keeps queries'
     /// working sets in cache).
     pub(crate) fn order(&self) -> &[u32] {
@@ -149,7 +200,10 @@ impl AgentKdTree {
 
     /// Fills `out` with up to its capacity nearest agents to `(px, py)` strictly within
     /// `range_sq`, skipping agent `skip`. Nearer child first, pruning by the shrinking range,
-    /// with an explicit stack (RVO2's `queryAgentTreeRecursive` without the recursion).
+    /// with an explicit stack (RVO2's `queryAgentTreeRecursive` without the recursion). The
+    /// simulator uses the leaf-batched [`AgentKdTree::collect_near_box`]; this per-point form is
+    /// the reference it is tested against.
+    #[cfg(test)]
     pub(crate) fn query(&self, px: f64, py: f64, range_sq: f64, skip: u32, out: &mut NeighbourList) {
         out.clear();
         if self.nodes.is_empty() {
@@ -158,9 +212,7 @@ impl AgentKdTree {
         let mut range_sq = range_sq;
         // (node, squared distance of its box when pushed): a node is skipped when the range
         // has shrunk below its box distance by the time it is popped.
-        let mut stack = std::mem::take(&mut out.stack);
-        stack.clear();
-        stack.push((0u32, 0.0f64));
+        let mut stack = vec![(0u32, 0.0f64)];
         while let Some((index, box_dist)) = stack.pop() {
             if box_dist >= range_sq {
                 continue;
@@ -189,9 +241,9 @@ impl AgentKdTree {
                 stack.push((near as u32, d_near));
             }
         }
-        out.stack = stack;
     }
 
+    #[cfg(test)]
     #[inline]
     fn box_dist_sq(node: &Node, px: f64, py: f64) -> f64 {
         let dx = (node.min_x - px).max(0.0) + (px - node.max_x).max(0.0);
@@ -240,6 +292,23 @@ mod tests {
             brute.truncate(10);
             let got: Vec<f64> = list.as_slice().iter().map(|p| p.0).collect();
             assert_eq!(got, brute, "query {q}");
+        }
+        // Box collection: exactly the points within the range of each leaf's box.
+        let (mut stack, mut out) = (Vec::new(), Vec::new());
+        for node in 0..tree.node_count() {
+            let Some((_, _, b)) = tree.leaf(node) else { continue };
+            tree.collect_near_box(b, 64.0, &mut stack, &mut out);
+            let mut got: Vec<u32> = out.iter().map(|&k| tree.order()[k as usize]).collect();
+            got.sort_unstable();
+            let want: Vec<u32> = (0..x.len() as u32)
+                .filter(|&j| {
+                    let (px, py) = (x[j as usize], y[j as usize]);
+                    let dx = (b[0] - px).max(0.0) + (px - b[1]).max(0.0);
+                    let dy = (b[2] - py).max(0.0) + (py - b[3]).max(0.0);
+                    dx * dx + dy * dy < 64.0
+                })
+                .collect();
+            assert_eq!(got, want, "leaf {node}");
         }
     }
 }

@@ -34,13 +34,14 @@ pub use formation::{
     run_formation_with_bus,
 };
 pub use mapf::{
-    CbsResult, Conflict, LacamResult, MapfGrid, MapfInstance, MapfReport, MapfSolver, Paths, Violation,
-    check_solution, find_conflicts, makespan, path_cost, solve_cbs, solve_lacam, solve_mapf, solve_prioritized,
-    sum_of_costs, trim_paths,
+    CbsResult, Conflict, LacamResult, MapfGrid, MapfInstance, MapfReport, MapfSolver, Paths, Violation, check_solution,
+    find_conflicts, makespan, path_cost, solve_cbs, solve_lacam, solve_mapf, solve_prioritized, sum_of_costs,
+    trim_paths,
 };
 pub use orca::{Orca, OrcaParams};
 pub use scenario::{
-    BenchReport, BenchWorkload, CircleReport, CircleScenario, DEFAULT_SAFETY_MARGIN, DEFAULT_SUBSTEPS, bench_orca, run_circle,
+    BenchReport, BenchWorkload, CircleReport, CircleScenario, DEFAULT_SAFETY_MARGIN, DEFAULT_SUBSTEPS, bench_orca,
+    run_circle,
 };
 pub use shapes::{Shape, read_point_set};
 pub use spatial_hash::{SpatialHash, min_pair_distance};

@@ -135,12 +135,19 @@ pub struct Orca {
     new_vx: Vec<f64>,
     new_vy: Vec<f64>,
     frozen: Vec<bool>,
+    /// Distance to each agent's k-th neighbour at the last query (∞ when it had fewer, or
+    /// when positions were set from outside).
+    kth_distance: Vec<f64>,
+    /// Set when positions were written from outside since the last query.
+    positions_external: bool,
     obstacles: Vec<ObstacleVertex>,
     tree: AgentKdTree,
     neighbours: NeighbourList,
     obstacle_neighbours: Vec<(f64, u32)>,
     lines: Vec<Line>,
     projected: Vec<Line>,
+    candidates: Vec<u32>,
+    stack: Vec<u32>,
     time_s: f64,
 }
 
@@ -159,12 +166,16 @@ impl Orca {
             new_vx: Vec::new(),
             new_vy: Vec::new(),
             frozen: Vec::new(),
+            kth_distance: Vec::new(),
+            positions_external: false,
             obstacles: Vec::new(),
             tree: AgentKdTree::default(),
             neighbours: NeighbourList::with_capacity(params.max_neighbors),
             obstacle_neighbours: Vec::new(),
             lines: Vec::with_capacity(params.max_neighbors + 16),
             projected: Vec::with_capacity(params.max_neighbors + 16),
+            candidates: Vec::new(),
+            stack: Vec::new(),
             time_s: 0.0,
         })
     }
@@ -183,6 +194,7 @@ impl Orca {
             v.push(0.0);
         }
         self.frozen.push(false);
+        self.kth_distance.push(f64::INFINITY);
         self.px.len() - 1
     }
 
@@ -196,7 +208,10 @@ impl Orca {
             });
         }
         if vertices.iter().any(|(x, y)| !x.is_finite() || !y.is_finite()) {
-            return Err(SwarmError::Parameter { name: "obstacle", message: "vertex coordinates must be finite".into() });
+            return Err(SwarmError::Parameter {
+                name: "obstacle",
+                message: "vertex coordinates must be finite".into(),
+            });
         }
         let first = self.obstacles.len();
         let n = vertices.len();
@@ -265,6 +280,9 @@ impl Orca {
         self.py[i] = y;
         self.vx[i] = vx;
         self.vy[i] = vy;
+        // The motion bound behind the shrunken query range no longer holds for anyone (an
+        // outside integrator may move agents by more than max speed · dt).
+        self.positions_external = true;
     }
 
     /// Freezes agent `i` (a robot that has failed): it stops and never moves again until
@@ -300,18 +318,61 @@ impl Orca {
     /// anyone.
     pub fn compute_velocities(&mut self) {
         self.tree.build(&self.px, &self.py);
-        // Tree order, not index order: consecutive agents are neighbours in space, so their
-        // queries touch the same nodes and leaves (a 2–3× difference at 10,000 agents).
-        for k in 0..self.px.len() {
-            let i = self.tree.order()[k] as usize;
-            let v = self.compute_new_velocity(i);
-            self.new_vx[i] = v.x;
-            self.new_vy[i] = v.y;
+        if self.positions_external {
+            self.kth_distance.iter_mut().for_each(|d| *d = f64::INFINITY);
+            self.positions_external = false;
         }
+        let p = self.params;
+        let motion = 2.0 * p.max_speed_mps * p.time_step_s + 1e-9;
+        let mut candidates = std::mem::take(&mut self.candidates);
+        // Leaf by leaf: one tree traversal collects every agent near the leaf's box, then each
+        // of the leaf's (≤ 10) agents picks its k nearest from that short list. The result is
+        // exactly RVO2's k-nearest-within-range query, with a tenth of the traversals.
+        for node in 0..self.tree.node_count() {
+            let Some((begin, end, bounds)) = self.tree.leaf(node) else { continue };
+            // Exact pruning: the k agents nearest at the last step are now at most
+            // `previous k-th distance + 2·max speed·dt` away (each moved ≤ max speed·dt), so
+            // the k nearest now lie within that bound.
+            let order = self.tree.order();
+            let kth = &self.kth_distance;
+            let reach =
+                (begin..end).map(|k| (kth[order[k] as usize] + motion).min(p.neighbor_dist_m)).fold(0.0, f64::max);
+            if p.max_neighbors > 0 {
+                self.tree.collect_near_box(bounds, reach * reach, &mut self.stack, &mut candidates);
+            } else {
+                candidates.clear();
+            }
+            for k in begin..end {
+                let i = self.tree.order()[k] as usize;
+                let range = (self.kth_distance[i] + motion).min(p.neighbor_dist_m);
+                let mut range_sq = range * range;
+                let (x, y) = (self.px[i], self.py[i]);
+                self.neighbours.clear();
+                let (xy, order) = (self.tree.xy(), self.tree.order());
+                for &c in &candidates {
+                    let q = xy[c as usize];
+                    let (dx, dy) = (q[0] - x, q[1] - y);
+                    let d = dx * dx + dy * dy;
+                    if d < range_sq && c as usize != k {
+                        self.neighbours.insert(d, order[c as usize], &mut range_sq);
+                    }
+                }
+                self.kth_distance[i] = if p.max_neighbors > 0 && self.neighbours.len == p.max_neighbors {
+                    self.neighbours.items[self.neighbours.len - 1].0.sqrt()
+                } else {
+                    f64::INFINITY
+                };
+                let v = self.compute_new_velocity(i);
+                self.new_vx[i] = v.x;
+                self.new_vy[i] = v.y;
+            }
+        }
+        self.candidates = candidates;
     }
 
     fn compute_new_velocity(&mut self, i: usize) -> Vec2 {
         if self.frozen[i] {
+            self.kth_distance[i] = f64::INFINITY;
             return Vec2::default();
         }
         let p = self.params;
@@ -326,12 +387,7 @@ impl Orca {
         }
         let obstacle_lines = self.lines.len();
 
-        if p.max_neighbors > 0 {
-            let range_sq = p.neighbor_dist_m * p.neighbor_dist_m;
-            self.tree.query(position.x, position.y, range_sq, i as u32, &mut self.neighbours);
-        } else {
-            self.neighbours.clear();
-        }
+        // `self.neighbours` was filled by `compute_velocities`.
         let inv_horizon = 1.0 / p.time_horizon_s;
         let inv_step = 1.0 / p.time_step_s;
         let combined_radius = 2.0 * radius;

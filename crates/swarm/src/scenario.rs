@@ -11,10 +11,11 @@ use std::time::Instant;
 /// 10 % larger than the physical one.
 ///
 /// Chosen with [`DEFAULT_SUBSTEPS`] by sweeping both on 250 agents, seeds 1–6, at RVO2's
-/// 0.25 s step: margin 0 and 1 substep (RVO2) overlaps by 23 % (ratio 0.77); a margin alone
-/// needs ≥ 0.2 to stay above 0.95 and then the centre jam grows, with path-length ratios up to
-/// 1.19; 3 substeps with a 0.1 margin gave separation ratios 1.06–1.08 (no contact at all) and
-/// path-length ratios 1.10–1.12 on every seed.
+/// 0.25 s step: margin 0 and 1 substep (RVO2) overlaps by 20–23 % (ratio 0.77–0.82); a margin
+/// alone needs ≥ 0.2 to stay above 0.95 and then the centre jam grows, with path-length ratios
+/// up to 1.19; 3 substeps with a 0.1 margin gave separation ratios 1.06–1.08 (no contact at
+/// all) and path-length ratios 1.10–1.12. With the jam rule of the preferred velocity added
+/// afterwards, seeds 0–7 give separation 1.06–1.08 and path-length ratios 1.05–1.08.
 pub const DEFAULT_SAFETY_MARGIN: f64 = 0.1;
 
 /// ORCA updates per 0.25 s scenario step in the circle scenario (see [`DEFAULT_SAFETY_MARGIN`]).
@@ -81,13 +82,26 @@ pub struct CircleReport {
     pub time_s: f64,
 }
 
+/// Below this fraction of the preferred speed an agent counts as jammed (see `preferred_velocity`).
+const JAMMED_SPEED_FRACTION: f64 = 0.25;
+
+/// A jammed agent turns its preferred velocity to the right by a seeded random angle of up to
+/// this much (rad).
+const JAMMED_TURN_RAD: f64 = std::f64::consts::FRAC_PI_2;
+
 /// The RVO2 example's preferred velocity: toward the goal at the preferred speed, slowing
-/// within one second of it, plus a seeded perturbation of at most 1e-4 m/s.
+/// within one second of it, plus a seeded perturbation of at most 1e-4 m/s — and one addition:
+/// an agent that is jammed (slower than a quarter of the preferred speed while still far from
+/// its goal) aims a seeded random 0–90° to the right of its goal. In `f64` a symmetric circle
+/// stays symmetric, and ORCA then has a stable equilibrium where a ring of agents presses on the
+/// centre and nobody moves (a 1e-4 m/s perturbation does not break it): the random turns break
+/// the symmetry, and keeping right makes the way out a roundabout.
 fn preferred_velocity(
-    x: f64,
-    y: f64,
+    (x, y): (f64, f64),
+    velocity: (f64, f64),
     goal: (f64, f64),
     speed: f64,
+    radius: f64,
     rng: &mut ferrobot_core::ChaCha8Rng,
 ) -> (f64, f64) {
     let (mut gx, mut gy) = (goal.0 - x, goal.1 - y);
@@ -95,6 +109,11 @@ fn preferred_velocity(
     if d > speed {
         gx *= speed / d;
         gy *= speed / d;
+    }
+    let current = (velocity.0 * velocity.0 + velocity.1 * velocity.1).sqrt();
+    if current < JAMMED_SPEED_FRACTION * speed && d > 4.0 * radius {
+        let (s, c) = (-JAMMED_TURN_RAD * rng.random::<f64>()).sin_cos();
+        (gx, gy) = (c * gx - s * gy, s * gx + c * gy);
     }
     let angle: f64 = rng.random::<f64>() * std::f64::consts::TAU;
     let dist: f64 = rng.random::<f64>() * 1e-4;
@@ -105,7 +124,10 @@ fn preferred_velocity(
 /// point. Deterministic for a seed (the timing field aside).
 pub fn run_circle(config: &CircleScenario) -> Result<CircleReport> {
     if config.agents < 2 {
-        return Err(SwarmError::Parameter { name: "agents", message: format!("need at least 2, got {}", config.agents) });
+        return Err(SwarmError::Parameter {
+            name: "agents",
+            message: format!("need at least 2, got {}", config.agents),
+        });
     }
     if !(config.circle_radius_m.is_finite() && config.circle_radius_m > 0.0) {
         return Err(SwarmError::Parameter {
@@ -144,7 +166,8 @@ pub fn run_circle(config: &CircleScenario) -> Result<CircleReport> {
         for _ in 0..config.substeps {
             for (i, goal) in goals.iter().enumerate() {
                 let (x, y) = sim.position(i);
-                let (vx, vy) = preferred_velocity(x, y, *goal, config.preferred_speed_mps, &mut rng);
+                let (vx, vy) =
+                    preferred_velocity((x, y), sim.velocity(i), *goal, config.preferred_speed_mps, radius, &mut rng);
                 sim.set_preferred_velocity(i, vx, vy);
             }
             let start = Instant::now();
@@ -171,7 +194,8 @@ pub fn run_circle(config: &CircleScenario) -> Result<CircleReport> {
         max_path_length_ratio: ratios.iter().copied().fold(0.0, f64::max),
         safety_margin: config.params.safety_margin,
         substeps: config.substeps,
-        time_s: sim.time_s(),
+        // Rounded to the microsecond: the sum of 0.25/3 s substeps is not exact in binary.
+        time_s: (sim.time_s() * 1e6).round() / 1e6,
     })
 }
 
@@ -243,7 +267,7 @@ pub fn bench_orca(workload: BenchWorkload, agents: usize, steps: usize, seed: u6
     for step in 0..warm_up + steps {
         for (i, goal) in goals.iter().enumerate() {
             let (x, y) = sim.position(i);
-            let (vx, vy) = preferred_velocity(x, y, *goal, 1.0, &mut rng);
+            let (vx, vy) = preferred_velocity((x, y), sim.velocity(i), *goal, 1.0, params.radius_m, &mut rng);
             sim.set_preferred_velocity(i, vx, vy);
         }
         if step == warm_up {
@@ -255,13 +279,7 @@ pub fn bench_orca(workload: BenchWorkload, agents: usize, steps: usize, seed: u6
             elapsed += start.elapsed().as_secs_f64();
         }
     }
-    Ok(BenchReport {
-        workload,
-        agents,
-        steps,
-        ms_per_step: 1e3 * elapsed / steps as f64,
-        mean_neighbours: neighbours,
-    })
+    Ok(BenchReport { workload, agents, steps, ms_per_step: 1e3 * elapsed / steps as f64, mean_neighbours: neighbours })
 }
 
 fn mean_neighbour_count(hash: &mut SpatialHash, sim: &Orca, range: f64, cap: usize) -> f64 {

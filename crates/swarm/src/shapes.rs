@@ -116,8 +116,7 @@ fn sample_points(points: &[(f64, f64)], n: usize, spacing: f64) -> Vec<(f64, f64
     }
     let n = n.min(points.len());
     let mut chosen = vec![0usize];
-    let mut dist: Vec<f64> =
-        points.iter().map(|p| (p.0 - points[0].0).powi(2) + (p.1 - points[0].1).powi(2)).collect();
+    let mut dist: Vec<f64> = points.iter().map(|p| (p.0 - points[0].0).powi(2) + (p.1 - points[0].1).powi(2)).collect();
     while chosen.len() < n {
         let (next, _) = dist
             .iter()
@@ -166,7 +165,7 @@ pub fn read_point_set(path: &Path) -> Result<Vec<(f64, f64)>> {
         }
         return Ok(points);
     }
-    let text = std::fs::read_to_string(path).map_err(|source| SwarmError::Io { path: path.to_path_buf(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|error| SwarmError::Io { path: path.to_path_buf(), error })?;
     let mut points = Vec::new();
     for (n, raw) in text.lines().enumerate() {
         let line = raw.split('#').next().unwrap_or("").trim();

@@ -67,6 +67,19 @@ fn unknown_names_are_errors_not_panics() {
 }
 
 #[test]
+fn a_checkpoint_for_another_task_is_an_error() {
+    let dir = scratch("mismatch");
+    let request =
+        TrainRequest { env: "gridworld".into(), algo: "q-learning".into(), steps: 100, seed: 0, eval_episodes: 1 };
+    train_run(&request, &dir, false).unwrap();
+    let info = std::fs::read_to_string(dir.join("checkpoint.json")).unwrap();
+    std::fs::write(dir.join("checkpoint.json"), info.replace("\"gridworld\"", "\"pick-and-sort\"")).unwrap();
+    let error = evaluate_run(&dir, 1).unwrap_err();
+    assert!(error.to_string().contains("tensor `q` is 25×4; pick-and-sort needs (160, 4)"), "{error}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
 fn safetensors_round_trip() {
     let tensors = BTreeMap::from([
         ("w".to_string(), Tensor { shape: vec![2, 3], data: TensorData::F32(vec![1.0, -2.0, 3.5, 0.0, 1e-8, 7.0]) }),

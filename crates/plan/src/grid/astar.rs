@@ -292,12 +292,17 @@ impl<'g> AStar<'g> {
     }
 
     fn with_weight(grid: &'g SearchGrid, weight: f64, name: &'static str) -> Self {
+        Self::with_weight_and_buffers(grid, weight, name, None)
+    }
+
+    fn with_weight_and_buffers(
+        grid: &'g SearchGrid,
+        weight: f64,
+        name: &'static str,
+        buffers: Option<FixedBuffers>,
+    ) -> Self {
         // Costs below 1 would make the octile heuristic overestimate; scale it down to stay admissible.
-        let min_cost = (0..grid.len())
-            .filter(|&i| grid.class_at(i) != 0)
-            .map(|i| grid.cost_at(i))
-            .fold(1.0f64, f64::min)
-            .max(0.0);
+        let min_cost = grid.min_cost();
         let (enter_straight, enter_diagonal) = if grid.is_uniform() {
             (Vec::new(), Vec::new())
         } else {
@@ -316,9 +321,28 @@ impl<'g> AStar<'g> {
             heuristic_weight: weight * min_cost,
             enter_straight,
             enter_diagonal,
-            buffers: FixedBuffers::new(grid.len()),
+            buffers: buffers.unwrap_or_else(|| FixedBuffers::new(grid.len())),
             name,
         }
+    }
+}
+
+/// A* search memory detached from its grid, so a replanning loop can change the grid and plan
+/// again without allocating (and first-touching) fresh buffers. See [`AStar::into_buffers`].
+#[derive(Debug, Default)]
+pub struct AStarBuffers(FixedBuffers);
+
+impl<'g> AStar<'g> {
+    /// Gives back the search memory for reuse with [`AStar::with_buffers`].
+    pub fn into_buffers(self) -> AStarBuffers {
+        AStarBuffers(self.buffers)
+    }
+
+    /// Optimal A* on `grid` reusing `buffers` (resized if the grid's size differs).
+    pub fn with_buffers(grid: &'g SearchGrid, buffers: AStarBuffers) -> Self {
+        let mut planner = Self::with_weight_and_buffers(grid, 1.0, "astar", Some(buffers.0));
+        planner.buffers.nodes.resize(grid.len(), NodeState::default());
+        planner
     }
 }
 

@@ -9,12 +9,19 @@ use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 use std::time::Instant;
 
+/// A priority `[k1, k2]` of the paper. Keys are never negative, so ordering the IEEE bits as
+/// integers orders the values (∞ included) and compares faster than floats.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Key(f64, f64);
 
 impl Key {
+    #[inline]
+    fn bits(self) -> (u64, u64) {
+        (self.0.to_bits(), self.1.to_bits())
+    }
+
     fn less(self, other: Key) -> bool {
-        self.0 < other.0 || (self.0 == other.0 && self.1 < other.1)
+        self.bits() < other.bits()
     }
 }
 
@@ -29,8 +36,17 @@ fn must_continue(top: f64, start: f64) -> bool {
 
 #[derive(Clone, Copy, Debug)]
 struct QueueEntry {
-    key: Key,
+    k1: u64,
+    k2: u64,
     id: u32,
+    /// The vertex's `version` when queued; a mismatch marks the entry stale.
+    version: u32,
+}
+
+impl QueueEntry {
+    fn key(&self) -> Key {
+        Key(f64::from_bits(self.k1), f64::from_bits(self.k2))
+    }
 }
 
 impl PartialEq for QueueEntry {
@@ -47,8 +63,20 @@ impl PartialOrd for QueueEntry {
 impl Ord for QueueEntry {
     fn cmp(&self, other: &Self) -> Ordering {
         // Reversed: BinaryHeap pops the smallest key first.
-        other.key.0.total_cmp(&self.key.0).then_with(|| other.key.1.total_cmp(&self.key.1))
+        (other.k1, other.k2).cmp(&(self.k1, self.k2))
     }
+}
+
+/// Everything D* Lite reads per vertex, in one 32-byte record: an expansion touches a vertex's
+/// `g`, `rhs`, queue state and coordinates together, so one cache line serves them all.
+#[derive(Clone, Copy, Debug)]
+struct Vertex {
+    g: f64,
+    rhs: f64,
+    /// Bumped whenever the vertex is (re)queued or leaves the queue; odd while queued.
+    version: u32,
+    x: u32,
+    y: u32,
 }
 
 /// Incremental shortest paths on a changing grid.
@@ -68,12 +96,10 @@ impl Ord for QueueEntry {
 #[derive(Debug)]
 pub struct DStarLite {
     grid: SearchGrid,
-    g: Vec<f64>,
-    rhs: Vec<f64>,
-    key: Vec<Key>,
-    queued: Vec<bool>,
+    vertices: Vec<Vertex>,
     heap: BinaryHeap<QueueEntry>,
     start: usize,
+    start_xy: (u32, u32),
     goal: usize,
     last: usize,
     km: f64,
@@ -86,16 +112,23 @@ impl DStarLite {
     /// A planner that owns (and will update) `grid`.
     pub fn new(grid: SearchGrid) -> Self {
         let len = grid.len();
-        let min_cost =
-            (0..len).filter(|&i| grid.class_at(i) != 0).map(|i| grid.cost_at(i)).fold(1.0f64, f64::min).max(0.0);
+        let min_cost = grid.min_cost();
+        let stride = grid.stride();
+        let vertices = (0..len)
+            .map(|i| Vertex {
+                g: f64::INFINITY,
+                rhs: f64::INFINITY,
+                version: 0,
+                x: (i % stride) as u32,
+                y: (i / stride) as u32,
+            })
+            .collect();
         Self {
             grid,
-            g: vec![f64::INFINITY; len],
-            rhs: vec![f64::INFINITY; len],
-            key: vec![Key(0.0, 0.0); len],
-            queued: vec![false; len],
+            vertices,
             heap: BinaryHeap::new(),
             start: 0,
+            start_xy: (0, 0),
             goal: 0,
             last: 0,
             km: 0.0,
@@ -110,10 +143,9 @@ impl DStarLite {
         &self.grid
     }
 
-    fn heuristic(&self, a: usize, b: usize) -> f64 {
-        let (ax, ay) = self.grid.xy(a);
-        let (bx, by) = self.grid.xy(b);
-        let (dx, dy) = (ax.abs_diff(bx), ay.abs_diff(by));
+    #[inline]
+    fn distance_estimate(&self, (ax, ay): (u32, u32), (bx, by): (u32, u32)) -> f64 {
+        let (dx, dy) = (ax.abs_diff(bx) as usize, ay.abs_diff(by) as usize);
         self.heuristic_scale
             * match self.grid.connectivity() {
                 Connectivity::Eight => octile(dx, dy),
@@ -121,12 +153,21 @@ impl DStarLite {
             }
     }
 
+    #[inline]
+    fn xy_of(&self, s: usize) -> (u32, u32) {
+        let v = &self.vertices[s];
+        (v.x, v.y)
+    }
+
+    #[inline]
     fn calculate_key(&self, s: usize) -> Key {
-        let m = self.g[s].min(self.rhs[s]);
-        Key(m + self.heuristic(self.start, s) + self.km, m)
+        let v = &self.vertices[s];
+        let m = v.g.min(v.rhs);
+        Key(m + self.distance_estimate(self.start_xy, (v.x, v.y)) + self.km, m)
     }
 
     /// Legal moves out of (or, by symmetry, into) cell `u`, as `(neighbour, step length)`.
+    #[inline]
     fn neighbours(&self, u: usize) -> ([(usize, f64); 8], usize) {
         let grid = &self.grid;
         let stride = grid.stride();
@@ -161,7 +202,7 @@ impl DStarLite {
         (out, n)
     }
 
-    /// Cost of the move `u → v` (entering `v`), `v` a legal neighbour of `u` at `step`.
+    /// Cost of a move entering `v` with the given step length.
     #[inline]
     fn cost(&self, v: usize, step: f64) -> f64 {
         step * self.grid.cost_at(v)
@@ -169,25 +210,40 @@ impl DStarLite {
 
     fn best_rhs(&self, u: usize) -> f64 {
         let (moves, n) = self.neighbours(u);
-        moves[..n].iter().map(|&(v, step)| self.cost(v, step) + self.g[v]).fold(f64::INFINITY, f64::min)
+        moves[..n].iter().map(|&(v, step)| self.cost(v, step) + self.vertices[v].g).fold(f64::INFINITY, f64::min)
+    }
+
+    /// Queues `u` with `key`, superseding any entry it had.
+    #[inline]
+    fn enqueue(&mut self, u: usize, key: Key) {
+        let v = &mut self.vertices[u];
+        v.version = (v.version | 1).wrapping_add(2); // odd: queued, and different from before
+        let (k1, k2) = key.bits();
+        self.heap.push(QueueEntry { k1, k2, id: u as u32, version: v.version });
+    }
+
+    #[inline]
+    fn dequeue(&mut self, u: usize) {
+        let v = &mut self.vertices[u];
+        if v.version & 1 == 1 {
+            v.version = v.version.wrapping_add(1); // even: not queued; old entries go stale
+        }
     }
 
     fn update_vertex(&mut self, u: usize) {
-        if self.g[u] != self.rhs[u] {
+        let v = self.vertices[u];
+        if v.g != v.rhs {
             let key = self.calculate_key(u);
-            self.key[u] = key;
-            self.queued[u] = true;
-            self.heap.push(QueueEntry { key, id: u as u32 });
+            self.enqueue(u, key);
         } else {
-            self.queued[u] = false; // lazily dropped from the heap when it surfaces
+            self.dequeue(u);
         }
     }
 
     /// Drops stale heap entries and returns the live top.
     fn top(&mut self) -> Option<QueueEntry> {
         while let Some(&entry) = self.heap.peek() {
-            let u = entry.id as usize;
-            if self.queued[u] && self.key[u] == entry.key {
+            if self.vertices[entry.id as usize].version == entry.version {
                 return Some(entry);
             }
             self.heap.pop();
@@ -197,19 +253,20 @@ impl DStarLite {
 
     /// Starts over for a new goal.
     fn initialize(&mut self, start: usize, goal: usize) {
-        self.g.iter_mut().for_each(|v| *v = f64::INFINITY);
-        self.rhs.iter_mut().for_each(|v| *v = f64::INFINITY);
-        self.queued.iter_mut().for_each(|q| *q = false);
+        for v in &mut self.vertices {
+            v.g = f64::INFINITY;
+            v.rhs = f64::INFINITY;
+            v.version = v.version.wrapping_add(v.version & 1); // leave the queue
+        }
         self.heap.clear();
         self.start = start;
+        self.start_xy = self.xy_of(start);
         self.last = start;
         self.goal = goal;
         self.km = 0.0;
-        self.rhs[goal] = 0.0;
-        let key = Key(self.heuristic(start, goal), 0.0);
-        self.key[goal] = key;
-        self.queued[goal] = true;
-        self.heap.push(QueueEntry { key, id: goal as u32 });
+        self.vertices[goal].rhs = 0.0;
+        let key = Key(self.distance_estimate(self.start_xy, self.xy_of(goal)), 0.0);
+        self.enqueue(goal, key);
         self.initialized = true;
     }
 
@@ -218,7 +275,8 @@ impl DStarLite {
         loop {
             let start_key = self.calculate_key(self.start);
             let Some(top) = self.top() else { break };
-            if !(must_continue(top.key.0, start_key.0) || self.rhs[self.start] > self.g[self.start]) {
+            let start_vertex = self.vertices[self.start];
+            if !(must_continue(top.key().0, start_key.0) || start_vertex.rhs > start_vertex.g) {
                 break;
             }
             if limits.exceeded(expansions) {
@@ -227,32 +285,38 @@ impl DStarLite {
             }
             expansions += 1;
             let u = top.id as usize;
+            let old_key = top.key();
             let new_key = self.calculate_key(u);
-            if top.key.less(new_key) {
-                self.key[u] = new_key;
+            if old_key.less(new_key) {
                 self.heap.pop();
-                self.heap.push(QueueEntry { key: new_key, id: u as u32 });
-            } else if self.g[u] > self.rhs[u] {
-                self.g[u] = self.rhs[u];
-                self.queued[u] = false;
+                self.enqueue(u, new_key);
+                continue;
+            }
+            let (moves, n) = self.neighbours(u);
+            let Vertex { g, rhs, .. } = self.vertices[u];
+            if g > rhs {
+                self.vertices[u].g = rhs;
+                self.dequeue(u);
                 self.heap.pop();
-                let (moves, n) = self.neighbours(u);
                 for &(s, step) in &moves[..n] {
                     if s != self.goal {
-                        // s → u enters u.
-                        let through = self.cost(u, step) + self.g[u];
-                        if through < self.rhs[s] {
-                            self.rhs[s] = through;
+                        // s → u enters u. Only a lowered rhs changes s's queue state.
+                        let through = self.cost(u, step) + rhs;
+                        if through < self.vertices[s].rhs {
+                            self.vertices[s].rhs = through;
+                            self.update_vertex(s);
                         }
-                        self.update_vertex(s);
                     }
                 }
             } else {
-                self.g[u] = f64::INFINITY;
-                let (moves, n) = self.neighbours(u);
+                self.vertices[u].g = f64::INFINITY;
                 for &(s, _) in moves[..n].iter().chain(std::iter::once(&(u, 0.0))) {
                     if s != self.goal {
-                        self.rhs[s] = self.best_rhs(s);
+                        let best = self.best_rhs(s);
+                        if best == self.vertices[s].rhs && s != u {
+                            continue; // unchanged rhs: s's queue state is already right
+                        }
+                        self.vertices[s].rhs = best;
                     }
                     self.update_vertex(s);
                 }
@@ -265,9 +329,10 @@ impl DStarLite {
     /// Moves the robot to `start` (for the key modifier `km` of the paper).
     fn move_start(&mut self, start: usize) {
         if start != self.start {
-            self.km += self.heuristic(self.last, start);
+            self.km += self.distance_estimate(self.xy_of(self.last), self.xy_of(start));
             self.last = start;
             self.start = start;
+            self.start_xy = self.xy_of(start);
         }
     }
 
@@ -289,7 +354,7 @@ impl DStarLite {
                 for row in [id - stride, id, id + stride] {
                     for u in [row - 1, row, row + 1] {
                         if u != self.goal {
-                            self.rhs[u] = self.best_rhs(u);
+                            self.vertices[u].rhs = self.best_rhs(u);
                         }
                         self.update_vertex(u);
                     }
@@ -300,12 +365,7 @@ impl DStarLite {
 
     /// Plans (or repairs the previous plan) from `start` to `goal`. A new goal starts a fresh
     /// search; a new start only shifts the keys.
-    pub fn replan(
-        &mut self,
-        start: (usize, usize),
-        goal: (usize, usize),
-        limits: &SearchLimits,
-    ) -> Result<GridPath, PlanError> {
+    pub fn replan(&mut self, start: (usize, usize), goal: (usize, usize), limits: &SearchLimits) -> Result<GridPath, PlanError> {
         let began = Instant::now();
         let start_id = self.grid.check_endpoint("start", start)?;
         let goal_id = self.grid.check_endpoint("goal", goal)?;
@@ -317,7 +377,8 @@ impl DStarLite {
         let before = self.expansions;
         self.compute_shortest_path(limits, began)?;
         let expansions = self.expansions - before;
-        if !self.g[start_id].is_finite() && !self.rhs[start_id].is_finite() {
+        let start_vertex = self.vertices[start_id];
+        if !start_vertex.g.is_finite() && !start_vertex.rhs.is_finite() {
             return Err(PlanError::NoPath { start, goal, expansions });
         }
         // Greedy descent along g from the start recovers the path.
@@ -330,7 +391,7 @@ impl DStarLite {
             let mut best = (f64::INFINITY, usize::MAX, 0.0);
             for &(v, step) in &moves[..n] {
                 let c = self.cost(v, step);
-                let total = c + self.g[v];
+                let total = c + self.vertices[v].g;
                 if total < best.0 {
                     best = (total, v, c);
                 }

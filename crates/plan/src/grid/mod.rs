@@ -10,7 +10,7 @@ mod dstar_lite;
 mod jps;
 mod theta_star;
 
-pub use astar::AStar;
+pub use astar::{AStar, AStarBuffers};
 pub use dstar_lite::DStarLite;
 pub use jps::JumpPointSearch;
 pub use theta_star::ThetaStar;
@@ -103,6 +103,8 @@ pub struct SearchGrid {
     class: Vec<u8>,
     cost: Vec<f64>,
     uniform: bool,
+    /// Smallest traversal cost of any traversable cell (≤ 1), for admissible heuristics.
+    min_cost: f64,
     connectivity: Connectivity,
 }
 
@@ -121,7 +123,8 @@ impl SearchGrid {
                 cost[i] = cell.cost();
             }
         }
-        Self { width, height, stride, class, cost, uniform: !map.has_varied_costs(), connectivity }
+        let min_cost = (0..class.len()).filter(|&i| class[i] != 0).map(|i| cost[i]).fold(1.0f64, f64::min).max(0.0);
+        Self { width, height, stride, class, cost, uniform: !map.has_varied_costs(), min_cost, connectivity }
     }
 
     /// Map width in cells.
@@ -132,6 +135,11 @@ impl SearchGrid {
     /// Map height in cells.
     pub fn height(&self) -> usize {
         self.height
+    }
+
+    /// Smallest cost multiplier of any traversable cell, capped at 1.
+    pub fn min_cost(&self) -> f64 {
+        self.min_cost
     }
 
     /// Whether every traversable cell costs 1.
@@ -180,6 +188,17 @@ impl SearchGrid {
         self.cost[id] = cost;
         if class != 0 && cost != 1.0 {
             self.uniform = false;
+            self.min_cost = self.min_cost.min(cost.max(0.0));
+        }
+    }
+
+    /// Changes one cell, e.g. an obstacle seen by the robot; planners built on this grid
+    /// afterwards see the change. Cells outside the map are ignored.
+    pub fn update(&mut self, x: usize, y: usize, cell: ferrobot_core::Cell) {
+        if x < self.width && y < self.height {
+            let id = self.id(x, y);
+            let class = if cell.is_traversable() { cell.class() } else { 0 };
+            self.set_cell(id, class, cell.cost());
         }
     }
 

@@ -51,3 +51,47 @@ fn slip_makes_odometry_drift_from_the_truth() {
     let drift: f64 = world.robots.iter().map(|r| r.pose.distance(&r.odometry)).fold(0.0, f64::max);
     assert!(drift > 1e-3, "odometry should drift under slip, max drift {drift} m");
 }
+
+#[test]
+fn randomization_draws_depend_on_the_seed_only() {
+    use ferrobot_sim::{Randomization, load_scenario};
+    let mut scenario = load_scenario(shipped("pick_and_sort.yaml")).unwrap();
+    scenario.randomization =
+        Randomization { mass_scale: Some((0.5, 1.5)), latency_steps: Some((1, 3)), ..Default::default() };
+    let masses =
+        |seed| World::new(scenario.clone(), seed).unwrap().objects.iter().map(|o| o.mass_kg).collect::<Vec<_>>();
+    assert_eq!(masses(1), masses(1));
+    assert_ne!(masses(1), masses(2));
+    for seed in 0..20 {
+        let w = World::new(scenario.clone(), seed).unwrap();
+        assert!((1..=3).contains(&w.robots[0].spec.latency_steps));
+        for (o, base) in w.objects.iter().zip(&scenario.objects) {
+            assert!(o.mass_kg >= 0.5 * base.mass_kg && o.mass_kg <= 1.5 * base.mass_kg);
+        }
+    }
+}
+
+#[test]
+fn imu_reads_the_true_yaw_rate_plus_its_bias() {
+    use ferrobot_sim::{Command, Controller, ImuSpec};
+    let mut scenario = load_scenario_for_imu();
+    scenario.robots[0].imu = Some(ImuSpec { gyro_noise_std: 0.0, gyro_bias: 0.01, accel_noise_std: 0.0 });
+    scenario.robots[0].controller = Controller::Constant(Command::new(0.1, 1.0));
+    let mut w = World::new(scenario, 0).unwrap();
+    w.run(40);
+    let imu = w.robots[0].imu;
+    assert!((imu.gyro_z_radps - 1.01).abs() < 1e-12, "{imu:?}");
+    assert!((imu.accel_y_mps2 - 0.1).abs() < 1e-12, "centripetal v·ω");
+    assert!(imu.accel_x_mps2.abs() < 1e-12, "constant speed");
+}
+
+fn load_scenario_for_imu() -> ferrobot_sim::Scenario {
+    super::room_with_robot(
+        -3.0,
+        -3.0,
+        3.0,
+        3.0,
+        ferrobot_core::Pose2::new(0.0, 0.0, 0.0),
+        ferrobot_sim::LidarSpec::LDS01,
+    )
+}

@@ -144,3 +144,12 @@ fn other_robots_and_objects_are_seen_but_not_oneself() {
     assert!((scan.ranges_m[0] - (1.0 - 0.105)).abs() < 1e-9);
     assert!((scan.ranges_m[2] - 10.0).abs() < 1e-9, "behind: the wall, not the robot's own body");
 }
+
+#[test]
+fn benchmark_scans_match_brute_force_for_swept_and_per_beam_casts() {
+    for beams in [40, 360] {
+        let report = ferrobot_sim::run_benchmark(4, beams, 5, 3);
+        assert_eq!(report.verified_beams, 4 * beams);
+        assert_eq!(report.mismatched_beams, 0, "{beams} beams");
+    }
+}

@@ -98,7 +98,8 @@ fn the_format_reference_in_the_scenarios_readme_parses() {
     let start = readme.find("```yaml\n").unwrap() + 8;
     let end = start + readme[start..].find("```").unwrap();
     // The reference names a map file that is not shipped; everything else must load as written.
-    let text: String = readme[start..end].lines().filter(|l| !l.starts_with("map:")).map(|l| format!("{l}\n")).collect();
+    let text: String =
+        readme[start..end].lines().filter(|l| !l.starts_with("map:")).map(|l| format!("{l}\n")).collect();
     let scenario = ferrobot_sim::parse_scenario(&text, std::path::Path::new("README.md")).unwrap();
     assert_eq!(scenario.robots[0].lidar.unwrap().beams, 360);
     ferrobot_sim::World::new(scenario, 0).unwrap();

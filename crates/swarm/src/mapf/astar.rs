@@ -71,10 +71,7 @@ struct Open {
 impl Ord for Open {
     fn cmp(&self, o: &Self) -> Ordering {
         // Min-heap on f, then fewer conflicts, then deeper (larger g), then insertion order.
-        o.f.cmp(&self.f)
-            .then(o.conflicts.cmp(&self.conflicts))
-            .then(self.g.cmp(&o.g))
-            .then(o.index.cmp(&self.index))
+        o.f.cmp(&self.f).then(o.conflicts.cmp(&self.conflicts)).then(self.g.cmp(&o.g)).then(o.index.cmp(&self.index))
     }
 }
 

@@ -197,7 +197,8 @@ fn cardinality(node: &mut CbsNode, instance: &MapfInstance, conflict: Conflict) 
         }
         Conflict::Edge { a, b, from, to, t } => {
             for (agent, f, g) in [(a, from, to), (b, to, from)] {
-                if singleton_at(node, instance, agent, t - 1) == Some(f) && singleton_at(node, instance, agent, t) == Some(g)
+                if singleton_at(node, instance, agent, t - 1) == Some(f)
+                    && singleton_at(node, instance, agent, t) == Some(g)
                 {
                     count += 1;
                 }

@@ -170,10 +170,7 @@ impl MapfInstance {
                     return Err(invalid(format!("agent {a}: {what} ({x}, {y}) is on a blocked cell")));
                 }
                 if owner[id as usize] != u32::MAX {
-                    return Err(invalid(format!(
-                        "agents {} and {a} share the {what} ({x}, {y})",
-                        owner[id as usize]
-                    )));
+                    return Err(invalid(format!("agents {} and {a} share the {what} ({x}, {y})", owner[id as usize])));
                 }
                 owner[id as usize] = a as u32;
                 ids.push(id);

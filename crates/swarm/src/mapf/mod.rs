@@ -68,7 +68,12 @@ pub struct MapfReport {
 }
 
 /// Runs a solver with a time limit (s) and checks what it returns.
-pub fn solve_mapf(instance: &MapfInstance, solver: MapfSolver, time_limit_s: f64, seed: u64) -> (MapfReport, Option<Paths>) {
+pub fn solve_mapf(
+    instance: &MapfInstance,
+    solver: MapfSolver,
+    time_limit_s: f64,
+    seed: u64,
+) -> (MapfReport, Option<Paths>) {
     let start = Instant::now();
     let paths = match solver {
         MapfSolver::Cbs => solve_cbs(instance, time_limit_s).paths,

@@ -58,8 +58,10 @@ fn hungarian_matches_pathfinding_kuhn_munkres() {
 fn auction_is_within_n_epsilon_of_the_optimum() {
     let mut rng = ferrobot_core::seeded_rng(3);
     for n in [3, 10, 40] {
-        let robots: Vec<(f64, f64)> = (0..n).map(|_| (rng.random_range(0.0..10.0), rng.random_range(0.0..10.0))).collect();
-        let slots: Vec<(f64, f64)> = (0..n).map(|_| (rng.random_range(0.0..10.0), rng.random_range(0.0..10.0))).collect();
+        let robots: Vec<(f64, f64)> =
+            (0..n).map(|_| (rng.random_range(0.0..10.0), rng.random_range(0.0..10.0))).collect();
+        let slots: Vec<(f64, f64)> =
+            (0..n).map(|_| (rng.random_range(0.0..10.0), rng.random_range(0.0..10.0))).collect();
         let costs = CostMatrix::from_distances(&robots, &slots, true).unwrap();
         let optimum = costs.total(&hungarian(&costs));
         let (slot_of, bids) = auction(&costs);
@@ -73,7 +75,9 @@ fn auction_is_within_n_epsilon_of_the_optimum() {
 
 #[test]
 fn shapes_have_the_requested_slots_and_spacing() {
-    for (shape, n) in [(Shape::Line, 7), (Shape::Circle, 12), (Shape::Square, 16), (Shape::Triangle, 9), (Shape::Polygon(5), 10)] {
+    for (shape, n) in
+        [(Shape::Line, 7), (Shape::Circle, 12), (Shape::Square, 16), (Shape::Triangle, 9), (Shape::Polygon(5), 10)]
+    {
         let slots = shape.slots(n, 0.8);
         assert_eq!(slots.len(), n, "{shape:?}");
         let mut closest = f64::INFINITY;
@@ -87,7 +91,9 @@ fn shapes_have_the_requested_slots_and_spacing() {
     // A square with 16 slots has its 4 corners among them.
     let square = Shape::Square.slots(16, 1.0);
     let corner = square.iter().map(|p| p.0.abs().min(p.1.abs())).fold(0.0f64, f64::max);
-    assert!(square.iter().filter(|p| (p.0.abs() - corner).abs() < 1e-9 && (p.1.abs() - corner).abs() < 1e-9).count() == 4);
+    assert!(
+        square.iter().filter(|p| (p.0.abs() - corner).abs() < 1e-9 && (p.1.abs() - corner).abs() < 1e-9).count() == 4
+    );
 }
 
 #[test]

@@ -41,13 +41,11 @@ fn checker_accepts_a_valid_solution_and_names_each_fault() {
     // Agent 0 finished early at its goal blocks it forever: agent 1 may not pass through later.
     let inst2 = MapfInstance::new(MapfGrid::from_ascii("...."), &[(1, 0), (0, 0)], &[(2, 0), (3, 0)], "line").unwrap();
     let g2 = &inst2.grid;
-    let through = vec![vec![g2.id(1, 0), g2.id(2, 0)], vec![g2.id(0, 0), g2.id(0, 0), g2.id(1, 0), g2.id(2, 0), g2.id(3, 0)]];
+    let through =
+        vec![vec![g2.id(1, 0), g2.id(2, 0)], vec![g2.id(0, 0), g2.id(0, 0), g2.id(1, 0), g2.id(2, 0), g2.id(3, 0)]];
     assert!(matches!(check_solution(&inst2, &through), Err(Violation::Conflict(Conflict::Vertex { t: 3, .. }))));
     let walls = MapfInstance::new(MapfGrid::from_ascii(".@."), &[(0, 0)], &[(0, 0)], "w").unwrap();
-    assert_eq!(
-        check_solution(&walls, &[vec![0, 1, 0]]),
-        Err(Violation::Blocked { agent: 0, t: 1, cell: 1 })
-    );
+    assert_eq!(check_solution(&walls, &[vec![0, 1, 0]]), Err(Violation::Blocked { agent: 0, t: 1, cell: 1 }));
 }
 
 /// Optimal sum of costs by Dijkstra over joint states: each agent's cell plus a "finished"
@@ -103,9 +101,8 @@ fn brute_force_sum_of_costs(inst: &MapfInstance) -> Option<usize> {
         let mut index = vec![0usize; n];
         'joint: loop {
             let next: Vec<u32> = (0..n).map(|a| options[a][index[a]]).collect();
-            let valid = (0..n).all(|a| {
-                (a + 1..n).all(|b| next[a] != next[b] && !(next[a] == cells[b] && next[b] == cells[a]))
-            });
+            let valid =
+                (0..n).all(|a| (a + 1..n).all(|b| next[a] != next[b] && !(next[a] == cells[b] && next[b] == cells[a])));
             if valid {
                 relax((next, done), cost + step_cost, &mut dist, &mut buckets);
             }
@@ -155,7 +152,9 @@ fn cbs_is_optimal_on_tiny_instances() {
         let goals = pick(agents);
         let inst = MapfInstance::new(grid, &starts, &goals, "tiny").unwrap();
         let optimum = brute_force_sum_of_costs(&inst);
-        let result = solve_cbs(&inst, 10.0);
+        // Some instances on the ringed map are unsolvable (agents can't pass on a cycle); CBS
+        // can't prove that, so it gets a short limit there and must return nothing.
+        let result = solve_cbs(&inst, if optimum.is_some() { 10.0 } else { 0.2 });
         match (optimum, result.paths) {
             (Some(best), Some(paths)) => {
                 assert_eq!(check_solution(&inst, &paths), Ok(()), "trial {trial}");
@@ -187,7 +186,9 @@ fn cbs_solves_30_agents_on_random_32_32_10() {
 
 #[test]
 fn lacam_solves_400_agents_on_random_and_empty_maps() {
-    for (map, scen) in [("random-32-32-10.map", "random-32-32-10-random-1.scen"), ("empty-32-32.map", "empty-32-32-even-10.scen")] {
+    for (map, scen) in
+        [("random-32-32-10.map", "random-32-32-10-random-1.scen"), ("empty-32-32.map", "empty-32-32-even-10.scen")]
+    {
         let inst = MapfInstance::load(&data(map), &data(scen), 400).unwrap();
         let result = solve_lacam(&inst, 60.0, 0);
         let paths = result.paths.unwrap_or_else(|| panic!("{map}: unsolved"));
@@ -233,5 +234,8 @@ fn instance_errors_name_the_problem() {
     assert_eq!(e.to_string(), "x: agents 0 and 1 share the start (0, 0)");
     let e = MapfInstance::new(MapfGrid::from_ascii(".@."), &[(0, 0)], &[(2, 0)], "x").unwrap_err();
     assert_eq!(e.to_string(), "x: agent 0: goal is unreachable from its start");
-    assert_eq!("dfs".parse::<MapfSolver>().unwrap_err().to_string(), "invalid solver: unknown solver `dfs` (choose cbs, pp or lacam)");
+    assert_eq!(
+        "dfs".parse::<MapfSolver>().unwrap_err().to_string(),
+        "invalid solver: unknown solver `dfs` (choose cbs, pp or lacam)"
+    );
 }

@@ -1,8 +1,8 @@
 //! ORCA: the circle swap contract, RVO2's overlap at its own settings, obstacles, determinism.
 
 use ferrobot_swarm::{
-    CircleScenario, DiffDriveLimits, Orca, OrcaParams, diff_drive_command, min_pair_distance, run_circle,
-    wheel_speeds, SpatialHash,
+    CircleScenario, DiffDriveLimits, Orca, OrcaParams, SpatialHash, diff_drive_command, min_pair_distance, run_circle,
+    wheel_speeds,
 };
 
 #[test]
@@ -143,10 +143,7 @@ fn frozen_agent_never_moves_and_others_avoid_it_alone() {
 fn bad_parameters_are_named() {
     let mut p = OrcaParams::rvo2_circle(0.0);
     p.time_step_s = 0.0;
-    assert_eq!(
-        Orca::new(p).unwrap_err().to_string(),
-        "invalid time_step_s: must be a positive finite number, got 0"
-    );
+    assert_eq!(Orca::new(p).unwrap_err().to_string(), "invalid time_step_s: must be a positive finite number, got 0");
     let mut sim = Orca::new(OrcaParams::rvo2_circle(0.0)).unwrap();
     assert_eq!(
         sim.add_obstacle(&[(0.0, 0.0)]).unwrap_err().to_string(),
@@ -216,4 +213,14 @@ fn differential_drive_robots_swap_with_orca_velocities() {
         assert!(((x + sx).powi(2) + (y + sy).powi(2)).sqrt() < 0.1, "robot {i} at ({x:.2}, {y:.2})");
     }
     assert!(closest >= 0.3 * 0.9, "closest approach {closest}");
+}
+
+#[test]
+fn small_symmetric_circles_do_not_deadlock() {
+    // In f64 a small antipodal circle is an exact ORCA equilibrium without the jam rule.
+    for n in [10, 30, 60] {
+        let report = run_circle(&CircleScenario::rvo2(n, 1)).unwrap();
+        assert!(report.all_arrived, "{n} agents: {report:?}");
+        assert!(report.min_separation_ratio >= 0.95, "{n} agents: {report:?}");
+    }
 }
