@@ -5,7 +5,9 @@ use crate::output::{MachineInfo, emit};
 use anyhow::{Context, bail};
 use clap::Subcommand;
 use ferrobot_core::{Cell, GridMap, movingai, seeded_rng};
-use ferrobot_plan::grid::{AStar, AStarBuffers, Connectivity, DStarLite, GridPlanner, JumpPointSearch, SearchGrid, SearchLimits};
+use ferrobot_plan::grid::{
+    AStar, AStarBuffers, Connectivity, DStarLite, GridPlanner, JumpPointSearch, SearchGrid, SearchLimits,
+};
 use rand::Rng;
 use serde::Serialize;
 use std::path::PathBuf;
@@ -165,7 +167,8 @@ fn bench_grid(map_path: PathBuf, scen_path: PathBuf, rounds: usize, json: bool) 
     let map = GridMap::load(&map_path)?;
     let scenarios = movingai::read_scenarios(&scen_path)?;
     scenarios.validate(&map)?;
-    let queries: Vec<_> = scenarios.scenarios.iter().map(|s| (s.start, s.goal, s.optimal_length, s.tolerance, s.line)).collect();
+    let queries: Vec<_> =
+        scenarios.scenarios.iter().map(|s| (s.start, s.goal, s.optimal_length, s.tolerance, s.line)).collect();
     let grid = SearchGrid::new(&map, Connectivity::Eight);
     // The baseline's passability: the start's class only, as in our search.
     let free: Vec<bool> = map.cells().iter().map(|c| matches!(c, Cell::Free | Cell::Cost(_))).collect();
@@ -177,15 +180,22 @@ fn bench_grid(map_path: PathBuf, scen_path: PathBuf, rounds: usize, json: bool) 
     let mut expansions = [0usize; 2];
     for &(start, goal, optimal, tolerance, line) in &queries {
         for (k, planner) in [&mut astar as &mut dyn GridPlanner, &mut jps].into_iter().enumerate() {
-            let path = planner.plan(start, goal, &SearchLimits::NONE).with_context(|| format!("{}:{line}", scen_path.display()))?;
-            let measured = grid.verify_path(&path.cells).map_err(|e| anyhow::anyhow!("{}:{line}: {e}", scen_path.display()))?;
+            let path = planner
+                .plan(start, goal, &SearchLimits::NONE)
+                .with_context(|| format!("{}:{line}", scen_path.display()))?;
+            let measured =
+                grid.verify_path(&path.cells).map_err(|e| anyhow::anyhow!("{}:{line}: {e}", scen_path.display()))?;
             if (measured - optimal).abs() > tolerance {
                 bail!("{}:{line}: {} found {measured}, optimum {optimal}", scen_path.display(), planner.name());
             }
             expansions[k] += path.expansions;
         }
-        let (cells, cost) = baseline.plan(start, goal).with_context(|| format!("{}:{line}: pathfinding found no path", scen_path.display()))?;
-        let measured = grid.verify_path(&cells).map_err(|e| anyhow::anyhow!("{}:{line}: pathfinding: {e}", scen_path.display()))?;
+        let (cells, cost) = baseline
+            .plan(start, goal)
+            .with_context(|| format!("{}:{line}: pathfinding found no path", scen_path.display()))?;
+        let measured = grid
+            .verify_path(&cells)
+            .map_err(|e| anyhow::anyhow!("{}:{line}: pathfinding: {e}", scen_path.display()))?;
         if (measured - optimal).abs() > tolerance || (cost as f64 / UNIT as f64 - optimal).abs() > tolerance {
             bail!("{}:{line}: pathfinding found {measured}, optimum {optimal}", scen_path.display());
         }
@@ -258,11 +268,20 @@ struct Episode {
     goal: (usize, usize),
 }
 
-fn bench_replan(map_path: PathBuf, seed: u64, pairs: usize, replans: usize, rounds: usize, json: bool) -> anyhow::Result<()> {
+fn bench_replan(
+    map_path: PathBuf,
+    seed: u64,
+    pairs: usize,
+    replans: usize,
+    rounds: usize,
+    json: bool,
+) -> anyhow::Result<()> {
     let map = GridMap::load(&map_path)?;
     let base = SearchGrid::new(&map, Connectivity::Eight);
-    let free: Vec<(usize, usize)> =
-        (0..map.height()).flat_map(|y| (0..map.width()).map(move |x| (x, y))).filter(|&(x, y)| map.is_traversable(x, y)).collect();
+    let free: Vec<(usize, usize)> = (0..map.height())
+        .flat_map(|y| (0..map.width()).map(move |x| (x, y)))
+        .filter(|&(x, y)| map.is_traversable(x, y))
+        .collect();
     if free.len() < 2 {
         bail!("{}: the map needs at least two free cells", map_path.display());
     }
@@ -303,7 +322,8 @@ fn bench_replan(map_path: PathBuf, seed: u64, pairs: usize, replans: usize, roun
                 // Walk 5–15 cells, then find 2–4 cells 3–12 steps ahead blocked.
                 let walk = block_rng.random_range(5..=15).min(path.cells.len().saturating_sub(1));
                 let robot = path.cells[walk];
-                let ahead: Vec<(usize, usize)> = path.cells[walk..].iter().copied().skip(3).take(10).filter(|&c| c != episode.goal).collect();
+                let ahead: Vec<(usize, usize)> =
+                    path.cells[walk..].iter().copied().skip(3).take(10).filter(|&c| c != episode.goal).collect();
                 if ahead.len() < 4 {
                     break;
                 }
@@ -326,9 +346,15 @@ fn bench_replan(map_path: PathBuf, seed: u64, pairs: usize, replans: usize, roun
                 replans_done += 1;
                 match (fresh_result, repaired) {
                     (Ok(a), Ok(d)) => {
-                        let measured = grid.verify_path(&d.cells).map_err(|e| anyhow::anyhow!("D* Lite path invalid: {e}"))?;
+                        let measured =
+                            grid.verify_path(&d.cells).map_err(|e| anyhow::anyhow!("D* Lite path invalid: {e}"))?;
                         if (a.length - d.length).abs() > 1e-6 || (measured - d.length).abs() > 1e-6 {
-                            bail!("D* Lite length {} differs from A* {} (robot {robot:?}, goal {:?})", d.length, a.length, episode.goal);
+                            bail!(
+                                "D* Lite length {} differs from A* {} (robot {robot:?}, goal {:?})",
+                                d.length,
+                                a.length,
+                                episode.goal
+                            );
                         }
                         verified += 1;
                         astar_expansions += a.expansions;
@@ -345,7 +371,14 @@ fn bench_replan(map_path: PathBuf, seed: u64, pairs: usize, replans: usize, roun
         }
         astar_runs.push(astar_time.as_secs_f64() * 1e3);
         dstar_runs.push(dstar_time.as_secs_f64() * 1e3);
-        report = Some((verified, blocked, astar_expansions, dstar_expansions, replans_done, initial_time.as_secs_f64() * 1e3));
+        report = Some((
+            verified,
+            blocked,
+            astar_expansions,
+            dstar_expansions,
+            replans_done,
+            initial_time.as_secs_f64() * 1e3,
+        ));
     }
     let Some((verified, blocked, astar_expansions, dstar_expansions, replans_done, initial_ms)) = report else {
         bail!("--rounds must be at least 1");

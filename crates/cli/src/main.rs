@@ -5,13 +5,13 @@
 //! code 2 and one clear error line.
 
 mod bench;
+mod bt;
 mod demo;
+mod kin;
 mod map;
 mod output;
 mod plan;
 mod rl;
-mod kin;
-mod bt;
 mod sim;
 mod swarm;
 // (module list: add `mod <area>;` above this line)
@@ -35,7 +35,10 @@ enum Command {
     #[command(subcommand)]
     Plan(plan::PlanCommand),
     /// Benchmarks against the baselines users would otherwise pick.
-    #[command(subcommand)]
+    #[command(
+        subcommand,
+        after_help = "Also: `bench bt`, `bench sim`, `bench orca`, `bench rl` run `bt bench`, `sim bench`, `swarm bench`, `rl bench`."
+    )]
     Bench(bench::BenchCommand),
     /// Demonstrations that produce a picture.
     #[command(subcommand)]
@@ -58,8 +61,20 @@ enum Command {
     // (command list: add variants above this line)
 }
 
+/// Benchmarks owned by an area are reachable both as `ferrobot <area> bench` and, for the
+/// contract names the issues use, as `ferrobot bench <name>`.
+const BENCH_ALIASES: [(&str, &str); 4] = [("bt", "bt"), ("sim", "sim"), ("orca", "swarm"), ("rl", "rl")];
+
 fn main() {
-    let cli = Cli::parse();
+    let mut args: Vec<std::ffi::OsString> = std::env::args_os().collect();
+    if args.len() >= 3 && args[1] == "bench" {
+        let name = args[2].to_string_lossy().into_owned();
+        if let Some((_, area)) = BENCH_ALIASES.iter().find(|(alias, _)| *alias == name) {
+            args[1] = (*area).into();
+            args[2] = "bench".into();
+        }
+    }
+    let cli = Cli::parse_from(args);
     let result = match cli.command {
         Command::Map(command) => map::run(command),
         Command::Plan(command) => plan::run(command),

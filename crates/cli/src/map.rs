@@ -74,7 +74,11 @@ pub fn run(command: MapCommand) -> anyhow::Result<()> {
                     let scenarios = movingai::read_scenarios(&scen_path)?;
                     scenarios.validate(&map)?;
                     let scenario = scenarios.scenarios.get(index).with_context(|| {
-                        format!("{}: no scenario {index} (the file has {})", scen_path.display(), scenarios.scenarios.len())
+                        format!(
+                            "{}: no scenario {index} (the file has {})",
+                            scen_path.display(),
+                            scenarios.scenarios.len()
+                        )
                     })?;
                     let algorithm = Algorithm::parse(&algo).with_context(|| unknown_algorithm(&algo))?;
                     let grid = SearchGrid::new(&map, Connectivity::Eight);

@@ -35,7 +35,10 @@ impl MachineInfo {
         let cpu = std::fs::read_to_string("/proc/cpuinfo")
             .ok()
             .and_then(|text| {
-                text.lines().find(|l| l.starts_with("model name")).and_then(|l| l.split(':').nth(1)).map(|s| s.trim().to_string())
+                text.lines()
+                    .find(|l| l.starts_with("model name"))
+                    .and_then(|l| l.split(':').nth(1))
+                    .map(|s| s.trim().to_string())
             })
             .unwrap_or_else(|| "unknown".into());
         Self { nproc: std::thread::available_parallelism().map_or(1, |n| n.get()), cpu }

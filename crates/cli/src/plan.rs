@@ -88,11 +88,26 @@ pub fn run(command: PlanCommand) -> anyhow::Result<()> {
                         report.solved += 1;
                         report.expansions += path.expansions;
                         // Verify before counting: a wrong path must not score.
-                        let verified = if any_angle { grid.verify_any_angle_path(&path.cells) } else { grid.verify_path(&path.cells) };
-                        let verified = verified
-                            .map_err(|e| anyhow::anyhow!("{}:{}: {} returned an invalid path: {e}", scen.display(), s.line, planner.name()))?;
+                        let verified = if any_angle {
+                            grid.verify_any_angle_path(&path.cells)
+                        } else {
+                            grid.verify_path(&path.cells)
+                        };
+                        let verified = verified.map_err(|e| {
+                            anyhow::anyhow!(
+                                "{}:{}: {} returned an invalid path: {e}",
+                                scen.display(),
+                                s.line,
+                                planner.name()
+                            )
+                        })?;
                         if (verified - path.length).abs() > 1e-6 {
-                            anyhow::bail!("{}:{}: reported length {} but the path measures {verified}", scen.display(), s.line, path.length);
+                            anyhow::bail!(
+                                "{}:{}: reported length {} but the path measures {verified}",
+                                scen.display(),
+                                s.line,
+                                path.length
+                            );
                         }
                         let error = if any_angle {
                             (path.length - s.optimal_length).max(0.0)

@@ -310,7 +310,11 @@ impl<'g> AStar<'g> {
                 (0..grid.len())
                     .map(|i| {
                         let c = grid.cost_at(i);
-                        if grid.class_at(i) == 0 || !c.is_finite() { u64::MAX } else { (step * c.min(MAX_COST) * FIXED_UNIT).round() as u64 }
+                        if grid.class_at(i) == 0 || !c.is_finite() {
+                            u64::MAX
+                        } else {
+                            (step * c.min(MAX_COST) * FIXED_UNIT).round() as u64
+                        }
                     })
                     .collect()
             };
@@ -351,7 +355,12 @@ impl GridPlanner for AStar<'_> {
         self.name
     }
 
-    fn plan(&mut self, start: (usize, usize), goal: (usize, usize), limits: &SearchLimits) -> Result<GridPath, PlanError> {
+    fn plan(
+        &mut self,
+        start: (usize, usize),
+        goal: (usize, usize),
+        limits: &SearchLimits,
+    ) -> Result<GridPath, PlanError> {
         let began = Instant::now();
         let grid = self.grid;
         let start_id = grid.check_endpoint("start", start)?;

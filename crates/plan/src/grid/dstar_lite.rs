@@ -365,7 +365,12 @@ impl DStarLite {
 
     /// Plans (or repairs the previous plan) from `start` to `goal`. A new goal starts a fresh
     /// search; a new start only shifts the keys.
-    pub fn replan(&mut self, start: (usize, usize), goal: (usize, usize), limits: &SearchLimits) -> Result<GridPath, PlanError> {
+    pub fn replan(
+        &mut self,
+        start: (usize, usize),
+        goal: (usize, usize),
+        limits: &SearchLimits,
+    ) -> Result<GridPath, PlanError> {
         let began = Instant::now();
         let start_id = self.grid.check_endpoint("start", start)?;
         let goal_id = self.grid.check_endpoint("goal", goal)?;

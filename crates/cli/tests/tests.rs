@@ -1,0 +1,126 @@
+//! The `ferrobot` binary's contract: JSON shapes, exit code 2 with one clear line on bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn data(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name)
+}
+
+fn ferrobot(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ferrobot")).args(args).output().expect("the binary runs")
+}
+
+fn scratch(name: &str, text: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("ferrobot-cli-tests-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn json(output: &Output) -> serde_json::Value {
+    assert!(output.status.success(), "stderr: {}", String::from_utf8_lossy(&output.stderr));
+    let stdout = String::from_utf8(output.stdout.clone()).unwrap();
+    assert_eq!(stdout.lines().count(), 1, "exactly one JSON object on stdout: {stdout}");
+    serde_json::from_str(&stdout).unwrap()
+}
+
+/// A failing command exits 2 and prints exactly one line, which must contain `expected`.
+fn assert_one_error_line(output: &Output, expected: &str) {
+    assert_eq!(output.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(stderr.lines().count(), 1, "one line: {stderr}");
+    assert!(stderr.contains(expected), "`{stderr}` should contain `{expected}`");
+    assert!(output.stdout.is_empty());
+}
+
+#[test]
+fn map_info_reports_the_contract_fields() {
+    let map = data("arena.map");
+    let info = json(&ferrobot(&["map", "info", map.to_str().unwrap(), "--json"]));
+    assert_eq!(info["width"], 49);
+    assert_eq!(info["height"], 49);
+    assert_eq!(info["free_cells"], 2054);
+    assert_eq!(info["format"], "movingai");
+}
+
+#[test]
+fn plan_grid_is_optimal_on_every_arena_scenario_for_each_exact_planner() {
+    let (map, scen) = (data("arena.map"), data("arena.map.scen"));
+    for algo in ["astar", "dijkstra", "jps", "dstar-lite"] {
+        let report =
+            json(&ferrobot(&["plan", "grid", "--map", map.to_str().unwrap(), "--scen", scen.to_str().unwrap(), "--algo", algo, "--json"]));
+        assert_eq!(report["scenarios"], 160, "{algo}");
+        assert_eq!(report["solved"], 160, "{algo}");
+        assert_eq!(report["optimal"], 160, "{algo}");
+        assert!(report["max_abs_error"].as_f64().unwrap() <= 1e-4, "{algo}");
+        assert!(report["expansions"].as_u64().unwrap() > 0);
+        assert!(report["total_ms"].as_f64().is_some());
+    }
+    let theta =
+        json(&ferrobot(&["plan", "grid", "--map", map.to_str().unwrap(), "--scen", scen.to_str().unwrap(), "--algo", "theta-star", "--json"]));
+    assert_eq!(theta["optimal"], 160);
+}
+
+#[test]
+fn malformed_maps_give_one_line_and_exit_code_2() {
+    let truncated = scratch("truncated.map", "type octile\nheight 3\nwidth 2\nmap\n..\n");
+    assert_one_error_line(&ferrobot(&["map", "info", truncated.to_str().unwrap(), "--json"]), "truncated.map:6: expected row 2 of 3");
+    let wrong_size = scratch("wide.map", "type octile\nheight 1\nwidth 2\nmap\n...\n");
+    assert_one_error_line(&ferrobot(&["map", "info", wrong_size.to_str().unwrap()]), "wide.map:5: expected row 1 of 1 with 2 cells");
+    let letter = scratch("letter.map", "type octile\nheight 1\nwidth 2\nmap\n.q\n");
+    assert_one_error_line(&ferrobot(&["map", "info", letter.to_str().unwrap()]), "letter.map:5:2: unknown terrain `q`");
+    assert_one_error_line(&ferrobot(&["map", "info", "/nonexistent/x.map"]), "/nonexistent/x.map");
+}
+
+#[test]
+fn malformed_scenarios_give_one_line_and_exit_code_2() {
+    let map = scratch("small.map", "type octile\nheight 2\nwidth 3\nmap\n.@.\n...\n");
+    let wall = scratch("wall.scen", "version 1\n0\tsmall.map\t3\t2\t1\t0\t2\t1\t1.4142\n");
+    let out = ferrobot(&["plan", "grid", "--map", map.to_str().unwrap(), "--scen", wall.to_str().unwrap(), "--json"]);
+    assert_one_error_line(&out, "wall.scen:2: start (1, 0) is on a blocked cell `@`");
+    let size = scratch("size.scen", "version 1\n0\tsmall.map\t4\t2\t0\t0\t2\t1\t2.4142\n");
+    let out = ferrobot(&["plan", "grid", "--map", map.to_str().unwrap(), "--scen", size.to_str().unwrap(), "--json"]);
+    assert_one_error_line(&out, "size.scen:2: scenario is for a 4×2 map but the map is 3×2");
+    let short = scratch("short.scen", "version 1\n0\tsmall.map\t3\t2\t0\t0\n");
+    let out = ferrobot(&["plan", "grid", "--map", map.to_str().unwrap(), "--scen", short.to_str().unwrap(), "--json"]);
+    assert_one_error_line(&out, "short.scen:2: expected 9 fields");
+    let out = ferrobot(&["plan", "grid", "--map", map.to_str().unwrap(), "--scen", short.to_str().unwrap(), "--algo", "bfs"]);
+    assert_one_error_line(&out, "unknown algorithm `bfs`");
+}
+
+#[test]
+fn map_render_and_demo_write_pngs() {
+    let out = std::env::temp_dir().join(format!("ferrobot-render-{}.png", std::process::id()));
+    let (map, scen) = (data("arena.map"), data("arena.map.scen"));
+    let status = ferrobot(&[
+        "map",
+        "render",
+        map.to_str().unwrap(),
+        "--scen",
+        scen.to_str().unwrap(),
+        "--index",
+        "159",
+        "--algo",
+        "jps",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+    let image = image::open(&out).unwrap().to_rgb8();
+    assert!(image.width() >= 49 * 4);
+    // The drawn path is red somewhere on the picture.
+    assert!(image.pixels().any(|p| p.0 == [220, 30, 30]));
+    let demo_png = std::env::temp_dir().join(format!("ferrobot-demo-{}.png", std::process::id()));
+    let demo = json(&ferrobot(&["demo", "grid", "-o", demo_png.to_str().unwrap(), "--json"]));
+    assert!((demo["length"].as_f64().unwrap() - demo["optimal_length"].as_f64().unwrap()).abs() <= 1e-3);
+    assert!(demo_png.exists());
+}
+
+#[test]
+fn bench_aliases_reach_the_area_benchmarks() {
+    let out = ferrobot(&["bench", "orca", "--help"]);
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("agent"));
+}

@@ -1,0 +1,112 @@
+//! Integration tests of ferrobot-core: map formats round-trip, and no input makes a parser panic.
+
+use ferrobot_core::{Cell, CoreError, Graph, GridMap, Pose2, movingai, read_ros_map, write_ros_map};
+use proptest::prelude::*;
+use std::path::Path;
+
+fn scratch(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("ferrobot-core-tests-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+#[test]
+fn ros_map_round_trips_through_map_saver_format() {
+    let mut map = GridMap::from_ascii("..@?\n@...\n..?.").unwrap().with_frame(0.05, Pose2::new(-1.5, 2.0, 0.25));
+    map.set(1, 1, Cell::Lethal).unwrap();
+    let yaml = scratch("room.yaml");
+    write_ros_map(&map, &yaml).unwrap();
+    let back = read_ros_map(&yaml).unwrap();
+    assert_eq!(back.cells(), map.cells());
+    assert_eq!(back.resolution(), 0.05);
+    assert_eq!(back.origin(), Pose2::new(-1.5, 2.0, 0.25));
+    assert_eq!(back.format().name(), "ros_map_server");
+}
+
+#[test]
+fn ros_trinary_thresholds_negate_and_scale_mode() {
+    // A P2 (text) PGM: shades 0 (black), 100, 205 (map_saver's unknown grey), 254 (white).
+    let pgm = scratch("shades.pgm");
+    std::fs::write(&pgm, "P2\n# four shades\n4 1\n255\n0 100 205 254\n").unwrap();
+    let write_yaml = |name: &str, extra: &str| {
+        let path = scratch(name);
+        std::fs::write(
+            &path,
+            format!("image: shades.pgm\nresolution: 0.1\norigin: [0.0, 0.0, 0.0]\noccupied_thresh: 0.65\nfree_thresh: 0.196\n{extra}"),
+        )
+        .unwrap();
+        path
+    };
+    let trinary = read_ros_map(write_yaml("t.yaml", "negate: 0\n")).unwrap();
+    // p = (255 − v)/255: 1.0, 0.61, 0.196, 0.004 → occupied, unknown, unknown (not < 0.196), free.
+    assert_eq!(trinary.cells(), &[Cell::Lethal, Cell::Unknown, Cell::Unknown, Cell::Free]);
+    let negated = read_ros_map(write_yaml("n.yaml", "negate: 1\n")).unwrap();
+    assert_eq!(negated.cells(), &[Cell::Free, Cell::Unknown, Cell::Lethal, Cell::Lethal]);
+    let scaled = read_ros_map(write_yaml("s.yaml", "negate: 0\nmode: scale\n")).unwrap();
+    assert!(matches!(scaled.cells()[1], Cell::Cost(c) if c > 1.0 && c < 100.0));
+}
+
+#[test]
+fn ros_yaml_errors_name_the_field_and_line() {
+    let path = scratch("bad.yaml");
+    std::fs::write(&path, "image: x.pgm\nresolution: -1\norigin: [0, 0, 0]\noccupied_thresh: 0.65\nfree_thresh: 0.2\n").unwrap();
+    let err = read_ros_map(&path).unwrap_err().to_string();
+    assert!(err.ends_with(":2: `resolution`: must be a positive number of m/cell, found -1"), "{err}");
+    std::fs::write(&path, "image: x.pgm\nresolution: 0.1\norigin: [0, 0]\noccupied_thresh: 0.65\nfree_thresh: 0.2\n").unwrap();
+    let err = read_ros_map(&path).unwrap_err().to_string();
+    assert!(err.ends_with(":3: `origin`: must be [x, y, yaw] in m, m, rad"), "{err}");
+    std::fs::write(&path, "image: missing.pgm\nresolution: 0.1\norigin: [0, 0, 0]\noccupied_thresh: 0.65\nfree_thresh: 0.2\n").unwrap();
+    assert!(matches!(read_ros_map(&path), Err(CoreError::Io { .. })));
+}
+
+#[test]
+fn png_and_movingai_writers_round_trip() {
+    let map = GridMap::from_ascii("..@.\n.@..\n....").unwrap();
+    let png = scratch("map.png");
+    ferrobot_core::write_png(&map, &png).unwrap();
+    let back = GridMap::load(&png).unwrap();
+    assert_eq!(back.cells(), map.cells());
+    let text = movingai::format_map(&map);
+    let again = movingai::parse_map(&text, Path::new("x.map")).unwrap();
+    assert_eq!(again.cells(), map.cells());
+}
+
+#[test]
+fn load_rejects_unknown_extensions_with_the_file_name() {
+    let err = GridMap::load("plan.docx").unwrap_err().to_string();
+    assert_eq!(err, "plan.docx:0: unknown map format: expected a .map, .yaml, .png or .txt file");
+}
+
+proptest! {
+    // The parsers' contract: any input gives a map or an error, never a panic.
+    #[test]
+    fn movingai_parser_never_panics(text in "(type octile\nheight [0-9]{1,2}\nwidth [0-9]{1,2}\nmap\n)?[.@TGSWO\nx]{0,200}") {
+        let _ = movingai::parse_map(&text, Path::new("f.map"));
+    }
+
+    #[test]
+    fn scenario_parser_never_panics(text in "(version 1(\\.0)?\n)?[0-9 \t.a-z/\n-]{0,200}") {
+        let _ = movingai::parse_scenarios(&text, Path::new("f.scen"));
+    }
+
+    #[test]
+    fn ascii_and_graph_parsers_never_panic(text in "\\PC{0,120}") {
+        let _ = GridMap::from_ascii(&text);
+        let _ = Graph::parse_csv(&text, Path::new("g.csv"));
+        let _ = Graph::parse_json(&text, Path::new("g.json"));
+    }
+
+    #[test]
+    fn valid_maps_round_trip_through_movingai(cells in proptest::collection::vec(prop_oneof![Just('.'), Just('@'), Just('T'), Just('W')], 1..60), width in 1usize..8) {
+        let height = cells.len().div_ceil(width);
+        let mut text = format!("type octile\nheight {height}\nwidth {width}\nmap\n");
+        for row in 0..height {
+            for col in 0..width {
+                text.push(*cells.get(row * width + col).unwrap_or(&'.'));
+            }
+            text.push('\n');
+        }
+        let map = movingai::parse_map(&text, Path::new("r.map")).unwrap();
+        prop_assert_eq!(movingai::format_map(&map), text);
+    }
+}
