@@ -49,8 +49,17 @@ fn map_info_reports_the_contract_fields() {
 fn plan_grid_is_optimal_on_every_arena_scenario_for_each_exact_planner() {
     let (map, scen) = (data("arena.map"), data("arena.map.scen"));
     for algo in ["astar", "dijkstra", "jps", "dstar-lite"] {
-        let report =
-            json(&ferrobot(&["plan", "grid", "--map", map.to_str().unwrap(), "--scen", scen.to_str().unwrap(), "--algo", algo, "--json"]));
+        let report = json(&ferrobot(&[
+            "plan",
+            "grid",
+            "--map",
+            map.to_str().unwrap(),
+            "--scen",
+            scen.to_str().unwrap(),
+            "--algo",
+            algo,
+            "--json",
+        ]));
         assert_eq!(report["scenarios"], 160, "{algo}");
         assert_eq!(report["solved"], 160, "{algo}");
         assert_eq!(report["optimal"], 160, "{algo}");
@@ -58,17 +67,32 @@ fn plan_grid_is_optimal_on_every_arena_scenario_for_each_exact_planner() {
         assert!(report["expansions"].as_u64().unwrap() > 0);
         assert!(report["total_ms"].as_f64().is_some());
     }
-    let theta =
-        json(&ferrobot(&["plan", "grid", "--map", map.to_str().unwrap(), "--scen", scen.to_str().unwrap(), "--algo", "theta-star", "--json"]));
+    let theta = json(&ferrobot(&[
+        "plan",
+        "grid",
+        "--map",
+        map.to_str().unwrap(),
+        "--scen",
+        scen.to_str().unwrap(),
+        "--algo",
+        "theta-star",
+        "--json",
+    ]));
     assert_eq!(theta["optimal"], 160);
 }
 
 #[test]
 fn malformed_maps_give_one_line_and_exit_code_2() {
     let truncated = scratch("truncated.map", "type octile\nheight 3\nwidth 2\nmap\n..\n");
-    assert_one_error_line(&ferrobot(&["map", "info", truncated.to_str().unwrap(), "--json"]), "truncated.map:6: expected row 2 of 3");
+    assert_one_error_line(
+        &ferrobot(&["map", "info", truncated.to_str().unwrap(), "--json"]),
+        "truncated.map:6: expected row 2 of 3",
+    );
     let wrong_size = scratch("wide.map", "type octile\nheight 1\nwidth 2\nmap\n...\n");
-    assert_one_error_line(&ferrobot(&["map", "info", wrong_size.to_str().unwrap()]), "wide.map:5: expected row 1 of 1 with 2 cells");
+    assert_one_error_line(
+        &ferrobot(&["map", "info", wrong_size.to_str().unwrap()]),
+        "wide.map:5: expected row 1 of 1 with 2 cells",
+    );
     let letter = scratch("letter.map", "type octile\nheight 1\nwidth 2\nmap\n.q\n");
     assert_one_error_line(&ferrobot(&["map", "info", letter.to_str().unwrap()]), "letter.map:5:2: unknown terrain `q`");
     assert_one_error_line(&ferrobot(&["map", "info", "/nonexistent/x.map"]), "/nonexistent/x.map");
@@ -86,7 +110,8 @@ fn malformed_scenarios_give_one_line_and_exit_code_2() {
     let short = scratch("short.scen", "version 1\n0\tsmall.map\t3\t2\t0\t0\n");
     let out = ferrobot(&["plan", "grid", "--map", map.to_str().unwrap(), "--scen", short.to_str().unwrap(), "--json"]);
     assert_one_error_line(&out, "short.scen:2: expected 9 fields");
-    let out = ferrobot(&["plan", "grid", "--map", map.to_str().unwrap(), "--scen", short.to_str().unwrap(), "--algo", "bfs"]);
+    let out =
+        ferrobot(&["plan", "grid", "--map", map.to_str().unwrap(), "--scen", short.to_str().unwrap(), "--algo", "bfs"]);
     assert_one_error_line(&out, "unknown algorithm `bfs`");
 }
 

@@ -49,13 +49,19 @@ fn ros_trinary_thresholds_negate_and_scale_mode() {
 #[test]
 fn ros_yaml_errors_name_the_field_and_line() {
     let path = scratch("bad.yaml");
-    std::fs::write(&path, "image: x.pgm\nresolution: -1\norigin: [0, 0, 0]\noccupied_thresh: 0.65\nfree_thresh: 0.2\n").unwrap();
+    std::fs::write(&path, "image: x.pgm\nresolution: -1\norigin: [0, 0, 0]\noccupied_thresh: 0.65\nfree_thresh: 0.2\n")
+        .unwrap();
     let err = read_ros_map(&path).unwrap_err().to_string();
     assert!(err.ends_with(":2: `resolution`: must be a positive number of m/cell, found -1"), "{err}");
-    std::fs::write(&path, "image: x.pgm\nresolution: 0.1\norigin: [0, 0]\noccupied_thresh: 0.65\nfree_thresh: 0.2\n").unwrap();
+    std::fs::write(&path, "image: x.pgm\nresolution: 0.1\norigin: [0, 0]\noccupied_thresh: 0.65\nfree_thresh: 0.2\n")
+        .unwrap();
     let err = read_ros_map(&path).unwrap_err().to_string();
     assert!(err.ends_with(":3: `origin`: must be [x, y, yaw] in m, m, rad"), "{err}");
-    std::fs::write(&path, "image: missing.pgm\nresolution: 0.1\norigin: [0, 0, 0]\noccupied_thresh: 0.65\nfree_thresh: 0.2\n").unwrap();
+    std::fs::write(
+        &path,
+        "image: missing.pgm\nresolution: 0.1\norigin: [0, 0, 0]\noccupied_thresh: 0.65\nfree_thresh: 0.2\n",
+    )
+    .unwrap();
     assert!(matches!(read_ros_map(&path), Err(CoreError::Io { .. })));
 }
 

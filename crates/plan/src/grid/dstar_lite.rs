@@ -2,7 +2,7 @@
 //! from the goal so that when cells change near the robot only the affected part of the search
 //! is repaired, instead of planning again from scratch.
 
-use super::{Connectivity, GridPath, GridPlanner, SQRT_2, SearchGrid, SearchLimits, octile};
+use super::{Connectivity, GridPath, GridPlanner, SearchGrid, SearchLimits, octile};
 use crate::PlanError;
 use ferrobot_core::Cell;
 use std::cmp::Ordering;
@@ -169,37 +169,7 @@ impl DStarLite {
     /// Legal moves out of (or, by symmetry, into) cell `u`, as `(neighbour, step length)`.
     #[inline]
     fn neighbours(&self, u: usize) -> ([(usize, f64); 8], usize) {
-        let grid = &self.grid;
-        let stride = grid.stride();
-        let class = grid.class_at(u);
-        let mut out = [(0, 0.0); 8];
-        let mut n = 0;
-        if class == 0 {
-            return (out, 0);
-        }
-        let open = |v: usize| grid.class_at(v) == class;
-        let (north, south, west, east) = (u - stride, u + stride, u - 1, u + 1);
-        let (on, os, ow, oe) = (open(north), open(south), open(west), open(east));
-        for (v, legal) in [(north, on), (south, os), (west, ow), (east, oe)] {
-            if legal {
-                out[n] = (v, 1.0);
-                n += 1;
-            }
-        }
-        if grid.connectivity() == Connectivity::Eight {
-            for (v, legal) in [
-                (north - 1, on && ow && open(north - 1)),
-                (north + 1, on && oe && open(north + 1)),
-                (south - 1, os && ow && open(south - 1)),
-                (south + 1, os && oe && open(south + 1)),
-            ] {
-                if legal {
-                    out[n] = (v, SQRT_2);
-                    n += 1;
-                }
-            }
-        }
-        (out, n)
+        self.grid.legal_moves(u)
     }
 
     /// Cost of a move entering `v` with the given step length.
@@ -457,6 +427,7 @@ impl GridPlanner for FromScratch {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::grid::SQRT_2;
     use ferrobot_core::GridMap;
 
     #[test]

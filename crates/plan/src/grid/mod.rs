@@ -202,6 +202,43 @@ impl SearchGrid {
         }
     }
 
+    /// Legal moves out of (or, the rule being symmetric, into) padded cell `u`, as
+    /// `(neighbour, step length)`: same class, and no diagonal past a blocked corner.
+    #[inline]
+    pub(crate) fn legal_moves(&self, u: usize) -> ([(usize, f64); 8], usize) {
+        let grid = self;
+        let stride = grid.stride();
+        let class = grid.class_at(u);
+        let mut out = [(0, 0.0); 8];
+        let mut n = 0;
+        if class == 0 {
+            return (out, 0);
+        }
+        let open = |v: usize| grid.class_at(v) == class;
+        let (north, south, west, east) = (u - stride, u + stride, u - 1, u + 1);
+        let (on, os, ow, oe) = (open(north), open(south), open(west), open(east));
+        for (v, legal) in [(north, on), (south, os), (west, ow), (east, oe)] {
+            if legal {
+                out[n] = (v, 1.0);
+                n += 1;
+            }
+        }
+        if grid.connectivity() == Connectivity::Eight {
+            for (v, legal) in [
+                (north - 1, on && ow && open(north - 1)),
+                (north + 1, on && oe && open(north + 1)),
+                (south - 1, os && ow && open(south - 1)),
+                (south + 1, os && oe && open(south + 1)),
+            ] {
+                if legal {
+                    out[n] = (v, SQRT_2);
+                    n += 1;
+                }
+            }
+        }
+        (out, n)
+    }
+
     /// Whether a cell is inside and traversable.
     pub fn is_traversable(&self, x: usize, y: usize) -> bool {
         x < self.width && y < self.height && self.class[self.id(x, y)] != 0

@@ -2,7 +2,7 @@
 //! grandparent as parent when the two see each other, giving any-angle paths.
 
 use super::astar::{OpenEntry, SearchBuffers};
-use super::{Connectivity, GridPath, GridPlanner, SQRT_2, SearchGrid, SearchLimits};
+use super::{Connectivity, GridPath, GridPlanner, SearchGrid, SearchLimits};
 use crate::PlanError;
 use std::time::Instant;
 
@@ -82,8 +82,6 @@ impl GridPlanner for ThetaStar<'_> {
         let grid = self.grid;
         let start_id = grid.check_endpoint("start", start)?;
         let goal_id = grid.check_endpoint("goal", goal)?;
-        let class = grid.class_at(start_id);
-        let stride = grid.stride();
         let euclid = |a: (usize, usize), b: (usize, usize)| {
             let (dx, dy) = (a.0.abs_diff(b.0) as f64, a.1.abs_diff(b.1) as f64);
             (dx * dx + dy * dy).sqrt()
@@ -110,20 +108,9 @@ impl GridPlanner for ThetaStar<'_> {
             let parent = buffers.parent[id] as usize;
             let parent_xy = grid.xy(parent);
             let parent_g = buffers.g[parent];
-            let open = |n: usize| grid.class_at(n) == class;
-            let (north, south, west, east) = (id - stride, id + stride, id - 1, id + 1);
-            let moves = [
-                (north, open(north), 1.0),
-                (south, open(south), 1.0),
-                (west, open(west), 1.0),
-                (east, open(east), 1.0),
-                (north - 1, open(north) && open(west) && open(north - 1), SQRT_2),
-                (north + 1, open(north) && open(east) && open(north + 1), SQRT_2),
-                (south - 1, open(south) && open(west) && open(south - 1), SQRT_2),
-                (south + 1, open(south) && open(east) && open(south + 1), SQRT_2),
-            ];
-            for (next, legal, step) in moves {
-                if !legal || buffers.is_closed(next) {
+            let (moves, count) = grid.legal_moves(id);
+            for &(next, step) in &moves[..count] {
+                if buffers.is_closed(next) {
                     continue;
                 }
                 let next_xy = grid.xy(next);
