@@ -85,6 +85,99 @@ pub fn dijkstra(graph: &Graph, source: usize) -> Result<ShortestPaths, PlanError
     Ok(ShortestPaths { source, distance, predecessor })
 }
 
+/// A point-to-point shortest path found by [`bidirectional_dijkstra`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct PointToPoint {
+    /// The node sequence from source to target.
+    pub path: Vec<usize>,
+    /// Its cost.
+    pub distance: f64,
+    /// Nodes settled by both searches together.
+    pub settled: usize,
+}
+
+/// Bidirectional Dijkstra for one source–target query: a forward search from the source and a
+/// backward one (over reversed edges) from the target, alternating by the smaller frontier key,
+/// stopping when the two top keys together reach the best meeting cost found (Pohl 1971; the
+/// stopping rule of Goldberg & Harrelson 2005). On road-like graphs it settles roughly half the
+/// nodes a one-sided search does. Returns `Ok(None)` when the target is unreachable.
+///
+/// ```
+/// let g = ferrobot_core::Graph::from_edges(4, &[(0, 1, 1.0), (1, 2, 1.0), (2, 3, 1.0), (0, 3, 5.0)])?;
+/// let found = ferrobot_plan::graph::bidirectional_dijkstra(&g, 0, 3)?.expect("connected");
+/// assert_eq!((found.distance, found.path), (3.0, vec![0, 1, 2, 3]));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn bidirectional_dijkstra(graph: &Graph, source: usize, target: usize) -> Result<Option<PointToPoint>, PlanError> {
+    let n = graph.node_count();
+    for node in [source, target] {
+        if node >= n {
+            return Err(PlanError::UnknownNode { node, nodes: n });
+        }
+    }
+    // Reversed adjacency for the backward search.
+    let mut reverse: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
+    for u in 0..n {
+        for &(v, w) in graph.neighbors(u) {
+            reverse[v].push((u, w));
+        }
+    }
+    let mut distance = [vec![f64::INFINITY; n], vec![f64::INFINITY; n]];
+    let mut parent = [vec![usize::MAX; n], vec![usize::MAX; n]];
+    let mut settled = [vec![false; n], vec![false; n]];
+    let mut heaps = [BinaryHeap::new(), BinaryHeap::new()];
+    distance[0][source] = 0.0;
+    distance[1][target] = 0.0;
+    heaps[0].push(Entry(0.0, source));
+    heaps[1].push(Entry(0.0, target));
+    let (mut best, mut meeting) = (if source == target { 0.0 } else { f64::INFINITY }, source);
+    let mut count = 0;
+    loop {
+        let top = |h: &BinaryHeap<Entry>| h.peek().map_or(f64::INFINITY, |e| e.0);
+        let (forward_top, backward_top) = (top(&heaps[0]), top(&heaps[1]));
+        if forward_top + backward_top >= best || (forward_top.is_infinite() && backward_top.is_infinite()) {
+            break;
+        }
+        let side = if forward_top <= backward_top { 0 } else { 1 };
+        let Some(Entry(d, u)) = heaps[side].pop() else { break };
+        if settled[side][u] || d > distance[side][u] {
+            continue;
+        }
+        settled[side][u] = true;
+        count += 1;
+        let edges: &[(usize, f64)] = if side == 0 { graph.neighbors(u) } else { &reverse[u] };
+        for &(v, w) in edges {
+            let nd = d + w;
+            if nd < distance[side][v] {
+                distance[side][v] = nd;
+                parent[side][v] = u;
+                heaps[side].push(Entry(nd, v));
+            }
+            let through = distance[side][v] + distance[1 - side][v];
+            if through < best {
+                best = through;
+                meeting = v;
+            }
+        }
+    }
+    if !best.is_finite() {
+        return Ok(None);
+    }
+    let mut path = vec![meeting];
+    let mut at = meeting;
+    while at != source {
+        at = parent[0][at];
+        path.push(at);
+    }
+    path.reverse();
+    let mut at = meeting;
+    while at != target {
+        at = parent[1][at];
+        path.push(at);
+    }
+    Ok(Some(PointToPoint { path, distance: best, settled: count }))
+}
+
 /// All-pairs shortest paths: an `n × n` distance matrix and a successor matrix for
 /// reconstructing any path (the pick-and-sort robot plans over exactly this).
 #[derive(Clone, Debug, PartialEq)]

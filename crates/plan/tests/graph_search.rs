@@ -1,7 +1,7 @@
 //! Graph search: Floyd–Warshall agrees with Dijkstra from every source.
 
 use ferrobot_core::Graph;
-use ferrobot_plan::graph::{dijkstra, dijkstra_all_pairs, floyd_warshall};
+use ferrobot_plan::graph::{bidirectional_dijkstra, dijkstra, dijkstra_all_pairs, floyd_warshall};
 use proptest::prelude::*;
 
 fn graph_strategy() -> impl Strategy<Value = Graph> {
@@ -34,6 +34,19 @@ proptest! {
                     prop_assert!((length - fw).abs() < 1e-9);
                 }
                 prop_assert_eq!(all.path(u, v).is_some(), fw.is_finite());
+                let meet = bidirectional_dijkstra(&graph, u, v).unwrap();
+                prop_assert_eq!(meet.is_some(), fw.is_finite());
+                if let Some(found) = meet {
+                    prop_assert!((found.distance - fw).abs() < 1e-9, "bidirectional {u}->{v}: {} vs {fw}", found.distance);
+                    prop_assert_eq!(found.path[0], u);
+                    prop_assert_eq!(*found.path.last().unwrap(), v);
+                    let mut length = 0.0;
+                    for w in found.path.windows(2) {
+                        let best = graph.neighbors(w[0]).iter().filter(|e| e.0 == w[1]).map(|e| e.1).fold(f64::INFINITY, f64::min);
+                        length += best;
+                    }
+                    prop_assert!((length - fw).abs() < 1e-9, "bidirectional path {:?} costs {length}", found.path);
+                }
             }
         }
     }
