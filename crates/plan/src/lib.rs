@@ -19,5 +19,8 @@
 mod error;
 pub mod graph;
 pub mod grid;
+pub mod sampling;
+pub mod tracking;
+pub mod trajectory;
 
 pub use error::PlanError;

@@ -2,3 +2,5 @@
 
 mod graph_search;
 mod grid_search;
+mod sampling;
+mod trajectory;
