@@ -10,6 +10,7 @@ mod demo;
 mod kin;
 mod map;
 mod output;
+mod perceive;
 mod plan;
 mod rl;
 mod sim;
@@ -37,7 +38,7 @@ enum Command {
     /// Benchmarks against the baselines users would otherwise pick.
     #[command(
         subcommand,
-        after_help = "Also: `bench bt`, `bench sim`, `bench orca`, `bench rl` run `bt bench`, `sim bench`, `swarm bench`, `rl bench`."
+        after_help = "Also: `bench bt`, `bench sim`, `bench orca`, `bench rl`, `bench perception` run `bt bench`, `sim bench`, `swarm bench`, `rl bench`, `perceive bench`."
     )]
     Bench(bench::BenchCommand),
     /// Demonstrations that produce a picture.
@@ -58,12 +59,16 @@ enum Command {
     /// Swarms and robot teams: ORCA, formations with a leader, flocking, multi-agent path finding.
     #[command(subcommand)]
     Swarm(swarm::SwarmCommand),
+    /// Perception: colour-and-shape object detection in images, scored on simulator scenes.
+    #[command(subcommand)]
+    Perceive(perceive::PerceiveCommand),
     // (command list: add variants above this line)
 }
 
 /// Benchmarks owned by an area are reachable both as `ferrobot <area> bench` and, for the
 /// contract names the issues use, as `ferrobot bench <name>`.
-const BENCH_ALIASES: [(&str, &str); 4] = [("bt", "bt"), ("sim", "sim"), ("orca", "swarm"), ("rl", "rl")];
+const BENCH_ALIASES: [(&str, &str); 5] =
+    [("bt", "bt"), ("sim", "sim"), ("orca", "swarm"), ("rl", "rl"), ("perception", "perceive")];
 
 fn main() {
     let mut args: Vec<std::ffi::OsString> = std::env::args_os().collect();
@@ -85,6 +90,7 @@ fn main() {
         Command::Bt(command) => bt::run(command),
         Command::Sim(command) => sim::run(command),
         Command::Swarm(command) => swarm::run(command),
+        Command::Perceive(command) => perceive::run(command),
         // (dispatch: add arms above this line)
     };
     if let Err(error) = result {

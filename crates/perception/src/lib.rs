@@ -1,0 +1,54 @@
+//! ferrobot's perception: HSV colour segmentation, morphology, connected components, contour
+//! tracing, Ramer–Douglas–Peucker polygons, shape features and a classifier for the simulator's
+//! object types (ball, cube, book, dumbbell); detection metrics (precision, recall, mAP@0.5);
+//! point-set tools for LiDAR scans (DBSCAN, scan segmentation, RANSAC lines, circle fits, PCA,
+//! changed points between scans); and k-means with feature scaling for telemetry modes.
+//!
+//! Find a red ball in a picture:
+//!
+//! ```
+//! use ferrobot_perception::{DetectorConfig, ObjectClass, detect, palette_for};
+//! use image::{Rgb, RgbImage};
+//!
+//! let mut image = RgbImage::from_pixel(80, 60, Rgb([230, 230, 225])); // the simulator's floor
+//! for y in 0..60u32 {
+//!     for x in 0..80u32 {
+//!         let (dx, dy) = (x as f64 + 0.5 - 40.0, y as f64 + 0.5 - 30.0);
+//!         if dx * dx + dy * dy <= 100.0 {
+//!             image.put_pixel(x, y, Rgb([220, 40, 40])); // a disc of radius 10 px
+//!         }
+//!     }
+//! }
+//! let config = DetectorConfig { colors: palette_for(&["red", "blue"])?, ..DetectorConfig::default() };
+//! let found = detect(&image, &config)?;
+//! assert_eq!(found.len(), 1);
+//! assert_eq!((found[0].class, found[0].color.as_str()), (ObjectClass::Ball, "red"));
+//! assert_eq!((found[0].bbox.x_min, found[0].bbox.x_max), (30.0, 50.0));
+//! # Ok::<(), ferrobot_perception::PerceptionError>(())
+//! ```
+#![deny(missing_docs)]
+
+mod binary;
+mod color;
+mod contour;
+mod detect;
+mod error;
+mod eval;
+mod kmeans;
+mod points;
+mod shape;
+
+pub use binary::{
+    Component, Labels, Mask, PixelBox, close, connected_components, dilate, erode, open, open_reconstruct, segment,
+    segment_hsv,
+};
+pub use color::{ColorRange, Hsv, default_palette, from_color_image, palette_for, rgb_to_hsv, scale_brightness};
+pub use contour::{chain_length, rdp, rdp_closed, trace_contour};
+pub use detect::{Detection, DetectorConfig, annotate, detect, nearest_to_center, top_down_to_world};
+pub use error::{PerceptionError, Result};
+pub use eval::{BoundingBox, EvalReport, LabeledBox, evaluate};
+pub use kmeans::{KMeans, Scaler};
+pub use points::{
+    CircleFit, LineFit, Pca, changed_points, dbscan, fit_circle, pca, ransac_line, scan_to_points, segment_scan,
+};
+pub use shape::{ObjectClass, ShapeFeatures, classify, shape_features};
