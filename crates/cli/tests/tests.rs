@@ -95,7 +95,10 @@ fn malformed_maps_give_one_line_and_exit_code_2() {
     );
     let letter = scratch("letter.map", "type octile\nheight 1\nwidth 2\nmap\n.q\n");
     assert_one_error_line(&ferrobot(&["map", "info", letter.to_str().unwrap()]), "letter.map:5:2: unknown terrain `q`");
-    assert_one_error_line(&ferrobot(&["map", "info", "/nonexistent/x.map"]), "/nonexistent/x.map");
+    let missing = ferrobot(&["map", "info", "/nonexistent/x.map"]);
+    assert_one_error_line(&missing, "/nonexistent/x.map");
+    // The operating system's reason is said once, not repeated by the error chain.
+    assert_eq!(String::from_utf8_lossy(&missing.stderr).matches("os error").count(), 1);
 }
 
 #[test]

@@ -5,12 +5,14 @@ use std::path::PathBuf;
 #[non_exhaustive]
 pub enum CoreError {
     /// A file could not be opened or read.
-    #[error("{path}: {source}")]
+    // The reason is part of the message and deliberately not a `#[source]`: error chains
+    // printed with `{:#}` would otherwise say it twice.
+    #[error("{path}: {reason}")]
     Io {
         /// The file.
         path: PathBuf,
         /// The operating system's reason.
-        source: std::io::Error,
+        reason: std::io::Error,
     },
     /// A line of a text format did not hold what the format requires.
     #[error("{path}:{line}: expected {expected}, found `{found}`")]

@@ -34,7 +34,7 @@ pub use ros_map::{read_ros_map, write_ros_map};
 
 /// Reads a whole text file, naming the file when it can't be read.
 pub(crate) fn read_text(path: &std::path::Path) -> Result<String> {
-    let bytes = std::fs::read(path).map_err(|source| CoreError::Io { path: path.to_path_buf(), source })?;
+    let bytes = std::fs::read(path).map_err(|source| CoreError::Io { path: path.to_path_buf(), reason: source })?;
     String::from_utf8(bytes).map_err(|e| CoreError::Invalid {
         path: path.to_path_buf(),
         line: 0,

@@ -131,7 +131,7 @@ pub fn format_map(map: &GridMap) -> String {
 /// Writes a map to a MovingAI `.map` file.
 pub fn write_map(map: &GridMap, path: impl AsRef<Path>) -> Result<()> {
     let path = path.as_ref();
-    std::fs::write(path, format_map(map)).map_err(|source| CoreError::Io { path: path.to_path_buf(), source })
+    std::fs::write(path, format_map(map)).map_err(|source| CoreError::Io { path: path.to_path_buf(), reason: source })
 }
 
 /// One shortest-path query from a `.map.scen` file.

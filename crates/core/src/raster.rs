@@ -73,7 +73,7 @@ pub(crate) struct Grey {
 /// Reads a greyscale image for map_server: PGM (P2 text or P5 binary, maxval ≤ 255 or ≤ 65535)
 /// by hand so errors can say what is wrong, anything else through `image`.
 pub(crate) fn read_grey(path: &Path) -> Result<Grey> {
-    let bytes = std::fs::read(path).map_err(|source| CoreError::Io { path: path.to_path_buf(), source })?;
+    let bytes = std::fs::read(path).map_err(|source| CoreError::Io { path: path.to_path_buf(), reason: source })?;
     if bytes.starts_with(b"P5") || bytes.starts_with(b"P2") {
         return parse_pgm(&bytes, path);
     }
@@ -159,5 +159,5 @@ fn parse_pgm(bytes: &[u8], path: &Path) -> Result<Grey> {
 pub(crate) fn write_pgm(path: &Path, width: usize, height: usize, pixels: &[u8]) -> Result<()> {
     let mut out = format!("P5\n# CREATOR: ferrobot\n{width} {height}\n255\n").into_bytes();
     out.extend_from_slice(pixels);
-    std::fs::write(path, out).map_err(|source| CoreError::Io { path: path.to_path_buf(), source })
+    std::fs::write(path, out).map_err(|source| CoreError::Io { path: path.to_path_buf(), reason: source })
 }

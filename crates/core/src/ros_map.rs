@@ -134,5 +134,5 @@ pub fn write_ros_map(map: &GridMap, yaml_path: impl AsRef<Path>) -> Result<()> {
         o.y,
         o.theta
     );
-    std::fs::write(yaml_path, yaml).map_err(|source| CoreError::Io { path: yaml_path.to_path_buf(), source })
+    std::fs::write(yaml_path, yaml).map_err(|source| CoreError::Io { path: yaml_path.to_path_buf(), reason: source })
 }
