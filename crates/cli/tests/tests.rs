@@ -26,6 +26,16 @@ fn json(output: &Output) -> serde_json::Value {
     serde_json::from_str(&stdout).unwrap()
 }
 
+/// `ferrobot plan grid --map M --scen S [--algo A] --json`.
+fn plan_grid(map: &Path, scen: &Path, algo: Option<&str>) -> Output {
+    let mut args = vec!["plan", "grid", "--map", map.to_str().unwrap(), "--scen", scen.to_str().unwrap()];
+    if let Some(algo) = algo {
+        args.extend(["--algo", algo]);
+    }
+    args.push("--json");
+    ferrobot(&args)
+}
+
 /// A failing command exits 2 and prints exactly one line, which must contain `expected`.
 fn assert_one_error_line(output: &Output, expected: &str) {
     assert_eq!(output.status.code(), Some(2));
@@ -49,17 +59,7 @@ fn map_info_reports_the_contract_fields() {
 fn plan_grid_is_optimal_on_every_arena_scenario_for_each_exact_planner() {
     let (map, scen) = (data("arena.map"), data("arena.map.scen"));
     for algo in ["astar", "dijkstra", "jps", "dstar-lite"] {
-        let report = json(&ferrobot(&[
-            "plan",
-            "grid",
-            "--map",
-            map.to_str().unwrap(),
-            "--scen",
-            scen.to_str().unwrap(),
-            "--algo",
-            algo,
-            "--json",
-        ]));
+        let report = json(&plan_grid(&map, &scen, Some(algo)));
         assert_eq!(report["scenarios"], 160, "{algo}");
         assert_eq!(report["solved"], 160, "{algo}");
         assert_eq!(report["optimal"], 160, "{algo}");
@@ -67,17 +67,7 @@ fn plan_grid_is_optimal_on_every_arena_scenario_for_each_exact_planner() {
         assert!(report["expansions"].as_u64().unwrap() > 0);
         assert!(report["total_ms"].as_f64().is_some());
     }
-    let theta = json(&ferrobot(&[
-        "plan",
-        "grid",
-        "--map",
-        map.to_str().unwrap(),
-        "--scen",
-        scen.to_str().unwrap(),
-        "--algo",
-        "theta-star",
-        "--json",
-    ]));
+    let theta = json(&plan_grid(&map, &scen, Some("theta-star")));
     assert_eq!(theta["optimal"], 160);
 }
 
@@ -105,16 +95,15 @@ fn malformed_maps_give_one_line_and_exit_code_2() {
 fn malformed_scenarios_give_one_line_and_exit_code_2() {
     let map = scratch("small.map", "type octile\nheight 2\nwidth 3\nmap\n.@.\n...\n");
     let wall = scratch("wall.scen", "version 1\n0\tsmall.map\t3\t2\t1\t0\t2\t1\t1.4142\n");
-    let out = ferrobot(&["plan", "grid", "--map", map.to_str().unwrap(), "--scen", wall.to_str().unwrap(), "--json"]);
+    let out = plan_grid(&map, &wall, None);
     assert_one_error_line(&out, "wall.scen:2: start (1, 0) is on a blocked cell `@`");
     let size = scratch("size.scen", "version 1\n0\tsmall.map\t4\t2\t0\t0\t2\t1\t2.4142\n");
-    let out = ferrobot(&["plan", "grid", "--map", map.to_str().unwrap(), "--scen", size.to_str().unwrap(), "--json"]);
+    let out = plan_grid(&map, &size, None);
     assert_one_error_line(&out, "size.scen:2: scenario is for a 4×2 map but the map is 3×2");
     let short = scratch("short.scen", "version 1\n0\tsmall.map\t3\t2\t0\t0\n");
-    let out = ferrobot(&["plan", "grid", "--map", map.to_str().unwrap(), "--scen", short.to_str().unwrap(), "--json"]);
+    let out = plan_grid(&map, &short, None);
     assert_one_error_line(&out, "short.scen:2: expected 9 fields");
-    let out =
-        ferrobot(&["plan", "grid", "--map", map.to_str().unwrap(), "--scen", short.to_str().unwrap(), "--algo", "bfs"]);
+    let out = plan_grid(&map, &short, Some("bfs"));
     assert_one_error_line(&out, "unknown algorithm `bfs`");
 }
 

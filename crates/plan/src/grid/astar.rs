@@ -363,8 +363,7 @@ impl GridPlanner for AStar<'_> {
     ) -> Result<GridPath, PlanError> {
         let began = Instant::now();
         let grid = self.grid;
-        let start_id = grid.check_endpoint("start", start)?;
-        let goal_id = grid.check_endpoint("goal", goal)?;
+        let (start_id, goal_id) = grid.check_query(start, goal)?;
         let eight = grid.connectivity() == Connectivity::Eight;
         // Keys only grow when the heuristic is consistent (weight ≤ 1): then the radix heap.
         let monotone = self.heuristic_weight <= 1.0;

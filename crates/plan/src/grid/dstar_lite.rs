@@ -166,12 +166,6 @@ impl DStarLite {
         Key(m + self.distance_estimate(self.start_xy, (v.x, v.y)) + self.km, m)
     }
 
-    /// Legal moves out of (or, by symmetry, into) cell `u`, as `(neighbour, step length)`.
-    #[inline]
-    fn neighbours(&self, u: usize) -> ([(usize, f64); 8], usize) {
-        self.grid.legal_moves(u)
-    }
-
     /// Cost of a move entering `v` with the given step length.
     #[inline]
     fn cost(&self, v: usize, step: f64) -> f64 {
@@ -179,7 +173,7 @@ impl DStarLite {
     }
 
     fn best_rhs(&self, u: usize) -> f64 {
-        let (moves, n) = self.neighbours(u);
+        let (moves, n) = self.grid.legal_moves(u);
         moves[..n].iter().map(|&(v, step)| self.cost(v, step) + self.vertices[v].g).fold(f64::INFINITY, f64::min)
     }
 
@@ -262,7 +256,7 @@ impl DStarLite {
                 self.enqueue(u, new_key);
                 continue;
             }
-            let (moves, n) = self.neighbours(u);
+            let (moves, n) = self.grid.legal_moves(u);
             let Vertex { g, rhs, .. } = self.vertices[u];
             if g > rhs {
                 self.vertices[u].g = rhs;
@@ -342,8 +336,7 @@ impl DStarLite {
         limits: &SearchLimits,
     ) -> Result<GridPath, PlanError> {
         let began = Instant::now();
-        let start_id = self.grid.check_endpoint("start", start)?;
-        let goal_id = self.grid.check_endpoint("goal", goal)?;
+        let (start_id, goal_id) = self.grid.check_query(start, goal)?;
         if !self.initialized || goal_id != self.goal {
             self.initialize(start_id, goal_id);
         } else {
@@ -362,7 +355,7 @@ impl DStarLite {
         let mut length = 0.0;
         let limit = self.grid.len();
         while at != goal_id {
-            let (moves, n) = self.neighbours(at);
+            let (moves, n) = self.grid.legal_moves(at);
             let mut best = (f64::INFINITY, usize::MAX, 0.0);
             for &(v, step) in &moves[..n] {
                 let c = self.cost(v, step);

@@ -204,8 +204,7 @@ impl GridPlanner for JumpPointSearch<'_> {
     ) -> Result<GridPath, PlanError> {
         let began = Instant::now();
         let grid = self.grid;
-        let start_id = grid.check_endpoint("start", start)?;
-        let goal_id = grid.check_endpoint("goal", goal)?;
+        let (start_id, goal_id) = grid.check_query(start, goal)?;
         let class_index = self.bits_for(grid.class_at(start_id));
         let bits = &self.classes[class_index];
         let buffers = &mut self.buffers;

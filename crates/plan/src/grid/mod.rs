@@ -244,6 +244,11 @@ impl SearchGrid {
         x < self.width && y < self.height && self.class[self.id(x, y)] != 0
     }
 
+    /// Checks a query's start and goal and returns their padded indices.
+    pub(crate) fn check_query(&self, start: (usize, usize), goal: (usize, usize)) -> Result<(usize, usize), PlanError> {
+        Ok((self.check_endpoint("start", start)?, self.check_endpoint("goal", goal)?))
+    }
+
     /// Checks that an endpoint is inside and traversable.
     pub(crate) fn check_endpoint(&self, which: &'static str, (x, y): (usize, usize)) -> Result<usize, PlanError> {
         if x >= self.width || y >= self.height {

@@ -80,8 +80,7 @@ impl GridPlanner for ThetaStar<'_> {
     ) -> Result<GridPath, PlanError> {
         let began = Instant::now();
         let grid = self.grid;
-        let start_id = grid.check_endpoint("start", start)?;
-        let goal_id = grid.check_endpoint("goal", goal)?;
+        let (start_id, goal_id) = grid.check_query(start, goal)?;
         let euclid = |a: (usize, usize), b: (usize, usize)| {
             let (dx, dy) = (a.0.abs_diff(b.0) as f64, a.1.abs_diff(b.1) as f64);
             (dx * dx + dy * dy).sqrt()

@@ -116,6 +116,18 @@ impl RrtConnect {
     }
 }
 
+/// Rejects a goal bias outside [0, 1] (shared by RRT and RRT*).
+pub(crate) fn check_goal_bias(goal_bias: f64) -> Result<(), SamplingError> {
+    if (0.0..=1.0).contains(&goal_bias) {
+        Ok(())
+    } else {
+        Err(SamplingError::InvalidParameter {
+            field: "goal_bias",
+            reason: format!("must be in [0, 1], got {goal_bias}"),
+        })
+    }
+}
+
 /// The extension range: given, or 0.2 × the maximum extent as in OMPL.
 pub(crate) fn resolve_range<S: ConfigSpace>(range: Option<f64>, problem: &Problem<S>) -> Result<f64, SamplingError> {
     match range {

@@ -1,6 +1,6 @@
 use super::nn::Neighbors;
 use super::problem::{steer, unit_ball_volume};
-use super::rrt_connect::resolve_range;
+use super::rrt_connect::{check_goal_bias, resolve_range};
 use super::{ConfigSpace, PlannerLimits, Problem, SamplingError, Solution};
 use ferrobot_core::seeded_rng;
 use rand::Rng;
@@ -65,12 +65,7 @@ impl RrtStar {
         limits: &PlannerLimits,
         seed: u64,
     ) -> Result<Solution<S::State>, SamplingError> {
-        if !(0.0..=1.0).contains(&self.goal_bias) {
-            return Err(SamplingError::InvalidParameter {
-                field: "goal_bias",
-                reason: format!("must be in [0, 1], got {}", self.goal_bias),
-            });
-        }
+        check_goal_bias(self.goal_bias)?;
         if !(self.rewire_factor > 1.0 && self.rewire_factor.is_finite()) {
             return Err(SamplingError::InvalidParameter {
                 field: "rewire_factor",
