@@ -1,0 +1,41 @@
+//! The crate's one error type.
+
+/// Everything that can go wrong in `ferrobot-task`.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum TaskError {
+    /// The command was not understood, is ambiguous or impossible; the clarification says why.
+    #[error("{0}")]
+    Clarify(crate::spec::Clarification),
+    /// The simulator refused something.
+    #[error("simulator: {0}")]
+    Sim(#[from] ferrobot_sim::SimError),
+    /// A behavior tree could not be built or ticked.
+    #[error("behavior tree: {0}")]
+    Bt(#[from] ferrobot_bt::BtError),
+    /// A file could not be read or written.
+    #[error("{path}: {reason}")]
+    Io {
+        /// The file.
+        path: std::path::PathBuf,
+        /// The operating system's reason.
+        reason: String,
+    },
+    /// A file's content is wrong at a line.
+    #[error("{path}:{line}: {message}")]
+    Parse {
+        /// The file.
+        path: std::path::PathBuf,
+        /// 1-based line.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// The language-model planner failed or answered something that is not a valid TaskSpec.
+    #[error("llm planner: {0}")]
+    Llm(String),
+    // (error variants: helpers add theirs above this line)
+}
+
+/// `Result` with [`TaskError`].
+pub type Result<T> = std::result::Result<T, TaskError>;

@@ -1,0 +1,202 @@
+//! `TaskSpec`: what a command means, independent of how it was said (parser or language model)
+//! and of the world it will run in. Serializes to JSON; the LLM planner's output is validated by
+//! deserializing into these types and then [`TaskSpec::validate`].
+
+use serde::{Deserialize, Serialize};
+
+/// A parsed command: one or more steps, run in order.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TaskSpec {
+    /// The steps, in the order they were said ("…, then …").
+    pub steps: Vec<Step>,
+}
+
+/// One thing to do.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "action", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Step {
+    /// Pick up an object (pick up / grab / take / lift).
+    Pick {
+        /// What to pick.
+        object: ObjectQuery,
+    },
+    /// Put what the robot holds (or `object`, picking it first) somewhere (put / place / drop).
+    Place {
+        /// The object; `None` means whatever the robot holds.
+        object: Option<ObjectQuery>,
+        /// Where to put it.
+        target: Location,
+    },
+    /// Bring / fetch an object to a place (default: where the robot started, "here").
+    Bring {
+        /// What to bring.
+        object: ObjectQuery,
+        /// Where to bring it.
+        target: Location,
+    },
+    /// Drive somewhere (go / move / drive / navigate).
+    Navigate {
+        /// Where.
+        target: Location,
+    },
+    /// Find / look for an object: drive until it is seen.
+    Find {
+        /// What to find.
+        object: ObjectQuery,
+    },
+    /// Sort / organize / tidy: every matching object into the bin of its colour.
+    Sort {
+        /// Which objects (a query with selector `all` by default).
+        objects: ObjectQuery,
+    },
+    /// Follow the floor line to a node or place.
+    FollowLine {
+        /// Where the line should take the robot.
+        target: Location,
+    },
+    /// Stop now.
+    Stop,
+    /// Wait.
+    Wait {
+        /// For how long (s).
+        seconds: f64,
+    },
+    /// Come back / return to where the robot started.
+    Return,
+    /// Charge: drive to the dock and dock.
+    Charge,
+}
+
+/// Which objects a phrase refers to.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectQuery {
+    /// Exact object name, when the command named one (`red_ball`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// Colour word (`red`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub colour: Option<String>,
+    /// Type word, singular (`ball`, `cube`, `book`); `None` = any object.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kind: Option<String>,
+    /// Size word.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub size: Option<Size>,
+    /// How many / which one.
+    #[serde(default)]
+    pub selector: Selector,
+    /// A spatial relation to something else ("the ball next to the blue box").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub near: Option<Box<Location>>,
+}
+
+/// Size words.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Size {
+    /// small / little / tiny
+    Small,
+    /// big / large
+    Large,
+}
+
+/// Quantifiers and superlatives.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Selector {
+    /// "the …": exactly one must match, otherwise ask.
+    #[default]
+    The,
+    /// "a / any …": any one, the nearest.
+    Any,
+    /// "the nearest / closest …".
+    Nearest,
+    /// "the farthest …".
+    Farthest,
+    /// "the left-most …" (smallest y in the robot's start frame is right; REP-103: +y is left).
+    LeftMost,
+    /// "the right-most …".
+    RightMost,
+    /// "all / every / each …".
+    All,
+}
+
+/// Where something should go.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Location {
+    /// A bin: by name, or by colour ("the red bin"); `colour: None, name: None` = the bin that
+    /// matches the object's colour ("in its bin", "in the matching bin").
+    Bin {
+        /// Bin name.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        name: Option<String>,
+        /// Bin colour.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        colour: Option<String>,
+    },
+    /// A named place of the world (`kitchen`, `shelf_a`, a floor-line node `n4`).
+    Place {
+        /// Its name.
+        name: String,
+    },
+    /// A point in the world frame (m).
+    Point {
+        /// x (m).
+        x: f64,
+        /// y (m).
+        y: f64,
+    },
+    /// Next to an object.
+    NextTo {
+        /// The object.
+        object: ObjectQuery,
+    },
+    /// Where the robot started ("here", "back", "home").
+    Home,
+    /// The charging dock.
+    Dock,
+    /// "there": resolved by the parser's context to the last place mentioned; never left in a
+    /// finished spec.
+    There,
+}
+
+/// A command the parser could not turn into a spec, with what it can do instead. Serializes as
+/// the `task parse --json` failure object: `{"error", "kind", "suggestions"}`.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Clarification {
+    /// The answer to show the person, as a sentence ("There are 2 red balls — …?").
+    pub error: String,
+    /// Why.
+    pub kind: ClarificationKind,
+    /// What the person could say instead, or the choices of an ambiguous reference.
+    pub suggestions: Vec<String>,
+}
+
+/// Why a command was not understood or cannot be done.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ClarificationKind {
+    /// Empty or only filler words.
+    Empty,
+    /// A word the parser does not know.
+    UnknownWord,
+    /// The sentence has known words in a shape the grammar does not accept.
+    Unparsed,
+    /// More than one thing matches "the …".
+    Ambiguous,
+    /// Nothing in the world matches.
+    NotFound,
+    /// Physically impossible or not allowed ("lift the wall").
+    Impossible,
+    /// "it" / "them" / "there" with nothing said before.
+    NoContext,
+}
+
+impl std::fmt::Display for Clarification {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.error)
+    }
+}
