@@ -6,8 +6,10 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use clap::Subcommand;
 use ferrobot_kin::{
-    CSpaceMap, Chain, ClosedFormReport, DlsReport, DlsSolver, IkTarget, TwoLinkArm, UrDhParameters, UrKinematics,
-    check_closed_form, check_dls, load_obstacles, matrix_rows, pose_error, pose_from_xyz_rpy, rpy_of,
+    ArmBenchSettings, ArmPlannerSettings, CSpaceMap, CSpacePrmSettings, CSpaceRoadmap, Chain, ClosedFormReport,
+    DlsReport, DlsSolver, IkTarget, Rect, TwoLinkArm, UrDhParameters, UrKinematics, check_closed_form, check_dls,
+    draw_cspace_prm, load_obstacles, matrix_rows, pose_error, pose_from_xyz_rpy, rpy_of, run_arm_bench,
+    workcell_obstacles,
 };
 use serde::Serialize;
 
@@ -93,6 +95,81 @@ pub enum KinCommand {
         /// Seed of the configuration stream.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// A probabilistic roadmap in a 2-link planar arm's C-space (exact collision checks along
+    /// every edge), a Dijkstra query from start to goal, and a PNG of the C-space with roadmap
+    /// and path next to the arm's motion among the workspace rectangles.
+    CspacePrm {
+        /// Link lengths l1,l2 (m).
+        #[arg(long, default_value = "1.0,0.8")]
+        links: String,
+        /// JSON file `{"obstacles": [{"x_min","y_min","x_max","y_max"}, …]}` (m); default: the
+        /// three rectangles of crates/kin/tests/data/three_rects.json.
+        #[arg(long)]
+        obstacles: Option<PathBuf>,
+        /// Start joint angles q1,q2 (rad).
+        #[arg(long, allow_hyphen_values = true, default_value = "2.09,-0.15")]
+        start: String,
+        /// Goal joint angles q1,q2 (rad).
+        #[arg(long, allow_hyphen_values = true, default_value = "0.86,-2.17")]
+        goal: String,
+        /// Collision-free roadmap nodes.
+        #[arg(long, default_value_t = 400)]
+        nodes: usize,
+        /// Neighbours each node tries to connect to.
+        #[arg(long, default_value_t = 10)]
+        k: usize,
+        /// Edge check step on each joint (rad).
+        #[arg(long, default_value_t = 0.01)]
+        resolution: f64,
+        /// Link half-thickness (m).
+        #[arg(long, default_value_t = 0.0)]
+        link_radius: f64,
+        /// Seed of the roadmap's samples.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Cells per axis of the drawn C-space map.
+        #[arg(long, default_value_t = 260)]
+        cells: usize,
+        /// Output PNG.
+        #[arg(long)]
+        out: PathBuf,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// The arm planning benchmark (`ferrobot bench arm`): random reachable target poses among
+    /// the fixed work-cell boxes; closed-form IK, RRT-Connect + shortcutting from home, timing
+    /// under the URDF's velocity limits, and a sampled check of every trajectory.
+    Bench {
+        /// A UR-style arm's URDF.
+        #[arg(long)]
+        urdf: PathBuf,
+        /// Tip link (default: the URDF's only end link).
+        #[arg(long)]
+        tip: Option<String>,
+        /// Random target poses.
+        #[arg(long, default_value_t = 100)]
+        targets: usize,
+        /// Seed of the targets and the searches.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Capsule radius of every link (m).
+        #[arg(long, default_value_t = 0.05)]
+        radius: f64,
+        /// Motion-check step in joint space (rad); capsules are padded so that checked motions
+        /// are collision-free in between.
+        #[arg(long, default_value_t = 0.01)]
+        resolution: f64,
+        /// Acceleration limit of every joint (rad/s²); URDF has none.
+        #[arg(long, default_value_t = 5.0)]
+        max_acc: f64,
+        /// RRT-Connect iterations per goal configuration.
+        #[arg(long, default_value_t = 20_000)]
+        max_iterations: usize,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
@@ -197,6 +274,32 @@ struct CspaceReport {
     occupied_cells: usize,
     occupied_fraction: f64,
     png: String,
+}
+
+#[derive(Serialize)]
+struct CspacePrmReport {
+    links_m: [f64; 2],
+    link_radius_m: f64,
+    obstacles: usize,
+    seed: u64,
+    nodes: usize,
+    edges: usize,
+    components: usize,
+    samples_drawn: usize,
+    start_rad: [f64; 2],
+    goal_rad: [f64; 2],
+    path_found: bool,
+    path_length_rad: Option<f64>,
+    path_waypoints: usize,
+    path: Vec<[f64; 2]>,
+    cspace_occupied_fraction: f64,
+    resolution_rad: f64,
+    png: String,
+}
+
+/// The obstacles of `crates/kin/tests/data/three_rects.json`, for runs without `--obstacles`.
+fn default_rectangles() -> anyhow::Result<Vec<Rect>> {
+    Ok(vec![Rect::new(0.9, 0.4, 1.3, 0.8)?, Rect::new(-1.2, 0.6, -0.7, 1.1)?, Rect::new(0.2, -1.4, 0.7, -0.9)?])
 }
 
 #[derive(Serialize)]
@@ -350,6 +453,85 @@ pub fn run(command: KinCommand) -> anyhow::Result<()> {
                     dls,
                 },
             )
+        }
+        KinCommand::CspacePrm {
+            links,
+            obstacles,
+            start,
+            goal,
+            nodes,
+            k,
+            resolution,
+            link_radius,
+            seed,
+            cells,
+            out,
+            json,
+        } => {
+            let lengths = parse_numbers(&links, "--links", Some(2))?;
+            let arm = TwoLinkArm::new(lengths[0], lengths[1])?.with_link_radius(link_radius)?;
+            let rects = match &obstacles {
+                Some(path) => load_obstacles(path)?,
+                None => default_rectangles()?,
+            };
+            let start_v = parse_numbers(&start, "--start", Some(2))?;
+            let goal_v = parse_numbers(&goal, "--goal", Some(2))?;
+            let (start_q, goal_q) = ([start_v[0], start_v[1]], [goal_v[0], goal_v[1]]);
+            let settings = CSpacePrmSettings { nodes, k, resolution_rad: resolution, seed };
+            let roadmap = CSpaceRoadmap::build(&arm, &rects, &settings)?;
+            let path = roadmap.query(start_q, goal_q).context("--start/--goal")?;
+            let map = CSpaceMap::compute(&arm, &rects, cells)?;
+            draw_cspace_prm(&map, &roadmap, path.as_ref(), start_q, goal_q, &out)?;
+            if path.is_none() {
+                eprintln!("start and goal are not connected by the roadmap; try more --nodes");
+            }
+            emit(
+                json,
+                &CspacePrmReport {
+                    links_m: [lengths[0], lengths[1]],
+                    link_radius_m: link_radius,
+                    obstacles: rects.len(),
+                    seed,
+                    nodes: roadmap.nodes().len(),
+                    edges: roadmap.edges().len(),
+                    components: roadmap.components(),
+                    samples_drawn: roadmap.samples_drawn(),
+                    start_rad: start_q,
+                    goal_rad: goal_q,
+                    path_found: path.is_some(),
+                    path_length_rad: path.as_ref().map(|p| p.length_rad),
+                    path_waypoints: path.as_ref().map_or(0, |p| p.configurations.len()),
+                    path: path.map(|p| p.configurations).unwrap_or_default(),
+                    cspace_occupied_fraction: map.occupied_fraction(),
+                    resolution_rad: resolution,
+                    png: out.display().to_string(),
+                },
+            )
+        }
+        KinCommand::Bench { urdf, tip, targets, seed, radius, resolution, max_acc, max_iterations, json } => {
+            let chain = load_chain(&urdf, tip.as_deref())?;
+            let settings = ArmBenchSettings {
+                targets,
+                seed,
+                radius_m: radius,
+                planner: ArmPlannerSettings {
+                    resolution_rad: resolution,
+                    max_iterations,
+                    max_acceleration_rad_s2: max_acc,
+                    ..ArmPlannerSettings::default()
+                },
+                ..ArmBenchSettings::default()
+            };
+            let report = run_arm_bench(&chain, &workcell_obstacles(), &settings)
+                .with_context(|| format!("arm benchmark on {}", urdf.display()))?;
+            eprintln!(
+                "planned {}/{} targets, median {:.2} ms, {} limit violations",
+                report.planned, report.targets, report.median_plan_ms, report.limit_violations
+            );
+            for failure in &report.failures {
+                eprintln!("target {}: {}", failure.target, failure.reason);
+            }
+            emit(json, &report)
         }
     }
 }

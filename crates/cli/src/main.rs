@@ -6,15 +6,19 @@
 
 mod bench;
 mod bt;
+mod client;
 mod demo;
 mod kin;
 mod map;
+mod ml;
 mod output;
 mod perceive;
 mod plan;
 mod rl;
+mod serve;
 mod sim;
 mod swarm;
+mod task;
 // (module list: add `mod <area>;` above this line)
 
 use clap::{Parser, Subcommand};
@@ -62,13 +66,34 @@ enum Command {
     /// Perception: colour-and-shape object detection in images, scored on simulator scenes.
     #[command(subcommand)]
     Perceive(perceive::PerceiveCommand),
+    /// Plain-language tasks: parse English commands, run them as behavior trees in the
+    /// simulator under a safety monitor, talk to the robot, benchmark instruction lists.
+    #[command(subcommand)]
+    Task(task::TaskCommand),
+    /// Classic ML: terrain classification (random forest) and telemetry anomaly detection.
+    #[command(subcommand)]
+    Ml(ml::MlCommand),
+    /// Serve the dashboard and the task API, running tasks in the simulator (SQLite or PostgreSQL).
+    Serve(serve::ServeCommand),
+    /// Talk to a running `ferrobot serve`: submit tasks, load it (`bench server`).
+    #[command(subcommand)]
+    Client(client::ClientCommand),
     // (command list: add variants above this line)
 }
 
 /// Benchmarks owned by an area are reachable both as `ferrobot <area> bench` and, for the
 /// contract names the issues use, as `ferrobot bench <name>`.
-const BENCH_ALIASES: [(&str, &str); 5] =
-    [("bt", "bt"), ("sim", "sim"), ("orca", "swarm"), ("rl", "rl"), ("perception", "perceive")];
+const BENCH_ALIASES: [(&str, &str); 9] = [
+    ("bt", "bt"),
+    ("sim", "sim"),
+    ("orca", "swarm"),
+    ("rl", "rl"),
+    ("perception", "perceive"),
+    ("arm", "kin"),
+    ("sample", "plan"),
+    ("tasks", "task"),
+    ("server", "client"),
+];
 
 fn main() {
     let mut args: Vec<std::ffi::OsString> = std::env::args_os().collect();
@@ -91,6 +116,10 @@ fn main() {
         Command::Sim(command) => sim::run(command),
         Command::Swarm(command) => swarm::run(command),
         Command::Perceive(command) => perceive::run(command),
+        Command::Task(command) => task::run(command),
+        Command::Ml(command) => ml::run(command),
+        Command::Serve(command) => serve::run(command),
+        Command::Client(command) => client::run(command),
         // (dispatch: add arms above this line)
     };
     if let Err(error) = result {

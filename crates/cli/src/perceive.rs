@@ -1,5 +1,6 @@
 //! `ferrobot perceive …`: detect coloured objects in images; measure the detector on scenes
-//! rendered by the simulator's top-down camera against their ground truth.
+//! rendered by the simulator's top-down camera against their ground truth; measure RANSAC plane
+//! fitting on synthetic clouds with known planes.
 
 use crate::output::{MachineInfo, emit};
 use anyhow::Context;
@@ -51,6 +52,49 @@ pub enum PerceiveCommand {
         #[arg(long)]
         json: bool,
     },
+    /// RANSAC plane fitting (with least-squares refinement) on synthetic 3-D clouds with known
+    /// planes and uniform outliers: normal angle error, offset error, inlier recall/precision.
+    Plane {
+        /// Number of clouds.
+        #[arg(long, default_value_t = 100)]
+        clouds: usize,
+        /// Points per cloud.
+        #[arg(long, default_value_t = 2000)]
+        points: usize,
+        /// Share of outliers (uniform in a 3 m cube).
+        #[arg(long, default_value_t = 0.5)]
+        outliers: f64,
+        /// Noise along the normal of the plane points (m); the inlier threshold is 3× this.
+        #[arg(long, default_value_t = 0.005)]
+        noise: f64,
+        /// Most RANSAC triples per cloud.
+        #[arg(long, default_value_t = 1000)]
+        iterations: usize,
+        /// Seed for the clouds and RANSAC.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Serialize)]
+struct PlaneOutput {
+    clouds: usize,
+    points: usize,
+    outliers: f64,
+    noise_m: f64,
+    threshold_m: f64,
+    seed: u64,
+    mean_normal_error_deg: f64,
+    max_normal_error_deg: f64,
+    mean_offset_error_m: f64,
+    mean_inlier_recall: f64,
+    min_inlier_recall: f64,
+    mean_inlier_precision: f64,
+    ms_per_cloud: f64,
+    machine: MachineInfo,
 }
 
 #[derive(Serialize)]
@@ -184,6 +228,48 @@ pub fn run(command: PerceiveCommand) -> anyhow::Result<()> {
                     image_size: size,
                     seed,
                     occlusion,
+                    machine: MachineInfo::read(),
+                },
+            )
+        }
+        PerceiveCommand::Plane { clouds, points, outliers, noise, iterations, seed, json } => {
+            anyhow::ensure!(clouds > 0, "--clouds must be at least 1");
+            anyhow::ensure!(points >= 10, "--points must be at least 10, got {points}");
+            anyhow::ensure!(noise > 0.0 && noise.is_finite(), "--noise must be > 0, got {noise}");
+            let threshold = 3.0 * noise;
+            let (mut angles, mut offsets, mut recalls, mut precisions) =
+                (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+            let mut fit_s = 0.0;
+            for k in 0..clouds as u64 {
+                let cloud = ferrobot_perception::synthetic_plane_cloud(points, outliers, noise, seed.wrapping_add(k))
+                    .context("--outliers")?;
+                let t = Instant::now();
+                let fit =
+                    ferrobot_perception::ransac_plane(&cloud.points, threshold, iterations, seed.wrapping_add(k))?;
+                fit_s += t.elapsed().as_secs_f64();
+                angles.push(ferrobot_perception::normal_angle(fit.normal, cloud.normal).to_degrees());
+                offsets.push((fit.offset - cloud.offset).abs());
+                let found = fit.inliers.iter().filter(|&&i| i < cloud.plane_points).count() as f64;
+                recalls.push(found / cloud.plane_points.max(1) as f64);
+                precisions.push(if fit.inliers.is_empty() { 0.0 } else { found / fit.inliers.len() as f64 });
+            }
+            let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+            emit(
+                json,
+                &PlaneOutput {
+                    clouds,
+                    points,
+                    outliers,
+                    noise_m: noise,
+                    threshold_m: threshold,
+                    seed,
+                    mean_normal_error_deg: mean(&angles),
+                    max_normal_error_deg: angles.iter().copied().fold(0.0, f64::max),
+                    mean_offset_error_m: mean(&offsets),
+                    mean_inlier_recall: mean(&recalls),
+                    min_inlier_recall: recalls.iter().copied().fold(1.0, f64::min),
+                    mean_inlier_precision: mean(&precisions),
+                    ms_per_cloud: 1e3 * fit_s / clouds as f64,
                     machine: MachineInfo::read(),
                 },
             )

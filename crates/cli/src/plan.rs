@@ -36,6 +36,10 @@ pub enum PlanCommand {
     },
     /// Run a sampling-based planner many times on an OMPL problem (env .txt grid world).
     Sample(sample::SampleArgs),
+    /// Our RRT-Connect and RRT* next to C++ OMPL's on the same problem, validity rule,
+    /// resolution and time limit (`ferrobot bench sample`); the OMPL driver in
+    /// crates/plan/benches/ompl is compiled with g++ against the system's libompl-dev.
+    Bench(ompl_bench::BenchArgs),
     /// A time-optimal 1-D motion profile: trapezoidal, or S-curve (jerk-limited) with --max-jerk.
     Trajectory(trajectory::TrajectoryArgs),
 }
@@ -132,6 +136,7 @@ pub fn run(command: PlanCommand) -> anyhow::Result<()> {
             emit(json, &report)
         }
         PlanCommand::Sample(args) => sample::run(args),
+        PlanCommand::Bench(args) => ompl_bench::run(args),
         PlanCommand::Trajectory(args) => trajectory::run(args),
     }
 }
@@ -140,7 +145,10 @@ pub fn run(command: PlanCommand) -> anyhow::Result<()> {
 mod sample {
     use crate::output::emit;
     use anyhow::Context;
-    use ferrobot_plan::sampling::{OmplGridEnv, PlannerLimits, Prm, Rrt, RrtConnect, RrtStar, SamplingError, shortcut};
+    use ferrobot_plan::sampling::{
+        ConfigSpace, DEFAULT_RESOLUTION, OMPL_GRID_RESOLUTION, OmplAppProblem, OmplGridEnv, PlannerLimits, Prm,
+        Problem, Rrt, RrtConnect, RrtStar, SamplingError, shortcut,
+    };
     use serde::Serialize;
     use std::path::PathBuf;
     use std::time::{Duration, Instant};
@@ -148,7 +156,8 @@ mod sample {
     /// Options of `plan sample`.
     #[derive(clap::Args, Debug)]
     pub struct SampleArgs {
-        /// The problem: an OMPL grid world (`env1.txt`, `env2.txt`).
+        /// The problem: an OMPL grid world (`env1.txt`, `env2.txt`) or an omplapp planar SE(2)
+        /// problem (`Maze_planar.cfg`, `RandomPolygons_planar.cfg`).
         #[arg(long)]
         problem: PathBuf,
         /// rrt, rrt-connect, rrt-star, prm or prm-star.
@@ -163,9 +172,10 @@ mod sample {
         /// Base seed.
         #[arg(long, default_value_t = 0)]
         seed: u64,
-        /// Motion-check step as a fraction of the space's extent (OMPL's grid tests: 0.016).
-        #[arg(long, default_value_t = ferrobot_plan::sampling::OMPL_GRID_RESOLUTION)]
-        resolution: f64,
+        /// Motion-check step as a fraction of the space's extent (OMPL's grid tests: 0.016;
+        /// OMPL's default, for .cfg problems: 0.01). Default: the problem's.
+        #[arg(long)]
+        resolution: Option<f64>,
         /// Report raw planner paths instead of shortcut ones (OMPL's test simplifies).
         #[arg(long)]
         no_simplify: bool,
@@ -194,6 +204,80 @@ mod sample {
     /// Shortcut attempts per solved path (OMPL's simplifier does a similar few hundred).
     const SHORTCUT_ATTEMPTS: usize = 200;
 
+    /// One solved run.
+    pub(super) struct Run {
+        /// The planner's own solve time (s).
+        pub solve_s: f64,
+        /// Solve + shortcut time (s).
+        pub total_s: f64,
+        /// Length before shortcutting.
+        pub raw_length: f64,
+        /// Length of the reported (shortcut unless `simplify` is off) path.
+        pub length: f64,
+    }
+
+    /// Runs `planner` `runs` times (run i with the seed's stream i) and returns the solved runs,
+    /// every path verified (valid, exact endpoints) before it counts.
+    pub(super) fn measure<S: ConfigSpace>(
+        problem: &Problem<S>,
+        planner: &str,
+        runs: usize,
+        time_limit: f64,
+        seed: u64,
+        simplify: bool,
+    ) -> anyhow::Result<Vec<Run>> {
+        let limits = PlannerLimits::time(Duration::from_secs_f64(time_limit));
+        let mut out = Vec::new();
+        for i in 0..runs as u64 {
+            // Distinct, reproducible streams per run: seed·2³² + i never collides across runs.
+            let seed = seed.wrapping_mul(1 << 32).wrapping_add(i);
+            let began = Instant::now();
+            let result = match planner {
+                "rrt" => Rrt::default().solve(problem, &limits, seed),
+                "rrt-connect" => RrtConnect::default().solve(problem, &limits, seed),
+                "rrt-star" => RrtStar::default().solve(problem, &limits, seed),
+                "prm" => Prm::default().solve(problem, &limits, seed),
+                "prm-star" => Prm { star: true, ..Prm::default() }.solve(problem, &limits, seed),
+                other => anyhow::bail!("unknown planner `{other}` (rrt, rrt-connect, rrt-star, prm, prm-star)"),
+            };
+            let solution = match result {
+                Ok(s) => s,
+                Err(SamplingError::NotSolved { .. }) => continue,
+                Err(e) => return Err(e.into()),
+            };
+            let path =
+                if simplify { shortcut(problem, &solution.path, SHORTCUT_ATTEMPTS, seed) } else { solution.path };
+            let total_s = began.elapsed().as_secs_f64();
+            // Verify before counting: an invalid path must not score.
+            if !problem.path_valid(&path)
+                || path.first() != Some(problem.start())
+                || path.last() != Some(problem.goal())
+            {
+                anyhow::bail!("{planner} returned an invalid path on run {i}");
+            }
+            out.push(Run {
+                solve_s: solution.elapsed.as_secs_f64(),
+                total_s,
+                raw_length: solution.length,
+                length: problem.path_length(&path),
+            });
+        }
+        Ok(out)
+    }
+
+    /// Mean, or `None` for no values.
+    pub(super) fn mean(v: &[f64]) -> Option<f64> {
+        (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+    }
+
+    /// Median (mean of the middle two for an even count), or `None` for no values.
+    pub(super) fn median(v: &[f64]) -> Option<f64> {
+        let mut v = v.to_vec();
+        v.sort_by(f64::total_cmp);
+        let n = v.len();
+        (n > 0).then(|| if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) })
+    }
+
     pub fn run(args: SampleArgs) -> anyhow::Result<()> {
         if !(args.time_limit > 0.0 && args.time_limit.is_finite()) {
             anyhow::bail!("--time-limit must be > 0 seconds, got {}", args.time_limit);
@@ -201,61 +285,35 @@ mod sample {
         if args.runs == 0 {
             anyhow::bail!("--runs must be at least 1");
         }
-        let is_txt = args.problem.extension().is_some_and(|e| e == "txt");
-        if !is_txt {
-            anyhow::bail!("{}: only OMPL grid worlds (.txt) are supported so far", args.problem.display());
-        }
-        let env = OmplGridEnv::load(&args.problem)?;
-        let problem = env.problem_at(args.resolution)?;
-        let limits = PlannerLimits::time(Duration::from_secs_f64(args.time_limit));
-        let mut times = Vec::new();
-        let mut lengths = Vec::new();
-        for i in 0..args.runs as u64 {
-            // Distinct, reproducible streams per run: seed·2³² + i never collides across runs.
-            let seed = args.seed.wrapping_mul(1 << 32).wrapping_add(i);
-            let began = Instant::now();
-            let result = match args.planner.as_str() {
-                "rrt" => Rrt::default().solve(&problem, &limits, seed),
-                "rrt-connect" => RrtConnect::default().solve(&problem, &limits, seed),
-                "rrt-star" => RrtStar::default().solve(&problem, &limits, seed),
-                "prm" => Prm::default().solve(&problem, &limits, seed),
-                "prm-star" => Prm { star: true, ..Prm::default() }.solve(&problem, &limits, seed),
-                other => anyhow::bail!("unknown planner `{other}` (rrt, rrt-connect, rrt-star, prm, prm-star)"),
-            };
-            let solution = match result {
-                Ok(s) => s,
-                Err(SamplingError::NotSolved { .. }) => continue,
-                Err(e) => return Err(e).context(args.problem.display().to_string()),
-            };
-            let path = if args.no_simplify {
-                solution.path
-            } else {
-                shortcut(&problem, &solution.path, SHORTCUT_ATTEMPTS, seed)
-            };
-            let elapsed = began.elapsed().as_secs_f64();
-            // Verify before counting: an invalid path must not score.
-            if !problem.path_valid(&path)
-                || path.first() != Some(problem.start())
-                || path.last() != Some(problem.goal())
-            {
-                anyhow::bail!("{} returned an invalid path on run {i}", args.planner);
+        let extension = args.problem.extension().and_then(|e| e.to_str()).unwrap_or("");
+        let simplify = !args.no_simplify;
+        let resolution = args.resolution.unwrap_or(match extension {
+            "cfg" => DEFAULT_RESOLUTION,
+            _ => OMPL_GRID_RESOLUTION,
+        });
+        let runs = match extension {
+            "txt" => {
+                let problem = OmplGridEnv::load(&args.problem)?.problem_at(resolution)?;
+                measure(&problem, &args.planner, args.runs, args.time_limit, args.seed, simplify)
             }
-            times.push(elapsed);
-            lengths.push(problem.path_length(&path));
+            "cfg" => {
+                let problem = OmplAppProblem::load(&args.problem)?.problem_at(resolution)?;
+                measure(&problem, &args.planner, args.runs, args.time_limit, args.seed, simplify)
+            }
+            _ => anyhow::bail!(
+                "{}: expected an OMPL grid world (.txt) or an omplapp planar problem (.cfg)",
+                args.problem.display()
+            ),
         }
-        let solved = times.len();
-        let mean = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
-        let median = |v: &[f64]| {
-            let mut v = v.to_vec();
-            v.sort_by(f64::total_cmp);
-            let n = v.len();
-            (n > 0).then(|| if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) })
-        };
+        .with_context(|| args.problem.display().to_string())?;
+        let times: Vec<f64> = runs.iter().map(|r| r.total_s).collect();
+        let lengths: Vec<f64> = runs.iter().map(|r| r.length).collect();
+        let solved = runs.len();
         let report = SampleReport {
             problem: args.problem.display().to_string(),
             planner: args.planner,
             simplified: !args.no_simplify,
-            resolution: args.resolution,
+            resolution,
             time_limit_s: args.time_limit,
             runs: args.runs,
             solved,
@@ -357,6 +415,383 @@ mod trajectory {
             reaches_max_velocity,
             reaches_max_acceleration,
             samples,
+        };
+        emit(args.json, &report)
+    }
+}
+
+/// `ferrobot plan bench` (= `ferrobot bench sample`): ours against C++ OMPL on one problem.
+mod ompl_bench {
+    use super::sample::{Run, mean, measure, median};
+    use crate::output::emit;
+    use anyhow::Context;
+    use ferrobot_plan::sampling::{DEFAULT_RESOLUTION, OMPL_GRID_RESOLUTION, OmplAppProblem, OmplGridEnv};
+    use serde::{Deserialize, Serialize};
+    use std::path::{Path, PathBuf};
+    use std::process::Command;
+
+    /// The driver's source, found next to the sources this binary was built from.
+    const DRIVER_SOURCE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../plan/benches/ompl/env_bench.cpp");
+
+    /// Options of `plan bench`.
+    #[derive(clap::Args, Debug)]
+    pub struct BenchArgs {
+        /// The problem: an OMPL grid world (`env1.txt`, `env2.txt`) or an omplapp planar problem
+        /// (`Maze_planar.cfg`; its footprint triangles are handed to the driver in a text file).
+        #[arg(long)]
+        problem: PathBuf,
+        /// RRT-Connect runs for each side.
+        #[arg(long, default_value_t = 100)]
+        runs: usize,
+        /// RRT* runs for each side (each takes the whole time limit).
+        #[arg(long, default_value_t = 20)]
+        star_runs: usize,
+        /// Planning time per run (s), the same for both.
+        #[arg(long, default_value_t = 1.0)]
+        time_limit: f64,
+        /// Motion-check step as a fraction of the space's extent (default: 0.016 for grid
+        /// worlds as in OMPL's tests, OMPL's default 0.01 for .cfg problems).
+        #[arg(long)]
+        resolution: Option<f64>,
+        /// Base seed (ours: per-run streams; OMPL: `RNG::setSeed(seed + 1)`, as it rejects 0).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// The C++ driver's source (default: crates/plan/benches/ompl/env_bench.cpp).
+        #[arg(long)]
+        driver: Option<PathBuf>,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    }
+
+    /// One planner's figures over its runs; times are over solved runs.
+    #[derive(Serialize, Default)]
+    struct Stats {
+        runs: usize,
+        solved: usize,
+        success_rate: f64,
+        /// The planner's own solve time.
+        median_solve_s: Option<f64>,
+        mean_solve_s: Option<f64>,
+        /// Slowest solve: a preempted run on a busy machine shows here and in the mean.
+        max_solve_s: Option<f64>,
+        /// Solve + path simplification (ours: shortcutting; OMPL: `simplifySolution()`).
+        median_time_s: Option<f64>,
+        mean_time_s: Option<f64>,
+        mean_raw_length: Option<f64>,
+        mean_length: Option<f64>,
+        best_length: Option<f64>,
+    }
+
+    impl Stats {
+        fn of(runs: usize, solved: &[Run]) -> Stats {
+            let solve: Vec<f64> = solved.iter().map(|r| r.solve_s).collect();
+            let total: Vec<f64> = solved.iter().map(|r| r.total_s).collect();
+            let raw: Vec<f64> = solved.iter().map(|r| r.raw_length).collect();
+            let length: Vec<f64> = solved.iter().map(|r| r.length).collect();
+            Stats {
+                runs,
+                solved: solved.len(),
+                success_rate: if runs == 0 { 0.0 } else { solved.len() as f64 / runs as f64 },
+                median_solve_s: median(&solve),
+                mean_solve_s: mean(&solve),
+                max_solve_s: solve.iter().copied().reduce(f64::max),
+                median_time_s: median(&total),
+                mean_time_s: mean(&total),
+                mean_raw_length: mean(&raw),
+                mean_length: mean(&length),
+                best_length: length.iter().copied().reduce(f64::min),
+            }
+        }
+    }
+
+    #[derive(Serialize)]
+    struct Side {
+        rrt_connect: Stats,
+        rrt_star: Stats,
+    }
+
+    #[derive(Serialize)]
+    struct OmplSide {
+        available: bool,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        reason: Option<String>,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        version: Option<String>,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        compile_command: Option<String>,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        rrt_connect: Option<Stats>,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        rrt_star: Option<Stats>,
+    }
+
+    #[derive(Serialize)]
+    struct BenchReport {
+        problem: String,
+        runs: usize,
+        star_runs: usize,
+        time_limit_s: f64,
+        resolution: f64,
+        seed: u64,
+        ours: Side,
+        ompl: OmplSide,
+        /// Ours / OMPL, RRT-Connect median solve time (null without OMPL).
+        median_time_ratio: Option<f64>,
+        /// Ours / OMPL, RRT-Connect mean solve time.
+        mean_time_ratio: Option<f64>,
+        /// Ours / OMPL, RRT-Connect median solve + simplification time.
+        median_total_time_ratio: Option<f64>,
+        /// Ours / OMPL, RRT* mean simplified length.
+        rrt_star_length_ratio: Option<f64>,
+    }
+
+    #[derive(Deserialize)]
+    struct DriverRun {
+        solved: bool,
+        solve_s: f64,
+        simplify_s: f64,
+        raw_length: f64,
+        length: f64,
+        valid: bool,
+    }
+
+    #[derive(Deserialize)]
+    struct DriverOutput {
+        runs: Vec<DriverRun>,
+        ompl_version: String,
+    }
+
+    /// FNV-1a of the driver's source and flags, so an edited driver is rebuilt.
+    fn fingerprint(text: &str) -> u64 {
+        text.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3))
+    }
+
+    fn pkg_config(flag: &str) -> Result<Vec<String>, String> {
+        let output = Command::new("pkg-config")
+            .args([flag, "ompl"])
+            .output()
+            .map_err(|e| format!("pkg-config could not run ({e}); install pkg-config and libompl-dev"))?;
+        if !output.status.success() {
+            return Err(format!(
+                "pkg-config finds no `ompl` ({}); install libompl-dev (Debian/Ubuntu: apt-get install libompl-dev)",
+                String::from_utf8_lossy(&output.stderr).trim()
+            ));
+        }
+        Ok(String::from_utf8_lossy(&output.stdout).split_whitespace().map(str::to_string).collect())
+    }
+
+    /// Compiles the driver (once per source version) and returns the binary and the command.
+    fn build_driver(source: &Path) -> Result<(PathBuf, String), String> {
+        let text = std::fs::read_to_string(source)
+            .map_err(|e| format!("{}: cannot read the OMPL driver source: {e}", source.display()))?;
+        let cflags = pkg_config("--cflags")?;
+        // Debian's ompl.pc names boost .so files that only the -dev packages install, and a
+        // bogus -L; libompl.so already links boost itself, so keep flags and files that exist.
+        let libs: Vec<String> = pkg_config("--libs")?
+            .into_iter()
+            .filter(|l| {
+                if let Some(dir) = l.strip_prefix("-L") {
+                    Path::new(dir).is_dir()
+                } else if l.starts_with('-') {
+                    true
+                } else {
+                    Path::new(l).exists()
+                }
+            })
+            .collect();
+        let dir = std::env::temp_dir().join("ferrobot-ompl-bench");
+        std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        let key = fingerprint(&format!("{text}{cflags:?}{libs:?}"));
+        let binary = dir.join(format!("env_bench-{key:016x}"));
+        let mut args: Vec<String> = vec!["-O2".into(), "-std=c++17".into(), source.display().to_string()];
+        args.extend(["-o".into(), binary.display().to_string()]);
+        // -std from pkg-config (c++14) would override ours; the driver needs only C++14 anyway.
+        args.extend(cflags.into_iter().filter(|f| !f.starts_with("-std=")));
+        args.extend(libs);
+        let command = format!("g++ {}", args.join(" "));
+        if !binary.exists() {
+            eprintln!("compiling the OMPL driver: {command}");
+            let output = Command::new("g++")
+                .args(&args)
+                .output()
+                .map_err(|e| format!("g++ could not run ({e}); install g++"))?;
+            if !output.status.success() {
+                return Err(format!(
+                    "compiling the OMPL driver failed: {}",
+                    String::from_utf8_lossy(&output.stderr).lines().take(5).collect::<Vec<_>>().join(" | ")
+                ));
+            }
+        }
+        Ok((binary, command))
+    }
+
+    /// What the driver is told: the problem file it reads and the shared settings.
+    struct DriverInput<'a> {
+        problem: &'a Path,
+        time_limit: f64,
+        resolution: f64,
+        seed: u64,
+    }
+
+    fn run_driver(
+        binary: &Path,
+        args: &DriverInput,
+        planner: &str,
+        runs: usize,
+    ) -> anyhow::Result<(Vec<Run>, usize, String)> {
+        let output = Command::new(binary)
+            .arg(args.problem)
+            .arg(planner)
+            .arg(runs.to_string())
+            .arg(args.time_limit.to_string())
+            .arg(args.resolution.to_string())
+            // OMPL refuses seed 0 (it silently uses 1), so seed K is passed as K + 1.
+            .arg(args.seed.wrapping_add(1).max(1).to_string())
+            .output()
+            .with_context(|| format!("running {}", binary.display()))?;
+        if !output.status.success() {
+            anyhow::bail!("the OMPL driver failed: {}", String::from_utf8_lossy(&output.stderr).trim());
+        }
+        let parsed: DriverOutput =
+            serde_json::from_slice(&output.stdout).context("the OMPL driver printed no valid JSON")?;
+        let mut solved = Vec::new();
+        for (i, r) in parsed.runs.iter().enumerate() {
+            if !r.solved {
+                continue;
+            }
+            if !r.valid {
+                anyhow::bail!("OMPL {planner} run {i}: its simplified path fails its own check");
+            }
+            solved.push(Run {
+                solve_s: r.solve_s,
+                total_s: r.solve_s + r.simplify_s,
+                raw_length: r.raw_length,
+                length: r.length,
+            });
+        }
+        Ok((solved, parsed.runs.len(), parsed.ompl_version))
+    }
+
+    /// Writes an omplapp problem's footprint triangles for the driver (`.se2` text: bounds,
+    /// start, goal, then the robot's and the world's triangles, one per line as 6 numbers).
+    fn export_se2(app: &OmplAppProblem) -> anyhow::Result<PathBuf> {
+        use std::fmt::Write as _;
+        let mut text = String::new();
+        let [x0, x1, y0, y1] = app.bounds();
+        let (s, g) = (app.start(), app.goal());
+        writeln!(text, "bounds {x0:?} {x1:?} {y0:?} {y1:?}")?;
+        writeln!(text, "start {:?} {:?} {:?}", s.x, s.y, s.theta)?;
+        writeln!(text, "goal {:?} {:?} {:?}", g.x, g.y, g.theta)?;
+        for (label, triangles) in [("robot", app.robot_triangles()), ("world", app.world_triangles())] {
+            writeln!(text, "{label} {}", triangles.len())?;
+            for t in triangles {
+                writeln!(text, "{:?} {:?} {:?} {:?} {:?} {:?}", t[0][0], t[0][1], t[1][0], t[1][1], t[2][0], t[2][1])?;
+            }
+        }
+        let dir = std::env::temp_dir().join("ferrobot-ompl-bench");
+        std::fs::create_dir_all(&dir).with_context(|| dir.display().to_string())?;
+        let path = dir.join(format!("{}-{}.se2", app.name(), std::process::id()));
+        std::fs::write(&path, text).with_context(|| path.display().to_string())?;
+        Ok(path)
+    }
+
+    fn ratio(a: Option<f64>, b: Option<f64>) -> Option<f64> {
+        match (a, b) {
+            (Some(a), Some(b)) if b > 0.0 => Some(a / b),
+            _ => None,
+        }
+    }
+
+    pub fn run(args: BenchArgs) -> anyhow::Result<()> {
+        if !(args.time_limit > 0.0 && args.time_limit.is_finite()) {
+            anyhow::bail!("--time-limit must be > 0 seconds, got {}", args.time_limit);
+        }
+        if args.runs == 0 {
+            anyhow::bail!("--runs must be at least 1");
+        }
+        let name = args.problem.display().to_string();
+        let extension = args.problem.extension().and_then(|e| e.to_str()).unwrap_or("");
+        let resolution =
+            args.resolution.unwrap_or(if extension == "cfg" { DEFAULT_RESOLUTION } else { OMPL_GRID_RESOLUTION });
+        if !matches!(extension, "txt" | "cfg") {
+            anyhow::bail!(
+                "{}: expected an OMPL grid world (.txt) or an omplapp planar problem (.cfg)",
+                args.problem.display()
+            );
+        }
+        eprintln!("ours: rrt-connect x {}, rrt-star x {} ({} s each)", args.runs, args.star_runs, args.time_limit);
+        let (ours_connect, ours_star, driver_problem) = match extension {
+            "txt" => {
+                let problem = OmplGridEnv::load(&args.problem)?.problem_at(resolution)?;
+                let c = measure(&problem, "rrt-connect", args.runs, args.time_limit, args.seed, true)
+                    .with_context(|| name.clone())?;
+                let st = measure(&problem, "rrt-star", args.star_runs, args.time_limit, args.seed, true)
+                    .with_context(|| name.clone())?;
+                (c, st, args.problem.clone())
+            }
+            "cfg" => {
+                let app = OmplAppProblem::load(&args.problem)?;
+                let problem = app.problem_at(resolution)?;
+                let c = measure(&problem, "rrt-connect", args.runs, args.time_limit, args.seed, true)
+                    .with_context(|| name.clone())?;
+                let st = measure(&problem, "rrt-star", args.star_runs, args.time_limit, args.seed, true)
+                    .with_context(|| name.clone())?;
+                (c, st, export_se2(&app)?)
+            }
+            _ => anyhow::bail!(
+                "{}: expected an OMPL grid world (.txt) or an omplapp planar problem (.cfg)",
+                args.problem.display()
+            ),
+        };
+        let input = DriverInput { problem: &driver_problem, time_limit: args.time_limit, resolution, seed: args.seed };
+        let ours =
+            Side { rrt_connect: Stats::of(args.runs, &ours_connect), rrt_star: Stats::of(args.star_runs, &ours_star) };
+        let source = args.driver.clone().unwrap_or_else(|| PathBuf::from(DRIVER_SOURCE));
+        let ompl = match build_driver(&source) {
+            Err(reason) => {
+                eprintln!("warning: OMPL baseline unavailable: {reason}");
+                OmplSide {
+                    available: false,
+                    reason: Some(reason),
+                    version: None,
+                    compile_command: None,
+                    rrt_connect: None,
+                    rrt_star: None,
+                }
+            }
+            Ok((binary, command)) => {
+                eprintln!("OMPL: RRTConnect x {}, RRTstar x {}", args.runs, args.star_runs);
+                let (connect, connect_runs, version) = run_driver(&binary, &input, "rrtconnect", args.runs)?;
+                let (star, star_runs, _) = run_driver(&binary, &input, "rrtstar", args.star_runs)?;
+                OmplSide {
+                    available: true,
+                    reason: None,
+                    version: Some(version),
+                    compile_command: Some(command),
+                    rrt_connect: Some(Stats::of(connect_runs, &connect)),
+                    rrt_star: Some(Stats::of(star_runs, &star)),
+                }
+            }
+        };
+        if extension == "cfg" {
+            // The exported triangles were only for the driver; a leftover file is harmless.
+            let _ = std::fs::remove_file(&driver_problem);
+        }
+        let theirs = ompl.rrt_connect.as_ref();
+        let report = BenchReport {
+            problem: name,
+            runs: args.runs,
+            star_runs: args.star_runs,
+            time_limit_s: args.time_limit,
+            resolution,
+            seed: args.seed,
+            median_time_ratio: ratio(ours.rrt_connect.median_solve_s, theirs.and_then(|s| s.median_solve_s)),
+            mean_time_ratio: ratio(ours.rrt_connect.mean_solve_s, theirs.and_then(|s| s.mean_solve_s)),
+            median_total_time_ratio: ratio(ours.rrt_connect.median_time_s, theirs.and_then(|s| s.median_time_s)),
+            rrt_star_length_ratio: ratio(ours.rrt_star.mean_length, ompl.rrt_star.as_ref().and_then(|s| s.mean_length)),
+            ours,
+            ompl,
         };
         emit(args.json, &report)
     }

@@ -4,8 +4,8 @@
 use anyhow::{Context, bail};
 use clap::Subcommand;
 use ferrobot_learn::{
-    CartPole, DqnConfig, Env, Td3Config, TrainRequest, VecEnv, check_golden_file, evaluate_run, time_dqn_update,
-    time_mlp_step, time_td3_update, train_run,
+    CartPole, DqnConfig, Env, LrSchedule, Td3Config, TrainOptions, TrainRequest, VecEnv, check_golden_file,
+    evaluate_run, time_dqn_update, time_mlp_step, time_td3_update, train_run_with,
 };
 use std::path::PathBuf;
 use std::time::Instant;
@@ -29,11 +29,12 @@ pub enum RlCommand {
     },
     /// Train an agent, evaluate it deterministically and write checkpoint, CSV and PNG to DIR.
     Train {
-        /// Environment: gridworld, pick-and-sort (tabular); CartPole-v1 (dqn, double-dqn, ppo);
-        /// Pendulum-v1, MountainCarContinuous-v0 (td3, ddpg, sac).
+        /// Environment: gridworld, pick-and-sort (tabular); CartPole-v1 (dqn, double-dqn, ppo,
+        /// reinforce); Pendulum-v1, MountainCarContinuous-v0 (td3, ddpg, sac); two-link-reach
+        /// (reinforce, td3, ddpg, sac).
         #[arg(long)]
         env: String,
-        /// Algorithm: q-learning, sarsa, dqn, double-dqn, ppo, td3, ddpg, sac.
+        /// Algorithm: q-learning, sarsa, dqn, double-dqn, ppo, td3, ddpg, sac, reinforce.
         #[arg(long)]
         algo: String,
         /// Training budget in environment steps.
@@ -48,6 +49,18 @@ pub enum RlCommand {
         /// Evaluation episodes after training.
         #[arg(long, default_value_t = 100)]
         eval_episodes: usize,
+        /// Learning-rate schedule: constant, linear or cosine (default: the algorithm's own).
+        #[arg(long)]
+        lr_schedule: Option<String>,
+        /// Write a resumable checkpoint to --out every N environment steps (reinforce).
+        #[arg(long)]
+        checkpoint_every: Option<usize>,
+        /// Continue the run checkpointed in DIR up to --steps (reinforce).
+        #[arg(long)]
+        resume: Option<PathBuf>,
+        /// Stop after N steps with a resumable checkpoint, as an interrupted run (reinforce).
+        #[arg(long)]
+        stop_after: Option<usize>,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
@@ -110,9 +123,28 @@ pub fn run(command: RlCommand) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        RlCommand::Train { env, algo, steps, seed, out, eval_episodes, json } => {
+        RlCommand::Train {
+            env,
+            algo,
+            steps,
+            seed,
+            out,
+            eval_episodes,
+            lr_schedule,
+            checkpoint_every,
+            resume,
+            stop_after,
+            json,
+        } => {
             let request = TrainRequest { env, algo, steps, seed, eval_episodes };
-            let summary = train_run(&request, &out, true)?;
+            let lr_schedule = match lr_schedule {
+                Some(name) => Some(LrSchedule::parse(&name).with_context(|| {
+                    format!("--lr-schedule `{name}` is not one of {}", LrSchedule::NAMES.join(", "))
+                })?),
+                None => None,
+            };
+            let options = TrainOptions { checkpoint_every, resume, stop_after, lr_schedule };
+            let summary = train_run_with(&request, &options, &out, true)?;
             if json {
                 println!("{}", serde_json::to_string(&summary)?);
             } else {

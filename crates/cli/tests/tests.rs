@@ -141,3 +141,6 @@ fn bench_aliases_reach_the_area_benchmarks() {
     assert!(out.status.success());
     assert!(String::from_utf8_lossy(&out.stdout).contains("agent"));
 }
+mod ml;
+mod server;
+mod task;

@@ -90,6 +90,9 @@ pub struct ChainJoint {
     pub axis: Unit<Vector3<f64>>,
     /// Position limits (rad or m); [`JointLimits::UNLIMITED`] for continuous and fixed joints.
     pub limits: JointLimits,
+    /// Largest speed (rad/s or m/s) from the URDF's `<limit velocity>`; infinite when the URDF
+    /// gives none (continuous joints without `<limit>`, fixed joints, planar arms).
+    pub max_velocity: f64,
 }
 
 impl ChainJoint {
@@ -295,6 +298,11 @@ impl Chain {
                 origin: pose_from_xyz_rpy(joint.origin.xyz.0, joint.origin.rpy.0),
                 axis,
                 limits,
+                max_velocity: if kind.is_movable() && joint.limit.velocity > 0.0 {
+                    joint.limit.velocity
+                } else {
+                    f64::INFINITY
+                },
             });
         }
         Ok(Chain::from_joints(source, root.to_string(), joints))
@@ -328,6 +336,7 @@ impl Chain {
                 origin: Isometry3::translation(previous_length, 0.0, 0.0),
                 axis: Vector3::z_axis(),
                 limits: JointLimits::UNLIMITED,
+                max_velocity: f64::INFINITY,
             });
             previous_length = length;
         }
@@ -339,6 +348,7 @@ impl Chain {
             origin: Isometry3::translation(previous_length, 0.0, 0.0),
             axis: Vector3::z_axis(),
             limits: JointLimits::UNLIMITED,
+            max_velocity: f64::INFINITY,
         });
         Ok(Chain::from_joints(format!("planar arm {link_lengths_m:?}"), "base".into(), joints))
     }
@@ -386,6 +396,12 @@ impl Chain {
     /// Limits of the movable joints, in joint-vector order.
     pub fn limits(&self) -> Vec<JointLimits> {
         self.movable_joints().map(|j| j.limits).collect()
+    }
+
+    /// Speed limits (rad/s or m/s) of the movable joints, in joint-vector order; infinite where
+    /// the URDF gives none.
+    pub fn velocity_limits(&self) -> Vec<f64> {
+        self.movable_joints().map(|j| j.max_velocity).collect()
     }
 
     /// Replaces the limits of movable joint `index` (for planar arms, which start unlimited).

@@ -167,4 +167,12 @@ pub enum KinError {
         /// What the encoder said.
         message: String,
     },
+    /// Planning a motion failed at some stage (inverse kinematics, search, timing).
+    #[error("{stage}: {message}")]
+    PlanFailed {
+        /// Which stage: `ik`, `planning` or `trajectory`.
+        stage: &'static str,
+        /// What went wrong.
+        message: String,
+    },
 }

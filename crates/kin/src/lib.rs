@@ -1,7 +1,9 @@
 //! Kinematics for ferrobot: serial chains from URDF and planar N-link arms, forward kinematics
 //! for every link, geometric Jacobians, inverse kinematics (damped least squares with joint
-//! limits and seeded restarts; the closed form for UR-style 6-DOF arms), and configuration-space
-//! obstacle maps for 2-DOF planar arms.
+//! limits and seeded restarts; the closed form for UR-style 6-DOF arms), configuration-space
+//! obstacle maps for 2-DOF planar arms with a roadmap (PRM + Dijkstra) drawn over them, and
+//! collision-free arm motion: links as capsules against boxes and each other, IK + RRT-Connect +
+//! shortcutting in joint space, timing under the joint limits, checked by sampling.
 //!
 //! Units are SI: metres, radians. Joint vectors list the movable joints from base to tip.
 //!
@@ -23,9 +25,12 @@
 //! # Ok::<(), ferrobot_kin::KinError>(())
 //! ```
 
+mod arm_plan;
 mod chain;
 mod check;
+mod collision;
 mod cspace;
+mod cspace_prm;
 mod error;
 mod ik;
 mod pose;
@@ -35,9 +40,15 @@ mod ur;
 /// use the same version.
 pub use nalgebra;
 
+pub use arm_plan::{
+    ArmBenchFailure, ArmBenchReport, ArmBenchSettings, ArmPlan, ArmPlanner, ArmPlannerSettings, TrajectoryCheck,
+    UR_HOME, run_arm_bench, workcell_obstacles,
+};
 pub use chain::{Chain, ChainJoint, JointAxis, JointKind, JointLimits};
 pub use check::{ClosedFormReport, DlsReport, check_closed_form, check_dls};
+pub use collision::{Aabb, ArmCapsule, ArmCollisionModel, Contact, DisabledPair, Segment, segment_distance};
 pub use cspace::{CSpaceMap, Rect, TwoLinkArm, load_obstacles, parse_obstacles};
+pub use cspace_prm::{CSpacePath, CSpacePrmSettings, CSpaceRoadmap, densify_path, draw_cspace_prm, torus_distance};
 pub use error::KinError;
 pub use ik::{DlsSolver, IkSolution, IkTarget};
 pub use pose::{

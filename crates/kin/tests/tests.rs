@@ -1,9 +1,13 @@
 //! The one integration-test binary of ferrobot-kin; each module is a file in `tests/tests/`.
 
+#[path = "tests/arm.rs"]
+mod arm;
 #[path = "tests/chain.rs"]
 mod chain;
 #[path = "tests/cspace.rs"]
 mod cspace;
+#[path = "tests/cspace_prm.rs"]
+mod cspace_prm;
 #[path = "tests/ik.rs"]
 mod ik;
 #[path = "tests/ur.rs"]

@@ -4,6 +4,7 @@
 
 use crate::env::Env;
 use crate::error::LearnError;
+use crate::lr::LrSchedule;
 use crate::nn::{Adam, Mlp, Network};
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
@@ -14,6 +15,9 @@ use rand_chacha::ChaCha8Rng;
 pub struct DqnConfig {
     /// Adam learning rate.
     pub learning_rate: f32,
+    /// How the learning rate changes over the budget.
+    #[serde(default)]
+    pub lr_schedule: LrSchedule,
     /// Replay capacity (transitions).
     pub buffer_size: usize,
     /// Random actions, and no training, for this many steps.
@@ -49,6 +53,7 @@ impl Default for DqnConfig {
         // rl-baselines3-zoo hyperparams/dqn.yml, CartPole-v1.
         Self {
             learning_rate: 2.3e-3,
+            lr_schedule: LrSchedule::Constant,
             buffer_size: 100_000,
             learning_starts: 1000,
             batch_size: 64,
@@ -265,6 +270,7 @@ pub fn train_dqn<E: Env<Observation = Vec<f32>, Action = usize>>(
             learner.target.soft_update_from(&learner.online, 1.0);
         }
         if step > config.learning_starts && step % config.train_freq == 0 {
+            learner.adam.learning_rate = config.lr_schedule.rate(config.learning_rate, step - 1, total_steps);
             for _ in 0..config.gradient_steps {
                 learner.gradient_step(&buffer, config, &mut rng);
             }

@@ -11,9 +11,14 @@
 //!   [`FrameStack`], [`EpisodeStatistics`].
 //! * Tabular: [`q_learning`], [`sarsa`] with ε [`Schedule`]s, [`value_iteration`] on a
 //!   [`FiniteMdp`]; the terrain [`GridWorld`] and the [`PickAndSort`] robot.
-//! * Deep: [`train_dqn`] (double DQN optional) and [`train_td3`] on a small [`Mlp`] with
-//!   hand-written backpropagation and [`Adam`]; [`train_run`] / [`evaluate_run`] drive a whole
-//!   run with a progress bar, a safetensors checkpoint, a CSV and a PNG [`LearningCurve`].
+//! * Deep: [`train_dqn`] (double DQN optional), [`train_td3`] (DDPG as a special case),
+//!   [`train_sac`], [`train_ppo`] and [`train_reinforce`] (learned baseline optional) on a small
+//!   [`Mlp`] with hand-written backpropagation and [`Adam`], each with a selectable
+//!   [`LrSchedule`]; [`train_run`] / [`evaluate_run`] drive a whole run with a progress bar, a
+//!   safetensors checkpoint, a CSV and a PNG [`LearningCurve`]; [`train_run_with`] adds
+//!   [`TrainOptions`] (periodic checkpoints and bit-exact resuming for REINFORCE).
+//! * [`TwoLinkReach`]: a two-link planar arm reaching a random target, Gymnasium Reacher's
+//!   observation, action and reward on rigid-body dynamics written here.
 //!
 //! ```
 //! use ferrobot_learn::{Env, Space, Step, TimeLimit};
@@ -52,10 +57,14 @@ mod env;
 mod error;
 mod golden;
 mod gridworld;
+mod lr;
 mod nn;
 mod numpy_random;
 mod pick_and_sort;
 mod ppo;
+mod reach;
+mod reinforce;
+mod resume;
 mod run;
 mod sac;
 mod safetensors;
@@ -71,11 +80,17 @@ pub use env::{Env, Info, Space, Step};
 pub use error::LearnError;
 pub use golden::{GoldenReport, check_golden, check_golden_file};
 pub use gridworld::{GRID_MOVES, GridWorld, Terrain};
+pub use lr::LrSchedule;
 pub use nn::{Adam, Mlp, time_mlp_step};
 pub use numpy_random::NumpyRng;
 pub use pick_and_sort::{MAX_OBJECTS, PickAndSort, ShortestPaths, SortBin, SortObject};
 pub use ppo::{PpoAgent, PpoConfig, evaluate_ppo, train_ppo};
-pub use run::{CheckpointInfo, RUN_ALGOS, RUN_ENVS, RunSummary, TrainRequest, evaluate_run, train_run};
+pub use reach::TwoLinkReach;
+pub use reinforce::{
+    PolicyAction, PolicyHead, ReinforceAgent, ReinforceConfig, ReinforceTrainer, evaluate_reinforce, train_reinforce,
+};
+pub use resume::TrainOptions;
+pub use run::{CheckpointInfo, RUN_ALGOS, RUN_ENVS, RunSummary, TrainRequest, evaluate_run, train_run, train_run_with};
 pub use sac::{SacAgent, SacConfig, evaluate_sac, train_sac};
 pub use safetensors::{SafetensorsContent, Tensor, TensorData, from_safetensors, to_safetensors};
 pub use tabular::{

@@ -211,6 +211,70 @@ impl Mlp {
     }
 }
 
+impl Mlp {
+    /// Adam's moment estimates per layer, `[m_weight, v_weight, m_bias, v_bias]` (weights in
+    /// nalgebra's column-major order): with the weights and [`Adam`] they are the whole
+    /// optimizer state a resumed run needs.
+    pub(crate) fn moments(&self) -> Vec<[Vec<f32>; 4]> {
+        self.layers
+            .iter()
+            .map(|l| {
+                [
+                    l.m_weight.as_slice().to_vec(),
+                    l.v_weight.as_slice().to_vec(),
+                    l.m_bias.as_slice().to_vec(),
+                    l.v_bias.as_slice().to_vec(),
+                ]
+            })
+            .collect()
+    }
+
+    /// Restores [`moments`](Self::moments); `false` (and nothing changed) if shapes differ.
+    pub(crate) fn set_moments(&mut self, moments: &[[Vec<f32>; 4]]) -> bool {
+        let fits = moments.len() == self.layers.len()
+            && self.layers.iter().zip(moments).all(|(l, [mw, vw, mb, vb])| {
+                mw.len() == l.weight.len()
+                    && vw.len() == l.weight.len()
+                    && mb.len() == l.bias.len()
+                    && vb.len() == l.bias.len()
+            });
+        if fits {
+            for (l, [mw, vw, mb, vb]) in self.layers.iter_mut().zip(moments) {
+                l.m_weight.as_mut_slice().copy_from_slice(mw);
+                l.v_weight.as_mut_slice().copy_from_slice(vw);
+                l.m_bias.as_mut_slice().copy_from_slice(mb);
+                l.v_bias.as_mut_slice().copy_from_slice(vb);
+            }
+        }
+        fits
+    }
+}
+
+/// A free parameter vector trained with its own [`Adam`] (a Gaussian policy's log standard
+/// deviations, which do not depend on the state).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct ParamVector {
+    pub(crate) value: Vec<f32>,
+    pub(crate) grad: Vec<f32>,
+    pub(crate) m: Vec<f32>,
+    pub(crate) v: Vec<f32>,
+}
+
+impl ParamVector {
+    pub(crate) fn new(value: Vec<f32>) -> Self {
+        let n = value.len();
+        Self { value, grad: vec![0.0; n], m: vec![0.0; n], v: vec![0.0; n] }
+    }
+
+    pub(crate) fn adam_step(&mut self, adam: &mut Adam) {
+        adam.step += 1;
+        let correction1 = 1.0 - adam.beta1.powi(adam.step);
+        let correction2_sqrt = (1.0 - adam.beta2.powi(adam.step)).sqrt();
+        let step_size = adam.learning_rate / correction1;
+        adam_update(&mut self.value, &self.grad, &mut self.m, &mut self.v, adam, step_size, correction2_sqrt);
+    }
+}
+
 impl Network for Mlp {
     fn forward(&mut self, input: &DMatrix<f32>) -> &DMatrix<f32> {
         self.ensure_buffers(input.ncols());

@@ -6,6 +6,7 @@
 
 use crate::env::Env;
 use crate::error::LearnError;
+use crate::lr::LrSchedule;
 use crate::nn::{Adam, Mlp, Network};
 use crate::vector::VecEnv;
 use nalgebra::DMatrix;
@@ -28,8 +29,11 @@ pub struct PpoConfig {
     pub gamma: f32,
     /// GAE λ.
     pub gae_lambda: f32,
-    /// Initial learning rate, decayed linearly to 0 over training.
+    /// Initial learning rate.
     pub learning_rate: f32,
+    /// How the learning rate changes over training (the zoo's CartPole setting: linear to 0).
+    #[serde(default = "linear")]
+    pub lr_schedule: LrSchedule,
     /// Initial clip range ε, decayed linearly to 0 over training.
     pub clip_range: f32,
     /// Entropy bonus coefficient.
@@ -44,6 +48,10 @@ pub struct PpoConfig {
     pub seed: u64,
 }
 
+fn linear() -> LrSchedule {
+    LrSchedule::Linear
+}
+
 impl Default for PpoConfig {
     fn default() -> Self {
         // rl-baselines3-zoo hyperparams/ppo.yml, CartPole-v1 (lin_0.001, lin_0.2).
@@ -55,6 +63,7 @@ impl Default for PpoConfig {
             gamma: 0.98,
             gae_lambda: 0.8,
             learning_rate: 1e-3,
+            lr_schedule: LrSchedule::Linear,
             clip_range: 0.2,
             ent_coef: 0.0,
             vf_coef: 0.5,
@@ -89,7 +98,7 @@ impl PpoAgent {
 }
 
 /// Softmax probabilities of one column of logits, computed stably.
-fn softmax(logits: &[f32], out: &mut Vec<f32>) {
+pub(crate) fn softmax(logits: &[f32], out: &mut Vec<f32>) {
     let max = logits.iter().copied().fold(f32::NEG_INFINITY, f32::max);
     out.clear();
     out.extend(logits.iter().map(|l| (l - max).exp()));
@@ -97,7 +106,7 @@ fn softmax(logits: &[f32], out: &mut Vec<f32>) {
     out.iter_mut().for_each(|p| *p /= sum);
 }
 
-fn sample(probabilities: &[f32], rng: &mut ChaCha8Rng) -> usize {
+pub(crate) fn sample(probabilities: &[f32], rng: &mut ChaCha8Rng) -> usize {
     let u: f32 = rng.random();
     let mut acc = 0.0;
     for (i, p) in probabilities.iter().enumerate() {
@@ -156,8 +165,13 @@ pub fn train_ppo<E: Env<Observation = Vec<f32>, Action = usize>>(
     let mut step = 0;
     for iteration in 0..iterations {
         let remaining = 1.0 - iteration as f32 / iterations as f32;
-        actor_adam.learning_rate = config.learning_rate * remaining;
-        critic_adam.learning_rate = config.learning_rate * remaining;
+        // Linear in f32 exactly as before the schedules existed, so published runs reproduce.
+        let rate = match config.lr_schedule {
+            LrSchedule::Linear => config.learning_rate * remaining,
+            other => other.rate(config.learning_rate, iteration, iterations),
+        };
+        actor_adam.learning_rate = rate;
+        critic_adam.learning_rate = rate;
         let clip = config.clip_range * remaining;
         for t in 0..t_max {
             let mut chosen = Vec::with_capacity(n);

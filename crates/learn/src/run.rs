@@ -8,9 +8,13 @@ use crate::curve::{LearningCurve, write_file};
 use crate::dqn::{DqnAgent, DqnConfig, evaluate_dqn, train_dqn};
 use crate::error::LearnError;
 use crate::gridworld::GridWorld;
+use crate::lr::LrSchedule;
 use crate::nn::Mlp;
 use crate::pick_and_sort::PickAndSort;
 use crate::ppo::{PpoAgent, PpoConfig, evaluate_ppo, train_ppo};
+use crate::reach::TwoLinkReach;
+use crate::reinforce::ReinforceConfig;
+use crate::resume::{TrainOptions, evaluate_reinforce_run, reach_figures_with, train_reinforce_run};
 use crate::sac::{SacAgent, SacConfig, evaluate_sac, train_sac};
 use crate::safetensors::{Tensor, TensorData, from_safetensors, to_safetensors};
 use crate::tabular::{
@@ -22,9 +26,10 @@ use std::path::Path;
 use std::time::Instant;
 
 /// Environments [`train_run`] knows, by the names the CLI accepts.
-pub const RUN_ENVS: &[&str] = &["gridworld", "pick-and-sort", "CartPole-v1", "Pendulum-v1", "MountainCarContinuous-v0"];
+pub const RUN_ENVS: &[&str] =
+    &["gridworld", "pick-and-sort", "CartPole-v1", "Pendulum-v1", "MountainCarContinuous-v0", "two-link-reach"];
 /// Algorithms [`train_run`] knows.
-pub const RUN_ALGOS: &[&str] = &["q-learning", "sarsa", "dqn", "double-dqn", "ppo", "td3", "ddpg", "sac"];
+pub const RUN_ALGOS: &[&str] = &["q-learning", "sarsa", "dqn", "double-dqn", "ppo", "td3", "ddpg", "sac", "reinforce"];
 
 /// What to train.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -83,11 +88,14 @@ pub struct CheckpointInfo {
     /// SAC hyperparameters, for `sac`.
     #[serde(default)]
     pub sac: Option<SacConfig>,
+    /// REINFORCE hyperparameters, for `reinforce`.
+    #[serde(default)]
+    pub reinforce: Option<ReinforceConfig>,
     /// Episode time limit used in training and evaluation.
     pub max_episode_steps: usize,
 }
 
-fn unknown(kind: &'static str, name: &str, known: &[&str]) -> LearnError {
+pub(crate) fn unknown(kind: &'static str, name: &str, known: &[&str]) -> LearnError {
     LearnError::Parameter { name: kind, message: format!("`{name}` is not one of {}", known.join(", ")) }
 }
 
@@ -99,14 +107,14 @@ fn algorithm(name: &str) -> Result<TabularAlgorithm, LearnError> {
     }
 }
 
-fn mean_std(values: &[f64]) -> (f64, f64) {
+pub(crate) fn mean_std(values: &[f64]) -> (f64, f64) {
     let n = values.len().max(1) as f64;
     let mean = values.iter().sum::<f64>() / n;
     let var = values.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n;
     (mean, var.sqrt())
 }
 
-fn progress_bar(steps: usize, show: bool) -> indicatif::ProgressBar {
+pub(crate) fn progress_bar(steps: usize, show: bool) -> indicatif::ProgressBar {
     if !show {
         return indicatif::ProgressBar::hidden();
     }
@@ -200,28 +208,58 @@ impl TabularTask {
     }
 }
 
-fn io_error(path: &Path) -> impl Fn(std::io::Error) -> LearnError + '_ {
+pub(crate) fn io_error(path: &Path) -> impl Fn(std::io::Error) -> LearnError + '_ {
     move |source| LearnError::Io { path: path.to_path_buf(), source }
 }
 
 /// Trains as `request` says, evaluates the greedy policy, and writes `out_dir/checkpoint.safetensors`,
 /// `checkpoint.json`, `curve.csv` and `curve.png`. `show_progress` draws a progress bar on stderr.
 pub fn train_run(request: &TrainRequest, out_dir: &Path, show_progress: bool) -> Result<RunSummary, LearnError> {
+    train_run_with(request, &TrainOptions::default(), out_dir, show_progress)
+}
+
+/// [`train_run`] with checkpointing, resuming and a learning-rate schedule: see
+/// [`TrainOptions`]. Checkpointing and resuming are implemented for `reinforce`; the other
+/// algorithms reject those options.
+pub fn train_run_with(
+    request: &TrainRequest,
+    options: &TrainOptions,
+    out_dir: &Path,
+    show_progress: bool,
+) -> Result<RunSummary, LearnError> {
     let started = Instant::now();
     if request.eval_episodes == 0 {
         return Err(LearnError::Parameter { name: "eval_episodes", message: "must be at least 1".into() });
     }
+    if request.algo == "reinforce" {
+        return train_reinforce_run(request, options, out_dir, show_progress, started);
+    }
+    if options.checkpoint_every.is_some() || options.resume.is_some() || options.stop_after.is_some() {
+        return Err(LearnError::Parameter {
+            name: "resume",
+            message: format!(
+                "checkpoint-every, resume and stop-after are implemented for reinforce, not {}",
+                request.algo
+            ),
+        });
+    }
     if request.algo == "dqn" || request.algo == "double-dqn" {
-        return train_deep(request, out_dir, show_progress, started);
+        return train_deep(request, out_dir, show_progress, started, options.lr_schedule);
     }
     if request.algo == "td3" || request.algo == "ddpg" {
-        return train_continuous(request, out_dir, show_progress, started);
+        return train_continuous(request, out_dir, show_progress, started, options.lr_schedule);
     }
     if request.algo == "ppo" {
-        return train_policy_gradient(request, out_dir, show_progress, started);
+        return train_policy_gradient(request, out_dir, show_progress, started, options.lr_schedule);
     }
     if request.algo == "sac" {
-        return train_soft_actor_critic(request, out_dir, show_progress, started);
+        return train_soft_actor_critic(request, out_dir, show_progress, started, options.lr_schedule);
+    }
+    if options.lr_schedule.is_some() {
+        return Err(LearnError::Parameter {
+            name: "lr_schedule",
+            message: format!("{} is tabular: its step size follows the alpha schedule", request.algo),
+        });
     }
     let task = TabularTask::new(&request.env)?;
     let algo = algorithm(&request.algo)?;
@@ -257,6 +295,7 @@ pub fn train_run(request: &TrainRequest, out_dir: &Path, show_progress: bool) ->
         td3: None,
         ppo: None,
         sac: None,
+        reinforce: None,
         max_episode_steps: max_steps,
     };
     save_q(out_dir, &outcome.q, &info)?;
@@ -316,6 +355,9 @@ pub fn evaluate_run(dir: &Path, episodes: usize) -> Result<RunSummary, LearnErro
     if info.sac.is_some() {
         return evaluate_soft_actor_critic(&info, &tensors, &tensor_path, episodes, started);
     }
+    if info.reinforce.is_some() {
+        return evaluate_reinforce_run(&info, &tensors, &tensor_path, episodes, started);
+    }
     let bad = |message: &str| LearnError::Parse { path: tensor_path.clone(), line: 1, message: message.to_string() };
     let tensor = tensors.get("q").ok_or_else(|| bad("no tensor `q`"))?;
     let (TensorData::F64(values), [n_states, n_actions]) = (&tensor.data, tensor.shape.as_slice()) else {
@@ -356,7 +398,7 @@ fn deep_env(env: &str) -> Result<crate::wrappers::TimeLimit<CartPole>, LearnErro
 
 /// Layers saved under `{prefix}.{2i}.weight` / `.bias`, Stable-Baselines3's `nn.Sequential`
 /// names (Linear layers at even indices, ReLUs between).
-fn insert_network(tensors: &mut BTreeMap<String, Tensor>, prefix: &str, network: &Mlp) {
+pub(crate) fn insert_network(tensors: &mut BTreeMap<String, Tensor>, prefix: &str, network: &Mlp) {
     for (i, (shape, weight, bias)) in network.parameters().into_iter().enumerate() {
         let name = format!("{prefix}.{}", 2 * i);
         tensors.insert(format!("{name}.bias"), Tensor { shape: vec![shape[0]], data: TensorData::F32(bias) });
@@ -364,7 +406,7 @@ fn insert_network(tensors: &mut BTreeMap<String, Tensor>, prefix: &str, network:
     }
 }
 
-fn read_network(tensors: &BTreeMap<String, Tensor>, prefix: &str, path: &Path) -> Result<Mlp, LearnError> {
+pub(crate) fn read_network(tensors: &BTreeMap<String, Tensor>, prefix: &str, path: &Path) -> Result<Mlp, LearnError> {
     let mut parameters = Vec::new();
     for i in 0.. {
         let name = format!("{prefix}.{}", 2 * i);
@@ -389,7 +431,13 @@ fn read_network(tensors: &BTreeMap<String, Tensor>, prefix: &str, path: &Path) -
 }
 
 /// A loaded network must fit the environment it will act in (or `predict` would panic).
-fn check_network(network: &Mlp, inputs: usize, outputs: usize, name: &str, path: &Path) -> Result<(), LearnError> {
+pub(crate) fn check_network(
+    network: &Mlp,
+    inputs: usize,
+    outputs: usize,
+    name: &str,
+    path: &Path,
+) -> Result<(), LearnError> {
     let sizes = network.sizes();
     if sizes.first() != Some(&inputs) || sizes.last() != Some(&outputs) {
         return Err(LearnError::Parse {
@@ -403,7 +451,7 @@ fn check_network(network: &Mlp, inputs: usize, outputs: usize, name: &str, path:
     Ok(())
 }
 
-fn check_bounds(low: &[f32], high: &[f32], act_dim: usize, path: &Path) -> Result<(), LearnError> {
+pub(crate) fn check_bounds(low: &[f32], high: &[f32], act_dim: usize, path: &Path) -> Result<(), LearnError> {
     if low.len() != act_dim || high.len() != act_dim {
         return Err(LearnError::Parse {
             path: path.to_path_buf(),
@@ -418,7 +466,7 @@ fn check_bounds(low: &[f32], high: &[f32], act_dim: usize, path: &Path) -> Resul
     Ok(())
 }
 
-fn write_deep_run(
+pub(crate) fn write_deep_run(
     out_dir: &Path,
     info: &CheckpointInfo,
     tensors: &BTreeMap<String, Tensor>,
@@ -437,7 +485,7 @@ fn write_deep_run(
     curve.write_png(&out_dir.join("curve.png"), 640, 360)
 }
 
-fn summary(
+pub(crate) fn summary(
     info: &CheckpointInfo,
     returns: &[f64],
     started: Instant,
@@ -461,9 +509,11 @@ fn train_deep(
     out_dir: &Path,
     show_progress: bool,
     started: Instant,
+    schedule: Option<LrSchedule>,
 ) -> Result<RunSummary, LearnError> {
     let mut env = deep_env(&request.env)?;
-    let config = DqnConfig { double: request.algo == "double-dqn", seed: request.seed, ..DqnConfig::default() };
+    let mut config = DqnConfig { double: request.algo == "double-dqn", seed: request.seed, ..DqnConfig::default() };
+    config.lr_schedule = schedule.unwrap_or(config.lr_schedule);
     let bar = progress_bar(request.steps, show_progress);
     let mut curve = LearningCurve::default();
     let agent = train_dqn(&mut env, &config, request.steps, |step, episode_return| {
@@ -480,6 +530,7 @@ fn train_deep(
         td3: None,
         ppo: None,
         sac: None,
+        reinforce: None,
         max_episode_steps: CartPole::MAX_EPISODE_STEPS,
     };
     let mut tensors = BTreeMap::new();
@@ -508,6 +559,7 @@ fn evaluate_deep(
 enum ContinuousEnv {
     Pendulum(crate::wrappers::TimeLimit<Pendulum>),
     MountainCar(crate::wrappers::TimeLimit<MountainCarContinuous>),
+    Reach(Box<crate::wrappers::TimeLimit<TwoLinkReach>>),
 }
 
 impl ContinuousEnv {
@@ -515,9 +567,12 @@ impl ContinuousEnv {
         match env {
             "Pendulum-v1" => Ok(Self::Pendulum(Pendulum::make())),
             "MountainCarContinuous-v0" => Ok(Self::MountainCar(MountainCarContinuous::make())),
+            "two-link-reach" => Ok(Self::Reach(Box::new(TwoLinkReach::make()))),
             _ => Err(LearnError::Parameter {
                 name: "env",
-                message: format!("`{env}` has no TD3 setup; use Pendulum-v1 or MountainCarContinuous-v0"),
+                message: format!(
+                    "`{env}` has no TD3/SAC setup; use Pendulum-v1, MountainCarContinuous-v0 or two-link-reach"
+                ),
             }),
         }
     }
@@ -528,6 +583,7 @@ impl ContinuousEnv {
         match self {
             Self::Pendulum(env) => (env.observation_space().flat_dim(), env.action_space().flat_dim()),
             Self::MountainCar(env) => (env.observation_space().flat_dim(), env.action_space().flat_dim()),
+            Self::Reach(env) => (env.observation_space().flat_dim(), env.action_space().flat_dim()),
         }
     }
 
@@ -535,6 +591,7 @@ impl ContinuousEnv {
         match self {
             Self::Pendulum(_) => Pendulum::MAX_EPISODE_STEPS,
             Self::MountainCar(_) => MountainCarContinuous::MAX_EPISODE_STEPS,
+            Self::Reach(_) => TwoLinkReach::MAX_EPISODE_STEPS,
         }
     }
 
@@ -547,6 +604,7 @@ impl ContinuousEnv {
         match self {
             Self::Pendulum(env) => train_td3(env, config, steps, on_episode),
             Self::MountainCar(env) => train_td3(env, config, steps, on_episode),
+            Self::Reach(env) => train_td3(env, config, steps, on_episode),
         }
     }
 
@@ -554,6 +612,7 @@ impl ContinuousEnv {
         match self {
             Self::Pendulum(env) => evaluate_td3(env, agent, episodes, seed),
             Self::MountainCar(env) => evaluate_td3(env, agent, episodes, seed),
+            Self::Reach(env) => evaluate_td3(env, agent, episodes, seed),
         }
     }
 
@@ -566,6 +625,7 @@ impl ContinuousEnv {
         match self {
             Self::Pendulum(env) => train_sac(env, config, steps, on_episode),
             Self::MountainCar(env) => train_sac(env, config, steps, on_episode),
+            Self::Reach(env) => train_sac(env, config, steps, on_episode),
         }
     }
 
@@ -573,6 +633,7 @@ impl ContinuousEnv {
         match self {
             Self::Pendulum(env) => evaluate_sac(env, agent, episodes, seed),
             Self::MountainCar(env) => evaluate_sac(env, agent, episodes, seed),
+            Self::Reach(env) => evaluate_sac(env, agent, episodes, seed),
         }
     }
 }
@@ -606,9 +667,11 @@ fn train_continuous(
     out_dir: &Path,
     show_progress: bool,
     started: Instant,
+    schedule: Option<LrSchedule>,
 ) -> Result<RunSummary, LearnError> {
     let mut env = ContinuousEnv::new(&request.env)?;
-    let config = continuous_config(&request.env, &request.algo, request.seed);
+    let mut config = continuous_config(&request.env, &request.algo, request.seed);
+    config.lr_schedule = schedule.unwrap_or(config.lr_schedule);
     let bar = progress_bar(request.steps, show_progress);
     let mut curve = LearningCurve::default();
     let agent = env.train(&config, request.steps, |step, episode_return| {
@@ -618,6 +681,8 @@ fn train_continuous(
     })?;
     bar.finish_and_clear();
     let returns = env.evaluate(&agent, request.eval_episodes, request.seed.wrapping_add(1_000_000));
+    let reach =
+        reach_extra(&request.env, |obs| agent.act(obs), request.eval_episodes, request.seed.wrapping_add(1_000_000));
     let info = CheckpointInfo {
         request: request.clone(),
         tabular: None,
@@ -625,6 +690,7 @@ fn train_continuous(
         td3: Some(config),
         ppo: None,
         sac: None,
+        reinforce: None,
         max_episode_steps: env.max_episode_steps(),
     };
     let mut tensors = BTreeMap::new();
@@ -633,7 +699,8 @@ fn train_continuous(
     tensors.insert("action_low".into(), vector(&agent.low));
     tensors.insert("action_high".into(), vector(&agent.high));
     write_deep_run(out_dir, &info, &tensors, &curve)?;
-    let extra = BTreeMap::from([("train_episodes".to_string(), serde_json::json!(curve.points.len()))]);
+    let mut extra = reach;
+    extra.insert("train_episodes".to_string(), serde_json::json!(curve.points.len()));
     Ok(summary(&info, &returns, started, extra))
 }
 
@@ -654,8 +721,9 @@ fn evaluate_continuous(
     let (obs_dim, act_dim) = env.dims();
     check_network(&agent.actor, obs_dim, act_dim, "actor.mu", path)?;
     check_bounds(&agent.low, &agent.high, act_dim, path)?;
-    let returns = env.evaluate(&agent, episodes.max(1), info.request.seed.wrapping_add(2_000_000));
-    Ok(summary(info, &returns, started, BTreeMap::new()))
+    let seed = info.request.seed.wrapping_add(2_000_000);
+    let returns = env.evaluate(&agent, episodes.max(1), seed);
+    Ok(summary(info, &returns, started, reach_extra(&info.request.env, |obs| agent.act(obs), episodes.max(1), seed)))
 }
 
 fn train_policy_gradient(
@@ -663,9 +731,11 @@ fn train_policy_gradient(
     out_dir: &Path,
     show_progress: bool,
     started: Instant,
+    schedule: Option<LrSchedule>,
 ) -> Result<RunSummary, LearnError> {
     deep_env(&request.env)?;
-    let config = PpoConfig { seed: request.seed, ..PpoConfig::default() };
+    let mut config = PpoConfig { seed: request.seed, ..PpoConfig::default() };
+    config.lr_schedule = schedule.unwrap_or(config.lr_schedule);
     let bar = progress_bar(request.steps, show_progress);
     let mut curve = LearningCurve::default();
     let agent = train_ppo(CartPole::make, &config, request.steps, |step, episode_return| {
@@ -683,6 +753,7 @@ fn train_policy_gradient(
         td3: None,
         ppo: Some(config),
         sac: None,
+        reinforce: None,
         max_episode_steps: CartPole::MAX_EPISODE_STEPS,
     };
     let mut tensors = BTreeMap::new();
@@ -715,9 +786,11 @@ fn train_soft_actor_critic(
     out_dir: &Path,
     show_progress: bool,
     started: Instant,
+    schedule: Option<LrSchedule>,
 ) -> Result<RunSummary, LearnError> {
     let mut env = ContinuousEnv::new(&request.env)?;
-    let config = SacConfig { seed: request.seed, ..SacConfig::default() };
+    let mut config = SacConfig { seed: request.seed, ..SacConfig::default() };
+    config.lr_schedule = schedule.unwrap_or(config.lr_schedule);
     let bar = progress_bar(request.steps, show_progress);
     let mut curve = LearningCurve::default();
     let agent = env.train_sac(&config, request.steps, |step, episode_return| {
@@ -727,6 +800,8 @@ fn train_soft_actor_critic(
     })?;
     bar.finish_and_clear();
     let returns = env.evaluate_sac(&agent, request.eval_episodes, request.seed.wrapping_add(1_000_000));
+    let reach =
+        reach_extra(&request.env, |obs| agent.act(obs), request.eval_episodes, request.seed.wrapping_add(1_000_000));
     let info = CheckpointInfo {
         request: request.clone(),
         tabular: None,
@@ -734,6 +809,7 @@ fn train_soft_actor_critic(
         td3: None,
         ppo: None,
         sac: Some(config),
+        reinforce: None,
         max_episode_steps: env.max_episode_steps(),
     };
     let mut tensors = BTreeMap::new();
@@ -742,7 +818,8 @@ fn train_soft_actor_critic(
     tensors.insert("action_low".into(), vector(&agent.low));
     tensors.insert("action_high".into(), vector(&agent.high));
     write_deep_run(out_dir, &info, &tensors, &curve)?;
-    let extra = BTreeMap::from([("train_episodes".to_string(), serde_json::json!(curve.points.len()))]);
+    let mut extra = reach;
+    extra.insert("train_episodes".to_string(), serde_json::json!(curve.points.len()));
     Ok(summary(&info, &returns, started, extra))
 }
 
@@ -763,6 +840,18 @@ fn evaluate_soft_actor_critic(
     let (obs_dim, act_dim) = env.dims();
     check_network(&agent.actor, obs_dim, 2 * act_dim, "actor.net", path)?;
     check_bounds(&agent.low, &agent.high, act_dim, path)?;
-    let returns = env.evaluate_sac(&agent, episodes.max(1), info.request.seed.wrapping_add(2_000_000));
-    Ok(summary(info, &returns, started, BTreeMap::new()))
+    let seed = info.request.seed.wrapping_add(2_000_000);
+    let returns = env.evaluate_sac(&agent, episodes.max(1), seed);
+    Ok(summary(info, &returns, started, reach_extra(&info.request.env, |obs| agent.act(obs), episodes.max(1), seed)))
+}
+
+/// On the arm, the final fingertip distances of a deterministic evaluation (the same episodes as
+/// the returns) next to the inverse-kinematics optimum; nothing for other envs.
+fn reach_extra(
+    env: &str,
+    act: impl Fn(&[f32]) -> Vec<f32>,
+    episodes: usize,
+    seed: u64,
+) -> BTreeMap<String, serde_json::Value> {
+    if env == TwoLinkReach::ID { reach_figures_with(act, episodes, seed).1 } else { BTreeMap::new() }
 }

@@ -5,6 +5,7 @@
 
 use crate::env::{Env, Space};
 use crate::error::LearnError;
+use crate::lr::LrSchedule;
 use crate::nn::{Adam, Mlp, Network};
 use crate::td3::{Replay, unscale};
 use nalgebra::DMatrix;
@@ -24,6 +25,9 @@ const SQUASH_EPS: f32 = 1e-6;
 pub struct SacConfig {
     /// Adam learning rate of actor, critics and temperature.
     pub learning_rate: f32,
+    /// How the learning rate changes over the budget.
+    #[serde(default)]
+    pub lr_schedule: LrSchedule,
     /// Replay capacity (transitions).
     pub buffer_size: usize,
     /// Uniformly random actions, and no training, for this many steps.
@@ -46,6 +50,7 @@ impl Default for SacConfig {
     fn default() -> Self {
         Self {
             learning_rate: 1e-3,
+            lr_schedule: LrSchedule::Constant,
             buffer_size: 1_000_000,
             learning_starts: 100,
             batch_size: 256,
@@ -137,7 +142,7 @@ impl Learner {
         self.log_alpha -= learning_rate * m_hat / (v_hat.sqrt() + 1e-8);
     }
 
-    fn gradient_step(&mut self, replay: &Replay, config: &SacConfig, rng: &mut ChaCha8Rng) {
+    fn gradient_step(&mut self, replay: &Replay, config: &SacConfig, rate: f32, rng: &mut ChaCha8Rng) {
         let (b, d, a) = (config.batch_size, replay.obs_dim, replay.act_dim);
         self.indices.clear();
         self.indices.extend((0..b).map(|_| rng.random_range(0..replay.len)));
@@ -150,7 +155,7 @@ impl Learner {
         let current = sample_policy(&output, a, rng);
         let target_entropy = -(a as f32);
         let mean_term = current.log_prob.iter().map(|lp| lp + target_entropy).sum::<f32>() / b as f32;
-        self.alpha_adam(-mean_term, config.learning_rate);
+        self.alpha_adam(-mean_term, rate);
         let alpha = self.log_alpha.exp();
         // Critic target: y = r + γ (1 − terminated) (min Q'(s', a') − α log π(a'|s')), a' ~ π(s').
         let next_output = self.actor.forward(&self.next_obs).clone();
@@ -300,7 +305,10 @@ pub fn train_sac<E: Env<Observation = Vec<f32>, Action = Vec<f32>>>(
             obs = transition.obs;
         }
         if step > config.learning_starts {
-            learner.gradient_step(&replay, config, &mut rng);
+            let rate = config.lr_schedule.rate(config.learning_rate, step - 1, total_steps);
+            learner.actor_adam.learning_rate = rate;
+            learner.critic_adams.iter_mut().for_each(|adam| adam.learning_rate = rate);
+            learner.gradient_step(&replay, config, rate, &mut rng);
         }
     }
     Ok(SacAgent { actor: learner.actor, low, high })

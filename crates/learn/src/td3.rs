@@ -7,6 +7,7 @@
 
 use crate::env::{Env, Space};
 use crate::error::LearnError;
+use crate::lr::LrSchedule;
 use crate::nn::{Adam, Mlp, Network};
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
@@ -18,6 +19,9 @@ use rand_distr::{Distribution, Normal};
 pub struct Td3Config {
     /// Adam learning rate of actor and critics.
     pub learning_rate: f32,
+    /// How the learning rate changes over the budget.
+    #[serde(default)]
+    pub lr_schedule: LrSchedule,
     /// Replay capacity (transitions).
     pub buffer_size: usize,
     /// Uniformly random actions, and no training, for this many steps.
@@ -52,6 +56,7 @@ impl Default for Td3Config {
         // gradient steps as env steps is, on average, one gradient step per env step).
         Self {
             learning_rate: 1e-3,
+            lr_schedule: LrSchedule::Constant,
             buffer_size: 200_000,
             learning_starts: 10_000,
             batch_size: 256,
@@ -357,6 +362,9 @@ pub fn train_td3<E: Env<Observation = Vec<f32>, Action = Vec<f32>>>(
             obs = transition.obs;
         }
         if step > config.learning_starts {
+            let rate = config.lr_schedule.rate(config.learning_rate, step - 1, total_steps);
+            learner.actor_adam.learning_rate = rate;
+            learner.critic_adams.iter_mut().for_each(|adam| adam.learning_rate = rate);
             learner.gradient_step(&replay, config, &mut rng, &smoothing);
         }
     }

@@ -10,10 +10,18 @@ mod gridworld;
 mod pick_and_sort;
 #[path = "tests/ppo.rs"]
 mod ppo;
+#[path = "tests/reach.rs"]
+mod reach;
+#[path = "tests/reinforce.rs"]
+mod reinforce;
+#[path = "tests/resume.rs"]
+mod resume;
 #[path = "tests/run.rs"]
 mod run;
 #[path = "tests/sac.rs"]
 mod sac;
+#[path = "tests/schedule.rs"]
+mod schedule;
 #[path = "tests/td3.rs"]
 mod td3;
 #[path = "tests/vector.rs"]

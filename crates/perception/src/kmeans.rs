@@ -119,6 +119,21 @@ impl KMeans {
         Ok(Self { scaler, centers, assignments, inertia })
     }
 
+    /// The best of `restarts` runs of [`KMeans::fit`] (lowest inertia; the earliest on ties),
+    /// run `r` seeded from stream `r` of `seed` — scikit-learn's `n_init`, which guards against
+    /// a k-means++ start that merges two modes.
+    pub fn fit_restarts(rows: &[Vec<f64>], k: usize, max_iter: usize, restarts: usize, seed: u64) -> Result<Self> {
+        let mut best = Self::fit(rows, k, max_iter, seed)?;
+        for r in 1..restarts {
+            let run_seed = ferrobot_core::seeded_stream(seed, r as u64).random::<u64>();
+            let model = Self::fit(rows, k, max_iter, run_seed)?;
+            if model.inertia < best.inertia {
+                best = model;
+            }
+        }
+        Ok(best)
+    }
+
     /// The nearest cluster of `row` (raw units) and its distance to that centre in scaled units:
     /// the anomaly score.
     pub fn predict(&self, row: &[f64]) -> (usize, f64) {

@@ -2,7 +2,11 @@
 //! tracing, Ramer–Douglas–Peucker polygons, shape features and a classifier for the simulator's
 //! object types (ball, cube, book, dumbbell); detection metrics (precision, recall, mAP@0.5);
 //! point-set tools for LiDAR scans (DBSCAN, scan segmentation, RANSAC lines, circle fits, PCA,
-//! changed points between scans); and k-means with feature scaling for telemetry modes.
+//! changed points between scans); RANSAC planes in 3-D clouds with least-squares refinement and
+//! sequential segmentation; and classic ML — CART trees, random forests and k-NN for terrain
+//! classification (with a seeded terrain-window generator), k-means with feature scaling for
+//! telemetry modes, and anomaly detectors (isolation forest, Mahalanobis to k-means clusters,
+//! robust z-scores) scored on telemetry windows with injected faults.
 //!
 //! Find a red ball in a picture:
 //!
@@ -28,16 +32,26 @@
 //! ```
 #![deny(missing_docs)]
 
+mod anomaly;
 mod binary;
 mod color;
 mod contour;
 mod detect;
 mod error;
 mod eval;
+mod forest;
 mod kmeans;
+mod metrics;
+mod plane;
 mod points;
 mod shape;
+mod terrain;
 
+pub use anomaly::{
+    AnomalyExperiment, AnomalyScorer, ClusterMahalanobis, ClusterSummary, DetectionScore, FAULT_KINDS, FaultKind,
+    IsolationForest, ModeSeparation, OPERATING_MODES, RobustZ, TELEMETRY_CHANNELS, TelemetryWindow, WINDOW_FEATURES,
+    anomaly_experiment, mode_separation, score_detector, telemetry_windows, tutorial_telemetry, window_features,
+};
 pub use binary::{
     Component, Labels, Mask, PixelBox, close, connected_components, dilate, erode, open, open_reconstruct, segment,
     segment_hsv,
@@ -47,8 +61,15 @@ pub use contour::{chain_length, rdp, rdp_closed, trace_contour};
 pub use detect::{Detection, DetectorConfig, annotate, detect, nearest_to_center, top_down_to_world};
 pub use error::{PerceptionError, Result};
 pub use eval::{BoundingBox, EvalReport, LabeledBox, evaluate};
+pub use forest::{DecisionTree, ForestParams, KNearest, MaxFeatures, RandomForest, TreeParams};
 pub use kmeans::{KMeans, Scaler};
+pub use metrics::{ClassScore, ClassificationReport, classification_report, f1_score, roc_auc, stratified_split};
+pub use plane::{PlaneCloud, PlaneFit, fit_plane, normal_angle, ransac_plane, segment_planes, synthetic_plane_cloud};
 pub use points::{
     CircleFit, LineFit, Pca, changed_points, dbscan, fit_circle, pca, ransac_line, scan_to_points, segment_scan,
 };
 pub use shape::{ObjectClass, ShapeFeatures, classify, shape_features};
+pub use terrain::{
+    TERRAIN_CLASSES, TERRAIN_FEATURES, TUTORIAL_TERRAIN_FEATURES, TerrainData, TerrainExperiment, terrain_experiment,
+    terrain_windows, tutorial_terrain,
+};

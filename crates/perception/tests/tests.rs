@@ -1,11 +1,17 @@
 //! Integration tests of ferrobot-perception.
 
+#[path = "tests/anomaly.rs"]
+mod anomaly;
 #[path = "tests/common.rs"]
 mod common;
 #[path = "tests/eval.rs"]
 mod eval;
+#[path = "tests/forest.rs"]
+mod forest;
 #[path = "tests/kmeans.rs"]
 mod kmeans;
+#[path = "tests/plane.rs"]
+mod plane;
 #[path = "tests/points.rs"]
 mod points;
 #[path = "tests/sim_camera.rs"]

@@ -2,5 +2,6 @@
 
 mod graph_search;
 mod grid_search;
+mod omplapp;
 mod sampling;
 mod trajectory;

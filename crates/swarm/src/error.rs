@@ -45,6 +45,20 @@ pub enum SwarmError {
         /// What is wrong.
         message: String,
     },
+    /// Training a policy failed (ferrobot-learn's reason).
+    #[error("training failed: {message}")]
+    Learning {
+        /// The learner's reason.
+        message: String,
+    },
+    /// A picture could not be encoded.
+    #[error("cannot encode the {format}: {message}")]
+    Render {
+        /// `PNG` or `GIF`.
+        format: &'static str,
+        /// The encoder's reason.
+        message: String,
+    },
 }
 
 /// Shorthand for results in this crate.

@@ -259,7 +259,7 @@ fn validate(config: &FormationConfig) -> Result<()> {
 }
 
 /// Random, non-overlapping start positions in a square that holds them comfortably.
-fn start_positions(config: &FormationConfig) -> Vec<(f64, f64)> {
+pub(crate) fn start_positions(config: &FormationConfig) -> Vec<(f64, f64)> {
     let mut rng = ferrobot_core::seeded_rng(config.seed);
     let clearance = 2.0 * config.radius_m + 0.3;
     let side = (config.robots as f64).sqrt() * 1.5 * clearance + 2.0;
@@ -275,7 +275,12 @@ fn start_positions(config: &FormationConfig) -> Vec<(f64, f64)> {
 
 /// Slots (relative to the leader) for `count` followers: the shape, shifted so none is near
 /// the leader, rotated (in 5° steps) until none is near a lost robot.
-fn plan_offsets(config: &FormationConfig, count: usize, leader: (f64, f64), avoid: &[(f64, f64)]) -> Vec<(f64, f64)> {
+pub(crate) fn plan_offsets(
+    config: &FormationConfig,
+    count: usize,
+    leader: (f64, f64),
+    avoid: &[(f64, f64)],
+) -> Vec<(f64, f64)> {
     let mut offsets = config.shape.slots(count, config.spacing_m);
     let clearance = 2.0 * config.radius_m + 0.3;
     // Keep the leader's own spot free: push the whole shape up until it clears the origin.
@@ -309,8 +314,57 @@ fn plan_offsets(config: &FormationConfig, count: usize, leader: (f64, f64), avoi
     offsets
 }
 
+/// One recorded moment of a formation run (for pictures).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TraceFrame {
+    /// Simulated time (s).
+    pub time_s: f64,
+    /// Every robot's position (m); robot 0 is the leader.
+    pub positions: Vec<(f64, f64)>,
+    /// Each robot's slot in the current plan (`None` for the leader, a lost robot or before
+    /// the first plan).
+    pub slots: Vec<Option<(f64, f64)>>,
+    /// Robots that went silent (stopped moving and talking).
+    pub silent: Vec<bool>,
+    /// Whether the leader has declared the formation complete.
+    pub complete: bool,
+}
+
+/// A formation run recorded every few steps.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FormationTrace {
+    /// Robot radius (m).
+    pub radius_m: f64,
+    /// The recorded moments, oldest first (the first and the last step are always included).
+    pub frames: Vec<TraceFrame>,
+}
+
+/// Runs the protocol on an [`InProcessBus`] and records a [`TraceFrame`] every
+/// `every_steps` control steps (and at the start and the end).
+pub fn run_formation_traced(config: &FormationConfig, every_steps: usize) -> Result<(FormationReport, FormationTrace)> {
+    let every = every_steps.max(1);
+    let mut bus = InProcessBus::new(config.robots);
+    let mut frames = Vec::new();
+    let report = run_protocol(config, &mut bus, |step, last, frame| {
+        if step % every == 0 || last {
+            frames.push(frame());
+        }
+    })?;
+    Ok((report, FormationTrace { radius_m: config.radius_m, frames }))
+}
+
 /// Runs the leader–follower protocol over `bus` with ORCA-driven robots.
 pub fn run_formation_with_bus(config: &FormationConfig, bus: &mut impl MessageBus) -> Result<FormationReport> {
+    run_protocol(config, bus, |_, _, _| {})
+}
+
+/// The protocol; `observe(step, last, frame)` is called before the first step and after every
+/// step, with a closure that builds the moment's [`TraceFrame`] on demand.
+fn run_protocol(
+    config: &FormationConfig,
+    bus: &mut impl MessageBus,
+    mut observe: impl FnMut(usize, bool, &dyn Fn() -> TraceFrame),
+) -> Result<FormationReport> {
     validate(config)?;
     let n = config.robots;
     let params = OrcaParams {
@@ -349,6 +403,14 @@ pub fn run_formation_with_bus(config: &FormationConfig, bus: &mut impl MessageBu
     let max_steps = (config.time_limit_s / dt).ceil() as usize;
     let mut converged = false;
     let mut step = 0;
+    let snapshot = |sim: &Orca, leader: &Leader, silent: &[bool], step: usize, complete: bool| TraceFrame {
+        time_s: (step as f64 * dt * 1e6).round() / 1e6,
+        positions: (0..n).map(|i| sim.position(i)).collect(),
+        slots: (0..n).map(|i| if leader.active[i] { leader.slot[i] } else { None }).collect(),
+        silent: silent.to_vec(),
+        complete,
+    };
+    observe(0, false, &|| snapshot(&sim, &leader, &silent, 0, false));
     while step < max_steps {
         let now = step as f64 * dt;
         if let Some((r, at)) = config.silent_robot
@@ -514,6 +576,8 @@ pub fn run_formation_with_bus(config: &FormationConfig, bus: &mut impl MessageBu
                 in_contact[i * n + j] = touching;
             }
         }
+        let last = converged || step == max_steps;
+        observe(step, last, &|| snapshot(&sim, &leader, &silent, step, converged));
         if converged {
             break;
         }

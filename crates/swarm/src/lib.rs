@@ -17,9 +17,11 @@ mod diff_drive;
 mod error;
 mod flocking;
 mod formation;
+mod formation_env;
 mod kdtree;
 mod mapf;
 mod orca;
+mod render;
 mod scenario;
 mod shapes;
 mod spatial_hash;
@@ -30,8 +32,13 @@ pub use diff_drive::{DiffDriveLimits, diff_drive_command, wheel_speeds};
 pub use error::{Result, SwarmError};
 pub use flocking::{Flock, FlockParams, FlockReport, run_flock};
 pub use formation::{
-    AssignmentMethod, FormationConfig, FormationReport, InProcessBus, Message, MessageBus, run_formation,
-    run_formation_with_bus,
+    AssignmentMethod, FormationConfig, FormationReport, FormationTrace, InProcessBus, Message, MessageBus, TraceFrame,
+    run_formation, run_formation_traced, run_formation_with_bus,
+};
+pub use formation_env::{
+    FORMATION_BEAMS, FORMATION_EPISODE_STEPS, FORMATION_OBS_DIM, FormationEnv, FormationEnvConfig,
+    FormationTrainingReport, LIDAR_RANGE_M, PolicyFormationReport, analytic_formation_report, formation_agent_config,
+    heading_policy, run_formation_with_policy, train_formation_policy,
 };
 pub use mapf::{
     CbsResult, Conflict, LacamResult, MapfGrid, MapfInstance, MapfReport, MapfSolver, Paths, Violation, check_solution,
@@ -39,6 +46,7 @@ pub use mapf::{
     trim_paths,
 };
 pub use orca::{Orca, OrcaParams};
+pub use render::{RenderOptions, formation_gif, formation_png};
 pub use scenario::{
     BenchReport, BenchWorkload, CircleReport, CircleScenario, DEFAULT_SAFETY_MARGIN, DEFAULT_SUBSTEPS, bench_orca,
     run_circle,

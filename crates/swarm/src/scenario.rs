@@ -222,6 +222,10 @@ pub struct BenchReport {
     pub steps: usize,
     /// Mean wall-clock time per ORCA step on one thread (ms).
     pub ms_per_step: f64,
+    /// Steps per second on one thread (`1000 / ms_per_step`).
+    pub steps_per_s: f64,
+    /// Agent updates per second on one thread (`agents × steps_per_s`).
+    pub agent_steps_per_s: f64,
     /// Mean number of neighbours per agent over the timed steps' start (load indicator).
     pub mean_neighbours: f64,
 }
@@ -279,7 +283,17 @@ pub fn bench_orca(workload: BenchWorkload, agents: usize, steps: usize, seed: u6
             elapsed += start.elapsed().as_secs_f64();
         }
     }
-    Ok(BenchReport { workload, agents, steps, ms_per_step: 1e3 * elapsed / steps as f64, mean_neighbours: neighbours })
+    let ms_per_step = 1e3 * elapsed / steps as f64;
+    let steps_per_s = 1e3 / ms_per_step.max(1e-12);
+    Ok(BenchReport {
+        workload,
+        agents,
+        steps,
+        ms_per_step,
+        steps_per_s,
+        agent_steps_per_s: agents as f64 * steps_per_s,
+        mean_neighbours: neighbours,
+    })
 }
 
 fn mean_neighbour_count(hash: &mut SpatialHash, sim: &Orca, range: f64, cap: usize) -> f64 {

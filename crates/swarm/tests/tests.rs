@@ -4,10 +4,14 @@
 mod flocking;
 #[path = "suite/formation.rs"]
 mod formation;
+#[path = "suite/formation_env.rs"]
+mod formation_env;
 #[path = "suite/mapf.rs"]
 mod mapf;
 #[path = "suite/orca.rs"]
 mod orca;
+#[path = "suite/render.rs"]
+mod render;
 
 /// The crate's test data folder.
 pub fn data(name: &str) -> std::path::PathBuf {

@@ -34,6 +34,30 @@ pub enum TaskError {
     /// The language-model planner failed or answered something that is not a valid TaskSpec.
     #[error("llm planner: {0}")]
     Llm(String),
+    /// A fault spec (`--fault`) is not one the executor knows.
+    #[error("fault `{spec}`: {message}")]
+    BadFault {
+        /// The spec as given.
+        spec: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The robot index does not name a robot of the world.
+    #[error("robot {robot}: the world has {count} robots")]
+    NoRobot {
+        /// The index asked for.
+        robot: usize,
+        /// How many robots the world has.
+        count: usize,
+    },
+    /// A written `TaskSpec` (from a language model or a request) does not fit the world.
+    #[error("step {step}: {message}")]
+    InvalidSpec {
+        /// 1-based step number (0: the spec as a whole).
+        step: usize,
+        /// What is wrong.
+        message: String,
+    },
     // (error variants: helpers add theirs above this line)
 }
 

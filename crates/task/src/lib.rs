@@ -1,18 +1,65 @@
 //! Plain-language robot tasks: "put the red ball in the red bin" parsed into a [`TaskSpec`],
 //! resolved against a [`WorldModel`] into a [`Plan`], turned into a behavior tree of skills and
 //! executed in the simulator under a safety monitor, with recovery and metrics.
+//!
+//! ```
+//! use ferrobot_task::{ClarificationKind, NoObserver, RunOptions, Session, default_world};
+//!
+//! let mut session = Session::new(default_world(7)?, 0)?;
+//! let command = "put the red ball in the red bin";
+//! let spec = session.parse(command).expect("understood");
+//! let report = session.run(command, &spec, &RunOptions::default(), &mut NoObserver);
+//! assert!(report.success, "{:?}", report.failure_reason);
+//! assert_eq!(report.safety_violations, 0);
+//! assert!(report.tree_xml.contains("<BehaviorTree")); // what ran, as BT.CPP v4 XML
+//!
+//! // A command it cannot do gets an answer, not a guess.
+//! let answer = session.parse("lift the wall").unwrap_err();
+//! assert_eq!(answer.kind, ClarificationKind::Impossible);
+//! # Ok::<(), ferrobot_task::TaskError>(())
+//! ```
+//!
+//! Commands go through [`parse_command`] (English → [`TaskSpec`], with [`Context`] for
+//! "it"/"them"/"there") or the optional [`LlmPlanner`]; [`resolve`] grounds them in a
+//! [`WorldModel`]; [`run_plan`] builds the behavior tree and runs it under the
+//! [`SafetyMonitor`]. [`run_bench`] measures completion over randomized worlds.
 #![deny(missing_docs)]
 
+mod bench;
 mod error;
+mod exec;
+mod faults;
+mod lang;
+mod llm;
+mod metrics;
 mod model;
+mod order;
 mod plan;
+mod recovery;
 mod report;
+mod resolve;
+mod safety;
+mod session;
+mod skills;
 mod spec;
+mod tree;
+mod world;
 // (module list: add `mod <name>;` above this line)
 
+pub use bench::{BenchReport, random_world, read_instructions, run_bench};
 pub use error::{Result, TaskError};
+pub use exec::{Detector, RunOptions, run_plan};
+pub use faults::Faults;
+pub use lang::{Context, parse_command, vocabulary};
+pub use llm::{LlmPlanner, spec_from_json, spec_schema};
+pub use metrics::{Aggregate, TaskMetrics, aggregate, percentile};
 pub use model::{BinInfo, ModelSource, ObjectInfo, PlaceInfo, PlaceKind, RobotInfo, WorldModel};
+pub use order::{DISCOUNT, EXACT_MAX, OrderProblem, object_value};
 pub use plan::{Action, Delivery, Destination, Plan};
 pub use report::{EStop, NoObserver, Observer, TaskEvent, TaskReport};
+pub use resolve::{NEAR_MAX_M, NEAR_SLACK_M, NEXT_TO_OFFSET_M, resolve};
+pub use safety::{Intervention, RobotState, SafetyLimits, SafetyMonitor, check_command, check_grip_force};
+pub use session::Session;
 pub use spec::{Clarification, ClarificationKind, Location, ObjectQuery, Selector, Size, Step, TaskSpec};
+pub use world::default_world;
 // (re-exports: add `pub use <name>::…;` above this line)

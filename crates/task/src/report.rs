@@ -92,6 +92,8 @@ pub trait Observer {
     fn on_step(&mut self, _world: &ferrobot_sim::World) {}
     /// Called for every event, as it happens.
     fn on_event(&mut self, _event: &TaskEvent) {}
+    /// Called when a skill plans a new path for the robot (world frame, m), for live views.
+    fn on_path(&mut self, _path: &[[f64; 2]]) {}
     /// Polled every step; `true` halts the tree and ends the run as cancelled.
     fn cancelled(&mut self) -> bool {
         false

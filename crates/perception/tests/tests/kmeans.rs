@@ -48,3 +48,17 @@ fn kmeans_rejects_bad_input() {
     let s = Scaler::fit(&[vec![2.0, 1.0], vec![4.0, 1.0]]).unwrap();
     assert_eq!(s.transform(&[3.0, 1.0]), vec![0.0, 0.0]);
 }
+
+#[test]
+fn restarts_never_do_worse_and_recover_the_tutorial_modes() {
+    // On the tutorial's 200/70/30 telemetry with seed 2 a single k-means++ start merges two
+    // modes (purity 0.90); the best of 10 restarts finds all three.
+    let (rows, _) = tutorial_telemetry(2);
+    let one = KMeans::fit(&rows, 3, 300, 2).unwrap();
+    let best = KMeans::fit_restarts(&rows, 3, 300, 10, 2).unwrap();
+    assert!(best.inertia < one.inertia, "{} vs {}", best.inertia, one.inertia);
+    assert_eq!(KMeans::fit_restarts(&rows, 3, 300, 1, 2).unwrap(), one);
+    let modes = mode_separation(2).unwrap();
+    assert!(modes.all_modes_found && modes.purity > 0.95, "{modes:?}");
+    assert_eq!(modes.clusters.iter().map(|c| c.size).sum::<usize>(), 300);
+}

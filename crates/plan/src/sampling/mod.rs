@@ -3,7 +3,8 @@
 //! A [`Problem`] pairs a [`ConfigSpace`] with a validity checker and a motion-check resolution;
 //! [`Rrt`], [`RrtConnect`], [`RrtStar`] and [`Prm`] (PRM and PRM*) answer it with a seed, so the same seed and an
 //! iteration limit give the same path. [`shortcut`] shortens a path without making any segment
-//! invalid. [`OmplGridEnv`] loads OMPL's own 2-D grid test worlds.
+//! invalid. [`OmplGridEnv`] loads OMPL's own 2-D grid test worlds and [`OmplAppProblem`]
+//! omplapp's planar SE(2) rigid-body problems (`.cfg` + COLLADA meshes).
 //!
 //! ```
 //! use ferrobot_plan::sampling::{PlannerLimits, Problem, RealVectorSpace, RrtConnect, shortcut};
@@ -24,6 +25,7 @@
 mod error;
 mod nn;
 mod ompl_env;
+mod omplapp;
 mod prm;
 mod problem;
 mod rrt;
@@ -34,6 +36,7 @@ mod space;
 
 pub use error::SamplingError;
 pub use ompl_env::{OMPL_GRID_RESOLUTION, OmplGridEnv};
+pub use omplapp::{OmplAppProblem, Triangle2};
 pub use prm::Prm;
 pub use problem::{DEFAULT_RESOLUTION, PlannerLimits, Problem, Solution};
 pub use rrt::Rrt;

@@ -1,0 +1,58 @@
+//! `ferrobot serve`: the task server with its dashboard, API and durable queue.
+
+use std::net::SocketAddr;
+use std::path::PathBuf;
+
+use anyhow::Context;
+use ferrobot_server::{InterruptPolicy, ServeOptions, ServerConfig, serve_blocking};
+
+/// Serve the dashboard and the task API (`/api/v1`), running tasks in the simulator.
+#[derive(clap::Args, Debug)]
+pub struct ServeCommand {
+    /// Address to listen on (loopback by default; port 0 picks a free port).
+    #[arg(long, default_value = "127.0.0.1:8080")]
+    addr: SocketAddr,
+    /// Database URL: `sqlite://FILE?mode=rwc` (created if absent) or `postgres://user:pass@host/db`.
+    #[arg(long, default_value = "sqlite://ferrobot.db?mode=rwc")]
+    db: String,
+    /// Scenario YAML for the world (default: the task crate's built-in default world).
+    #[arg(long)]
+    world: Option<PathBuf>,
+    /// Seed of the world.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Bearer token for POSTs (else FERROBOT_TOKEN, else one generated on first start and stored in the database).
+    #[arg(long)]
+    token: Option<String>,
+    /// Simulated seconds per wall-clock second while a task runs.
+    #[arg(long, default_value_t = 4.0)]
+    speed: f64,
+    /// Allow browser calls from this origin (CORS is off by default).
+    #[arg(long)]
+    cors: Option<String>,
+    /// Tasks left running by a previous process: `requeue` (mark interrupted, queue a copy) or `fail` (mark interrupted only).
+    #[arg(long, default_value = "requeue", value_parser = ["requeue", "fail"])]
+    on_interrupt: String,
+    /// Largest request body (bytes).
+    #[arg(long, default_value_t = 64 * 1024)]
+    body_limit: usize,
+}
+
+/// Runs `ferrobot serve` until Ctrl-C.
+pub fn run(command: ServeCommand) -> anyhow::Result<()> {
+    let token = command.token.or_else(|| std::env::var("FERROBOT_TOKEN").ok().filter(|t| !t.is_empty()));
+    let options = ServeOptions {
+        addr: command.addr,
+        config: ServerConfig {
+            database_url: command.db,
+            token,
+            speed: command.speed,
+            cors_origin: command.cors,
+            on_interrupt: if command.on_interrupt == "fail" { InterruptPolicy::Fail } else { InterruptPolicy::Requeue },
+            body_limit: command.body_limit,
+        },
+        world: command.world,
+        seed: command.seed,
+    };
+    serve_blocking(options).context("ferrobot serve")
+}

@@ -1,0 +1,407 @@
+//! `ferrobot task …`: plain-language robot tasks in the simulator: run one, parse one, talk to
+//! the robot in a shell, and benchmark a list of instructions in randomized worlds.
+
+use std::io::{BufRead, Write};
+use std::path::{Path, PathBuf};
+
+use anyhow::Context as _;
+use clap::Subcommand;
+use ferrobot_sim::{EpisodeRecorder, RenderOptions, World};
+use ferrobot_task::{
+    Detector, Faults, LlmPlanner, NoObserver, Observer, RunOptions, Session, TaskEvent, TaskMetrics, TaskReport,
+    TaskSpec, default_world, read_instructions, run_bench,
+};
+use serde_json::json;
+
+/// Task commands.
+#[derive(Subcommand, Debug)]
+pub enum TaskCommand {
+    /// Run one English command in a world: parse, plan a behavior tree, execute it in the
+    /// simulator under the safety monitor; prints the report.
+    Run {
+        /// The command, e.g. "put the red ball in the red bin".
+        command: String,
+        /// Scenario YAML (default: the built-in world, crates/task/worlds/home.yaml).
+        #[arg(long)]
+        world: Option<PathBuf>,
+        /// Seed of the world's noise.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Write the run as an animated GIF.
+        #[arg(long)]
+        gif: Option<PathBuf>,
+        /// Capture a GIF frame every N steps.
+        #[arg(long, default_value_t = 5)]
+        gif_every: u64,
+        /// Inject a fault: detector-miss:K, grasp-fail:K, block-corridor, force-limit:K (repeatable).
+        #[arg(long)]
+        fault: Vec<String>,
+        /// Append the run's events and metrics as JSON lines to this file.
+        #[arg(long)]
+        log: Option<PathBuf>,
+        /// Simulated time limit (s).
+        #[arg(long, default_value_t = 300.0)]
+        time_limit: f64,
+        /// `rules` (the built-in parser) or `llm` (an OpenAI-compatible endpoint).
+        #[arg(long, default_value = "rules")]
+        planner: String,
+        /// The chat-completions endpoint for `--planner llm`.
+        #[arg(long)]
+        llm_url: Option<String>,
+        /// The model name for `--planner llm`.
+        #[arg(long)]
+        model: Option<String>,
+        /// How Detect sees: `ground_truth` (line of sight) or `camera` (colour segmentation of
+        /// the robot's camera image with ferrobot-perception).
+        #[arg(long, default_value = "ground_truth")]
+        detector: String,
+        /// Include every event and the behavior tree's XML in the JSON.
+        #[arg(long)]
+        verbose: bool,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Parse one command (and ground it in the world): the TaskSpec, or what is wrong.
+    Parse {
+        /// The command.
+        command: String,
+        /// Scenario YAML (default: the built-in world).
+        #[arg(long)]
+        world: Option<PathBuf>,
+        /// `rules` or `llm`.
+        #[arg(long, default_value = "rules")]
+        planner: String,
+        /// The chat-completions endpoint for `--planner llm`.
+        #[arg(long)]
+        llm_url: Option<String>,
+        /// The model name for `--planner llm`.
+        #[arg(long)]
+        model: Option<String>,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// A small REPL: type commands, see (and with --speak hear) replies. Reads stdin, so it
+    /// also works with piped input.
+    Shell {
+        /// Scenario YAML (default: the built-in world).
+        #[arg(long)]
+        world: Option<PathBuf>,
+        /// Seed of the world's noise.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Read replies aloud with espeak-ng (when installed).
+        #[arg(long)]
+        speak: bool,
+    },
+    /// Run every instruction of a list in N randomized worlds.
+    Bench {
+        /// Instructions, one a line (the repo ships crates/task/instructions/bench.txt).
+        #[arg(long)]
+        instructions: PathBuf,
+        /// Randomized worlds.
+        #[arg(long, default_value_t = 5)]
+        worlds: usize,
+        /// Seed of the first world.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Write every task's metrics as JSON lines to this file.
+        #[arg(long)]
+        log: Option<PathBuf>,
+        /// `ground_truth` or `camera`.
+        #[arg(long, default_value = "ground_truth")]
+        detector: String,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// Runs a task command.
+pub fn run(command: TaskCommand) -> anyhow::Result<()> {
+    match command {
+        TaskCommand::Run {
+            command,
+            world,
+            seed,
+            gif,
+            gif_every,
+            fault,
+            log,
+            time_limit,
+            planner,
+            llm_url,
+            model,
+            detector,
+            verbose,
+            json,
+        } => {
+            let detector = parse_detector(&detector)?;
+            let faults = Faults::parse(&fault)?;
+            anyhow::ensure!(
+                time_limit > 0.0 && time_limit.is_finite(),
+                "--time-limit must be a positive number of seconds"
+            );
+            let llm = llm_planner(&planner, llm_url, model)?;
+            let mut session = Session::new(load(world.as_deref(), seed)?, 0)?;
+            let spec = match understand(&mut session, &command, llm.as_ref()) {
+                Ok(spec) => spec,
+                Err((error, suggestions)) => {
+                    let value = json!({
+                        "command": command, "parsed": null, "success": false, "failure_reason": error,
+                        "suggestions": suggestions, "sim_time_s": 0.0, "retries": 0, "safety_violations": 0,
+                        "safety_interventions": 0,
+                    });
+                    return crate::output::emit(json, &value);
+                }
+            };
+            let options = RunOptions { faults, time_limit_s: time_limit, seed, detector, ..RunOptions::default() };
+            let mut recorder = match &gif {
+                Some(_) => {
+                    let mut r =
+                        EpisodeRecorder::new(session.world(), RenderOptions::default()).context("GIF recorder")?;
+                    r.capture(session.world());
+                    Some(r)
+                }
+                None => None,
+            };
+            let mut observer = Watch { recorder: recorder.as_mut(), every: gif_every.max(1), steps: 0 };
+            let report = session.run(&command, &spec, &options, &mut observer);
+            if let (Some(path), Some(r)) = (&gif, recorder.as_mut()) {
+                r.capture(session.world());
+                r.write_gif(path).with_context(|| format!("writing {}", path.display()))?;
+                eprintln!("wrote {} ({} frames)", path.display(), r.frame_count());
+            }
+            if let Some(path) = &log {
+                write_log(path, &report)?;
+            }
+            crate::output::emit(json, &report_json(&report, seed, detector, verbose))
+        }
+        TaskCommand::Parse { command, world, planner, llm_url, model, json } => {
+            let llm = llm_planner(&planner, llm_url, model)?;
+            let mut session = Session::new(load(world.as_deref(), 0)?, 0)?;
+            match understand(&mut session, &command, llm.as_ref()) {
+                Ok(spec) => crate::output::emit(json, &spec),
+                Err((error, suggestions)) => {
+                    crate::output::emit(json, &json!({"error": error, "suggestions": suggestions}))
+                }
+            }
+        }
+        TaskCommand::Shell { world, seed, speak } => shell(load(world.as_deref(), seed)?, speak),
+        TaskCommand::Bench { instructions, worlds, seed, log, detector, json } => {
+            let detector = parse_detector(&detector)?;
+            anyhow::ensure!(worlds >= 1, "--worlds must be at least 1");
+            let list = read_instructions(&instructions)?;
+            anyhow::ensure!(!list.is_empty(), "{}: no instructions", instructions.display());
+            eprintln!("running {} instructions in {worlds} worlds…", list.len());
+            let (report, tasks) = run_bench(&list, worlds, seed, detector)?;
+            if let Some(path) = &log {
+                let mut text = String::new();
+                for t in &tasks {
+                    text.push_str(&t.to_json_line());
+                    text.push('\n');
+                }
+                std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
+            }
+            crate::output::emit(json, &report)
+        }
+    }
+}
+
+/// The world file, or the built-in world.
+fn load(path: Option<&Path>, seed: u64) -> anyhow::Result<World> {
+    Ok(match path {
+        Some(p) => ferrobot_sim::load_world(p, seed)?,
+        None => default_world(seed)?,
+    })
+}
+
+fn parse_detector(name: &str) -> anyhow::Result<Detector> {
+    match name {
+        "ground_truth" | "ground-truth" => Ok(Detector::GroundTruth),
+        "camera" => Ok(Detector::Camera),
+        other => anyhow::bail!("unknown detector `{other}`: use `ground_truth` or `camera`"),
+    }
+}
+
+fn llm_planner(planner: &str, url: Option<String>, model: Option<String>) -> anyhow::Result<Option<LlmPlanner>> {
+    match planner {
+        "rules" => Ok(None),
+        "llm" => {
+            let url = url.context("--planner llm needs --llm-url URL")?;
+            let model = model.context("--planner llm needs --model NAME")?;
+            Ok(Some(LlmPlanner { url, model, api_key: std::env::var("OPENAI_API_KEY").ok() }))
+        }
+        other => anyhow::bail!("unknown planner `{other}`: use `rules` or `llm`"),
+    }
+}
+
+/// Parses (with the rules or the language model) and grounds a command.
+fn understand(
+    session: &mut Session,
+    command: &str,
+    llm: Option<&LlmPlanner>,
+) -> Result<TaskSpec, (String, Vec<String>)> {
+    match llm {
+        None => session.parse(command).map_err(|c| (c.error, c.suggestions)),
+        Some(planner) => {
+            let spec = planner.plan(command, &session.model()).map_err(|e| (e.to_string(), Vec::new()))?;
+            let mut context = session.context().clone();
+            ferrobot_task::resolve(&spec, &session.model(), &mut context).map_err(|c| (c.error, c.suggestions))?;
+            Ok(spec)
+        }
+    }
+}
+
+/// The `task run --json` object: the contract's fields first, then the details.
+fn report_json(report: &TaskReport, seed: u64, detector: Detector, verbose: bool) -> serde_json::Value {
+    let recoveries: Vec<serde_json::Value> = report
+        .events
+        .iter()
+        .filter_map(|e| match e {
+            TaskEvent::Recovery { t_s, kind, cause } => Some(json!({"t_s": t_s, "kind": kind, "cause": cause})),
+            _ => None,
+        })
+        .collect();
+    let interventions: Vec<serde_json::Value> = report
+        .events
+        .iter()
+        .filter_map(|e| match e {
+            TaskEvent::Intervention { t_s, action, reason } => {
+                Some(json!({"t_s": t_s, "action": action, "reason": reason}))
+            }
+            _ => None,
+        })
+        .collect();
+    let mut value = json!({
+        "command": report.command,
+        "parsed": report.parsed,
+        "success": report.success,
+        "failure_reason": report.failure_reason,
+        "sim_time_s": report.sim_time_s,
+        "retries": report.retries,
+        "safety_violations": report.safety_violations,
+        "safety_interventions": report.safety_interventions,
+        "distance_m": report.distance_m,
+        "detection_s": report.detection_s,
+        "planning_s": report.planning_s,
+        "execution_s": report.execution_s,
+        "model_source": report.model_source,
+        "detector": detector,
+        "seed": seed,
+        "recoveries": recoveries,
+        "interventions": interventions,
+        "events": report.events.len(),
+    });
+    if verbose && let serde_json::Value::Object(map) = &mut value {
+        map.insert("event_log".into(), serde_json::to_value(&report.events).unwrap_or_default());
+        map.insert("tree_xml".into(), report.tree_xml.clone().into());
+    }
+    value
+}
+
+/// Appends a run's events and its metrics to a JSONL file.
+fn write_log(path: &Path, report: &TaskReport) -> anyhow::Result<()> {
+    let mut file = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(path)
+        .with_context(|| format!("opening {}", path.display()))?;
+    for e in &report.events {
+        writeln!(file, "{}", serde_json::to_string(e)?)?;
+    }
+    writeln!(file, "{}", json!({"metrics": TaskMetrics::from_report(report, 0)}))?;
+    Ok(())
+}
+
+/// Captures GIF frames while a task runs.
+struct Watch<'a> {
+    recorder: Option<&'a mut EpisodeRecorder>,
+    every: u64,
+    steps: u64,
+}
+
+impl Observer for Watch<'_> {
+    fn on_step(&mut self, world: &World) {
+        self.steps += 1;
+        if self.steps % self.every == 0
+            && let Some(r) = self.recorder.as_mut()
+        {
+            r.capture(world);
+        }
+    }
+}
+
+/// The REPL.
+fn shell(world: World, speak: bool) -> anyhow::Result<()> {
+    let mut session = Session::new(world, 0)?;
+    let voice = speak && espeak_available();
+    if speak && !voice {
+        eprintln!(
+            "note: espeak-ng is not installed, so replies are printed only (install it with `apt-get install espeak-ng`)"
+        );
+    }
+    let say = |text: &str| {
+        println!("{text}");
+        let _ = std::io::stdout().flush();
+        if voice {
+            let _ = std::process::Command::new("espeak-ng").arg(text).stdout(std::process::Stdio::null()).status();
+        }
+    };
+    say(&format!("Hello. I can: {}. Type `help` or `quit`.", ferrobot_task::vocabulary().join(", ")));
+    let stdin = std::io::stdin();
+    for line in stdin.lock().lines() {
+        let line = line?;
+        let text = line.trim();
+        match text {
+            "" => continue,
+            "quit" | "exit" | "bye" => {
+                say("Bye.");
+                break;
+            }
+            "help" | "?" => {
+                say(&format!(
+                    "I can: {}. Try: put the red ball in the red bin.",
+                    ferrobot_task::vocabulary().join(", ")
+                ));
+                continue;
+            }
+            "reset" => {
+                session.estop().reset();
+                say("Emergency stop cleared.");
+                continue;
+            }
+            _ => {}
+        }
+        let spec = match session.parse(text) {
+            Ok(spec) => spec,
+            Err(c) => {
+                let extra = if c.suggestions.is_empty() {
+                    String::new()
+                } else {
+                    format!(" (try: {})", c.suggestions.join("; "))
+                };
+                say(&format!("{}{extra}", c.error));
+                continue;
+            }
+        };
+        let report = session.run(text, &spec, &RunOptions::default(), &mut NoObserver);
+        let recoveries = if report.retries > 0 { format!(", {} recoveries", report.retries) } else { String::new() };
+        if report.success {
+            say(&format!("Done: {text} ({:.1} s, {:.1} m{recoveries}).", report.sim_time_s, report.distance_m));
+        } else {
+            say(&format!("I could not do that: {}.", report.failure_reason.as_deref().unwrap_or("unknown reason")));
+        }
+    }
+    Ok(())
+}
+
+fn espeak_available() -> bool {
+    std::process::Command::new("espeak-ng")
+        .arg("--version")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success())
+}

@@ -1,0 +1,89 @@
+//! `ferrobot serve`: the production server (a `ferrobot_task::Session` over the default world or
+//! a scenario file) on a socket until Ctrl-C.
+
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use crate::error::ServerError;
+use crate::session_exec::{SessionExecutor, SessionParser};
+use crate::state::{Server, ServerConfig, serve};
+
+/// Everything `ferrobot serve` takes.
+#[derive(Clone, Debug)]
+pub struct ServeOptions {
+    /// Where to listen (`127.0.0.1:8080`; port 0 picks a free one).
+    pub addr: SocketAddr,
+    /// Database, token, speed, CORS, restart policy.
+    pub config: ServerConfig,
+    /// A scenario YAML; `None` = the task crate's default world.
+    pub world: Option<PathBuf>,
+    /// The world's seed.
+    pub seed: u64,
+}
+
+/// Starts the server and serves until Ctrl-C (or SIGTERM). Prints the address and the dashboard
+/// URL (with the token) on stderr as soon as the socket is bound.
+pub fn serve_blocking(options: ServeOptions) -> Result<(), ServerError> {
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .thread_name("ferrobot-server")
+        .build()
+        .map_err(|e| ServerError::Io { address: options.addr.to_string(), message: e.to_string() })?;
+    runtime.block_on(async move {
+        let (world_path, seed) = (options.world.clone(), options.seed);
+        let factory = SessionExecutor::factory(
+            move || match world_path {
+                Some(path) => ferrobot_sim::load_world(&path, seed).map_err(|e| e.to_string()),
+                None => ferrobot_task::default_world(seed).map_err(|e| e.to_string()),
+            },
+            0,
+        );
+        let server = Server::start(options.config.clone(), factory, Arc::new(SessionParser::new())).await?;
+        let listener = tokio::net::TcpListener::bind(options.addr)
+            .await
+            .map_err(|e| ServerError::Io { address: options.addr.to_string(), message: e.to_string() })?;
+        let bound = listener
+            .local_addr()
+            .map_err(|e| ServerError::Io { address: options.addr.to_string(), message: e.to_string() })?;
+        if !server.interrupted().is_empty() {
+            eprintln!(
+                "ferrobot serve: {} task(s) were running when the server last stopped: marked interrupted {:?}, re-queued as {:?}",
+                server.interrupted().len(),
+                server.interrupted(),
+                server.requeued()
+            );
+        }
+        if server.token_generated() {
+            eprintln!("ferrobot serve: generated an API token and stored it in the database (use --token or FERROBOT_TOKEN to choose one)");
+        }
+        eprintln!("ferrobot serve: {} database, listening on http://{bound}", server.backend().name());
+        eprintln!("ferrobot serve: dashboard http://{bound}/?token={}", server.token());
+        let router = server.router();
+        serve(listener, router, shutdown_signal()).await?;
+        eprintln!("ferrobot serve: stopping");
+        server.shutdown().await;
+        Ok(())
+    })
+}
+
+async fn shutdown_signal() {
+    let ctrl_c = async {
+        let _ = tokio::signal::ctrl_c().await;
+    };
+    #[cfg(unix)]
+    let terminate = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut signal) => {
+                signal.recv().await;
+            }
+            Err(_) => std::future::pending::<()>().await,
+        }
+    };
+    #[cfg(not(unix))]
+    let terminate = std::future::pending::<()>();
+    tokio::select! {
+        () = ctrl_c => {}
+        () = terminate => {}
+    }
+}

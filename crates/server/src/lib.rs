@@ -1,0 +1,69 @@
+//! The ferrobot task server: type a command, watch the robot do it, keep every task.
+//!
+//! An `axum` HTTP API under `/api/v1` (OpenAPI document at `/api/v1/openapi.json`), a WebSocket
+//! of live state, a durable queue in SQLite or PostgreSQL (`sqlx`, runtime queries, embedded
+//! migrations), one worker thread that runs tasks in the simulator through `ferrobot-task`,
+//! Prometheus metrics at `/metrics`, and the dashboard at `/`.
+//!
+//! ```
+//! use std::sync::Arc;
+//! use ferrobot_server::{Server, ServerConfig, SessionExecutor, SessionParser};
+//!
+//! # tokio::runtime::Builder::new_multi_thread().enable_all().build()?.block_on(async {
+//! let config = ServerConfig { database_url: "sqlite::memory:".into(), token: Some("secret".into()), ..ServerConfig::default() };
+//! // The world is built on the worker thread, which owns it from then on.
+//! let executor = SessionExecutor::factory(|| ferrobot_task::default_world(0).map_err(|e| e.to_string()), 0);
+//! let server = Server::start(config, executor, Arc::new(SessionParser::new())).await?;
+//! assert_eq!(server.token(), "secret");
+//! let app = server.router(); // serve it with `ferrobot_server::serve(listener, app, shutdown)`
+//! # drop(app);
+//! server.shutdown().await;
+//! # Ok::<(), Box<dyn std::error::Error>>(()) })?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! ## The queue
+//! `POST /api/v1/tasks` parses the command (a clarification is a 422 and nothing is stored),
+//! INSERTs the task as `queued` and commits before the 201 is sent. One worker thread owns the
+//! `Session` (the simulator world): it claims the oldest queued task in one `UPDATE … RETURNING`
+//! (`running`, `started_at`), runs it paced to `speed` simulated seconds per wall second,
+//! streams state frames (≈10 Hz), task changes and task events to the WebSocket, and writes the
+//! outcome (`succeeded` / `failed` / `cancelled`, reason, times, report). While the e-stop is
+//! latched nothing new starts. Between tasks the world is stepped idle at 10 Hz.
+//!
+//! ## Restarts
+//! A start marks every task a previous process left `running` (a crash, SIGKILL, or a shutdown
+//! mid-task) as `interrupted`, with `finished_at` and a reason. With
+//! [`InterruptPolicy::Requeue`] (the default) it also queues a copy of each, `rerun_of` naming
+//! the original, in the same transaction; with [`InterruptPolicy::Fail`] the row stays
+//! `interrupted` and nothing is queued. Either way no task disappears.
+//!
+//! ## Security
+//! POSTs need `Authorization: Bearer <token>` (compared in constant time; 401 JSON otherwise).
+//! The token is the configured one, or one generated on first start and stored in the
+//! database's `settings` table. Bodies over the limit (64 KiB by default) get 413 JSON,
+//! malformed ones 400 JSON naming the problem; unknown fields are errors; commands are 1–1000
+//! characters. CORS is off unless an origin is configured; a panicking handler answers 500 JSON.
+#![deny(missing_docs)]
+
+mod api;
+mod client;
+mod clock;
+mod db;
+mod error;
+mod executor;
+mod launch;
+mod metrics;
+mod openapi;
+mod session_exec;
+mod state;
+mod telemetry;
+mod worker;
+
+pub use client::{BenchConfig, BenchReport, SubmitRequest, bench, submit};
+pub use db::{Backend, Db, FinishedTask, InterruptPolicy, Outcome, Task, TaskStatus};
+pub use error::ServerError;
+pub use executor::{CommandParser, Executor, ExecutorFactory};
+pub use launch::{ServeOptions, serve_blocking};
+pub use session_exec::{SessionExecutor, SessionParser};
+pub use state::{Server, ServerConfig, serve};

@@ -1,0 +1,179 @@
+//! The world as the API shows it: `/api/v1/world`, `/api/v1/robots` and the WebSocket's state
+//! frames, built on the worker thread from the simulator's state (world frame, metres, radians).
+
+use ferrobot_core::Pose2;
+use ferrobot_sim::{Shape, World};
+use ferrobot_task::WorldModel;
+use serde_json::{Value, json};
+
+/// A shape placed by a pose, as `{"type":"circle"|"box"|"polygon",…}`.
+pub(crate) fn shape_json(shape: &Shape, pose: &Pose2) -> Value {
+    match shape {
+        Shape::Circle { radius } => json!({"type": "circle", "center": [pose.x, pose.y], "radius": radius}),
+        Shape::Box { width, height } => {
+            json!({"type": "box", "center": [pose.x, pose.y], "size": [width, height], "yaw": pose.theta})
+        }
+        Shape::Polygon { .. } => {
+            let points: Vec<[f64; 2]> = shape.vertices(pose).iter().map(|p| [p.x, p.y]).collect();
+            json!({"type": "polygon", "points": points})
+        }
+    }
+}
+
+/// Blocked cells of the world's grid map as boxes, one per horizontal run of blocked cells, so a
+/// warehouse map of thousands of cells draws as a few hundred rectangles.
+fn map_boxes(world: &World) -> Vec<Value> {
+    let Some(map) = &world.map else { return Vec::new() };
+    let resolution = map.resolution();
+    let yaw = map.origin().theta;
+    let mut boxes = Vec::new();
+    for y in 0..map.height() {
+        let mut x = 0;
+        while x < map.width() {
+            if map.is_traversable(x, y) {
+                x += 1;
+                continue;
+            }
+            let start = x;
+            while x < map.width() && !map.is_traversable(x, y) {
+                x += 1;
+            }
+            let (x0, y0) = map.cell_to_world(start, y);
+            let (x1, y1) = map.cell_to_world(x - 1, y);
+            boxes.push(json!({
+                "type": "box",
+                "center": [(x0 + x1) / 2.0, (y0 + y1) / 2.0],
+                "size": [(x - start) as f64 * resolution, resolution],
+                "yaw": yaw,
+            }));
+        }
+    }
+    boxes
+}
+
+fn robot_name(world: &World, index: Option<usize>) -> Value {
+    index.and_then(|i| world.robots.get(i)).map_or(Value::Null, |r| Value::String(r.spec.name.clone()))
+}
+
+fn holding(world: &World, robot: usize) -> Value {
+    world.objects.iter().find(|o| o.held_by == Some(robot)).map_or(Value::Null, |o| Value::String(o.name.clone()))
+}
+
+/// The parts of `/api/v1/world` that never move: bounds, obstacles, bins, floor lines, places.
+pub(crate) fn world_static(world: &World, model: &WorldModel) -> serde_json::Map<String, Value> {
+    let mut obstacles: Vec<Value> = world.obstacles.iter().map(|o| shape_json(&o.shape, &o.pose)).collect();
+    obstacles.extend(map_boxes(world));
+    let bins: Vec<Value> = world
+        .bins
+        .iter()
+        .map(|b| json!({"name": b.name, "colour": b.colour, "shape": shape_json(&b.shape, &b.pose)}))
+        .collect();
+    let nodes: Vec<Value> = world
+        .line_graph
+        .nodes
+        .iter()
+        .map(|n| json!({"name": n.name, "position": [n.position.x, n.position.y]}))
+        .collect();
+    let edges: Vec<[usize; 2]> = world.line_graph.edges.iter().map(|&(a, b)| [a, b]).collect();
+    let places: Vec<Value> =
+        model.places.iter().map(|p| json!({"name": p.name, "position": p.position, "kind": p.kind})).collect();
+    let mut map = serde_json::Map::new();
+    map.insert("name".into(), json!(world.name));
+    map.insert(
+        "bounds".into(),
+        json!({"min": [world.bounds.min.x, world.bounds.min.y], "max": [world.bounds.max.x, world.bounds.max.y]}),
+    );
+    map.insert("obstacles".into(), Value::Array(obstacles));
+    map.insert("bins".into(), Value::Array(bins));
+    map.insert("line_graph".into(), json!({"nodes": nodes, "edges": edges}));
+    map.insert("places".into(), Value::Array(places));
+    map
+}
+
+/// The movable objects, full form, for `/api/v1/world`.
+pub(crate) fn world_objects(world: &World) -> Value {
+    Value::Array(
+        world
+            .objects
+            .iter()
+            .map(|o| {
+                json!({
+                    "name": o.name,
+                    "kind": o.kind,
+                    "colour": o.colour,
+                    "shape": shape_json(&o.shape, &o.pose),
+                    "held_by": robot_name(world, o.held_by),
+                })
+            })
+            .collect(),
+    )
+}
+
+/// `/api/v1/robots`.
+pub(crate) fn robots(world: &World, estop: bool) -> Value {
+    let robots: Vec<Value> = world
+        .robots
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            json!({
+                "name": r.spec.name,
+                "pose": [r.pose.x, r.pose.y, r.pose.theta],
+                "velocity": [r.velocity.vx, r.velocity.omega],
+                "holding": holding(world, i),
+                "estop": estop,
+            })
+        })
+        .collect();
+    json!({ "robots": robots })
+}
+
+/// One WebSocket state frame. The path is `planned` (what the task layer's last navigation
+/// planned) for the first robot, else the simulator controller's own path (pure-pursuit
+/// waypoints or the floor-line route); empty when there is none.
+pub(crate) fn state_frame(world: &World, estop: bool, planned: &[[f64; 2]]) -> Value {
+    let robots: Vec<Value> = world
+        .robots
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let scan = r.spec.lidar.map_or(Value::Null, |lidar| {
+                let ranges: Vec<Value> = r
+                    .scan
+                    .iter()
+                    .map(|&d| {
+                        // No return is reported as the maximum range (or ∞); say so with null.
+                        if d.is_finite() && d < lidar.range_max_m {
+                            json!((d * 1000.0).round() / 1000.0)
+                        } else {
+                            Value::Null
+                        }
+                    })
+                    .collect();
+                json!({
+                    "angle_min": lidar.angle_min_rad(),
+                    "angle_increment": lidar.angle_increment_rad(),
+                    "ranges": ranges,
+                })
+            });
+            let path: Vec<[f64; 2]> = if i == 0 && !planned.is_empty() {
+                planned.to_vec()
+            } else {
+                r.controller.planned_path(&world.line_graph).iter().map(|p| [p.x, p.y]).collect()
+            };
+            json!({
+                "name": r.spec.name,
+                "pose": [r.pose.x, r.pose.y, r.pose.theta],
+                "scan": scan,
+                "path": path,
+                "holding": holding(world, i),
+            })
+        })
+        .collect();
+    let objects: Vec<Value> = world
+        .objects
+        .iter()
+        .map(|o| json!({"name": o.name, "position": [o.pose.x, o.pose.y], "held_by": robot_name(world, o.held_by)}))
+        .collect();
+    json!({"type": "state", "t_s": world.time_s(), "robots": robots, "objects": objects, "estop": estop})
+}

@@ -1,0 +1,270 @@
+//! The task worker: one OS thread that owns the [`Executor`] (and so the simulated world), takes
+//! the oldest queued task, runs it paced to `--speed`, streams what happens to the WebSocket, and
+//! writes the outcome back. Between tasks it steps the world idle so the live view stays live.
+
+use std::sync::Arc;
+use std::sync::atomic::Ordering;
+use std::sync::mpsc::{Receiver, RecvTimeoutError};
+use std::time::{Duration, Instant};
+
+use ferrobot_sim::World;
+use ferrobot_task::{Observer, TaskEvent, TaskSpec};
+use serde_json::json;
+
+use crate::db::{Outcome, Task, TaskStatus};
+use crate::executor::{Executor, ExecutorFactory};
+use crate::state::{Shared, Snapshot};
+use crate::telemetry;
+
+/// Wall time between state frames (≈10 Hz).
+const FRAME_INTERVAL: Duration = Duration::from_millis(100);
+/// Idle stepping and queue polling period.
+const IDLE_INTERVAL: Duration = Duration::from_millis(100);
+
+/// Publishes snapshots and step counts; shared by the idle loop and the running observer.
+struct Publisher {
+    shared: Arc<Shared>,
+    last_frame: Option<Instant>,
+    rate_window: (Instant, u64),
+    static_world: serde_json::Map<String, serde_json::Value>,
+    last_objects: Option<serde_json::Value>,
+    /// The running skill's planned path (world frame, m), drawn by the dashboard.
+    path: Vec<[f64; 2]>,
+}
+
+impl Publisher {
+    fn count_step(&mut self) {
+        let total = self.shared.metrics.sim_steps_total.fetch_add(1, Ordering::Relaxed) + 1;
+        let elapsed = self.rate_window.0.elapsed();
+        if elapsed >= Duration::from_secs(1) {
+            let rate = (total - self.rate_window.1) as f64 / elapsed.as_secs_f64();
+            self.shared.metrics.set_steps_per_second(rate);
+            self.rate_window = (Instant::now(), total);
+        }
+    }
+
+    /// Refreshes the snapshot and sends a state frame, at most every [`FRAME_INTERVAL`] unless forced.
+    fn publish(&mut self, world: &World, force: bool) {
+        if !force && self.last_frame.is_some_and(|t| t.elapsed() < FRAME_INTERVAL) {
+            return;
+        }
+        self.last_frame = Some(Instant::now());
+        let estop = self.shared.estop_pressed();
+        let objects = telemetry::world_objects(world);
+        let world_body = if self.last_objects.as_ref() != Some(&objects) {
+            let mut body = self.static_world.clone();
+            body.insert("objects".into(), objects.clone());
+            self.last_objects = Some(objects);
+            Some(Arc::<str>::from(serde_json::Value::Object(body).to_string()))
+        } else {
+            None
+        };
+        let frame: Arc<str> = telemetry::state_frame(world, estop, &self.path).to_string().into();
+        let robots: Arc<str> = telemetry::robots(world, estop).to_string().into();
+        {
+            let mut snapshot = self.shared.snapshot.write().unwrap_or_else(|e| e.into_inner());
+            if let Some(body) = world_body {
+                snapshot.world = body;
+            }
+            snapshot.robots = robots;
+            snapshot.state_frame = frame.clone();
+        }
+        if self.shared.frames.receiver_count() > 0 {
+            let _ = self.shared.frames.send(frame);
+        }
+    }
+}
+
+/// Paces, watches and cancels one run.
+struct Watch<'a> {
+    publisher: &'a mut Publisher,
+    task_id: i64,
+    speed: f64,
+    start: Option<(Instant, f64)>,
+}
+
+impl Observer for Watch<'_> {
+    fn on_step(&mut self, world: &World) {
+        self.publisher.count_step();
+        let (wall_start, sim_start) = *self.start.get_or_insert((Instant::now(), world.time_s()));
+        // Sleep until wall time catches up with simulated time / speed; never sleep off a debt
+        // larger than one frame (a slow step must not make the next ones burst).
+        let due = Duration::from_secs_f64(((world.time_s() - sim_start) / self.speed).max(0.0));
+        let elapsed = wall_start.elapsed();
+        if due > elapsed {
+            std::thread::sleep((due - elapsed).min(FRAME_INTERVAL));
+        }
+        self.publisher.publish(world, false);
+    }
+
+    fn on_event(&mut self, event: &TaskEvent) {
+        let shared = &self.publisher.shared;
+        if shared.frames.receiver_count() > 0 {
+            let frame = json!({"type": "event", "task_id": self.task_id, "event": event}).to_string();
+            let _ = shared.frames.send(frame.into());
+        }
+    }
+
+    fn on_path(&mut self, path: &[[f64; 2]]) {
+        self.publisher.path = path.to_vec();
+    }
+
+    fn cancelled(&mut self) -> bool {
+        let shared = &self.publisher.shared;
+        shared.shutdown.load(Ordering::SeqCst) || shared.cancel_requested.load(Ordering::SeqCst) == self.task_id
+    }
+}
+
+/// Starts the worker thread. The executor is built on it; `ready` reports success or why not.
+pub(crate) fn spawn(
+    shared: Arc<Shared>,
+    factory: ExecutorFactory,
+    wake: Receiver<()>,
+    ready: tokio::sync::oneshot::Sender<Result<(), String>>,
+) -> std::thread::JoinHandle<()> {
+    let runtime = tokio::runtime::Handle::current();
+    std::thread::Builder::new()
+        .name("ferrobot-task-worker".into())
+        .spawn(move || {
+            let mut executor = match factory() {
+                Ok(executor) => executor,
+                Err(message) => {
+                    let _ = ready.send(Err(message));
+                    return;
+                }
+            };
+            let estop = executor.estop();
+            let model = executor.model();
+            shared.parser.update_model(model.clone());
+            let mut publisher = Publisher {
+                static_world: telemetry::world_static(executor.world(), &model),
+                shared: shared.clone(),
+                last_frame: None,
+                rate_window: (Instant::now(), 0),
+                last_objects: None,
+                path: Vec::new(),
+            };
+            // The e-stop latch is the session's: the API presses it through this clone.
+            let _ = shared.estop_slot.set(estop);
+            publisher.publish(executor.world(), true);
+            let _ = ready.send(Ok(()));
+            run_loop(&shared, executor.as_mut(), &mut publisher, &wake, &runtime);
+        })
+        .expect("the OS can start a thread")
+}
+
+fn run_loop(
+    shared: &Arc<Shared>,
+    executor: &mut dyn Executor,
+    publisher: &mut Publisher,
+    wake: &Receiver<()>,
+    runtime: &tokio::runtime::Handle,
+) {
+    while !shared.shutdown.load(Ordering::SeqCst) {
+        // While the e-stop is latched the queue waits: starting a task would only fail it.
+        let next = if shared.estop_pressed() {
+            Ok(None)
+        } else {
+            let _gate = shared.queue_gate.blocking_write();
+            runtime.block_on(shared.db.claim_next())
+        };
+        match next {
+            Ok(Some(task)) => run_task(shared, executor, publisher, task, runtime),
+            Ok(None) => {
+                executor.step_idle();
+                publisher.count_step();
+                publisher.publish(executor.world(), false);
+                match wake.recv_timeout(IDLE_INTERVAL) {
+                    Ok(()) | Err(RecvTimeoutError::Timeout) => {}
+                    Err(RecvTimeoutError::Disconnected) => return,
+                }
+            }
+            Err(error) => {
+                eprintln!("ferrobot-server: worker: {error}");
+                std::thread::sleep(Duration::from_secs(1));
+            }
+        }
+    }
+}
+
+fn run_task(
+    shared: &Arc<Shared>,
+    executor: &mut dyn Executor,
+    publisher: &mut Publisher,
+    task: Task,
+    runtime: &tokio::runtime::Handle,
+) {
+    shared.task_changed(&task);
+    let spec: Result<TaskSpec, String> = match &task.spec {
+        Some(value) => {
+            serde_json::from_value(value.clone()).map_err(|e| format!("the stored spec is not a TaskSpec: {e}"))
+        }
+        None => Err("the task has no spec".to_owned()),
+    };
+    let outcome = match spec {
+        Ok(spec) => {
+            let mut watch = Watch { publisher: &mut *publisher, task_id: task.id, speed: shared.speed, start: None };
+            let report = executor.run(&task.command, &spec, &mut watch);
+            // The path belonged to this task; the live view stops drawing it.
+            publisher.path.clear();
+            if shared.shutdown.load(Ordering::SeqCst) {
+                // Leave the row `running`: the next start marks it interrupted (and re-queues it),
+                // exactly as after a crash.
+                return;
+            }
+            let cancelled = shared.cancel_requested.load(Ordering::SeqCst) == task.id;
+            let status = if report.success {
+                TaskStatus::Succeeded
+            } else if cancelled {
+                TaskStatus::Cancelled
+            } else {
+                TaskStatus::Failed
+            };
+            let failure_reason = if report.success { None } else { report.failure_reason.clone() };
+            Outcome {
+                status,
+                failure_reason: failure_reason.or_else(|| (!report.success).then(|| "failed".to_owned())),
+                sim_time_s: report.sim_time_s,
+                retries: i64::from(report.retries),
+                report: serde_json::to_string(&report).unwrap_or_else(|_| "null".to_owned()),
+            }
+        }
+        Err(reason) => Outcome {
+            status: TaskStatus::Failed,
+            failure_reason: Some(reason),
+            sim_time_s: 0.0,
+            retries: 0,
+            report: "null".to_owned(),
+        },
+    };
+    let _ = shared.cancel_requested.compare_exchange(task.id, 0, Ordering::SeqCst, Ordering::SeqCst);
+    // The world view and the parser's model first: whoever sees the task finished must also see
+    // the world it left behind.
+    shared.parser.update_model(executor.model());
+    publisher.publish(executor.world(), true);
+    // The result must reach the database: retry through transient errors (a locked file, a
+    // restarting PostgreSQL) rather than lose it.
+    for attempt in 0.. {
+        match runtime.block_on(shared.db.finish(task.id, &outcome)) {
+            Ok(Some(done)) => {
+                shared.task_changed(&done);
+                break;
+            }
+            Ok(None) => break,
+            Err(error) => {
+                eprintln!("ferrobot-server: worker: storing task {}: {error} (attempt {attempt})", task.id);
+                if shared.shutdown.load(Ordering::SeqCst) {
+                    return;
+                }
+                std::thread::sleep(Duration::from_millis(200));
+            }
+        }
+    }
+}
+
+impl Snapshot {
+    /// Empty until the worker publishes.
+    pub(crate) fn empty() -> Snapshot {
+        Snapshot { world: "{}".into(), robots: "{\"robots\":[]}".into(), state_frame: "{}".into() }
+    }
+}

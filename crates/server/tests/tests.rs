@@ -1,0 +1,12 @@
+//! ferrobot-server's contract: every endpoint in-process (`Router` + `oneshot`) and over a real
+//! socket, the JSON errors, the WebSocket, and the storage behaviour on SQLite and (when
+//! `FERROBOT_TEST_POSTGRES_URL` is set) PostgreSQL.
+
+#[path = "tests/api.rs"]
+mod api;
+#[path = "tests/common.rs"]
+mod common;
+#[path = "tests/socket.rs"]
+mod socket;
+#[path = "tests/storage.rs"]
+mod storage;

@@ -1,0 +1,418 @@
+//! Every endpoint in-process, and every error the contract names.
+
+use axum::http::StatusCode;
+use axum::routing::get as get_route;
+use serde_json::{Value, json};
+
+use crate::common::{
+    TOKEN, assert_error, call, call_raw, config, finished, get, post, session_server, sqlite_url, wait_for,
+};
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn health_ready_and_the_openapi_document_cover_every_route() {
+    let server = session_server(config(&sqlite_url(), 1e6)).await;
+    let app = server.router();
+    let (status, health) = get(&app, "/api/v1/health").await;
+    assert_eq!(status, StatusCode::OK);
+    assert_eq!(health, json!({"status": "ok", "version": "0.1.0"}));
+    let (status, ready) = get(&app, "/api/v1/ready").await;
+    assert_eq!(status, StatusCode::OK);
+    assert_eq!(ready, json!({"ready": true, "database": "sqlite"}));
+    let (status, doc) = get(&app, "/api/v1/openapi.json").await;
+    assert_eq!(status, StatusCode::OK);
+    assert_eq!(doc["openapi"], "3.1.0");
+    let routes = [
+        ("/", "get"),
+        ("/assets/app.js", "get"),
+        ("/assets/style.css", "get"),
+        ("/api/v1/health", "get"),
+        ("/api/v1/ready", "get"),
+        ("/api/v1/openapi.json", "get"),
+        ("/api/v1/parse", "post"),
+        ("/api/v1/tasks", "get"),
+        ("/api/v1/tasks", "post"),
+        ("/api/v1/tasks/{id}", "get"),
+        ("/api/v1/tasks/{id}/cancel", "post"),
+        ("/api/v1/tasks/{id}/rerun", "post"),
+        ("/api/v1/robots", "get"),
+        ("/api/v1/world", "get"),
+        ("/api/v1/metrics/summary", "get"),
+        ("/api/v1/estop", "post"),
+        ("/api/v1/ws", "get"),
+        ("/metrics", "get"),
+    ];
+    for (path, method) in routes {
+        assert!(doc["paths"][path][method].is_object(), "{method} {path} is missing from the OpenAPI document");
+    }
+    assert_eq!(doc["paths"].as_object().unwrap().len(), 17, "no undocumented extras");
+    // Every $ref resolves.
+    let text = doc.to_string();
+    for reference in text.split("\"$ref\":\"#/components/schemas/").skip(1) {
+        let name = reference.split('"').next().unwrap();
+        assert!(doc["components"]["schemas"][name].is_object(), "dangling $ref {name}");
+    }
+    server.shutdown().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_dashboard_and_its_assets_are_served() {
+    let server = session_server(config(&sqlite_url(), 1e6)).await;
+    let app = server.router();
+    for (path, needle) in [("/", "<"), ("/assets/app.js", ""), ("/assets/style.css", "")] {
+        let (status, body) = call_raw(&app, "GET", path, None, None).await;
+        assert_eq!(status, StatusCode::OK, "{path}");
+        assert!(!body.is_empty() && String::from_utf8_lossy(&body).contains(needle), "{path}");
+    }
+    server.shutdown().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_submitted_command_is_queued_run_and_reported() {
+    let server = session_server(config(&sqlite_url(), 1e6)).await;
+    let app = server.router();
+    let (status, task) = post(&app, "/api/v1/tasks", r#"{"command": "wait 2 seconds"}"#).await;
+    assert_eq!(status, StatusCode::CREATED, "{task}");
+    assert_eq!(task["status"], "queued");
+    assert_eq!(task["command"], "wait 2 seconds");
+    assert_eq!(task["spec"], json!({"steps": [{"action": "wait", "seconds": 2.0}]}));
+    for key in ["id", "failure_reason", "created_at", "started_at", "finished_at", "sim_time_s", "retries"] {
+        assert!(task.get(key).is_some(), "Task has `{key}`: {task}");
+    }
+    let id = task["id"].as_i64().unwrap();
+    let done = wait_for(&app, id, finished).await;
+    assert_eq!(done["status"], "succeeded", "{done}");
+    assert!(done["failure_reason"].is_null());
+    assert!(done["started_at"].as_str().unwrap() >= done["created_at"].as_str().unwrap());
+    assert!(done["finished_at"].as_str().unwrap() >= done["started_at"].as_str().unwrap());
+    // 2 s at the 20 Hz step: 40 steps, give or take the tree's own ticks.
+    assert!((done["sim_time_s"].as_f64().unwrap() - 2.0).abs() <= 0.2, "{done}");
+    assert_eq!(done["report"]["success"], true);
+    assert!(done["report"]["events"].is_array());
+    // A spec is accepted as it is.
+    let (status, task) = post(&app, "/api/v1/tasks", r#"{"spec": {"steps": [{"action": "stop"}]}}"#).await;
+    assert_eq!(status, StatusCode::CREATED, "{task}");
+    assert_eq!(task["command"], "");
+    let done = wait_for(&app, task["id"].as_i64().unwrap(), finished).await;
+    assert_eq!(done["status"], "succeeded");
+    server.shutdown().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn parse_answers_a_spec_or_a_clarification_and_stores_nothing() {
+    let server = session_server(config(&sqlite_url(), 1e6)).await;
+    let app = server.router();
+    let (status, body) = post(&app, "/api/v1/parse", r#"{"command": "wait 3 seconds"}"#).await;
+    assert_eq!(status, StatusCode::OK);
+    assert_eq!(body, json!({"spec": {"steps": [{"action": "wait", "seconds": 3.0}]}}));
+    let (status, body) = post(&app, "/api/v1/parse", r#"{"command": "juggle the ball"}"#).await;
+    assert_error(status, &body, 422, "clarification");
+    assert_eq!(body["error"]["kind"], "unknown_word");
+    assert!(body["error"]["suggestions"].as_array().is_some_and(|s| !s.is_empty()));
+    let (status, body) = post(&app, "/api/v1/tasks", r#"{"command": "juggle the ball"}"#).await;
+    assert_error(status, &body, 422, "clarification");
+    let (_, list) = get(&app, "/api/v1/tasks").await;
+    assert_eq!(list["total"], 0, "nothing stored: {list}");
+    server.shutdown().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn posts_without_the_token_get_401_json_and_change_nothing() {
+    let server = session_server(config(&sqlite_url(), 1e6)).await;
+    let app = server.router();
+    let body = Some(r#"{"command": "wait 1 seconds"}"#);
+    for token in [None, Some("wrong-token"), Some(""), Some(&TOKEN[..TOKEN.len() - 1])] {
+        for uri in
+            ["/api/v1/tasks", "/api/v1/parse", "/api/v1/tasks/1/cancel", "/api/v1/tasks/1/rerun", "/api/v1/estop"]
+        {
+            let (status, error) = call(&app, "POST", uri, token, body).await;
+            assert_error(status, &error, 401, "unauthorized");
+        }
+    }
+    // A scheme other than Bearer is refused too.
+    let request = axum::http::Request::builder()
+        .method("POST")
+        .uri("/api/v1/tasks")
+        .header("authorization", format!("Basic {TOKEN}"))
+        .body(axum::body::Body::from("{}"))
+        .unwrap();
+    let response = tower::ServiceExt::oneshot(app.clone(), request).await.unwrap();
+    assert_eq!(response.status(), StatusCode::UNAUTHORIZED);
+    let (_, list) = get(&app, "/api/v1/tasks").await;
+    assert_eq!(list["total"], 0);
+    server.shutdown().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn malformed_requests_get_400_or_413_json_naming_the_problem() {
+    let server = session_server(config(&sqlite_url(), 1e6)).await;
+    let app = server.router();
+    let cases: &[(&str, &str, &str)] = &[
+        (
+            "/api/v1/tasks",
+            r#"{"command": "wait 1 seconds""#,
+            "invalid JSON body: EOF while parsing an object at line 1 column 28",
+        ),
+        ("/api/v1/tasks", "not json", "invalid JSON body: expected ident at line 1 column 2"),
+        ("/api/v1/tasks", "", "the body is empty"),
+        ("/api/v1/tasks", r#"{"command": "wait 1 seconds", "priority": 3}"#, "unknown field `priority`"),
+        ("/api/v1/tasks", r#"{"command": 5}"#, "invalid type: integer `5`, expected a string"),
+        ("/api/v1/tasks", r#"{"command": "   "}"#, "`command` is empty"),
+        ("/api/v1/tasks", "{}", "the body needs `command` (text) or `spec` (a TaskSpec)"),
+        ("/api/v1/tasks", r#"{"command": "stop", "spec": {"steps": [{"action": "stop"}]}}"#, "not both"),
+        ("/api/v1/tasks", r#"{"spec": {"steps": []}}"#, "`spec.steps` is empty"),
+        (
+            "/api/v1/tasks",
+            r#"{"spec": {"steps": [{"action": "fly"}]}}"#,
+            "`spec` is not a TaskSpec: unknown variant `fly`",
+        ),
+        ("/api/v1/parse", r#"{"text": "wait 1 seconds"}"#, "unknown field `text`"),
+        ("/api/v1/estop", r#"{"engaged": "yes"}"#, "invalid type: string \"yes\", expected a boolean"),
+        ("/api/v1/tasks/abc/cancel", "", "task id `abc` is not a positive integer"),
+    ];
+    for (uri, body, expected) in cases {
+        let (status, error) = post(&app, uri, body).await;
+        assert_error(status, &error, 400, "bad_request");
+        let message = error["error"]["message"].as_str().unwrap();
+        assert!(message.contains(expected), "{uri} {body}: `{message}` should contain `{expected}`");
+    }
+    let long = format!(r#"{{"command": "{}"}}"#, "wait ".repeat(201));
+    let (status, error) = post(&app, "/api/v1/tasks", &long).await;
+    assert_error(status, &error, 400, "bad_request");
+    assert!(error["error"]["message"].as_str().unwrap().contains("the limit is 1000"), "{error}");
+    let huge = format!(r#"{{"command": "{}"}}"#, "x".repeat(100 * 1024));
+    let (status, error) = post(&app, "/api/v1/tasks", &huge).await;
+    assert_error(status, &error, 413, "payload_too_large");
+    assert!(error["error"]["message"].as_str().unwrap().contains("65536 bytes"), "{error}");
+    for (uri, expected) in [
+        ("/api/v1/tasks?status=done", "unknown status `done`"),
+        ("/api/v1/tasks?limit=-1", "limit `-1` must be an integer from 0 to 500"),
+        ("/api/v1/tasks?limit=501", "limit `501`"),
+        ("/api/v1/tasks?page=2", "unknown query parameter `page`"),
+        ("/api/v1/tasks/0", "task id `0` is not a positive integer"),
+    ] {
+        let (status, error) = get(&app, uri).await;
+        assert_error(status, &error, 400, "bad_request");
+        assert!(error["error"]["message"].as_str().unwrap().contains(expected), "{uri}: {error}");
+    }
+    let (status, error) = get(&app, "/api/v1/tasks/999").await;
+    assert_error(status, &error, 404, "not_found");
+    let (status, error) = get(&app, "/api/v1/nothing-here").await;
+    assert_error(status, &error, 404, "not_found");
+    let (status, error) = call(&app, "GET", "/api/v1/estop", None, None).await;
+    assert_eq!(status, StatusCode::METHOD_NOT_ALLOWED, "{error}");
+    assert_eq!(error["error"]["code"], "method_not_allowed");
+    let (_, list) = get(&app, "/api/v1/tasks").await;
+    assert_eq!(list["total"], 0, "no malformed request stored anything");
+    server.shutdown().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_panicking_handler_answers_500_json_and_the_server_keeps_serving() {
+    let server = session_server(config(&sqlite_url(), 1e6)).await;
+    let app = server.router_with(axum::Router::new().route(
+        "/boom",
+        get_route(|| async {
+            if std::hint::black_box(true) {
+                panic!("kaboom");
+            }
+            "unreachable"
+        }),
+    ));
+    let (status, error) = get(&app, "/boom").await;
+    assert_error(status, &error, 500, "internal");
+    assert!(error["error"]["message"].as_str().unwrap().contains("kaboom"));
+    let (status, _) = get(&app, "/api/v1/health").await;
+    assert_eq!(status, StatusCode::OK);
+    server.shutdown().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn estop_latches_pauses_the_queue_and_cancel_takes_queued_tasks_at_once() {
+    let server = session_server(config(&sqlite_url(), 1e6)).await;
+    let app = server.router();
+    let (status, body) = post(&app, "/api/v1/estop", r#"{"engaged": true}"#).await;
+    assert_eq!((status, body), (StatusCode::OK, json!({"engaged": true})));
+    // The robots' view shows the latch once the worker publishes (≤ 100 ms).
+    let start = std::time::Instant::now();
+    loop {
+        let (_, robots) = get(&app, "/api/v1/robots").await;
+        if robots["robots"][0]["estop"] == true {
+            break;
+        }
+        assert!(start.elapsed() < std::time::Duration::from_secs(30), "{robots}");
+        tokio::time::sleep(std::time::Duration::from_millis(20)).await;
+    }
+    let (_, task) = post(&app, "/api/v1/tasks", r#"{"command": "wait 1 seconds"}"#).await;
+    let id = task["id"].as_i64().unwrap();
+    tokio::time::sleep(std::time::Duration::from_millis(300)).await;
+    let (_, still) = get(&app, &format!("/api/v1/tasks/{id}")).await;
+    assert_eq!(still["status"], "queued", "nothing starts while the e-stop is latched");
+    let (status, cancelled) = post(&app, &format!("/api/v1/tasks/{id}/cancel"), "").await;
+    assert_eq!(status, StatusCode::OK, "{cancelled}");
+    assert_eq!(cancelled["status"], "cancelled");
+    assert!(cancelled["finished_at"].is_string());
+    let (status, error) = post(&app, &format!("/api/v1/tasks/{id}/cancel"), "").await;
+    assert_error(status, &error, 409, "conflict");
+    let (status, error) = post(&app, "/api/v1/tasks/4242/cancel", "").await;
+    assert_error(status, &error, 404, "not_found");
+    // Released, the queue runs again.
+    let (_, second) = post(&app, "/api/v1/tasks", r#"{"command": "wait 1 seconds"}"#).await;
+    let (status, body) = post(&app, "/api/v1/estop", r#"{"engaged": false}"#).await;
+    assert_eq!((status, body), (StatusCode::OK, json!({"engaged": false})));
+    let done = wait_for(&app, second["id"].as_i64().unwrap(), finished).await;
+    assert_eq!(done["status"], "succeeded");
+    server.shutdown().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_running_task_is_cancelled_when_the_worker_halts_it() {
+    // One simulated second per wall second: a 200 s wait is still running when cancelled.
+    let server = session_server(config(&sqlite_url(), 1.0)).await;
+    let app = server.router();
+    let (_, task) = post(&app, "/api/v1/tasks", r#"{"command": "wait 200 seconds"}"#).await;
+    let id = task["id"].as_i64().unwrap();
+    wait_for(&app, id, |t| t["status"] == "running").await;
+    let (status, answer) = post(&app, &format!("/api/v1/tasks/{id}/cancel"), "").await;
+    assert_eq!(status, StatusCode::OK);
+    assert_eq!(answer["status"], "running", "cancel is asynchronous for a running task");
+    let done = wait_for(&app, id, finished).await;
+    assert_eq!(done["status"], "cancelled", "{done}");
+    assert!(done["sim_time_s"].as_f64().unwrap() < 200.0);
+    server.shutdown().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn robots_world_summary_and_prometheus_metrics_have_the_contract_shapes() {
+    let server = session_server(config(&sqlite_url(), 1e6)).await;
+    let app = server.router();
+    let (_, task) = post(&app, "/api/v1/tasks", r#"{"command": "wait 1 seconds"}"#).await;
+    wait_for(&app, task["id"].as_i64().unwrap(), finished).await;
+    let (status, robots) = get(&app, "/api/v1/robots").await;
+    assert_eq!(status, StatusCode::OK);
+    let robot = &robots["robots"][0];
+    assert_eq!(robot["name"], "burger");
+    assert_eq!(robot["pose"].as_array().unwrap().len(), 3);
+    assert_eq!(robot["velocity"].as_array().unwrap().len(), 2);
+    assert!(robot["holding"].is_null());
+    assert_eq!(robot["estop"], false);
+    let (status, world) = get(&app, "/api/v1/world").await;
+    assert_eq!(status, StatusCode::OK);
+    assert_eq!(world["name"], "home");
+    assert_eq!(world["bounds"], json!({"min": [0.0, 0.0], "max": [6.0, 4.5]}));
+    assert_eq!(world["obstacles"][0], json!({"type": "box", "center": [3.0, 2.4], "size": [0.12, 2.0], "yaw": 0.0}));
+    assert_eq!(world["obstacles"][2], json!({"type": "circle", "center": [4.6, 1.5], "radius": 0.15}));
+    assert_eq!(world["bins"].as_array().unwrap().len(), 4);
+    assert_eq!(world["bins"][0]["name"], "red_bin");
+    let red_ball = world["objects"].as_array().unwrap().iter().find(|o| o["name"] == "red_ball").unwrap();
+    assert_eq!(red_ball["kind"], "ball");
+    assert_eq!(red_ball["shape"], json!({"type": "circle", "center": [1.8, 1.6], "radius": 0.03}));
+    assert!(red_ball["held_by"].is_null());
+    assert_eq!(world["line_graph"]["nodes"][0], json!({"name": "n0", "position": [0.9, 0.9]}));
+    assert_eq!(world["line_graph"]["edges"][0], json!([0, 1]));
+    let dock = world["places"].as_array().unwrap().iter().find(|p| p["name"] == "dock").expect("the dock is a place");
+    assert_eq!(dock["kind"], "dock");
+    for key in ["name", "obstacles", "bins", "objects", "line_graph", "places"] {
+        assert!(world.get(key).is_some(), "world has `{key}`: {world}");
+    }
+    let (status, summary) = get(&app, "/api/v1/metrics/summary").await;
+    assert_eq!(status, StatusCode::OK);
+    assert_eq!(summary["tasks_by_status"]["succeeded"], 1, "{summary}");
+    assert_eq!(summary["tasks_by_status"]["queued"], 0);
+    assert_eq!(summary["completion_rate"], 1.0);
+    assert!((summary["mean_task_s"].as_f64().unwrap() - 1.0).abs() < 0.2, "{summary}");
+    assert_eq!(summary["recent"][0]["id"], task["id"]);
+    assert_eq!(summary["recent"][0]["success"], true);
+    let (status, text) = call_raw(&app, "GET", "/metrics", None, None).await;
+    assert_eq!(status, StatusCode::OK);
+    let text = String::from_utf8(text).unwrap();
+    assert!(text.contains("# TYPE ferrobot_http_request_duration_seconds histogram"));
+    assert!(
+        text.contains(
+            r#"ferrobot_http_request_duration_seconds_count{method="GET",route="/api/v1/tasks/{id}",status="200"}"#
+        ),
+        "latency by route template: {text}"
+    );
+    assert!(text.contains(
+        r#"ferrobot_http_request_duration_seconds_count{method="POST",route="/api/v1/tasks",status="201"} 1"#
+    ));
+    assert!(text.contains("ferrobot_tasks{status=\"succeeded\"} 1\n"));
+    assert!(text.contains("# TYPE ferrobot_sim_steps_per_second gauge"));
+    let steps: f64 = text
+        .lines()
+        .find_map(|l| l.strip_prefix("ferrobot_sim_steps_total "))
+        .and_then(|v| v.parse().ok())
+        .expect("a steps counter");
+    assert!(steps >= 20.0, "the 1 s task stepped the world ≥ 20 times: {steps}");
+    server.shutdown().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn cors_is_off_by_default_and_allows_exactly_the_configured_origin() {
+    let preflight = |origin: &str| {
+        axum::http::Request::builder()
+            .method("OPTIONS")
+            .uri("/api/v1/tasks")
+            .header("origin", origin)
+            .header("access-control-request-method", "POST")
+            .body(axum::body::Body::empty())
+            .unwrap()
+    };
+    let server = session_server(config(&sqlite_url(), 1e6)).await;
+    let response = tower::ServiceExt::oneshot(server.router(), preflight("http://evil.example")).await.unwrap();
+    assert!(response.headers().get("access-control-allow-origin").is_none());
+    server.shutdown().await;
+    let mut with_cors = config(&sqlite_url(), 1e6);
+    with_cors.cors_origin = Some("http://localhost:3000".to_owned());
+    let server = session_server(with_cors).await;
+    let allowed = tower::ServiceExt::oneshot(server.router(), preflight("http://localhost:3000")).await.unwrap();
+    assert_eq!(allowed.headers().get("access-control-allow-origin").unwrap(), "http://localhost:3000");
+    // Another origin is told only the allowed one, which its browser then refuses.
+    let refused = tower::ServiceExt::oneshot(server.router(), preflight("http://evil.example")).await.unwrap();
+    assert_ne!(refused.headers().get("access-control-allow-origin").unwrap(), "http://evil.example");
+    server.shutdown().await;
+}
+
+/// Every field a Task has, for shape checks elsewhere.
+pub fn assert_task_shape(task: &Value) {
+    for key in [
+        "id",
+        "command",
+        "spec",
+        "status",
+        "failure_reason",
+        "created_at",
+        "started_at",
+        "finished_at",
+        "sim_time_s",
+        "retries",
+    ] {
+        assert!(task.get(key).is_some(), "Task has `{key}`: {task}");
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_real_pick_and_place_moves_the_ball_into_the_bin_and_reports_the_tree() {
+    let server = session_server(config(&sqlite_url(), 1e6)).await;
+    let app = server.router();
+    let (status, task) = post(&app, "/api/v1/tasks", r#"{"command": "put the red ball in the red bin"}"#).await;
+    assert_eq!(status, StatusCode::CREATED, "{task}");
+    assert_eq!(task["spec"]["steps"][0]["action"], "place");
+    let done = wait_for(&app, task["id"].as_i64().unwrap(), finished).await;
+    assert_eq!(done["status"], "succeeded", "{done}");
+    assert!(done["sim_time_s"].as_f64().unwrap() > 1.0, "the robot drove: {done}");
+    let report = &done["report"];
+    assert!(report["tree_xml"].as_str().unwrap().contains("<root"), "BT.CPP XML: {report}");
+    assert!(report["events"].as_array().unwrap().iter().any(|e| e["event"] == "transition"));
+    assert_eq!(report["safety_violations"], 0);
+    // The world view follows: the ball now lies in the red bin (0.45, 0.35) ± (0.25, 0.2).
+    let (_, world) = get(&app, "/api/v1/world").await;
+    let ball = world["objects"].as_array().unwrap().iter().find(|o| o["name"] == "red_ball").unwrap();
+    let center = &ball["shape"]["center"];
+    let (x, y) = (center[0].as_f64().unwrap(), center[1].as_f64().unwrap());
+    assert!((x - 0.45).abs() <= 0.25 && (y - 0.35).abs() <= 0.2, "{ball}");
+    // "it" refers to the last object: the server keeps one conversation.
+    let (status, spec) = post(&app, "/api/v1/parse", r#"{"command": "bring it to the kitchen"}"#).await;
+    assert_eq!(status, StatusCode::OK, "{spec}");
+    assert_eq!(spec["spec"]["steps"][0]["object"]["name"], "red_ball", "{spec}");
+    server.shutdown().await;
+}

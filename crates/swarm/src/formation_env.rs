@@ -1,0 +1,575 @@
+//! The formation thesis's learning set-up: one follower (a TurtleBot-like unicycle) drives to
+//! the slot its leader broadcast, seeing the world through 20 front LiDAR beams, as a
+//! Gymnasium-style [`Env`]; and a harness that runs a whole formation with a learned (or any)
+//! per-robot policy, to compare with assignment + ORCA on the same starts.
+//!
+//! Observation (24 values, all in [0, 1], normalized as the thesis does): distance to the goal
+//! over the arena's diagonal, angle to the goal `(θ + π) / 2π`, linear velocity
+//! `(v − 0.2) / 0.3`, angular velocity `(ω + π) / 2π`, then 20 beams `range / 3.5 m` covering the
+//! front half (−85.5° … +85.5°, 9° apart: the front 20 of 40 beams around the robot).
+//!
+//! Action: `[v, ω]` with `v ∈ [0.2, 0.5] m/s` and `ω ∈ [−π, π] rad/s` (the thesis's ranges; the
+//! robot never stops while it drives, so reaching the goal ends the episode).
+//!
+//! Reward (the thesis's terms): `w · (−distance − |angle| − 10 when the nearest beam reads
+//! < 0.6 m)` and `−500` on a crash (the episode then terminates), with the per-step weight
+//! `w` = [`FormationEnvConfig::step_weight`] (0.1; the thesis has 1, see there why not). A
+//! curriculum draws goals near the start first and anywhere in the arena after
+//! `curriculum_steps` steps.
+
+use crate::assignment::{CostMatrix, hungarian};
+use crate::error::{Result, SwarmError};
+use crate::formation::{FormationConfig, plan_offsets, run_formation_traced, start_positions};
+use ferrobot_learn::{Env, Info, Space, Step};
+use rand::Rng;
+use serde::Serialize;
+use std::f64::consts::PI;
+
+/// Number of LiDAR beams in the observation.
+pub const FORMATION_BEAMS: usize = 20;
+/// Length of one observation.
+pub const FORMATION_OBS_DIM: usize = 4 + FORMATION_BEAMS;
+/// The LiDAR's range (m), as a TurtleBot3's LDS.
+pub const LIDAR_RANGE_M: f64 = 3.5;
+const V_MIN: f64 = 0.2;
+const V_MAX: f64 = 0.5;
+const NEAR_M: f64 = 0.6;
+
+/// The training environment's set-up.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FormationEnvConfig {
+    /// Half the side of the square arena (m); walls stand at `±half_side_m`.
+    pub half_side_m: f64,
+    /// Robot radius (m).
+    pub radius_m: f64,
+    /// Control step (s).
+    pub time_step_s: f64,
+    /// The goal is reached within this distance (m).
+    pub goal_tolerance_m: f64,
+    /// Other robots in the arena (standing robots of the team), at most this many.
+    pub max_others: usize,
+    /// Goals are drawn within 1 m of the start at first, anywhere after this many steps.
+    pub curriculum_steps: usize,
+    /// Weight of the per-step terms (−distance − |angle| − 10 near obstacles); the crash's −500
+    /// is not weighted. The thesis's 1 makes a crash (−500) cheaper than a few hundred steps
+    /// of −distance, and the learner then learns to crash; 0.1 (the terms per second at the
+    /// 0.1 s step) keeps the thesis's shape and ordering without that shortcut.
+    pub step_weight: f64,
+}
+
+impl Default for FormationEnvConfig {
+    fn default() -> Self {
+        Self {
+            half_side_m: 4.0,
+            radius_m: 0.15,
+            time_step_s: 0.1,
+            goal_tolerance_m: 0.1,
+            max_others: 6,
+            curriculum_steps: 20_000,
+            step_weight: 0.1,
+        }
+    }
+}
+
+/// A unicycle robot.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Body {
+    x: f64,
+    y: f64,
+    yaw: f64,
+    v: f64,
+    w: f64,
+}
+
+fn wrap(a: f64) -> f64 {
+    (a + PI).rem_euclid(2.0 * PI) - PI
+}
+
+/// Distance along the ray from `(x, y)` at `angle` to the first disc of `others` (centre,
+/// radius) or the arena wall, capped at the LiDAR's range.
+fn cast(x: f64, y: f64, angle: f64, others: &[(f64, f64)], radius: f64, half: f64) -> f64 {
+    let (dy, dx) = angle.sin_cos();
+    let mut best = LIDAR_RANGE_M;
+    // Walls: the ray leaves the box [−half, half]² at the smallest positive crossing.
+    for (p, d) in [(x, dx), (y, dy)] {
+        if d > 1e-12 {
+            best = best.min((half - p) / d);
+        } else if d < -1e-12 {
+            best = best.min((-half - p) / d);
+        }
+    }
+    for &(cx, cy) in others {
+        let (ox, oy) = (cx - x, cy - y);
+        let along = ox * dx + oy * dy;
+        if along <= 0.0 {
+            continue;
+        }
+        let perp_sq = ox * ox + oy * oy - along * along;
+        let r_sq = radius * radius;
+        if perp_sq < r_sq {
+            let t = along - (r_sq - perp_sq).sqrt();
+            best = best.min(t.max(0.0));
+        }
+    }
+    best.max(0.0)
+}
+
+/// The 24-value observation of `body` heading for `goal` among `others` (and the smallest beam).
+fn observe(body: &Body, goal: (f64, f64), others: &[(f64, f64)], radius: f64, half: f64) -> (Vec<f32>, f64) {
+    let (gx, gy) = (goal.0 - body.x, goal.1 - body.y);
+    let distance = (gx * gx + gy * gy).sqrt();
+    let angle = wrap(gy.atan2(gx) - body.yaw);
+    let diagonal = 2.0 * half * std::f64::consts::SQRT_2;
+    let mut obs = Vec::with_capacity(FORMATION_OBS_DIM);
+    obs.push((distance / diagonal).min(1.0) as f32);
+    obs.push(((angle + PI) / (2.0 * PI)) as f32);
+    obs.push(((body.v - V_MIN) / (V_MAX - V_MIN)).clamp(0.0, 1.0) as f32);
+    obs.push(((body.w + PI) / (2.0 * PI)).clamp(0.0, 1.0) as f32);
+    let mut nearest = LIDAR_RANGE_M;
+    for k in 0..FORMATION_BEAMS {
+        let beam = (-85.5 + 9.0 * k as f64).to_radians();
+        let range = cast(body.x, body.y, body.yaw + beam, others, radius, half);
+        nearest = nearest.min(range);
+        obs.push((range / LIDAR_RANGE_M) as f32);
+    }
+    (obs, nearest)
+}
+
+/// Moves a unicycle one step with `action = [v, ω]` clamped to the thesis's ranges.
+fn drive(body: &mut Body, action: &[f32], dt: f64) {
+    let v = f64::from(action.first().copied().unwrap_or(0.0)).clamp(V_MIN, V_MAX);
+    let w = f64::from(action.get(1).copied().unwrap_or(0.0)).clamp(-PI, PI);
+    body.v = if v.is_finite() { v } else { V_MIN };
+    body.w = if w.is_finite() { w } else { 0.0 };
+    body.yaw = wrap(body.yaw + body.w * dt);
+    body.x += body.v * body.yaw.cos() * dt;
+    body.y += body.v * body.yaw.sin() * dt;
+}
+
+/// Whether a robot at `(x, y)` touches a wall or one of `others`.
+fn crashed(x: f64, y: f64, others: &[(f64, f64)], radius: f64, half: f64) -> bool {
+    x.abs() > half - radius
+        || y.abs() > half - radius
+        || others.iter().any(|&(ox, oy)| (ox - x).powi(2) + (oy - y).powi(2) < 4.0 * radius * radius)
+}
+
+/// One follower driving to its slot among standing team mates, inside a walled arena.
+///
+/// ```
+/// use ferrobot_learn::{Env, Space};
+/// use ferrobot_swarm::{FormationEnv, FormationEnvConfig, FORMATION_OBS_DIM};
+/// let mut env = FormationEnv::new(FormationEnvConfig::default())?;
+/// let (obs, _) = env.reset(Some(3));
+/// assert_eq!(obs.len(), FORMATION_OBS_DIM);
+/// let step = env.step(&vec![0.3, 0.0]);
+/// assert!(step.reward < 0.0); // −distance − |angle| is never positive
+/// assert!(matches!(env.action_space(), Space::Box { .. }));
+/// # Ok::<(), ferrobot_swarm::SwarmError>(())
+/// ```
+#[derive(Clone, Debug)]
+pub struct FormationEnv {
+    config: FormationEnvConfig,
+    rng: ferrobot_core::ChaCha8Rng,
+    body: Body,
+    goal: (f64, f64),
+    others: Vec<(f64, f64)>,
+    total_steps: usize,
+}
+
+impl FormationEnv {
+    /// A new environment (call [`Env::reset`] before stepping).
+    pub fn new(config: FormationEnvConfig) -> Result<Self> {
+        for (name, v) in [
+            ("half_side_m", config.half_side_m),
+            ("radius_m", config.radius_m),
+            ("time_step_s", config.time_step_s),
+            ("goal_tolerance_m", config.goal_tolerance_m),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(SwarmError::Parameter { name, message: format!("must be positive, got {v}") });
+            }
+        }
+        if config.half_side_m < 4.0 * config.radius_m + 1.0 {
+            return Err(SwarmError::Parameter {
+                name: "half_side_m",
+                message: format!("{} m leaves no room for robots of radius {} m", config.half_side_m, config.radius_m),
+            });
+        }
+        Ok(Self {
+            config,
+            rng: ferrobot_core::seeded_rng(0),
+            body: Body { x: 0.0, y: 0.0, yaw: 0.0, v: V_MIN, w: 0.0 },
+            goal: (1.0, 0.0),
+            others: Vec::new(),
+            total_steps: 0,
+        })
+    }
+
+    /// The goal of the current episode (m).
+    pub fn goal(&self) -> (f64, f64) {
+        self.goal
+    }
+
+    fn free_point(&mut self, clearance: f64, taken: &[(f64, f64)]) -> (f64, f64) {
+        let edge = self.config.half_side_m - self.config.radius_m - 0.35;
+        // Rejection sampling; the arena is large enough that this ends quickly, and the last
+        // draw is kept after many tries so a crowded set-up cannot loop forever.
+        let mut p = (0.0, 0.0);
+        for _ in 0..1000 {
+            p = (self.rng.random_range(-edge..edge), self.rng.random_range(-edge..edge));
+            if taken.iter().all(|q| (p.0 - q.0).powi(2) + (p.1 - q.1).powi(2) >= clearance * clearance) {
+                break;
+            }
+        }
+        p
+    }
+}
+
+impl Env for FormationEnv {
+    type Observation = Vec<f32>;
+    type Action = Vec<f32>;
+
+    fn reset(&mut self, seed: Option<u64>) -> (Vec<f32>, Info) {
+        if let Some(s) = seed {
+            self.rng = ferrobot_core::seeded_rng(s);
+        }
+        let r = self.config.radius_m;
+        let count = self.rng.random_range(0..=self.config.max_others);
+        let mut placed: Vec<(f64, f64)> = Vec::new();
+        for _ in 0..count {
+            let p = self.free_point(4.0 * r + 0.2, &placed);
+            placed.push(p);
+        }
+        let start = self.free_point(2.0 * r + 0.4, &placed);
+        // Curriculum: goals within `reach` of the start, growing from 1 m to the whole arena.
+        let progress = (self.total_steps as f64 / self.config.curriculum_steps.max(1) as f64).min(1.0);
+        let reach = 1.0 + progress * 4.0 * self.config.half_side_m;
+        let mut goal = start;
+        for _ in 0..1000 {
+            goal = self.free_point(2.0 * r + 0.3, &placed);
+            let d = ((goal.0 - start.0).powi(2) + (goal.1 - start.1).powi(2)).sqrt();
+            if d <= reach && d > 2.0 * self.config.goal_tolerance_m {
+                break;
+            }
+        }
+        self.others = placed;
+        self.goal = goal;
+        let yaw = self.rng.random_range(-PI..PI);
+        self.body = Body { x: start.0, y: start.1, yaw, v: V_MIN, w: 0.0 };
+        let (obs, _) = observe(&self.body, self.goal, &self.others, r, self.config.half_side_m);
+        (obs, Info::new())
+    }
+
+    fn step(&mut self, action: &Vec<f32>) -> Step<Vec<f32>> {
+        self.total_steps += 1;
+        let (r, half) = (self.config.radius_m, self.config.half_side_m);
+        drive(&mut self.body, action, self.config.time_step_s);
+        let (obs, nearest) = observe(&self.body, self.goal, &self.others, r, half);
+        let distance = ((self.goal.0 - self.body.x).powi(2) + (self.goal.1 - self.body.y).powi(2)).sqrt();
+        let angle = wrap((self.goal.1 - self.body.y).atan2(self.goal.0 - self.body.x) - self.body.yaw);
+        let crash = crashed(self.body.x, self.body.y, &self.others, r, half);
+        let near = if nearest < NEAR_M { 10.0 } else { 0.0 };
+        let mut reward = -self.config.step_weight * (distance + angle.abs() + near);
+        if crash {
+            reward -= 500.0;
+        }
+        let arrived = distance <= self.config.goal_tolerance_m;
+        let mut info = Info::new();
+        info.insert("distance_m".into(), distance);
+        info.insert("crash".into(), f64::from(u8::from(crash)));
+        info.insert("arrived".into(), f64::from(u8::from(arrived)));
+        Step { obs, reward, terminated: crash || arrived, truncated: false, info }
+    }
+
+    fn observation_space(&self) -> Space {
+        Space::box1(vec![0.0; FORMATION_OBS_DIM], vec![1.0; FORMATION_OBS_DIM])
+    }
+
+    fn action_space(&self) -> Space {
+        Space::box1(vec![V_MIN as f32, -PI as f32], vec![V_MAX as f32, PI as f32])
+    }
+}
+
+/// A simple analytic policy on the same observation: turn toward the goal (ω = 2·angle),
+/// drive fast when facing it, slowly otherwise. Used as a sanity reference in tests and
+/// reports.
+pub fn heading_policy(obs: &[f32]) -> Vec<f32> {
+    let angle = f64::from(obs.get(1).copied().unwrap_or(0.5)) * 2.0 * PI - PI;
+    let v = if angle.abs() < 0.3 { V_MAX } else { V_MIN };
+    vec![v as f32, (2.0 * angle).clamp(-PI, PI) as f32]
+}
+
+/// What a formation driven by per-robot policies measured.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PolicyFormationReport {
+    /// Robots including the leader.
+    pub robots: usize,
+    /// Every follower arrived (within the tolerance) before the time limit, with no collision.
+    pub converged: bool,
+    /// Followers that arrived.
+    pub arrived: usize,
+    /// Time from the leader's broadcast until the last follower arrived, or the limit (s).
+    pub time_to_form_s: f64,
+    /// Largest distance of a follower from its slot at the end (m).
+    pub formation_error_m: f64,
+    /// Robot–robot contacts (counted once per contact episode) plus wall hits.
+    pub collisions: usize,
+}
+
+/// Runs `config`'s formation with every follower driven by `policy` on its own observation:
+/// the same starts as [`run_formation`](crate::run_formation), the leader standing at the
+/// team's centroid, slots planned and assigned (Hungarian) as the leader does, then each
+/// follower drives until it is within `config.tolerance_m` of its slot and stops there.
+pub fn run_formation_with_policy(
+    config: &FormationConfig,
+    policy: &dyn Fn(&[f32]) -> Vec<f32>,
+) -> Result<PolicyFormationReport> {
+    let n = config.robots;
+    if n < 2 {
+        return Err(SwarmError::Parameter {
+            name: "robots",
+            message: format!("need a leader and a follower, got {n}"),
+        });
+    }
+    let starts = start_positions(config);
+    let centroid =
+        (starts.iter().map(|p| p.0).sum::<f64>() / n as f64, starts.iter().map(|p| p.1).sum::<f64>() / n as f64);
+    let offsets = plan_offsets(config, n - 1, centroid, &[]);
+    let slots: Vec<(f64, f64)> = offsets.iter().map(|o| (centroid.0 + o.0, centroid.1 + o.1)).collect();
+    let followers: Vec<(f64, f64)> = starts[1..].to_vec();
+    let slot_of = hungarian(&CostMatrix::from_distances(&followers, &slots, true)?);
+    // An arena around everything, as the training arena has walls.
+    let extent =
+        starts.iter().chain(&slots).map(|p| (p.0 - centroid.0).abs().max((p.1 - centroid.1).abs())).fold(0.0, f64::max);
+    let half = extent + 1.5;
+    let mut rng = ferrobot_core::seeded_rng(config.seed ^ 0x5eed);
+    let mut bodies: Vec<Body> = starts
+        .iter()
+        .map(|p| Body { x: p.0 - centroid.0, y: p.1 - centroid.1, yaw: rng.random_range(-PI..PI), v: V_MIN, w: 0.0 })
+        .collect();
+    bodies[0].x = 0.0;
+    bodies[0].y = 0.0;
+    let goal = |r: usize| {
+        let s = slots[slot_of[r - 1]];
+        (s.0 - centroid.0, s.1 - centroid.1)
+    };
+    let r = config.radius_m;
+    let dt = config.time_step_s;
+    let max_steps = (config.time_limit_s.min(120.0) / dt).ceil() as usize;
+    let mut arrived = vec![false; n];
+    arrived[0] = true;
+    let mut in_contact = vec![false; n * n];
+    let mut wall = vec![false; n];
+    let mut collisions = 0;
+    let mut step = 0;
+    while step < max_steps && !arrived.iter().all(|&a| a) {
+        let positions: Vec<(f64, f64)> = bodies.iter().map(|b| (b.x, b.y)).collect();
+        for i in 1..n {
+            if arrived[i] {
+                continue;
+            }
+            let others: Vec<(f64, f64)> =
+                positions.iter().enumerate().filter(|&(j, _)| j != i).map(|(_, &p)| p).collect();
+            let (obs, _) = observe(&bodies[i], goal(i), &others, r, half);
+            drive(&mut bodies[i], &policy(&obs), dt);
+            let g = goal(i);
+            if ((bodies[i].x - g.0).powi(2) + (bodies[i].y - g.1).powi(2)).sqrt() <= config.tolerance_m {
+                arrived[i] = true;
+            }
+        }
+        step += 1;
+        for i in 0..n {
+            let b = bodies[i];
+            let hit = b.x.abs() > half - r || b.y.abs() > half - r;
+            if hit && !wall[i] {
+                collisions += 1;
+            }
+            wall[i] = hit;
+            for j in i + 1..n {
+                let touching = (b.x - bodies[j].x).powi(2) + (b.y - bodies[j].y).powi(2) < 4.0 * r * r;
+                if touching && !in_contact[i * n + j] {
+                    collisions += 1;
+                }
+                in_contact[i * n + j] = touching;
+            }
+        }
+    }
+    let error = (1..n)
+        .map(|i| {
+            let g = goal(i);
+            ((bodies[i].x - g.0).powi(2) + (bodies[i].y - g.1).powi(2)).sqrt()
+        })
+        .fold(0.0, f64::max);
+    let count = arrived.iter().skip(1).filter(|&&a| a).count();
+    Ok(PolicyFormationReport {
+        robots: n,
+        converged: count == n - 1 && collisions == 0,
+        arrived: count,
+        time_to_form_s: (step as f64 * dt * 1e6).round() / 1e6,
+        formation_error_m: error,
+        collisions,
+    })
+}
+
+/// The analytic controller's figures on the same footing: the leader protocol with assignment
+/// and ORCA ([`run_formation`](crate::run_formation)), its time counted from the leader's
+/// broadcast (the first moment slots exist) to completion.
+pub fn analytic_formation_report(config: &FormationConfig) -> Result<PolicyFormationReport> {
+    let (report, trace) = run_formation_traced(config, 1)?;
+    let broadcast = trace.frames.iter().find(|f| f.slots.iter().any(Option::is_some)).map_or(0.0, |f| f.time_s);
+    let last = trace.frames.last();
+    let arrived = last.map_or(0, |f| {
+        f.positions
+            .iter()
+            .zip(&f.slots)
+            .filter(|(p, s)| {
+                s.is_some_and(|s| ((p.0 - s.0).powi(2) + (p.1 - s.1).powi(2)).sqrt() <= config.tolerance_m)
+            })
+            .count()
+    });
+    Ok(PolicyFormationReport {
+        robots: report.robots,
+        converged: report.converged && report.collisions == 0,
+        arrived,
+        time_to_form_s: ((report.time_s - broadcast) * 1e6).round() / 1e6,
+        formation_error_m: report.formation_error_m,
+        collisions: report.collisions,
+    })
+}
+
+/// A training run's figures.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FormationTrainingReport {
+    /// Environment steps trained.
+    pub steps: usize,
+    /// `ddpg` or `td3`.
+    pub algorithm: &'static str,
+    /// Episodes finished during training.
+    pub episodes: usize,
+    /// Mean return of the last 50 training episodes.
+    pub final_mean_return: f64,
+    /// Share of the last 50 training episodes that reached the goal.
+    pub final_success_rate: f64,
+    /// Share of the last 50 training episodes that crashed.
+    pub final_crash_rate: f64,
+}
+
+/// Episodes are cut after this many steps (40 s).
+pub const FORMATION_EPISODE_STEPS: usize = 400;
+
+/// The thesis's DDPG set-up adapted to ferrobot-learn: one critic, Ornstein–Uhlenbeck noise
+/// (σ = 0.5), τ = 0.01, batch 128, 3,500 warm-up samples (fewer for short budgets), γ = 0.99,
+/// Adam 1e-3, two hidden layers of 256 (the thesis's 400-300-128-128 actor with dropout and
+/// batch normalization is not reproduced). `twin` switches to TD3.
+pub fn formation_agent_config(steps: usize, seed: u64, twin: bool) -> ferrobot_learn::Td3Config {
+    use ferrobot_learn::{ActionNoise, Td3Config};
+    let base = if twin {
+        Td3Config { action_noise: ActionNoise::Gaussian { std: 0.2 }, ..Td3Config::default() }
+    } else {
+        Td3Config::ddpg(ActionNoise::ornstein_uhlenbeck(0.5))
+    };
+    Td3Config {
+        learning_rate: 1e-3,
+        buffer_size: steps.max(1),
+        learning_starts: 3500.min(steps / 5),
+        batch_size: 128,
+        gamma: 0.99,
+        tau: 0.01,
+        hidden: vec![256, 256],
+        seed,
+        ..base
+    }
+}
+
+/// Trains a follower policy on [`FormationEnv`] for `steps` steps (curriculum over the first
+/// 40 % of them) and returns it with the training figures.
+pub fn train_formation_policy(
+    steps: usize,
+    seed: u64,
+    twin: bool,
+) -> Result<(ferrobot_learn::Td3Agent, FormationTrainingReport)> {
+    let env_config = FormationEnvConfig { curriculum_steps: (steps * 2 / 5).max(1), ..FormationEnvConfig::default() };
+    let mut env = ferrobot_learn::TimeLimit::new(FormationEnv::new(env_config)?, FORMATION_EPISODE_STEPS);
+    let config = formation_agent_config(steps, seed, twin);
+    // Episode outcomes are read back from the env through a shared log.
+    let outcomes = std::rc::Rc::new(std::cell::RefCell::new(Vec::<(f64, bool, bool)>::new()));
+    let mut recorder = OutcomeRecorder { env: &mut env, outcomes: outcomes.clone(), pending: (false, false) };
+    let agent = ferrobot_learn::train_td3(&mut recorder, &config, steps, |_, ret| {
+        if let Some(last) = outcomes.borrow_mut().last_mut() {
+            last.0 = ret;
+        }
+    })
+    .map_err(|e| SwarmError::Learning { message: e.to_string() })?;
+    let log = outcomes.borrow();
+    let tail = &log[log.len().saturating_sub(50)..];
+    let share = |f: &dyn Fn(&(f64, bool, bool)) -> bool| {
+        if tail.is_empty() { 0.0 } else { tail.iter().filter(|o| f(o)).count() as f64 / tail.len() as f64 }
+    };
+    let report = FormationTrainingReport {
+        steps,
+        algorithm: if twin { "td3" } else { "ddpg" },
+        episodes: log.len(),
+        final_mean_return: if tail.is_empty() {
+            0.0
+        } else {
+            tail.iter().map(|o| o.0).sum::<f64>() / tail.len() as f64
+        },
+        final_success_rate: share(&|o| o.1),
+        final_crash_rate: share(&|o| o.2),
+    };
+    drop(log);
+    Ok((agent, report))
+}
+
+/// Passes an env through, logging each finished episode's outcome (return filled in later).
+struct OutcomeRecorder<'a, E> {
+    env: &'a mut E,
+    outcomes: std::rc::Rc<std::cell::RefCell<Vec<(f64, bool, bool)>>>,
+    pending: (bool, bool),
+}
+
+impl<E: Env<Observation = Vec<f32>, Action = Vec<f32>>> Env for OutcomeRecorder<'_, E> {
+    type Observation = Vec<f32>;
+    type Action = Vec<f32>;
+
+    fn reset(&mut self, seed: Option<u64>) -> (Vec<f32>, Info) {
+        self.env.reset(seed)
+    }
+
+    fn step(&mut self, action: &Vec<f32>) -> Step<Vec<f32>> {
+        let step = self.env.step(action);
+        if step.done() {
+            let flag = |k: &str| step.info.get(k).is_some_and(|&v| v > 0.5);
+            self.pending = (flag("arrived"), flag("crash"));
+            self.outcomes.borrow_mut().push((0.0, self.pending.0, self.pending.1));
+        }
+        step
+    }
+
+    fn observation_space(&self) -> Space {
+        self.env.observation_space()
+    }
+
+    fn action_space(&self) -> Space {
+        self.env.action_space()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn beams_hit_walls_and_discs_where_geometry_says() {
+        // Facing +x from the centre of an 8 m arena: the wall is 4 m away, past the range.
+        assert_eq!(cast(0.0, 0.0, 0.0, &[], 0.15, 4.0), LIDAR_RANGE_M);
+        assert!((cast(2.0, 0.0, 0.0, &[], 0.15, 4.0) - 2.0).abs() < 1e-12);
+        assert!((cast(0.0, 1.0, PI / 2.0, &[], 0.15, 4.0) - 3.0).abs() < 1e-12);
+        // A disc straight ahead, and one 0.1 m off the beam: the chord's near end.
+        assert!((cast(0.0, 0.0, 0.0, &[(1.5, 0.0)], 0.15, 4.0) - 1.35).abs() < 1e-12);
+        let off = 1.5 - (0.15f64 * 0.15 - 0.01).sqrt();
+        assert!((cast(0.0, 0.0, 0.0, &[(1.5, 0.1)], 0.15, 4.0) - off).abs() < 1e-12);
+        // Behind the robot or beside the beam: unseen.
+        assert_eq!(cast(0.0, 0.0, 0.0, &[(-1.0, 0.0), (1.0, 0.2)], 0.15, 4.0), LIDAR_RANGE_M);
+    }
+}

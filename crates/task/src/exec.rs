@@ -1,0 +1,459 @@
+//! The executor: shared state of one run (the world, the safety monitor, the planning map, the
+//! skills' parameters and progress), the one path by which commands reach the robot, and the
+//! control loop that ticks the behavior tree and steps the world.
+
+use std::sync::{Arc, Mutex, MutexGuard};
+use std::time::Instant;
+
+use ferrobot_sim::{Command, Vec2, World};
+use serde::{Deserialize, Serialize};
+
+use crate::faults::{FaultState, Faults};
+use crate::plan::Destination;
+use crate::report::{Observer, TaskEvent};
+use crate::safety::{RobotState, SafetyLimits, SafetyMonitor, check_command, check_grip_force};
+use crate::world::PlanningMap;
+
+/// How a run is done.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunOptions {
+    /// Faults to inject.
+    pub faults: Faults,
+    /// Simulated time after which the run stops as failed (s).
+    pub time_limit_s: f64,
+    /// Seed recorded with the run (the executor itself makes no random choices; the world's
+    /// noise comes from the world's seed).
+    pub seed: u64,
+    /// Measure planning in wall-clock time (`planning_s`); off, it reads 0 so that the same
+    /// seed gives the same report bytes.
+    pub measure_wall_clock: bool,
+    /// Safety limits; `None` = [`SafetyLimits::for_robot`] of the world and robot.
+    pub limits: Option<SafetyLimits>,
+    /// How Detect decides that an object is seen.
+    pub detector: Detector,
+}
+
+/// How the Detect skill sees.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Detector {
+    /// Line of sight within range, from the simulator's state.
+    #[default]
+    GroundTruth,
+    /// The robot's first-person camera image, colour-segmented by ferrobot-perception: the
+    /// object is seen when a blob of its colour lies at its bearing.
+    Camera,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        RunOptions {
+            faults: Faults::default(),
+            time_limit_s: 300.0,
+            seed: 0,
+            measure_wall_clock: true,
+            limits: None,
+            detector: Detector::GroundTruth,
+        }
+    }
+}
+
+/// Why a skill failed: what recovery can address it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Cause {
+    /// The planner found no path.
+    NoPath,
+    /// Something unexpected stands in the way.
+    Blocked,
+    /// The robot touched something.
+    Collision,
+    /// No progress for too long.
+    Stuck,
+    /// The object was not seen.
+    NotDetected,
+    /// The object was out of the arm's reach.
+    OutOfReach,
+    /// The grasp slipped.
+    GraspFailed,
+    /// The gripper force sensor tripped.
+    ForceLimit,
+    /// No recovery applies (not graspable, not on the lines, nothing to find).
+    Fatal,
+}
+
+/// A skill's parameters, built from the plan; the tree's leaves name them by index.
+#[derive(Clone, Debug)]
+pub(crate) enum SkillSpec {
+    /// Drive to a point.
+    Navigate { goal: [f64; 2], label: String },
+    /// Drive along the floor lines to a node.
+    FollowLine { goal: [f64; 2], label: String },
+    /// Drive to where object `object` can be seen, then look for it.
+    Detect { object: usize },
+    /// Approach object `object` so it is within reach, then grasp it.
+    Pick { object: usize },
+    /// Put what the robot holds down at a destination.
+    Place { to: Destination },
+    /// Stand still.
+    Wait { seconds: f64 },
+    /// Stop all motion.
+    Stop,
+    /// Drive onto the dock and dock.
+    Dock { at: [f64; 2] },
+    /// Drive to a viewpoint of an object (before detecting it).
+    Approach { object: usize },
+}
+
+/// What recoveries have changed for one skill.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Progress {
+    /// Which approach / viewpoint angle to use next.
+    pub angle: usize,
+    /// A waypoint to plan through.
+    pub via: Option<Vec2>,
+    /// Recoveries run for this skill.
+    pub recoveries: u32,
+    /// Why the skill last failed.
+    pub cause: Option<Cause>,
+}
+
+/// The shared state of one run.
+pub(crate) struct Exec {
+    pub world: World,
+    pub robot: usize,
+    pub monitor: SafetyMonitor,
+    pub map: PlanningMap,
+    pub skills: Vec<SkillSpec>,
+    pub progress: Vec<Progress>,
+    /// The command the running leaf asked for this tick.
+    pub pending: Option<Command>,
+    pub events: Vec<TaskEvent>,
+    pub failure: Option<String>,
+    pub cause: Option<Cause>,
+    pub faults: FaultState,
+    pub retries: u32,
+    pub interventions: u32,
+    pub violations: u32,
+    pub detection_s: f64,
+    pub planning_s: f64,
+    pub measure_wall_clock: bool,
+    pub grip_force_n: f64,
+    pub grasps: u32,
+    /// Whether the monitor vetoed motion in the last command.
+    pub vetoed: bool,
+    /// Distance driven (m).
+    pub distance_m: f64,
+    pub detector: Detector,
+    /// A path planned since the observer last heard of one.
+    pub new_path: Option<Vec<Vec2>>,
+}
+
+/// The default gripper force (N).
+pub(crate) const GRIP_FORCE_N: f64 = 12.0;
+
+impl Exec {
+    pub fn new(world: World, robot: usize, options: &RunOptions, estop: crate::report::EStop) -> Exec {
+        let radius = world.robots[robot].spec.radius_m;
+        let b = world.bounds;
+        let limits =
+            options.limits.unwrap_or_else(|| SafetyLimits::for_robot([b.min.x, b.min.y], [b.max.x, b.max.y], radius));
+        let map = PlanningMap::new(&world, radius, 0.02, 0.09);
+        Exec {
+            world,
+            robot,
+            monitor: SafetyMonitor::new(limits, estop),
+            map,
+            skills: Vec::new(),
+            progress: Vec::new(),
+            pending: None,
+            events: Vec::new(),
+            failure: None,
+            cause: None,
+            faults: FaultState::new(&options.faults),
+            retries: 0,
+            interventions: 0,
+            violations: 0,
+            detection_s: 0.0,
+            planning_s: 0.0,
+            measure_wall_clock: options.measure_wall_clock,
+            grip_force_n: GRIP_FORCE_N,
+            grasps: 0,
+            vetoed: false,
+            distance_m: 0.0,
+            detector: options.detector,
+            new_path: None,
+        }
+    }
+
+    /// Simulated time (s).
+    pub fn now(&self) -> f64 {
+        self.world.time_s()
+    }
+
+    pub fn log(&mut self, message: String) {
+        let t_s = self.now();
+        self.events.push(TaskEvent::Log { t_s, message });
+    }
+
+    /// Records a failure and its cause (what recovery may address).
+    pub fn fail(&mut self, cause: Cause, message: String) {
+        self.log(format!("failed: {message}"));
+        self.cause = Some(cause);
+        self.failure = Some(message);
+    }
+
+    pub fn intervene(&mut self, action: String, reason: String) {
+        let t_s = self.now();
+        self.interventions += 1;
+        self.events.push(TaskEvent::Intervention { t_s, action, reason });
+    }
+
+    /// Starts timing a planning computation.
+    pub fn plan_timer(&self) -> Option<Instant> {
+        self.measure_wall_clock.then(Instant::now)
+    }
+
+    pub fn add_planning(&mut self, started: Option<Instant>) {
+        if let Some(t) = started {
+            self.planning_s += t.elapsed().as_secs_f64();
+        }
+    }
+
+    /// The robot's pose.
+    pub fn pose(&self) -> ferrobot_core::Pose2 {
+        self.world.robots[self.robot].pose
+    }
+
+    /// Asks for a command this tick (the safety monitor filters it before it is sent). The
+    /// request is first ramped to 90 % of the monitor's acceleration limits, as a motion
+    /// profile would, so the monitor only has to step in when something is really wrong.
+    pub fn command(&mut self, c: Command) {
+        let l = self.monitor.limits;
+        let dt = self.world.step_s;
+        let last = self.monitor.last();
+        let ramp = |prev: f64, want: f64, rise: f64| {
+            let base = if prev * want > 0.0 { prev.abs() } else { 0.0 };
+            if want.abs() > base + rise { want.signum() * (base + rise) } else { want }
+        };
+        let vx = ramp(last.vx, c.vx, 0.9 * l.max_linear_accel_mps2 * dt);
+        let omega = ramp(last.omega, c.omega, 0.9 * l.max_angular_accel_radps2 * dt);
+        self.pending = Some(Command { vx, vy: c.vy, omega });
+    }
+
+    /// Asks for a gripper force: limited by the monitor, checked independently. Returns the
+    /// force that was applied (N).
+    pub fn apply_grip_force(&mut self, requested_n: f64) -> f64 {
+        let (force, intervention) = self.monitor.grip_force(requested_n);
+        if let Some(i) = intervention {
+            self.intervene(i.action, i.reason);
+        }
+        if let Some(v) = check_grip_force(&self.monitor.limits, force) {
+            self.violations += 1;
+            self.log(format!("safety violation: {v}"));
+        }
+        force
+    }
+
+    /// The only way a motion command reaches the robot: through the monitor, then checked
+    /// independently against the limits; what fails the check counts as a violation.
+    pub fn send(&mut self) {
+        let requested = self.pending.take().unwrap_or(Command::STOP);
+        let dt = self.world.step_s;
+        let r = &self.world.robots[self.robot];
+        let (angle_min, increment) = r.spec.lidar.map_or((0.0, 0.0), |l| (l.angle_min_rad(), l.angle_increment_rad()));
+        let state =
+            RobotState { pose: r.pose, scan: &r.scan, angle_min_rad: angle_min, angle_increment_rad: increment };
+        let prev = self.monitor.last();
+        let estop_before = self.monitor.estop.is_pressed();
+        let (sent, interventions) = self.monitor.filter(requested, &state, dt);
+        let estop = estop_before || self.monitor.estop.is_pressed();
+        let broken = check_command(&self.monitor.limits, prev, sent, &state, estop, dt);
+        self.vetoed = interventions.iter().any(|i| i.action.starts_with("veto"));
+        for i in interventions {
+            self.intervene(i.action, i.reason);
+        }
+        if !broken.is_empty() {
+            self.violations += 1;
+            let message = format!("safety violation: {}", broken.join("; "));
+            self.log(message);
+        }
+        self.world.set_command(self.robot, sent);
+    }
+}
+
+/// Node transitions (name, from, to) collected during a tick, stamped by the control loop.
+pub(crate) type TransitionBuffer = Arc<Mutex<Vec<(String, String, String)>>>;
+
+/// The shared state, as the tree's leaves hold it.
+pub(crate) type Shared = Arc<Mutex<Exec>>;
+
+/// Locks the shared state; a poisoned lock (a panicking leaf) still gives the state back.
+pub(crate) fn lock(shared: &Shared) -> MutexGuard<'_, Exec> {
+    shared.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// How a run ended.
+pub(crate) struct Outcome {
+    pub success: bool,
+    pub failure: Option<String>,
+}
+
+/// Ticks the tree once per control step and steps the world, until the tree finishes, the
+/// observer cancels, the e-stop latches or the time limit passes.
+pub(crate) fn control_loop(
+    shared: &Shared,
+    tree: &mut ferrobot_bt::Tree,
+    transitions: &TransitionBuffer,
+    options: &RunOptions,
+    observer: &mut dyn Observer,
+) -> Outcome {
+    let start = lock(shared).now();
+    let mut delivered = 0usize;
+    let mut last_pose = lock(shared).pose();
+    loop {
+        let stop_reason = {
+            let ex = lock(shared);
+            if ex.monitor.estop.is_pressed() {
+                Some("emergency stop")
+            } else if ex.now() - start > options.time_limit_s {
+                Some("time limit")
+            } else {
+                None
+            }
+        };
+        let cancelled = observer.cancelled();
+        if cancelled || stop_reason.is_some() {
+            tree.halt();
+            let mut ex = lock(shared);
+            ex.pending = Some(Command::STOP);
+            ex.send();
+            let reason = if cancelled {
+                "cancelled".to_string()
+            } else if stop_reason == Some("time limit") {
+                let last = ex.failure.clone().map(|f| format!(" (last problem: {f})")).unwrap_or_default();
+                format!("time limit of {} s reached{last}", options.time_limit_s)
+            } else {
+                "emergency stop".to_string()
+            };
+            let t_s = ex.now();
+            ex.events.push(TaskEvent::Log { t_s, message: format!("run ended: {reason}") });
+            flush_events(&mut ex, &mut delivered, observer);
+            return Outcome { success: false, failure: Some(reason) };
+        }
+        let status = tree.tick_exactly_once();
+        let mut ex = lock(shared);
+        let t_s = ex.now();
+        {
+            let mut buffer = transitions.lock().unwrap_or_else(|e| e.into_inner());
+            for (node, from, to) in buffer.drain(..) {
+                ex.events.push(TaskEvent::Transition { t_s, node, from, to });
+            }
+        }
+        match status {
+            Ok(ferrobot_bt::NodeStatus::Success) => {
+                ex.pending = Some(Command::STOP);
+                ex.send();
+                flush_events(&mut ex, &mut delivered, observer);
+                return Outcome { success: true, failure: None };
+            }
+            Ok(ferrobot_bt::NodeStatus::Failure) => {
+                ex.pending = Some(Command::STOP);
+                ex.send();
+                let reason = ex.failure.clone().unwrap_or_else(|| "the task failed".into());
+                flush_events(&mut ex, &mut delivered, observer);
+                return Outcome { success: false, failure: Some(reason) };
+            }
+            Ok(_) => {}
+            Err(e) => {
+                ex.pending = Some(Command::STOP);
+                ex.send();
+                flush_events(&mut ex, &mut delivered, observer);
+                return Outcome { success: false, failure: Some(format!("behavior tree: {e}")) };
+            }
+        }
+        ex.send();
+        ex.world.step();
+        let pose = ex.pose();
+        ex.distance_m += pose.distance(&last_pose);
+        last_pose = pose;
+        if ex.world.robots[ex.robot].in_contact && !ex.world.contacts.is_empty() {
+            let what: Vec<String> = ex.world.contacts.iter().map(|c| ex.world.describe(c.other)).collect();
+            let message = format!("contact with {}", what.join(", "));
+            ex.log(message);
+        }
+        observer.on_step(&ex.world);
+        flush_events(&mut ex, &mut delivered, observer);
+    }
+}
+
+/// Hands the events not yet seen to the observer.
+fn flush_events(ex: &mut Exec, delivered: &mut usize, observer: &mut dyn Observer) {
+    for e in &ex.events[*delivered..] {
+        observer.on_event(e);
+    }
+    *delivered = ex.events.len();
+    if let Some(path) = ex.new_path.take() {
+        let points: Vec<[f64; 2]> = path.iter().map(|p| [p.x, p.y]).collect();
+        observer.on_path(&points);
+    }
+}
+
+/// Executes a grounded plan in `world` with robot `robot`: builds the behavior tree, ticks it
+/// under the safety monitor and returns the report. `command` and `spec` are recorded in it.
+/// This is what [`Session::run`](crate::Session::run) calls after resolving; tests call it with
+/// plans built by hand.
+#[allow(clippy::too_many_arguments)]
+pub fn run_plan(
+    world: &mut World,
+    robot: usize,
+    command: &str,
+    spec: &crate::spec::TaskSpec,
+    plan: &crate::plan::Plan,
+    options: &RunOptions,
+    estop: &crate::report::EStop,
+    observer: &mut dyn Observer,
+) -> crate::report::TaskReport {
+    let start_s = world.time_s();
+    let shared: Shared = Arc::new(Mutex::new(Exec::new(world.clone(), robot, options, estop.clone())));
+    let built = {
+        let mut ex = lock(&shared);
+        crate::tree::build_xml(&mut ex, plan)
+    };
+    let (outcome, tree_xml) = match built {
+        Err(reason) => (Outcome { success: false, failure: Some(reason) }, String::new()),
+        Ok(xml) => match crate::tree::load(&shared, &xml) {
+            Err(e) => (Outcome { success: false, failure: Some(format!("behavior tree: {e}")) }, xml),
+            Ok((mut tree, exported, transitions)) => {
+                let outcome = control_loop(&shared, &mut tree, &transitions, options, observer);
+                (outcome, exported)
+            }
+        },
+    };
+    let ex = lock(&shared);
+    *world = ex.world.clone();
+    let sim_time_s = world.time_s() - start_s;
+    let failure_reason = outcome.failure.map(|f| {
+        if ex.retries > 0 && !f.starts_with("cancelled") && !f.starts_with("emergency") {
+            format!("{f} (gave up after {} recoveries)", ex.retries)
+        } else {
+            f
+        }
+    });
+    crate::report::TaskReport {
+        command: command.to_string(),
+        parsed: spec.clone(),
+        success: outcome.success,
+        failure_reason,
+        sim_time_s,
+        retries: ex.retries,
+        safety_violations: ex.violations,
+        safety_interventions: ex.interventions,
+        distance_m: ex.distance_m,
+        detection_s: ex.detection_s,
+        planning_s: ex.planning_s,
+        execution_s: (sim_time_s - ex.detection_s).max(0.0),
+        model_source: crate::model::ModelSource::GroundTruth,
+        events: ex.events.clone(),
+        tree_xml,
+    }
+}

@@ -1,0 +1,942 @@
+//! Grounding: a [`TaskSpec`] + a [`WorldModel`] + a [`Context`] → a [`Plan`] whose every reference
+//! names a real object or point, or a [`Clarification`] that says why not (ambiguous, not found,
+//! impossible, nothing to refer to).
+//!
+//! Conventions:
+//! - Distances for "nearest"/"farthest"/"a …" are measured from where the robot will be when the
+//!   step starts: its pose for the first step, then the end of the previous step's motion.
+//! - "left-most" is the largest world y and "right-most" the smallest (REP-103: x forward, y
+//!   left, so for a robot facing +x, +y is on its left). The world frame is used rather than the
+//!   robot's current heading so the answer does not change as the robot turns.
+//! - "near X" keeps the closest object to X, when it is within [`NEAR_MAX_M`] of X, and those
+//!   about as close (within half its distance more, at most [`NEAR_SLACK_M`]).
+//! - Ambiguous answers describe each candidate by the closest landmark (place or bin) that singles
+//!   it out, and suggest phrases the parser reads back ("the red ball near n2").
+
+use crate::lang::{Context, DEFAULT_WAIT_S, describe, edit_distance, i_can, same_kind};
+use crate::model::{ObjectInfo, PlaceKind, WorldModel};
+use crate::plan::{Action, Delivery, Destination, Plan};
+use crate::spec::{Clarification, ClarificationKind, Location, ObjectQuery, Selector, Size, Step, TaskSpec};
+
+/// "near X" keeps objects at most this much farther from X than the closest one (m; less when
+/// the closest is nearer than twice this).
+pub const NEAR_SLACK_M: f64 = 0.25;
+/// "near X" needs the closest match within this distance of X (m).
+pub const NEAR_MAX_M: f64 = 2.0;
+/// "next to X" is a point this far from X's centre, on the side the robot comes from (m).
+pub const NEXT_TO_OFFSET_M: f64 = 0.35;
+
+/// Grounds `spec` in `model`. On success `context` remembers the objects and place the command
+/// referred to (so a later "put it there" works). On failure only [`Context::pending`] changes:
+/// it holds the command when the answer was "which one?", so that a bare reply ("the one near
+/// n2") finishes it.
+///
+/// `Bring`, `Place` and `Sort` become [`Action::Deliver`] items (the executor orders them),
+/// except that what the robot already holds is put down with [`Action::PlaceHeld`]. Sorting
+/// skips objects already in their bin, objects the gripper cannot take and objects with no bin of
+/// their colour; it fails only when nothing is left to do.
+pub fn resolve(spec: &TaskSpec, model: &WorldModel, context: &mut Context) -> Result<Plan, Clarification> {
+    let mut r = Resolver {
+        model,
+        here: [model.robot.pose[0], model.robot.pose[1]],
+        holding: model.robot.holding.clone(),
+        ctx: context.clone(),
+        ambiguous: std::cell::RefCell::new(None),
+    };
+    // A new command answers (or replaces) any earlier "which one?".
+    context.pending = None;
+    r.ctx.pending = None;
+    if spec.steps.is_empty() {
+        return Err(clarify(ClarificationKind::Empty, format!("There is nothing to do. {}", i_can()), Vec::new()));
+    }
+    let mut actions: Vec<Action> = Vec::new();
+    let mut previous: Option<&Step> = None;
+    for step in &spec.steps {
+        let before = r.ctx.objects.clone();
+        let mut new = match r.step(step) {
+            Ok(new) => new,
+            Err(c) => {
+                // Remember the question so a bare answer ("the one near n2") finishes the command.
+                if c.kind == ClarificationKind::Ambiguous
+                    && let Some(q) = r.ambiguous.borrow_mut().take()
+                {
+                    context.pending = Some((spec.clone(), q));
+                }
+                return Err(c);
+            }
+        };
+        // "put the red ball and the blue ball in their bins", "put them in the red bin": one step
+        // per object was written, but it is one delivery (the executor orders it) and "them"
+        // means all of them afterwards.
+        if previous.is_some_and(|p| same_delivery(p, step))
+            && let (Some(Action::Deliver { items }), [Action::Deliver { items: more }]) =
+                (actions.last_mut(), new.as_mut_slice())
+        {
+            items.append(more);
+            let mut objects = before;
+            objects.append(&mut r.ctx.objects);
+            r.ctx.objects = objects;
+            new.clear();
+        }
+        // "fetch the red cube and put it in the red bin": delivering one object twice in a row
+        // is one delivery to the second place.
+        if let (Some(Action::Deliver { items }), [Action::Deliver { items: next }]) =
+            (actions.last_mut(), new.as_slice())
+            && let ([first], [second]) = (items.as_mut_slice(), next.as_slice())
+            && first.object == second.object
+        {
+            first.to = second.to.clone();
+            new.clear();
+        }
+        actions.extend(new);
+        previous = Some(step);
+    }
+    *context = r.ctx;
+    Ok(Plan { actions })
+}
+
+/// Whether two consecutive steps deliver to the same place, so their deliveries are one.
+fn same_delivery(a: &Step, b: &Step) -> bool {
+    match (a, b) {
+        (Step::Place { object: Some(_), target: t1 }, Step::Place { object: Some(_), target: t2 })
+        | (Step::Bring { target: t1, .. }, Step::Bring { target: t2, .. }) => t1 == t2,
+        _ => false,
+    }
+}
+
+fn clarify(kind: ClarificationKind, error: impl Into<String>, suggestions: Vec<String>) -> Clarification {
+    Clarification { error: error.into(), kind, suggestions }
+}
+
+/// Names compare case-insensitively, with spaces and hyphens as underscores.
+fn norm(name: &str) -> String {
+    name.trim().to_lowercase().replace([' ', '-'], "_")
+}
+
+fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+/// "3", "1.5", "-0.25": two decimals at most, no trailing zeros.
+fn num(v: f64) -> String {
+    let s = format!("{v:.2}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" { "0".into() } else { s.to_string() }
+}
+
+fn point_label(p: [f64; 2]) -> String {
+    format!("({}, {})", num(p[0]), num(p[1]))
+}
+
+struct Resolver<'a> {
+    model: &'a WorldModel,
+    /// Where the robot will be when the next step starts.
+    here: [f64; 2],
+    /// What it will hold.
+    holding: Option<String>,
+    ctx: Context,
+    /// The query of the last "which one?" answer, for [`Context::pending`].
+    ambiguous: std::cell::RefCell<Option<ObjectQuery>>,
+}
+
+impl<'a> Resolver<'a> {
+    fn step(&mut self, step: &Step) -> Result<Vec<Action>, Clarification> {
+        match step {
+            Step::Pick { object } => self.pick(object),
+            Step::Place { object: None, target } => {
+                if let Some(held) = self.holding.clone() {
+                    let obj = self.object_named(&held);
+                    let (to, loc) = self.destination(target, obj)?;
+                    self.holding = None;
+                    self.here = to.point;
+                    self.ctx.remember_objects(&[held]);
+                    self.ctx.remember_place(loc);
+                    return Ok(vec![Action::PlaceHeld { to }]);
+                }
+                if self.ctx.objects.is_empty() {
+                    return Err(clarify(
+                        ClarificationKind::NoContext,
+                        "I'm not holding anything and nothing was mentioned before, so I don't know what to put down; say e.g. 'put the red ball in the red bin'.",
+                        vec!["put the red ball in the red bin".into()],
+                    ));
+                }
+                let mut objs = Vec::new();
+                for q in self.ctx.objects.clone() {
+                    objs.extend(self.select(&q, "move")?);
+                }
+                let strict = objs.len() == 1;
+                self.deliver(objs, target, strict)
+            }
+            Step::Place { object: Some(q), target } | Step::Bring { object: q, target } => {
+                let objs = self.select(q, if matches!(step, Step::Bring { .. }) { "bring" } else { "move" })?;
+                let strict = q.selector != Selector::All;
+                self.deliver(objs, target, strict)
+            }
+            Step::Sort { objects } => self.sort(objects),
+            Step::Navigate { target } => {
+                let (to, loc) = self.destination(target, None)?;
+                self.here = to.point;
+                self.ctx.remember_place(loc);
+                Ok(vec![Action::GoTo { to, follow_line: false }])
+            }
+            Step::FollowLine { target } => self.follow_line(target),
+            Step::Find { object } => self.find(object),
+            Step::Stop => Ok(vec![Action::Stop]),
+            Step::Wait { seconds } => {
+                if !seconds.is_finite() || *seconds < 0.0 {
+                    return Err(clarify(
+                        ClarificationKind::Unparsed,
+                        format!("I can't wait {seconds} s: a wait is a finite, non-negative number of seconds."),
+                        vec![format!("wait {DEFAULT_WAIT_S} seconds")],
+                    ));
+                }
+                Ok(vec![Action::Wait { seconds: *seconds }])
+            }
+            Step::Return => {
+                let (to, _) = self.destination(&Location::Home, None)?;
+                self.here = to.point;
+                Ok(vec![Action::GoTo { to, follow_line: false }])
+            }
+            Step::Charge => {
+                let (at, loc) = self.destination(&Location::Dock, None)?;
+                self.here = at.point;
+                self.ctx.remember_place(loc);
+                Ok(vec![Action::Dock { at }])
+            }
+        }
+    }
+
+    fn object_named(&self, name: &str) -> Option<&'a ObjectInfo> {
+        let n = norm(name);
+        self.model.objects.iter().find(|o| norm(&o.name) == n)
+    }
+
+    fn need_arm(&self, verb: &str) -> Result<(), Clarification> {
+        if self.model.robot.has_arm {
+            Ok(())
+        } else {
+            Err(clarify(
+                ClarificationKind::Impossible,
+                format!("I can't {verb} anything: {} has no arm or gripper.", self.model.robot.name),
+                vec!["go to n4".into(), "find the red ball".into()],
+            ))
+        }
+    }
+
+    fn not_graspable(o: &ObjectInfo) -> Clarification {
+        clarify(
+            ClarificationKind::Impossible,
+            format!(
+                "I can't lift {}: it is not graspable ({} kg, {} m across).",
+                o.name,
+                num(o.mass_kg),
+                num(o.size_m)
+            ),
+            vec![format!("go to {}", o.name), format!("find the {}", describe_object(o))],
+        )
+    }
+
+    fn holding_other(&self, held: &str) -> Clarification {
+        clarify(
+            ClarificationKind::Impossible,
+            format!(
+                "I'm holding {held}; I can hold one thing at a time, so put it down first (e.g. 'put it in its bin')."
+            ),
+            vec!["put it in its bin".into(), "put it at n0".into()],
+        )
+    }
+
+    fn pick(&mut self, q: &ObjectQuery) -> Result<Vec<Action>, Clarification> {
+        self.need_arm("pick up")?;
+        let objs = self.select(q, "lift")?;
+        if objs.len() > 1 {
+            let what = describe(q, true);
+            return Err(clarify(
+                ClarificationKind::Impossible,
+                format!(
+                    "I can hold one thing at a time, and there are {} {what}; say 'put all {what} in their bins' or 'pick up the nearest {}'.",
+                    objs.len(),
+                    describe(q, false)
+                ),
+                vec![format!("put all {what} in their bins"), format!("pick up the nearest {}", describe(q, false))],
+            ));
+        }
+        let Some(o) = objs.first().copied() else {
+            return Err(self.not_found(q));
+        };
+        if let Some(held) = &self.holding {
+            if norm(held) == norm(&o.name) {
+                return Err(clarify(
+                    ClarificationKind::Impossible,
+                    format!("I'm already holding {held}."),
+                    vec!["put it in its bin".into()],
+                ));
+            }
+            return Err(self.holding_other(held));
+        }
+        if !o.graspable {
+            return Err(Self::not_graspable(o));
+        }
+        self.holding = Some(o.name.clone());
+        self.here = o.position;
+        self.ctx.remember_objects(&[o.name.as_str()]);
+        Ok(vec![Action::Pick { object: o.name.clone() }])
+    }
+
+    /// Put `objs` at `target`. `strict`: the person meant these objects (errors are errors);
+    /// otherwise ("all …") objects that cannot go are skipped, and only an empty result fails.
+    fn deliver(
+        &mut self,
+        objs: Vec<&'a ObjectInfo>,
+        target: &Location,
+        strict: bool,
+    ) -> Result<Vec<Action>, Clarification> {
+        self.need_arm("move")?;
+        if let Some(held) = &self.holding
+            && !objs.iter().any(|o| norm(&o.name) == norm(held))
+        {
+            return Err(self.holding_other(held));
+        }
+        let mut actions = Vec::new();
+        let mut items = Vec::new();
+        let mut skipped: Vec<Clarification> = Vec::new();
+        let mut names = Vec::new();
+        let mut last_loc = None;
+        let mut last_point = self.here;
+        for o in objs {
+            let held = self.holding.as_deref().is_some_and(|h| norm(h) == norm(&o.name));
+            if !held && !o.graspable {
+                if strict {
+                    return Err(Self::not_graspable(o));
+                }
+                skipped.push(Self::not_graspable(o));
+                continue;
+            }
+            let (to, loc) = match self.destination(target, Some(o)) {
+                Ok(d) => d,
+                Err(e) if strict => return Err(e),
+                Err(e) => {
+                    skipped.push(e);
+                    continue;
+                }
+            };
+            if to.bin.is_some() && o.in_bin.as_deref().map(norm) == to.bin.as_deref().map(norm) {
+                let c =
+                    clarify(ClarificationKind::NotFound, format!("{} is already in {}.", o.name, to.label), Vec::new());
+                if strict {
+                    return Err(c);
+                }
+                skipped.push(c);
+                continue;
+            }
+            names.push(o.name.clone());
+            last_point = to.point;
+            last_loc = Some(loc);
+            if held {
+                self.holding = None;
+                actions.push(Action::PlaceHeld { to });
+            } else {
+                items.push(Delivery { object: o.name.clone(), to });
+            }
+        }
+        if actions.is_empty() && items.is_empty() {
+            return Err(nothing_left(skipped));
+        }
+        if !items.is_empty() {
+            actions.push(Action::Deliver { items });
+        }
+        self.here = last_point;
+        self.ctx.remember_objects(&names);
+        if let Some(loc) = last_loc {
+            self.ctx.remember_place(loc);
+        }
+        Ok(actions)
+    }
+
+    fn sort(&mut self, q: &ObjectQuery) -> Result<Vec<Action>, Clarification> {
+        let objs = match self.select(q, "sort") {
+            Ok(o) => o,
+            Err(e) if e.kind == ClarificationKind::NotFound => {
+                return Err(clarify(
+                    e.kind,
+                    format!("There is nothing to sort: {}", lower_first(&e.error)),
+                    e.suggestions,
+                ));
+            }
+            Err(e) => return Err(e),
+        };
+        let target = Location::Bin { name: None, colour: None };
+        self.deliver(objs, &target, false).map_err(|e| {
+            if e.error.starts_with("Nothing") {
+                e
+            } else {
+                clarify(e.kind, format!("There is nothing I can sort: {}", lower_first(&e.error)), e.suggestions)
+            }
+        })
+    }
+
+    fn follow_line(&mut self, target: &Location) -> Result<Vec<Action>, Clarification> {
+        let nodes: Vec<_> = self.model.places.iter().filter(|p| p.kind == PlaceKind::LineNode).collect();
+        if nodes.is_empty() {
+            return Err(clarify(
+                ClarificationKind::Impossible,
+                "There is no floor line in this world to follow; say 'go to …' instead.",
+                vec!["go to (1, 1)".into()],
+            ));
+        }
+        let (to, _) = self.destination(target, None)?;
+        // The line ends at nodes: go to the node closest to what was asked.
+        let node = nodes
+            .iter()
+            .min_by(|a, b| dist(a.position, to.point).total_cmp(&dist(b.position, to.point)).then(a.name.cmp(&b.name)))
+            .copied();
+        let Some(node) = node else {
+            return Err(clarify(ClarificationKind::Impossible, "There is no floor line in this world.", Vec::new()));
+        };
+        let to = Destination { label: node.name.clone(), point: node.position, bin: None };
+        self.here = to.point;
+        self.ctx.remember_place(Location::Place { name: node.name.clone() });
+        Ok(vec![Action::GoTo { to, follow_line: true }])
+    }
+
+    fn find(&mut self, q: &ObjectQuery) -> Result<Vec<Action>, Clarification> {
+        let mut cands: Vec<&ObjectInfo> = self.model.objects.iter().filter(|o| matches(q, o)).collect();
+        cands = size_filter(q.size, cands);
+        if let Some(near) = &q.near {
+            let (d, _) = self.destination(near, None)?;
+            cands = near_filter(cands, d.point);
+        }
+        if cands.is_empty() {
+            if let Some(c) = self.fixture(q, "look for") {
+                return Err(c);
+            }
+            // Ground truth is complete: what it lacks does not exist. Perception may simply not
+            // have seen it yet, so the robot goes looking.
+            if self.model.source == crate::model::ModelSource::GroundTruth {
+                return Err(self.not_found(q));
+            }
+        }
+        let here = self.here;
+        match q.selector {
+            Selector::Farthest => cands
+                .sort_by(|a, b| dist(b.position, here).total_cmp(&dist(a.position, here)).then(a.name.cmp(&b.name))),
+            Selector::LeftMost => {
+                cands.sort_by(|a, b| b.position[1].total_cmp(&a.position[1]).then(a.name.cmp(&b.name)))
+            }
+            Selector::RightMost => {
+                cands.sort_by(|a, b| a.position[1].total_cmp(&b.position[1]).then(a.name.cmp(&b.name)))
+            }
+            _ => cands
+                .sort_by(|a, b| dist(a.position, here).total_cmp(&dist(b.position, here)).then(a.name.cmp(&b.name))),
+        }
+        let candidates: Vec<String> = cands.iter().map(|o| o.name.clone()).collect();
+        if !candidates.is_empty() {
+            self.ctx.remember_objects(&candidates);
+        }
+        Ok(vec![Action::Find { query: q.clone(), candidates }])
+    }
+
+    /// A query naming one of the world's fixtures ("the table" when the model lists tables).
+    fn fixture(&self, q: &ObjectQuery, verb: &str) -> Option<Clarification> {
+        let word = q.kind.as_deref().or(q.name.as_deref())?;
+        let is_fixture = self.model.fixtures.iter().any(|f| norm(f) == norm(word) || same_kind(&norm(f), word));
+        is_fixture.then(|| {
+            clarify(
+                ClarificationKind::Impossible,
+                format!("I can't {verb} the {word}: it is a fixed part of this world."),
+                self.visible_suggestions(),
+            )
+        })
+    }
+
+    fn visible(&self) -> Vec<String> {
+        let mut seen: Vec<String> = Vec::new();
+        for o in &self.model.objects {
+            let d = describe_object(o);
+            if !seen.contains(&d) {
+                seen.push(d);
+            }
+        }
+        seen
+    }
+
+    fn visible_suggestions(&self) -> Vec<String> {
+        self.visible().into_iter().take(5).map(|d| format!("the {d}")).collect()
+    }
+
+    fn not_found(&self, q: &ObjectQuery) -> Clarification {
+        let what = if q.name.is_some() {
+            format!("anything called '{}'", describe(q, false))
+        } else if q.selector == Selector::All {
+            format!("any {}", describe(q, true))
+        } else {
+            let d = describe(q, false);
+            let article = if d.starts_with(['a', 'e', 'i', 'o', 'u']) { "an" } else { "a" };
+            format!("{article} {d}")
+        };
+        let near = q.near.as_deref().map(|l| format!(" {}", location_words(l))).unwrap_or_default();
+        let visible = self.visible();
+        let typo =
+            q.name.as_deref().and_then(|n| closest_name(&norm(n), self.model.objects.iter().map(|o| o.name.as_str())));
+        let hint = typo.map(|t| format!(" — did you mean '{t}'?")).unwrap_or_else(|| ";".into());
+        let error = if visible.is_empty() {
+            format!("I can't see {what}{near}; I can't see any objects at all.")
+        } else {
+            format!("I can't see {what}{near}{hint} I can see: {}.", visible.join(", "))
+        };
+        let mut suggestions: Vec<String> = typo.iter().map(|t| t.to_string()).collect();
+        suggestions.extend(self.visible_suggestions());
+        clarify(ClarificationKind::NotFound, error, suggestions)
+    }
+
+    /// The objects `q` means, by its selector. `verb` words an impossible answer.
+    fn select(&self, q: &ObjectQuery, verb: &str) -> Result<Vec<&'a ObjectInfo>, Clarification> {
+        let base: Vec<&'a ObjectInfo> =
+            size_filter(q.size, self.model.objects.iter().filter(|o| matches(q, o)).collect());
+        let mut cands = base.clone();
+        if let Some(near) = &q.near {
+            let (d, _) = self.destination(near, None)?;
+            cands = near_filter(cands, d.point);
+        }
+        if cands.is_empty() {
+            if let Some(c) = self.fixture(q, verb) {
+                return Err(c);
+            }
+            return Err(self.not_found(q));
+        }
+        let here = self.here;
+        let by = |key: &dyn Fn(&ObjectInfo) -> f64| -> Vec<&'a ObjectInfo> {
+            let best = cands.iter().copied().min_by(|a, b| {
+                key(a)
+                    .total_cmp(&key(b))
+                    .then(dist(a.position, here).total_cmp(&dist(b.position, here)))
+                    .then(a.name.cmp(&b.name))
+            });
+            best.into_iter().collect()
+        };
+        Ok(match q.selector {
+            Selector::All => cands,
+            Selector::Any | Selector::Nearest => by(&|o| dist(o.position, here)),
+            Selector::Farthest => by(&|o| -dist(o.position, here)),
+            Selector::LeftMost => by(&|o| -o.position[1]),
+            Selector::RightMost => by(&|o| o.position[1]),
+            Selector::The if cands.len() == 1 => cands,
+            Selector::The => {
+                *self.ambiguous.borrow_mut() = Some(q.clone());
+                return Err(self.ambiguous(q, &base, &cands));
+            }
+        })
+    }
+
+    fn ambiguous(&self, q: &ObjectQuery, base: &[&ObjectInfo], cands: &[&ObjectInfo]) -> Clarification {
+        let plain = ObjectQuery { near: None, selector: Selector::The, ..q.clone() };
+        let what = describe(&plain, false);
+        let mut choices = Vec::new();
+        let mut suggestions = Vec::new();
+        for c in cands {
+            let landmark = self.singling_landmark(c, base);
+            let words = match &landmark {
+                Some(name) => format!("near {name}"),
+                None => format!("at {}", point_label(c.position)),
+            };
+            choices.push(format!("the one {words}"));
+            suggestions.push(format!("the {what} {words}"));
+        }
+        let question = match choices.len() {
+            0 | 1 => choices.join(""),
+            n => format!("{} or {}", choices[..n - 1].join(", "), choices[n - 1]),
+        };
+        clarify(
+            ClarificationKind::Ambiguous,
+            format!("There are {} {} — {question}?", cands.len(), describe(&plain, true)),
+            suggestions,
+        )
+    }
+
+    /// The closest landmark (place or bin) whose "near" picks `c` alone out of `base`.
+    fn singling_landmark(&self, c: &ObjectInfo, base: &[&ObjectInfo]) -> Option<String> {
+        let mut landmarks: Vec<(&str, [f64; 2])> = self
+            .model
+            .places
+            .iter()
+            .map(|p| (p.name.as_str(), p.position))
+            .chain(self.model.bins.iter().map(|b| (b.name.as_str(), b.position)))
+            // Only names the parser reads back as one word.
+            .filter(|(n, _)| !n.is_empty() && n.chars().all(|ch| ch.is_alphanumeric() || ch == '_'))
+            .collect();
+        landmarks.sort_by(|a, b| dist(a.1, c.position).total_cmp(&dist(b.1, c.position)).then(a.0.cmp(b.0)));
+        landmarks.into_iter().find_map(|(name, p)| {
+            let kept = near_filter(base.to_vec(), p);
+            (kept.len() == 1 && kept[0].name == c.name).then(|| name.to_string())
+        })
+    }
+
+    /// Where a location is. `object` is what will be put there (for "its bin").
+    fn destination(
+        &self,
+        loc: &Location,
+        object: Option<&ObjectInfo>,
+    ) -> Result<(Destination, Location), Clarification> {
+        match loc {
+            Location::Home => {
+                let h = self.model.robot.home;
+                Ok((Destination { label: "home".into(), point: [h[0], h[1]], bin: None }, Location::Home))
+            }
+            Location::Dock => {
+                let dock = self
+                    .model
+                    .places
+                    .iter()
+                    .find(|p| p.kind == PlaceKind::Dock)
+                    .or_else(|| self.model.places.iter().find(|p| norm(&p.name) == "dock"));
+                match dock {
+                    Some(p) => {
+                        Ok((Destination { label: p.name.clone(), point: p.position, bin: None }, Location::Dock))
+                    }
+                    None => Err(clarify(
+                        ClarificationKind::NotFound,
+                        "There is no charging dock in this world.",
+                        vec!["go home".into()],
+                    )),
+                }
+            }
+            Location::There => match self.ctx.place.clone() {
+                Some(Location::There) | None => Err(clarify(
+                    ClarificationKind::NoContext,
+                    "I don't know where 'there' is yet: name a place first, e.g. 'go to n4'.",
+                    vec!["go to n4".into()],
+                )),
+                Some(p) => self.destination(&p, object),
+            },
+            Location::Point { x, y } => {
+                if !x.is_finite() || !y.is_finite() {
+                    return Err(clarify(
+                        ClarificationKind::Unparsed,
+                        format!("({x}, {y}) is not a point I can drive to."),
+                        vec!["go to (1, 1)".into()],
+                    ));
+                }
+                let p = [*x, *y];
+                Ok((Destination { label: point_label(p), point: p, bin: None }, Location::Point { x: *x, y: *y }))
+            }
+            Location::Bin { name: Some(name), .. } => {
+                let n = norm(name);
+                match self.model.bins.iter().find(|b| norm(&b.name) == n) {
+                    Some(b) => Ok(self.bin_destination(b)),
+                    None => Err(self.no_bin(&format!("There is no bin called '{name}'"))),
+                }
+            }
+            Location::Bin { name: None, colour: Some(c) } => self.bin_of_colour(c),
+            Location::Bin { name: None, colour: None } => match object {
+                Some(o) => match &o.colour {
+                    Some(c) => self.bin_of_colour(c).map_err(|e| {
+                        if e.kind == ClarificationKind::NotFound {
+                            clarify(
+                                ClarificationKind::Impossible,
+                                format!(
+                                    "{} is {c}, but there is no {c} bin to put it in; bins: {}.",
+                                    o.name,
+                                    self.bin_list()
+                                ),
+                                e.suggestions,
+                            )
+                        } else {
+                            e
+                        }
+                    }),
+                    None if self.model.bins.len() == 1 => Ok(self.bin_destination(&self.model.bins[0])),
+                    None => Err(clarify(
+                        ClarificationKind::Impossible,
+                        format!(
+                            "{} has no colour, so I don't know which bin it belongs in; bins: {}.",
+                            o.name,
+                            self.bin_list()
+                        ),
+                        self.model.bins.iter().map(|b| format!("put it in {}", b.name)).collect(),
+                    )),
+                },
+                None => match self.model.bins.len() {
+                    0 => Err(self.no_bin("There are no bins in this world")),
+                    1 => Ok(self.bin_destination(&self.model.bins[0])),
+                    n => Err(clarify(
+                        ClarificationKind::Ambiguous,
+                        format!("There are {n} bins — which one? {}.", self.bin_list()),
+                        self.model.bins.iter().map(|b| format!("the {}", bin_words(b))).collect(),
+                    )),
+                },
+            },
+            Location::Place { name } => self.named_place(name),
+            Location::NextTo { object: q } if q.kind.as_deref().is_some_and(|k| k == "bin" || k == "bins") => {
+                let bin = Location::Bin { name: q.name.clone(), colour: q.colour.clone() };
+                let (d, _) = self.destination(&bin, object)?;
+                let point = self.beside(d.point);
+                Ok((
+                    Destination { label: format!("next to {}", d.label), point, bin: None },
+                    Location::Point { x: point[0], y: point[1] },
+                ))
+            }
+            Location::NextTo { object: q } => {
+                // A name may be a place or bin as well as an object ("next to n4").
+                if let Some(name) = &q.name
+                    && self.object_named(name).is_none()
+                {
+                    let (d, _) = self.named_place(name)?;
+                    let point = self.beside(d.point);
+                    let label = format!("next to {}", d.label);
+                    return Ok((Destination { label, point, bin: None }, Location::Point { x: point[0], y: point[1] }));
+                }
+                let objs = self.select(
+                    &ObjectQuery {
+                        selector: if q.selector == Selector::All { Selector::The } else { q.selector },
+                        ..q.clone()
+                    },
+                    "go next to",
+                )?;
+                let Some(o) = objs.first() else {
+                    return Err(self.not_found(q));
+                };
+                let point = self.beside(o.position);
+                Ok((
+                    Destination { label: format!("next to {}", o.name), point, bin: None },
+                    Location::Point { x: point[0], y: point[1] },
+                ))
+            }
+        }
+    }
+
+    /// A point [`NEXT_TO_OFFSET_M`] from `p` towards where the robot is.
+    fn beside(&self, p: [f64; 2]) -> [f64; 2] {
+        let (dx, dy) = (self.here[0] - p[0], self.here[1] - p[1]);
+        let d = dx.hypot(dy);
+        if d < 1e-9 {
+            return [p[0] - NEXT_TO_OFFSET_M, p[1]];
+        }
+        let k = NEXT_TO_OFFSET_M.min(d) / d;
+        [p[0] + dx * k, p[1] + dy * k]
+    }
+
+    fn named_place(&self, name: &str) -> Result<(Destination, Location), Clarification> {
+        let n = norm(name);
+        if let Some(p) = self.model.places.iter().find(|p| norm(&p.name) == n) {
+            return Ok((
+                Destination { label: p.name.clone(), point: p.position, bin: None },
+                Location::Place { name: p.name.clone() },
+            ));
+        }
+        if let Some(b) = self.model.bins.iter().find(|b| norm(&b.name) == n) {
+            return Ok(self.bin_destination(b));
+        }
+        if n == "shelf" || n == "shelves" {
+            let shelves: Vec<_> = self.model.places.iter().filter(|p| p.kind == PlaceKind::Shelf).collect();
+            match shelves.len() {
+                0 => {}
+                1 => {
+                    let p = shelves[0];
+                    return Ok((
+                        Destination { label: p.name.clone(), point: p.position, bin: None },
+                        Location::Place { name: p.name.clone() },
+                    ));
+                }
+                k => {
+                    let names: Vec<String> = shelves.iter().map(|p| p.name.clone()).collect();
+                    return Err(clarify(
+                        ClarificationKind::Ambiguous,
+                        format!("There are {k} shelves — {}?", names.join(" or ")),
+                        names,
+                    ));
+                }
+            }
+        }
+        if let Some(o) = self.object_named(name) {
+            let point = self.beside(o.position);
+            return Ok((
+                Destination { label: format!("next to {}", o.name), point, bin: None },
+                Location::Point { x: point[0], y: point[1] },
+            ));
+        }
+        let mut known: Vec<&str> = self.model.places.iter().map(|p| p.name.as_str()).collect();
+        known.extend(self.model.bins.iter().map(|b| b.name.as_str()));
+        let list = if known.is_empty() { "none".to_string() } else { known.join(", ") };
+        let near = closest_name(&n, known.iter().copied());
+        let mut suggestions: Vec<String> = near.iter().map(|k| format!("go to {k}")).collect();
+        suggestions.extend(known.iter().filter(|k| Some(**k) != near).take(5).map(|k| format!("go to {k}")));
+        let hint = near.map(|k| format!(" — did you mean '{k}'?")).unwrap_or_else(|| ";".into());
+        Err(clarify(
+            ClarificationKind::NotFound,
+            format!("I don't know a place called '{name}'{hint} places I know: {list}."),
+            suggestions,
+        ))
+    }
+
+    fn bin_destination(&self, b: &crate::model::BinInfo) -> (Destination, Location) {
+        (
+            Destination { label: b.name.clone(), point: b.position, bin: Some(b.name.clone()) },
+            Location::Bin { name: Some(b.name.clone()), colour: None },
+        )
+    }
+
+    fn bin_list(&self) -> String {
+        if self.model.bins.is_empty() {
+            return "none".into();
+        }
+        self.model.bins.iter().map(bin_words).collect::<Vec<_>>().join(", ")
+    }
+
+    fn no_bin(&self, what: &str) -> Clarification {
+        clarify(
+            ClarificationKind::NotFound,
+            format!("{what}; bins: {}.", self.bin_list()),
+            self.model.bins.iter().map(|b| format!("the {}", bin_words(b))).collect(),
+        )
+    }
+
+    fn bin_of_colour(&self, colour: &str) -> Result<(Destination, Location), Clarification> {
+        let bins: Vec<_> =
+            self.model.bins.iter().filter(|b| b.colour.as_deref().is_some_and(|c| same_colour(c, colour))).collect();
+        match bins.len() {
+            0 => Err(self.no_bin(&format!("There is no {colour} bin"))),
+            1 => Ok(self.bin_destination(bins[0])),
+            n => Err(clarify(
+                ClarificationKind::Ambiguous,
+                format!(
+                    "There are {n} {colour} bins — {}?",
+                    bins.iter().map(|b| b.name.as_str()).collect::<Vec<_>>().join(" or ")
+                ),
+                bins.iter().map(|b| b.name.clone()).collect(),
+            )),
+        }
+    }
+}
+
+/// The name in `names` closest to `name` by edit distance, when it is close enough to be a typo
+/// (a third of the name's length, at least 1).
+fn closest_name<'n>(name: &str, names: impl Iterator<Item = &'n str>) -> Option<&'n str> {
+    let limit = (name.chars().count() / 3).max(1);
+    names
+        .map(|k| (edit_distance(name, &norm(k)), k))
+        .filter(|(d, _)| *d <= limit)
+        .min_by_key(|(d, _)| *d)
+        .map(|(_, k)| k)
+}
+
+fn bin_words(b: &crate::model::BinInfo) -> String {
+    match &b.colour {
+        Some(c) => format!("{} ({c})", b.name),
+        None => b.name.clone(),
+    }
+}
+
+fn describe_object(o: &ObjectInfo) -> String {
+    match &o.colour {
+        Some(c) => format!("{c} {}", o.kind),
+        None => o.kind.clone(),
+    }
+}
+
+fn location_words(l: &Location) -> String {
+    match l {
+        Location::Bin { name: Some(n), .. } => format!("near {n}"),
+        Location::Bin { colour: Some(c), .. } => format!("near the {c} bin"),
+        Location::Bin { .. } => "near the bin".into(),
+        Location::Place { name } => format!("near {name}"),
+        Location::Point { x, y } => format!("near {}", point_label([*x, *y])),
+        Location::NextTo { object } => format!("near the {}", describe(object, false)),
+        Location::Home => "near home".into(),
+        Location::Dock => "near the dock".into(),
+        Location::There => "there".into(),
+    }
+}
+
+fn lower_first(s: &str) -> String {
+    if s.starts_with("I ") || s.starts_with("I'") {
+        return s.to_string();
+    }
+    let mut c = s.chars();
+    match c.next() {
+        Some(f) => f.to_lowercase().collect::<String>() + c.as_str(),
+        None => String::new(),
+    }
+}
+
+fn same_colour(a: &str, b: &str) -> bool {
+    let canon = |s: &str| match s.trim().to_lowercase().as_str() {
+        "gray" => "grey".to_string(),
+        "violet" => "purple".to_string(),
+        other => other.to_string(),
+    };
+    canon(a) == canon(b)
+}
+
+/// Name, colour and type (never size, place or selector).
+fn matches(q: &ObjectQuery, o: &ObjectInfo) -> bool {
+    if let Some(name) = &q.name
+        && norm(name) != norm(&o.name)
+    {
+        return false;
+    }
+    let name_parts: Vec<String> = norm(&o.name).split('_').map(str::to_string).collect();
+    if let Some(c) = &q.colour {
+        let by_colour = o.colour.as_deref().is_some_and(|oc| same_colour(oc, c));
+        // An object without a colour may still say it in its name ("red_thing").
+        let by_name = o.colour.is_none() && name_parts.iter().any(|p| same_colour(p, c));
+        if !(by_colour || by_name) {
+            return false;
+        }
+    }
+    if let Some(k) = &q.kind {
+        let k = k.to_lowercase();
+        if !same_kind(&o.kind.to_lowercase(), &k) && !name_parts.iter().any(|p| same_kind(p, &k)) {
+            return false;
+        }
+    }
+    true
+}
+
+/// "small"/"big" are relative: the lower or upper half of the size range among the matches.
+/// When all matches are the same size the word cannot tell them apart and keeps them all.
+fn size_filter(size: Option<Size>, objs: Vec<&ObjectInfo>) -> Vec<&ObjectInfo> {
+    let Some(size) = size else { return objs };
+    let lo = objs.iter().map(|o| o.size_m).fold(f64::INFINITY, f64::min);
+    let hi = objs.iter().map(|o| o.size_m).fold(f64::NEG_INFINITY, f64::max);
+    if objs.len() < 2 || hi - lo < 1e-9 {
+        return objs;
+    }
+    let mid = 0.5 * (lo + hi);
+    objs.into_iter()
+        .filter(|o| match size {
+            Size::Small => o.size_m <= mid,
+            Size::Large => o.size_m >= mid,
+        })
+        .collect()
+}
+
+/// The objects "near" `p`: the closest one (within [`NEAR_MAX_M`]) and any others about as
+/// close. "About as close" is half the closest distance, clamped to 2 cm … [`NEAR_SLACK_M`], so a
+/// point given exactly ("the ball at (3.1, 1)") singles out the object there.
+fn near_filter(objs: Vec<&ObjectInfo>, p: [f64; 2]) -> Vec<&ObjectInfo> {
+    let d_min = objs.iter().map(|o| dist(o.position, p)).fold(f64::INFINITY, f64::min);
+    if d_min > NEAR_MAX_M {
+        return Vec::new();
+    }
+    let slack = (0.5 * d_min).clamp(0.02, NEAR_SLACK_M);
+    objs.into_iter().filter(|o| dist(o.position, p) <= d_min + slack).collect()
+}
+
+fn nothing_left(skipped: Vec<Clarification>) -> Clarification {
+    match skipped.len() {
+        0 => clarify(ClarificationKind::NotFound, "Nothing matches.", Vec::new()),
+        1 => skipped
+            .into_iter()
+            .next()
+            .unwrap_or_else(|| clarify(ClarificationKind::NotFound, "Nothing matches.", Vec::new())),
+        _ => {
+            let kind = if skipped.iter().all(|c| c.kind == ClarificationKind::NotFound) {
+                ClarificationKind::NotFound
+            } else {
+                ClarificationKind::Impossible
+            };
+            let reasons: Vec<String> = skipped.iter().map(|c| c.error.trim_end_matches('.').to_string()).collect();
+            clarify(kind, format!("Nothing to do: {}.", reasons.join("; ")), Vec::new())
+        }
+    }
+}

@@ -1,0 +1,147 @@
+//! A task session: one world, one robot, one conversation. Parse a command (ambiguity is
+//! answered before anything moves), run it, and keep "it"/"there" for the next one.
+
+use ferrobot_sim::{Command, World};
+
+use crate::error::{Result, TaskError};
+use crate::exec::{RunOptions, run_plan};
+use crate::lang::{Context, parse_command};
+use crate::model::WorldModel;
+use crate::report::{EStop, Observer, TaskReport};
+use crate::resolve::resolve;
+use crate::spec::{Clarification, TaskSpec};
+
+/// A robot in a world, taking commands one after another.
+///
+/// ```
+/// use ferrobot_task::{NoObserver, RunOptions, Session, default_world};
+/// let mut session = Session::new(default_world(1)?, 0)?;
+/// let spec = session.parse("wait 1 second").expect("understood");
+/// let report = session.run("wait 1 second", &spec, &RunOptions::default(), &mut NoObserver);
+/// assert!(report.success);
+/// assert_eq!(report.safety_violations, 0);
+/// # Ok::<(), ferrobot_task::TaskError>(())
+/// ```
+#[derive(Debug)]
+pub struct Session {
+    world: World,
+    robot: usize,
+    home: [f64; 3],
+    context: Context,
+    estop: EStop,
+}
+
+impl Session {
+    /// A session for robot `robot` of `world`; where the robot stands now is "home".
+    pub fn new(world: World, robot: usize) -> Result<Session> {
+        let Some(r) = world.robots.get(robot) else {
+            return Err(TaskError::NoRobot { robot, count: world.robots.len() });
+        };
+        let home = [r.pose.x, r.pose.y, r.pose.theta];
+        Ok(Session { world, robot, home, context: Context::default(), estop: EStop::new() })
+    }
+
+    /// The world as it is now.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The robot's index.
+    pub fn robot(&self) -> usize {
+        self.robot
+    }
+
+    /// What the task layer knows now (from the simulator's ground truth).
+    pub fn model(&self) -> WorldModel {
+        WorldModel::from_world(&self.world, self.robot, self.home)
+    }
+
+    /// The conversation's context ("it", "them", "there").
+    pub fn context(&self) -> &Context {
+        &self.context
+    }
+
+    /// A handle on the session's emergency stop (pressing it halts a run within one step).
+    pub fn estop(&self) -> EStop {
+        self.estop.clone()
+    }
+
+    /// Parses `command` and grounds it against the current world, so that an ambiguous,
+    /// unknown or impossible command is answered before anything moves. The context is not
+    /// changed (that happens when the command runs).
+    pub fn parse(&mut self, command: &str) -> std::result::Result<TaskSpec, Clarification> {
+        let spec = parse_command(command, &self.context)?;
+        let mut scratch = self.context.clone();
+        match resolve(&spec, &self.model(), &mut scratch) {
+            Ok(_) => {
+                // A finished answer to "which one?" clears the question.
+                self.context.pending = None;
+                Ok(spec)
+            }
+            Err(clarification) => {
+                // Keep the question open so a bare reply ("the one near n2") completes it; the
+                // rest of the context only changes when a task actually runs.
+                self.context.pending = scratch.pending;
+                Err(clarification)
+            }
+        }
+    }
+
+    /// Runs a parsed command: resolve → order → behavior tree → tick and step the world under
+    /// the safety monitor. Fails with "emergency stop" while the e-stop is latched and with
+    /// "cancelled" when the observer cancels.
+    pub fn run(
+        &mut self,
+        command: &str,
+        spec: &TaskSpec,
+        options: &RunOptions,
+        observer: &mut dyn Observer,
+    ) -> TaskReport {
+        if self.estop.is_pressed() {
+            return not_run(command, spec, "emergency stop".into());
+        }
+        let plan = match resolve(spec, &self.model(), &mut self.context) {
+            Ok(plan) => plan,
+            Err(c) => return not_run(command, spec, c.error),
+        };
+        run_plan(&mut self.world, self.robot, command, spec, &plan, options, &self.estop, observer)
+    }
+
+    /// Parses and runs a command; a clarification comes back as the error.
+    pub fn execute(
+        &mut self,
+        command: &str,
+        options: &RunOptions,
+        observer: &mut dyn Observer,
+    ) -> std::result::Result<TaskReport, Clarification> {
+        let spec = self.parse(command)?;
+        Ok(self.run(command, &spec, options, observer))
+    }
+
+    /// One world step with the robot commanded still (a live view between tasks).
+    pub fn step_idle(&mut self) {
+        self.world.set_command(self.robot, Command::STOP);
+        self.world.step();
+    }
+}
+
+/// The report of a command that did not move the robot.
+fn not_run(command: &str, spec: &TaskSpec, reason: String) -> TaskReport {
+    TaskReport {
+        command: command.to_string(),
+        parsed: spec.clone(),
+        success: false,
+        failure_reason: Some(reason),
+        sim_time_s: 0.0,
+        retries: 0,
+        safety_violations: 0,
+        safety_interventions: 0,
+        distance_m: 0.0,
+        detection_s: 0.0,
+        planning_s: 0.0,
+        execution_s: 0.0,
+        model_source: crate::model::ModelSource::GroundTruth,
+        events: Vec::new(),
+        tree_xml: String::new(),
+    }
+}

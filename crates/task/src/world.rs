@@ -1,0 +1,238 @@
+//! The world model from the simulator's ground truth, the repo's default world, and the
+//! planning map (a rasterized, inflated occupancy grid of a world).
+
+use ferrobot_core::{Cell, GridMap, Pose2};
+use ferrobot_sim::{Owner, Vec2, World};
+
+use crate::error::Result;
+use crate::model::{BinInfo, ModelSource, ObjectInfo, PlaceInfo, PlaceKind, RobotInfo, WorldModel};
+
+/// The default world's scenario text, embedded so it loads from any directory.
+pub(crate) const DEFAULT_WORLD_YAML: &str = include_str!("../worlds/home.yaml");
+
+/// Things people may name that no robot can move.
+const FIXTURES: [&str; 6] = ["wall", "table", "shelf", "pillar", "floor", "door"];
+
+/// The repository's default world (`crates/task/worlds/home.yaml`): a 6 m × 4.5 m room with an
+/// internal wall, a table, a pillar and a shelf, objects of four colours and four types plus a
+/// crate that cannot be lifted, a bin per colour, floor lines and the named places `dock`,
+/// `shelf`, `kitchen` and `door`. `seed` drives the simulator's noise.
+pub fn default_world(seed: u64) -> Result<World> {
+    let scenario = ferrobot_sim::parse_scenario(DEFAULT_WORLD_YAML, std::path::Path::new("worlds/home.yaml"))?;
+    Ok(World::new(scenario, seed)?)
+}
+
+/// The kind of a named place: line-graph nodes without edges are named places; `dock` is the
+/// dock, names starting with `shelf` are shelves.
+fn place_kind(graph: &ferrobot_sim::LineGraph, index: usize) -> PlaceKind {
+    let name = graph.nodes[index].name.as_str();
+    if name == "dock" || name.starts_with("dock_") {
+        PlaceKind::Dock
+    } else if name.starts_with("shelf") {
+        PlaceKind::Shelf
+    } else if graph.edges.iter().any(|&(a, b)| a == index || b == index) {
+        PlaceKind::LineNode
+    } else {
+        PlaceKind::Waypoint
+    }
+}
+
+impl WorldModel {
+    /// The world model of robot `robot` read from the simulator's state (exact positions);
+    /// `home` is where the task session started. The source is [`ModelSource::GroundTruth`].
+    pub fn from_world(world: &World, robot: usize, home: [f64; 3]) -> WorldModel {
+        let r = world.robots.get(robot);
+        let holding =
+            r.and_then(|r| r.arm).and_then(|a| a.held).and_then(|i| world.objects.get(i)).map(|o| o.name.clone());
+        let robot_info = RobotInfo {
+            name: r.map_or_else(String::new, |r| r.spec.name.clone()),
+            pose: r.map_or(home, |r| [r.pose.x, r.pose.y, r.pose.theta]),
+            home,
+            holding,
+            has_arm: r.is_some_and(|r| r.spec.arm.is_some()),
+        };
+        let objects = world
+            .objects
+            .iter()
+            .enumerate()
+            .map(|(i, o)| ObjectInfo {
+                name: o.name.clone(),
+                kind: o.kind.clone(),
+                colour: o.colour_name.clone(),
+                position: [o.pose.x, o.pose.y],
+                size_m: 2.0 * o.shape.bounding_radius(),
+                mass_kg: o.mass_kg,
+                graspable: o.graspable,
+                in_bin: world.bin_of(i).map(|b| world.bins[b].name.clone()),
+                held: o.held_by.is_some(),
+            })
+            .collect();
+        let bins = world
+            .bins
+            .iter()
+            .map(|b| BinInfo { name: b.name.clone(), colour: b.colour_name.clone(), position: [b.pose.x, b.pose.y] })
+            .collect();
+        let graph = &world.line_graph;
+        let places = (0..graph.nodes.len())
+            .map(|i| PlaceInfo {
+                name: graph.nodes[i].name.clone(),
+                position: [graph.nodes[i].position.x, graph.nodes[i].position.y],
+                kind: place_kind(graph, i),
+            })
+            .collect();
+        let mut fixtures: Vec<String> = FIXTURES.iter().map(|s| s.to_string()).collect();
+        for o in world.objects.iter().filter(|o| !o.graspable) {
+            if !fixtures.contains(&o.kind) {
+                fixtures.push(o.kind.clone());
+            }
+        }
+        WorldModel { source: ModelSource::GroundTruth, robot: robot_info, objects, bins, places, fixtures }
+    }
+}
+
+/// Cell size of the planning map (m).
+pub(crate) const MAP_RESOLUTION_M: f64 = 0.05;
+
+/// A planning map of a world: cells closer than `hard_m` to anything solid are lethal, cells
+/// closer than `soft_m` cost extra (the planner keeps its distance where it can), the rest are
+/// free. Statics are rasterized once; objects and LiDAR marks are laid over them per plan.
+#[derive(Clone, Debug)]
+pub(crate) struct PlanningMap {
+    statics: GridMap,
+    /// Obstacle points seen by the LiDAR during the run (m), marked after a blocked path.
+    pub marks: Vec<Vec2>,
+    hard_m: f64,
+    soft_m: f64,
+}
+
+/// Traversal cost of a cell inside the soft margin.
+const SOFT_COST: f32 = 6.0;
+
+impl PlanningMap {
+    /// Rasterizes the world's static geometry (walls, obstacles, map) for a robot of
+    /// `robot_radius_m`, with lethal and soft margins added to it.
+    pub fn new(world: &World, robot_radius_m: f64, hard_margin_m: f64, soft_margin_m: f64) -> PlanningMap {
+        let mut bare = world.clone();
+        bare.objects.clear();
+        bare.robots.clear();
+        bare.refresh_objects();
+        let b = world.bounds;
+        let w = ((b.max.x - b.min.x) / MAP_RESOLUTION_M).ceil().max(1.0) as usize;
+        let h = ((b.max.y - b.min.y) / MAP_RESOLUTION_M).ceil().max(1.0) as usize;
+        let mut map = GridMap::new(w, h).with_frame(MAP_RESOLUTION_M, Pose2::new(b.min.x, b.min.y, 0.0));
+        let hard = robot_radius_m + hard_margin_m;
+        let soft = robot_radius_m + soft_margin_m;
+        for y in 0..h {
+            for x in 0..w {
+                let (px, py) = map.cell_to_world(x, y);
+                let p = Vec2::new(px, py);
+                let cell = if !bare.is_free(p, hard) {
+                    Cell::Lethal
+                } else if !bare.is_free(p, soft) {
+                    Cell::Cost(SOFT_COST)
+                } else {
+                    Cell::Free
+                };
+                // In range by construction.
+                let _ = map.set(x, y, cell);
+            }
+        }
+        PlanningMap { statics: map, marks: Vec::new(), hard_m: hard, soft_m: soft }
+    }
+
+    /// The grid for one plan: statics, plus every free object except `exclude`, plus marks.
+    pub fn grid(&self, world: &World, exclude: Option<usize>) -> GridMap {
+        let mut map = self.statics.clone();
+        for (i, o) in world.objects.iter().enumerate() {
+            if Some(i) == exclude || o.held_by.is_some() {
+                continue;
+            }
+            let reach = o.shape.bounding_radius() + self.soft_m;
+            self.stamp(&mut map, Vec2::new(o.pose.x, o.pose.y), reach, |p| o.shape.distance_to(&o.pose, p));
+        }
+        for &m in &self.marks {
+            self.stamp(&mut map, m, self.soft_m, |p| p.distance(m));
+        }
+        map
+    }
+
+    /// Lays the margins of one thing (its distance function) over the cells within `reach`.
+    fn stamp(&self, map: &mut GridMap, centre: Vec2, reach: f64, distance: impl Fn(Vec2) -> f64) {
+        let (Some((x0, y1)), Some((x1, y0))) = (
+            map.world_to_cell(centre.x - reach, centre.y - reach)
+                .or_else(|| clamp_cell(map, centre.x - reach, centre.y - reach)),
+            map.world_to_cell(centre.x + reach, centre.y + reach)
+                .or_else(|| clamp_cell(map, centre.x + reach, centre.y + reach)),
+        ) else {
+            return;
+        };
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                let (px, py) = map.cell_to_world(x, y);
+                let d = distance(Vec2::new(px, py));
+                let current = map.get(x, y).unwrap_or(Cell::Lethal);
+                let cell = if d < self.hard_m {
+                    Cell::Lethal
+                } else if d < self.soft_m && current == Cell::Free {
+                    Cell::Cost(SOFT_COST)
+                } else {
+                    current
+                };
+                let _ = map.set(x, y, cell);
+            }
+        }
+    }
+
+    /// Marks the LiDAR returns of robot `robot` within `range_m` as obstacles.
+    pub fn mark_scan(&mut self, world: &World, robot: usize, range_m: f64) -> usize {
+        let Some(scan) = world.laser_scan(robot) else { return 0 };
+        let pose = world.robots[robot].pose;
+        let mut added = 0;
+        for (k, &r) in scan.ranges_m.iter().enumerate() {
+            if !r.is_finite() || r > range_m {
+                continue;
+            }
+            let a = pose.theta + scan.angle_min_rad + scan.angle_increment_rad * k as f64;
+            let p = Vec2::new(pose.x + r * a.cos(), pose.y + r * a.sin());
+            // Walls and known obstacles are in the statics already; marks are for new things.
+            let cell = self.statics.world_to_cell(p.x, p.y);
+            let known = cell.and_then(|(x, y)| self.statics.get(x, y)) == Some(Cell::Lethal) && near_static(world, p);
+            if !known && self.marks.iter().all(|m| m.distance(p) > 0.03) {
+                self.marks.push(p);
+                added += 1;
+            }
+        }
+        added
+    }
+}
+
+/// Whether a point lies on (within 2 cm of) a wall or obstacle.
+pub(crate) fn near_static(world: &World, p: Vec2) -> bool {
+    let b = world.bounds;
+    let wall = (p.x - b.min.x).abs().min((p.x - b.max.x).abs()).min((p.y - b.min.y).abs()).min((p.y - b.max.y).abs());
+    wall < 0.02 || world.obstacles.iter().any(|o| o.shape.distance_to(&o.pose, p) < 0.02)
+}
+
+/// The nearest cell of the map to a point outside it.
+fn clamp_cell(map: &GridMap, x: f64, y: f64) -> Option<(usize, usize)> {
+    let o = map.origin();
+    let res = map.resolution();
+    let lx = ((x - o.x) / res).floor().clamp(0.0, map.width() as f64 - 1.0) as usize;
+    let row_from_bottom = ((y - o.y) / res).floor().clamp(0.0, map.height() as f64 - 1.0) as usize;
+    Some((lx, map.height() - 1 - row_from_bottom))
+}
+
+/// Whether the first thing a ray from `from` towards object `object` meets is that object.
+pub(crate) fn line_of_sight(world: &World, robot: usize, from: Vec2, object: usize) -> bool {
+    let Some(o) = world.objects.get(object) else { return false };
+    let target = Vec2::new(o.pose.x, o.pose.y);
+    let d = target.distance(from);
+    if d < 1e-9 {
+        return true;
+    }
+    let dir = (target - from) * (1.0 / d);
+    match world.cast_dir(from, dir, d + 0.2, Some(Owner::new(Owner::ROBOT, robot))) {
+        Some(hit) => hit.owner == Owner::new(Owner::OBJECT, object),
+        None => false,
+    }
+}
