@@ -146,12 +146,13 @@ mod sample {
     use crate::output::emit;
     use anyhow::Context;
     use ferrobot_plan::sampling::{
-        ConfigSpace, DEFAULT_RESOLUTION, OMPL_GRID_RESOLUTION, OmplAppProblem, OmplGridEnv, PlannerLimits, Prm,
-        Problem, Rrt, RrtConnect, RrtStar, SamplingError, shortcut,
+        BenchmarkLog, ConfigSpace, DEFAULT_RESOLUTION, LogPlanner, LogRun, OMPL_GRID_RESOLUTION, OmplAppProblem,
+        OmplGridEnv, PlannerLimits, Prm, Problem, Rrt, RrtConnect, RrtStar, RunStatus, SamplingError,
+        ompl_timestamp_utc, shortcut,
     };
     use serde::Serialize;
-    use std::path::PathBuf;
-    use std::time::{Duration, Instant};
+    use std::path::{Path, PathBuf};
+    use std::time::{Duration, Instant, SystemTime};
 
     /// Options of `plan sample`.
     #[derive(clap::Args, Debug)]
@@ -179,6 +180,10 @@ mod sample {
         /// Report raw planner paths instead of shortcut ones (OMPL's test simplifies).
         #[arg(long)]
         no_simplify: bool,
+        /// Also write every run in OMPL's benchmark log format (for ompl_benchmark_statistics.py
+        /// and Planner Arena).
+        #[arg(long, value_name = "FILE.log")]
+        ompl_log: Option<PathBuf>,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
@@ -199,12 +204,16 @@ mod sample {
         median_time_s: Option<f64>,
         mean_length: Option<f64>,
         best_length: Option<f64>,
+        /// The OMPL benchmark log written (only with --ompl-log).
+        #[serde(skip_serializing_if = "Option::is_none")]
+        ompl_log: Option<String>,
     }
 
     /// Shortcut attempts per solved path (OMPL's simplifier does a similar few hundred).
     const SHORTCUT_ATTEMPTS: usize = 200;
 
     /// One solved run.
+    #[derive(Clone)]
     pub(super) struct Run {
         /// The planner's own solve time (s).
         pub solve_s: f64,
@@ -216,16 +225,26 @@ mod sample {
         pub length: f64,
     }
 
-    /// Runs `planner` `runs` times (run i with the seed's stream i) and returns the solved runs,
-    /// every path verified (valid, exact endpoints) before it counts.
-    pub(super) fn measure<S: ConfigSpace>(
+    /// One run, solved or not, as the OMPL log records it.
+    pub(super) struct Attempt {
+        /// The planner's own time, to its solution or to giving up (s).
+        pub solve_s: f64,
+        /// States in the tree(s) or roadmap (known for solved runs).
+        pub graph_states: Option<usize>,
+        /// The solved run's figures.
+        pub run: Option<Run>,
+    }
+
+    /// Runs `planner` `runs` times (run i with the seed's stream i) and returns every run, solved
+    /// or not; a solved path is verified (valid, exact endpoints) before it counts.
+    pub(super) fn measure_attempts<S: ConfigSpace>(
         problem: &Problem<S>,
         planner: &str,
         runs: usize,
         time_limit: f64,
         seed: u64,
         simplify: bool,
-    ) -> anyhow::Result<Vec<Run>> {
+    ) -> anyhow::Result<Vec<Attempt>> {
         let limits = PlannerLimits::time(Duration::from_secs_f64(time_limit));
         let mut out = Vec::new();
         for i in 0..runs as u64 {
@@ -242,7 +261,10 @@ mod sample {
             };
             let solution = match result {
                 Ok(s) => s,
-                Err(SamplingError::NotSolved { .. }) => continue,
+                Err(SamplingError::NotSolved { elapsed, .. }) => {
+                    out.push(Attempt { solve_s: elapsed.as_secs_f64(), graph_states: None, run: None });
+                    continue;
+                }
                 Err(e) => return Err(e.into()),
             };
             let path =
@@ -255,14 +277,113 @@ mod sample {
             {
                 anyhow::bail!("{planner} returned an invalid path on run {i}");
             }
-            out.push(Run {
+            out.push(Attempt {
                 solve_s: solution.elapsed.as_secs_f64(),
-                total_s,
-                raw_length: solution.length,
-                length: problem.path_length(&path),
+                graph_states: Some(solution.nodes),
+                run: Some(Run {
+                    solve_s: solution.elapsed.as_secs_f64(),
+                    total_s,
+                    raw_length: solution.length,
+                    length: problem.path_length(&path),
+                }),
             });
         }
         Ok(out)
+    }
+
+    /// OMPL's per-run properties for our attempts: `time` is the planner's own time and
+    /// `solution length` the raw path, as in OMPL's Benchmark; shortcutting goes into the
+    /// `simplification …` properties.
+    pub(super) fn log_runs(attempts: &[Attempt], simplify: bool) -> Vec<LogRun> {
+        attempts
+            .iter()
+            .map(|a| {
+                let mut run = LogRun::new().real("time", a.solve_s).boolean("solved", a.run.is_some());
+                if let Some(n) = a.graph_states {
+                    run = run.integer("graph states", n as u64);
+                }
+                match &a.run {
+                    None => run.status(RunStatus::Timeout),
+                    Some(r) => {
+                        run = run.status(RunStatus::ExactSolution).real("solution length", r.raw_length);
+                        if simplify {
+                            run = run
+                                .real("simplification time", (r.total_s - r.solve_s).max(0.0))
+                                .real("simplified solution length", r.length);
+                        }
+                        run
+                    }
+                }
+            })
+            .collect()
+    }
+
+    /// OMPL's planner name for ours (`ferrobot_` keeps them apart from OMPL's `geometric_`).
+    pub(super) fn log_name(planner: &str) -> String {
+        let ompl = match planner {
+            "rrt" => "RRT",
+            "rrt-connect" => "RRTConnect",
+            "rrt-star" => "RRTstar",
+            "prm" => "PRM",
+            "prm-star" => "PRMstar",
+            other => other,
+        };
+        format!("ferrobot_{ompl}")
+    }
+
+    /// One whitespace-free word (the statistics script keeps only a line's last word).
+    fn one_word(text: &str) -> String {
+        let word: String = text.split_whitespace().collect::<Vec<_>>().join("_");
+        if word.is_empty() { "UNKNOWN".into() } else { word }
+    }
+
+    /// What the experiment ran on, as far as the OS tells without extra crates.
+    fn host_and_cpu() -> (String, Option<String>) {
+        let host = std::fs::read_to_string("/etc/hostname")
+            .ok()
+            .or_else(|| std::env::var("HOSTNAME").ok())
+            .map(|h| one_word(&h))
+            .unwrap_or_else(|| "UNKNOWN".into());
+        let cpu = std::fs::read_to_string("/proc/cpuinfo").ok().and_then(|text| {
+            let model = text.lines().find(|l| l.starts_with("model name"))?.split(':').nth(1)?.trim().to_string();
+            let count = text.lines().filter(|l| l.starts_with("processor")).count();
+            Some(format!("Model name: {model}\nCPU(s): {count}\n"))
+        });
+        (host, cpu)
+    }
+
+    /// Everything a log needs besides the planners' runs.
+    pub(super) struct LogHeader<'a> {
+        pub problem: &'a Path,
+        pub setup: String,
+        pub seed: u64,
+        pub time_limit_s: f64,
+        pub run_count: usize,
+        pub started: SystemTime,
+        pub began: Instant,
+    }
+
+    /// Writes `planners` to `path` in OMPL's benchmark log format.
+    pub(super) fn write_log(path: &Path, header: LogHeader, planners: Vec<LogPlanner>) -> anyhow::Result<()> {
+        let (host, cpu_info) = host_and_cpu();
+        let unix = header.started.duration_since(SystemTime::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
+        let experiment = header.problem.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        let log = BenchmarkLog {
+            version: "1.5.2".into(),
+            experiment: one_word(&experiment),
+            host,
+            start_time: ompl_timestamp_utc(unix),
+            setup: header.setup,
+            cpu_info,
+            seed: header.seed,
+            time_limit_s: header.time_limit_s,
+            // No memory limit is enforced; 0 says so rather than inventing OMPL's 4096.
+            memory_limit_mb: 0.0,
+            run_count: header.run_count,
+            total_time_s: header.began.elapsed().as_secs_f64(),
+            planners,
+        };
+        log.save(path).with_context(|| format!("writing the OMPL log {}", path.display()))
     }
 
     /// Mean, or `None` for no values.
@@ -291,14 +412,15 @@ mod sample {
             "cfg" => DEFAULT_RESOLUTION,
             _ => OMPL_GRID_RESOLUTION,
         });
-        let runs = match extension {
+        let (started, began) = (SystemTime::now(), Instant::now());
+        let attempts = match extension {
             "txt" => {
                 let problem = OmplGridEnv::load(&args.problem)?.problem_at(resolution)?;
-                measure(&problem, &args.planner, args.runs, args.time_limit, args.seed, simplify)
+                measure_attempts(&problem, &args.planner, args.runs, args.time_limit, args.seed, simplify)
             }
             "cfg" => {
                 let problem = OmplAppProblem::load(&args.problem)?.problem_at(resolution)?;
-                measure(&problem, &args.planner, args.runs, args.time_limit, args.seed, simplify)
+                measure_attempts(&problem, &args.planner, args.runs, args.time_limit, args.seed, simplify)
             }
             _ => anyhow::bail!(
                 "{}: expected an OMPL grid world (.txt) or an omplapp planar problem (.cfg)",
@@ -306,6 +428,31 @@ mod sample {
             ),
         }
         .with_context(|| args.problem.display().to_string())?;
+        if let Some(path) = &args.ompl_log {
+            let setup = format!(
+                "ferrobot plan sample\nproblem {}\nplanner {}\nresolution {resolution}\nsimplify {simplify}\n\
+                 run i uses seed {}*2^32 + i\n",
+                args.problem.display(),
+                args.planner,
+                args.seed
+            );
+            let header = LogHeader {
+                problem: &args.problem,
+                setup,
+                seed: args.seed,
+                time_limit_s: args.time_limit,
+                run_count: args.runs,
+                started,
+                began,
+            };
+            let planner = LogPlanner {
+                name: log_name(&args.planner),
+                common: Default::default(),
+                runs: log_runs(&attempts, simplify),
+            };
+            write_log(path, header, vec![planner])?;
+        }
+        let runs: Vec<Run> = attempts.into_iter().filter_map(|a| a.run).collect();
         let times: Vec<f64> = runs.iter().map(|r| r.total_s).collect();
         let lengths: Vec<f64> = runs.iter().map(|r| r.length).collect();
         let solved = runs.len();
@@ -322,6 +469,7 @@ mod sample {
             median_time_s: median(&times),
             mean_length: mean(&lengths),
             best_length: lengths.iter().copied().reduce(f64::min),
+            ompl_log: args.ompl_log.as_ref().map(|p| p.display().to_string()),
         };
         emit(args.json, &report)
     }
@@ -422,13 +570,14 @@ mod trajectory {
 
 /// `ferrobot plan bench` (= `ferrobot bench sample`): ours against C++ OMPL on one problem.
 mod ompl_bench {
-    use super::sample::{Run, mean, measure, median};
+    use super::sample::{Attempt, LogHeader, Run, log_name, log_runs, mean, measure_attempts, median, write_log};
     use crate::output::emit;
     use anyhow::Context;
-    use ferrobot_plan::sampling::{DEFAULT_RESOLUTION, OMPL_GRID_RESOLUTION, OmplAppProblem, OmplGridEnv};
+    use ferrobot_plan::sampling::{DEFAULT_RESOLUTION, LogPlanner, OMPL_GRID_RESOLUTION, OmplAppProblem, OmplGridEnv};
     use serde::{Deserialize, Serialize};
     use std::path::{Path, PathBuf};
     use std::process::Command;
+    use std::time::{Instant, SystemTime};
 
     /// The driver's source, found next to the sources this binary was built from.
     const DRIVER_SOURCE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../plan/benches/ompl/env_bench.cpp");
@@ -459,6 +608,10 @@ mod ompl_bench {
         /// The C++ driver's source (default: crates/plan/benches/ompl/env_bench.cpp).
         #[arg(long)]
         driver: Option<PathBuf>,
+        /// Also write every run, ours and OMPL's, in OMPL's benchmark log format (for
+        /// ompl_benchmark_statistics.py and Planner Arena).
+        #[arg(long, value_name = "FILE.log")]
+        ompl_log: Option<PathBuf>,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
@@ -544,6 +697,9 @@ mod ompl_bench {
         median_total_time_ratio: Option<f64>,
         /// Ours / OMPL, RRT* mean simplified length.
         rrt_star_length_ratio: Option<f64>,
+        /// The OMPL benchmark log written (only with --ompl-log).
+        #[serde(skip_serializing_if = "Option::is_none")]
+        ompl_log: Option<String>,
     }
 
     #[derive(Deserialize)]
@@ -639,7 +795,7 @@ mod ompl_bench {
         args: &DriverInput,
         planner: &str,
         runs: usize,
-    ) -> anyhow::Result<(Vec<Run>, usize, String)> {
+    ) -> anyhow::Result<(Vec<Attempt>, String)> {
         let output = Command::new(binary)
             .arg(args.problem)
             .arg(planner)
@@ -655,22 +811,32 @@ mod ompl_bench {
         }
         let parsed: DriverOutput =
             serde_json::from_slice(&output.stdout).context("the OMPL driver printed no valid JSON")?;
-        let mut solved = Vec::new();
+        let mut attempts = Vec::new();
         for (i, r) in parsed.runs.iter().enumerate() {
             if !r.solved {
+                attempts.push(Attempt { solve_s: r.solve_s, graph_states: None, run: None });
                 continue;
             }
             if !r.valid {
                 anyhow::bail!("OMPL {planner} run {i}: its simplified path fails its own check");
             }
-            solved.push(Run {
+            attempts.push(Attempt {
                 solve_s: r.solve_s,
-                total_s: r.solve_s + r.simplify_s,
-                raw_length: r.raw_length,
-                length: r.length,
+                graph_states: None,
+                run: Some(Run {
+                    solve_s: r.solve_s,
+                    total_s: r.solve_s + r.simplify_s,
+                    raw_length: r.raw_length,
+                    length: r.length,
+                }),
             });
         }
-        Ok((solved, parsed.runs.len(), parsed.ompl_version))
+        Ok((attempts, parsed.ompl_version))
+    }
+
+    /// The solved runs of `attempts`.
+    fn solved(attempts: &[Attempt]) -> Vec<Run> {
+        attempts.iter().filter_map(|a| a.run.clone()).collect()
     }
 
     /// Writes an omplapp problem's footprint triangles for the driver (`.se2` text: bounds,
@@ -720,22 +886,23 @@ mod ompl_bench {
                 args.problem.display()
             );
         }
+        let (started, began) = (SystemTime::now(), Instant::now());
         eprintln!("ours: rrt-connect x {}, rrt-star x {} ({} s each)", args.runs, args.star_runs, args.time_limit);
         let (ours_connect, ours_star, driver_problem) = match extension {
             "txt" => {
                 let problem = OmplGridEnv::load(&args.problem)?.problem_at(resolution)?;
-                let c = measure(&problem, "rrt-connect", args.runs, args.time_limit, args.seed, true)
+                let c = measure_attempts(&problem, "rrt-connect", args.runs, args.time_limit, args.seed, true)
                     .with_context(|| name.clone())?;
-                let st = measure(&problem, "rrt-star", args.star_runs, args.time_limit, args.seed, true)
+                let st = measure_attempts(&problem, "rrt-star", args.star_runs, args.time_limit, args.seed, true)
                     .with_context(|| name.clone())?;
                 (c, st, args.problem.clone())
             }
             "cfg" => {
                 let app = OmplAppProblem::load(&args.problem)?;
                 let problem = app.problem_at(resolution)?;
-                let c = measure(&problem, "rrt-connect", args.runs, args.time_limit, args.seed, true)
+                let c = measure_attempts(&problem, "rrt-connect", args.runs, args.time_limit, args.seed, true)
                     .with_context(|| name.clone())?;
-                let st = measure(&problem, "rrt-star", args.star_runs, args.time_limit, args.seed, true)
+                let st = measure_attempts(&problem, "rrt-star", args.star_runs, args.time_limit, args.seed, true)
                     .with_context(|| name.clone())?;
                 (c, st, export_se2(&app)?)
             }
@@ -745,8 +912,18 @@ mod ompl_bench {
             ),
         };
         let input = DriverInput { problem: &driver_problem, time_limit: args.time_limit, resolution, seed: args.seed };
-        let ours =
-            Side { rrt_connect: Stats::of(args.runs, &ours_connect), rrt_star: Stats::of(args.star_runs, &ours_star) };
+        let ours = Side {
+            rrt_connect: Stats::of(args.runs, &solved(&ours_connect)),
+            rrt_star: Stats::of(args.star_runs, &solved(&ours_star)),
+        };
+        let mut log_planners = vec![
+            LogPlanner {
+                name: log_name("rrt-connect"),
+                common: Default::default(),
+                runs: log_runs(&ours_connect, true),
+            },
+            LogPlanner { name: log_name("rrt-star"), common: Default::default(), runs: log_runs(&ours_star, true) },
+        ];
         let source = args.driver.clone().unwrap_or_else(|| PathBuf::from(DRIVER_SOURCE));
         let ompl = match build_driver(&source) {
             Err(reason) => {
@@ -762,21 +939,49 @@ mod ompl_bench {
             }
             Ok((binary, command)) => {
                 eprintln!("OMPL: RRTConnect x {}, RRTstar x {}", args.runs, args.star_runs);
-                let (connect, connect_runs, version) = run_driver(&binary, &input, "rrtconnect", args.runs)?;
-                let (star, star_runs, _) = run_driver(&binary, &input, "rrtstar", args.star_runs)?;
+                let (connect, version) = run_driver(&binary, &input, "rrtconnect", args.runs)?;
+                let (star, _) = run_driver(&binary, &input, "rrtstar", args.star_runs)?;
+                // OMPL's own names for its planners, as its Benchmark would log them.
+                for (label, attempts) in [("geometric_RRTConnect", &connect), ("geometric_RRTstar", &star)] {
+                    let runs = log_runs(attempts, true);
+                    log_planners.push(LogPlanner { name: label.into(), common: Default::default(), runs });
+                }
                 OmplSide {
                     available: true,
                     reason: None,
                     version: Some(version),
                     compile_command: Some(command),
-                    rrt_connect: Some(Stats::of(connect_runs, &connect)),
-                    rrt_star: Some(Stats::of(star_runs, &star)),
+                    rrt_connect: Some(Stats::of(connect.len(), &solved(&connect))),
+                    rrt_star: Some(Stats::of(star.len(), &solved(&star))),
                 }
             }
         };
         if extension == "cfg" {
             // The exported triangles were only for the driver; a leftover file is harmless.
             let _ = std::fs::remove_file(&driver_problem);
+        }
+        if let Some(path) = &args.ompl_log {
+            let setup = format!(
+                "ferrobot plan bench\nproblem {}\nresolution {resolution}\nsimplify true\n\
+                 ferrobot_*: ours, run i with seed {}*2^32 + i; geometric_*: C++ OMPL {}, RNG seed {}\n\
+                 rrt-connect runs {}, rrt-star runs {}\n",
+                args.problem.display(),
+                args.seed,
+                ompl.version.as_deref().unwrap_or("(unavailable)"),
+                args.seed.wrapping_add(1).max(1),
+                args.runs,
+                args.star_runs
+            );
+            let header = LogHeader {
+                problem: &args.problem,
+                setup,
+                seed: args.seed,
+                time_limit_s: args.time_limit,
+                run_count: args.runs,
+                started,
+                began,
+            };
+            write_log(path, header, log_planners)?;
         }
         let theirs = ompl.rrt_connect.as_ref();
         let report = BenchReport {
@@ -790,6 +995,7 @@ mod ompl_bench {
             mean_time_ratio: ratio(ours.rrt_connect.mean_solve_s, theirs.and_then(|s| s.mean_solve_s)),
             median_total_time_ratio: ratio(ours.rrt_connect.median_time_s, theirs.and_then(|s| s.median_time_s)),
             rrt_star_length_ratio: ratio(ours.rrt_star.mean_length, ompl.rrt_star.as_ref().and_then(|s| s.mean_length)),
+            ompl_log: args.ompl_log.as_ref().map(|p| p.display().to_string()),
             ours,
             ompl,
         };

@@ -51,8 +51,9 @@ pub enum TaskCommand {
         /// The model name for `--planner llm`.
         #[arg(long)]
         model: Option<String>,
-        /// How Detect sees: `ground_truth` (line of sight) or `camera` (colour segmentation of
-        /// the robot's camera image with ferrobot-perception).
+        /// How Detect sees: `ground_truth` (line of sight), `camera` (colour segmentation of
+        /// the robot's camera image with ferrobot-perception), or `perception` (the world model's
+        /// objects come only from camera detections; `find` searches viewpoints).
         #[arg(long, default_value = "ground_truth")]
         detector: String,
         /// Include every event and the behavior tree's XML in the JSON.
@@ -109,7 +110,7 @@ pub enum TaskCommand {
         /// Write every task's metrics as JSON lines to this file.
         #[arg(long)]
         log: Option<PathBuf>,
-        /// `ground_truth` or `camera`.
+        /// `ground_truth`, `camera` or `perception`.
         #[arg(long, default_value = "ground_truth")]
         detector: String,
         /// Print one JSON object.
@@ -221,7 +222,8 @@ fn parse_detector(name: &str) -> anyhow::Result<Detector> {
     match name {
         "ground_truth" | "ground-truth" => Ok(Detector::GroundTruth),
         "camera" => Ok(Detector::Camera),
-        other => anyhow::bail!("unknown detector `{other}`: use `ground_truth` or `camera`"),
+        "perception" => Ok(Detector::Perception),
+        other => anyhow::bail!("unknown detector `{other}`: use `ground_truth`, `camera` or `perception`"),
     }
 }
 

@@ -128,3 +128,12 @@ fn bench_tasks_runs_every_instruction_in_every_world() {
     ]));
     assert_eq!(v, again, "deterministic for a seed");
 }
+
+#[test]
+fn task_run_with_the_perception_model_finds_the_blue_cube() {
+    let out = ferrobot(&["task", "run", "find the blue cube", "--detector", "perception", "--seed", "1", "--json"]);
+    let v = json(&out);
+    assert_eq!(v["success"], true, "{v}");
+    assert_eq!(v["model_source"], "perception", "{v}");
+    assert_eq!(v["safety_violations"], 0);
+}

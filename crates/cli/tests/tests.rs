@@ -142,5 +142,6 @@ fn bench_aliases_reach_the_area_benchmarks() {
     assert!(String::from_utf8_lossy(&out.stdout).contains("agent"));
 }
 mod ml;
+mod ompl_log;
 mod server;
 mod task;

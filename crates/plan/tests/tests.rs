@@ -1,5 +1,6 @@
 //! Integration tests of ferrobot-plan: one binary, modules per area.
 
+mod benchmark_log;
 mod graph_search;
 mod grid_search;
 mod omplapp;

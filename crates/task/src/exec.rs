@@ -43,6 +43,12 @@ pub enum Detector {
     /// The robot's first-person camera image, colour-segmented by ferrobot-perception: the
     /// object is seen when a blob of its colour lies at its bearing.
     Camera,
+    /// The perception world model: object positions, colours and types come only from camera
+    /// images (a top-down view around the robot, colour-segmented and shape-classified by
+    /// ferrobot-perception, projected into the world with the robot's pose), never from the
+    /// simulator's object list. Find drives between viewpoints until the object is seen; Pick
+    /// and Place still act through the simulator on the simulated object nearest the detection.
+    Perception,
 }
 
 impl Default for RunOptions {
@@ -102,6 +108,9 @@ pub(crate) enum SkillSpec {
     Dock { at: [f64; 2] },
     /// Drive to a viewpoint of an object (before detecting it).
     Approach { object: usize },
+    /// Perception mode: look through the camera from viewpoint after viewpoint (`hints`, where
+    /// perception saw a match before, first) until an object matching `query` is detected.
+    Search { query: crate::spec::ObjectQuery, hints: Vec<[f64; 2]> },
 }
 
 /// What recoveries have changed for one skill.
@@ -144,6 +153,8 @@ pub(crate) struct Exec {
     /// Distance driven (m).
     pub distance_m: f64,
     pub detector: Detector,
+    /// Objects perception has seen (the perception world model's object list).
+    pub perceived: Vec<crate::model::ObjectInfo>,
     /// A path planned since the observer last heard of one.
     pub new_path: Option<Vec<Vec2>>,
 }
@@ -181,6 +192,7 @@ impl Exec {
             vetoed: false,
             distance_m: 0.0,
             detector: options.detector,
+            perceived: Vec::new(),
             new_path: None,
         }
     }
@@ -413,8 +425,27 @@ pub fn run_plan(
     estop: &crate::report::EStop,
     observer: &mut dyn Observer,
 ) -> crate::report::TaskReport {
+    run_plan_perceiving(world, robot, command, spec, plan, options, estop, observer, &mut Vec::new())
+}
+
+/// [`run_plan`] with the perception model's object list: `perceived` is what perception knew
+/// before the run and what it knows after it.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn run_plan_perceiving(
+    world: &mut World,
+    robot: usize,
+    command: &str,
+    spec: &crate::spec::TaskSpec,
+    plan: &crate::plan::Plan,
+    options: &RunOptions,
+    estop: &crate::report::EStop,
+    observer: &mut dyn Observer,
+    perceived: &mut Vec<crate::model::ObjectInfo>,
+) -> crate::report::TaskReport {
     let start_s = world.time_s();
-    let shared: Shared = Arc::new(Mutex::new(Exec::new(world.clone(), robot, options, estop.clone())));
+    let mut exec = Exec::new(world.clone(), robot, options, estop.clone());
+    exec.perceived = perceived.clone();
+    let shared: Shared = Arc::new(Mutex::new(exec));
     let built = {
         let mut ex = lock(&shared);
         crate::tree::build_xml(&mut ex, plan)
@@ -431,6 +462,7 @@ pub fn run_plan(
     };
     let ex = lock(&shared);
     *world = ex.world.clone();
+    perceived.clone_from(&ex.perceived);
     let sim_time_s = world.time_s() - start_s;
     let failure_reason = outcome.failure.map(|f| {
         if ex.retries > 0 && !f.starts_with("cancelled") && !f.starts_with("emergency") {
@@ -452,7 +484,11 @@ pub fn run_plan(
         detection_s: ex.detection_s,
         planning_s: ex.planning_s,
         execution_s: (sim_time_s - ex.detection_s).max(0.0),
-        model_source: crate::model::ModelSource::GroundTruth,
+        model_source: if options.detector == Detector::Perception {
+            crate::model::ModelSource::Perception
+        } else {
+            crate::model::ModelSource::GroundTruth
+        },
         events: ex.events.clone(),
         tree_xml,
     }

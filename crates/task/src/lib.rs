@@ -23,6 +23,15 @@
 //! "it"/"them"/"there") or the optional [`LlmPlanner`]; [`resolve`] grounds them in a
 //! [`WorldModel`]; [`run_plan`] builds the behavior tree and runs it under the
 //! [`SafetyMonitor`]. [`run_bench`] measures completion over randomized worlds.
+//!
+//! The world model's source is explicit in every report (`model_source`). With
+//! [`Detector::Perception`] the task layer does not read the simulator's object list: objects
+//! start unknown ([`Session::perception_model`]), Find looks through a top-down camera from
+//! viewpoint after viewpoint, and ferrobot-perception's detections (colour, shape class,
+//! position projected with the robot's pose) fill the model. The robot's pose, the map (walls,
+//! bins, places) and what the gripper holds still come from the simulator; Pick and Place act
+//! through the simulator on the simulated object nearest the detection (the actuator, not the
+//! model).
 #![deny(missing_docs)]
 
 mod bench;
@@ -34,6 +43,7 @@ mod llm;
 mod metrics;
 mod model;
 mod order;
+mod perceive;
 mod plan;
 mod recovery;
 mod report;

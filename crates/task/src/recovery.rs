@@ -35,7 +35,8 @@ pub(crate) fn kinds_for(spec: &SkillSpec) -> Vec<&'static str> {
         | SkillSpec::FollowLine { .. } => {
             vec!["back_away_and_replan", "replan_via_waypoint"]
         }
-        SkillSpec::Wait { .. } | SkillSpec::Stop => Vec::new(),
+        // The search moves between viewpoints itself; running out of them is final.
+        SkillSpec::Wait { .. } | SkillSpec::Stop | SkillSpec::Search { .. } => Vec::new(),
     }
 }
 
@@ -50,7 +51,7 @@ fn skill_goal(ex: &Exec, index: usize) -> Option<Vec2> {
             ex.world.objects.get(*object).map(|o| Vec2::new(o.pose.x, o.pose.y))
         }
         SkillSpec::Place { to } => Some(p(to.point)),
-        SkillSpec::Wait { .. } | SkillSpec::Stop => None,
+        SkillSpec::Wait { .. } | SkillSpec::Stop | SkillSpec::Search { .. } => None,
     }
 }
 

@@ -868,7 +868,7 @@ fn same_colour(a: &str, b: &str) -> bool {
 }
 
 /// Name, colour and type (never size, place or selector).
-fn matches(q: &ObjectQuery, o: &ObjectInfo) -> bool {
+pub(crate) fn matches(q: &ObjectQuery, o: &ObjectInfo) -> bool {
     if let Some(name) = &q.name
         && norm(name) != norm(&o.name)
     {

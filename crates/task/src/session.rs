@@ -4,9 +4,9 @@
 use ferrobot_sim::{Command, World};
 
 use crate::error::{Result, TaskError};
-use crate::exec::{RunOptions, run_plan};
+use crate::exec::{Detector, RunOptions, run_plan_perceiving};
 use crate::lang::{Context, parse_command};
-use crate::model::WorldModel;
+use crate::model::{ObjectInfo, WorldModel};
 use crate::report::{EStop, Observer, TaskReport};
 use crate::resolve::resolve;
 use crate::spec::{Clarification, TaskSpec};
@@ -29,6 +29,8 @@ pub struct Session {
     home: [f64; 3],
     context: Context,
     estop: EStop,
+    /// What perception has detected so far (kept between commands).
+    perceived: Vec<ObjectInfo>,
 }
 
 impl Session {
@@ -38,7 +40,7 @@ impl Session {
             return Err(TaskError::NoRobot { robot, count: world.robots.len() });
         };
         let home = [r.pose.x, r.pose.y, r.pose.theta];
-        Ok(Session { world, robot, home, context: Context::default(), estop: EStop::new() })
+        Ok(Session { world, robot, home, context: Context::default(), estop: EStop::new(), perceived: Vec::new() })
     }
 
     /// The world as it is now.
@@ -54,6 +56,12 @@ impl Session {
     /// What the task layer knows now (from the simulator's ground truth).
     pub fn model(&self) -> WorldModel {
         WorldModel::from_world(&self.world, self.robot, self.home)
+    }
+
+    /// What the task layer knows from perception alone ([`Detector::Perception`] runs): the
+    /// objects the camera has detected so far, nothing from the simulator's object list.
+    pub fn perception_model(&self) -> WorldModel {
+        WorldModel::from_perception(&self.world, self.robot, self.home, &self.perceived)
     }
 
     /// The conversation's context ("it", "them", "there").
@@ -100,11 +108,26 @@ impl Session {
         if self.estop.is_pressed() {
             return not_run(command, spec, "emergency stop".into());
         }
-        let plan = match resolve(spec, &self.model(), &mut self.context) {
+        let model = if options.detector == Detector::Perception { self.perception_model() } else { self.model() };
+        let plan = match resolve(spec, &model, &mut self.context) {
             Ok(plan) => plan,
-            Err(c) => return not_run(command, spec, c.error),
+            Err(c) => {
+                let mut report = not_run(command, spec, c.error);
+                report.model_source = model.source;
+                return report;
+            }
         };
-        run_plan(&mut self.world, self.robot, command, spec, &plan, options, &self.estop, observer)
+        run_plan_perceiving(
+            &mut self.world,
+            self.robot,
+            command,
+            spec,
+            &plan,
+            options,
+            &self.estop,
+            observer,
+            &mut self.perceived,
+        )
     }
 
     /// Parses and runs a command; a clarification comes back as the error.

@@ -476,6 +476,7 @@ pub(crate) enum Run {
         until_s: f64,
         from: Vec2,
     },
+    Search(crate::perceive::Search),
     Done,
 }
 
@@ -515,6 +516,7 @@ pub(crate) fn start_skill(ex: &mut Exec, index: usize) -> Result<Run, (Cause, St
         }
         SkillSpec::FollowLine { goal, label } => start_line(ex, v(goal), &label),
         SkillSpec::Detect { object } => Ok(Run::Detect { steps: 0, object }),
+        SkillSpec::Search { query, hints } => Ok(Run::Search(crate::perceive::Search::new(ex, query, &hints))),
         SkillSpec::Pick { object } => start_pick(ex, index, object),
         SkillSpec::Place { to } => start_place(ex, index, &to),
         SkillSpec::Wait { seconds } => Ok(Run::Wait { until_s: ex.now() + seconds.max(0.0) }),
@@ -795,6 +797,7 @@ pub(crate) fn update_skill(ex: &mut Exec, index: usize, run: &mut Run) -> Result
             }
         }
         Run::Place { .. } => update_place(ex, index, run),
+        Run::Search(search) => search.update(ex),
     }
 }
 

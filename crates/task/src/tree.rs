@@ -19,8 +19,8 @@ use crate::recovery::{kinds_for, start_recovery};
 use crate::skills::{Poll, Run, path_length, start_skill, update_skill};
 
 /// The ids of the skill leaves.
-pub(crate) const LEAVES: [&str; 9] =
-    ["NavigateTo", "FollowLine", "Approach", "Detect", "Pick", "Place", "Wait", "Stop", "Dock"];
+pub(crate) const LEAVES: [&str; 10] =
+    ["NavigateTo", "FollowLine", "Approach", "Detect", "Pick", "Place", "Wait", "Stop", "Dock", "Search"];
 
 fn esc(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
@@ -74,6 +74,12 @@ impl Builder<'_> {
     }
 
     fn object(&self, name: &str) -> Result<usize, String> {
+        if self.ex.detector == crate::exec::Detector::Perception {
+            // The perception model names what it saw; the actuator acts on the simulated object
+            // nearest the detection.
+            return crate::perceive::actuated_object(self.ex, name)
+                .ok_or_else(|| format!("perception has not seen `{name}`, or nothing lies where it was seen"));
+        }
         self.ex.world.object_index(name).map_err(|_| format!("there is no object `{name}` in the world"))
     }
 
@@ -130,6 +136,19 @@ impl Builder<'_> {
                     format!("go to {}", to.label)
                 };
                 self.leaf(id, &label, spec, depth);
+            }
+            Action::Find { query, candidates } if self.ex.detector == crate::exec::Detector::Perception => {
+                let hints = candidates
+                    .iter()
+                    .filter_map(|c| self.ex.perceived.iter().find(|o| &o.name == c).map(|o| o.position))
+                    .collect();
+                let what = crate::perceive::describe_query(query);
+                self.leaf(
+                    "Search",
+                    &format!("search for {what}"),
+                    SkillSpec::Search { query: query.clone(), hints },
+                    depth,
+                );
             }
             Action::Find { query, candidates } => {
                 if candidates.is_empty() {

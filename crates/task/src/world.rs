@@ -14,9 +14,9 @@ pub(crate) const DEFAULT_WORLD_YAML: &str = include_str!("../worlds/home.yaml");
 const FIXTURES: [&str; 6] = ["wall", "table", "shelf", "pillar", "floor", "door"];
 
 /// The repository's default world (`crates/task/worlds/home.yaml`): a 6 m × 4.5 m room with an
-/// internal wall, a table, a pillar and a shelf, objects of four colours and four types plus a
-/// crate that cannot be lifted, a bin per colour, floor lines and the named places `dock`,
-/// `shelf`, `kitchen` and `door`. `seed` drives the simulator's noise.
+/// internal wall, a table, a pillar and a shelf, objects of four colours and four types (among
+/// them a blue cube, for perception's "find the blue cube") plus a crate that cannot be lifted,
+/// a bin per colour, floor lines and the named places `dock`, `shelf`, `kitchen` and `door`. `seed` drives the simulator's noise.
 pub fn default_world(seed: u64) -> Result<World> {
     let scenario = ferrobot_sim::parse_scenario(DEFAULT_WORLD_YAML, std::path::Path::new("worlds/home.yaml"))?;
     Ok(World::new(scenario, seed)?)
@@ -87,6 +87,28 @@ impl WorldModel {
             }
         }
         WorldModel { source: ModelSource::GroundTruth, robot: robot_info, objects, bins, places, fixtures }
+    }
+
+    /// The perception world model: the robot's own state (pose from localization, what its
+    /// gripper holds), the map's bins, places and fixed things, and only the objects in
+    /// `perceived` (what the camera has detected so far). The simulator's object list is not
+    /// read. The source is [`ModelSource::Perception`].
+    pub fn from_perception(world: &World, robot: usize, home: [f64; 3], perceived: &[ObjectInfo]) -> WorldModel {
+        let mut bare = world.clone();
+        // What the robot holds is its own state; the rest of the object list is unknown.
+        let held = bare.robots.get(robot).and_then(|r| r.arm).and_then(|a| a.held);
+        let holding = held.and_then(|i| bare.objects.get(i)).map(|o| o.name.clone());
+        bare.objects.clear();
+        for r in &mut bare.robots {
+            if let Some(arm) = r.arm.as_mut() {
+                arm.held = None;
+            }
+        }
+        let mut model = WorldModel::from_world(&bare, robot, home);
+        model.robot.holding = holding;
+        model.objects = perceived.to_vec();
+        model.source = ModelSource::Perception;
+        model
     }
 }
 

@@ -6,6 +6,7 @@ mod lang;
 mod llm;
 mod metrics;
 mod order;
+mod perception;
 mod resolve;
 mod safety;
 mod session;

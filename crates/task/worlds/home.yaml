@@ -1,6 +1,7 @@
 # ferrobot-task's default world: a 6 m × 4.5 m room split by an internal wall with a gap at
 # each end (two routes between the halves, so a blocked corridor can be driven round), a table,
-# a pillar and a shelf; objects of four colours and four types plus a crate that cannot be
+# a pillar and a shelf; objects of four colours and four types (a blue cube among them, for
+# perception's "find the blue cube") plus a crate that cannot be
 # lifted; a bin per colour; floor lines; named places (line-graph nodes without edges): the
 # dock, the shelf, the kitchen and the door. Coordinates in metres, angles in radians.
 name: home
@@ -20,6 +21,7 @@ objects:
   - {name: yellow_dumbbell, type: dumbbell, colour: yellow, shape: box, center: [5.1, 2.1], size: [0.1, 0.04], mass: 0.3, graspable: true}
   - {name: blue_book, type: book, colour: blue, shape: box, center: [1.0, 2.5], size: [0.15, 0.05], mass: 0.3, graspable: true}
   - {name: red_cube, type: cube, colour: red, shape: box, center: [3.9, 1.6], size: [0.05, 0.05], mass: 0.2, graspable: true}
+  - {name: blue_cube, type: cube, colour: blue, shape: box, center: [4.4, 3.45], size: [0.05, 0.05], mass: 0.2, graspable: true}
   - {name: crate, type: crate, colour: brown, shape: box, center: [2.0, 0.45], size: [0.3, 0.3], mass: 8.0, graspable: false}
 
 bins:

@@ -4,7 +4,8 @@
 //! [`Rrt`], [`RrtConnect`], [`RrtStar`] and [`Prm`] (PRM and PRM*) answer it with a seed, so the same seed and an
 //! iteration limit give the same path. [`shortcut`] shortens a path without making any segment
 //! invalid. [`OmplGridEnv`] loads OMPL's own 2-D grid test worlds and [`OmplAppProblem`]
-//! omplapp's planar SE(2) rigid-body problems (`.cfg` + COLLADA meshes).
+//! omplapp's planar SE(2) rigid-body problems (`.cfg` + COLLADA meshes); [`BenchmarkLog`] writes
+//! runs in OMPL's benchmark log format for `ompl_benchmark_statistics.py` and Planner Arena.
 //!
 //! ```
 //! use ferrobot_plan::sampling::{PlannerLimits, Problem, RealVectorSpace, RrtConnect, shortcut};
@@ -22,6 +23,7 @@
 //! # Ok::<(), ferrobot_plan::sampling::SamplingError>(())
 //! ```
 
+mod benchmark_log;
 mod error;
 mod nn;
 mod ompl_env;
@@ -34,6 +36,7 @@ mod rrt_star;
 mod simplify;
 mod space;
 
+pub use benchmark_log::{BenchmarkLog, LogPlanner, LogRun, RunStatus, ompl_timestamp_utc};
 pub use error::SamplingError;
 pub use ompl_env::{OMPL_GRID_RESOLUTION, OmplGridEnv};
 pub use omplapp::{OmplAppProblem, Triangle2};
