@@ -29,8 +29,11 @@ pub(crate) const MAX_COMMAND_CHARS: usize = 1000;
 type AppState = Arc<Shared>;
 type ApiResult = Result<Response, ApiError>;
 
+/// The dashboard's files, embedded at build time (no build step, no files to ship).
 mod assets {
-    include!(concat!(env!("OUT_DIR"), "/assets.rs"));
+    pub(super) const INDEX_HTML: &str = include_str!("../assets/index.html");
+    pub(super) const APP_JS: &str = include_str!("../assets/app.js");
+    pub(super) const STYLE_CSS: &str = include_str!("../assets/style.css");
 }
 
 /// Every route, behind the middleware. `extra` routes (tests, extensions) get the same middleware.

@@ -60,22 +60,8 @@ impl TaskMetrics {
 
     /// A command that was not understood.
     pub fn parse_failure(command: &str, world: usize, reason: &str) -> TaskMetrics {
-        TaskMetrics {
-            command: command.to_string(),
-            world,
-            success: false,
-            failure_reason: Some(reason.to_string()),
-            parsed: false,
-            sim_time_s: 0.0,
-            retries: 0,
-            safety_violations: 0,
-            safety_interventions: 0,
-            distance_m: 0.0,
-            detection_s: 0.0,
-            planning_s: 0.0,
-            execution_s: 0.0,
-            model_source: crate::model::ModelSource::GroundTruth,
-        }
+        let report = TaskReport::not_run(command, &crate::spec::TaskSpec { steps: Vec::new() }, reason.to_string());
+        TaskMetrics { parsed: false, ..TaskMetrics::from_report(&report, world) }
     }
 
     /// One JSON line (no newline).

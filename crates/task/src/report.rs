@@ -86,6 +86,30 @@ pub struct TaskReport {
     pub tree_xml: String,
 }
 
+impl TaskReport {
+    /// The report of a command that did not move the robot: it failed for `reason` before
+    /// anything ran.
+    pub fn not_run(command: &str, spec: &TaskSpec, reason: String) -> TaskReport {
+        TaskReport {
+            command: command.to_string(),
+            parsed: spec.clone(),
+            success: false,
+            failure_reason: Some(reason),
+            sim_time_s: 0.0,
+            retries: 0,
+            safety_violations: 0,
+            safety_interventions: 0,
+            distance_m: 0.0,
+            detection_s: 0.0,
+            planning_s: 0.0,
+            execution_s: 0.0,
+            model_source: crate::model::ModelSource::GroundTruth,
+            events: Vec::new(),
+            tree_xml: String::new(),
+        }
+    }
+}
+
 /// Watches a run: live views, pacing and cancellation.
 pub trait Observer {
     /// Called after every simulator step.

@@ -106,13 +106,13 @@ impl Session {
         observer: &mut dyn Observer,
     ) -> TaskReport {
         if self.estop.is_pressed() {
-            return not_run(command, spec, "emergency stop".into());
+            return TaskReport::not_run(command, spec, "emergency stop".into());
         }
         let model = if options.detector == Detector::Perception { self.perception_model() } else { self.model() };
         let plan = match resolve(spec, &model, &mut self.context) {
             Ok(plan) => plan,
             Err(c) => {
-                let mut report = not_run(command, spec, c.error);
+                let mut report = TaskReport::not_run(command, spec, c.error);
                 report.model_source = model.source;
                 return report;
             }
@@ -145,26 +145,5 @@ impl Session {
     pub fn step_idle(&mut self) {
         self.world.set_command(self.robot, Command::STOP);
         self.world.step();
-    }
-}
-
-/// The report of a command that did not move the robot.
-fn not_run(command: &str, spec: &TaskSpec, reason: String) -> TaskReport {
-    TaskReport {
-        command: command.to_string(),
-        parsed: spec.clone(),
-        success: false,
-        failure_reason: Some(reason),
-        sim_time_s: 0.0,
-        retries: 0,
-        safety_violations: 0,
-        safety_interventions: 0,
-        distance_m: 0.0,
-        detection_s: 0.0,
-        planning_s: 0.0,
-        execution_s: 0.0,
-        model_source: crate::model::ModelSource::GroundTruth,
-        events: Vec::new(),
-        tree_xml: String::new(),
     }
 }
