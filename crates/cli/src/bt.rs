@@ -161,12 +161,12 @@ pub fn run(command: BtCommand) -> anyhow::Result<()> {
             let mut value = serde_json::to_value(&report)?;
             value["stubbed"] = serde_json::to_value(stubbed)?;
             if json {
-                println!("{}", serde_json::to_string(&value)?);
+                outln!("{}", serde_json::to_string(&value)?);
             } else {
                 for t in &report.trees {
-                    println!("tree {} ({}:{}): {} nodes", t.id, t.file, t.line, t.nodes);
+                    outln!("tree {} ({}:{}): {} nodes", t.id, t.file, t.line, t.nodes);
                 }
-                println!("main tree: {}", report.main_tree.as_deref().unwrap_or("(none)"));
+                outln!("main tree: {}", report.main_tree.as_deref().unwrap_or("(none)"));
                 for w in &report.warnings {
                     eprintln!("warning: {w}");
                 }
@@ -218,11 +218,13 @@ pub fn run(command: BtCommand) -> anyhow::Result<()> {
                 eprintln!("warning: mock `{key}` matched no node name or ID that was ticked");
             }
             if json {
-                println!("{}", serde_json::to_string(&report)?);
+                outln!("{}", serde_json::to_string(&report)?);
             } else {
-                println!(
+                outln!(
                     "status: {}  ticks: {}  simulated time: {:.3} s",
-                    report.status, report.ticks, report.sim_time_s
+                    report.status,
+                    report.ticks,
+                    report.sim_time_s
                 );
             }
             Ok(())

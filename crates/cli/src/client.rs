@@ -75,10 +75,10 @@ pub fn run(command: ClientCommand) -> anyhow::Result<()> {
             let stored: serde_json::Map<String, serde_json::Value> =
                 keys.iter().map(|k| ((*k).to_owned(), task[*k].clone())).collect();
             if json {
-                println!("{}", serde_json::to_string(&stored)?);
+                outln!("{}", serde_json::to_string(&stored)?);
             } else {
                 let reason = task["failure_reason"].as_str().map(|r| format!(" ({r})")).unwrap_or_default();
-                println!("task {} {}{reason}", task["id"], task["status"].as_str().unwrap_or("?"));
+                outln!("task {} {}{reason}", task["id"], task["status"].as_str().unwrap_or("?"));
             }
             Ok(())
         }
@@ -97,11 +97,16 @@ pub fn run(command: ClientCommand) -> anyhow::Result<()> {
             let mut value = serde_json::to_value(&report)?;
             value["machine"] = serde_json::to_value(MachineInfo::read())?;
             if json {
-                println!("{}", serde_json::to_string(&value)?);
+                outln!("{}", serde_json::to_string(&value)?);
             } else {
-                println!(
+                outln!(
                     "{} requests ({} errors) at {} rps: p50 {} ms, p95 {} ms, p99 {} ms",
-                    report.requests, report.errors, report.rps, report.p50_ms, report.p95_ms, report.p99_ms
+                    report.requests,
+                    report.errors,
+                    report.rps,
+                    report.p50_ms,
+                    report.p95_ms,
+                    report.p99_ms
                 );
             }
             Ok(())

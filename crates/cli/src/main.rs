@@ -4,6 +4,14 @@
 //! prints exactly one JSON object on stdout; progress and logs go to stderr. Bad input exits with
 //! code 2 and one clear error line.
 
+/// `println!` for results: a closed pipe (`ferrobot … --json | head`) ends the program quietly
+/// instead of panicking, and any other write failure is one error line with exit code 2.
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        $crate::output::write_stdout_line(format_args!($($arg)*))
+    };
+}
+
 mod bench;
 mod bt;
 mod client;

@@ -1,5 +1,6 @@
 //! `ferrobot ml …`: the tutorial's classic-ML experiments — terrain classification with a random
-//! forest (against a single tree and k-NN) and telemetry anomaly detection with injected faults.
+//! forest (against a single tree and k-NN) and telemetry anomaly detection with injected faults;
+//! and a grasp-quality CNN on simulated depth patches ranking parallel-jaw grasp candidates.
 
 use crate::output::{MachineInfo, emit};
 use clap::{Subcommand, ValueEnum};
@@ -63,6 +64,58 @@ pub enum MlCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Grasp quality: a small CNN trained on top-down depth patches of the simulator's objects,
+    /// labelled by the parallel-jaw antipodal test, ranks 16 candidates per held-out object.
+    Grasp {
+        /// Training candidates (8 per object); a quarter as many held-out candidates.
+        #[arg(long, default_value_t = 20000)]
+        samples: usize,
+        /// Seed for the objects, the candidates, the noise and the network.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Passes over the training set.
+        #[arg(long, default_value_t = 10)]
+        epochs: usize,
+        /// Candidates per Adam step.
+        #[arg(long, default_value_t = 64)]
+        batch_size: usize,
+        /// Adam's learning rate.
+        #[arg(long, default_value_t = 1e-3)]
+        learning_rate: f32,
+        /// Write the trained network here (safetensors, PyTorch layouts).
+        #[arg(long)]
+        save: Option<std::path::PathBuf>,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Serialize)]
+struct GraspOutput {
+    train: usize,
+    test: usize,
+    train_objects: usize,
+    test_objects: usize,
+    candidates_per_object: usize,
+    accuracy: f64,
+    auc: f64,
+    top1_success: f64,
+    random_success: f64,
+    oracle_success: f64,
+    train_positive_rate: f64,
+    test_positive_rate: f64,
+    epochs: usize,
+    batch_size: usize,
+    learning_rate: f32,
+    ms_per_batch: f64,
+    epoch_loss: Vec<f64>,
+    parameters: usize,
+    per_kind: Vec<ferrobot_perception::KindRanking>,
+    test_outcomes: Vec<(ferrobot_perception::GraspOutcome, usize)>,
+    seed: u64,
+    ms: f64,
+    machine: MachineInfo,
 }
 
 #[derive(Serialize)]
@@ -184,6 +237,50 @@ pub fn run(command: MlCommand) -> anyhow::Result<()> {
                     seed,
                     detectors: e.detectors,
                     modes: e.modes,
+                    ms,
+                    machine: MachineInfo::read(),
+                },
+            )
+        }
+        MlCommand::Grasp { samples, seed, epochs, batch_size, learning_rate, save, json } => {
+            anyhow::ensure!(samples >= 64, "--samples must be at least 64, got {samples}");
+            anyhow::ensure!(epochs >= 1, "--epochs must be at least 1");
+            anyhow::ensure!(batch_size >= 1, "--batch-size must be at least 1");
+            anyhow::ensure!(
+                learning_rate.is_finite() && learning_rate > 0.0,
+                "--learning-rate must be > 0, got {learning_rate}"
+            );
+            let t = Instant::now();
+            let training = ferrobot_perception::GraspTraining { epochs, batch_size, learning_rate, seed };
+            let (e, net) = ferrobot_perception::grasp_experiment(samples, &training)?;
+            if let Some(path) = &save {
+                net.save(path)?;
+            }
+            let ms = t.elapsed().as_secs_f64() * 1e3;
+            emit(
+                json,
+                &GraspOutput {
+                    train: e.train,
+                    test: e.test,
+                    train_objects: e.train_objects,
+                    test_objects: e.test_objects,
+                    candidates_per_object: e.candidates_per_object,
+                    accuracy: e.accuracy,
+                    auc: e.auc,
+                    top1_success: e.ranking.top1_success,
+                    random_success: e.ranking.random_success,
+                    oracle_success: e.ranking.oracle_success,
+                    train_positive_rate: e.train_positive_rate,
+                    test_positive_rate: e.test_positive_rate,
+                    epochs,
+                    batch_size,
+                    learning_rate,
+                    ms_per_batch: e.training.ms_per_batch,
+                    epoch_loss: e.training.epoch_loss,
+                    parameters: e.parameters,
+                    per_kind: e.ranking.per_kind,
+                    test_outcomes: e.test_outcomes,
+                    seed,
                     ms,
                     machine: MachineInfo::read(),
                 },

@@ -18,6 +18,17 @@ use serde::Serialize;
 use std::path::PathBuf;
 use std::time::Instant;
 
+mod first_person;
+
+/// Which camera `perceive bench` looks through.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BenchCamera {
+    /// The top-down window (footprints).
+    TopDown,
+    /// The robot's forward camera (shape-true silhouettes, projected into the world).
+    FirstPerson,
+}
+
 /// Perception commands.
 #[derive(Subcommand, Debug)]
 pub enum PerceiveCommand {
@@ -45,9 +56,21 @@ pub enum PerceiveCommand {
         #[arg(long, default_value_t = 0)]
         seed: u64,
         /// Probability that an object may overlap others or stick out of the view (partial
-        /// occlusion); objects less than 40 % visible leave the ground truth.
+        /// occlusion); objects less than 40 % visible leave the ground truth. First person:
+        /// the probability that an object is put right behind an earlier one.
         #[arg(long, default_value_t = 0.0)]
         occlusion: f64,
+        /// `top-down` or `first-person` (the robot's forward camera; its silhouette classifier
+        /// is trained on `--train-scenes` other scenes first).
+        #[arg(long, value_enum, default_value_t = BenchCamera::TopDown)]
+        camera: BenchCamera,
+        /// First person: scenes rendered to train the silhouette classifier (disjoint from the
+        /// evaluated ones).
+        #[arg(long, default_value_t = 300)]
+        train_scenes: usize,
+        /// First person: write the first 20 evaluated images as PNGs to this folder.
+        #[arg(long)]
+        save: Option<PathBuf>,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
@@ -158,7 +181,7 @@ pub fn run(command: PerceiveCommand) -> anyhow::Result<()> {
             } else {
                 for (i, d) in detections.iter().enumerate() {
                     let b = d.bbox;
-                    println!(
+                    outln!(
                         "{}{} {} conf {:.2} box [{}, {}, {}, {}]",
                         if Some(i) == nearest { "* " } else { "  " },
                         d.color,
@@ -173,9 +196,12 @@ pub fn run(command: PerceiveCommand) -> anyhow::Result<()> {
                 Ok(())
             }
         }
-        PerceiveCommand::Bench { scenes, seed, occlusion, json } => {
+        PerceiveCommand::Bench { scenes, seed, occlusion, camera, train_scenes, save, json } => {
             anyhow::ensure!(scenes > 0, "--scenes must be at least 1");
             anyhow::ensure!((0.0..=1.0).contains(&occlusion), "--occlusion must be in [0, 1], got {occlusion}");
+            if camera == BenchCamera::FirstPerson {
+                return first_person::run(scenes, seed, occlusion, train_scenes, save, json);
+            }
             let config = DetectorConfig::default();
             let (mut preds, mut truths) = (Vec::new(), Vec::new());
             let (mut colour_hits, mut colour_seen) = (0usize, 0usize);

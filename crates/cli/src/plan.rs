@@ -145,10 +145,10 @@ pub fn run(command: PlanCommand) -> anyhow::Result<()> {
 mod sample {
     use crate::output::emit;
     use anyhow::Context;
+    use ferrobot_plan::PlanError;
     use ferrobot_plan::sampling::{
         BenchmarkLog, ConfigSpace, DEFAULT_RESOLUTION, LogPlanner, LogRun, OMPL_GRID_RESOLUTION, OmplAppProblem,
-        OmplGridEnv, PlannerLimits, Prm, Problem, Rrt, RrtConnect, RrtStar, RunStatus, SamplingError,
-        ompl_timestamp_utc, shortcut,
+        OmplGridEnv, PlannerLimits, Prm, Problem, Rrt, RrtConnect, RrtStar, RunStatus, ompl_timestamp_utc, shortcut,
     };
     use serde::Serialize;
     use std::path::{Path, PathBuf};
@@ -261,7 +261,7 @@ mod sample {
             };
             let solution = match result {
                 Ok(s) => s,
-                Err(SamplingError::NotSolved { elapsed, .. }) => {
+                Err(PlanError::NotSolved { elapsed, .. }) => {
                     out.push(Attempt { solve_s: elapsed.as_secs_f64(), graph_states: None, run: None });
                     continue;
                 }

@@ -52,13 +52,13 @@ pub enum RlCommand {
         /// Learning-rate schedule: constant, linear or cosine (default: the algorithm's own).
         #[arg(long)]
         lr_schedule: Option<String>,
-        /// Write a resumable checkpoint to --out every N environment steps (reinforce).
+        /// Write a resumable checkpoint to --out every N environment steps (deep algorithms).
         #[arg(long)]
         checkpoint_every: Option<usize>,
-        /// Continue the run checkpointed in DIR up to --steps (reinforce).
+        /// Continue the run checkpointed in DIR up to --steps (deep algorithms; same env and algo).
         #[arg(long)]
         resume: Option<PathBuf>,
-        /// Stop after N steps with a resumable checkpoint, as an interrupted run (reinforce).
+        /// Stop after N steps with a resumable checkpoint, as an interrupted run (deep algorithms).
         #[arg(long)]
         stop_after: Option<usize>,
         /// Print one JSON object.
@@ -103,7 +103,7 @@ pub fn run(command: RlCommand) -> anyhow::Result<()> {
         RlCommand::CheckEnvs { golden, json } => {
             let report = check_golden_file(&golden)?;
             if json {
-                println!(
+                outln!(
                     "{}",
                     serde_json::to_string(&serde_json::json!({
                         "trajectories": report.trajectories,
@@ -113,12 +113,15 @@ pub fn run(command: RlCommand) -> anyhow::Result<()> {
                     }))?
                 );
             } else {
-                println!(
+                outln!(
                     "{} trajectories, {} steps: {} mismatching steps, {} mismatching seeded resets",
-                    report.trajectories, report.steps, report.mismatches, report.reset_mismatches
+                    report.trajectories,
+                    report.steps,
+                    report.mismatches,
+                    report.reset_mismatches
                 );
                 for line in &report.first_mismatches {
-                    println!("  {line}");
+                    outln!("  {line}");
                 }
             }
             Ok(())
@@ -146,9 +149,9 @@ pub fn run(command: RlCommand) -> anyhow::Result<()> {
             let options = TrainOptions { checkpoint_every, resume, stop_after, lr_schedule };
             let summary = train_run_with(&request, &options, &out, true)?;
             if json {
-                println!("{}", serde_json::to_string(&summary)?);
+                outln!("{}", serde_json::to_string(&summary)?);
             } else {
-                println!(
+                outln!(
                     "{} {} {} steps: eval return {:.3} ± {:.3} over {} episodes ({:.2} s); wrote {}",
                     summary.env,
                     summary.algo,
@@ -165,11 +168,15 @@ pub fn run(command: RlCommand) -> anyhow::Result<()> {
         RlCommand::Eval { checkpoint, episodes, json } => {
             let summary = evaluate_run(&checkpoint, episodes)?;
             if json {
-                println!("{}", serde_json::to_string(&summary)?);
+                outln!("{}", serde_json::to_string(&summary)?);
             } else {
-                println!(
+                outln!(
                     "{} {}: eval return {:.3} ± {:.3} over {} episodes",
-                    summary.env, summary.algo, summary.eval_mean_return, summary.eval_std_return, summary.eval_episodes
+                    summary.env,
+                    summary.algo,
+                    summary.eval_mean_return,
+                    summary.eval_std_return,
+                    summary.eval_episodes
                 );
             }
             Ok(())
@@ -359,9 +366,9 @@ fn bench(steps: usize, rounds: usize, no_baseline: bool, no_updates: bool, json:
         }
     }
     if json {
-        println!("{}", serde_json::to_string(&value)?);
+        outln!("{}", serde_json::to_string(&value)?);
     } else {
-        println!("{}", serde_json::to_string_pretty(&value)?);
+        outln!("{}", serde_json::to_string_pretty(&value)?);
     }
     Ok(())
 }

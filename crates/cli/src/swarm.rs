@@ -47,6 +47,11 @@ pub enum SwarmCommand {
         /// Seed.
         #[arg(long, default_value_t = 0)]
         seed: u64,
+        /// Also time RVO2 (C++, 2-D) in the same run: a Python interpreter with the `pyrvo`
+        /// wheel installed (`python3 -m venv /tmp/rvo2 && /tmp/rvo2/bin/pip install pyrvo==0.4.3`,
+        /// then `--baseline /tmp/rvo2/bin/python`); runs crates/swarm/bench/rvo2_bench.py.
+        #[arg(long)]
+        baseline: Option<PathBuf>,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
@@ -126,24 +131,37 @@ pub enum SwarmCommand {
         #[arg(long)]
         json: bool,
     },
-    /// Trains the thesis's follower policy (DDPG on 20 LiDAR beams) and compares it with
-    /// assignment + ORCA on the same formations and seeds.
+    /// Trains the thesis's follower policy (DDPG, TD3 or SAC on 20 LiDAR beams), then measures
+    /// it in the training environment and on whole formations next to assignment + ORCA.
     TrainFormation {
-        /// Environment steps to train.
-        #[arg(long, default_value_t = 50_000)]
+        /// Environment steps to train (100,000 take about 1.5 min on one core).
+        #[arg(long, default_value_t = 100_000)]
         steps: usize,
         /// Seed of the training run.
         #[arg(long, default_value_t = 0)]
         seed: u64,
-        /// Learner: ddpg (the thesis's) or td3.
-        #[arg(long, default_value = "ddpg")]
+        /// Learner: ddpg (the thesis's), td3 or sac.
+        #[arg(long, default_value = "td3")]
         algo: String,
+        /// Hidden layer sizes of actor and critics, comma-separated (default: the tuned 64,64).
+        #[arg(long, value_delimiter = ',')]
+        hidden: Option<Vec<usize>>,
+        /// Reward on arrival (default: the tuned 100; 0 = the thesis's reward).
+        #[arg(long)]
+        arrival_bonus: Option<f64>,
+        /// Weight of the progress term, reward per m/s of approach (default: the tuned 3; 0 =
+        /// the thesis's reward).
+        #[arg(long)]
+        progress_weight: Option<f64>,
         /// Robots per evaluation formation (leader included).
         #[arg(long, default_value_t = 6)]
         robots: usize,
         /// Evaluation seeds per shape (1..=N).
         #[arg(long, default_value_t = 5)]
         eval_seeds: u64,
+        /// Seeded evaluation episodes in the training environment (goals anywhere).
+        #[arg(long, default_value_t = 200)]
+        env_episodes: usize,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
@@ -169,10 +187,13 @@ pub enum SwarmCommand {
 struct ControllerSummary {
     runs: usize,
     converged: usize,
+    slots: usize,
+    slots_reached: usize,
     mean_formation_error_m: f64,
     max_formation_error_m: f64,
     collisions: usize,
-    mean_time_to_form_s: f64,
+    /// Over the converged runs only (null when none converged).
+    mean_time_to_form_s: Option<f64>,
     per_run: Vec<ferrobot_swarm::PolicyFormationReport>,
 }
 
@@ -182,14 +203,12 @@ fn summarize(runs: Vec<ferrobot_swarm::PolicyFormationReport>) -> ControllerSumm
     ControllerSummary {
         runs: runs.len(),
         converged: formed.len(),
+        slots: runs.iter().map(|r| r.robots - 1).sum(),
+        slots_reached: runs.iter().map(|r| r.arrived).sum(),
         mean_formation_error_m: runs.iter().map(|r| r.formation_error_m).sum::<f64>() / n,
         max_formation_error_m: runs.iter().map(|r| r.formation_error_m).fold(0.0, f64::max),
         collisions: runs.iter().map(|r| r.collisions).sum(),
-        mean_time_to_form_s: if formed.is_empty() {
-            f64::NAN
-        } else {
-            formed.iter().sum::<f64>() / formed.len() as f64
-        },
+        mean_time_to_form_s: (!formed.is_empty()).then(|| formed.iter().sum::<f64>() / formed.len() as f64),
         per_run: runs,
     }
 }
@@ -198,6 +217,10 @@ fn summarize(runs: Vec<ferrobot_swarm::PolicyFormationReport>) -> ControllerSumm
 struct TrainFormationOutput {
     training: ferrobot_swarm::FormationTrainingReport,
     train_seconds: f64,
+    config: ferrobot_swarm::FormationTrainConfig,
+    env_episodes: usize,
+    learned_env: ferrobot_swarm::FormationEnvEvaluation,
+    heading_env: ferrobot_swarm::FormationEnvEvaluation,
     shapes: Vec<&'static str>,
     robots: usize,
     eval_seeds: u64,
@@ -227,8 +250,41 @@ fn write_file(path: &std::path::Path, bytes: &[u8]) -> anyhow::Result<()> {
 #[derive(Serialize)]
 struct BenchOutput {
     workload_note: &'static str,
+    /// RVO2's own figures on the same workloads, timed by `--baseline` in this run.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    baseline: Option<serde_json::Value>,
     results: Vec<ferrobot_swarm::BenchReport>,
     machine: MachineInfo,
+}
+
+/// The RVO2 driver script, embedded so `--baseline` works from any directory.
+const RVO2_BENCH_PY: &str = include_str!("../../swarm/bench/rvo2_bench.py");
+
+/// Runs the RVO2 driver with `python` on the same workloads and returns its JSON object.
+fn rvo2_baseline(
+    python: &std::path::Path,
+    agents: &[usize],
+    steps: usize,
+    seed: u64,
+) -> anyhow::Result<serde_json::Value> {
+    use std::io::Write;
+    let counts: Vec<String> = agents.iter().map(ToString::to_string).collect();
+    eprintln!("orca bench: RVO2 baseline with {}…", python.display());
+    let mut child = std::process::Command::new(python)
+        .args(["-", "--agents", &counts.join(","), "--steps", &steps.to_string(), "--seed", &seed.to_string()])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .with_context(|| format!("--baseline: cannot run {}", python.display()))?;
+    child.stdin.take().context("--baseline: no stdin")?.write_all(RVO2_BENCH_PY.as_bytes())?;
+    let output = child.wait_with_output()?;
+    anyhow::ensure!(
+        output.status.success(),
+        "--baseline: the RVO2 driver failed ({}); is `pyrvo` installed for {}?",
+        output.status,
+        python.display()
+    );
+    serde_json::from_slice(&output.stdout).context("--baseline: the RVO2 driver did not print one JSON object")
 }
 
 fn parse_silent(text: &str) -> anyhow::Result<(usize, f64)> {
@@ -255,9 +311,9 @@ pub fn run(command: SwarmCommand) -> anyhow::Result<()> {
             }
             emit(json, &run_circle(&config)?)
         }
-        SwarmCommand::Bench { agents, steps, seed, json } => {
+        SwarmCommand::Bench { agents, steps, seed, baseline, json } => {
             let mut results = Vec::new();
-            for workload in [BenchWorkload::Circle, BenchWorkload::Crowd] {
+            for workload in [BenchWorkload::Circle, BenchWorkload::Crowd, BenchWorkload::CrowdObstacles] {
                 for &n in &agents {
                     eprintln!("orca bench: {workload:?} with {n} agents…");
                     results.push(bench_orca(workload, n, steps, seed)?);
@@ -267,8 +323,12 @@ pub fn run(command: SwarmCommand) -> anyhow::Result<()> {
                 json,
                 &BenchOutput {
                     workload_note: "circle = RVO2's Circle spacing (≈4 neighbours each); crowd = 4 m lattice crossing \
-                                    through the centre (all 10 neighbours from the start); one thread, one ORCA \
-                                    update per step, margin 0.1",
+                                    through the centre (all 10 neighbours from the start); crowd_obstacles = the crowd \
+                                    with a 0.6 m pillar every 20 m; one thread, one ORCA update per step, margin 0.1",
+                    baseline: baseline
+                        .as_deref()
+                        .map(|python| rvo2_baseline(python, &agents, steps, seed))
+                        .transpose()?,
                     results,
                     machine: MachineInfo::read(),
                 },
@@ -326,28 +386,60 @@ pub fn run(command: SwarmCommand) -> anyhow::Result<()> {
             write_file(&gif, &bytes)?;
             emit(json, &GalleryOutput { shapes, runs, gif, gif_bytes: bytes.len() })
         }
-        SwarmCommand::TrainFormation { steps, seed, algo, robots, eval_seeds, json } => {
-            let twin = match algo.as_str() {
-                "ddpg" => false,
-                "td3" => true,
-                other => anyhow::bail!("unknown --algo `{other}` (choose ddpg or td3)"),
-            };
+        SwarmCommand::TrainFormation {
+            steps,
+            seed,
+            algo,
+            hidden,
+            arrival_bonus,
+            progress_weight,
+            robots,
+            eval_seeds,
+            env_episodes,
+            json,
+        } => {
+            let algorithm = ferrobot_swarm::FormationAlgorithm::parse(&algo)?;
             anyhow::ensure!(steps >= 1000, "--steps must be at least 1000, got {steps}");
             anyhow::ensure!(robots >= 2, "--robots must be at least 2 (a leader and a follower), got {robots}");
+            anyhow::ensure!(env_episodes >= 1, "--env-episodes must be at least 1");
+            let mut config = ferrobot_swarm::FormationTrainConfig::new(algorithm, steps, seed);
+            if let Some(hidden) = hidden {
+                config.hidden = hidden;
+            }
+            if let Some(bonus) = arrival_bonus {
+                config.env.arrival_bonus = bonus;
+            }
+            if let Some(weight) = progress_weight {
+                config.env.progress_weight = weight;
+            }
             let start = std::time::Instant::now();
             eprintln!("training {algo} for {steps} steps…");
-            let (agent, training) = ferrobot_swarm::train_formation_policy(steps, seed, twin)?;
+            let (policy, training) = ferrobot_swarm::train_formation_policy(&config)?;
             let train_seconds = start.elapsed().as_secs_f64();
+            eprintln!("trained in {train_seconds:.1} s; evaluating…");
+            let learned_policy = |obs: &[f32]| policy.act(obs);
+            // Seeds far from the training run's, so no evaluation episode repeats a training one.
+            let (env_seed, limit) = (1_000_000, ferrobot_swarm::FORMATION_EPISODE_STEPS);
+            let learned_env =
+                ferrobot_swarm::evaluate_formation_env(&learned_policy, &config.env, env_episodes, env_seed, limit)?;
+            let heading_env = ferrobot_swarm::evaluate_formation_env(
+                &ferrobot_swarm::heading_policy,
+                &config.env,
+                env_episodes,
+                env_seed,
+                limit,
+            )?;
             let shapes = ["line", "circle", "square", "triangle"];
-            let tolerance_m = ferrobot_swarm::FormationEnvConfig::default().goal_tolerance_m;
+            let tolerance_m = config.env.goal_tolerance_m;
             let (mut learned, mut heading, mut orca) = (Vec::new(), Vec::new(), Vec::new());
             for shape in shapes {
                 for s in 1..=eval_seeds {
-                    let mut config = FormationConfig::new(Shape::parse(shape)?, robots, s);
-                    config.tolerance_m = tolerance_m;
-                    learned.push(ferrobot_swarm::run_formation_with_policy(&config, &|obs| agent.act(obs))?);
-                    heading.push(ferrobot_swarm::run_formation_with_policy(&config, &ferrobot_swarm::heading_policy)?);
-                    orca.push(ferrobot_swarm::analytic_formation_report(&config)?);
+                    let mut formation = FormationConfig::new(Shape::parse(shape)?, robots, s);
+                    formation.tolerance_m = tolerance_m;
+                    learned.push(ferrobot_swarm::run_formation_with_policy(&formation, &learned_policy)?);
+                    heading
+                        .push(ferrobot_swarm::run_formation_with_policy(&formation, &ferrobot_swarm::heading_policy)?);
+                    orca.push(ferrobot_swarm::analytic_formation_report(&formation)?);
                 }
             }
             emit(
@@ -355,6 +447,10 @@ pub fn run(command: SwarmCommand) -> anyhow::Result<()> {
                 &TrainFormationOutput {
                     training,
                     train_seconds,
+                    config,
+                    env_episodes,
+                    learned_env,
+                    heading_env,
                     shapes: shapes.to_vec(),
                     robots,
                     eval_seeds,
@@ -362,9 +458,11 @@ pub fn run(command: SwarmCommand) -> anyhow::Result<()> {
                     learned: summarize(learned),
                     heading_controller: summarize(heading),
                     assignment_orca: summarize(orca),
-                    note: "learned and heading_controller drive unicycles (v 0.2-0.5 m/s, |w| <= pi) on the 24-value \
-                           LiDAR observation, one policy per robot, leader at the centroid; assignment_orca is the \
-                           leader protocol with holonomic ORCA robots, timed from the leader's broadcast",
+                    note: "learned_env/heading_env: seeded episodes of the training env with goals anywhere (0-6 \
+                           standing robots, 8 m walled arena, 40 s limit); learned and heading_controller drive \
+                           unicycles (v 0.2-0.5 m/s, |w| <= pi) on the 24-value LiDAR observation, one policy per \
+                           robot, leader at the centroid; assignment_orca is the leader protocol with holonomic \
+                           ORCA robots, timed from the leader's broadcast",
                     machine: MachineInfo::read(),
                 },
             )

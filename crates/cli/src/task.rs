@@ -33,7 +33,7 @@ pub enum TaskCommand {
         /// Capture a GIF frame every N steps.
         #[arg(long, default_value_t = 5)]
         gif_every: u64,
-        /// Inject a fault: detector-miss:K, grasp-fail:K, block-corridor, force-limit:K (repeatable).
+        /// Inject a fault: detector-miss:K, grasp-fail:K, block-corridor, force-limit:K, planner-fail:K (repeatable).
         #[arg(long)]
         fault: Vec<String>,
         /// Append the run's events and metrics as JSON lines to this file.
@@ -345,7 +345,7 @@ fn shell(world: World, speak: bool) -> anyhow::Result<()> {
         );
     }
     let say = |text: &str| {
-        println!("{text}");
+        outln!("{text}");
         let _ = std::io::stdout().flush();
         if voice {
             let _ = std::process::Command::new("espeak-ng").arg(text).stdout(std::process::Stdio::null()).status();

@@ -141,6 +141,25 @@ fn bench_aliases_reach_the_area_benchmarks() {
     assert!(out.status.success());
     assert!(String::from_utf8_lossy(&out.stdout).contains("agent"));
 }
+#[test]
+fn a_closed_stdout_pipe_ends_the_program_quietly() {
+    // The reader goes away before the result is written, as with `ferrobot … --json | head -c 0`.
+    let map = data("arena.map");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_ferrobot"))
+        .args(["plan", "grid", "--map", map.to_str().unwrap(), "--scen"])
+        .arg(data("arena.map.scen"))
+        .arg("--json")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    drop(child.stdout.take());
+    let output = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(output.status.code(), Some(0), "{stderr}");
+}
+
 mod ml;
 mod ompl_log;
 mod server;

@@ -6,6 +6,7 @@ use crate::env::Env;
 use crate::error::LearnError;
 use crate::lr::LrSchedule;
 use crate::nn::{Adam, Mlp, Network};
+use crate::train_state::{StateReader, StateWriter};
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -207,6 +208,181 @@ impl Learner {
     }
 }
 
+/// A DQN run between two environment steps: everything [`train_dqn`] keeps in its loop, so a
+/// run can stop after any step and resume bit for bit.
+pub(crate) struct DqnTrainer {
+    config: DqnConfig,
+    total_steps: usize,
+    n_actions: usize,
+    learner: Learner,
+    buffer: ReplayBuffer,
+    rng: ChaCha8Rng,
+    obs: Vec<f32>,
+    episode_return: f64,
+    /// Environment steps taken.
+    step: usize,
+}
+
+impl DqnTrainer {
+    /// A fresh run on `env` (reset here with the config's seed) for a `total_steps` budget.
+    pub(crate) fn new<E: Env<Observation = Vec<f32>, Action = usize> + ?Sized>(
+        env: &mut E,
+        config: &DqnConfig,
+        total_steps: usize,
+    ) -> Result<Self, LearnError> {
+        let n_actions = env
+            .action_space()
+            .n()
+            .ok_or(LearnError::Parameter { name: "env", message: "DQN needs a Discrete action space".into() })?;
+        let obs_dim = env.observation_space().flat_dim();
+        if config.batch_size == 0 || config.train_freq == 0 || config.target_update_interval == 0 {
+            return Err(LearnError::Parameter {
+                name: "dqn",
+                message: "batch_size, train_freq and target_update_interval must be positive".into(),
+            });
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+        let mut sizes = vec![obs_dim];
+        sizes.extend(&config.hidden);
+        sizes.push(n_actions);
+        let online = Mlp::new(&sizes, &mut rng);
+        let learner = Learner {
+            target: online.clone(),
+            online,
+            adam: Adam::new(config.learning_rate),
+            batch_obs: DMatrix::zeros(obs_dim, config.batch_size),
+            batch_next: DMatrix::zeros(obs_dim, config.batch_size),
+            grad: DMatrix::zeros(n_actions, config.batch_size),
+            indices: Vec::with_capacity(config.batch_size),
+        };
+        let buffer = ReplayBuffer::new(obs_dim, config.buffer_size.min(total_steps.max(1)));
+        let (obs, _) = env.reset(Some(config.seed));
+        Ok(Self {
+            config: config.clone(),
+            total_steps,
+            n_actions,
+            learner,
+            buffer,
+            rng,
+            obs,
+            episode_return: 0.0,
+            step: 0,
+        })
+    }
+
+    /// Environment steps taken.
+    pub(crate) fn steps(&self) -> usize {
+        self.step
+    }
+
+    /// Whether the budget is spent.
+    pub(crate) fn finished(&self) -> bool {
+        self.step >= self.total_steps
+    }
+
+    /// Steps `env` until `until` steps (or the budget) are done.
+    pub(crate) fn advance<E: Env<Observation = Vec<f32>, Action = usize> + ?Sized>(
+        &mut self,
+        env: &mut E,
+        until: usize,
+        on_episode: &mut dyn FnMut(usize, f64),
+    ) {
+        let config = &self.config;
+        let total_steps = self.total_steps;
+        let decay_steps = config.exploration_fraction * total_steps as f64;
+        while self.step < until.min(total_steps) {
+            let step = self.step + 1;
+            let progress = (step - 1) as f64 / decay_steps.max(1.0);
+            let epsilon = if progress >= 1.0 {
+                config.exploration_final_eps
+            } else {
+                config.exploration_initial_eps
+                    + (config.exploration_final_eps - config.exploration_initial_eps) * progress
+            };
+            let action = if step <= config.learning_starts || self.rng.random::<f64>() < epsilon {
+                self.rng.random_range(0..self.n_actions)
+            } else {
+                argmax(&self.learner.online.predict(&self.obs))
+            };
+            let transition = env.step(&action);
+            self.episode_return += transition.reward;
+            self.buffer.push(&self.obs, action, transition.reward as f32, &transition.obs, transition.terminated);
+            if transition.done() {
+                on_episode(step, self.episode_return);
+                self.episode_return = 0.0;
+                self.obs = env.reset(None).0;
+            } else {
+                self.obs = transition.obs;
+            }
+            if step % config.target_update_interval == 0 {
+                self.learner.target.soft_update_from(&self.learner.online, 1.0);
+            }
+            if step > config.learning_starts && step % config.train_freq == 0 {
+                self.learner.adam.learning_rate = config.lr_schedule.rate(config.learning_rate, step - 1, total_steps);
+                for _ in 0..config.gradient_steps {
+                    self.learner.gradient_step(&self.buffer, config, &mut self.rng);
+                }
+            }
+            self.step = step;
+        }
+    }
+
+    /// The greedy agent of the online network.
+    pub(crate) fn agent(&self) -> DqnAgent {
+        DqnAgent { q_net: self.learner.online.clone() }
+    }
+
+    /// Saves networks, optimizer, replay, generator and loop state (not the env's).
+    pub(crate) fn save_state(&self, state: &mut StateWriter) {
+        state.network("q_net", &self.learner.online);
+        state.weights("q_net_target", &self.learner.target);
+        state.adam("adam", &self.learner.adam);
+        state.rng("rng", &self.rng);
+        state.value("episode_return", &self.episode_return.to_bits());
+        state.f32s("obs", &self.obs);
+        let b = &self.buffer;
+        state.value("replay", &[b.capacity, b.len, b.next]);
+        state.f32s("replay.obs", &b.obs[..b.len * b.obs_dim]);
+        state.f32s("replay.next_obs", &b.next_obs[..b.len * b.obs_dim]);
+        let actions: Vec<f32> = b.actions[..b.len].iter().map(|&a| a as f32).collect();
+        state.f32s("replay.actions", &actions);
+        state.f32s("replay.rewards", &b.rewards[..b.len]);
+        state.flags("replay.terminated", &b.terminated[..b.len]);
+    }
+
+    /// Restores [`save_state`](Self::save_state) into a trainer built with the run's config.
+    pub(crate) fn load_state(&mut self, state: &StateReader) -> Result<(), LearnError> {
+        state.network("q_net", &mut self.learner.online)?;
+        state.weights("q_net_target", &mut self.learner.target)?;
+        self.learner.adam = state.adam("adam")?;
+        self.rng = state.rng("rng")?;
+        self.episode_return = f64::from_bits(state.value("episode_return")?);
+        self.step = state.value("step")?;
+        let d = self.buffer.obs_dim;
+        self.obs = state.f32s("obs", Some(d))?;
+        let [capacity, len, next]: [usize; 3] = state.value("replay")?;
+        if capacity == 0 || len > capacity || next >= capacity {
+            return Err(LearnError::Parse {
+                path: state.json_path().to_path_buf(),
+                line: 1,
+                message: format!("`replay` [{capacity}, {len}, {next}] is not a buffer position"),
+            });
+        }
+        let mut buffer = ReplayBuffer::new(d, capacity);
+        buffer.obs[..len * d].copy_from_slice(&state.f32s("replay.obs", Some(len * d))?);
+        buffer.next_obs[..len * d].copy_from_slice(&state.f32s("replay.next_obs", Some(len * d))?);
+        let actions = state.f32s("replay.actions", Some(len))?;
+        for (slot, a) in buffer.actions.iter_mut().zip(actions) {
+            *slot = (a as usize).min(self.n_actions - 1);
+        }
+        buffer.rewards[..len].copy_from_slice(&state.f32s("replay.rewards", Some(len))?);
+        buffer.terminated[..len].copy_from_slice(&state.flags("replay.terminated", len)?);
+        (buffer.len, buffer.next) = (len, next);
+        self.buffer = buffer;
+        Ok(())
+    }
+}
+
 /// Trains DQN on `env` for `total_steps` environment steps, calling `on_episode(step, return)`
 /// after each finished episode.
 pub fn train_dqn<E: Env<Observation = Vec<f32>, Action = usize>>(
@@ -215,68 +391,9 @@ pub fn train_dqn<E: Env<Observation = Vec<f32>, Action = usize>>(
     total_steps: usize,
     mut on_episode: impl FnMut(usize, f64),
 ) -> Result<DqnAgent, LearnError> {
-    let n_actions = env
-        .action_space()
-        .n()
-        .ok_or(LearnError::Parameter { name: "env", message: "DQN needs a Discrete action space".into() })?;
-    let obs_dim = env.observation_space().flat_dim();
-    if config.batch_size == 0 || config.train_freq == 0 || config.target_update_interval == 0 {
-        return Err(LearnError::Parameter {
-            name: "dqn",
-            message: "batch_size, train_freq and target_update_interval must be positive".into(),
-        });
-    }
-    let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
-    let mut sizes = vec![obs_dim];
-    sizes.extend(&config.hidden);
-    sizes.push(n_actions);
-    let online = Mlp::new(&sizes, &mut rng);
-    let mut learner = Learner {
-        target: online.clone(),
-        online,
-        adam: Adam::new(config.learning_rate),
-        batch_obs: DMatrix::zeros(obs_dim, config.batch_size),
-        batch_next: DMatrix::zeros(obs_dim, config.batch_size),
-        grad: DMatrix::zeros(n_actions, config.batch_size),
-        indices: Vec::with_capacity(config.batch_size),
-    };
-    let mut buffer = ReplayBuffer::new(obs_dim, config.buffer_size.min(total_steps.max(1)));
-    let (mut obs, _) = env.reset(Some(config.seed));
-    let mut episode_return = 0.0;
-    let decay_steps = config.exploration_fraction * total_steps as f64;
-    for step in 1..=total_steps {
-        let progress = (step - 1) as f64 / decay_steps.max(1.0);
-        let epsilon = if progress >= 1.0 {
-            config.exploration_final_eps
-        } else {
-            config.exploration_initial_eps + (config.exploration_final_eps - config.exploration_initial_eps) * progress
-        };
-        let action = if step <= config.learning_starts || rng.random::<f64>() < epsilon {
-            rng.random_range(0..n_actions)
-        } else {
-            argmax(&learner.online.predict(&obs))
-        };
-        let transition = env.step(&action);
-        episode_return += transition.reward;
-        buffer.push(&obs, action, transition.reward as f32, &transition.obs, transition.terminated);
-        if transition.done() {
-            on_episode(step, episode_return);
-            episode_return = 0.0;
-            obs = env.reset(None).0;
-        } else {
-            obs = transition.obs;
-        }
-        if step % config.target_update_interval == 0 {
-            learner.target.soft_update_from(&learner.online, 1.0);
-        }
-        if step > config.learning_starts && step % config.train_freq == 0 {
-            learner.adam.learning_rate = config.lr_schedule.rate(config.learning_rate, step - 1, total_steps);
-            for _ in 0..config.gradient_steps {
-                learner.gradient_step(&buffer, config, &mut rng);
-            }
-        }
-    }
-    Ok(DqnAgent { q_net: learner.online })
+    let mut trainer = DqnTrainer::new(env, config, total_steps)?;
+    trainer.advance(env, total_steps, &mut on_episode);
+    Ok(DqnAgent { q_net: trainer.learner.online })
 }
 
 /// Runs `agent` greedily for `episodes` episodes (reset with `seed`, `seed + 1`, …) and returns

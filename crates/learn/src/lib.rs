@@ -16,7 +16,9 @@
 //!   [`Mlp`] with hand-written backpropagation and [`Adam`], each with a selectable
 //!   [`LrSchedule`]; [`train_run`] / [`evaluate_run`] drive a whole run with a progress bar, a
 //!   safetensors checkpoint, a CSV and a PNG [`LearningCurve`]; [`train_run_with`] adds
-//!   [`TrainOptions`] (periodic checkpoints and bit-exact resuming for REINFORCE).
+//!   [`TrainOptions`]: periodic checkpoints and bit-exact resuming for DQN, PPO, TD3/DDPG, SAC
+//!   and REINFORCE (networks, targets, optimizers, replay, noise, generators and the env's own
+//!   state in `train_state.safetensors` / `train_state.json`).
 //! * [`TwoLinkReach`]: a two-link planar arm reaching a random target, Gymnasium Reacher's
 //!   observation, action and reward on rigid-body dynamics written here.
 //!
@@ -51,6 +53,7 @@
 #![deny(missing_docs)]
 
 mod classic;
+mod conv;
 mod curve;
 mod dqn;
 mod env;
@@ -70,10 +73,12 @@ mod sac;
 mod safetensors;
 mod tabular;
 mod td3;
+mod train_state;
 mod vector;
 mod wrappers;
 
 pub use classic::{Acrobot, CartPole, MountainCarContinuous, Pendulum};
+pub use conv::{Cnn, CnnConfig, ConvLayer, bce_with_logits};
 pub use curve::LearningCurve;
 pub use dqn::{DqnAgent, DqnConfig, ReplayBuffer, evaluate_dqn, time_dqn_update, train_dqn};
 pub use env::{Env, Info, Space, Step};

@@ -229,6 +229,15 @@ impl Mlp {
             .collect()
     }
 
+    /// Copies `other`'s weights and biases (same layer sizes) into this network, keeping this
+    /// network's activations and optimizer moments.
+    pub(crate) fn set_parameters_from(&mut self, other: &Mlp) {
+        for (layer, source) in self.layers.iter_mut().zip(&other.layers) {
+            layer.weight.copy_from(&source.weight);
+            layer.bias.copy_from(&source.bias);
+        }
+    }
+
     /// Restores [`moments`](Self::moments); `false` (and nothing changed) if shapes differ.
     pub(crate) fn set_moments(&mut self, moments: &[[Vec<f32>; 4]]) -> bool {
         let fits = moments.len() == self.layers.len()

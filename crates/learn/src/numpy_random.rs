@@ -109,6 +109,21 @@ impl NumpyRng {
         folded.rotate_right((self.state >> 122) as u32)
     }
 
+    /// The generator's whole state, `[state high, state low, increment high, increment low]`,
+    /// for resumable checkpoints.
+    pub(crate) fn to_words(&self) -> [u64; 4] {
+        let split = |v: u128| [(v >> 64) as u64, v as u64];
+        let [a, b] = split(self.state);
+        let [c, d] = split(self.increment);
+        [a, b, c, d]
+    }
+
+    /// The generator [`to_words`](Self::to_words) saved.
+    pub(crate) fn from_words(words: [u64; 4]) -> Self {
+        let join = |hi: u64, lo: u64| (u128::from(hi) << 64) | u128::from(lo);
+        Self { state: join(words[0], words[1]), increment: join(words[2], words[3]) }
+    }
+
     /// A double in `[0, 1)` with 53 random bits (`Generator.random()`).
     pub fn next_f64(&mut self) -> f64 {
         (self.next_u64() >> 11) as f64 * (1.0 / 9_007_199_254_740_992.0)

@@ -8,6 +8,7 @@ use crate::env::Env;
 use crate::error::LearnError;
 use crate::lr::LrSchedule;
 use crate::nn::{Adam, Mlp, Network};
+use crate::train_state::{StateReader, StateWriter};
 use crate::vector::VecEnv;
 use nalgebra::DMatrix;
 use rand::seq::SliceRandom;
@@ -118,52 +119,111 @@ pub(crate) fn sample(probabilities: &[f32], rng: &mut ChaCha8Rng) -> usize {
     probabilities.len() - 1
 }
 
-/// Trains PPO on `n_envs` copies made by `make_env` for about `total_steps` environment steps
-/// (whole rollouts), calling `on_episode(step, return)` after each finished episode.
-pub fn train_ppo<E: Env<Observation = Vec<f32>, Action = usize>>(
-    make_env: impl FnMut() -> E,
-    config: &PpoConfig,
-    total_steps: usize,
-    mut on_episode: impl FnMut(usize, f64),
-) -> Result<PpoAgent, LearnError> {
-    if config.n_envs == 0 || config.n_steps == 0 || config.batch_size == 0 || config.n_epochs == 0 {
-        return Err(LearnError::Parameter {
-            name: "ppo",
-            message: "n_envs, n_steps, batch_size and n_epochs must be positive".into(),
-        });
+/// A PPO run between two rollouts: the vector env, networks, optimizers, generator and
+/// counters (the rollout storage is refilled every iteration), so a run can stop after any
+/// update and resume bit for bit.
+pub(crate) struct PpoTrainer<E: Env> {
+    config: PpoConfig,
+    pub(crate) envs: VecEnv<E>,
+    n_actions: usize,
+    obs_dim: usize,
+    actor: Mlp,
+    critic: Mlp,
+    actor_adam: Adam,
+    critic_adam: Adam,
+    rng: ChaCha8Rng,
+    obs: Vec<Vec<f32>>,
+    episode_returns: Vec<f64>,
+    iterations: usize,
+    /// Rollouts done.
+    iteration: usize,
+    /// Environment steps taken.
+    step: usize,
+}
+
+impl<E: Env<Observation = Vec<f32>, Action = usize>> PpoTrainer<E> {
+    /// A fresh run on `n_envs` copies made by `make_env` (reset here with the config's seed)
+    /// for about `total_steps` steps (whole rollouts).
+    pub(crate) fn new(make_env: impl FnMut() -> E, config: &PpoConfig, total_steps: usize) -> Result<Self, LearnError> {
+        if config.n_envs == 0 || config.n_steps == 0 || config.batch_size == 0 || config.n_epochs == 0 {
+            return Err(LearnError::Parameter {
+                name: "ppo",
+                message: "n_envs, n_steps, batch_size and n_epochs must be positive".into(),
+            });
+        }
+        let mut envs = VecEnv::from_fn(config.n_envs, make_env);
+        let n_actions = envs
+            .single_action_space()
+            .n()
+            .ok_or(LearnError::Parameter { name: "env", message: "this PPO needs a Discrete action space".into() })?;
+        let obs_dim = envs.single_observation_space().flat_dim();
+        let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+        let sizes = |outputs: usize| {
+            let mut sizes = vec![obs_dim];
+            sizes.extend(&config.hidden);
+            sizes.push(outputs);
+            sizes
+        };
+        let actor = Mlp::new(&sizes(n_actions), &mut rng).with_tanh_hidden();
+        let critic = Mlp::new(&sizes(1), &mut rng).with_tanh_hidden();
+        let rollout = config.n_envs * config.n_steps;
+        let obs = envs.reset(Some(config.seed));
+        Ok(Self {
+            config: config.clone(),
+            envs,
+            n_actions,
+            obs_dim,
+            actor,
+            critic,
+            actor_adam: Adam::new(config.learning_rate),
+            critic_adam: Adam::new(config.learning_rate),
+            rng,
+            obs,
+            episode_returns: vec![0.0; config.n_envs],
+            iterations: total_steps.div_ceil(rollout).max(1),
+            iteration: 0,
+            step: 0,
+        })
     }
-    let mut envs = VecEnv::from_fn(config.n_envs, make_env);
-    let n_actions = envs
-        .single_action_space()
-        .n()
-        .ok_or(LearnError::Parameter { name: "env", message: "this PPO needs a Discrete action space".into() })?;
-    let obs_dim = envs.single_observation_space().flat_dim();
-    let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
-    let sizes = |outputs: usize| {
-        let mut sizes = vec![obs_dim];
-        sizes.extend(&config.hidden);
-        sizes.push(outputs);
-        sizes
-    };
-    let mut actor = Mlp::new(&sizes(n_actions), &mut rng).with_tanh_hidden();
-    let mut critic = Mlp::new(&sizes(1), &mut rng).with_tanh_hidden();
-    let (mut actor_adam, mut critic_adam) = (Adam::new(config.learning_rate), Adam::new(config.learning_rate));
-    let (n, t_max) = (config.n_envs, config.n_steps);
-    let rollout = n * t_max;
-    let iterations = total_steps.div_ceil(rollout).max(1);
-    let mut obs = envs.reset(Some(config.seed));
-    let mut episode_returns = vec![0.0; n];
-    // Rollout storage, index t * n + env.
-    let mut states = vec![0.0f32; rollout * obs_dim];
-    let mut actions = vec![0usize; rollout];
-    let mut rewards = vec![0.0f32; rollout];
-    let mut dones = vec![false; rollout];
-    let mut values = vec![0.0f32; rollout];
-    let mut log_probs = vec![0.0f32; rollout];
-    let mut advantages = vec![0.0f32; rollout];
-    let mut probabilities = Vec::new();
-    let mut step = 0;
-    for iteration in 0..iterations {
+
+    /// Environment steps taken.
+    pub(crate) fn steps(&self) -> usize {
+        self.step
+    }
+
+    /// Whether every rollout of the budget is done.
+    pub(crate) fn finished(&self) -> bool {
+        self.iteration >= self.iterations
+    }
+
+    /// The current policy.
+    pub(crate) fn agent(&self) -> PpoAgent {
+        PpoAgent { actor: self.actor.clone(), critic: self.critic.clone() }
+    }
+
+    /// Runs rollouts and updates until `until` steps are reached or the budget is spent.
+    pub(crate) fn advance(&mut self, until: usize, on_episode: &mut dyn FnMut(usize, f64)) {
+        while self.step < until && !self.finished() {
+            self.iterate(on_episode);
+        }
+    }
+
+    /// One rollout of `n_steps` on every env, GAE, then `n_epochs` of minibatch updates.
+    fn iterate(&mut self, on_episode: &mut dyn FnMut(usize, f64)) {
+        let Self { config, envs, actor, critic, actor_adam, critic_adam, rng, obs, episode_returns, .. } = self;
+        let (n_actions, obs_dim, iterations, iteration) =
+            (self.n_actions, self.obs_dim, self.iterations, self.iteration);
+        let (n, t_max) = (config.n_envs, config.n_steps);
+        let rollout = n * t_max;
+        // Rollout storage, index t * n + env.
+        let mut states = vec![0.0f32; rollout * obs_dim];
+        let mut actions = vec![0usize; rollout];
+        let mut rewards = vec![0.0f32; rollout];
+        let mut dones = vec![false; rollout];
+        let mut values = vec![0.0f32; rollout];
+        let mut log_probs = vec![0.0f32; rollout];
+        let mut advantages = vec![0.0f32; rollout];
+        let mut probabilities = Vec::new();
         let remaining = 1.0 - iteration as f32 / iterations as f32;
         // Linear in f32 exactly as before the schedules existed, so published runs reproduce.
         let rate = match config.lr_schedule {
@@ -179,14 +239,14 @@ pub fn train_ppo<E: Env<Observation = Vec<f32>, Action = usize>>(
                 let i = t * n + e;
                 states[i * obs_dim..(i + 1) * obs_dim].copy_from_slice(o);
                 softmax(&actor.predict(o), &mut probabilities);
-                let a = sample(&probabilities, &mut rng);
+                let a = sample(&probabilities, rng);
                 actions[i] = a;
                 log_probs[i] = probabilities[a].max(1e-30).ln();
                 values[i] = critic.predict(o)[0];
                 chosen.push(a);
             }
             let out = envs.step(&chosen);
-            step += n;
+            self.step += n;
             for (e, episode_return) in episode_returns.iter_mut().enumerate() {
                 let i = t * n + e;
                 let mut reward = out.rewards[e] as f32;
@@ -201,11 +261,11 @@ pub fn train_ppo<E: Env<Observation = Vec<f32>, Action = usize>>(
                 rewards[i] = reward;
                 dones[i] = out.terminated[e] || out.truncated[e];
                 if dones[i] {
-                    on_episode(step, *episode_return);
+                    on_episode(self.step, *episode_return);
                     *episode_return = 0.0;
                 }
             }
-            obs = out.obs;
+            *obs = out.obs;
         }
         // GAE(λ) backwards through the rollout.
         let mut last_advantage = vec![0.0f32; n];
@@ -226,7 +286,7 @@ pub fn train_ppo<E: Env<Observation = Vec<f32>, Action = usize>>(
         let mut grad_logits = DMatrix::zeros(n_actions, batch);
         let mut grad_value = DMatrix::zeros(1, batch);
         for _ in 0..config.n_epochs {
-            order.shuffle(&mut rng);
+            order.shuffle(rng);
             for minibatch in order.chunks(batch) {
                 let m = minibatch.len();
                 if x.ncols() != m {
@@ -276,12 +336,64 @@ pub fn train_ppo<E: Env<Observation = Vec<f32>, Action = usize>>(
                     actor.scale_grads(scale);
                     critic.scale_grads(scale);
                 }
-                actor.adam_step(&mut actor_adam);
-                critic.adam_step(&mut critic_adam);
+                actor.adam_step(actor_adam);
+                critic.adam_step(critic_adam);
             }
         }
+        self.iteration += 1;
     }
-    Ok(PpoAgent { actor, critic })
+
+    /// Saves networks, optimizers, generator, observations, returns and counters (not the
+    /// envs').
+    pub(crate) fn save_state(&self, state: &mut StateWriter) {
+        state.network("actor", &self.actor);
+        state.network("critic", &self.critic);
+        state.adam("actor_adam", &self.actor_adam);
+        state.adam("critic_adam", &self.critic_adam);
+        state.rng("rng", &self.rng);
+        state.value("iteration", &self.iteration);
+        let obs: Vec<f32> = self.obs.concat();
+        state.f32s("obs", &obs);
+        let returns: Vec<u64> = self.episode_returns.iter().map(|r| r.to_bits()).collect();
+        state.value("episode_returns", &returns);
+    }
+
+    /// Restores [`save_state`](Self::save_state) into a trainer built with the run's config.
+    pub(crate) fn load_state(&mut self, state: &StateReader) -> Result<(), LearnError> {
+        state.network("actor", &mut self.actor)?;
+        state.network("critic", &mut self.critic)?;
+        self.actor_adam = state.adam("actor_adam")?;
+        self.critic_adam = state.adam("critic_adam")?;
+        self.rng = state.rng("rng")?;
+        self.iteration = state.value("iteration")?;
+        self.step = state.value("step")?;
+        let n = self.config.n_envs;
+        let obs = state.f32s("obs", Some(n * self.obs_dim))?;
+        self.obs = obs.chunks(self.obs_dim).map(<[f32]>::to_vec).collect();
+        let returns: Vec<u64> = state.value("episode_returns")?;
+        if returns.len() != n {
+            return Err(LearnError::Parse {
+                path: state.json_path().to_path_buf(),
+                line: 1,
+                message: format!("`episode_returns` has {} values; the run has {n} envs", returns.len()),
+            });
+        }
+        self.episode_returns = returns.into_iter().map(f64::from_bits).collect();
+        Ok(())
+    }
+}
+
+/// Trains PPO on `n_envs` copies made by `make_env` for about `total_steps` environment steps
+/// (whole rollouts), calling `on_episode(step, return)` after each finished episode.
+pub fn train_ppo<E: Env<Observation = Vec<f32>, Action = usize>>(
+    make_env: impl FnMut() -> E,
+    config: &PpoConfig,
+    total_steps: usize,
+    mut on_episode: impl FnMut(usize, f64),
+) -> Result<PpoAgent, LearnError> {
+    let mut trainer = PpoTrainer::new(make_env, config, total_steps)?;
+    trainer.advance(usize::MAX, &mut on_episode);
+    Ok(PpoAgent { actor: trainer.actor, critic: trainer.critic })
 }
 
 /// Runs `agent` deterministically for `episodes` episodes (reset with `seed`, `seed + 1`, …)

@@ -3,6 +3,7 @@
 //! manipulator equations, not MuJoCo — returns are comparable in kind, not bit for bit.
 
 use crate::env::{Env, Info, Space, Step};
+use crate::train_state::{EnvState, chacha_from_words, chacha_words};
 use crate::wrappers::TimeLimit;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -243,5 +244,28 @@ impl Env for TwoLinkReach {
 
     fn action_space(&self) -> Space {
         Space::box1(vec![-1.0; 2], vec![1.0; 2])
+    }
+}
+
+/// Joint state, target, damping and reward weights as f64 bits, then the generator's seven
+/// words.
+impl EnvState for TwoLinkReach {
+    fn save_state(&self) -> Vec<u64> {
+        let mut words: Vec<u64> = self.state.iter().chain(&self.target).map(|v| v.to_bits()).collect();
+        words.extend([self.damping, self.dist_weight, self.ctrl_weight].map(f64::to_bits));
+        words.extend(chacha_words(&self.rng));
+        words
+    }
+
+    fn load_state(&mut self, words: &[u64]) -> bool {
+        let (Some(values), Some(rng)) = (words.get(..9), words.get(9..).and_then(chacha_from_words)) else {
+            return false;
+        };
+        let v: Vec<f64> = values.iter().map(|b| f64::from_bits(*b)).collect();
+        self.state = [v[0], v[1], v[2], v[3]];
+        self.target = [v[4], v[5]];
+        (self.damping, self.dist_weight, self.ctrl_weight) = (v[6], v[7], v[8]);
+        self.rng = rng;
+        true
     }
 }

@@ -46,6 +46,16 @@ pub struct ReinforceConfig {
     pub initial_log_std: f32,
     /// Hidden layer sizes (tanh) of policy and baseline.
     pub hidden: Vec<usize>,
+    /// Squash a Gaussian policy's mean with tanh into the scaled bounds `[-1, 1]`. Without it
+    /// the mean can drift past a bound where every draw clips to the same action, and the
+    /// gradient no longer pulls it back.
+    #[serde(default)]
+    pub squash_mean: bool,
+    /// Factor on a Gaussian policy's initial output-layer weights (its bias starts at 0): a
+    /// small gain starts the mean near 0 for every state (Stable-Baselines3 uses 0.01), so the
+    /// first episodes explore by the noise instead of by one arbitrary push.
+    #[serde(default = "unit_gain")]
+    pub mean_init_gain: f32,
     /// Seed of initialization, sampling and every episode's reset.
     pub seed: u64,
 }
@@ -63,9 +73,15 @@ impl Default for ReinforceConfig {
             max_grad_norm: 1.0,
             initial_log_std: -0.5,
             hidden: vec![64],
+            squash_mean: false,
+            mean_init_gain: 1.0,
             seed: 0,
         }
     }
+}
+
+fn unit_gain() -> f32 {
+    1.0
 }
 
 /// The distribution a REINFORCE policy outputs.
@@ -235,7 +251,20 @@ impl ReinforceTrainer {
             sizes.push(outputs);
             sizes
         };
-        let actor = Mlp::new(&sizes(head.outputs()), &mut rng).with_tanh_hidden();
+        let mut actor = Mlp::new(&sizes(head.outputs()), &mut rng);
+        let gaussian = matches!(head, PolicyHead::Gaussian { .. });
+        if gaussian && config.mean_init_gain != 1.0 {
+            let mut parameters = actor.parameters();
+            if let Some((_, weight, bias)) = parameters.last_mut() {
+                weight.iter_mut().for_each(|w| *w *= config.mean_init_gain);
+                bias.fill(0.0);
+            }
+            actor = Mlp::from_parameters(&parameters).unwrap_or(actor);
+        }
+        actor = actor.with_tanh_hidden();
+        if gaussian && config.squash_mean {
+            actor = actor.with_tanh_output();
+        }
         let baseline = config.baseline.then(|| Mlp::new(&sizes(1), &mut rng).with_tanh_hidden());
         let log_std = match &head {
             PolicyHead::Gaussian { low, .. } => vec![config.initial_log_std; low.len()],

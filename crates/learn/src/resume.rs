@@ -59,14 +59,23 @@ struct TrainState {
 
 /// REINFORCE's defaults per environment: the crate's CartPole settings, and for the arm a wider
 /// network, more episodes per step and a smaller rate (continuous actions are noisier).
+///
+/// The arm's torques (200 N m per unit action on about 1 kg m² with 1 N m s/rad damping) make
+/// a unit action spin it at up to 200 rad/s, so useful actions are a few hundredths: the mean
+/// starts near 0 (gain 0.01) and stays inside the bounds (tanh), the noise starts at σ = 0.22
+/// (log −1.5; at −0.5 the draws spin the arm for whole episodes), and γ = 0.97 shortens the
+/// noisy returns to the ~1 s the arm coasts. It needs millions of steps (3 M take 30–45 s).
 pub(crate) fn reinforce_defaults(env: &str, seed: u64) -> ReinforceConfig {
     match env {
         TwoLinkReach::ID => ReinforceConfig {
-            learning_rate: 3e-3,
+            learning_rate: 1e-3,
             baseline_learning_rate: 3e-3,
+            gamma: 0.97,
             episodes_per_update: 16,
             hidden: vec![64, 64],
-            initial_log_std: -0.5,
+            initial_log_std: -1.5,
+            squash_mean: true,
+            mean_init_gain: 0.01,
             seed,
             ..ReinforceConfig::default()
         },
@@ -209,7 +218,9 @@ where
     let policy_path = dir.join("checkpoint.safetensors");
     let policy = read_tensors(&policy_path)?;
     let sizes = trainer.actor.sizes();
-    trainer.actor = read_network(&policy, "actor", &policy_path)?.with_tanh_hidden();
+    let squash = trainer.actor.has_tanh_output();
+    let actor = read_network(&policy, "actor", &policy_path)?.with_tanh_hidden();
+    trainer.actor = if squash { actor.with_tanh_output() } else { actor };
     check_network(&trainer.actor, sizes[0], sizes[sizes.len() - 1], "actor", &policy_path)?;
     if trainer.actor.sizes() != sizes {
         return Err(bad(
@@ -440,6 +451,8 @@ pub(crate) fn evaluate_reinforce_run(
         }
         TwoLinkReach::ID => {
             check_network(&actor, 10, 2, "actor", path)?;
+            let squash = info.reinforce.as_ref().is_some_and(|config| config.squash_mean);
+            let actor = if squash { actor.with_tanh_output() } else { actor };
             let low = f32_tensor(tensors, "action_low", path)?;
             let high = f32_tensor(tensors, "action_high", path)?;
             crate::run::check_bounds(&low, &high, 2, path)?;

@@ -5,22 +5,22 @@
 use crate::classic::CartPole;
 use crate::classic::{MountainCarContinuous, Pendulum};
 use crate::curve::{LearningCurve, write_file};
-use crate::dqn::{DqnAgent, DqnConfig, evaluate_dqn, train_dqn};
+use crate::dqn::{DqnAgent, DqnConfig, DqnTrainer, evaluate_dqn};
 use crate::error::LearnError;
 use crate::gridworld::GridWorld;
-use crate::lr::LrSchedule;
 use crate::nn::Mlp;
 use crate::pick_and_sort::PickAndSort;
-use crate::ppo::{PpoAgent, PpoConfig, evaluate_ppo, train_ppo};
+use crate::ppo::{PpoAgent, PpoConfig, PpoTrainer, evaluate_ppo};
 use crate::reach::TwoLinkReach;
 use crate::reinforce::ReinforceConfig;
 use crate::resume::{TrainOptions, evaluate_reinforce_run, reach_figures_with, train_reinforce_run};
-use crate::sac::{SacAgent, SacConfig, evaluate_sac, train_sac};
+use crate::sac::{SacAgent, SacConfig, SacTrainer, evaluate_sac};
 use crate::safetensors::{Tensor, TensorData, from_safetensors, to_safetensors};
 use crate::tabular::{
     QTable, Schedule, TabularAlgorithm, TabularConfig, evaluate_greedy, train_tabular, value_iteration,
 };
-use crate::td3::{ActionNoise, Td3Agent, Td3Config, evaluate_td3, train_td3};
+use crate::td3::{ActionNoise, Td3Agent, Td3Config, Td3Trainer, evaluate_td3};
+use crate::train_state::{DqnRun, Driven, SacRun, StatefulEnv, Td3Run, drive, resumed_info, saved_config};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Instant;
@@ -219,8 +219,9 @@ pub fn train_run(request: &TrainRequest, out_dir: &Path, show_progress: bool) ->
 }
 
 /// [`train_run`] with checkpointing, resuming and a learning-rate schedule: see
-/// [`TrainOptions`]. Checkpointing and resuming are implemented for `reinforce`; the other
-/// algorithms reject those options.
+/// [`TrainOptions`]. Checkpointing and resuming are implemented for the deep algorithms
+/// (`dqn`, `double-dqn`, `ppo`, `td3`, `ddpg`, `sac`, `reinforce`); the tabular ones reject
+/// those options.
 pub fn train_run_with(
     request: &TrainRequest,
     options: &TrainOptions,
@@ -234,26 +235,26 @@ pub fn train_run_with(
     if request.algo == "reinforce" {
         return train_reinforce_run(request, options, out_dir, show_progress, started);
     }
+    if request.algo == "dqn" || request.algo == "double-dqn" {
+        return train_deep(request, options, out_dir, show_progress, started);
+    }
+    if request.algo == "td3" || request.algo == "ddpg" {
+        return train_continuous(request, options, out_dir, show_progress, started);
+    }
+    if request.algo == "ppo" {
+        return train_policy_gradient(request, options, out_dir, show_progress, started);
+    }
+    if request.algo == "sac" {
+        return train_soft_actor_critic(request, options, out_dir, show_progress, started);
+    }
     if options.checkpoint_every.is_some() || options.resume.is_some() || options.stop_after.is_some() {
         return Err(LearnError::Parameter {
             name: "resume",
             message: format!(
-                "checkpoint-every, resume and stop-after are implemented for reinforce, not {}",
+                "checkpoint-every, resume and stop-after are implemented for the deep algorithms, not {}",
                 request.algo
             ),
         });
-    }
-    if request.algo == "dqn" || request.algo == "double-dqn" {
-        return train_deep(request, out_dir, show_progress, started, options.lr_schedule);
-    }
-    if request.algo == "td3" || request.algo == "ddpg" {
-        return train_continuous(request, out_dir, show_progress, started, options.lr_schedule);
-    }
-    if request.algo == "ppo" {
-        return train_policy_gradient(request, out_dir, show_progress, started, options.lr_schedule);
-    }
-    if request.algo == "sac" {
-        return train_soft_actor_critic(request, out_dir, show_progress, started, options.lr_schedule);
     }
     if options.lr_schedule.is_some() {
         return Err(LearnError::Parameter {
@@ -506,23 +507,24 @@ pub(crate) fn summary(
 
 fn train_deep(
     request: &TrainRequest,
+    options: &TrainOptions,
     out_dir: &Path,
     show_progress: bool,
     started: Instant,
-    schedule: Option<LrSchedule>,
 ) -> Result<RunSummary, LearnError> {
     let mut env = deep_env(&request.env)?;
-    let mut config = DqnConfig { double: request.algo == "double-dqn", seed: request.seed, ..DqnConfig::default() };
-    config.lr_schedule = schedule.unwrap_or(config.lr_schedule);
-    let bar = progress_bar(request.steps, show_progress);
-    let mut curve = LearningCurve::default();
-    let agent = train_dqn(&mut env, &config, request.steps, |step, episode_return| {
-        curve.push(step, episode_return);
-        bar.set_position(step as u64);
-        bar.set_message(format!("return (last 20) {:.1}", curve.recent_mean(20)));
-    })?;
-    bar.finish_and_clear();
-    let returns = evaluate_dqn(&mut env, &agent, request.eval_episodes, request.seed.wrapping_add(1_000_000));
+    let config = match resumed_info(options, request)? {
+        Some(info) => saved_config(options, info.dqn.as_ref(), "dqn")?,
+        None => {
+            let mut config =
+                DqnConfig { double: request.algo == "double-dqn", seed: request.seed, ..DqnConfig::default() };
+            config.lr_schedule = options.lr_schedule.unwrap_or(config.lr_schedule);
+            config
+        }
+    };
+    // A resumed run keeps its seed.
+    let request = TrainRequest { seed: config.seed, ..request.clone() };
+    let trainer = DqnTrainer::new(&mut env, &config, request.steps)?;
     let info = CheckpointInfo {
         request: request.clone(),
         tabular: None,
@@ -533,11 +535,26 @@ fn train_deep(
         reinforce: None,
         max_episode_steps: CartPole::MAX_EPISODE_STEPS,
     };
-    let mut tensors = BTreeMap::new();
-    insert_network(&mut tensors, "q_net.q_net", &agent.q_net);
-    write_deep_run(out_dir, &info, &tensors, &curve)?;
-    let extra = BTreeMap::from([("train_episodes".to_string(), serde_json::json!(curve.points.len()))]);
+    let mut run = DqnRun { trainer, env };
+    let driven = drive(&mut run, &info, options, out_dir, show_progress, 20)?;
+    let agent = run.trainer.agent();
+    let returns = evaluate_dqn(&mut run.env, &agent, request.eval_episodes, request.seed.wrapping_add(1_000_000));
+    let extra = run_extra(&driven, run.trainer.steps(), BTreeMap::new());
     Ok(summary(&info, &returns, started, extra))
+}
+
+/// The figures every deep run reports besides the evaluation.
+fn run_extra(
+    driven: &Driven,
+    trained_steps: usize,
+    mut extra: BTreeMap<String, serde_json::Value>,
+) -> BTreeMap<String, serde_json::Value> {
+    extra.insert("train_episodes".to_string(), serde_json::json!(driven.curve.points.len()));
+    extra.insert("trained_steps".to_string(), serde_json::json!(trained_steps));
+    if let Some(step) = driven.resumed_at {
+        extra.insert("resumed_at_step".to_string(), serde_json::json!(step));
+    }
+    extra
 }
 
 fn evaluate_deep(
@@ -587,6 +604,15 @@ impl ContinuousEnv {
         }
     }
 
+    /// The env behind the crate's state-saving interface.
+    fn boxed(self) -> Box<dyn StatefulEnv<Vec<f32>>> {
+        match self {
+            Self::Pendulum(env) => Box::new(env),
+            Self::MountainCar(env) => Box::new(env),
+            Self::Reach(env) => env,
+        }
+    }
+
     fn max_episode_steps(&self) -> usize {
         match self {
             Self::Pendulum(_) => Pendulum::MAX_EPISODE_STEPS,
@@ -595,37 +621,11 @@ impl ContinuousEnv {
         }
     }
 
-    fn train(
-        &mut self,
-        config: &Td3Config,
-        steps: usize,
-        on_episode: impl FnMut(usize, f64),
-    ) -> Result<Td3Agent, LearnError> {
-        match self {
-            Self::Pendulum(env) => train_td3(env, config, steps, on_episode),
-            Self::MountainCar(env) => train_td3(env, config, steps, on_episode),
-            Self::Reach(env) => train_td3(env, config, steps, on_episode),
-        }
-    }
-
     fn evaluate(&mut self, agent: &Td3Agent, episodes: usize, seed: u64) -> Vec<f64> {
         match self {
             Self::Pendulum(env) => evaluate_td3(env, agent, episodes, seed),
             Self::MountainCar(env) => evaluate_td3(env, agent, episodes, seed),
             Self::Reach(env) => evaluate_td3(env, agent, episodes, seed),
-        }
-    }
-
-    fn train_sac(
-        &mut self,
-        config: &SacConfig,
-        steps: usize,
-        on_episode: impl FnMut(usize, f64),
-    ) -> Result<SacAgent, LearnError> {
-        match self {
-            Self::Pendulum(env) => train_sac(env, config, steps, on_episode),
-            Self::MountainCar(env) => train_sac(env, config, steps, on_episode),
-            Self::Reach(env) => train_sac(env, config, steps, on_episode),
         }
     }
 
@@ -639,12 +639,18 @@ impl ContinuousEnv {
 }
 
 /// The RL-Zoo's settings per env: Pendulum-v1 with Gaussian noise σ = 0.1 after 10 k random
-/// steps; MountainCarContinuous-v0 with Ornstein–Uhlenbeck noise σ = 0.5 (the exploration that
-/// finds the goal), γ = 0.99 and SB3's defaults otherwise.
+/// steps; MountainCarContinuous-v0 as the zoo's td3.yml and ddpg.yml give it (Ornstein–Uhlenbeck
+/// noise σ = 0.5, the exploration that finds the goal; learning rate 1e-3, batch 256, net
+/// [400, 300], one gradient step per env step) with SB3's defaults for the rest (buffer 1 M,
+/// learning starts 100, γ = 0.99, τ = 0.005; TD3's delay 2 and smoothing 0.2 clipped at 0.5).
 fn continuous_config(env: &str, algo: &str, seed: u64) -> Td3Config {
     let base = match env {
         "MountainCarContinuous-v0" => Td3Config {
+            learning_rate: 1e-3,
+            batch_size: 256,
+            hidden: vec![400, 300],
             gamma: 0.99,
+            tau: 0.005,
             learning_starts: 100,
             buffer_size: 1_000_000,
             action_noise: ActionNoise::ornstein_uhlenbeck(0.5),
@@ -664,25 +670,24 @@ fn continuous_config(env: &str, algo: &str, seed: u64) -> Td3Config {
 
 fn train_continuous(
     request: &TrainRequest,
+    options: &TrainOptions,
     out_dir: &Path,
     show_progress: bool,
     started: Instant,
-    schedule: Option<LrSchedule>,
 ) -> Result<RunSummary, LearnError> {
-    let mut env = ContinuousEnv::new(&request.env)?;
-    let mut config = continuous_config(&request.env, &request.algo, request.seed);
-    config.lr_schedule = schedule.unwrap_or(config.lr_schedule);
-    let bar = progress_bar(request.steps, show_progress);
-    let mut curve = LearningCurve::default();
-    let agent = env.train(&config, request.steps, |step, episode_return| {
-        curve.push(step, episode_return);
-        bar.set_position(step as u64);
-        bar.set_message(format!("return (last 10) {:.1}", curve.recent_mean(10)));
-    })?;
-    bar.finish_and_clear();
-    let returns = env.evaluate(&agent, request.eval_episodes, request.seed.wrapping_add(1_000_000));
-    let reach =
-        reach_extra(&request.env, |obs| agent.act(obs), request.eval_episodes, request.seed.wrapping_add(1_000_000));
+    let env = ContinuousEnv::new(&request.env)?;
+    let max_episode_steps = env.max_episode_steps();
+    let mut env = env.boxed();
+    let config = match resumed_info(options, request)? {
+        Some(info) => saved_config(options, info.td3.as_ref(), "td3")?,
+        None => {
+            let mut config = continuous_config(&request.env, &request.algo, request.seed);
+            config.lr_schedule = options.lr_schedule.unwrap_or(config.lr_schedule);
+            config
+        }
+    };
+    let request = TrainRequest { seed: config.seed, ..request.clone() };
+    let trainer = Td3Trainer::new(&mut env, &config, request.steps)?;
     let info = CheckpointInfo {
         request: request.clone(),
         tabular: None,
@@ -691,17 +696,15 @@ fn train_continuous(
         ppo: None,
         sac: None,
         reinforce: None,
-        max_episode_steps: env.max_episode_steps(),
+        max_episode_steps,
     };
-    let mut tensors = BTreeMap::new();
-    insert_network(&mut tensors, "actor.mu", &agent.actor);
-    let vector = |values: &[f32]| Tensor { shape: vec![values.len()], data: TensorData::F32(values.to_vec()) };
-    tensors.insert("action_low".into(), vector(&agent.low));
-    tensors.insert("action_high".into(), vector(&agent.high));
-    write_deep_run(out_dir, &info, &tensors, &curve)?;
-    let mut extra = reach;
-    extra.insert("train_episodes".to_string(), serde_json::json!(curve.points.len()));
-    Ok(summary(&info, &returns, started, extra))
+    let mut run = Td3Run { trainer, env };
+    let driven = drive(&mut run, &info, options, out_dir, show_progress, 10)?;
+    let agent = run.trainer.agent();
+    let eval_seed = request.seed.wrapping_add(1_000_000);
+    let returns = evaluate_td3(&mut run.env, &agent, request.eval_episodes, eval_seed);
+    let reach = reach_extra(&request.env, |obs| agent.act(obs), request.eval_episodes, eval_seed);
+    Ok(summary(&info, &returns, started, run_extra(&driven, run.trainer.steps(), reach)))
 }
 
 fn evaluate_continuous(
@@ -728,24 +731,22 @@ fn evaluate_continuous(
 
 fn train_policy_gradient(
     request: &TrainRequest,
+    options: &TrainOptions,
     out_dir: &Path,
     show_progress: bool,
     started: Instant,
-    schedule: Option<LrSchedule>,
 ) -> Result<RunSummary, LearnError> {
     deep_env(&request.env)?;
-    let mut config = PpoConfig { seed: request.seed, ..PpoConfig::default() };
-    config.lr_schedule = schedule.unwrap_or(config.lr_schedule);
-    let bar = progress_bar(request.steps, show_progress);
-    let mut curve = LearningCurve::default();
-    let agent = train_ppo(CartPole::make, &config, request.steps, |step, episode_return| {
-        curve.push(step, episode_return);
-        bar.set_position(step as u64);
-        bar.set_message(format!("return (last 20) {:.1}", curve.recent_mean(20)));
-    })?;
-    bar.finish_and_clear();
-    let returns =
-        evaluate_ppo(&mut CartPole::make(), &agent, request.eval_episodes, request.seed.wrapping_add(1_000_000));
+    let config = match resumed_info(options, request)? {
+        Some(info) => saved_config(options, info.ppo.as_ref(), "ppo")?,
+        None => {
+            let mut config = PpoConfig { seed: request.seed, ..PpoConfig::default() };
+            config.lr_schedule = options.lr_schedule.unwrap_or(config.lr_schedule);
+            config
+        }
+    };
+    let request = TrainRequest { seed: config.seed, ..request.clone() };
+    let mut trainer = PpoTrainer::new(CartPole::make, &config, request.steps)?;
     let info = CheckpointInfo {
         request: request.clone(),
         tabular: None,
@@ -756,12 +757,11 @@ fn train_policy_gradient(
         reinforce: None,
         max_episode_steps: CartPole::MAX_EPISODE_STEPS,
     };
-    let mut tensors = BTreeMap::new();
-    insert_network(&mut tensors, "actor", &agent.actor);
-    insert_network(&mut tensors, "critic", &agent.critic);
-    write_deep_run(out_dir, &info, &tensors, &curve)?;
-    let extra = BTreeMap::from([("train_episodes".to_string(), serde_json::json!(curve.points.len()))]);
-    Ok(summary(&info, &returns, started, extra))
+    let driven = drive(&mut trainer, &info, options, out_dir, show_progress, 20)?;
+    let agent = trainer.agent();
+    let returns =
+        evaluate_ppo(&mut CartPole::make(), &agent, request.eval_episodes, request.seed.wrapping_add(1_000_000));
+    Ok(summary(&info, &returns, started, run_extra(&driven, trainer.steps(), BTreeMap::new())))
 }
 
 fn evaluate_policy_gradient(
@@ -783,25 +783,24 @@ fn evaluate_policy_gradient(
 
 fn train_soft_actor_critic(
     request: &TrainRequest,
+    options: &TrainOptions,
     out_dir: &Path,
     show_progress: bool,
     started: Instant,
-    schedule: Option<LrSchedule>,
 ) -> Result<RunSummary, LearnError> {
-    let mut env = ContinuousEnv::new(&request.env)?;
-    let mut config = SacConfig { seed: request.seed, ..SacConfig::default() };
-    config.lr_schedule = schedule.unwrap_or(config.lr_schedule);
-    let bar = progress_bar(request.steps, show_progress);
-    let mut curve = LearningCurve::default();
-    let agent = env.train_sac(&config, request.steps, |step, episode_return| {
-        curve.push(step, episode_return);
-        bar.set_position(step as u64);
-        bar.set_message(format!("return (last 10) {:.1}", curve.recent_mean(10)));
-    })?;
-    bar.finish_and_clear();
-    let returns = env.evaluate_sac(&agent, request.eval_episodes, request.seed.wrapping_add(1_000_000));
-    let reach =
-        reach_extra(&request.env, |obs| agent.act(obs), request.eval_episodes, request.seed.wrapping_add(1_000_000));
+    let env = ContinuousEnv::new(&request.env)?;
+    let max_episode_steps = env.max_episode_steps();
+    let mut env = env.boxed();
+    let config = match resumed_info(options, request)? {
+        Some(info) => saved_config(options, info.sac.as_ref(), "sac")?,
+        None => {
+            let mut config = SacConfig { seed: request.seed, ..SacConfig::default() };
+            config.lr_schedule = options.lr_schedule.unwrap_or(config.lr_schedule);
+            config
+        }
+    };
+    let request = TrainRequest { seed: config.seed, ..request.clone() };
+    let trainer = SacTrainer::new(&mut env, &config, request.steps)?;
     let info = CheckpointInfo {
         request: request.clone(),
         tabular: None,
@@ -810,17 +809,15 @@ fn train_soft_actor_critic(
         ppo: None,
         sac: Some(config),
         reinforce: None,
-        max_episode_steps: env.max_episode_steps(),
+        max_episode_steps,
     };
-    let mut tensors = BTreeMap::new();
-    insert_network(&mut tensors, "actor.net", &agent.actor);
-    let vector = |values: &[f32]| Tensor { shape: vec![values.len()], data: TensorData::F32(values.to_vec()) };
-    tensors.insert("action_low".into(), vector(&agent.low));
-    tensors.insert("action_high".into(), vector(&agent.high));
-    write_deep_run(out_dir, &info, &tensors, &curve)?;
-    let mut extra = reach;
-    extra.insert("train_episodes".to_string(), serde_json::json!(curve.points.len()));
-    Ok(summary(&info, &returns, started, extra))
+    let mut run = SacRun { trainer, env };
+    let driven = drive(&mut run, &info, options, out_dir, show_progress, 10)?;
+    let agent = run.trainer.agent();
+    let eval_seed = request.seed.wrapping_add(1_000_000);
+    let returns = evaluate_sac(&mut run.env, &agent, request.eval_episodes, eval_seed);
+    let reach = reach_extra(&request.env, |obs| agent.act(obs), request.eval_episodes, eval_seed);
+    Ok(summary(&info, &returns, started, run_extra(&driven, run.trainer.steps(), reach)))
 }
 
 fn evaluate_soft_actor_critic(

@@ -8,6 +8,7 @@ use crate::error::LearnError;
 use crate::lr::LrSchedule;
 use crate::nn::{Adam, Mlp, Network};
 use crate::td3::{Replay, unscale};
+use crate::train_state::{StateReader, StateWriter};
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -237,6 +238,197 @@ impl Learner {
     }
 }
 
+/// A SAC run between two environment steps: everything [`train_sac`] keeps in its loop (the
+/// temperature and its optimizer included), so a run can stop after any step and resume bit
+/// for bit.
+pub(crate) struct SacTrainer {
+    config: SacConfig,
+    total_steps: usize,
+    low: Vec<f32>,
+    high: Vec<f32>,
+    learner: Learner,
+    replay: Replay,
+    rng: ChaCha8Rng,
+    obs: Vec<f32>,
+    episode_return: f64,
+    /// Environment steps taken.
+    step: usize,
+}
+
+/// The temperature's state in `train_state.json`: f32 values as their bits, so they come back
+/// exactly.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+struct AlphaState {
+    log_alpha_bits: u32,
+    exp_avg_bits: u32,
+    exp_avg_sq_bits: u32,
+    step: i32,
+}
+
+impl SacTrainer {
+    /// A fresh run on `env` (reset here with the config's seed) for a `total_steps` budget.
+    pub(crate) fn new<E: Env<Observation = Vec<f32>, Action = Vec<f32>> + ?Sized>(
+        env: &mut E,
+        config: &SacConfig,
+        total_steps: usize,
+    ) -> Result<Self, LearnError> {
+        let Space::Box { low, high, .. } = env.action_space() else {
+            return Err(LearnError::Parameter { name: "env", message: "SAC needs a Box action space".into() });
+        };
+        if low.iter().chain(&high).any(|v| !v.is_finite()) || config.batch_size == 0 {
+            return Err(LearnError::Parameter {
+                name: "sac",
+                message: "needs finite action bounds and a positive batch_size".into(),
+            });
+        }
+        let (obs_dim, act_dim) = (env.observation_space().flat_dim(), low.len());
+        let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+        let layer_sizes = |inputs: usize, outputs: usize| {
+            let mut sizes = vec![inputs];
+            sizes.extend(&config.hidden);
+            sizes.push(outputs);
+            sizes
+        };
+        let actor = Mlp::new(&layer_sizes(obs_dim, 2 * act_dim), &mut rng);
+        let critics = [
+            Mlp::new(&layer_sizes(obs_dim + act_dim, 1), &mut rng),
+            Mlp::new(&layer_sizes(obs_dim + act_dim, 1), &mut rng),
+        ];
+        let b = config.batch_size;
+        let learner = Learner {
+            actor,
+            critic_targets: critics.clone(),
+            critics,
+            actor_adam: Adam::new(config.learning_rate),
+            critic_adams: [Adam::new(config.learning_rate), Adam::new(config.learning_rate)],
+            log_alpha: config.initial_alpha.max(1e-8).ln(),
+            alpha_m: 0.0,
+            alpha_v: 0.0,
+            alpha_step: 0,
+            obs: DMatrix::zeros(obs_dim, b),
+            next_obs: DMatrix::zeros(obs_dim, b),
+            critic_input: DMatrix::zeros(obs_dim + act_dim, b),
+            indices: Vec::with_capacity(b),
+        };
+        let replay = Replay::new(obs_dim, act_dim, config.buffer_size.clamp(1, total_steps.max(1)));
+        let (obs, _) = env.reset(Some(config.seed));
+        Ok(Self {
+            config: config.clone(),
+            total_steps,
+            low,
+            high,
+            learner,
+            replay,
+            rng,
+            obs,
+            episode_return: 0.0,
+            step: 0,
+        })
+    }
+
+    /// Environment steps taken.
+    pub(crate) fn steps(&self) -> usize {
+        self.step
+    }
+
+    /// Whether the budget is spent.
+    pub(crate) fn finished(&self) -> bool {
+        self.step >= self.total_steps
+    }
+
+    /// Steps `env` until `until` steps (or the budget) are done.
+    pub(crate) fn advance<E: Env<Observation = Vec<f32>, Action = Vec<f32>> + ?Sized>(
+        &mut self,
+        env: &mut E,
+        until: usize,
+        on_episode: &mut dyn FnMut(usize, f64),
+    ) {
+        let config = &self.config;
+        let act_dim = self.low.len();
+        while self.step < until.min(self.total_steps) {
+            let step = self.step + 1;
+            let scaled: Vec<f32> = if step <= config.learning_starts {
+                (0..act_dim).map(|_| self.rng.random_range(-1.0f32..=1.0)).collect()
+            } else {
+                let output = self.learner.actor.predict(&self.obs);
+                let output = DMatrix::from_column_slice(2 * act_dim, 1, &output);
+                sample_policy(&output, act_dim, &mut self.rng).action.as_slice().to_vec()
+            };
+            let transition = env.step(&unscale(&scaled, &self.low, &self.high));
+            self.episode_return += transition.reward;
+            self.replay.push(&self.obs, &scaled, transition.reward as f32, &transition.obs, transition.terminated);
+            if transition.done() {
+                on_episode(step, self.episode_return);
+                self.episode_return = 0.0;
+                self.obs = env.reset(None).0;
+            } else {
+                self.obs = transition.obs;
+            }
+            if step > config.learning_starts {
+                let rate = config.lr_schedule.rate(config.learning_rate, step - 1, self.total_steps);
+                self.learner.actor_adam.learning_rate = rate;
+                self.learner.critic_adams.iter_mut().for_each(|adam| adam.learning_rate = rate);
+                self.learner.gradient_step(&self.replay, config, rate, &mut self.rng);
+            }
+            self.step = step;
+        }
+    }
+
+    /// The deterministic agent of the current actor.
+    pub(crate) fn agent(&self) -> SacAgent {
+        SacAgent { actor: self.learner.actor.clone(), low: self.low.clone(), high: self.high.clone() }
+    }
+
+    /// Saves networks, targets, optimizers, temperature, replay, generator and loop state (not
+    /// the env's).
+    pub(crate) fn save_state(&self, state: &mut StateWriter) {
+        let l = &self.learner;
+        state.network("actor", &l.actor);
+        for (i, (critic, target)) in l.critics.iter().zip(&l.critic_targets).enumerate() {
+            state.network(&format!("critic{i}"), critic);
+            state.weights(&format!("critic{i}_target"), target);
+        }
+        state.adam("actor_adam", &l.actor_adam);
+        state.adam("critic0_adam", &l.critic_adams[0]);
+        state.adam("critic1_adam", &l.critic_adams[1]);
+        let alpha = AlphaState {
+            log_alpha_bits: l.log_alpha.to_bits(),
+            exp_avg_bits: l.alpha_m.to_bits(),
+            exp_avg_sq_bits: l.alpha_v.to_bits(),
+            step: l.alpha_step,
+        };
+        state.value("log_alpha", &alpha);
+        state.value("log_alpha_value", &l.log_alpha);
+        state.rng("rng", &self.rng);
+        state.f32s("obs", &self.obs);
+        state.value("episode_return", &self.episode_return.to_bits());
+        self.replay.save_state(state);
+    }
+
+    /// Restores [`save_state`](Self::save_state) into a trainer built with the run's config.
+    pub(crate) fn load_state(&mut self, state: &StateReader) -> Result<(), LearnError> {
+        let l = &mut self.learner;
+        state.network("actor", &mut l.actor)?;
+        for (i, (critic, target)) in l.critics.iter_mut().zip(&mut l.critic_targets).enumerate() {
+            state.network(&format!("critic{i}"), critic)?;
+            state.weights(&format!("critic{i}_target"), target)?;
+        }
+        l.actor_adam = state.adam("actor_adam")?;
+        l.critic_adams = [state.adam("critic0_adam")?, state.adam("critic1_adam")?];
+        let alpha: AlphaState = state.value("log_alpha")?;
+        l.log_alpha = f32::from_bits(alpha.log_alpha_bits);
+        l.alpha_m = f32::from_bits(alpha.exp_avg_bits);
+        l.alpha_v = f32::from_bits(alpha.exp_avg_sq_bits);
+        l.alpha_step = alpha.step;
+        self.rng = state.rng("rng")?;
+        self.obs = state.f32s("obs", Some(self.replay.obs_dim))?;
+        self.episode_return = f64::from_bits(state.value("episode_return")?);
+        self.step = state.value("step")?;
+        self.replay = Replay::load_state(state, self.replay.obs_dim, self.replay.act_dim)?;
+        Ok(())
+    }
+}
+
 /// Trains SAC on `env` for `total_steps` environment steps, calling `on_episode(step, return)`
 /// after each finished episode.
 pub fn train_sac<E: Env<Observation = Vec<f32>, Action = Vec<f32>>>(
@@ -245,73 +437,9 @@ pub fn train_sac<E: Env<Observation = Vec<f32>, Action = Vec<f32>>>(
     total_steps: usize,
     mut on_episode: impl FnMut(usize, f64),
 ) -> Result<SacAgent, LearnError> {
-    let Space::Box { low, high, .. } = env.action_space() else {
-        return Err(LearnError::Parameter { name: "env", message: "SAC needs a Box action space".into() });
-    };
-    if low.iter().chain(&high).any(|v| !v.is_finite()) || config.batch_size == 0 {
-        return Err(LearnError::Parameter {
-            name: "sac",
-            message: "needs finite action bounds and a positive batch_size".into(),
-        });
-    }
-    let (obs_dim, act_dim) = (env.observation_space().flat_dim(), low.len());
-    let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
-    let layer_sizes = |inputs: usize, outputs: usize| {
-        let mut sizes = vec![inputs];
-        sizes.extend(&config.hidden);
-        sizes.push(outputs);
-        sizes
-    };
-    let actor = Mlp::new(&layer_sizes(obs_dim, 2 * act_dim), &mut rng);
-    let critics = [
-        Mlp::new(&layer_sizes(obs_dim + act_dim, 1), &mut rng),
-        Mlp::new(&layer_sizes(obs_dim + act_dim, 1), &mut rng),
-    ];
-    let b = config.batch_size;
-    let mut learner = Learner {
-        actor,
-        critic_targets: critics.clone(),
-        critics,
-        actor_adam: Adam::new(config.learning_rate),
-        critic_adams: [Adam::new(config.learning_rate), Adam::new(config.learning_rate)],
-        log_alpha: config.initial_alpha.max(1e-8).ln(),
-        alpha_m: 0.0,
-        alpha_v: 0.0,
-        alpha_step: 0,
-        obs: DMatrix::zeros(obs_dim, b),
-        next_obs: DMatrix::zeros(obs_dim, b),
-        critic_input: DMatrix::zeros(obs_dim + act_dim, b),
-        indices: Vec::with_capacity(b),
-    };
-    let mut replay = Replay::new(obs_dim, act_dim, config.buffer_size.clamp(1, total_steps.max(1)));
-    let (mut obs, _) = env.reset(Some(config.seed));
-    let mut episode_return = 0.0;
-    for step in 1..=total_steps {
-        let scaled: Vec<f32> = if step <= config.learning_starts {
-            (0..act_dim).map(|_| rng.random_range(-1.0f32..=1.0)).collect()
-        } else {
-            let output = learner.actor.predict(&obs);
-            let output = DMatrix::from_column_slice(2 * act_dim, 1, &output);
-            sample_policy(&output, act_dim, &mut rng).action.as_slice().to_vec()
-        };
-        let transition = env.step(&unscale(&scaled, &low, &high));
-        episode_return += transition.reward;
-        replay.push(&obs, &scaled, transition.reward as f32, &transition.obs, transition.terminated);
-        if transition.done() {
-            on_episode(step, episode_return);
-            episode_return = 0.0;
-            obs = env.reset(None).0;
-        } else {
-            obs = transition.obs;
-        }
-        if step > config.learning_starts {
-            let rate = config.lr_schedule.rate(config.learning_rate, step - 1, total_steps);
-            learner.actor_adam.learning_rate = rate;
-            learner.critic_adams.iter_mut().for_each(|adam| adam.learning_rate = rate);
-            learner.gradient_step(&replay, config, rate, &mut rng);
-        }
-    }
-    Ok(SacAgent { actor: learner.actor, low, high })
+    let mut trainer = SacTrainer::new(env, config, total_steps)?;
+    trainer.advance(env, total_steps, &mut on_episode);
+    Ok(SacAgent { actor: trainer.learner.actor, low: trainer.low, high: trainer.high })
 }
 
 /// Runs `agent` deterministically for `episodes` episodes (reset with `seed`, `seed + 1`, …)

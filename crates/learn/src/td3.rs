@@ -9,6 +9,7 @@ use crate::env::{Env, Space};
 use crate::error::LearnError;
 use crate::lr::LrSchedule;
 use crate::nn::{Adam, Mlp, Network};
+use crate::train_state::{StateReader, StateWriter};
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -200,6 +201,40 @@ impl Replay {
     }
 }
 
+impl Replay {
+    /// Saves the stored transitions (not the unused capacity) and the write position.
+    pub(crate) fn save_state(&self, state: &mut StateWriter) {
+        let (n, d, a) = (self.len, self.obs_dim, self.act_dim);
+        state.value("replay", &[self.capacity, self.len, self.next]);
+        state.f32s("replay.obs", &self.obs[..n * d]);
+        state.f32s("replay.actions", &self.actions[..n * a]);
+        state.f32s("replay.rewards", &self.rewards[..n]);
+        state.f32s("replay.next_obs", &self.next_obs[..n * d]);
+        state.flags("replay.terminated", &self.terminated[..n]);
+    }
+
+    /// The replay [`save_state`](Self::save_state) wrote, for `obs_dim`/`act_dim` transitions.
+    pub(crate) fn load_state(state: &StateReader, obs_dim: usize, act_dim: usize) -> Result<Self, LearnError> {
+        let [capacity, len, next]: [usize; 3] = state.value("replay")?;
+        if capacity == 0 || len > capacity || next >= capacity {
+            return Err(LearnError::Parse {
+                path: state.json_path().to_path_buf(),
+                line: 1,
+                message: format!("`replay` [{capacity}, {len}, {next}] is not a buffer position"),
+            });
+        }
+        let (d, a) = (obs_dim, act_dim);
+        let mut replay = Replay::new(d, a, capacity);
+        replay.obs[..len * d].copy_from_slice(&state.f32s("replay.obs", Some(len * d))?);
+        replay.actions[..len * a].copy_from_slice(&state.f32s("replay.actions", Some(len * a))?);
+        replay.rewards[..len].copy_from_slice(&state.f32s("replay.rewards", Some(len))?);
+        replay.next_obs[..len * d].copy_from_slice(&state.f32s("replay.next_obs", Some(len * d))?);
+        replay.terminated[..len].copy_from_slice(&state.flags("replay.terminated", len)?);
+        (replay.len, replay.next) = (len, next);
+        Ok(replay)
+    }
+}
+
 struct Learner {
     actor: Mlp,
     actor_target: Mlp,
@@ -289,6 +324,189 @@ impl Learner {
     }
 }
 
+/// A TD3 run between two environment steps: everything [`train_td3`] keeps in its loop (the
+/// Ornstein–Uhlenbeck state included), so a run can stop after any step and resume bit for bit.
+pub(crate) struct Td3Trainer {
+    config: Td3Config,
+    total_steps: usize,
+    low: Vec<f32>,
+    high: Vec<f32>,
+    learner: Learner,
+    smoothing: Normal<f32>,
+    noise: Vec<f32>,
+    replay: Replay,
+    rng: ChaCha8Rng,
+    obs: Vec<f32>,
+    episode_return: f64,
+    /// Environment steps taken.
+    step: usize,
+}
+
+impl Td3Trainer {
+    /// A fresh run on `env` (reset here with the config's seed) for a `total_steps` budget.
+    pub(crate) fn new<E: Env<Observation = Vec<f32>, Action = Vec<f32>> + ?Sized>(
+        env: &mut E,
+        config: &Td3Config,
+        total_steps: usize,
+    ) -> Result<Self, LearnError> {
+        let Space::Box { low, high, .. } = env.action_space() else {
+            return Err(LearnError::Parameter { name: "env", message: "TD3 needs a Box action space".into() });
+        };
+        if low.iter().chain(&high).any(|v| !v.is_finite()) || config.batch_size == 0 || config.policy_delay == 0 {
+            return Err(LearnError::Parameter {
+                name: "td3",
+                message: "needs finite action bounds and positive batch_size and policy_delay".into(),
+            });
+        }
+        let (obs_dim, act_dim) = (env.observation_space().flat_dim(), low.len());
+        let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+        let layer_sizes = |inputs: usize, outputs: usize| {
+            let mut sizes = vec![inputs];
+            sizes.extend(&config.hidden);
+            sizes.push(outputs);
+            sizes
+        };
+        let actor = Mlp::new(&layer_sizes(obs_dim, act_dim), &mut rng).with_tanh_output();
+        let critics = [
+            Mlp::new(&layer_sizes(obs_dim + act_dim, 1), &mut rng),
+            Mlp::new(&layer_sizes(obs_dim + act_dim, 1), &mut rng),
+        ];
+        let b = config.batch_size;
+        let learner = Learner {
+            actor_target: actor.clone(),
+            actor,
+            critic_targets: critics.clone(),
+            critics,
+            actor_adam: Adam::new(config.learning_rate),
+            critic_adams: [Adam::new(config.learning_rate), Adam::new(config.learning_rate)],
+            obs: DMatrix::zeros(obs_dim, b),
+            next_obs: DMatrix::zeros(obs_dim, b),
+            critic_input: DMatrix::zeros(obs_dim + act_dim, b),
+            target_input: DMatrix::zeros(obs_dim + act_dim, b),
+            grad_q: DMatrix::zeros(1, b),
+            grad_action: DMatrix::zeros(act_dim, b),
+            indices: Vec::with_capacity(b),
+            updates: 0,
+        };
+        let smoothing = Normal::new(0.0, config.target_policy_noise.max(0.0))
+            .map_err(|e| LearnError::Parameter { name: "target_policy_noise", message: e.to_string() })?;
+        let replay = Replay::new(obs_dim, act_dim, config.buffer_size.clamp(1, total_steps.max(1)));
+        let (obs, _) = env.reset(Some(config.seed));
+        Ok(Self {
+            config: config.clone(),
+            total_steps,
+            low,
+            high,
+            learner,
+            smoothing,
+            noise: vec![0.0f32; act_dim],
+            replay,
+            rng,
+            obs,
+            episode_return: 0.0,
+            step: 0,
+        })
+    }
+
+    /// Environment steps taken.
+    pub(crate) fn steps(&self) -> usize {
+        self.step
+    }
+
+    /// Whether the budget is spent.
+    pub(crate) fn finished(&self) -> bool {
+        self.step >= self.total_steps
+    }
+
+    /// Steps `env` until `until` steps (or the budget) are done.
+    pub(crate) fn advance<E: Env<Observation = Vec<f32>, Action = Vec<f32>> + ?Sized>(
+        &mut self,
+        env: &mut E,
+        until: usize,
+        on_episode: &mut dyn FnMut(usize, f64),
+    ) -> Result<(), LearnError> {
+        let config = &self.config;
+        let act_dim = self.low.len();
+        while self.step < until.min(self.total_steps) {
+            let step = self.step + 1;
+            // Scaled action in [-1, 1]: uniform before learning starts, then actor + noise.
+            let scaled: Vec<f32> = if step <= config.learning_starts {
+                (0..act_dim).map(|_| self.rng.random_range(-1.0f32..=1.0)).collect()
+            } else {
+                config.action_noise.sample(&mut self.noise, &mut self.rng)?;
+                let action = self.learner.actor.predict(&self.obs);
+                action.iter().zip(&self.noise).map(|(a, n)| (a + n).clamp(-1.0, 1.0)).collect()
+            };
+            let transition = env.step(&unscale(&scaled, &self.low, &self.high));
+            self.episode_return += transition.reward;
+            self.replay.push(&self.obs, &scaled, transition.reward as f32, &transition.obs, transition.terminated);
+            if transition.done() {
+                on_episode(step, self.episode_return);
+                self.episode_return = 0.0;
+                self.obs = env.reset(None).0;
+                self.noise.fill(0.0);
+            } else {
+                self.obs = transition.obs;
+            }
+            if step > config.learning_starts {
+                let rate = config.lr_schedule.rate(config.learning_rate, step - 1, self.total_steps);
+                self.learner.actor_adam.learning_rate = rate;
+                self.learner.critic_adams.iter_mut().for_each(|adam| adam.learning_rate = rate);
+                self.learner.gradient_step(&self.replay, config, &mut self.rng, &self.smoothing);
+            }
+            self.step = step;
+        }
+        Ok(())
+    }
+
+    /// The deterministic agent of the current actor.
+    pub(crate) fn agent(&self) -> Td3Agent {
+        Td3Agent { actor: self.learner.actor.clone(), low: self.low.clone(), high: self.high.clone() }
+    }
+
+    /// Saves networks, targets, optimizers, replay, noise, generator and loop state (not the
+    /// env's).
+    pub(crate) fn save_state(&self, state: &mut StateWriter) {
+        let l = &self.learner;
+        state.network("actor", &l.actor);
+        state.weights("actor_target", &l.actor_target);
+        for (i, (critic, target)) in l.critics.iter().zip(&l.critic_targets).enumerate() {
+            state.network(&format!("critic{i}"), critic);
+            state.weights(&format!("critic{i}_target"), target);
+        }
+        state.adam("actor_adam", &l.actor_adam);
+        state.adam("critic0_adam", &l.critic_adams[0]);
+        state.adam("critic1_adam", &l.critic_adams[1]);
+        state.value("critic_updates", &l.updates);
+        state.rng("rng", &self.rng);
+        state.f32s("noise", &self.noise);
+        state.f32s("obs", &self.obs);
+        state.value("episode_return", &self.episode_return.to_bits());
+        self.replay.save_state(state);
+    }
+
+    /// Restores [`save_state`](Self::save_state) into a trainer built with the run's config.
+    pub(crate) fn load_state(&mut self, state: &StateReader) -> Result<(), LearnError> {
+        let l = &mut self.learner;
+        state.network("actor", &mut l.actor)?;
+        state.weights("actor_target", &mut l.actor_target)?;
+        for (i, (critic, target)) in l.critics.iter_mut().zip(&mut l.critic_targets).enumerate() {
+            state.network(&format!("critic{i}"), critic)?;
+            state.weights(&format!("critic{i}_target"), target)?;
+        }
+        l.actor_adam = state.adam("actor_adam")?;
+        l.critic_adams = [state.adam("critic0_adam")?, state.adam("critic1_adam")?];
+        l.updates = state.value("critic_updates")?;
+        self.rng = state.rng("rng")?;
+        self.noise = state.f32s("noise", Some(self.low.len()))?;
+        self.obs = state.f32s("obs", Some(self.replay.obs_dim))?;
+        self.episode_return = f64::from_bits(state.value("episode_return")?);
+        self.step = state.value("step")?;
+        self.replay = Replay::load_state(state, self.replay.obs_dim, self.replay.act_dim)?;
+        Ok(())
+    }
+}
+
 /// Trains TD3 on `env` for `total_steps` environment steps, calling `on_episode(step, return)`
 /// after each finished episode.
 pub fn train_td3<E: Env<Observation = Vec<f32>, Action = Vec<f32>>>(
@@ -297,78 +515,9 @@ pub fn train_td3<E: Env<Observation = Vec<f32>, Action = Vec<f32>>>(
     total_steps: usize,
     mut on_episode: impl FnMut(usize, f64),
 ) -> Result<Td3Agent, LearnError> {
-    let Space::Box { low, high, .. } = env.action_space() else {
-        return Err(LearnError::Parameter { name: "env", message: "TD3 needs a Box action space".into() });
-    };
-    if low.iter().chain(&high).any(|v| !v.is_finite()) || config.batch_size == 0 || config.policy_delay == 0 {
-        return Err(LearnError::Parameter {
-            name: "td3",
-            message: "needs finite action bounds and positive batch_size and policy_delay".into(),
-        });
-    }
-    let (obs_dim, act_dim) = (env.observation_space().flat_dim(), low.len());
-    let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
-    let layer_sizes = |inputs: usize, outputs: usize| {
-        let mut sizes = vec![inputs];
-        sizes.extend(&config.hidden);
-        sizes.push(outputs);
-        sizes
-    };
-    let actor = Mlp::new(&layer_sizes(obs_dim, act_dim), &mut rng).with_tanh_output();
-    let critics = [
-        Mlp::new(&layer_sizes(obs_dim + act_dim, 1), &mut rng),
-        Mlp::new(&layer_sizes(obs_dim + act_dim, 1), &mut rng),
-    ];
-    let b = config.batch_size;
-    let mut learner = Learner {
-        actor_target: actor.clone(),
-        actor,
-        critic_targets: critics.clone(),
-        critics,
-        actor_adam: Adam::new(config.learning_rate),
-        critic_adams: [Adam::new(config.learning_rate), Adam::new(config.learning_rate)],
-        obs: DMatrix::zeros(obs_dim, b),
-        next_obs: DMatrix::zeros(obs_dim, b),
-        critic_input: DMatrix::zeros(obs_dim + act_dim, b),
-        target_input: DMatrix::zeros(obs_dim + act_dim, b),
-        grad_q: DMatrix::zeros(1, b),
-        grad_action: DMatrix::zeros(act_dim, b),
-        indices: Vec::with_capacity(b),
-        updates: 0,
-    };
-    let smoothing = Normal::new(0.0, config.target_policy_noise.max(0.0))
-        .map_err(|e| LearnError::Parameter { name: "target_policy_noise", message: e.to_string() })?;
-    let mut noise = vec![0.0f32; act_dim];
-    let mut replay = Replay::new(obs_dim, act_dim, config.buffer_size.clamp(1, total_steps.max(1)));
-    let (mut obs, _) = env.reset(Some(config.seed));
-    let mut episode_return = 0.0;
-    for step in 1..=total_steps {
-        // Scaled action in [-1, 1]: uniform before learning starts, then actor + Gaussian noise.
-        let scaled: Vec<f32> = if step <= config.learning_starts {
-            (0..act_dim).map(|_| rng.random_range(-1.0f32..=1.0)).collect()
-        } else {
-            config.action_noise.sample(&mut noise, &mut rng)?;
-            learner.actor.predict(&obs).iter().zip(&noise).map(|(a, n)| (a + n).clamp(-1.0, 1.0)).collect()
-        };
-        let transition = env.step(&unscale(&scaled, &low, &high));
-        episode_return += transition.reward;
-        replay.push(&obs, &scaled, transition.reward as f32, &transition.obs, transition.terminated);
-        if transition.done() {
-            on_episode(step, episode_return);
-            episode_return = 0.0;
-            obs = env.reset(None).0;
-            noise.fill(0.0);
-        } else {
-            obs = transition.obs;
-        }
-        if step > config.learning_starts {
-            let rate = config.lr_schedule.rate(config.learning_rate, step - 1, total_steps);
-            learner.actor_adam.learning_rate = rate;
-            learner.critic_adams.iter_mut().for_each(|adam| adam.learning_rate = rate);
-            learner.gradient_step(&replay, config, &mut rng, &smoothing);
-        }
-    }
-    Ok(Td3Agent { actor: learner.actor, low, high })
+    let mut trainer = Td3Trainer::new(env, config, total_steps)?;
+    trainer.advance(env, total_steps, &mut on_episode)?;
+    Ok(Td3Agent { actor: trainer.learner.actor, low: trainer.low, high: trainer.high })
 }
 
 /// Runs `agent` deterministically for `episodes` episodes (reset with `seed`, `seed + 1`, …)

@@ -105,3 +105,32 @@ impl<E: Env> VecEnv<E> {
         out
     }
 }
+
+/// The number of envs, then each env's word count and words.
+impl<E: crate::train_state::EnvState> crate::train_state::EnvState for VecEnv<E> {
+    fn save_state(&self) -> Vec<u64> {
+        let mut words = vec![self.envs.len() as u64];
+        for env in &self.envs {
+            let state = env.save_state();
+            words.push(state.len() as u64);
+            words.extend(state);
+        }
+        words
+    }
+
+    fn load_state(&mut self, words: &[u64]) -> bool {
+        if words.first() != Some(&(self.envs.len() as u64)) {
+            return false;
+        }
+        let mut rest = &words[1..];
+        for env in &mut self.envs {
+            let Some((&n, tail)) = rest.split_first() else { return false };
+            let n = n as usize;
+            if tail.len() < n || !env.load_state(&tail[..n]) {
+                return false;
+            }
+            rest = &tail[n..];
+        }
+        rest.is_empty()
+    }
+}

@@ -38,6 +38,25 @@ impl<E> TimeLimit<E> {
     }
 }
 
+/// The elapsed steps of the episode, then the wrapped env's words.
+impl<E: crate::train_state::EnvState> crate::train_state::EnvState for TimeLimit<E> {
+    fn save_state(&self) -> Vec<u64> {
+        let mut words = vec![self.elapsed as u64];
+        words.extend(self.env.save_state());
+        words
+    }
+
+    fn load_state(&mut self, words: &[u64]) -> bool {
+        match words.split_first() {
+            Some((&elapsed, rest)) if self.env.load_state(rest) => {
+                self.elapsed = elapsed as usize;
+                true
+            }
+            _ => false,
+        }
+    }
+}
+
 impl<E: Env> Env for TimeLimit<E> {
     type Observation = E::Observation;
     type Action = E::Action;

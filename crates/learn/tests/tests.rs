@@ -16,6 +16,8 @@ mod reach;
 mod reinforce;
 #[path = "tests/resume.rs"]
 mod resume;
+#[path = "tests/resume_deep.rs"]
+mod resume_deep;
 #[path = "tests/run.rs"]
 mod run;
 #[path = "tests/sac.rs"]

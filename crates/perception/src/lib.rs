@@ -6,7 +6,9 @@
 //! sequential segmentation; and classic ML — CART trees, random forests and k-NN for terrain
 //! classification (with a seeded terrain-window generator), k-means with feature scaling for
 //! telemetry modes, and anomaly detectors (isolation forest, Mahalanobis to k-means clusters,
-//! robust z-scores) scored on telemetry windows with injected faults.
+//! robust z-scores) scored on telemetry windows with injected faults. Grasp quality: depth
+//! patches of the simulator's objects, antipodal parallel-jaw labels and a small CNN
+//! (`ferrobot_learn::Cnn`) that ranks grasp candidates ([`grasp_experiment`]).
 //!
 //! Find a red ball in a picture:
 //!
@@ -39,7 +41,9 @@ mod contour;
 mod detect;
 mod error;
 mod eval;
+mod first_person;
 mod forest;
+mod grasp;
 mod kmeans;
 mod metrics;
 mod plane;
@@ -61,7 +65,16 @@ pub use contour::{chain_length, rdp, rdp_closed, trace_contour};
 pub use detect::{Detection, DetectorConfig, annotate, detect, nearest_to_center, top_down_to_world};
 pub use error::{PerceptionError, Result};
 pub use eval::{BoundingBox, EvalReport, LabeledBox, evaluate};
+pub use first_person::{
+    FIRST_PERSON_CLASSES, FirstPersonDetection, PinholeCamera, ScanRef, SilhouetteClassifier, SilhouetteFeatures,
+    classify_detections, locate, segment_first_person,
+};
 pub use forest::{DecisionTree, ForestParams, KNearest, MaxFeatures, RandomForest, TreeParams};
+pub use grasp::{
+    DepthCamera, Footprint, GraspCandidate, GraspDataset, GraspExperiment, GraspKind, GraspObject, GraspOutcome,
+    GraspTraining, Gripper, KindRanking, Ranking, TEST_CANDIDATES_PER_OBJECT, TRAIN_CANDIDATES_PER_OBJECT, TrainingLog,
+    evaluate_grasp, grasp_dataset, grasp_experiment, rank_candidates, score_candidates, train_grasp_model,
+};
 pub use kmeans::{KMeans, Scaler};
 pub use metrics::{ClassScore, ClassificationReport, classification_report, f1_score, roc_auc, stratified_split};
 pub use plane::{PlaneCloud, PlaneFit, fit_plane, normal_angle, ransac_plane, segment_planes, synthetic_plane_cloud};

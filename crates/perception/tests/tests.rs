@@ -6,8 +6,12 @@ mod anomaly;
 mod common;
 #[path = "tests/eval.rs"]
 mod eval;
+#[path = "tests/first_person.rs"]
+mod first_person;
 #[path = "tests/forest.rs"]
 mod forest;
+#[path = "tests/grasp.rs"]
+mod grasp;
 #[path = "tests/kmeans.rs"]
 mod kmeans;
 #[path = "tests/plane.rs"]

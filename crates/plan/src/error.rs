@@ -1,10 +1,16 @@
+use std::path::PathBuf;
+use std::sync::Arc;
 use std::time::Duration;
 
-/// Why a planner returned no path. "No path" and "limit reached" are distinct on purpose: the
-/// first is a fact about the map, the second only about the budget.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+/// Everything that can go wrong in ferrobot-plan: grid and graph search, sampling-based
+/// planning (problem files, spaces, planners) and trajectory generation.
+///
+/// "No path" and "limit reached" are distinct on purpose: the first is a fact about the map, the
+/// second only about the budget. Input errors name what is wrong and where (file and line, field).
+#[derive(Debug, Clone, thiserror::Error)]
 #[non_exhaustive]
 pub enum PlanError {
+    // Grid and graph search.
     /// The search space was exhausted: start and goal are not connected.
     #[error("no path from ({}, {}) to ({}, {}) after {expansions} expansions", start.0, start.1, goal.0, goal.1)]
     NoPath {
@@ -50,5 +56,101 @@ pub enum PlanError {
         node: usize,
         /// Number of nodes in the graph.
         nodes: usize,
+    },
+
+    // Sampling-based planning.
+    /// A problem file could not be read.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error (shared, so the error stays `Clone`).
+        source: Arc<std::io::Error>,
+    },
+    /// A problem file is malformed.
+    #[error("{}:{line}: {reason}", path.display())]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number (0 when the whole file is at fault).
+        line: usize,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A parameter of a space, problem or planner is out of range.
+    #[error("{field}: {reason}")]
+    InvalidParameter {
+        /// The parameter's name.
+        field: &'static str,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// The start or goal state is outside the space or fails the validity checker.
+    #[error("{which} state {state} is invalid: {reason}")]
+    InvalidState {
+        /// `start` or `goal`.
+        which: &'static str,
+        /// The state, formatted.
+        state: String,
+        /// Why.
+        reason: &'static str,
+    },
+    /// The planner used its iteration or time budget without finding a path.
+    #[error("{planner}: no solution after {iterations} iterations and {:.3} s", elapsed.as_secs_f64())]
+    NotSolved {
+        /// The planner's name.
+        planner: &'static str,
+        /// Iterations run.
+        iterations: usize,
+        /// Time spent.
+        elapsed: Duration,
+    },
+
+    // Trajectories.
+    /// A limit is zero, negative, or not finite.
+    #[error("{field} must be finite and positive, got {value}")]
+    InvalidLimit {
+        /// Which limit (e.g. `max_velocity` in m/s or rad/s).
+        field: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// An input value is not finite or out of range.
+    #[error("{field} {reason} (got {value})")]
+    InvalidValue {
+        /// Which input.
+        field: &'static str,
+        /// What is wrong with it.
+        reason: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// The boundary velocities can't be met over this distance without reversing.
+    #[error(
+        "can't go from {from_velocity} to {to_velocity} over {distance} with acceleration {max_acceleration} without overshooting"
+    )]
+    Infeasible {
+        /// Signed distance to travel.
+        distance: f64,
+        /// Start velocity.
+        from_velocity: f64,
+        /// End velocity.
+        to_velocity: f64,
+        /// Acceleration limit.
+        max_acceleration: f64,
+    },
+    /// Requested duration is shorter than the limits allow.
+    #[error("duration {requested_s} s is shorter than the minimum {minimum_s} s")]
+    DurationTooShort {
+        /// Requested (s).
+        requested_s: f64,
+        /// Minimum feasible (s).
+        minimum_s: f64,
+    },
+    /// Inputs of different lengths, too few points, or non-increasing times.
+    #[error("{reason}")]
+    BadShape {
+        /// What is wrong.
+        reason: String,
     },
 }

@@ -1,6 +1,7 @@
 //! OMPL benchmark log writer: exact layout of OMPL 1.5.2's `saveResultsToStream`.
 
-use ferrobot_plan::sampling::{BenchmarkLog, LogPlanner, LogRun, RunStatus, SamplingError, ompl_timestamp_utc};
+use ferrobot_plan::PlanError;
+use ferrobot_plan::sampling::{BenchmarkLog, LogPlanner, LogRun, RunStatus, ompl_timestamp_utc};
 use std::collections::BTreeMap;
 
 fn two_runs() -> BenchmarkLog {
@@ -95,19 +96,19 @@ fn same_input_same_bytes() {
 fn fields_that_would_break_the_format_are_refused() {
     let mut log = two_runs();
     log.host = "two words".into();
-    assert!(matches!(log.to_log_string(), Err(SamplingError::InvalidParameter { field: "host", .. })));
+    assert!(matches!(log.to_log_string(), Err(PlanError::InvalidParameter { field: "host", .. })));
     let mut log = two_runs();
     log.planners[0].name = "a\nb".into();
-    assert!(matches!(log.to_log_string(), Err(SamplingError::InvalidParameter { field: "planner name", .. })));
+    assert!(matches!(log.to_log_string(), Err(PlanError::InvalidParameter { field: "planner name", .. })));
     let mut log = two_runs();
     log.setup = "x\n|>>> early end".into();
-    assert!(matches!(log.to_log_string(), Err(SamplingError::InvalidParameter { field: "setup", .. })));
+    assert!(matches!(log.to_log_string(), Err(PlanError::InvalidParameter { field: "setup", .. })));
     let mut log = two_runs();
     log.planners.clear();
-    assert!(matches!(log.to_log_string(), Err(SamplingError::InvalidParameter { field: "planners", .. })));
+    assert!(matches!(log.to_log_string(), Err(PlanError::InvalidParameter { field: "planners", .. })));
     let mut log = two_runs();
     log.total_time_s = f64::NAN;
-    assert!(matches!(log.to_log_string(), Err(SamplingError::InvalidParameter { field: "total_time_s", .. })));
+    assert!(matches!(log.to_log_string(), Err(PlanError::InvalidParameter { field: "total_time_s", .. })));
 }
 
 #[test]

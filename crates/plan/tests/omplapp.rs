@@ -1,7 +1,8 @@
 //! omplapp's planar SE(2) rigid-body problems: COLLADA meshes, the validity rule, and solving.
 
 use ferrobot_core::Pose2;
-use ferrobot_plan::sampling::{OmplAppProblem, PlannerLimits, RrtConnect, SamplingError, shortcut};
+use ferrobot_plan::PlanError;
+use ferrobot_plan::sampling::{OmplAppProblem, PlannerLimits, RrtConnect, shortcut};
 use std::path::{Path, PathBuf};
 
 fn data(name: &str) -> PathBuf {
@@ -99,7 +100,7 @@ fn bad_files_name_the_problem() {
     assert!(error.contains(":4:") && error.contains("not a finite number"), "{error}");
     std::fs::write(&cfg, format!("[problem]\nrobot = car.dae\nworld = w.dae\n{numbers}")).unwrap();
     let error = OmplAppProblem::load(&cfg).unwrap_err();
-    assert!(matches!(error, SamplingError::Io { .. }) && error.to_string().contains("car.dae"), "{error}");
+    assert!(matches!(error, PlanError::Io { .. }) && error.to_string().contains("car.dae"), "{error}");
     std::fs::copy(data("car2_planar_robot.dae"), dir.join("car.dae")).unwrap();
     std::fs::write(dir.join("w.dae"), "<COLLADA><library_visual_scenes>").unwrap();
     let error = OmplAppProblem::load(&cfg).unwrap_err().to_string();

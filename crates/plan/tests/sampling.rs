@@ -1,9 +1,10 @@
 //! Sampling-based planners on OMPL's grid worlds and small synthetic problems.
 
 use ferrobot_core::Pose2;
+use ferrobot_plan::PlanError;
 use ferrobot_plan::sampling::{
     ConfigSpace, OMPL_GRID_RESOLUTION, OmplGridEnv, PlannerLimits, Prm, Problem, RealVectorSpace, Rrt, RrtConnect,
-    RrtStar, SamplingError, Se2Space, Solution, shortcut,
+    RrtStar, Se2Space, Solution, shortcut,
 };
 use std::path::{Path, PathBuf};
 
@@ -72,24 +73,24 @@ fn loader_errors_name_the_line() {
     let p = Path::new("bad.txt");
     let text = "discretization(cells): 2 2\nstart(cells): 0 0\nend(cells): 1 1\nenvironment:\n0 0\n0 2\n";
     match OmplGridEnv::parse(text, p) {
-        Err(SamplingError::Parse { line, reason, .. }) => {
+        Err(PlanError::Parse { line, reason, .. }) => {
             assert_eq!(line, 6);
             assert!(reason.contains("`2`"), "{reason}");
         }
         other => panic!("{other:?}"),
     }
     let too_few = "discretization(cells): 2 2\nstart(cells): 0 0\nend(cells): 1 1\nenvironment:\n0 0\n0\n";
-    assert!(matches!(OmplGridEnv::parse(too_few, p), Err(SamplingError::Parse { line: 6, .. })));
+    assert!(matches!(OmplGridEnv::parse(too_few, p), Err(PlanError::Parse { line: 6, .. })));
     let too_many = "discretization(cells): 2 2\nstart(cells): 0 0\nend(cells): 1 1\nenvironment:\n0 0 0 0\n0\n";
-    assert!(matches!(OmplGridEnv::parse(too_many, p), Err(SamplingError::Parse { line: 6, .. })));
+    assert!(matches!(OmplGridEnv::parse(too_many, p), Err(PlanError::Parse { line: 6, .. })));
     // Line breaks don't matter (OMPL reads a stream): one line of four cells is a 2 x 2 world.
     let one_line = "discretization(cells): 2 2\nstart(cells): 0 0\nend(cells): 1 1\nenvironment:\n0 1 0 0\n";
     let env = OmplGridEnv::parse(one_line, p).unwrap();
     assert!(!env.is_valid(0.5, 1.5) && env.is_valid(1.5, 0.5));
     let blocked_goal = "discretization(cells): 2 2\nstart(cells): 0 0\nend(cells): 1 1\nenvironment:\n0 0\n0 1\n";
-    assert!(matches!(OmplGridEnv::parse(blocked_goal, p), Err(SamplingError::Parse { line: 3, .. })));
-    assert!(matches!(OmplGridEnv::parse("start(cells): 0 0", p), Err(SamplingError::Parse { line: 1, .. })));
-    assert!(matches!(OmplGridEnv::load(Path::new("/nonexistent/env.txt")), Err(SamplingError::Io { .. })));
+    assert!(matches!(OmplGridEnv::parse(blocked_goal, p), Err(PlanError::Parse { line: 3, .. })));
+    assert!(matches!(OmplGridEnv::parse("start(cells): 0 0", p), Err(PlanError::Parse { line: 1, .. })));
+    assert!(matches!(OmplGridEnv::load(Path::new("/nonexistent/env.txt")), Err(PlanError::Io { .. })));
 }
 
 #[test]
@@ -163,25 +164,25 @@ fn unsolvable_and_bad_input_are_errors() {
     let limits = PlannerLimits::iterations(500);
     assert!(matches!(
         RrtConnect::default().solve(&walled, &limits, 1),
-        Err(SamplingError::NotSolved { planner: "rrt-connect", iterations: 500, .. })
+        Err(PlanError::NotSolved { planner: "rrt-connect", iterations: 500, .. })
     ));
-    assert!(matches!(RrtStar::default().solve(&walled, &limits, 1), Err(SamplingError::NotSolved { .. })));
-    assert!(matches!(Prm::default().solve(&walled, &limits, 1), Err(SamplingError::NotSolved { .. })));
+    assert!(matches!(RrtStar::default().solve(&walled, &limits, 1), Err(PlanError::NotSolved { .. })));
+    assert!(matches!(Prm::default().solve(&walled, &limits, 1), Err(PlanError::NotSolved { .. })));
     assert!(matches!(
         RrtConnect::default().solve(&walled, &PlannerLimits::default(), 1),
-        Err(SamplingError::InvalidParameter { field: "limits", .. })
+        Err(PlanError::InvalidParameter { field: "limits", .. })
     ));
     assert!(matches!(
         Problem::new(space.clone(), vec![5.0, 1.0], vec![9.0, 1.0], 0.01, |s: &Vec<f64>| s[0] < 4.0),
-        Err(SamplingError::InvalidEndpoint { which: "start", .. })
+        Err(PlanError::InvalidState { which: "start", .. })
     ));
     assert!(matches!(
         Problem::new(space.clone(), vec![1.0, 1.0], vec![10.0, 1.0], 0.01, |_: &Vec<f64>| true),
-        Err(SamplingError::InvalidEndpoint { which: "goal", .. })
+        Err(PlanError::InvalidState { which: "goal", .. })
     ));
     assert!(matches!(
         Problem::new(space, vec![1.0, 1.0], vec![2.0, 1.0], 0.0, |_: &Vec<f64>| true),
-        Err(SamplingError::InvalidParameter { field: "resolution", .. })
+        Err(PlanError::InvalidParameter { field: "resolution", .. })
     ));
     assert!(RealVectorSpace::new(vec![0.0], vec![0.0]).is_err());
     assert!(RealVectorSpace::new(vec![0.0, 1.0], vec![1.0]).is_err());

@@ -3,9 +3,10 @@
 //! Every profile is sampled densely: limits never exceeded, endpoints exact, durations positive.
 
 use ferrobot_core::{Pose2, Twist2};
+use ferrobot_plan::PlanError;
 use ferrobot_plan::tracking::{DwaConfig, DynamicWindow, HeadingController, PurePursuit};
 use ferrobot_plan::trajectory::{
-    CubicSpline, Limits, MotionProfile, ProfileShape, QuinticPolynomial, State1, SynchronizedProfile, TrajectoryError,
+    CubicSpline, Limits, MotionProfile, ProfileShape, QuinticPolynomial, State1, SynchronizedProfile,
     time_parameterize_path,
 };
 use proptest::prelude::*;
@@ -82,7 +83,7 @@ fn trapezoid_with_boundary_velocities() {
     assert_consistent(|t| p.sample(t), p.duration(), 0.0, 1.0);
     // Can't stop from 2 m/s within 1 m at 1 m/s² (needs 2 m).
     let err = MotionProfile::trapezoidal_with_velocities(0.0, 1.0, 2.0, 0.0, Limits::new(2.0, 1.0)).unwrap_err();
-    assert!(matches!(err, TrajectoryError::Infeasible { .. }), "{err}");
+    assert!(matches!(err, PlanError::Infeasible { .. }), "{err}");
     let err = MotionProfile::trapezoidal(0.0, 1.0, Limits::new(0.0, 1.0)).unwrap_err();
     assert_eq!(err.to_string(), "max_velocity must be finite and positive, got 0");
     assert!(MotionProfile::trapezoidal(f64::NAN, 1.0, Limits::new(1.0, 1.0)).is_err());
@@ -217,7 +218,7 @@ proptest! {
                 let before = p.sample(p.duration() * (1.0 - 1e-12));
                 prop_assert!((before.position - to).abs() < 1e-6 && (before.velocity - v1).abs() < 1e-6);
             }
-            Err(TrajectoryError::Infeasible { .. }) => prop_assert!((v1 * v1 - v0 * v0).abs() / (2.0 * a) > to * (1.0 - 1e-9)),
+            Err(PlanError::Infeasible { .. }) => prop_assert!((v1 * v1 - v0 * v0).abs() / (2.0 * a) > to * (1.0 - 1e-9)),
             Err(e) => prop_assert!(false, "unexpected {e}"),
         }
     }

@@ -48,7 +48,7 @@ mod world;
 pub use arm::{ArmSpec, ArmState, GraspFailure};
 pub use bench::{BenchReport, cluttered_world, run_benchmark};
 pub use bvh::{Bvh, Owner, RayHit};
-pub use camera::{capture as capture_camera, colour_at};
+pub use camera::{CAMERA_HEIGHT_M, PROFILE_STEP_M, capture as capture_camera, colour_at, first_person_owners};
 pub use control::{Controller, LineFollower, Pid, PurePursuit, Wander};
 pub use error::{Result, SimError};
 pub use geometry::{Aabb, Primitive, Shape, Vec2};

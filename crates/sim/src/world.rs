@@ -215,6 +215,9 @@ pub struct Robot {
     pub collisions: u64,
     /// Positions at every step, when trails are recorded (m).
     pub trail: Vec<Vec2>,
+    /// The emergency brake's deceleration while it is engaged (m/s²), `None` when released: see
+    /// [`World::emergency_brake`].
+    pub emergency_brake_mps2: Option<f64>,
     beam_dirs: Vec<Vec2>,
     latency: VecDeque<Command>,
     rng: ChaCha8Rng,
@@ -327,6 +330,7 @@ impl World {
                 in_contact: false,
                 collisions: 0,
                 trail: Vec::new(),
+                emergency_brake_mps2: None,
                 beam_dirs: Vec::new(),
                 latency: VecDeque::new(),
                 rng: seeded_stream(seed, i as u64),
@@ -497,6 +501,27 @@ impl World {
         }
     }
 
+    /// Engages robot `robot`'s emergency brake, as a drive's quick stop does: from the next step
+    /// its wheels ignore every command (external, controller, and what is still queued by
+    /// latency) and each wheel's ground speed falls to zero at `decel_mps2` (m/s²), which may be
+    /// far above the drive's normal acceleration limit. Motion within a step is integrated
+    /// exactly for constant deceleration, so a robot driving straight at `v` stops after
+    /// `v²/(2·decel)`. A non-positive or non-finite deceleration stops the wheels at once. Only
+    /// [`DriveModel::DifferentialDrive`] brakes gradually; the ideal bases have no inertia and
+    /// stop within the step. Held until [`World::release_emergency_brake`].
+    pub fn emergency_brake(&mut self, robot: usize, decel_mps2: f64) {
+        if let Some(r) = self.robots.get_mut(robot) {
+            r.emergency_brake_mps2 = Some(decel_mps2);
+        }
+    }
+
+    /// Releases robot `robot`'s emergency brake; it obeys commands again from the next step.
+    pub fn release_emergency_brake(&mut self, robot: usize) {
+        if let Some(r) = self.robots.get_mut(robot) {
+            r.emergency_brake_mps2 = None;
+        }
+    }
+
     /// Hands robot `robot` back to its controller.
     pub fn release(&mut self, robot: usize) {
         if let Some(r) = self.robots.get_mut(robot) {
@@ -519,6 +544,12 @@ impl World {
         // Farthest any robot can move this step: the margin of the robot-robot broad phase.
         self.max_travel = self.robots.iter().map(|r| r.spec.drive.max_speed_mps()).fold(0.0, f64::max) * dt + 1e-9;
         for i in 0..self.robots.len() {
+            if let Some(decel) = self.robots[i].emergency_brake_mps2 {
+                // The brake bypasses the command path: nothing queued may move the robot later.
+                self.robots[i].latency.clear();
+                self.brake_robot(i, decel);
+                continue;
+            }
             let desired = {
                 let graph = &self.line_graph;
                 let r = &mut self.robots[i];
@@ -627,6 +658,47 @@ impl World {
             measured.omega *= 1.0 + na * r.spec.odometry.angular_noise;
         }
         r.odometry = integrate_body(&r.odometry, &measured, dt);
+        self.advance(i, actual, actual, previous);
+    }
+
+    /// One step of robot `i` under its emergency brake (see [`World::emergency_brake`]): each
+    /// wheel's ground speed falls by `decel·dt` (not below zero); the robot moves by the exact
+    /// distance each wheel covers while decelerating, with no slip (the wheels are braked) and
+    /// odometry following the same motion.
+    fn brake_robot(&mut self, i: usize, decel: f64) {
+        let dt = self.step_s;
+        let r = &mut self.robots[i];
+        let previous = r.velocity;
+        let DriveModel::DifferentialDrive { track_m, .. } = r.spec.drive else {
+            r.commanded = Command::STOP;
+            self.advance(i, Command::STOP, Command::STOP, previous);
+            return;
+        };
+        let half = track_m / 2.0;
+        let v = r.velocity;
+        let wheels = [v.vx - v.omega * half, v.vx + v.omega * half];
+        let finite = decel > 0.0 && decel.is_finite();
+        // A wheel at ground speed u covers ∫ max(|u| − a·t, 0) dt over the step.
+        let end = wheels.map(|u| if finite { u.signum() * (u.abs() - decel * dt).max(0.0) } else { 0.0 });
+        let mean = wheels.map(|u| {
+            if !finite {
+                return 0.0;
+            }
+            let t = (u.abs() / decel).min(dt);
+            u.signum() * (u.abs() * t - 0.5 * decel * t * t) / dt
+        });
+        let body = |w: [f64; 2]| Command::new((w[0] + w[1]) / 2.0, (w[1] - w[0]) / track_m);
+        let (mean, end) = (body(mean), body(end));
+        r.commanded = end;
+        r.odometry = integrate_body(&r.odometry, &mean, dt);
+        self.advance(i, mean, end, previous);
+    }
+
+    /// Moves robot `i` at body velocity `actual` for one step, stopping at the first contact;
+    /// `end` is its velocity at the end of the step when nothing was hit.
+    fn advance(&mut self, i: usize, actual: Command, end: Command, previous: Command) {
+        let dt = self.step_s;
+        let r = &mut self.robots[i];
         // 4. Move in sub-steps no longer than a quarter radius, so no wall is ever jumped over;
         // on contact, bisect back to the last free pose and stop.
         if actual == Command::STOP {
@@ -669,7 +741,7 @@ impl World {
         r.pose = r_pose;
         match contact {
             None => {
-                r.velocity = actual;
+                r.velocity = end;
                 r.in_contact = false;
             }
             Some(_) => {

@@ -1,5 +1,7 @@
 //! ferrobot-sim's integration tests: one binary, one module per contract.
 
+#[path = "tests/camera.rs"]
+mod camera;
 #[path = "tests/collision.rs"]
 mod collision;
 #[path = "tests/control.rs"]

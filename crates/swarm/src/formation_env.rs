@@ -13,8 +13,11 @@
 //!
 //! Reward (the thesis's terms): `w · (−distance − |angle| − 10 when the nearest beam reads
 //! < 0.6 m)` and `−500` on a crash (the episode then terminates), with the per-step weight
-//! `w` = [`FormationEnvConfig::step_weight`] (0.1; the thesis has 1, see there why not). A
-//! curriculum draws goals near the start first and anywhere in the arena after
+//! `w` = [`FormationEnvConfig::step_weight`] (0.1; the thesis has 1, see there why not). Two
+//! optional terms, both 0 by default so the default reward is the thesis's:
+//! [`arrival_bonus`](FormationEnvConfig::arrival_bonus) once on reaching the goal (which ends
+//! the episode), and [`progress_weight`](FormationEnvConfig::progress_weight) times the speed of
+//! approach. A curriculum draws goals near the start first and anywhere in the arena after
 //! `curriculum_steps` steps.
 
 use crate::assignment::{CostMatrix, hungarian};
@@ -48,13 +51,24 @@ pub struct FormationEnvConfig {
     pub goal_tolerance_m: f64,
     /// Other robots in the arena (standing robots of the team), at most this many.
     pub max_others: usize,
-    /// Goals are drawn within 1 m of the start at first, anywhere after this many steps.
+    /// Goals are drawn within 1 m of the start at first, anywhere after this many steps (0: no
+    /// curriculum, goals anywhere from the first episode, as an evaluation wants).
     pub curriculum_steps: usize,
     /// Weight of the per-step terms (−distance − |angle| − 10 near obstacles); the crash's −500
     /// is not weighted. The thesis's 1 makes a crash (−500) cheaper than a few hundred steps
     /// of −distance, and the learner then learns to crash; 0.1 (the terms per second at the
     /// 0.1 s step) keeps the thesis's shape and ordering without that shortcut.
     pub step_weight: f64,
+    /// Added once when the robot reaches its goal (the episode then terminates). Not in the
+    /// thesis, whose episodes end only when the whole team has formed: without it reaching a
+    /// goal is worth no more than hovering next to it, and the learner never finds the last
+    /// 0.1 m. 0 gives the thesis's reward exactly.
+    pub arrival_bonus: f64,
+    /// Weight of a progress term `(previous distance − distance) / time step` (m/s): the
+    /// thesis's stated intent, "more reward when it approaches the goal and less when it does
+    /// not", as a per-step difference the critic can see at once. Not in the thesis's formula;
+    /// 0 gives it exactly.
+    pub progress_weight: f64,
 }
 
 impl Default for FormationEnvConfig {
@@ -67,6 +81,8 @@ impl Default for FormationEnvConfig {
             max_others: 6,
             curriculum_steps: 20_000,
             step_weight: 0.1,
+            arrival_bonus: 0.0,
+            progress_weight: 0.0,
         }
     }
 }
@@ -189,6 +205,15 @@ impl FormationEnv {
                 return Err(SwarmError::Parameter { name, message: format!("must be positive, got {v}") });
             }
         }
+        for (name, v) in [
+            ("step_weight", config.step_weight),
+            ("arrival_bonus", config.arrival_bonus),
+            ("progress_weight", config.progress_weight),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(SwarmError::Parameter { name, message: format!("must be finite and ≥ 0, got {v}") });
+            }
+        }
         if config.half_side_m < 4.0 * config.radius_m + 1.0 {
             return Err(SwarmError::Parameter {
                 name: "half_side_m",
@@ -242,7 +267,11 @@ impl Env for FormationEnv {
         }
         let start = self.free_point(2.0 * r + 0.4, &placed);
         // Curriculum: goals within `reach` of the start, growing from 1 m to the whole arena.
-        let progress = (self.total_steps as f64 / self.config.curriculum_steps.max(1) as f64).min(1.0);
+        let progress = if self.config.curriculum_steps == 0 {
+            1.0
+        } else {
+            (self.total_steps as f64 / self.config.curriculum_steps as f64).min(1.0)
+        };
         let reach = 1.0 + progress * 4.0 * self.config.half_side_m;
         let mut goal = start;
         for _ in 0..1000 {
@@ -263,17 +292,21 @@ impl Env for FormationEnv {
     fn step(&mut self, action: &Vec<f32>) -> Step<Vec<f32>> {
         self.total_steps += 1;
         let (r, half) = (self.config.radius_m, self.config.half_side_m);
+        let before = ((self.goal.0 - self.body.x).powi(2) + (self.goal.1 - self.body.y).powi(2)).sqrt();
         drive(&mut self.body, action, self.config.time_step_s);
         let (obs, nearest) = observe(&self.body, self.goal, &self.others, r, half);
         let distance = ((self.goal.0 - self.body.x).powi(2) + (self.goal.1 - self.body.y).powi(2)).sqrt();
         let angle = wrap((self.goal.1 - self.body.y).atan2(self.goal.0 - self.body.x) - self.body.yaw);
         let crash = crashed(self.body.x, self.body.y, &self.others, r, half);
         let near = if nearest < NEAR_M { 10.0 } else { 0.0 };
-        let mut reward = -self.config.step_weight * (distance + angle.abs() + near);
+        let mut reward = -self.config.step_weight * (distance + angle.abs() + near)
+            + self.config.progress_weight * (before - distance) / self.config.time_step_s;
+        let arrived = distance <= self.config.goal_tolerance_m && !crash;
         if crash {
             reward -= 500.0;
+        } else if arrived {
+            reward += self.config.arrival_bonus;
         }
-        let arrived = distance <= self.config.goal_tolerance_m;
         let mut info = Info::new();
         info.insert("distance_m".into(), distance);
         info.insert("crash".into(), f64::from(u8::from(crash)));
@@ -338,10 +371,12 @@ pub fn run_formation_with_policy(
     let slots: Vec<(f64, f64)> = offsets.iter().map(|o| (centroid.0 + o.0, centroid.1 + o.1)).collect();
     let followers: Vec<(f64, f64)> = starts[1..].to_vec();
     let slot_of = hungarian(&CostMatrix::from_distances(&followers, &slots, true)?);
-    // An arena around everything, as the training arena has walls.
+    // A walled arena around everything, as in training, and no smaller than the training
+    // arena: the observation's distance is a share of the arena's diagonal, so the same
+    // arena gives the policy the same scale it learned on.
     let extent =
         starts.iter().chain(&slots).map(|p| (p.0 - centroid.0).abs().max((p.1 - centroid.1).abs())).fold(0.0, f64::max);
-    let half = extent + 1.5;
+    let half = (extent + 1.5).max(FormationEnvConfig::default().half_side_m);
     let mut rng = ferrobot_core::seeded_rng(config.seed ^ 0x5eed);
     let mut bodies: Vec<Body> = starts
         .iter()
@@ -435,124 +470,6 @@ pub fn analytic_formation_report(config: &FormationConfig) -> Result<PolicyForma
         formation_error_m: report.formation_error_m,
         collisions: report.collisions,
     })
-}
-
-/// A training run's figures.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct FormationTrainingReport {
-    /// Environment steps trained.
-    pub steps: usize,
-    /// `ddpg` or `td3`.
-    pub algorithm: &'static str,
-    /// Episodes finished during training.
-    pub episodes: usize,
-    /// Mean return of the last 50 training episodes.
-    pub final_mean_return: f64,
-    /// Share of the last 50 training episodes that reached the goal.
-    pub final_success_rate: f64,
-    /// Share of the last 50 training episodes that crashed.
-    pub final_crash_rate: f64,
-}
-
-/// Episodes are cut after this many steps (40 s).
-pub const FORMATION_EPISODE_STEPS: usize = 400;
-
-/// The thesis's DDPG set-up adapted to ferrobot-learn: one critic, Ornstein–Uhlenbeck noise
-/// (σ = 0.5), τ = 0.01, batch 128, 3,500 warm-up samples (fewer for short budgets), γ = 0.99,
-/// Adam 1e-3, two hidden layers of 256 (the thesis's 400-300-128-128 actor with dropout and
-/// batch normalization is not reproduced). `twin` switches to TD3.
-pub fn formation_agent_config(steps: usize, seed: u64, twin: bool) -> ferrobot_learn::Td3Config {
-    use ferrobot_learn::{ActionNoise, Td3Config};
-    let base = if twin {
-        Td3Config { action_noise: ActionNoise::Gaussian { std: 0.2 }, ..Td3Config::default() }
-    } else {
-        Td3Config::ddpg(ActionNoise::ornstein_uhlenbeck(0.5))
-    };
-    Td3Config {
-        learning_rate: 1e-3,
-        buffer_size: steps.max(1),
-        learning_starts: 3500.min(steps / 5),
-        batch_size: 128,
-        gamma: 0.99,
-        tau: 0.01,
-        hidden: vec![256, 256],
-        seed,
-        ..base
-    }
-}
-
-/// Trains a follower policy on [`FormationEnv`] for `steps` steps (curriculum over the first
-/// 40 % of them) and returns it with the training figures.
-pub fn train_formation_policy(
-    steps: usize,
-    seed: u64,
-    twin: bool,
-) -> Result<(ferrobot_learn::Td3Agent, FormationTrainingReport)> {
-    let env_config = FormationEnvConfig { curriculum_steps: (steps * 2 / 5).max(1), ..FormationEnvConfig::default() };
-    let mut env = ferrobot_learn::TimeLimit::new(FormationEnv::new(env_config)?, FORMATION_EPISODE_STEPS);
-    let config = formation_agent_config(steps, seed, twin);
-    // Episode outcomes are read back from the env through a shared log.
-    let outcomes = std::rc::Rc::new(std::cell::RefCell::new(Vec::<(f64, bool, bool)>::new()));
-    let mut recorder = OutcomeRecorder { env: &mut env, outcomes: outcomes.clone(), pending: (false, false) };
-    let agent = ferrobot_learn::train_td3(&mut recorder, &config, steps, |_, ret| {
-        if let Some(last) = outcomes.borrow_mut().last_mut() {
-            last.0 = ret;
-        }
-    })
-    .map_err(|e| SwarmError::Learning { message: e.to_string() })?;
-    let log = outcomes.borrow();
-    let tail = &log[log.len().saturating_sub(50)..];
-    let share = |f: &dyn Fn(&(f64, bool, bool)) -> bool| {
-        if tail.is_empty() { 0.0 } else { tail.iter().filter(|o| f(o)).count() as f64 / tail.len() as f64 }
-    };
-    let report = FormationTrainingReport {
-        steps,
-        algorithm: if twin { "td3" } else { "ddpg" },
-        episodes: log.len(),
-        final_mean_return: if tail.is_empty() {
-            0.0
-        } else {
-            tail.iter().map(|o| o.0).sum::<f64>() / tail.len() as f64
-        },
-        final_success_rate: share(&|o| o.1),
-        final_crash_rate: share(&|o| o.2),
-    };
-    drop(log);
-    Ok((agent, report))
-}
-
-/// Passes an env through, logging each finished episode's outcome (return filled in later).
-struct OutcomeRecorder<'a, E> {
-    env: &'a mut E,
-    outcomes: std::rc::Rc<std::cell::RefCell<Vec<(f64, bool, bool)>>>,
-    pending: (bool, bool),
-}
-
-impl<E: Env<Observation = Vec<f32>, Action = Vec<f32>>> Env for OutcomeRecorder<'_, E> {
-    type Observation = Vec<f32>;
-    type Action = Vec<f32>;
-
-    fn reset(&mut self, seed: Option<u64>) -> (Vec<f32>, Info) {
-        self.env.reset(seed)
-    }
-
-    fn step(&mut self, action: &Vec<f32>) -> Step<Vec<f32>> {
-        let step = self.env.step(action);
-        if step.done() {
-            let flag = |k: &str| step.info.get(k).is_some_and(|&v| v > 0.5);
-            self.pending = (flag("arrived"), flag("crash"));
-            self.outcomes.borrow_mut().push((0.0, self.pending.0, self.pending.1));
-        }
-        step
-    }
-
-    fn observation_space(&self) -> Space {
-        self.env.observation_space()
-    }
-
-    fn action_space(&self) -> Space {
-        self.env.action_space()
-    }
 }
 
 #[cfg(test)]

@@ -74,6 +74,28 @@ impl NeighbourList {
     }
 }
 
+/// Candidate neighbours of one leaf, as flat arrays: tree positions and coordinates.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Candidates {
+    pub(crate) k: Vec<u32>,
+    pub(crate) x: Vec<f64>,
+    pub(crate) y: Vec<f64>,
+}
+
+impl Candidates {
+    #[inline]
+    pub(crate) fn clear(&mut self) {
+        self.k.clear();
+        self.x.clear();
+        self.y.clear();
+    }
+
+    #[inline]
+    pub(crate) fn len(&self) -> usize {
+        self.k.len()
+    }
+}
+
 impl AgentKdTree {
     /// Rebuilds the tree over `x`, `y` (one entry per agent).
     pub(crate) fn build(&mut self, x: &[f64], y: &[f64]) {
@@ -151,14 +173,15 @@ impl AgentKdTree {
     }
 
     /// Positions in tree order.
-    #[inline]
+    #[cfg(test)]
     pub(crate) fn xy(&self) -> &[[f64; 2]] {
         &self.xy
     }
 
-    /// Collects the tree positions of every agent whose distance to the box `b`
-    /// (`[min_x, max_x, min_y, max_y]`) is below `range_sq`, in tree order.
-    pub(crate) fn collect_near_box(&self, b: [f64; 4], range_sq: f64, stack: &mut Vec<u32>, out: &mut Vec<u32>) {
+    /// Collects every agent whose distance to the box `b` (`[min_x, max_x, min_y, max_y]`) is
+    /// below `range_sq`, in tree order, into `out` as flat arrays (tree position and coordinates),
+    /// so the per-agent scans that follow read contiguous memory.
+    pub(crate) fn collect_near_box(&self, b: [f64; 4], range_sq: f64, stack: &mut Vec<u32>, out: &mut Candidates) {
         out.clear();
         stack.clear();
         if self.nodes.is_empty() {
@@ -169,25 +192,32 @@ impl AgentKdTree {
             let dy = (n.min_y - b[3]).max(0.0) + (b[2] - n.max_y).max(0.0);
             dx * dx + dy * dy
         };
+        if box_box(&self.nodes[0]) >= range_sq {
+            return;
+        }
+        // Children are tested before they are pushed, so every popped node is in range.
         stack.push(0);
         while let Some(index) = stack.pop() {
             let n = &self.nodes[index as usize];
-            if box_box(n) >= range_sq {
-                continue;
-            }
             if n.left == 0 {
-                for k in n.begin..n.end {
-                    let p = self.xy[k as usize];
+                let (begin, end) = (n.begin as usize, n.end as usize);
+                for (k, p) in (begin..end).zip(&self.xy[begin..end]) {
                     let dx = (b[0] - p[0]).max(0.0) + (p[0] - b[1]).max(0.0);
                     let dy = (b[2] - p[1]).max(0.0) + (p[1] - b[3]).max(0.0);
                     if dx * dx + dy * dy < range_sq {
-                        out.push(k);
+                        out.k.push(k as u32);
+                        out.x.push(p[0]);
+                        out.y.push(p[1]);
                     }
                 }
             } else {
                 // Right first so the left subtree (lower tree positions) comes out first.
-                stack.push(n.right);
-                stack.push(n.left);
+                if box_box(&self.nodes[n.right as usize]) < range_sq {
+                    stack.push(n.right);
+                }
+                if box_box(&self.nodes[n.left as usize]) < range_sq {
+                    stack.push(n.left);
+                }
             }
         }
     }
@@ -294,11 +324,14 @@ mod tests {
             assert_eq!(got, brute, "query {q}");
         }
         // Box collection: exactly the points within the range of each leaf's box.
-        let (mut stack, mut out) = (Vec::new(), Vec::new());
+        let (mut stack, mut out) = (Vec::new(), Candidates::default());
         for node in 0..tree.node_count() {
             let Some((_, _, b)) = tree.leaf(node) else { continue };
             tree.collect_near_box(b, 64.0, &mut stack, &mut out);
-            let mut got: Vec<u32> = out.iter().map(|&k| tree.order()[k as usize]).collect();
+            for ((&k, &x), &y) in out.k.iter().zip(&out.x).zip(&out.y) {
+                assert_eq!(tree.xy()[k as usize], [x, y]);
+            }
+            let mut got: Vec<u32> = out.k.iter().map(|&k| tree.order()[k as usize]).collect();
             got.sort_unstable();
             let want: Vec<u32> = (0..x.len() as u32)
                 .filter(|&j| {

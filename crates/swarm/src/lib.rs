@@ -18,8 +18,10 @@ mod error;
 mod flocking;
 mod formation;
 mod formation_env;
+mod formation_rl;
 mod kdtree;
 mod mapf;
+mod obstacle_tree;
 mod orca;
 mod render;
 mod scenario;
@@ -36,9 +38,12 @@ pub use formation::{
     run_formation, run_formation_traced, run_formation_with_bus,
 };
 pub use formation_env::{
-    FORMATION_BEAMS, FORMATION_EPISODE_STEPS, FORMATION_OBS_DIM, FormationEnv, FormationEnvConfig,
-    FormationTrainingReport, LIDAR_RANGE_M, PolicyFormationReport, analytic_formation_report, formation_agent_config,
-    heading_policy, run_formation_with_policy, train_formation_policy,
+    FORMATION_BEAMS, FORMATION_OBS_DIM, FormationEnv, FormationEnvConfig, LIDAR_RANGE_M, PolicyFormationReport,
+    analytic_formation_report, heading_policy, run_formation_with_policy,
+};
+pub use formation_rl::{
+    FORMATION_EPISODE_STEPS, FormationAlgorithm, FormationEnvEvaluation, FormationPolicy, FormationTrainConfig,
+    FormationTrainingReport, evaluate_formation_env, train_formation_policy,
 };
 pub use mapf::{
     CbsResult, Conflict, LacamResult, MapfGrid, MapfInstance, MapfReport, MapfSolver, Paths, Violation, check_solution,

@@ -15,11 +15,13 @@
 //!   those violations into a shrinking of the buffer instead of an overlap.
 //! - Coincident agents (zero relative position and velocity, where RVO2 divides by zero) are
 //!   pushed apart along ±x by agent index, so the result stays finite and reciprocal.
-//! - Static-obstacle neighbours come from a linear scan over edges (with RVO2's range and
-//!   side tests); worlds here have few obstacle edges, so an obstacle tree would not pay.
+//! - Static-obstacle neighbours come from a bounding-box tree over whole edges instead of
+//!   RVO2's BSP, which splits edges: the same range and side tests, the same neighbours as a
+//!   linear scan over all edges, without new vertices.
 
 use crate::error::{Result, SwarmError};
-use crate::kdtree::{AgentKdTree, NeighbourList};
+use crate::kdtree::{AgentKdTree, Candidates, NeighbourList};
+use crate::obstacle_tree::ObstacleTree;
 use crate::vec2::Vec2;
 use serde::Serialize;
 
@@ -141,12 +143,19 @@ pub struct Orca {
     /// Set when positions were written from outside since the last query.
     positions_external: bool,
     obstacles: Vec<ObstacleVertex>,
+    obstacle_tree: ObstacleTree,
+    /// Set when obstacles were added since the obstacle tree was built.
+    obstacles_changed: bool,
     tree: AgentKdTree,
     neighbours: NeighbourList,
     obstacle_neighbours: Vec<(f64, u32)>,
     lines: Vec<Line>,
     projected: Vec<Line>,
-    candidates: Vec<u32>,
+    candidates: Candidates,
+    /// Per-agent scratch: the candidates within the agent's own range (squared distance,
+    /// tree position), before the sorted insertion.
+    survivor_d: Vec<f64>,
+    survivor_k: Vec<u32>,
     stack: Vec<u32>,
     time_s: f64,
 }
@@ -169,12 +178,16 @@ impl Orca {
             kth_distance: Vec::new(),
             positions_external: false,
             obstacles: Vec::new(),
+            obstacle_tree: ObstacleTree::default(),
+            obstacles_changed: false,
             tree: AgentKdTree::default(),
             neighbours: NeighbourList::with_capacity(params.max_neighbors),
             obstacle_neighbours: Vec::new(),
             lines: Vec::with_capacity(params.max_neighbors + 16),
             projected: Vec::with_capacity(params.max_neighbors + 16),
-            candidates: Vec::new(),
+            candidates: Candidates::default(),
+            survivor_d: Vec::new(),
+            survivor_k: Vec::new(),
             stack: Vec::new(),
             time_s: 0.0,
         })
@@ -229,6 +242,7 @@ impl Orca {
                 convex,
             });
         }
+        self.obstacles_changed = true;
         Ok(())
     }
 
@@ -317,6 +331,13 @@ impl Orca {
     /// Computes every agent's new velocity (readable with [`Orca::new_velocity`]) without moving
     /// anyone.
     pub fn compute_velocities(&mut self) {
+        if self.obstacles_changed {
+            let obstacles = &self.obstacles;
+            self.obstacle_tree.build(
+                obstacles.iter().enumerate().map(|(k, o)| (k as u32, o.point, obstacles[o.next as usize].point)),
+            );
+            self.obstacles_changed = false;
+        }
         self.tree.build(&self.px, &self.py);
         if self.positions_external {
             self.kth_distance.iter_mut().for_each(|d| *d = f64::INFINITY);
@@ -342,19 +363,41 @@ impl Orca {
             } else {
                 candidates.clear();
             }
+            let n_candidates = candidates.len();
+            if self.survivor_d.len() < n_candidates {
+                self.survivor_d.resize(n_candidates, 0.0);
+                self.survivor_k.resize(n_candidates, 0);
+            }
             for k in begin..end {
                 let i = self.tree.order()[k] as usize;
                 let range = (self.kth_distance[i] + motion).min(p.neighbor_dist_m);
                 let mut range_sq = range * range;
                 let (x, y) = (self.px[i], self.py[i]);
+                // Pass 1, branch-free: keep the candidates within this agent's own range (about a
+                // third of them), in candidate order. Pass 2 inserts them exactly as RVO2's
+                // query does (same order, same shrinking range), so the neighbour list is the
+                // same, ties included; only the unpredictable branch per candidate is gone.
+                let mut kept = 0;
+                {
+                    let (sd, sk) = (&mut self.survivor_d[..n_candidates], &mut self.survivor_k[..n_candidates]);
+                    let (cx, cy, ck) =
+                        (&candidates.x[..n_candidates], &candidates.y[..n_candidates], &candidates.k[..n_candidates]);
+                    for ((&qx, &qy), &qk) in cx.iter().zip(cy).zip(ck) {
+                        let (dx, dy) = (qx - x, qy - y);
+                        let d = dx * dx + dy * dy;
+                        // `kept` never passes the candidate's index: the slot is in bounds, and
+                        // a rejected candidate is overwritten by the next one.
+                        sd[kept] = d;
+                        sk[kept] = qk;
+                        kept += usize::from((d < range_sq) & (qk as usize != k));
+                    }
+                }
                 self.neighbours.clear();
-                let (xy, order) = (self.tree.xy(), self.tree.order());
-                for &c in &candidates {
-                    let q = xy[c as usize];
-                    let (dx, dy) = (q[0] - x, q[1] - y);
-                    let d = dx * dx + dy * dy;
-                    if d < range_sq && c as usize != k {
-                        self.neighbours.insert(d, order[c as usize], &mut range_sq);
+                let order = self.tree.order();
+                for s in 0..kept {
+                    let d = self.survivor_d[s];
+                    if d < range_sq {
+                        self.neighbours.insert(d, order[self.survivor_k[s] as usize], &mut range_sq);
                     }
                 }
                 self.kth_distance[i] = if p.max_neighbors > 0 && self.neighbours.len == p.max_neighbors {
@@ -452,23 +495,13 @@ impl Orca {
         result
     }
 
-    /// RVO2's obstacle-neighbour query (range and side tests) as a linear scan, nearest first.
+    /// RVO2's obstacle-neighbour query (range and side tests) through the obstacle tree,
+    /// nearest first (ties by edge id).
     fn collect_obstacle_neighbours(&mut self, position: Vec2) {
         let p = &self.params;
         let reach = p.time_horizon_obstacles_s * p.max_speed_mps + p.radius_m * (1.0 + p.safety_margin);
-        let range_sq = reach * reach;
         self.obstacle_neighbours.clear();
-        for (k, o1) in self.obstacles.iter().enumerate() {
-            let o2 = &self.obstacles[o1.next as usize];
-            // Only edges the agent sees from outside (to their right, polygons being CCW).
-            if left_of(o1.point, o2.point, position) >= 0.0 {
-                continue;
-            }
-            let d = dist_sq_point_segment(o1.point, o2.point, position);
-            if d < range_sq {
-                self.obstacle_neighbours.push((d, k as u32));
-            }
-        }
+        self.obstacle_tree.query(position, reach * reach, &mut self.obstacle_neighbours);
         self.obstacle_neighbours.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     }
 
@@ -634,24 +667,6 @@ impl Orca {
                 self.lines.push(Line { direction, point: right_cutoff + radius * inv_horizon * direction.perp() });
             }
         }
-    }
-}
-
-/// Positive when `c` lies to the left of the directed line `a → b`.
-#[inline]
-fn left_of(a: Vec2, b: Vec2, c: Vec2) -> f64 {
-    (a - c).det(b - a)
-}
-
-fn dist_sq_point_segment(a: Vec2, b: Vec2, c: Vec2) -> f64 {
-    let ab = b - a;
-    let r = (c - a).dot(ab) / ab.norm_sq();
-    if r < 0.0 {
-        (c - a).norm_sq()
-    } else if r > 1.0 {
-        (c - b).norm_sq()
-    } else {
-        (c - (a + r * ab)).norm_sq()
     }
 }
 

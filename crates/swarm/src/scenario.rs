@@ -209,7 +209,17 @@ pub enum BenchWorkload {
     /// every agent has its 10 neighbours within 15 m from the first step (the worst case for
     /// RVO2's parameters).
     Crowd,
+    /// The crowd among static obstacles: a 0.6 m square pillar every 20 m (in the lattice's
+    /// gaps), 1,600 obstacle edges at 10,000 agents, so the obstacle-neighbour query matters.
+    CrowdObstacles,
 }
+
+/// Spacing of the crowd lattice (m).
+const CROWD_SPACING_M: f64 = 4.0;
+/// Every this many lattice gaps, a pillar (both axes).
+const PILLAR_EVERY: usize = 5;
+/// Half the side of a pillar (m).
+const PILLAR_HALF_M: f64 = 0.3;
 
 /// One benchmark figure.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -228,6 +238,9 @@ pub struct BenchReport {
     pub agent_steps_per_s: f64,
     /// Mean number of neighbours per agent over the timed steps' start (load indicator).
     pub mean_neighbours: f64,
+    /// FNV-1a hash of every agent's final position and velocity bits: equal hashes across
+    /// builds mean bit-identical trajectories (how a speed-up is checked not to change results).
+    pub state_hash: String,
 }
 
 /// Times `steps` ORCA steps (after 10 warm-up steps) with RVO2's circle parameters.
@@ -251,10 +264,20 @@ pub fn bench_orca(workload: BenchWorkload, agents: usize, steps: usize, seed: u6
                 goals.push((-r * a.cos(), -r * a.sin()));
             }
         }
-        BenchWorkload::Crowd => {
+        BenchWorkload::Crowd | BenchWorkload::CrowdObstacles => {
             let side = (agents as f64).sqrt().ceil() as usize;
-            let spacing = 4.0;
+            let spacing = CROWD_SPACING_M;
             let half = 0.5 * spacing * (side - 1) as f64;
+            if workload == BenchWorkload::CrowdObstacles {
+                // Pillars centred between four lattice points: ≥ 1.7 m from any agent's centre.
+                for cx in (0..side - 1).step_by(PILLAR_EVERY) {
+                    for cy in (0..side - 1).step_by(PILLAR_EVERY) {
+                        let (x, y) = ((cx as f64 + 0.5) * spacing - half, (cy as f64 + 0.5) * spacing - half);
+                        let h = PILLAR_HALF_M;
+                        sim.add_obstacle(&[(x - h, y - h), (x + h, y - h), (x + h, y + h), (x - h, y + h)])?;
+                    }
+                }
+            }
             for i in 0..agents {
                 let (cx, cy) = ((i % side) as f64, (i / side) as f64);
                 let x = cx * spacing - half + rng.random_range(-0.5..0.5);
@@ -293,7 +316,22 @@ pub fn bench_orca(workload: BenchWorkload, agents: usize, steps: usize, seed: u6
         steps_per_s,
         agent_steps_per_s: agents as f64 * steps_per_s,
         mean_neighbours: neighbours,
+        state_hash: format!("{:016x}", state_hash(&sim)),
     })
+}
+
+/// FNV-1a over the bits of every agent's position and velocity, agent order.
+fn state_hash(sim: &Orca) -> u64 {
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    for i in 0..sim.len() {
+        let ((x, y), (vx, vy)) = (sim.position(i), sim.velocity(i));
+        for v in [x, y, vx, vy] {
+            for b in v.to_bits().to_le_bytes() {
+                h = (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3);
+            }
+        }
+    }
+    h
 }
 
 fn mean_neighbour_count(hash: &mut SpatialHash, sim: &Orca, range: f64, cap: usize) -> f64 {

@@ -290,6 +290,13 @@ impl Exec {
             self.log(message);
         }
         self.world.set_command(self.robot, sent);
+        // While the stop is latched the drive brakes at its emergency deceleration (the zero
+        // command alone would only ramp the wheels down at the normal limit); a reset releases it.
+        if self.monitor.estop.is_pressed() {
+            self.world.emergency_brake(self.robot, self.monitor.limits.estop_decel_mps2);
+        } else {
+            self.world.release_emergency_brake(self.robot);
+        }
     }
 }
 
@@ -345,6 +352,14 @@ pub(crate) fn control_loop(
                 let last = ex.failure.clone().map(|f| format!(" (last problem: {f})")).unwrap_or_default();
                 format!("time limit of {} s reached{last}", options.time_limit_s)
             } else {
+                let v = ex.world.robots[ex.robot].velocity.vx.abs();
+                let a = ex.monitor.limits.estop_decel_mps2;
+                let t_s = ex.now();
+                let message = format!(
+                    "emergency stop: braking at {a} m/s² from {v:.3} m/s, stopping in {:.1} mm",
+                    1000.0 * v * v / (2.0 * a)
+                );
+                ex.events.push(TaskEvent::Log { t_s, message });
                 "emergency stop".to_string()
             };
             let t_s = ex.now();

@@ -1,22 +1,27 @@
 //! Faults to inject into a run, to show that recovery works: a detector that misses, a grasp
-//! that slips, a corridor that gets blocked, a gripper force sensor that trips.
+//! that slips, a corridor that gets blocked, a gripper force sensor that trips, a path planner
+//! that gives up.
 
 use serde::{Deserialize, Serialize};
 
 use crate::error::TaskError;
 
 /// Which faults a run injects. Written on the command line as `detector-miss:K`,
-/// `grasp-fail:K`, `block-corridor` and `force-limit:K`.
+/// `grasp-fail:K`, `block-corridor`, `force-limit:K` and `planner-fail:K`.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Faults {
     /// The detector misses the first K detections.
     pub detector_misses: u32,
     /// The first K grasps slip out of the gripper.
     pub grasp_failures: u32,
-    /// A new obstacle appears across the robot's path during its first long drive.
+    /// A new obstacle appears across the robot's path during its first drive of 1.4 m or more.
     pub block_corridor: bool,
     /// The gripper's force sensor reads over the limit on the first K grasps.
     pub force_trips: u32,
+    /// The path planner gives up on the first K plans (as a planner with a deadline does in a
+    /// hard query), which the replan-via-waypoint recovery answers.
+    #[serde(default)]
+    pub planner_failures: u32,
 }
 
 impl Faults {
@@ -39,13 +44,19 @@ impl Faults {
             "detector-miss" | "detector_miss" => self.detector_misses = count.unwrap_or(1),
             "grasp-fail" | "grasp_fail" => self.grasp_failures = count.unwrap_or(1),
             "force-limit" | "force_limit" => self.force_trips = count.unwrap_or(1),
+            "planner-fail" | "planner_fail" => self.planner_failures = count.unwrap_or(1),
             "block-corridor" | "block_corridor" => {
                 if count.is_some() {
                     return Err(bad(spec, "block-corridor takes no count"));
                 }
                 self.block_corridor = true
             }
-            _ => return Err(bad(spec, "known faults: detector-miss:K, grasp-fail:K, block-corridor, force-limit:K")),
+            _ => {
+                return Err(bad(
+                    spec,
+                    "known faults: detector-miss:K, grasp-fail:K, block-corridor, force-limit:K, planner-fail:K",
+                ));
+            }
         }
         Ok(())
     }
@@ -71,6 +82,7 @@ pub(crate) struct FaultState {
     pub grasp_failures: u32,
     pub block_corridor: bool,
     pub force_trips: u32,
+    pub planner_failures: u32,
 }
 
 impl FaultState {
@@ -80,6 +92,7 @@ impl FaultState {
             grasp_failures: f.grasp_failures,
             block_corridor: f.block_corridor,
             force_trips: f.force_trips,
+            planner_failures: f.planner_failures,
         }
     }
 

@@ -68,7 +68,9 @@ pub use order::{DISCOUNT, EXACT_MAX, OrderProblem, object_value};
 pub use plan::{Action, Delivery, Destination, Plan};
 pub use report::{EStop, NoObserver, Observer, TaskEvent, TaskReport};
 pub use resolve::{NEAR_MAX_M, NEAR_SLACK_M, NEXT_TO_OFFSET_M, resolve};
-pub use safety::{Intervention, RobotState, SafetyLimits, SafetyMonitor, check_command, check_grip_force};
+pub use safety::{
+    ESTOP_DECEL_MPS2, Intervention, RobotState, SafetyLimits, SafetyMonitor, check_command, check_grip_force,
+};
 pub use session::Session;
 pub use spec::{Clarification, ClarificationKind, Location, ObjectQuery, Selector, Size, Step, TaskSpec};
 pub use world::default_world;

@@ -5,8 +5,11 @@
 //! π(k)) + leg[π(k)])`, where a leg drives from an object to its destination. It is exact by
 //! dynamic programming over subsets for up to [`EXACT_MAX`] items; beyond, greedy then 2-opt.
 
-/// Largest set ordered exactly.
-pub const EXACT_MAX: usize = 8;
+/// Largest set ordered exactly. The subset DP costs `2^n · n²` steps and `2^n · n` entries:
+/// at 12 that is 0.6 M steps and under 1 MB, so "sort everything" in a room with ten objects
+/// (the default world's eight plus the bench's distractors) is ordered exactly, not by the
+/// heuristic.
+pub const EXACT_MAX: usize = 12;
 
 /// Discount per position: a value earned one delivery later is worth this fraction.
 pub const DISCOUNT: f64 = 0.9;

@@ -34,11 +34,28 @@ pub struct SafetyLimits {
     pub travel_cone_rad: f64,
     /// Largest gripper force (N).
     pub max_grip_force_n: f64,
+    /// Deceleration the drive brakes at once the emergency stop latches (m/s²): the drive's
+    /// quick stop, far above the normal acceleration limits, applied by the executor through
+    /// [`World::emergency_brake`](ferrobot_sim::World::emergency_brake) rather than by
+    /// commanding zero speed and letting the normal ramp bring the wheels down.
+    #[serde(default = "default_estop_decel")]
+    pub estop_decel_mps2: f64,
+}
+
+/// The emergency-stop deceleration of [`SafetyLimits::for_robot`] (m/s²).
+pub const ESTOP_DECEL_MPS2: f64 = 5.0;
+
+fn default_estop_decel() -> f64 {
+    ESTOP_DECEL_MPS2
 }
 
 impl SafetyLimits {
     /// Limits for a TurtleBot3-sized robot in a world with these bounds: 0.22 m/s, 1.5 rad/s,
-    /// 1 m/s², 4 rad/s², a workspace 2 cm inside the walls, 4 cm clearance in a ±45° cone, 20 N.
+    /// 1 m/s², 4 rad/s², a workspace 2 cm inside the walls, 4 cm clearance in a ±45° cone, 20 N,
+    /// and an emergency-stop deceleration of [`ESTOP_DECEL_MPS2`] = 5 m/s²: twice the
+    /// TurtleBot3 drive's 2.5 m/s² acceleration limit and about what braked rubber wheels get
+    /// from a floor with a friction coefficient of 0.5 (μ·g), so from 0.22 m/s the robot stops
+    /// in 0.044 s (within one 0.05 s control step) after 4.8 mm.
     pub fn for_robot(bounds_min: [f64; 2], bounds_max: [f64; 2], robot_radius_m: f64) -> SafetyLimits {
         let m = robot_radius_m + 0.02;
         SafetyLimits {
@@ -51,6 +68,7 @@ impl SafetyLimits {
             min_obstacle_m: 0.04,
             travel_cone_rad: std::f64::consts::FRAC_PI_4,
             max_grip_force_n: 20.0,
+            estop_decel_mps2: ESTOP_DECEL_MPS2,
         }
     }
 }

@@ -141,9 +141,16 @@ impl Session {
         Ok(self.run(command, &spec, options, observer))
     }
 
-    /// One world step with the robot commanded still (a live view between tasks).
+    /// One world step with the robot commanded still (a live view between tasks). While the
+    /// e-stop is latched the drive's emergency brake stays engaged (at
+    /// [`ESTOP_DECEL_MPS2`](crate::ESTOP_DECEL_MPS2)); once reset it is released.
     pub fn step_idle(&mut self) {
         self.world.set_command(self.robot, Command::STOP);
+        if self.estop.is_pressed() {
+            self.world.emergency_brake(self.robot, crate::safety::ESTOP_DECEL_MPS2);
+        } else {
+            self.world.release_emergency_brake(self.robot);
+        }
         self.world.step();
     }
 }

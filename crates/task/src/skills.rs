@@ -18,8 +18,25 @@ pub(crate) enum Poll {
     Done,
 }
 
-/// Cruise speed (m/s).
-const CRUISE_MPS: f64 = 0.21;
+/// Cruise speed (m/s): the safety monitor's limit (0.22 m/s, the TurtleBot3's top speed). The
+/// monitor clamps only what is above it, so driving at it costs no interventions.
+const CRUISE_MPS: f64 = 0.22;
+/// Deceleration the speed profile plans for on the way into a goal (m/s²): v = √(2·a·d), well
+/// under the base's 2.5 m/s², so the robot drives at cruise until a few centimetres out instead
+/// of creeping in over the last 0.3 m.
+const ARRIVAL_DECEL_MPS2: f64 = 0.5;
+/// Fastest turn on the spot (rad/s), just under the monitor's 1.5 rad/s.
+const TURN_MAX_RADPS: f64 = 1.45;
+/// Angular deceleration a turn on the spot plans for (rad/s²): ω = √(2·α·|error|), under the
+/// base's 3.2 rad/s², so a turn runs at full rate until just before the heading is reached
+/// rather than decaying exponentially under a proportional gain.
+const TURN_DECEL_RADPS2: f64 = 2.5;
+/// Slowest turn on the spot (rad/s), so the last few hundredths of a radian do not crawl.
+const TURN_MIN_RADPS: f64 = 0.15;
+/// Time to back off after letting go (s); the retreat also ends after 0.1 m.
+const RETREAT_S: f64 = 0.8;
+/// How far inside a bin's edge an object is put down (m).
+const BIN_MARGIN_M: f64 = 0.05;
 /// Arrival tolerance (m).
 const GOAL_TOLERANCE_M: f64 = 0.04;
 /// Clearance between the robot's edge and an object it approaches (m).
@@ -109,6 +126,9 @@ fn segment_clear(grid: &GridMap, a: Vec2, b: Vec2, allow_cost: bool) -> bool {
 /// A* from `from` to `to` on the planning map (object `exclude` left out of it), smoothed by
 /// line-of-sight shortcuts that never cut into a costlier zone than the grid path crossed.
 pub(crate) fn plan_path(ex: &mut Exec, from: Vec2, to: Vec2, exclude: Option<usize>) -> Result<Vec<Vec2>, String> {
+    if crate::faults::FaultState::take(&mut ex.faults.planner_failures) {
+        return Err(format!("the planner gave up on a path from {} to {} (injected)", fmt_p(from), fmt_p(to)));
+    }
     let timer = ex.plan_timer();
     let grid = ex.map.grid(&ex.world, exclude);
     let result = plan_on(&grid, from, to);
@@ -183,6 +203,9 @@ pub(crate) struct Navigator {
     veto_steps: u32,
     turning: bool,
     target: Option<(Vec2, f64)>,
+    /// Objects on the map when the path was planned (centre, radius): the path already keeps
+    /// its margin from them, so their LiDAR returns are not an unknown obstacle in the way.
+    known: Vec<(Vec2, f64)>,
     aligned: bool,
     /// Length of the planned path (m).
     pub length_m: f64,
@@ -243,9 +266,17 @@ impl Navigator {
             veto_steps: 0,
             turning: false,
             target: None,
+            known: ex
+                .world
+                .objects
+                .iter()
+                .filter(|o| o.held_by.is_none())
+                .map(|o| (Vec2::new(o.pose.x, o.pose.y), o.shape.bounding_radius()))
+                .collect(),
             aligned: false,
             length_m,
         };
+        // After `known` is taken: an obstacle that appears now is one the map did not have.
         maybe_block_corridor(ex, &mut nav);
         nav
     }
@@ -290,7 +321,7 @@ impl Navigator {
                 ex.command(Command::STOP);
                 return Ok(Poll::Done);
             }
-            ex.command(Command::new(0.0, (2.5 * err).clamp(-1.2, 1.2)));
+            ex.command(Command::new(0.0, turn_rate(err)));
             return Ok(Poll::Running);
         }
         if !self.aligned {
@@ -300,12 +331,14 @@ impl Navigator {
             let (ahead, _) = point_at(&points, 0.3f64.min(self.length_m));
             let err = normalize_angle((ahead.y - pose.y).atan2(ahead.x - pose.x) - pose.theta);
             if err.abs() > 0.5 && here.distance(ahead) > 0.02 {
-                ex.command(Command::new(0.0, (2.5 * err).clamp(-1.4, 1.4)));
+                ex.command(Command::new(0.0, turn_rate(err)));
                 return Ok(Poll::Running);
             }
             self.aligned = true;
         }
-        let mut tracker = PurePursuit::new(0.3, CRUISE_MPS.min(0.6 * remaining + 0.04));
+        // Full speed until the braking distance; a small floor so the last centimetres end.
+        let braking = (2.0 * ARRIVAL_DECEL_MPS2 * (remaining - 0.5 * GOAL_TOLERANCE_M).max(0.0)).sqrt();
+        let mut tracker = PurePursuit::new(0.3, CRUISE_MPS.min(braking + 0.03));
         tracker.max_angular = 1.4;
         tracker.goal_tolerance_m = 0.0;
         let twist = tracker.compute(&pose, &self.path);
@@ -323,7 +356,8 @@ impl Navigator {
                 let a = pose.theta + bearing;
                 let p = Vec2::new(pose.x + range * a.cos(), pose.y + range * a.sin());
                 let is_target = self.target.is_some_and(|(c, r)| c.distance(p) <= r + 0.03);
-                if !is_target && !crate::world::near_static(&ex.world, p) {
+                let is_known = self.known.iter().any(|&(c, r)| c.distance(p) <= r + 0.03);
+                if !is_target && !is_known && !crate::world::near_static(&ex.world, p) {
                     blocked = Some(blocked.map_or(range, |b: f64| b.min(range)));
                 }
             }
@@ -354,7 +388,8 @@ impl Navigator {
 /// The blocked-corridor fault: a wall segment appears across the first long path, ahead of
 /// the robot, after the path was planned.
 fn maybe_block_corridor(ex: &mut Exec, nav: &mut Navigator) {
-    if !ex.faults.block_corridor || nav.length_m < 1.6 {
+    // 1.4 m: long enough to leave room for the obstacle ahead of the robot and before the goal.
+    if !ex.faults.block_corridor || nav.length_m < 1.4 {
         return;
     }
     let points: Vec<Vec2> = nav.path.iter().map(|p| Vec2::new(p.x, p.y)).collect();
@@ -632,7 +667,14 @@ fn place_spots(ex: &Exec, to: &crate::plan::Destination) -> Vec<Vec2> {
                 }
             }
         }
-        candidates.sort_by(|a, c| a.distance(centre).total_cmp(&c.distance(centre)));
+        // The spot nearest the robot that is still well inside the bin: driving to the bin's
+        // centre costs up to a bin's half-width there and back on every delivery.
+        let here = pos(ex);
+        let inside: Vec<Vec2> = candidates.iter().copied().filter(|&p| well_inside(bin, p, BIN_MARGIN_M)).collect();
+        if !inside.is_empty() {
+            candidates = inside;
+        }
+        candidates.sort_by(|a, c| a.distance(here).total_cmp(&c.distance(here)));
         spots.extend(candidates.into_iter().filter(|&p| ok(p)));
     } else {
         let centre = v(to.point);
@@ -864,7 +906,7 @@ fn update_place(ex: &mut Exec, index: usize, run: &mut Run) -> Result<Poll, (Cau
             } else {
                 ex.log(format!("placed `{name}` in {where_} at {}", fmt_p(spot)));
             }
-            *retreat = Some((ex.now() + 2.0, pos(ex)));
+            *retreat = Some((ex.now() + RETREAT_S, pos(ex)));
             Ok(Poll::Running)
         }
         Err(e) => {
@@ -877,4 +919,18 @@ fn update_place(ex: &mut Exec, index: usize, run: &mut Run) -> Result<Poll, (Cau
             Ok(Poll::Running)
         }
     }
+}
+
+/// Whether a disc of radius `margin_m` about `p` lies inside the bin (probed in 8 directions).
+fn well_inside(bin: &ferrobot_sim::Bin, p: Vec2, margin_m: f64) -> bool {
+    bin.shape.contains(&bin.pose, p)
+        && (0..8).all(|k| {
+            let q = p + Vec2::from_angle(k as f64 * std::f64::consts::FRAC_PI_4) * margin_m;
+            bin.shape.contains(&bin.pose, q)
+        })
+}
+
+/// Yaw rate for a turn on the spot with heading error `err` (rad): a deceleration profile.
+fn turn_rate(err: f64) -> f64 {
+    err.signum() * (2.0 * TURN_DECEL_RADPS2 * err.abs()).sqrt().clamp(TURN_MIN_RADPS, TURN_MAX_RADPS)
 }

@@ -1,5 +1,6 @@
 use super::EnvRng;
 use crate::env::{Env, Info, Space, Step};
+use crate::train_state::EnvState;
 use crate::wrappers::TimeLimit;
 
 const GRAVITY: f64 = 9.8;
@@ -116,5 +117,30 @@ impl Env for CartPole {
 
     fn action_space(&self) -> Space {
         Space::discrete(2)
+    }
+}
+
+/// `[x, x_dot, theta, theta_dot]` as f64 bits, steps beyond termination (`u64::MAX` for none),
+/// the generator's five words.
+impl EnvState for CartPole {
+    fn save_state(&self) -> Vec<u64> {
+        let mut words: Vec<u64> = self.state.iter().map(|v| v.to_bits()).collect();
+        words.push(self.steps_beyond_terminated.map_or(u64::MAX, |n| n as u64));
+        words.extend(self.rng.to_words());
+        words
+    }
+
+    fn load_state(&mut self, words: &[u64]) -> bool {
+        let (Some(state), Some(&beyond), Some(rng)) =
+            (words.get(..4), words.get(4), words.get(5..).and_then(EnvRng::from_words))
+        else {
+            return false;
+        };
+        for (value, bits) in self.state.iter_mut().zip(state) {
+            *value = f64::from_bits(*bits);
+        }
+        self.steps_beyond_terminated = (beyond != u64::MAX).then_some(beyond as usize);
+        self.rng = rng;
+        true
     }
 }

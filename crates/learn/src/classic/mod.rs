@@ -53,4 +53,24 @@ impl EnvRng {
         }
         self.0.get_or_insert_with(|| NumpyRng::new(0))
     }
+
+    /// Five words: whether it was ever seeded, then the generator's state (zeros if not).
+    pub(crate) fn to_words(&self) -> [u64; 5] {
+        match &self.0 {
+            None => [0; 5],
+            Some(rng) => {
+                let [a, b, c, d] = rng.to_words();
+                [1, a, b, c, d]
+            }
+        }
+    }
+
+    /// The generator [`to_words`](Self::to_words) saved.
+    pub(crate) fn from_words(words: &[u64]) -> Option<Self> {
+        match *words {
+            [0, 0, 0, 0, 0] => Some(Self(None)),
+            [1, a, b, c, d] => Some(Self(Some(NumpyRng::from_words([a, b, c, d])))),
+            _ => None,
+        }
+    }
 }

@@ -1,5 +1,6 @@
 use super::{EnvRng, pow2};
 use crate::env::{Env, Info, Space, Step};
+use crate::train_state::EnvState;
 use crate::wrappers::TimeLimit;
 
 const MIN_ACTION: f64 = -1.0;
@@ -189,5 +190,47 @@ impl Env for MountainCarContinuous {
 
     fn action_space(&self) -> Space {
         Space::box1(vec![MIN_ACTION as f32], vec![MAX_ACTION as f32])
+    }
+}
+
+impl Num {
+    /// `[dtype tag, bits]`: 0 float32 (its bits), 1 float64, 2 Python float.
+    fn to_words(self) -> [u64; 2] {
+        match self {
+            Num::F32(v) => [0, u64::from(v.to_bits())],
+            Num::F64(v) => [1, v.to_bits()],
+            Num::Python(v) => [2, v.to_bits()],
+        }
+    }
+
+    fn from_words(tag: u64, bits: u64) -> Option<Self> {
+        match tag {
+            0 => u32::try_from(bits).ok().map(|b| Num::F32(f32::from_bits(b))),
+            1 => Some(Num::F64(f64::from_bits(bits))),
+            2 => Some(Num::Python(f64::from_bits(bits))),
+            _ => None,
+        }
+    }
+}
+
+/// Position and velocity with their NumPy dtypes (the precision of the next step depends on
+/// them), then the generator's five words.
+impl EnvState for MountainCarContinuous {
+    fn save_state(&self) -> Vec<u64> {
+        let mut words = self.position.to_words().to_vec();
+        words.extend(self.velocity.to_words());
+        words.extend(self.rng.to_words());
+        words
+    }
+
+    fn load_state(&mut self, words: &[u64]) -> bool {
+        let [p_tag, p_bits, v_tag, v_bits, ref rest @ ..] = *words else { return false };
+        let (Some(position), Some(velocity), Some(rng)) =
+            (Num::from_words(p_tag, p_bits), Num::from_words(v_tag, v_bits), EnvRng::from_words(rest))
+        else {
+            return false;
+        };
+        (self.position, self.velocity, self.rng) = (position, velocity, rng);
+        true
     }
 }

@@ -1,5 +1,6 @@
 use super::{EnvRng, pow2, pow2_f32};
 use crate::env::{Env, Info, Space, Step};
+use crate::train_state::EnvState;
 use crate::wrappers::TimeLimit;
 use std::f64::consts::PI;
 
@@ -100,5 +101,23 @@ impl Env for Pendulum {
 
     fn action_space(&self) -> Space {
         Space::box1(vec![-MAX_TORQUE], vec![MAX_TORQUE])
+    }
+}
+
+/// `[theta, theta_dot]` as f64 bits, then the generator's five words.
+impl EnvState for Pendulum {
+    fn save_state(&self) -> Vec<u64> {
+        let mut words: Vec<u64> = self.state.iter().map(|v| v.to_bits()).collect();
+        words.extend(self.rng.to_words());
+        words
+    }
+
+    fn load_state(&mut self, words: &[u64]) -> bool {
+        let (Some(state), Some(rng)) = (words.get(..2), words.get(2..).and_then(EnvRng::from_words)) else {
+            return false;
+        };
+        self.state = [f64::from_bits(state[0]), f64::from_bits(state[1])];
+        self.rng = rng;
+        true
     }
 }

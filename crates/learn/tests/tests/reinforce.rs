@@ -54,3 +54,36 @@ fn bad_settings_are_errors() {
         assert!(error.to_string().starts_with("invalid parameter `reinforce`"), "{error}");
     }
 }
+
+#[test]
+fn a_squashed_small_gain_gaussian_starts_near_zero_and_stays_in_bounds() {
+    use ferrobot_learn::{Env, ReinforceTrainer, TwoLinkReach};
+    let config = ReinforceConfig {
+        squash_mean: true,
+        mean_init_gain: 0.01,
+        hidden: vec![16, 16],
+        episodes_per_update: 2,
+        seed: 5,
+        ..ReinforceConfig::default()
+    };
+    let mut env = TwoLinkReach::make();
+    let mut trainer = ReinforceTrainer::new(&env, &config).unwrap();
+    let fresh = trainer.agent();
+    assert!(fresh.actor.has_tanh_output());
+    // The mean layer's bias starts at 0 and its weights at 1 % of the usual scale.
+    let parameters = fresh.actor.parameters();
+    let (_, weight, bias) = parameters.last().unwrap();
+    assert!(bias.iter().all(|b| *b == 0.0) && weight.iter().all(|w| w.abs() <= 0.01));
+    for seed in 0..20 {
+        let (obs, _) = env.reset(Some(seed));
+        assert!(fresh.act::<Vec<f32>>(&obs).iter().all(|a| a.abs() < 0.02));
+    }
+    // A categorical head ignores both settings.
+    let cartpole = ReinforceTrainer::new(&CartPole::make(), &config).unwrap();
+    assert!(!cartpole.agent().actor.has_tanh_output());
+    // Training keeps the tanh on the mean (it is part of the network, not of the init).
+    for _ in 0..10 {
+        trainer.update(&mut env, 1_000, |_, _| {}).unwrap();
+    }
+    assert!(trainer.agent().actor.has_tanh_output() && trainer.agent().log_std.len() == 2);
+}

@@ -113,10 +113,10 @@ fn resuming_the_wrong_run_or_algorithm_is_an_error() {
     train_run(&request("CartPole-v1", 600), &dir, false).unwrap();
     let error = train_run_with(&request("two-link-reach", 1_000), &resume(&dir), &scratch("x"), false).unwrap_err();
     assert!(error.to_string().contains("cannot resume it as two-link-reach reinforce"), "{error}");
-    let dqn = TrainRequest { algo: "dqn".into(), ..request("CartPole-v1", 100) };
+    let tabular = TrainRequest { env: "gridworld".into(), algo: "q-learning".into(), ..request("CartPole-v1", 100) };
     let options = TrainOptions { checkpoint_every: Some(10), ..TrainOptions::default() };
-    let error = train_run_with(&dqn, &options, &scratch("y"), false).unwrap_err();
-    assert!(error.to_string().contains("implemented for reinforce, not dqn"), "{error}");
+    let error = train_run_with(&tabular, &options, &scratch("y"), false).unwrap_err();
+    assert!(error.to_string().contains("implemented for the deep algorithms, not q-learning"), "{error}");
     let missing = train_run_with(&request("CartPole-v1", 100), &resume(Path::new("/nonexistent/x")), &dir, false);
     assert!(missing.is_err());
     std::fs::remove_dir_all(&dir).ok();

@@ -8,9 +8,10 @@
 //! closing `.`. A property a run lacks is left empty, as OMPL does, which the statistics script
 //! stores as NULL.
 
-use super::SamplingError;
+use super::PlanError;
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
+use std::sync::Arc;
 
 /// The names OMPL 1.5.2 writes for `PlannerStatus` 0..TYPE_COUNT, in order. `ABORT` really
 /// prints as "Unknown status" there (its `asString` has no case for it); kept so the enum table
@@ -144,13 +145,13 @@ pub struct BenchmarkLog {
 }
 
 /// A field that must fit on one line (and, where the script splits it, be one word).
-fn check_line(field: &'static str, value: &str, one_word: bool) -> Result<(), SamplingError> {
+fn check_line(field: &'static str, value: &str, one_word: bool) -> Result<(), PlanError> {
     let bad = value.is_empty()
         || value.contains(['\n', '\r'])
         || (one_word && value.split_whitespace().count() != 1)
         || value.contains("; ");
     if bad {
-        return Err(SamplingError::InvalidParameter {
+        return Err(PlanError::InvalidParameter {
             field,
             reason: format!(
                 "`{value}` must be a non-empty single line{} without `; `",
@@ -162,9 +163,9 @@ fn check_line(field: &'static str, value: &str, one_word: bool) -> Result<(), Sa
 }
 
 /// A `<<<| … |>>>` block's text: no line may start the closing marker.
-fn check_block(field: &'static str, text: &str) -> Result<(), SamplingError> {
+fn check_block(field: &'static str, text: &str) -> Result<(), PlanError> {
     if text.lines().any(|l| l.starts_with("|>>>")) {
-        return Err(SamplingError::InvalidParameter {
+        return Err(PlanError::InvalidParameter {
             field,
             reason: "no line may start with `|>>>` (it ends the block)".into(),
         });
@@ -175,7 +176,7 @@ fn check_block(field: &'static str, text: &str) -> Result<(), SamplingError> {
 impl BenchmarkLog {
     /// The log's text, or an error naming a field that would break the format (a newline in a
     /// name, a multi-word host, a block line starting `|>>>`, no planners).
-    pub fn to_log_string(&self) -> Result<String, SamplingError> {
+    pub fn to_log_string(&self) -> Result<String, PlanError> {
         check_line("version", &self.version, true)?;
         check_line("experiment", &self.experiment, true)?;
         check_line("host", &self.host, true)?;
@@ -186,7 +187,7 @@ impl BenchmarkLog {
         }
         if self.planners.is_empty() {
             // OMPL refuses to save an experiment without planners, too.
-            return Err(SamplingError::InvalidParameter {
+            return Err(PlanError::InvalidParameter {
                 field: "planners",
                 reason: "there is no experimental data to save".into(),
             });
@@ -197,7 +198,7 @@ impl BenchmarkLog {
             ("total_time_s", self.total_time_s),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(SamplingError::InvalidParameter {
+                return Err(PlanError::InvalidParameter {
                     field: label,
                     reason: format!("must be finite and ≥ 0, got {v}"),
                 });
@@ -254,9 +255,10 @@ impl BenchmarkLog {
     }
 
     /// Writes the log to `path`.
-    pub fn save(&self, path: &std::path::Path) -> Result<(), SamplingError> {
+    pub fn save(&self, path: &std::path::Path) -> Result<(), PlanError> {
         let text = self.to_log_string()?;
-        std::fs::write(path, text).map_err(|source| SamplingError::Io { path: path.to_path_buf(), source })
+        std::fs::write(path, text)
+            .map_err(|source| PlanError::Io { path: path.to_path_buf(), source: Arc::new(source) })
     }
 }
 

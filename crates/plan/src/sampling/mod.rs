@@ -20,11 +20,12 @@
 //! assert_eq!(short.first(), Some(&vec![1.0, 1.0]));
 //! assert_eq!(short.last(), Some(&vec![9.0, 1.0]));
 //! assert!(problem.path_length(&short) <= solution.length);
-//! # Ok::<(), ferrobot_plan::sampling::SamplingError>(())
+//! # Ok::<(), ferrobot_plan::PlanError>(())
 //! ```
 
+use crate::PlanError;
+
 mod benchmark_log;
-mod error;
 mod nn;
 mod ompl_env;
 mod omplapp;
@@ -37,7 +38,6 @@ mod simplify;
 mod space;
 
 pub use benchmark_log::{BenchmarkLog, LogPlanner, LogRun, RunStatus, ompl_timestamp_utc};
-pub use error::SamplingError;
 pub use ompl_env::{OMPL_GRID_RESOLUTION, OmplGridEnv};
 pub use omplapp::{OmplAppProblem, Triangle2};
 pub use prm::Prm;

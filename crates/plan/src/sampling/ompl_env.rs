@@ -1,4 +1,4 @@
-use super::{Problem, RealVectorSpace, SamplingError};
+use super::{PlanError, Problem, RealVectorSpace};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -23,17 +23,17 @@ pub struct OmplGridEnv {
 
 impl OmplGridEnv {
     /// Reads an OMPL `envN.txt` file.
-    pub fn load(path: &Path) -> Result<Self, SamplingError> {
-        let text =
-            std::fs::read_to_string(path).map_err(|source| SamplingError::Io { path: path.to_path_buf(), source })?;
+    pub fn load(path: &Path) -> Result<Self, PlanError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| PlanError::Io { path: path.to_path_buf(), source: Arc::new(source) })?;
         Self::parse(&text, path)
     }
 
     /// Parses the text of an `envN.txt` file; `path` only names it in errors.
-    pub fn parse(text: &str, path: &Path) -> Result<Self, SamplingError> {
-        let err = |line: usize, reason: String| SamplingError::Parse { path: PathBuf::from(path), line, reason };
+    pub fn parse(text: &str, path: &Path) -> Result<Self, PlanError> {
+        let err = |line: usize, reason: String| PlanError::Parse { path: PathBuf::from(path), line, reason };
         let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l.trim())).filter(|(_, l)| !l.is_empty());
-        let mut header = |key: &str| -> Result<(usize, [usize; 2]), SamplingError> {
+        let mut header = |key: &str| -> Result<(usize, [usize; 2]), PlanError> {
             let (n, line) = lines.next().ok_or_else(|| err(0, format!("missing `{key}` line")))?;
             let rest = line.strip_prefix(key).ok_or_else(|| err(n, format!("expected `{key} A B`, got `{line}`")))?;
             let values: Vec<&str> = rest.split_whitespace().collect();
@@ -112,13 +112,13 @@ impl OmplGridEnv {
     }
 
     /// The query as a [`Problem`] in R² at OMPL's resolution ([`OMPL_GRID_RESOLUTION`]).
-    pub fn problem(&self) -> Result<Problem<RealVectorSpace>, SamplingError> {
+    pub fn problem(&self) -> Result<Problem<RealVectorSpace>, PlanError> {
         self.problem_at(OMPL_GRID_RESOLUTION)
     }
 
     /// The query with motions checked every `resolution` × the maximum extent. Finer than
     /// OMPL's 0.016, paths can no longer graze obstacle corners between checks.
-    pub fn problem_at(&self, resolution: f64) -> Result<Problem<RealVectorSpace>, SamplingError> {
+    pub fn problem_at(&self, resolution: f64) -> Result<Problem<RealVectorSpace>, PlanError> {
         let space = RealVectorSpace::new(vec![0.0, 0.0], vec![self.width as f64, self.height as f64])?;
         let (blocked, w, h) = (Arc::clone(&self.blocked), self.width, self.height);
         Problem::new(space, self.start(), self.goal(), resolution, move |s: &Vec<f64>| {

@@ -1,4 +1,4 @@
-use super::{DEFAULT_RESOLUTION, Problem, SamplingError, Se2Space};
+use super::{DEFAULT_RESOLUTION, PlanError, Problem, Se2Space};
 use ferrobot_core::Pose2;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -30,10 +30,10 @@ pub struct OmplAppProblem {
 
 impl OmplAppProblem {
     /// Reads a `.cfg` and the meshes it names (paths relative to the `.cfg`).
-    pub fn load(cfg: &Path) -> Result<Self, SamplingError> {
-        let text =
-            std::fs::read_to_string(cfg).map_err(|source| SamplingError::Io { path: cfg.to_path_buf(), source })?;
-        let err = |line: usize, reason: String| SamplingError::Parse { path: cfg.to_path_buf(), line, reason };
+    pub fn load(cfg: &Path) -> Result<Self, PlanError> {
+        let text = std::fs::read_to_string(cfg)
+            .map_err(|source| PlanError::Io { path: cfg.to_path_buf(), source: Arc::new(source) })?;
+        let err = |line: usize, reason: String| PlanError::Parse { path: cfg.to_path_buf(), line, reason };
         let mut section = String::new();
         let mut values: HashMap<String, (usize, String)> = HashMap::new();
         for (index, raw) in text.lines().enumerate() {
@@ -50,13 +50,13 @@ impl OmplAppProblem {
             };
             values.insert(format!("{section}.{}", key.trim()), (index + 1, value.trim().to_string()));
         }
-        let text_of = |key: &str| -> Result<(usize, String), SamplingError> {
+        let text_of = |key: &str| -> Result<(usize, String), PlanError> {
             values
                 .get(&format!("problem.{key}"))
                 .cloned()
                 .ok_or_else(|| err(0, format!("missing `{key}` in [problem]")))
         };
-        let number = |key: &str| -> Result<f64, SamplingError> {
+        let number = |key: &str| -> Result<f64, PlanError> {
             let (line, value) = text_of(key)?;
             value
                 .parse::<f64>()
@@ -64,7 +64,7 @@ impl OmplAppProblem {
                 .filter(|v| v.is_finite())
                 .ok_or_else(|| err(line, format!("`{key}` = `{value}` is not a finite number")))
         };
-        let pose = |prefix: &str| -> Result<Pose2, SamplingError> {
+        let pose = |prefix: &str| -> Result<Pose2, PlanError> {
             Ok(Pose2 {
                 x: number(&format!("{prefix}.x"))?,
                 y: number(&format!("{prefix}.y"))?,
@@ -145,12 +145,12 @@ impl OmplAppProblem {
     }
 
     /// The query as a [`Problem`] in SE(2) at OMPL's default resolution (1 % of the extent).
-    pub fn problem(&self) -> Result<Problem<Se2Space>, SamplingError> {
+    pub fn problem(&self) -> Result<Problem<Se2Space>, PlanError> {
         self.problem_at(DEFAULT_RESOLUTION)
     }
 
     /// The query with motions checked every `resolution` × the space's maximum extent.
-    pub fn problem_at(&self, resolution: f64) -> Result<Problem<Se2Space>, SamplingError> {
+    pub fn problem_at(&self, resolution: f64) -> Result<Problem<Se2Space>, PlanError> {
         let [x0, x1, y0, y1] = self.bounds;
         let space = Se2Space::new(x0, x1, y0, y1)?;
         let (robot, world, bounds) = (Arc::clone(&self.robot), Arc::clone(&self.world), self.bounds);
@@ -158,9 +158,9 @@ impl OmplAppProblem {
     }
 
     /// Reads a stored omplapp solution (`*.path`: one `x y theta` per line).
-    pub fn load_path(path: &Path) -> Result<Vec<Pose2>, SamplingError> {
-        let text =
-            std::fs::read_to_string(path).map_err(|source| SamplingError::Io { path: path.to_path_buf(), source })?;
+    pub fn load_path(path: &Path) -> Result<Vec<Pose2>, PlanError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| PlanError::Io { path: path.to_path_buf(), source: Arc::new(source) })?;
         let mut out = Vec::new();
         for (index, line) in text.lines().enumerate() {
             let fields: Vec<f64> = line.split_whitespace().filter_map(|f| f.parse().ok()).collect();
@@ -168,7 +168,7 @@ impl OmplAppProblem {
                 [] if line.trim().is_empty() => {}
                 [x, y, theta] => out.push(Pose2 { x: *x, y: *y, theta: *theta }),
                 _ => {
-                    return Err(SamplingError::Parse {
+                    return Err(PlanError::Parse {
                         path: path.to_path_buf(),
                         line: index + 1,
                         reason: format!("expected `x y theta`, got `{line}`"),
@@ -305,16 +305,16 @@ const IDENTITY: Mat4 = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1
 /// Reads the `<triangles>` and `<polylist>`/`<polygons>` (fan-triangulated) of every
 /// `<instance_geometry>` in the visual scene, through the nodes' `<matrix>`, `<translate>`,
 /// `<rotate>` and `<scale>` transforms. Lines and points are ignored.
-fn load_collada(path: &Path) -> Result<ColladaMesh, SamplingError> {
-    let text =
-        std::fs::read_to_string(path).map_err(|source| SamplingError::Io { path: path.to_path_buf(), source })?;
-    let err = |node: Option<roxmltree::Node>, reason: String| SamplingError::Parse {
+fn load_collada(path: &Path) -> Result<ColladaMesh, PlanError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|source| PlanError::Io { path: path.to_path_buf(), source: Arc::new(source) })?;
+    let err = |node: Option<roxmltree::Node>, reason: String| PlanError::Parse {
         path: PathBuf::from(path),
         line: node.map_or(0, |n| n.document().text_pos_at(n.range().start).row as usize),
         reason,
     };
     let doc = roxmltree::Document::parse(&text).map_err(|e| err(None, format!("not XML: {e}")))?;
-    let numbers = |node: roxmltree::Node| -> Result<Vec<f64>, SamplingError> {
+    let numbers = |node: roxmltree::Node| -> Result<Vec<f64>, PlanError> {
         node.text()
             .unwrap_or("")
             .split_whitespace()
@@ -323,7 +323,7 @@ fn load_collada(path: &Path) -> Result<ColladaMesh, SamplingError> {
     };
     let by_id: HashMap<&str, roxmltree::Node> =
         doc.descendants().filter_map(|n| n.attribute("id").map(|id| (id, n))).collect();
-    let lookup = |node: roxmltree::Node, url: &str| -> Result<roxmltree::Node, SamplingError> {
+    let lookup = |node: roxmltree::Node, url: &str| -> Result<roxmltree::Node, PlanError> {
         let id = url.strip_prefix('#').unwrap_or(url);
         by_id.get(id).copied().ok_or_else(|| err(Some(node), format!("reference `{url}` names no element")))
     };
@@ -429,7 +429,7 @@ fn load_collada(path: &Path) -> Result<ColladaMesh, SamplingError> {
                         for p in primitive.children().filter(|c| c.tag_name().name() == "p") {
                             let indices: Vec<usize> =
                                 numbers(p)?.chunks_exact(stride).map(|c| c[offset] as usize).collect();
-                            let corner = |i: usize| -> Result<[f64; 3], SamplingError> {
+                            let corner = |i: usize| -> Result<[f64; 3], PlanError> {
                                 points.get(i).copied().ok_or_else(|| {
                                     err(Some(p), format!("vertex index {i} is out of range ({})", points.len()))
                                 })

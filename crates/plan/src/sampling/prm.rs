@@ -1,4 +1,4 @@
-use super::{ConfigSpace, PlannerLimits, Problem, SamplingError, Solution};
+use super::{ConfigSpace, PlanError, PlannerLimits, Problem, Solution};
 use ferrobot_core::seeded_rng;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -41,9 +41,9 @@ impl Prm {
         problem: &Problem<S>,
         limits: &PlannerLimits,
         seed: u64,
-    ) -> Result<Solution<S::State>, SamplingError> {
+    ) -> Result<Solution<S::State>, PlanError> {
         if self.k == 0 && !self.star {
-            return Err(SamplingError::InvalidParameter { field: "k", reason: "must be at least 1".into() });
+            return Err(PlanError::InvalidParameter { field: "k", reason: "must be at least 1".into() });
         }
         let budget = limits.start()?;
         let space = problem.space();
@@ -97,7 +97,7 @@ impl Prm {
         }
         let elapsed = budget.began.elapsed();
         if find(&mut components, 0) != find(&mut components, 1) {
-            return Err(SamplingError::NotSolved { planner, iterations, elapsed });
+            return Err(PlanError::NotSolved { planner, iterations, elapsed });
         }
         let path = shortest_path(&edges, &states, problem);
         Ok(Solution { length: problem.path_length(&path), path, iterations, nodes: states.len(), elapsed })

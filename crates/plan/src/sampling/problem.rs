@@ -1,4 +1,4 @@
-use super::{ConfigSpace, SamplingError};
+use super::{ConfigSpace, PlanError};
 use std::time::{Duration, Instant};
 
 /// OMPL's default motion-validation resolution: states are checked every 1 % of the space's
@@ -45,9 +45,9 @@ impl<S: ConfigSpace> Problem<S> {
         goal: S::State,
         resolution: f64,
         validity: impl Fn(&S::State) -> bool + Send + Sync + 'static,
-    ) -> Result<Self, SamplingError> {
+    ) -> Result<Self, PlanError> {
         if !(resolution > 0.0 && resolution <= 1.0) {
-            return Err(SamplingError::InvalidParameter {
+            return Err(PlanError::InvalidParameter {
                 field: "resolution",
                 reason: format!("must be in (0, 1], got {resolution}"),
             });
@@ -55,18 +55,14 @@ impl<S: ConfigSpace> Problem<S> {
         let problem = Self { space, validity: Box::new(validity), resolution, start, goal };
         for (which, state) in [("start", &problem.start), ("goal", &problem.goal)] {
             if !problem.space.contains(state) {
-                return Err(SamplingError::InvalidEndpoint {
+                return Err(PlanError::InvalidState {
                     which,
                     state: format!("{state:?}"),
                     reason: "outside the bounds",
                 });
             }
             if !(problem.validity)(state) {
-                return Err(SamplingError::InvalidEndpoint {
-                    which,
-                    state: format!("{state:?}"),
-                    reason: "in collision",
-                });
+                return Err(PlanError::InvalidState { which, state: format!("{state:?}"), reason: "in collision" });
             }
         }
         Ok(problem)
@@ -151,9 +147,9 @@ impl PlannerLimits {
         Self { max_iterations: None, time_limit: Some(limit) }
     }
 
-    pub(crate) fn start(&self) -> Result<Budget, SamplingError> {
+    pub(crate) fn start(&self) -> Result<Budget, PlanError> {
         if self.max_iterations.is_none() && self.time_limit.is_none() {
-            return Err(SamplingError::InvalidParameter {
+            return Err(PlanError::InvalidParameter {
                 field: "limits",
                 reason: "set max_iterations or time_limit".into(),
             });

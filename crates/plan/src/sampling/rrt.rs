@@ -1,7 +1,7 @@
 use super::nn::Neighbors;
 use super::problem::steer;
 use super::rrt_connect::{check_goal_bias, resolve_range};
-use super::{ConfigSpace, PlannerLimits, Problem, SamplingError, Solution};
+use super::{ConfigSpace, PlanError, PlannerLimits, Problem, Solution};
 use ferrobot_core::seeded_rng;
 use rand::Rng;
 
@@ -28,7 +28,7 @@ impl Rrt {
         problem: &Problem<S>,
         limits: &PlannerLimits,
         seed: u64,
-    ) -> Result<Solution<S::State>, SamplingError> {
+    ) -> Result<Solution<S::State>, PlanError> {
         check_goal_bias(self.goal_bias)?;
         let budget = limits.start()?;
         let range = resolve_range(self.range, problem)?;
@@ -59,7 +59,7 @@ impl Rrt {
         }
         let elapsed = budget.began.elapsed();
         let Some(mut k) = reached else {
-            return Err(SamplingError::NotSolved { planner: "rrt", iterations, elapsed });
+            return Err(PlanError::NotSolved { planner: "rrt", iterations, elapsed });
         };
         let mut path = Vec::new();
         while k != usize::MAX {

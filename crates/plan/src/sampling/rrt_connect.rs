@@ -1,6 +1,6 @@
 use super::nn::Neighbors;
 use super::problem::steer;
-use super::{ConfigSpace, PlannerLimits, Problem, SamplingError, Solution};
+use super::{ConfigSpace, PlanError, PlannerLimits, Problem, Solution};
 use ferrobot_core::seeded_rng;
 
 /// RRT-Connect (Kuffner & LaValle 2000): two trees, one from the start and one from the goal,
@@ -69,7 +69,7 @@ impl RrtConnect {
         problem: &Problem<S>,
         limits: &PlannerLimits,
         seed: u64,
-    ) -> Result<Solution<S::State>, SamplingError> {
+    ) -> Result<Solution<S::State>, PlanError> {
         let budget = limits.start()?;
         let range = resolve_range(self.range, problem)?;
         let space = problem.space();
@@ -112,27 +112,24 @@ impl RrtConnect {
             }
             a = 1 - a;
         }
-        Err(SamplingError::NotSolved { planner: "rrt-connect", iterations, elapsed: budget.began.elapsed() })
+        Err(PlanError::NotSolved { planner: "rrt-connect", iterations, elapsed: budget.began.elapsed() })
     }
 }
 
 /// Rejects a goal bias outside [0, 1] (shared by RRT and RRT*).
-pub(crate) fn check_goal_bias(goal_bias: f64) -> Result<(), SamplingError> {
+pub(crate) fn check_goal_bias(goal_bias: f64) -> Result<(), PlanError> {
     if (0.0..=1.0).contains(&goal_bias) {
         Ok(())
     } else {
-        Err(SamplingError::InvalidParameter {
-            field: "goal_bias",
-            reason: format!("must be in [0, 1], got {goal_bias}"),
-        })
+        Err(PlanError::InvalidParameter { field: "goal_bias", reason: format!("must be in [0, 1], got {goal_bias}") })
     }
 }
 
 /// The extension range: given, or 0.2 × the maximum extent as in OMPL.
-pub(crate) fn resolve_range<S: ConfigSpace>(range: Option<f64>, problem: &Problem<S>) -> Result<f64, SamplingError> {
+pub(crate) fn resolve_range<S: ConfigSpace>(range: Option<f64>, problem: &Problem<S>) -> Result<f64, PlanError> {
     match range {
         None => Ok(0.2 * problem.space().maximum_extent()),
         Some(r) if r > 0.0 && r.is_finite() => Ok(r),
-        Some(r) => Err(SamplingError::InvalidParameter { field: "range", reason: format!("must be > 0, got {r}") }),
+        Some(r) => Err(PlanError::InvalidParameter { field: "range", reason: format!("must be > 0, got {r}") }),
     }
 }

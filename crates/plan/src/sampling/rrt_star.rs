@@ -1,7 +1,7 @@
 use super::nn::Neighbors;
 use super::problem::{steer, unit_ball_volume};
 use super::rrt_connect::{check_goal_bias, resolve_range};
-use super::{ConfigSpace, PlannerLimits, Problem, SamplingError, Solution};
+use super::{ConfigSpace, PlanError, PlannerLimits, Problem, Solution};
 use ferrobot_core::seeded_rng;
 use rand::Rng;
 
@@ -64,10 +64,10 @@ impl RrtStar {
         problem: &Problem<S>,
         limits: &PlannerLimits,
         seed: u64,
-    ) -> Result<Solution<S::State>, SamplingError> {
+    ) -> Result<Solution<S::State>, PlanError> {
         check_goal_bias(self.goal_bias)?;
         if !(self.rewire_factor > 1.0 && self.rewire_factor.is_finite()) {
-            return Err(SamplingError::InvalidParameter {
+            return Err(PlanError::InvalidParameter {
                 field: "rewire_factor",
                 reason: format!("must be > 1 for asymptotic optimality, got {}", self.rewire_factor),
             });
@@ -163,7 +163,7 @@ impl RrtStar {
         }
         let elapsed = budget.began.elapsed();
         let Some(g) = goal_node else {
-            return Err(SamplingError::NotSolved { planner: "rrt-star", iterations, elapsed });
+            return Err(PlanError::NotSolved { planner: "rrt-star", iterations, elapsed });
         };
         let mut path = Vec::new();
         let mut k = g;

@@ -1,4 +1,4 @@
-use super::SamplingError;
+use super::PlanError;
 use ferrobot_core::{Pose2, normalize_angle};
 use rand::Rng;
 use std::f64::consts::PI;
@@ -44,16 +44,16 @@ pub struct RealVectorSpace {
 
 impl RealVectorSpace {
     /// The box `[lower, upper)`; bounds must be finite, of equal non-zero length, lower < upper.
-    pub fn new(lower: Vec<f64>, upper: Vec<f64>) -> Result<Self, SamplingError> {
+    pub fn new(lower: Vec<f64>, upper: Vec<f64>) -> Result<Self, PlanError> {
         if lower.is_empty() || lower.len() != upper.len() {
-            return Err(SamplingError::InvalidParameter {
+            return Err(PlanError::InvalidParameter {
                 field: "bounds",
                 reason: format!("{} lower and {} upper bounds", lower.len(), upper.len()),
             });
         }
         for (i, (lo, hi)) in lower.iter().zip(&upper).enumerate() {
             if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-                return Err(SamplingError::InvalidParameter {
+                return Err(PlanError::InvalidParameter {
                     field: "bounds",
                     reason: format!("dimension {i}: need finite lower < upper, got [{lo}, {hi}]"),
                 });
@@ -131,7 +131,7 @@ pub const SE2_HEADING_WEIGHT: f64 = 0.5;
 
 impl Se2Space {
     /// Positions in `[min_x, max_x) × [min_y, max_y)`, any heading.
-    pub fn new(min_x: f64, max_x: f64, min_y: f64, max_y: f64) -> Result<Self, SamplingError> {
+    pub fn new(min_x: f64, max_x: f64, min_y: f64, max_y: f64) -> Result<Self, PlanError> {
         Ok(Self { position: RealVectorSpace::new(vec![min_x, min_y], vec![max_x, max_y])? })
     }
 }

@@ -12,15 +12,15 @@
 //! assert_eq!(profile.shape(), ProfileShape::Triangular);
 //! assert!((profile.duration() - 2.0).abs() < 1e-12); // 2·√(d/a)
 //! assert_eq!(profile.sample(profile.duration()).position, 1.0);
-//! # Ok::<(), ferrobot_plan::trajectory::TrajectoryError>(())
+//! # Ok::<(), ferrobot_plan::PlanError>(())
 //! ```
 
-mod error;
+use crate::PlanError;
+
 mod path;
 mod profile;
 mod spline;
 
-pub use error::TrajectoryError;
 pub use path::{JointState, JointTrajectory, time_parameterize_path};
 pub use profile::{Limits, MotionProfile, ProfileShape, State1, SynchronizedProfile};
 pub use spline::{CubicSpline, QuinticPolynomial};

@@ -1,4 +1,4 @@
-use super::TrajectoryError;
+use super::PlanError;
 use super::profile::{Limits, MotionProfile, finite};
 
 /// Every joint's position, velocity and acceleration at one instant.
@@ -43,14 +43,14 @@ pub struct JointTrajectory {
 /// exactly*; it is what a TOPP forward/backward pass yields on this path (the velocity limit
 /// curve drops to zero at each corner). Blending corners (e.g. Kunz & Stilman's circular blends)
 /// is faster but leaves the polyline, and is not done here.
-pub fn time_parameterize_path(waypoints: &[Vec<f64>], limits: &[Limits]) -> Result<JointTrajectory, TrajectoryError> {
+pub fn time_parameterize_path(waypoints: &[Vec<f64>], limits: &[Limits]) -> Result<JointTrajectory, PlanError> {
     let dof = limits.len();
     if waypoints.is_empty() {
-        return Err(TrajectoryError::BadShape { reason: "the path has no waypoints".to_string() });
+        return Err(PlanError::BadShape { reason: "the path has no waypoints".to_string() });
     }
     for (k, point) in waypoints.iter().enumerate() {
         if point.len() != dof {
-            return Err(TrajectoryError::BadShape {
+            return Err(PlanError::BadShape {
                 reason: format!("waypoint {k} has {} joints, the limits {dof}", point.len()),
             });
         }

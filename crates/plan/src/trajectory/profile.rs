@@ -1,4 +1,4 @@
-use super::TrajectoryError;
+use super::PlanError;
 
 /// Per-axis limits. Units are the axis's: m, m/s, m/s², m/s³ for prismatic axes, rad… for revolute.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -22,7 +22,7 @@ impl Limits {
         Self { max_velocity, max_acceleration, max_jerk }
     }
 
-    pub(crate) fn validate(&self, need_jerk: bool) -> Result<(), TrajectoryError> {
+    pub(crate) fn validate(&self, need_jerk: bool) -> Result<(), PlanError> {
         positive("max_velocity", self.max_velocity)?;
         positive("max_acceleration", self.max_acceleration)?;
         if need_jerk {
@@ -32,16 +32,12 @@ impl Limits {
     }
 }
 
-fn positive(field: &'static str, value: f64) -> Result<(), TrajectoryError> {
-    if value.is_finite() && value > 0.0 { Ok(()) } else { Err(TrajectoryError::InvalidLimit { field, value }) }
+fn positive(field: &'static str, value: f64) -> Result<(), PlanError> {
+    if value.is_finite() && value > 0.0 { Ok(()) } else { Err(PlanError::InvalidLimit { field, value }) }
 }
 
-pub(crate) fn finite(field: &'static str, value: f64) -> Result<(), TrajectoryError> {
-    if value.is_finite() {
-        Ok(())
-    } else {
-        Err(TrajectoryError::InvalidValue { field, reason: "must be finite", value })
-    }
+pub(crate) fn finite(field: &'static str, value: f64) -> Result<(), PlanError> {
+    if value.is_finite() { Ok(()) } else { Err(PlanError::InvalidValue { field, reason: "must be finite", value }) }
 }
 
 /// Position, velocity and acceleration of one axis at one instant.
@@ -139,7 +135,7 @@ impl MotionProfile {
     }
 
     /// Time-optimal rest-to-rest trapezoid (bang-coast-bang) from `from` to `to`.
-    pub fn trapezoidal(from: f64, to: f64, limits: Limits) -> Result<Self, TrajectoryError> {
+    pub fn trapezoidal(from: f64, to: f64, limits: Limits) -> Result<Self, PlanError> {
         Self::trapezoidal_with_velocities(from, to, 0.0, 0.0, limits)
     }
 
@@ -147,14 +143,14 @@ impl MotionProfile {
     ///
     /// Both must point along the motion (or be zero) and be within the velocity limit; when the
     /// velocity change can't be made within the distance without overshooting the goal, this
-    /// returns [`TrajectoryError::Infeasible`] rather than plan a reversal.
+    /// returns [`PlanError::Infeasible`] rather than plan a reversal.
     pub fn trapezoidal_with_velocities(
         from: f64,
         to: f64,
         from_velocity: f64,
         to_velocity: f64,
         limits: Limits,
-    ) -> Result<Self, TrajectoryError> {
+    ) -> Result<Self, PlanError> {
         limits.validate(false)?;
         finite("from", from)?;
         finite("to", to)?;
@@ -163,7 +159,7 @@ impl MotionProfile {
         let (vmax, amax) = (limits.max_velocity, limits.max_acceleration);
         for (field, v) in [("from_velocity", from_velocity), ("to_velocity", to_velocity)] {
             if v.abs() > vmax {
-                return Err(TrajectoryError::InvalidValue { field, reason: "exceeds max_velocity", value: v });
+                return Err(PlanError::InvalidValue { field, reason: "exceeds max_velocity", value: v });
             }
         }
         let distance = to - from;
@@ -173,7 +169,7 @@ impl MotionProfile {
             return Ok(Self::stationary(from, 0.0));
         }
         let (d, u0, u1) = (distance.abs(), sign * from_velocity, sign * to_velocity);
-        let infeasible = TrajectoryError::Infeasible { distance, from_velocity, to_velocity, max_acceleration: amax };
+        let infeasible = PlanError::Infeasible { distance, from_velocity, to_velocity, max_acceleration: amax };
         if u0 < 0.0 || u1 < 0.0 || (u1 * u1 - u0 * u0).abs() / (2.0 * amax) > d * (1.0 + 1e-12) + 1e-15 {
             return Err(infeasible);
         }
@@ -198,16 +194,11 @@ impl MotionProfile {
     /// Rest-to-rest trapezoid that takes exactly `duration_s` (≥ the time-optimal duration):
     /// full acceleration, then the lowest cruise velocity that still arrives on time. Used to
     /// synchronize joints.
-    pub fn trapezoidal_with_duration(
-        from: f64,
-        to: f64,
-        duration_s: f64,
-        limits: Limits,
-    ) -> Result<Self, TrajectoryError> {
+    pub fn trapezoidal_with_duration(from: f64, to: f64, duration_s: f64, limits: Limits) -> Result<Self, PlanError> {
         let fastest = Self::trapezoidal(from, to, limits)?;
         finite("duration_s", duration_s)?;
         if duration_s < fastest.duration() * (1.0 - 1e-12) {
-            return Err(TrajectoryError::DurationTooShort { requested_s: duration_s, minimum_s: fastest.duration() });
+            return Err(PlanError::DurationTooShort { requested_s: duration_s, minimum_s: fastest.duration() });
         }
         let distance = to - from;
         if distance == 0.0 {
@@ -235,7 +226,7 @@ impl MotionProfile {
     /// Time-optimal rest-to-rest jerk-limited seven-segment profile (jerk up, constant
     /// acceleration, jerk down, cruise, and the mirror image), with the degenerate cases where
     /// the velocity or acceleration limit is never reached. Needs a finite `limits.max_jerk`.
-    pub fn s_curve(from: f64, to: f64, limits: Limits) -> Result<Self, TrajectoryError> {
+    pub fn s_curve(from: f64, to: f64, limits: Limits) -> Result<Self, PlanError> {
         limits.validate(true)?;
         finite("from", from)?;
         finite("to", to)?;
@@ -278,15 +269,15 @@ impl MotionProfile {
     /// with `k = duration_s / duration()`, so velocity scales by `1/k`, acceleration by `1/k²` and
     /// jerk by `1/k³` — every limit the original kept still holds. Used to synchronize S-curves.
     /// Only for profiles that start and end at rest (else the boundary velocities would change).
-    pub fn time_scaled(&self, duration_s: f64) -> Result<Self, TrajectoryError> {
+    pub fn time_scaled(&self, duration_s: f64) -> Result<Self, PlanError> {
         finite("duration_s", duration_s)?;
         if duration_s < self.duration * (1.0 - 1e-12) {
-            return Err(TrajectoryError::DurationTooShort { requested_s: duration_s, minimum_s: self.duration });
+            return Err(PlanError::DurationTooShort { requested_s: duration_s, minimum_s: self.duration });
         }
         let start_velocity = self.segments.first().map_or(0.0, |s| s.start.velocity);
         for (field, value) in [("start velocity", start_velocity), ("end velocity", self.end.velocity)] {
             if value != 0.0 {
-                return Err(TrajectoryError::InvalidValue { field, reason: "must be zero to rescale time", value });
+                return Err(PlanError::InvalidValue { field, reason: "must be zero to rescale time", value });
             }
         }
         if self.segments.is_empty() || self.duration <= 0.0 {
@@ -349,9 +340,9 @@ pub struct SynchronizedProfile {
 
 impl SynchronizedProfile {
     /// Synchronized trapezoids from `from[i]` to `to[i]` under `limits[i]`.
-    pub fn trapezoidal(from: &[f64], to: &[f64], limits: &[Limits]) -> Result<Self, TrajectoryError> {
+    pub fn trapezoidal(from: &[f64], to: &[f64], limits: &[Limits]) -> Result<Self, PlanError> {
         if from.len() != to.len() || from.len() != limits.len() {
-            return Err(TrajectoryError::BadShape {
+            return Err(PlanError::BadShape {
                 reason: format!("from, to and limits have {}, {} and {} axes", from.len(), to.len(), limits.len()),
             });
         }
@@ -367,9 +358,9 @@ impl SynchronizedProfile {
 
     /// Synchronized jerk-limited S-curves: each axis's time-optimal S-curve, uniformly slowed
     /// ([`MotionProfile::time_scaled`]) to the slowest axis's duration.
-    pub fn s_curve(from: &[f64], to: &[f64], limits: &[Limits]) -> Result<Self, TrajectoryError> {
+    pub fn s_curve(from: &[f64], to: &[f64], limits: &[Limits]) -> Result<Self, PlanError> {
         if from.len() != to.len() || from.len() != limits.len() {
-            return Err(TrajectoryError::BadShape {
+            return Err(PlanError::BadShape {
                 reason: format!("from, to and limits have {}, {} and {} axes", from.len(), to.len(), limits.len()),
             });
         }

@@ -1,4 +1,4 @@
-use super::TrajectoryError;
+use super::PlanError;
 use super::profile::{State1, finite};
 
 /// A C² cubic spline `y(t)` through waypoints `(tᵢ, yᵢ)`, natural (zero second derivative at both
@@ -12,25 +12,20 @@ pub struct CubicSpline {
 
 impl CubicSpline {
     /// Natural cubic spline: `y'' = 0` at both ends.
-    pub fn natural(times: &[f64], values: &[f64]) -> Result<Self, TrajectoryError> {
+    pub fn natural(times: &[f64], values: &[f64]) -> Result<Self, PlanError> {
         Self::build(times, values, None)
     }
 
     /// Clamped cubic spline: `y'(t₀) = start_velocity`, `y'(tₙ) = end_velocity`.
-    pub fn clamped(
-        times: &[f64],
-        values: &[f64],
-        start_velocity: f64,
-        end_velocity: f64,
-    ) -> Result<Self, TrajectoryError> {
+    pub fn clamped(times: &[f64], values: &[f64], start_velocity: f64, end_velocity: f64) -> Result<Self, PlanError> {
         finite("start_velocity", start_velocity)?;
         finite("end_velocity", end_velocity)?;
         Self::build(times, values, Some((start_velocity, end_velocity)))
     }
 
-    fn build(times: &[f64], values: &[f64], clamp: Option<(f64, f64)>) -> Result<Self, TrajectoryError> {
+    fn build(times: &[f64], values: &[f64], clamp: Option<(f64, f64)>) -> Result<Self, PlanError> {
         if times.len() != values.len() || times.len() < 2 {
-            return Err(TrajectoryError::BadShape {
+            return Err(PlanError::BadShape {
                 reason: format!(
                     "a spline needs ≥ 2 points and as many times as values ({} vs {})",
                     times.len(),
@@ -42,9 +37,7 @@ impl CubicSpline {
             finite("time", t)?;
             finite("value", y)?;
             if i > 0 && t <= times[i - 1] {
-                return Err(TrajectoryError::BadShape {
-                    reason: format!("times must increase strictly (index {i}: {t})"),
-                });
+                return Err(PlanError::BadShape { reason: format!("times must increase strictly (index {i}: {t})") });
             }
         }
         let n = times.len();
@@ -123,7 +116,7 @@ pub struct QuinticPolynomial {
 
 impl QuinticPolynomial {
     /// The quintic from `start` to `end` over `duration_s` seconds.
-    pub fn new(start: State1, end: State1, duration_s: f64) -> Result<Self, TrajectoryError> {
+    pub fn new(start: State1, end: State1, duration_s: f64) -> Result<Self, PlanError> {
         for (field, v) in [
             ("start.position", start.position),
             ("start.velocity", start.velocity),
@@ -135,7 +128,7 @@ impl QuinticPolynomial {
             finite(field, v)?;
         }
         if !(duration_s.is_finite() && duration_s > 0.0) {
-            return Err(TrajectoryError::InvalidValue {
+            return Err(PlanError::InvalidValue {
                 field: "duration_s",
                 reason: "must be finite and positive",
                 value: duration_s,

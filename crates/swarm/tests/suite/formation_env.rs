@@ -3,8 +3,9 @@
 
 use ferrobot_learn::{Env, Space};
 use ferrobot_swarm::{
-    FORMATION_OBS_DIM, FormationConfig, FormationEnv, FormationEnvConfig, Shape, SwarmError, analytic_formation_report,
-    heading_policy, run_formation_with_policy,
+    FORMATION_OBS_DIM, FormationAlgorithm, FormationConfig, FormationEnv, FormationEnvConfig, FormationTrainConfig,
+    Shape, SwarmError, analytic_formation_report, evaluate_formation_env, heading_policy, run_formation_with_policy,
+    train_formation_policy,
 };
 
 fn rollout(seed: u64, steps: usize) -> Vec<(Vec<f32>, f64, bool)> {
@@ -103,24 +104,124 @@ fn the_policy_harness_forms_shapes_with_an_analytic_policy() {
 }
 
 #[test]
+fn arrival_ends_the_episode_with_the_bonus_and_the_thesis_reward_has_none() {
+    for bonus in [0.0, 100.0] {
+        let config = FormationEnvConfig {
+            max_others: 0,
+            curriculum_steps: 1,
+            arrival_bonus: bonus,
+            ..FormationEnvConfig::default()
+        };
+        let mut env = FormationEnv::new(config.clone()).unwrap();
+        let mut arrivals = 0;
+        for seed in 0..10 {
+            let (mut obs, _) = env.reset(Some(seed));
+            for _ in 0..400 {
+                let step = env.step(&heading_policy(&obs));
+                if step.done() {
+                    if step.info["arrived"] > 0.5 {
+                        arrivals += 1;
+                        assert!(step.terminated && !step.truncated);
+                        // The thesis's terms at the goal: −w (d + |angle| + near) with d ≤ 0.1 m.
+                        let thesis = step.reward - bonus;
+                        assert!(thesis <= 0.0 && thesis >= -config.step_weight * (0.1 + std::f64::consts::PI + 10.0));
+                    }
+                    break;
+                }
+                // No bonus before the goal.
+                assert!(step.reward <= 0.0, "{}", step.reward);
+                obs = step.obs;
+            }
+        }
+        assert!(arrivals >= 8, "{arrivals}/10");
+    }
+}
+
+#[test]
+fn the_progress_term_adds_the_approach_speed() {
+    let base = FormationEnvConfig { max_others: 0, ..FormationEnvConfig::default() };
+    let shaped = FormationEnvConfig { progress_weight: 2.0, ..base.clone() };
+    let (mut a, mut b) = (FormationEnv::new(base.clone()).unwrap(), FormationEnv::new(shaped).unwrap());
+    a.reset(Some(4));
+    b.reset(Some(4));
+    let mut previous: Option<f64> = None;
+    for k in 0..30 {
+        let action = vec![0.4, 0.5 * ((k % 3) as f32 - 1.0)];
+        let (sa, sb) = (a.step(&action), b.step(&action));
+        assert_eq!(sa.obs, sb.obs);
+        let distance = sa.info["distance_m"];
+        if let Some(before) = previous {
+            let expected = 2.0 * (before - distance) / base.time_step_s;
+            assert!((sb.reward - sa.reward - expected).abs() < 1e-9, "step {k}");
+        }
+        previous = Some(distance);
+        if sa.done() {
+            break;
+        }
+    }
+}
+
+#[test]
+fn the_curriculum_starts_near_and_zero_means_goals_anywhere() {
+    let diagonal = 8.0 * std::f64::consts::SQRT_2;
+    let first_goal_distance = |curriculum_steps: usize, seed: u64| {
+        let config = FormationEnvConfig { curriculum_steps, ..FormationEnvConfig::default() };
+        let mut env = FormationEnv::new(config).unwrap();
+        let (obs, _) = env.reset(Some(seed));
+        f64::from(obs[0]) * diagonal
+    };
+    let near: Vec<f64> = (0..30).map(|s| first_goal_distance(1_000_000, s)).collect();
+    assert!(near.iter().all(|&d| d <= 1.0 + 1e-5), "{near:?}");
+    let anywhere: Vec<f64> = (0..30).map(|s| first_goal_distance(0, s)).collect();
+    assert!(anywhere.iter().filter(|&&d| d > 2.0).count() >= 10, "{anywhere:?}");
+}
+
+#[test]
+fn reward_weights_must_be_finite_and_non_negative() {
+    for config in [
+        FormationEnvConfig { arrival_bonus: -1.0, ..FormationEnvConfig::default() },
+        FormationEnvConfig { progress_weight: f64::NAN, ..FormationEnvConfig::default() },
+        FormationEnvConfig { step_weight: f64::INFINITY, ..FormationEnvConfig::default() },
+    ] {
+        assert!(matches!(FormationEnv::new(config), Err(SwarmError::Parameter { .. })));
+    }
+    assert!(matches!(FormationAlgorithm::parse("ppo"), Err(SwarmError::Parameter { name: "algo", .. })));
+    assert_eq!(FormationAlgorithm::parse("sac").unwrap(), FormationAlgorithm::Sac);
+}
+
+#[test]
+fn the_env_evaluation_counts_outcomes_deterministically() {
+    let config = FormationEnvConfig::default();
+    let run = || evaluate_formation_env(&heading_policy, &config, 40, 7, 400).unwrap();
+    let (a, b) = (run(), run());
+    assert_eq!(a, b);
+    assert_eq!(a.episodes, 40);
+    assert!((a.success_rate + a.crash_rate + a.timeout_rate - 1.0).abs() < 1e-12);
+    // The heading controller ignores the LiDAR, so robots in its way can stop it, but most
+    // goals anywhere in the arena are reached.
+    assert!(a.success_rate >= 0.6, "{a:?}");
+    assert!(a.mean_time_to_goal_s > 0.0);
+}
+
+#[test]
 fn a_short_training_run_is_deterministic() {
-    // The thesis's set-up with tiny networks, so the test stays fast.
-    let train = || {
-        let config = ferrobot_learn::Td3Config {
+    // Tiny networks and budgets, so the test stays fast; every learner.
+    for algorithm in [FormationAlgorithm::Ddpg, FormationAlgorithm::Td3, FormationAlgorithm::Sac] {
+        let config = FormationTrainConfig {
             hidden: vec![16, 16],
             batch_size: 16,
-            ..ferrobot_swarm::formation_agent_config(600, 3, false)
+            episode_steps: 100,
+            ..FormationTrainConfig::new(algorithm, 600, 3)
         };
-        let mut env = ferrobot_learn::TimeLimit::new(FormationEnv::new(FormationEnvConfig::default()).unwrap(), 100);
-        let mut returns = Vec::new();
-        let agent = ferrobot_learn::train_td3(&mut env, &config, 600, |_, r| returns.push(r)).unwrap();
-        (agent, returns)
-    };
-    let ((a, ra), (b, rb)) = (train(), train());
-    assert_eq!(ra, rb);
-    assert!(!ra.is_empty());
-    let obs = vec![0.5f32; FORMATION_OBS_DIM];
-    assert_eq!(a.act(&obs), b.act(&obs));
-    let action = a.act(&obs);
-    assert!((0.2..=0.5).contains(&action[0]) && action[1].abs() <= std::f32::consts::PI);
+        let ((a, ra), (b, rb)) = (train_formation_policy(&config).unwrap(), train_formation_policy(&config).unwrap());
+        assert_eq!(ra, rb);
+        assert!(ra.episodes > 0);
+        assert_eq!(ra.algorithm, algorithm.name());
+        let obs = vec![0.5f32; FORMATION_OBS_DIM];
+        assert_eq!(a.act(&obs), b.act(&obs));
+        let action = a.act(&obs);
+        assert!((0.2..=0.5).contains(&action[0]) && action[1].abs() <= std::f32::consts::PI, "{action:?}");
+    }
+    let bad = FormationTrainConfig { hidden: vec![], ..FormationTrainConfig::new(FormationAlgorithm::Td3, 600, 3) };
+    assert!(matches!(train_formation_policy(&bad), Err(SwarmError::Parameter { name: "hidden", .. })));
 }

@@ -1,8 +1,8 @@
 //! ORCA: the circle swap contract, RVO2's overlap at its own settings, obstacles, determinism.
 
 use ferrobot_swarm::{
-    CircleScenario, DiffDriveLimits, Orca, OrcaParams, SpatialHash, diff_drive_command, min_pair_distance, run_circle,
-    wheel_speeds,
+    BenchWorkload, CircleScenario, DiffDriveLimits, Orca, OrcaParams, SpatialHash, bench_orca, diff_drive_command,
+    min_pair_distance, run_circle, wheel_speeds,
 };
 
 #[test]
@@ -223,4 +223,18 @@ fn small_symmetric_circles_do_not_deadlock() {
         assert!(report.all_arrived, "{n} agents: {report:?}");
         assert!(report.min_separation_ratio >= 0.95, "{n} agents: {report:?}");
     }
+}
+
+#[test]
+fn bench_workloads_are_deterministic_and_pillars_are_respected() {
+    for workload in [BenchWorkload::Crowd, BenchWorkload::CrowdObstacles] {
+        let a = bench_orca(workload, 400, 20, 3).unwrap();
+        let b = bench_orca(workload, 400, 20, 3).unwrap();
+        assert_eq!(a.state_hash, b.state_hash, "{workload:?}");
+        assert!(a.mean_neighbours > 5.0, "a dense crowd: {a:?}");
+    }
+    // The obstacles change the motion (the pillars are in the way of the crossing crowd).
+    let plain = bench_orca(BenchWorkload::Crowd, 400, 20, 3).unwrap();
+    let pillars = bench_orca(BenchWorkload::CrowdObstacles, 400, 20, 3).unwrap();
+    assert_ne!(plain.state_hash, pillars.state_hash);
 }
