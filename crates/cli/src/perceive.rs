@@ -313,6 +313,29 @@ const VIEW_M: f64 = 1.2;
 const PIXELS: u32 = 240;
 const SCENE_COLOURS: [&str; 8] = ["red", "orange", "yellow", "green", "cyan", "blue", "purple", "magenta"];
 
+/// A graspable 0.2 kg bench object at (x, y) with a random heading, in a named scene colour.
+fn scene_object(
+    index: usize,
+    kind: &str,
+    colour: &str,
+    shape: Shape,
+    x: f64,
+    y: f64,
+    rng: &mut impl Rng,
+) -> anyhow::Result<Object> {
+    Ok(Object {
+        name: format!("object{index}"),
+        kind: kind.to_string(),
+        colour: colour_by_name(colour).context("scene colour")?,
+        colour_name: Some(colour.to_string()),
+        shape,
+        pose: Pose2::new(x, y, rng.random_range(-std::f64::consts::PI..std::f64::consts::PI)),
+        mass_kg: 0.2,
+        graspable: true,
+        held_by: None,
+    })
+}
+
 /// Scene `index` of the bench with `seed`: a robot with a top-down camera at a random heading,
 /// 2–6 objects of random type, size, pose and colour in view, and a random brightness scale in
 /// [0.8, 1.1] (lighting). With probability `occlusion` an object may overlap earlier ones (which
@@ -371,17 +394,7 @@ fn random_scene(seed: u64, index: u64, occlusion: f64) -> anyhow::Result<Scene> 
         let Some(p) = spot else { continue };
         placed.push((p, reach));
         let colour = SCENE_COLOURS[rng.random_range(0..SCENE_COLOURS.len())];
-        scenario.objects.push(Object {
-            name: format!("object{i}"),
-            kind: class.name().to_string(),
-            colour: colour_by_name(colour).context("scene colour")?,
-            colour_name: Some(colour.to_string()),
-            shape,
-            pose: Pose2::new(p.x, p.y, rng.random_range(-std::f64::consts::PI..std::f64::consts::PI)),
-            mass_kg: 0.2,
-            graspable: true,
-            held_by: None,
-        });
+        scenario.objects.push(scene_object(i, class.name(), colour, shape, p.x, p.y, &mut rng)?);
         kinds.push((class, colour.to_string()));
     }
     let world = World::new(scenario, seed).context("building the bench scene")?;

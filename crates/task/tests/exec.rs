@@ -1,6 +1,7 @@
 //! Executing hand-built plans in the default world: deliveries, navigation, recovery under
 //! injected faults, determinism, e-stop and cancellation.
 
+use super::recoveries;
 use ferrobot_task::{
     Action, Delivery, Destination, EStop, Faults, NoObserver, Plan, RunOptions, TaskEvent, TaskReport, TaskSpec,
     default_world, run_plan,
@@ -19,17 +20,6 @@ fn deliver(objects: &[(&str, &str)]) -> (ferrobot_sim::World, Plan) {
 
 fn run(world: &mut ferrobot_sim::World, plan: &Plan, options: &RunOptions) -> TaskReport {
     run_plan(world, 0, "", &TaskSpec { steps: vec![] }, plan, options, &EStop::new(), &mut NoObserver)
-}
-
-fn recoveries(report: &TaskReport) -> Vec<String> {
-    report
-        .events
-        .iter()
-        .filter_map(|e| match e {
-            TaskEvent::Recovery { kind, .. } => Some(kind.clone()),
-            _ => None,
-        })
-        .collect()
 }
 
 fn logs(report: &TaskReport) -> Vec<String> {

@@ -2,6 +2,7 @@
 //! an intermediate waypoint and the task completes) and by a world set-up whose goal has no free
 //! space (it tries bounded waypoints, then gives up with the reason).
 
+use super::recoveries;
 use ferrobot_task::{
     Action, Destination, EStop, Faults, NoObserver, Plan, RunOptions, TaskEvent, TaskReport, TaskSpec, default_world,
     run_plan,
@@ -10,17 +11,6 @@ use ferrobot_task::{
 fn go_to(x: f64, y: f64) -> Plan {
     let to = Destination { label: format!("({x}, {y})"), point: [x, y], bin: None };
     Plan { actions: vec![Action::GoTo { to, follow_line: false }] }
-}
-
-fn recoveries(report: &TaskReport) -> Vec<String> {
-    report
-        .events
-        .iter()
-        .filter_map(|e| match e {
-            TaskEvent::Recovery { kind, .. } => Some(kind.clone()),
-            _ => None,
-        })
-        .collect()
 }
 
 fn logs(report: &TaskReport) -> Vec<String> {

@@ -12,8 +12,8 @@ use ferrobot_perception::{
     scale_brightness, segment_first_person,
 };
 use ferrobot_sim::{
-    CAMERA_HEIGHT_M, CameraKind, CameraSpec, Object, Owner, RobotSpec, Scenario, Shape, Vec2, World, capture_camera,
-    colour_by_name, first_person_owners,
+    CAMERA_HEIGHT_M, CameraKind, CameraSpec, Owner, RobotSpec, Scenario, Shape, Vec2, World, capture_camera,
+    first_person_owners,
 };
 use rand::Rng;
 use serde::Serialize;
@@ -114,17 +114,7 @@ fn scene(seed: u64, index: u64, occlusion: f64) -> anyhow::Result<Scene> {
         let Some((p, bearing, range)) = spot else { continue };
         placed.push((p, reach, bearing, range));
         let colour = SCENE_COLOURS[rng.random_range(0..SCENE_COLOURS.len())];
-        scenario.objects.push(Object {
-            name: format!("object{i}"),
-            kind: kind.to_string(),
-            colour: colour_by_name(colour).context("scene colour")?,
-            colour_name: Some(colour.to_string()),
-            shape,
-            pose: Pose2::new(p.x, p.y, rng.random_range(-std::f64::consts::PI..std::f64::consts::PI)),
-            mass_kg: 0.2,
-            graspable: true,
-            held_by: None,
-        });
+        scenario.objects.push(super::scene_object(i, kind, colour, shape, p.x, p.y, &mut rng)?);
         classes.push((class, colour.to_string()));
     }
     let world = World::new(scenario, seed).context("building the bench scene")?;
