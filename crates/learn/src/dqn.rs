@@ -286,7 +286,7 @@ impl DqnTrainer {
         env: &mut E,
         until: usize,
         on_episode: &mut dyn FnMut(usize, f64),
-    ) {
+    ) -> Result<(), LearnError> {
         let config = &self.config;
         let total_steps = self.total_steps;
         let decay_steps = config.exploration_fraction * total_steps as f64;
@@ -325,6 +325,7 @@ impl DqnTrainer {
             }
             self.step = step;
         }
+        Ok(())
     }
 
     /// The greedy agent of the online network.
@@ -392,7 +393,7 @@ pub fn train_dqn<E: Env<Observation = Vec<f32>, Action = usize>>(
     mut on_episode: impl FnMut(usize, f64),
 ) -> Result<DqnAgent, LearnError> {
     let mut trainer = DqnTrainer::new(env, config, total_steps)?;
-    trainer.advance(env, total_steps, &mut on_episode);
+    trainer.advance(env, total_steps, &mut on_episode)?;
     Ok(DqnAgent { q_net: trainer.learner.online })
 }
 

@@ -20,7 +20,7 @@ use crate::tabular::{
     QTable, Schedule, TabularAlgorithm, TabularConfig, evaluate_greedy, train_tabular, value_iteration,
 };
 use crate::td3::{ActionNoise, Td3Agent, Td3Config, Td3Trainer, evaluate_td3};
-use crate::train_state::{DqnRun, Driven, SacRun, StatefulEnv, Td3Run, drive, resumed_info, saved_config};
+use crate::train_state::{Driven, EnvRun, StatefulEnv, drive, resumed_info, saved_config};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Instant;
@@ -535,7 +535,7 @@ fn train_deep(
         reinforce: None,
         max_episode_steps: CartPole::MAX_EPISODE_STEPS,
     };
-    let mut run = DqnRun { trainer, env };
+    let mut run = EnvRun { trainer, env };
     let driven = drive(&mut run, &info, options, out_dir, show_progress, 20)?;
     let agent = run.trainer.agent();
     let returns = evaluate_dqn(&mut run.env, &agent, request.eval_episodes, request.seed.wrapping_add(1_000_000));
@@ -698,7 +698,7 @@ fn train_continuous(
         reinforce: None,
         max_episode_steps,
     };
-    let mut run = Td3Run { trainer, env };
+    let mut run = EnvRun { trainer, env };
     let driven = drive(&mut run, &info, options, out_dir, show_progress, 10)?;
     let agent = run.trainer.agent();
     let eval_seed = request.seed.wrapping_add(1_000_000);
@@ -811,7 +811,7 @@ fn train_soft_actor_critic(
         reinforce: None,
         max_episode_steps,
     };
-    let mut run = SacRun { trainer, env };
+    let mut run = EnvRun { trainer, env };
     let driven = drive(&mut run, &info, options, out_dir, show_progress, 10)?;
     let agent = run.trainer.agent();
     let eval_seed = request.seed.wrapping_add(1_000_000);

@@ -342,7 +342,7 @@ impl SacTrainer {
         env: &mut E,
         until: usize,
         on_episode: &mut dyn FnMut(usize, f64),
-    ) {
+    ) -> Result<(), LearnError> {
         let config = &self.config;
         let act_dim = self.low.len();
         while self.step < until.min(self.total_steps) {
@@ -372,6 +372,7 @@ impl SacTrainer {
             }
             self.step = step;
         }
+        Ok(())
     }
 
     /// The deterministic agent of the current actor.
@@ -438,7 +439,7 @@ pub fn train_sac<E: Env<Observation = Vec<f32>, Action = Vec<f32>>>(
     mut on_episode: impl FnMut(usize, f64),
 ) -> Result<SacAgent, LearnError> {
     let mut trainer = SacTrainer::new(env, config, total_steps)?;
-    trainer.advance(env, total_steps, &mut on_episode);
+    trainer.advance(env, total_steps, &mut on_episode)?;
     Ok(SacAgent { actor: trainer.learner.actor, low: trainer.low, high: trainer.high })
 }
 

@@ -413,40 +413,76 @@ pub(crate) trait StatefulEnv<A>: Env<Observation = Vec<f32>, Action = A> + EnvSt
 
 impl<A, T: Env<Observation = Vec<f32>, Action = A> + EnvState + ?Sized> StatefulEnv<A> for T {}
 
-/// A DQN run on its environment.
-pub(crate) struct DqnRun<E> {
-    pub(crate) trainer: DqnTrainer,
+/// A single-env trainer (DQN, TD3/DDPG, SAC) and the environment it trains on, as one
+/// resumable run.
+pub(crate) struct EnvRun<T, E> {
+    pub(crate) trainer: T,
     pub(crate) env: E,
 }
 
-impl<E: StatefulEnv<usize>> Resumable for DqnRun<E> {
-    fn steps(&self) -> usize {
-        self.trainer.steps()
-    }
+/// The one [`Resumable`] of every single-env trainer: the trainer's own state plus its env's.
+macro_rules! resumable_env_run {
+    ($trainer:ty, $action:ty) => {
+        impl<E: StatefulEnv<$action>> Resumable for EnvRun<$trainer, E> {
+            fn steps(&self) -> usize {
+                self.trainer.steps()
+            }
 
-    fn finished(&self) -> bool {
-        self.trainer.finished()
-    }
+            fn finished(&self) -> bool {
+                self.trainer.finished()
+            }
 
-    fn advance(&mut self, until: usize, on_episode: &mut dyn FnMut(usize, f64)) -> Result<(), LearnError> {
-        self.trainer.advance(&mut self.env, until, on_episode);
-        Ok(())
-    }
+            fn advance(&mut self, until: usize, on_episode: &mut dyn FnMut(usize, f64)) -> Result<(), LearnError> {
+                self.trainer.advance(&mut self.env, until, on_episode)
+            }
 
-    fn save_state(&self, state: &mut StateWriter) {
-        self.trainer.save_state(state);
-        state.env("env_state", &self.env);
-    }
+            fn save_state(&self, state: &mut StateWriter) {
+                self.trainer.save_state(state);
+                state.env("env_state", &self.env);
+            }
 
-    fn load_state(&mut self, state: &StateReader) -> Result<(), LearnError> {
-        self.trainer.load_state(state)?;
-        state.env("env_state", &mut self.env)
-    }
+            fn load_state(&mut self, state: &StateReader) -> Result<(), LearnError> {
+                self.trainer.load_state(state)?;
+                state.env("env_state", &mut self.env)
+            }
 
+            fn policy_tensors(&self) -> BTreeMap<String, Tensor> {
+                self.trainer.policy_tensors()
+            }
+        }
+    };
+}
+
+resumable_env_run!(DqnTrainer, usize);
+resumable_env_run!(Td3Trainer, Vec<f32>);
+resumable_env_run!(SacTrainer, Vec<f32>);
+
+impl DqnTrainer {
+    /// The policy checkpoint: the online Q-network.
     fn policy_tensors(&self) -> BTreeMap<String, Tensor> {
         let mut tensors = BTreeMap::new();
-        insert_network(&mut tensors, "q_net.q_net", &self.trainer.agent().q_net);
+        insert_network(&mut tensors, "q_net.q_net", &self.agent().q_net);
         tensors
+    }
+}
+
+impl Td3Trainer {
+    /// The policy checkpoint: the actor and the action bounds.
+    fn policy_tensors(&self) -> BTreeMap<String, Tensor> {
+        let agent = self.agent();
+        let mut tensors = BTreeMap::new();
+        insert_network(&mut tensors, "actor.mu", &agent.actor);
+        with_bounds(tensors, &agent.low, &agent.high)
+    }
+}
+
+impl SacTrainer {
+    /// The policy checkpoint: the actor and the action bounds.
+    fn policy_tensors(&self) -> BTreeMap<String, Tensor> {
+        let agent = self.agent();
+        let mut tensors = BTreeMap::new();
+        insert_network(&mut tensors, "actor.net", &agent.actor);
+        with_bounds(tensors, &agent.low, &agent.high)
     }
 }
 
@@ -454,81 +490,6 @@ fn with_bounds(mut tensors: BTreeMap<String, Tensor>, low: &[f32], high: &[f32])
     tensors.insert("action_low".into(), flat(low));
     tensors.insert("action_high".into(), flat(high));
     tensors
-}
-
-/// A TD3 or DDPG run on its environment.
-pub(crate) struct Td3Run<E> {
-    pub(crate) trainer: Td3Trainer,
-    pub(crate) env: E,
-}
-
-impl<E: StatefulEnv<Vec<f32>>> Resumable for Td3Run<E> {
-    fn steps(&self) -> usize {
-        self.trainer.steps()
-    }
-
-    fn finished(&self) -> bool {
-        self.trainer.finished()
-    }
-
-    fn advance(&mut self, until: usize, on_episode: &mut dyn FnMut(usize, f64)) -> Result<(), LearnError> {
-        self.trainer.advance(&mut self.env, until, on_episode)
-    }
-
-    fn save_state(&self, state: &mut StateWriter) {
-        self.trainer.save_state(state);
-        state.env("env_state", &self.env);
-    }
-
-    fn load_state(&mut self, state: &StateReader) -> Result<(), LearnError> {
-        self.trainer.load_state(state)?;
-        state.env("env_state", &mut self.env)
-    }
-
-    fn policy_tensors(&self) -> BTreeMap<String, Tensor> {
-        let agent = self.trainer.agent();
-        let mut tensors = BTreeMap::new();
-        insert_network(&mut tensors, "actor.mu", &agent.actor);
-        with_bounds(tensors, &agent.low, &agent.high)
-    }
-}
-
-/// A SAC run on its environment.
-pub(crate) struct SacRun<E> {
-    pub(crate) trainer: SacTrainer,
-    pub(crate) env: E,
-}
-
-impl<E: StatefulEnv<Vec<f32>>> Resumable for SacRun<E> {
-    fn steps(&self) -> usize {
-        self.trainer.steps()
-    }
-
-    fn finished(&self) -> bool {
-        self.trainer.finished()
-    }
-
-    fn advance(&mut self, until: usize, on_episode: &mut dyn FnMut(usize, f64)) -> Result<(), LearnError> {
-        self.trainer.advance(&mut self.env, until, on_episode);
-        Ok(())
-    }
-
-    fn save_state(&self, state: &mut StateWriter) {
-        self.trainer.save_state(state);
-        state.env("env_state", &self.env);
-    }
-
-    fn load_state(&mut self, state: &StateReader) -> Result<(), LearnError> {
-        self.trainer.load_state(state)?;
-        state.env("env_state", &mut self.env)
-    }
-
-    fn policy_tensors(&self) -> BTreeMap<String, Tensor> {
-        let agent = self.trainer.agent();
-        let mut tensors = BTreeMap::new();
-        insert_network(&mut tensors, "actor.net", &agent.actor);
-        with_bounds(tensors, &agent.low, &agent.high)
-    }
 }
 
 /// A PPO run: the trainer owns its vector env.
@@ -633,7 +594,7 @@ mod tests {
         };
         let make = || {
             let mut env = Pendulum::make();
-            Td3Run { trainer: Td3Trainer::new(&mut env, &config, 450).unwrap(), env }
+            EnvRun { trainer: Td3Trainer::new(&mut env, &config, 450).unwrap(), env }
         };
         resumes_exactly(make, &info("Pendulum-v1", "td3", 450), 330, 170);
     }
@@ -644,7 +605,7 @@ mod tests {
             SacConfig { hidden: vec![16], batch_size: 16, learning_starts: 50, seed: 4, ..SacConfig::default() };
         let make = || {
             let mut env: Box<dyn StatefulEnv<Vec<f32>>> = Box::new(Pendulum::make());
-            SacRun { trainer: SacTrainer::new(&mut env, &config, 450).unwrap(), env }
+            EnvRun { trainer: SacTrainer::new(&mut env, &config, 450).unwrap(), env }
         };
         resumes_exactly(make, &info("Pendulum-v1", "sac", 450), 310, 130);
     }
@@ -664,7 +625,7 @@ mod tests {
         };
         let make = || {
             let mut env = CartPole::make();
-            DqnRun { trainer: DqnTrainer::new(&mut env, &config, 1_500).unwrap(), env }
+            EnvRun { trainer: DqnTrainer::new(&mut env, &config, 1_500).unwrap(), env }
         };
         resumes_exactly(make, &info("CartPole-v1", "dqn", 1_500), 1_111, 400);
     }
