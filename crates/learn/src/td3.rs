@@ -254,6 +254,37 @@ struct Learner {
 }
 
 impl Learner {
+    /// Actor, twin critics (drawn from `rng` in that order), their targets and optimizers, and
+    /// batch buffers sized for `config.batch_size`.
+    fn new(config: &Td3Config, obs_dim: usize, act_dim: usize, rng: &mut ChaCha8Rng) -> Self {
+        let layer_sizes = |inputs: usize, outputs: usize| {
+            let mut sizes = vec![inputs];
+            sizes.extend(&config.hidden);
+            sizes.push(outputs);
+            sizes
+        };
+        let actor = Mlp::new(&layer_sizes(obs_dim, act_dim), rng).with_tanh_output();
+        let critics =
+            [Mlp::new(&layer_sizes(obs_dim + act_dim, 1), rng), Mlp::new(&layer_sizes(obs_dim + act_dim, 1), rng)];
+        let b = config.batch_size.max(1);
+        Learner {
+            actor_target: actor.clone(),
+            actor,
+            critic_targets: critics.clone(),
+            critics,
+            actor_adam: Adam::new(config.learning_rate),
+            critic_adams: [Adam::new(config.learning_rate), Adam::new(config.learning_rate)],
+            obs: DMatrix::zeros(obs_dim, b),
+            next_obs: DMatrix::zeros(obs_dim, b),
+            critic_input: DMatrix::zeros(obs_dim + act_dim, b),
+            target_input: DMatrix::zeros(obs_dim + act_dim, b),
+            grad_q: DMatrix::zeros(1, b),
+            grad_action: DMatrix::zeros(act_dim, b),
+            indices: Vec::with_capacity(b),
+            updates: 0,
+        }
+    }
+
     fn gradient_step(&mut self, replay: &Replay, config: &Td3Config, rng: &mut ChaCha8Rng, noise: &Normal<f32>) {
         let (b, d, a) = (config.batch_size, replay.obs_dim, replay.act_dim);
         self.indices.clear();
@@ -360,34 +391,7 @@ impl Td3Trainer {
         }
         let (obs_dim, act_dim) = (env.observation_space().flat_dim(), low.len());
         let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
-        let layer_sizes = |inputs: usize, outputs: usize| {
-            let mut sizes = vec![inputs];
-            sizes.extend(&config.hidden);
-            sizes.push(outputs);
-            sizes
-        };
-        let actor = Mlp::new(&layer_sizes(obs_dim, act_dim), &mut rng).with_tanh_output();
-        let critics = [
-            Mlp::new(&layer_sizes(obs_dim + act_dim, 1), &mut rng),
-            Mlp::new(&layer_sizes(obs_dim + act_dim, 1), &mut rng),
-        ];
-        let b = config.batch_size;
-        let learner = Learner {
-            actor_target: actor.clone(),
-            actor,
-            critic_targets: critics.clone(),
-            critics,
-            actor_adam: Adam::new(config.learning_rate),
-            critic_adams: [Adam::new(config.learning_rate), Adam::new(config.learning_rate)],
-            obs: DMatrix::zeros(obs_dim, b),
-            next_obs: DMatrix::zeros(obs_dim, b),
-            critic_input: DMatrix::zeros(obs_dim + act_dim, b),
-            target_input: DMatrix::zeros(obs_dim + act_dim, b),
-            grad_q: DMatrix::zeros(1, b),
-            grad_action: DMatrix::zeros(act_dim, b),
-            indices: Vec::with_capacity(b),
-            updates: 0,
-        };
+        let learner = Learner::new(config, obs_dim, act_dim, &mut rng);
         let smoothing = Normal::new(0.0, config.target_policy_noise.max(0.0))
             .map_err(|e| LearnError::Parameter { name: "target_policy_noise", message: e.to_string() })?;
         let replay = Replay::new(obs_dim, act_dim, config.buffer_size.clamp(1, total_steps.max(1)));
@@ -550,34 +554,7 @@ pub fn evaluate_td3<E: Env<Observation = Vec<f32>, Action = Vec<f32>>>(
 /// Stable-Baselines3's `TD3.train`. Returns the median of `rounds` timings of `steps` steps.
 pub fn time_td3_update(config: &Td3Config, obs_dim: usize, act_dim: usize, steps: usize, rounds: usize) -> f64 {
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
-    let layer_sizes = |inputs: usize, outputs: usize| {
-        let mut sizes = vec![inputs];
-        sizes.extend(&config.hidden);
-        sizes.push(outputs);
-        sizes
-    };
-    let actor = Mlp::new(&layer_sizes(obs_dim, act_dim), &mut rng).with_tanh_output();
-    let critics = [
-        Mlp::new(&layer_sizes(obs_dim + act_dim, 1), &mut rng),
-        Mlp::new(&layer_sizes(obs_dim + act_dim, 1), &mut rng),
-    ];
-    let b = config.batch_size.max(1);
-    let mut learner = Learner {
-        actor_target: actor.clone(),
-        actor,
-        critic_targets: critics.clone(),
-        critics,
-        actor_adam: Adam::new(config.learning_rate),
-        critic_adams: [Adam::new(config.learning_rate), Adam::new(config.learning_rate)],
-        obs: DMatrix::zeros(obs_dim, b),
-        next_obs: DMatrix::zeros(obs_dim, b),
-        critic_input: DMatrix::zeros(obs_dim + act_dim, b),
-        target_input: DMatrix::zeros(obs_dim + act_dim, b),
-        grad_q: DMatrix::zeros(1, b),
-        grad_action: DMatrix::zeros(act_dim, b),
-        indices: Vec::with_capacity(b),
-        updates: 0,
-    };
+    let mut learner = Learner::new(config, obs_dim, act_dim, &mut rng);
     let mut replay = Replay::new(obs_dim, act_dim, 10_000);
     for _ in 0..10_000 {
         let obs: Vec<f32> = (0..obs_dim).map(|_| rng.random_range(-1.0..1.0)).collect();

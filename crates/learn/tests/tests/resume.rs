@@ -14,7 +14,8 @@ fn request(env: &str, steps: usize) -> TrainRequest {
     TrainRequest { env: env.into(), algo: "reinforce".into(), steps, seed: 3, eval_episodes: 5 }
 }
 
-const FILES: [&str; 6] = [
+/// Every file a resumable run writes.
+pub(super) const FILES: [&str; 6] = [
     "checkpoint.safetensors",
     "checkpoint.json",
     "train_state.safetensors",
@@ -23,14 +24,16 @@ const FILES: [&str; 6] = [
     "curve.png",
 ];
 
-fn assert_same_files(a: &Path, b: &Path) {
+/// The two run folders hold byte-identical outputs.
+pub(super) fn assert_same_files(a: &Path, b: &Path) {
     for file in FILES {
         let (x, y) = (std::fs::read(a.join(file)).unwrap(), std::fs::read(b.join(file)).unwrap());
         assert!(x == y, "{file} differs between {} and {}", a.display(), b.display());
     }
 }
 
-fn resume(from: &Path) -> TrainOptions {
+/// Options that continue the run saved in `from`.
+pub(super) fn resume(from: &Path) -> TrainOptions {
     TrainOptions { resume: Some(from.to_path_buf()), ..TrainOptions::default() }
 }
 

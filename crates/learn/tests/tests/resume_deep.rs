@@ -3,8 +3,9 @@
 //! resuming ends with the same bytes as a run that never stopped; so does writing checkpoints
 //! along the way. A mismatched or corrupted train state is refused with an exact error.
 
+use super::resume::{assert_same_files, resume};
 use ferrobot_learn::{TrainOptions, TrainRequest, from_safetensors, to_safetensors, train_run, train_run_with};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("ferrobot_learn_resume_deep_{name}_{}", std::process::id()));
@@ -14,26 +15,6 @@ fn scratch(name: &str) -> PathBuf {
 
 fn request(env: &str, algo: &str, steps: usize) -> TrainRequest {
     TrainRequest { env: env.into(), algo: algo.into(), steps, seed: 5, eval_episodes: 2 }
-}
-
-const FILES: [&str; 6] = [
-    "checkpoint.safetensors",
-    "checkpoint.json",
-    "train_state.safetensors",
-    "train_state.json",
-    "curve.csv",
-    "curve.png",
-];
-
-fn assert_same_files(a: &Path, b: &Path) {
-    for file in FILES {
-        let (x, y) = (std::fs::read(a.join(file)).unwrap(), std::fs::read(b.join(file)).unwrap());
-        assert!(x == y, "{file} differs between {} and {}", a.display(), b.display());
-    }
-}
-
-fn resume(from: &Path) -> TrainOptions {
-    TrainOptions { resume: Some(from.to_path_buf()), ..TrainOptions::default() }
 }
 
 fn stop_after(k: usize) -> TrainOptions {
