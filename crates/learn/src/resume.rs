@@ -355,14 +355,8 @@ where
     // The effective request: a resumed run keeps its seed.
     let request = TrainRequest { seed: trainer.config().seed, ..request.clone() };
     let info = CheckpointInfo {
-        request: request.clone(),
-        tabular: None,
-        dqn: None,
-        td3: None,
-        ppo: None,
-        sac: None,
         reinforce: Some(trainer.config().clone()),
-        max_episode_steps,
+        ..CheckpointInfo::for_request(request.clone(), max_episode_steps)
     };
     let every = options.checkpoint_every.filter(|e| *e > 0);
     let stop = options.stop_after.unwrap_or(usize::MAX).min(request.steps);

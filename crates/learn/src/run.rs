@@ -95,6 +95,13 @@ pub struct CheckpointInfo {
     pub max_episode_steps: usize,
 }
 
+impl CheckpointInfo {
+    /// The info of `request` with no algorithm's hyperparameters set yet (each run fills in its own).
+    pub(crate) fn for_request(request: TrainRequest, max_episode_steps: usize) -> Self {
+        Self { request, tabular: None, dqn: None, td3: None, ppo: None, sac: None, reinforce: None, max_episode_steps }
+    }
+}
+
 pub(crate) fn unknown(kind: &'static str, name: &str, known: &[&str]) -> LearnError {
     LearnError::Parameter { name: kind, message: format!("`{name}` is not one of {}", known.join(", ")) }
 }
@@ -289,16 +296,7 @@ pub fn train_run_with(
     let returns = task.evaluate(&outcome.q, request.eval_episodes, request.seed.wrapping_add(1_000_000), max_steps);
     let (mean, std) = mean_std(&returns);
     std::fs::create_dir_all(out_dir).map_err(io_error(out_dir))?;
-    let info = CheckpointInfo {
-        request: request.clone(),
-        tabular: Some(config),
-        dqn: None,
-        td3: None,
-        ppo: None,
-        sac: None,
-        reinforce: None,
-        max_episode_steps: max_steps,
-    };
+    let info = CheckpointInfo { tabular: Some(config), ..CheckpointInfo::for_request(request.clone(), max_steps) };
     save_q(out_dir, &outcome.q, &info)?;
     curve.write_csv(&out_dir.join("curve.csv"))?;
     curve.write_png(&out_dir.join("curve.png"), 640, 360)?;
@@ -526,14 +524,8 @@ fn train_deep(
     let request = TrainRequest { seed: config.seed, ..request.clone() };
     let trainer = DqnTrainer::new(&mut env, &config, request.steps)?;
     let info = CheckpointInfo {
-        request: request.clone(),
-        tabular: None,
         dqn: Some(config),
-        td3: None,
-        ppo: None,
-        sac: None,
-        reinforce: None,
-        max_episode_steps: CartPole::MAX_EPISODE_STEPS,
+        ..CheckpointInfo::for_request(request.clone(), CartPole::MAX_EPISODE_STEPS)
     };
     let mut run = EnvRun { trainer, env };
     let driven = drive(&mut run, &info, options, out_dir, show_progress, 20)?;
@@ -688,16 +680,7 @@ fn train_continuous(
     };
     let request = TrainRequest { seed: config.seed, ..request.clone() };
     let trainer = Td3Trainer::new(&mut env, &config, request.steps)?;
-    let info = CheckpointInfo {
-        request: request.clone(),
-        tabular: None,
-        dqn: None,
-        td3: Some(config),
-        ppo: None,
-        sac: None,
-        reinforce: None,
-        max_episode_steps,
-    };
+    let info = CheckpointInfo { td3: Some(config), ..CheckpointInfo::for_request(request.clone(), max_episode_steps) };
     let mut run = EnvRun { trainer, env };
     let driven = drive(&mut run, &info, options, out_dir, show_progress, 10)?;
     let agent = run.trainer.agent();
@@ -748,14 +731,8 @@ fn train_policy_gradient(
     let request = TrainRequest { seed: config.seed, ..request.clone() };
     let mut trainer = PpoTrainer::new(CartPole::make, &config, request.steps)?;
     let info = CheckpointInfo {
-        request: request.clone(),
-        tabular: None,
-        dqn: None,
-        td3: None,
         ppo: Some(config),
-        sac: None,
-        reinforce: None,
-        max_episode_steps: CartPole::MAX_EPISODE_STEPS,
+        ..CheckpointInfo::for_request(request.clone(), CartPole::MAX_EPISODE_STEPS)
     };
     let driven = drive(&mut trainer, &info, options, out_dir, show_progress, 20)?;
     let agent = trainer.agent();
@@ -801,16 +778,7 @@ fn train_soft_actor_critic(
     };
     let request = TrainRequest { seed: config.seed, ..request.clone() };
     let trainer = SacTrainer::new(&mut env, &config, request.steps)?;
-    let info = CheckpointInfo {
-        request: request.clone(),
-        tabular: None,
-        dqn: None,
-        td3: None,
-        ppo: None,
-        sac: Some(config),
-        reinforce: None,
-        max_episode_steps,
-    };
+    let info = CheckpointInfo { sac: Some(config), ..CheckpointInfo::for_request(request.clone(), max_episode_steps) };
     let mut run = EnvRun { trainer, env };
     let driven = drive(&mut run, &info, options, out_dir, show_progress, 10)?;
     let agent = run.trainer.agent();

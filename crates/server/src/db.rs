@@ -1,7 +1,7 @@
 //! Storage: one code path over SQLite and PostgreSQL through `sqlx::Any`, runtime queries only
 //! (no build-time `DATABASE_URL`), and a versioned migration table applied at start.
 //!
-//! Portability rules the queries follow: `$1`-style placeholders (both drivers accept them),
+//! Portability rules the queries follow: `$1`-style bind parameters (both drivers accept them),
 //! 64-bit integers everywhere (`BIGINT`; the Any driver decodes `i64` from both), timestamps as
 //! RFC 3339 `TEXT` (they sort correctly as strings), JSON as `TEXT`, aggregates other than
 //! `COUNT(*)` done in Rust (PostgreSQL's `AVG` is `NUMERIC`, which Any cannot decode).

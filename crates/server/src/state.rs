@@ -164,7 +164,8 @@ impl Server {
             summary_cache: Mutex::new(None),
         });
         let (ready_tx, ready_rx) = tokio::sync::oneshot::channel();
-        let worker = crate::worker::spawn(shared.clone(), executor, wake_rx, ready_tx);
+        let worker = crate::worker::spawn(shared.clone(), executor, wake_rx, ready_tx)
+            .map_err(|e| ServerError::Worker(format!("the OS refused to start its thread: {e}")))?;
         match ready_rx.await {
             Ok(Ok(())) => {}
             Ok(Err(message)) => return Err(ServerError::World(message)),

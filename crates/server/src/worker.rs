@@ -121,36 +121,33 @@ pub(crate) fn spawn(
     factory: ExecutorFactory,
     wake: Receiver<()>,
     ready: tokio::sync::oneshot::Sender<Result<(), String>>,
-) -> std::thread::JoinHandle<()> {
+) -> std::io::Result<std::thread::JoinHandle<()>> {
     let runtime = tokio::runtime::Handle::current();
-    std::thread::Builder::new()
-        .name("ferrobot-task-worker".into())
-        .spawn(move || {
-            let mut executor = match factory() {
-                Ok(executor) => executor,
-                Err(message) => {
-                    let _ = ready.send(Err(message));
-                    return;
-                }
-            };
-            let estop = executor.estop();
-            let model = executor.model();
-            shared.parser.update_model(model.clone());
-            let mut publisher = Publisher {
-                static_world: telemetry::world_static(executor.world(), &model),
-                shared: shared.clone(),
-                last_frame: None,
-                rate_window: (Instant::now(), 0),
-                last_objects: None,
-                path: Vec::new(),
-            };
-            // The e-stop latch is the session's: the API presses it through this clone.
-            let _ = shared.estop_slot.set(estop);
-            publisher.publish(executor.world(), true);
-            let _ = ready.send(Ok(()));
-            run_loop(&shared, executor.as_mut(), &mut publisher, &wake, &runtime);
-        })
-        .expect("the OS can start a thread")
+    std::thread::Builder::new().name("ferrobot-task-worker".into()).spawn(move || {
+        let mut executor = match factory() {
+            Ok(executor) => executor,
+            Err(message) => {
+                let _ = ready.send(Err(message));
+                return;
+            }
+        };
+        let estop = executor.estop();
+        let model = executor.model();
+        shared.parser.update_model(model.clone());
+        let mut publisher = Publisher {
+            static_world: telemetry::world_static(executor.world(), &model),
+            shared: shared.clone(),
+            last_frame: None,
+            rate_window: (Instant::now(), 0),
+            last_objects: None,
+            path: Vec::new(),
+        };
+        // The e-stop latch is the session's: the API presses it through this clone.
+        let _ = shared.estop_slot.set(estop);
+        publisher.publish(executor.world(), true);
+        let _ = ready.send(Ok(()));
+        run_loop(&shared, executor.as_mut(), &mut publisher, &wake, &runtime);
+    })
 }
 
 fn run_loop(
