@@ -89,17 +89,8 @@ fn the_shell_answers_piped_lines() {
 #[test]
 fn bench_tasks_runs_every_instruction_in_every_world() {
     let list = scratch("instructions.txt", "# two\nput the blue ball in the blue bin\ngo to the kitchen\n");
-    let v = json(&ferrobot(&[
-        "bench",
-        "tasks",
-        "--instructions",
-        list.to_str().unwrap(),
-        "--worlds",
-        "2",
-        "--seed",
-        "3",
-        "--json",
-    ]));
+    let args = ["bench", "tasks", "--instructions", list.to_str().unwrap(), "--worlds", "2", "--seed", "3", "--json"];
+    let v = json(&ferrobot(&args));
     for key in [
         "instructions",
         "runs",
@@ -115,17 +106,7 @@ fn bench_tasks_runs_every_instruction_in_every_world() {
     assert_eq!(v["instructions"], 2);
     assert_eq!(v["runs"], 4);
     assert_eq!(v["safety_violations"], 0);
-    let again = json(&ferrobot(&[
-        "bench",
-        "tasks",
-        "--instructions",
-        list.to_str().unwrap(),
-        "--worlds",
-        "2",
-        "--seed",
-        "3",
-        "--json",
-    ]));
+    let again = json(&ferrobot(&args));
     assert_eq!(v, again, "deterministic for a seed");
 }
 
