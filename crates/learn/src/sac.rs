@@ -7,7 +7,7 @@ use crate::env::{Env, Space};
 use crate::error::LearnError;
 use crate::lr::LrSchedule;
 use crate::nn::{Adam, Mlp, Network};
-use crate::td3::{Replay, unscale};
+use crate::td3::{Replay, store_env_step, unscale};
 use crate::train_state::{StateReader, StateWriter};
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
@@ -354,16 +354,9 @@ impl SacTrainer {
                 let output = DMatrix::from_column_slice(2 * act_dim, 1, &output);
                 sample_policy(&output, act_dim, &mut self.rng).action.as_slice().to_vec()
             };
-            let transition = env.step(&unscale(&scaled, &self.low, &self.high));
-            self.episode_return += transition.reward;
-            self.replay.push(&self.obs, &scaled, transition.reward as f32, &transition.obs, transition.terminated);
-            if transition.done() {
-                on_episode(step, self.episode_return);
-                self.episode_return = 0.0;
-                self.obs = env.reset(None).0;
-            } else {
-                self.obs = transition.obs;
-            }
+            let bounds = (&self.low[..], &self.high[..]);
+            let (obs, episode_return) = (&mut self.obs, &mut self.episode_return);
+            store_env_step(env, &mut self.replay, obs, episode_return, &scaled, bounds, step, on_episode);
             if step > config.learning_starts {
                 let rate = config.lr_schedule.rate(config.learning_rate, step - 1, self.total_steps);
                 self.learner.actor_adam.learning_rate = rate;

@@ -154,6 +154,34 @@ impl Td3Agent {
     }
 }
 
+/// One off-policy env step (TD3/DDPG and SAC): acts with the scaled action `scaled`, stores the
+/// transition, adds its reward to `episode_return` and, when the episode ends, reports it and
+/// resets `env` into `obs`. Returns whether the episode ended.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn store_env_step<E: Env<Observation = Vec<f32>, Action = Vec<f32>> + ?Sized>(
+    env: &mut E,
+    replay: &mut Replay,
+    obs: &mut Vec<f32>,
+    episode_return: &mut f64,
+    scaled: &[f32],
+    (low, high): (&[f32], &[f32]),
+    step: usize,
+    on_episode: &mut dyn FnMut(usize, f64),
+) -> bool {
+    let transition = env.step(&unscale(scaled, low, high));
+    *episode_return += transition.reward;
+    replay.push(obs, scaled, transition.reward as f32, &transition.obs, transition.terminated);
+    if transition.done() {
+        on_episode(step, *episode_return);
+        *episode_return = 0.0;
+        *obs = env.reset(None).0;
+        true
+    } else {
+        *obs = transition.obs;
+        false
+    }
+}
+
 /// `[-1, 1]` → `[low, high]`, as SB3's `unscale_action`.
 pub(crate) fn unscale(action: &[f32], low: &[f32], high: &[f32]) -> Vec<f32> {
     action.iter().zip(low.iter().zip(high)).map(|(a, (l, h))| l + 0.5 * (a + 1.0) * (h - l)).collect()
@@ -441,16 +469,10 @@ impl Td3Trainer {
                 let action = self.learner.actor.predict(&self.obs);
                 action.iter().zip(&self.noise).map(|(a, n)| (a + n).clamp(-1.0, 1.0)).collect()
             };
-            let transition = env.step(&unscale(&scaled, &self.low, &self.high));
-            self.episode_return += transition.reward;
-            self.replay.push(&self.obs, &scaled, transition.reward as f32, &transition.obs, transition.terminated);
-            if transition.done() {
-                on_episode(step, self.episode_return);
-                self.episode_return = 0.0;
-                self.obs = env.reset(None).0;
+            let bounds = (&self.low[..], &self.high[..]);
+            let (obs, episode_return) = (&mut self.obs, &mut self.episode_return);
+            if store_env_step(env, &mut self.replay, obs, episode_return, &scaled, bounds, step, on_episode) {
                 self.noise.fill(0.0);
-            } else {
-                self.obs = transition.obs;
             }
             if step > config.learning_starts {
                 let rate = config.lr_schedule.rate(config.learning_rate, step - 1, self.total_steps);
