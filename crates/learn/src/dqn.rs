@@ -405,20 +405,7 @@ pub fn evaluate_dqn<E: Env<Observation = Vec<f32>, Action = usize>>(
     episodes: usize,
     seed: u64,
 ) -> Vec<f64> {
-    (0..episodes)
-        .map(|episode| {
-            let (mut obs, _) = env.reset(Some(seed.wrapping_add(episode as u64)));
-            let mut total = 0.0;
-            loop {
-                let step = env.step(&agent.act(&obs));
-                total += step.reward;
-                if step.done() {
-                    break total;
-                }
-                obs = step.obs;
-            }
-        })
-        .collect()
+    crate::env::evaluate_policy(env, |obs| agent.act(obs), episodes, seed)
 }
 
 /// Seconds per DQN gradient step (sample, target forward, online forward, Huber backward,

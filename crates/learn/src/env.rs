@@ -151,6 +151,32 @@ pub trait Env {
     fn action_space(&self) -> Space;
 }
 
+/// Runs `policy` for `episodes` episodes, resetting with `seed`, `seed + 1`, …, and returns each
+/// episode's undiscounted return: the deterministic evaluation every agent's `evaluate_*` is.
+/// `env` must end episodes — wrap it in a [`TimeLimit`](crate::TimeLimit), since a greedy
+/// policy can loop forever.
+pub fn evaluate_policy<E: Env + ?Sized>(
+    env: &mut E,
+    mut policy: impl FnMut(&E::Observation) -> E::Action,
+    episodes: usize,
+    seed: u64,
+) -> Vec<f64> {
+    (0..episodes)
+        .map(|episode| {
+            let (mut obs, _) = env.reset(Some(seed.wrapping_add(episode as u64)));
+            let mut total = 0.0;
+            loop {
+                let step = env.step(&policy(&obs));
+                total += step.reward;
+                if step.done() {
+                    break total;
+                }
+                obs = step.obs;
+            }
+        })
+        .collect()
+}
+
 impl<E: Env + ?Sized> Env for Box<E> {
     type Observation = E::Observation;
     type Action = E::Action;

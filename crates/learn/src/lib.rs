@@ -81,7 +81,7 @@ pub use classic::{Acrobot, CartPole, MountainCarContinuous, Pendulum};
 pub use conv::{Cnn, CnnConfig, ConvLayer, bce_with_logits};
 pub use curve::LearningCurve;
 pub use dqn::{DqnAgent, DqnConfig, ReplayBuffer, evaluate_dqn, time_dqn_update, train_dqn};
-pub use env::{Env, Info, Space, Step};
+pub use env::{Env, Info, Space, Step, evaluate_policy};
 pub use error::LearnError;
 pub use golden::{GoldenReport, check_golden, check_golden_file};
 pub use gridworld::{GRID_MOVES, GridWorld, Terrain};

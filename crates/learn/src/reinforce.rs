@@ -485,18 +485,5 @@ where
     E: Env<Observation = Vec<f32>>,
     E::Action: PolicyAction,
 {
-    (0..episodes)
-        .map(|episode| {
-            let (mut obs, _) = env.reset(Some(seed.wrapping_add(episode as u64)));
-            let mut total = 0.0;
-            loop {
-                let step = env.step(&agent.act::<E::Action>(&obs));
-                total += step.reward;
-                if step.done() {
-                    break total;
-                }
-                obs = step.obs;
-            }
-        })
-        .collect()
+    crate::env::evaluate_policy(env, |obs| agent.act::<E::Action>(obs), episodes, seed)
 }

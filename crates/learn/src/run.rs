@@ -6,21 +6,23 @@ use crate::classic::CartPole;
 use crate::classic::{MountainCarContinuous, Pendulum};
 use crate::curve::{LearningCurve, write_file};
 use crate::dqn::{DqnAgent, DqnConfig, DqnTrainer, evaluate_dqn};
+use crate::env::{Env, evaluate_policy};
 use crate::error::LearnError;
 use crate::gridworld::GridWorld;
+use crate::lr::LrSchedule;
 use crate::nn::Mlp;
 use crate::pick_and_sort::PickAndSort;
 use crate::ppo::{PpoAgent, PpoConfig, PpoTrainer, evaluate_ppo};
 use crate::reach::TwoLinkReach;
 use crate::reinforce::ReinforceConfig;
 use crate::resume::{TrainOptions, evaluate_reinforce_run, reach_figures_with, train_reinforce_run};
-use crate::sac::{SacAgent, SacConfig, SacTrainer, evaluate_sac};
+use crate::sac::{SacAgent, SacConfig, SacTrainer};
 use crate::safetensors::{Tensor, TensorData, from_safetensors, to_safetensors};
 use crate::tabular::{
     QTable, Schedule, TabularAlgorithm, TabularConfig, evaluate_greedy, train_tabular, value_iteration,
 };
-use crate::td3::{ActionNoise, Td3Agent, Td3Config, Td3Trainer, evaluate_td3};
-use crate::train_state::{Driven, EnvRun, StatefulEnv, drive, resumed_info, saved_config};
+use crate::td3::{ActionNoise, Td3Agent, Td3Config, Td3Trainer};
+use crate::train_state::{Driven, EnvRun, Resumable, StatefulEnv, drive, resumed_info, saved_config};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Instant;
@@ -345,14 +347,11 @@ pub fn evaluate_run(dir: &Path, episodes: usize) -> Result<RunSummary, LearnErro
     if info.dqn.is_some() {
         return evaluate_deep(&info, &tensors, &tensor_path, episodes, started);
     }
-    if info.td3.is_some() {
+    if info.td3.is_some() || info.sac.is_some() {
         return evaluate_continuous(&info, &tensors, &tensor_path, episodes, started);
     }
     if info.ppo.is_some() {
         return evaluate_policy_gradient(&info, &tensors, &tensor_path, episodes, started);
-    }
-    if info.sac.is_some() {
-        return evaluate_soft_actor_critic(&info, &tensors, &tensor_path, episodes, started);
     }
     if info.reinforce.is_some() {
         return evaluate_reinforce_run(&info, &tensors, &tensor_path, episodes, started);
@@ -511,15 +510,8 @@ fn train_deep(
     started: Instant,
 ) -> Result<RunSummary, LearnError> {
     let mut env = deep_env(&request.env)?;
-    let config = match resumed_info(options, request)? {
-        Some(info) => saved_config(options, info.dqn.as_ref(), "dqn")?,
-        None => {
-            let mut config =
-                DqnConfig { double: request.algo == "double-dqn", seed: request.seed, ..DqnConfig::default() };
-            config.lr_schedule = options.lr_schedule.unwrap_or(config.lr_schedule);
-            config
-        }
-    };
+    let fresh = DqnConfig { double: request.algo == "double-dqn", seed: request.seed, ..DqnConfig::default() };
+    let config = run_config(options, request, "dqn", |info| info.dqn.as_ref(), fresh, |c| &mut c.lr_schedule)?;
     // A resumed run keeps its seed.
     let request = TrainRequest { seed: config.seed, ..request.clone() };
     let trainer = DqnTrainer::new(&mut env, &config, request.steps)?;
@@ -586,16 +578,6 @@ impl ContinuousEnv {
         }
     }
 
-    /// `(observation, action)` sizes.
-    fn dims(&self) -> (usize, usize) {
-        use crate::env::Env;
-        match self {
-            Self::Pendulum(env) => (env.observation_space().flat_dim(), env.action_space().flat_dim()),
-            Self::MountainCar(env) => (env.observation_space().flat_dim(), env.action_space().flat_dim()),
-            Self::Reach(env) => (env.observation_space().flat_dim(), env.action_space().flat_dim()),
-        }
-    }
-
     /// The env behind the crate's state-saving interface.
     fn boxed(self) -> Box<dyn StatefulEnv<Vec<f32>>> {
         match self {
@@ -610,22 +592,6 @@ impl ContinuousEnv {
             Self::Pendulum(_) => Pendulum::MAX_EPISODE_STEPS,
             Self::MountainCar(_) => MountainCarContinuous::MAX_EPISODE_STEPS,
             Self::Reach(_) => TwoLinkReach::MAX_EPISODE_STEPS,
-        }
-    }
-
-    fn evaluate(&mut self, agent: &Td3Agent, episodes: usize, seed: u64) -> Vec<f64> {
-        match self {
-            Self::Pendulum(env) => evaluate_td3(env, agent, episodes, seed),
-            Self::MountainCar(env) => evaluate_td3(env, agent, episodes, seed),
-            Self::Reach(env) => evaluate_td3(env, agent, episodes, seed),
-        }
-    }
-
-    fn evaluate_sac(&mut self, agent: &SacAgent, episodes: usize, seed: u64) -> Vec<f64> {
-        match self {
-            Self::Pendulum(env) => evaluate_sac(env, agent, episodes, seed),
-            Self::MountainCar(env) => evaluate_sac(env, agent, episodes, seed),
-            Self::Reach(env) => evaluate_sac(env, agent, episodes, seed),
         }
     }
 }
@@ -670,26 +636,44 @@ fn train_continuous(
     let env = ContinuousEnv::new(&request.env)?;
     let max_episode_steps = env.max_episode_steps();
     let mut env = env.boxed();
-    let config = match resumed_info(options, request)? {
-        Some(info) => saved_config(options, info.td3.as_ref(), "td3")?,
-        None => {
-            let mut config = continuous_config(&request.env, &request.algo, request.seed);
-            config.lr_schedule = options.lr_schedule.unwrap_or(config.lr_schedule);
-            config
-        }
-    };
+    let fresh = continuous_config(&request.env, &request.algo, request.seed);
+    let config = run_config(options, request, "td3", |info| info.td3.as_ref(), fresh, |c| &mut c.lr_schedule)?;
     let request = TrainRequest { seed: config.seed, ..request.clone() };
     let trainer = Td3Trainer::new(&mut env, &config, request.steps)?;
-    let info = CheckpointInfo { td3: Some(config), ..CheckpointInfo::for_request(request.clone(), max_episode_steps) };
-    let mut run = EnvRun { trainer, env };
-    let driven = drive(&mut run, &info, options, out_dir, show_progress, 10)?;
-    let agent = run.trainer.agent();
-    let eval_seed = request.seed.wrapping_add(1_000_000);
-    let returns = evaluate_td3(&mut run.env, &agent, request.eval_episodes, eval_seed);
-    let reach = reach_extra(&request.env, |obs| agent.act(obs), request.eval_episodes, eval_seed);
-    Ok(summary(&info, &returns, started, run_extra(&driven, run.trainer.steps(), reach)))
+    let info = CheckpointInfo { td3: Some(config), ..CheckpointInfo::for_request(request, max_episode_steps) };
+    let run = EnvRun { trainer, env };
+    finish_continuous(run, &info, options, out_dir, show_progress, started, Td3Trainer::agent, Td3Agent::act)
 }
 
+/// Trains a TD3/DDPG or SAC run to its budget, then evaluates the policy `agent` takes from the
+/// trainer (acting with `act`) deterministically, with the arm's reach figures where they apply.
+#[allow(clippy::too_many_arguments)]
+fn finish_continuous<T, A>(
+    mut run: EnvRun<T, Box<dyn StatefulEnv<Vec<f32>>>>,
+    info: &CheckpointInfo,
+    options: &TrainOptions,
+    out_dir: &Path,
+    show_progress: bool,
+    started: Instant,
+    agent: impl FnOnce(&T) -> A,
+    act: impl Fn(&A, &[f32]) -> Vec<f32>,
+) -> Result<RunSummary, LearnError>
+where
+    EnvRun<T, Box<dyn StatefulEnv<Vec<f32>>>>: Resumable,
+{
+    let driven = drive(&mut run, info, options, out_dir, show_progress, 10)?;
+    let agent = agent(&run.trainer);
+    let (episodes, seed) = (info.request.eval_episodes, info.request.seed.wrapping_add(1_000_000));
+    let returns = evaluate_policy(&mut run.env, |obs| act(&agent, obs), episodes, seed);
+    let reach = reach_extra(&info.request.env, |obs| act(&agent, obs), episodes, seed);
+    Ok(summary(info, &returns, started, run_extra(&driven, run.steps(), reach)))
+}
+
+/// A continuous-control policy: observation to action.
+type ContinuousPolicy = Box<dyn Fn(&[f32]) -> Vec<f32>>;
+
+/// Evaluates a TD3/DDPG (actor `actor.mu`, tanh output) or SAC (actor `actor.net`, mean and
+/// log-σ per action) policy checkpoint.
 fn evaluate_continuous(
     info: &CheckpointInfo,
     tensors: &BTreeMap<String, Tensor>,
@@ -697,19 +681,28 @@ fn evaluate_continuous(
     episodes: usize,
     started: Instant,
 ) -> Result<RunSummary, LearnError> {
-    let actor = read_network(tensors, "actor.mu", path)?.with_tanh_output();
+    let sac = info.sac.is_some();
+    let (prefix, outputs_per_action) = if sac { ("actor.net", 2) } else { ("actor.mu", 1) };
+    let actor = read_network(tensors, prefix, path)?;
     let bound = |name: &str| match tensors.get(name).map(|t| &t.data) {
         Some(TensorData::F32(values)) => Ok(values.clone()),
         _ => Err(LearnError::Parse { path: path.to_path_buf(), line: 1, message: format!("no F32 tensor `{name}`") }),
     };
-    let agent = Td3Agent { actor, low: bound("action_low")?, high: bound("action_high")? };
-    let mut env = ContinuousEnv::new(&info.request.env)?;
-    let (obs_dim, act_dim) = env.dims();
-    check_network(&agent.actor, obs_dim, act_dim, "actor.mu", path)?;
-    check_bounds(&agent.low, &agent.high, act_dim, path)?;
-    let seed = info.request.seed.wrapping_add(2_000_000);
-    let returns = env.evaluate(&agent, episodes.max(1), seed);
-    Ok(summary(info, &returns, started, reach_extra(&info.request.env, |obs| agent.act(obs), episodes.max(1), seed)))
+    let (low, high) = (bound("action_low")?, bound("action_high")?);
+    let mut env = ContinuousEnv::new(&info.request.env)?.boxed();
+    let act_dim = env.action_space().flat_dim();
+    check_network(&actor, env.observation_space().flat_dim(), outputs_per_action * act_dim, prefix, path)?;
+    check_bounds(&low, &high, act_dim, path)?;
+    let (episodes, seed) = (episodes.max(1), info.request.seed.wrapping_add(2_000_000));
+    let act: ContinuousPolicy = if sac {
+        let agent = SacAgent { actor, low, high };
+        Box::new(move |obs| agent.act(obs))
+    } else {
+        let agent = Td3Agent { actor: actor.with_tanh_output(), low, high };
+        Box::new(move |obs| agent.act(obs))
+    };
+    let returns = evaluate_policy(&mut env, |obs| act(obs), episodes, seed);
+    Ok(summary(info, &returns, started, reach_extra(&info.request.env, act, episodes, seed)))
 }
 
 fn train_policy_gradient(
@@ -720,14 +713,8 @@ fn train_policy_gradient(
     started: Instant,
 ) -> Result<RunSummary, LearnError> {
     deep_env(&request.env)?;
-    let config = match resumed_info(options, request)? {
-        Some(info) => saved_config(options, info.ppo.as_ref(), "ppo")?,
-        None => {
-            let mut config = PpoConfig { seed: request.seed, ..PpoConfig::default() };
-            config.lr_schedule = options.lr_schedule.unwrap_or(config.lr_schedule);
-            config
-        }
-    };
+    let fresh = PpoConfig { seed: request.seed, ..PpoConfig::default() };
+    let config = run_config(options, request, "ppo", |info| info.ppo.as_ref(), fresh, |c| &mut c.lr_schedule)?;
     let request = TrainRequest { seed: config.seed, ..request.clone() };
     let mut trainer = PpoTrainer::new(CartPole::make, &config, request.steps)?;
     let info = CheckpointInfo {
@@ -768,46 +755,34 @@ fn train_soft_actor_critic(
     let env = ContinuousEnv::new(&request.env)?;
     let max_episode_steps = env.max_episode_steps();
     let mut env = env.boxed();
-    let config = match resumed_info(options, request)? {
-        Some(info) => saved_config(options, info.sac.as_ref(), "sac")?,
-        None => {
-            let mut config = SacConfig { seed: request.seed, ..SacConfig::default() };
-            config.lr_schedule = options.lr_schedule.unwrap_or(config.lr_schedule);
-            config
-        }
-    };
+    let fresh = SacConfig { seed: request.seed, ..SacConfig::default() };
+    let config = run_config(options, request, "sac", |info| info.sac.as_ref(), fresh, |c| &mut c.lr_schedule)?;
     let request = TrainRequest { seed: config.seed, ..request.clone() };
     let trainer = SacTrainer::new(&mut env, &config, request.steps)?;
-    let info = CheckpointInfo { sac: Some(config), ..CheckpointInfo::for_request(request.clone(), max_episode_steps) };
-    let mut run = EnvRun { trainer, env };
-    let driven = drive(&mut run, &info, options, out_dir, show_progress, 10)?;
-    let agent = run.trainer.agent();
-    let eval_seed = request.seed.wrapping_add(1_000_000);
-    let returns = evaluate_sac(&mut run.env, &agent, request.eval_episodes, eval_seed);
-    let reach = reach_extra(&request.env, |obs| agent.act(obs), request.eval_episodes, eval_seed);
-    Ok(summary(&info, &returns, started, run_extra(&driven, run.trainer.steps(), reach)))
+    let info = CheckpointInfo { sac: Some(config), ..CheckpointInfo::for_request(request, max_episode_steps) };
+    let run = EnvRun { trainer, env };
+    finish_continuous(run, &info, options, out_dir, show_progress, started, SacTrainer::agent, SacAgent::act)
 }
 
-fn evaluate_soft_actor_critic(
-    info: &CheckpointInfo,
-    tensors: &BTreeMap<String, Tensor>,
-    path: &Path,
-    episodes: usize,
-    started: Instant,
-) -> Result<RunSummary, LearnError> {
-    let actor = read_network(tensors, "actor.net", path)?;
-    let bound = |name: &str| match tensors.get(name).map(|t| &t.data) {
-        Some(TensorData::F32(values)) => Ok(values.clone()),
-        _ => Err(LearnError::Parse { path: path.to_path_buf(), line: 1, message: format!("no F32 tensor `{name}`") }),
-    };
-    let agent = SacAgent { actor, low: bound("action_low")?, high: bound("action_high")? };
-    let mut env = ContinuousEnv::new(&info.request.env)?;
-    let (obs_dim, act_dim) = env.dims();
-    check_network(&agent.actor, obs_dim, 2 * act_dim, "actor.net", path)?;
-    check_bounds(&agent.low, &agent.high, act_dim, path)?;
-    let seed = info.request.seed.wrapping_add(2_000_000);
-    let returns = env.evaluate_sac(&agent, episodes.max(1), seed);
-    Ok(summary(info, &returns, started, reach_extra(&info.request.env, |obs| agent.act(obs), episodes.max(1), seed)))
+/// This run's hyperparameters: a resumed checkpoint's set `name` (read by `saved`), else `fresh`
+/// with the `--lr-schedule` override written through `schedule`.
+fn run_config<C: Clone>(
+    options: &TrainOptions,
+    request: &TrainRequest,
+    name: &str,
+    saved: impl FnOnce(&CheckpointInfo) -> Option<&C>,
+    mut fresh: C,
+    schedule: impl FnOnce(&mut C) -> &mut LrSchedule,
+) -> Result<C, LearnError> {
+    match resumed_info(options, request)? {
+        Some(info) => saved_config(options, saved(&info), name),
+        None => {
+            if let Some(chosen) = options.lr_schedule {
+                *schedule(&mut fresh) = chosen;
+            }
+            Ok(fresh)
+        }
+    }
 }
 
 /// On the arm, the final fingertip distances of a deterministic evaluation (the same episodes as

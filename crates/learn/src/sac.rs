@@ -444,18 +444,5 @@ pub fn evaluate_sac<E: Env<Observation = Vec<f32>, Action = Vec<f32>>>(
     episodes: usize,
     seed: u64,
 ) -> Vec<f64> {
-    (0..episodes)
-        .map(|episode| {
-            let (mut obs, _) = env.reset(Some(seed.wrapping_add(episode as u64)));
-            let mut total = 0.0;
-            loop {
-                let step = env.step(&agent.act(&obs));
-                total += step.reward;
-                if step.done() {
-                    break total;
-                }
-                obs = step.obs;
-            }
-        })
-        .collect()
+    crate::env::evaluate_policy(env, |obs| agent.act(obs), episodes, seed)
 }

@@ -305,20 +305,7 @@ pub fn evaluate_greedy<E: Env<Observation = usize, Action = usize>>(
     episodes: usize,
     seed: u64,
 ) -> Vec<f64> {
-    (0..episodes)
-        .map(|episode| {
-            let (mut state, _) = env.reset(Some(seed.wrapping_add(episode as u64)));
-            let mut total = 0.0;
-            loop {
-                let step = env.step(&q.greedy(state));
-                total += step.reward;
-                state = step.obs;
-                if step.done() {
-                    break total;
-                }
-            }
-        })
-        .collect()
+    crate::env::evaluate_policy(env, |state| q.greedy(*state), episodes, seed)
 }
 
 /// One possible outcome of an action in a [`FiniteMdp`].
