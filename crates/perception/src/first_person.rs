@@ -5,8 +5,8 @@
 //! detection into the world from the pinhole model: bearing from the image column, range from
 //! the row where the object meets the floor (the camera's height is known) or from a LiDAR beam.
 
-use crate::binary::{Component, Labels, connected_components, open_reconstruct, segment_hsv};
-use crate::color::rgb_to_hsv;
+use crate::binary::{Component, Labels, PixelBox, connected_components, open_reconstruct, segment_hsv};
+use crate::color::{Hsv, rgb_to_hsv};
 use crate::detect::DetectorConfig;
 use crate::error::{PerceptionError, Result, check_positive};
 use crate::eval::BoundingBox;
@@ -231,6 +231,7 @@ pub fn segment_first_person(
             continue;
         }
         let labels = connected_components(&open_reconstruct(&raw, config.open_radius));
+        let labels = split_layered(labels, &hsv, config.min_area);
         for c in &labels.components {
             if c.area < config.min_area.max(1) {
                 continue;
@@ -343,6 +344,155 @@ pub fn locate(d: &FirstPersonDetection, camera: &PinholeCamera, eye: Pose2, scan
     let centre_heading = eye.theta + d.bearing_rad;
     let t = depth / d.bearing_rad.cos().max(1e-6);
     [eye.x + t * centre_heading.cos(), eye.y + t * centre_heading.sin()]
+}
+
+/// Splits every component that is two same-coloured objects one behind the other into the two
+/// (repeatedly, so three in a row come apart too), renumbering the labels so `k` is
+/// `components[k - 1]` again.
+///
+/// The render is flat-coloured, so the only trace of such a pair is the silhouette's lower edge:
+/// everything stands on the floor and the floor's row gives depth, so where a nearer object's
+/// side hides a farther one the lowest row of each column jumps down by many rows between two
+/// neighbouring columns, while along one object it moves by a row or two (see [`layered_split`]
+/// for the tests that keep a dumbbell's bar or a cube's steep side face whole).
+fn split_layered(mut labels: Labels, hsv: &[Hsv], min_area: usize) -> Labels {
+    let mut next = labels.components.iter().map(|c| c.label).max().unwrap_or(0) + 1;
+    let mut queue: std::collections::VecDeque<(Component, u32)> = labels.components.drain(..).map(|c| (c, 0)).collect();
+    let mut done = Vec::new();
+    while let Some((c, splits)) = queue.pop_front() {
+        let Some((far, near)) = (splits < 2).then(|| layered_split(&labels, hsv, &c, min_area)).flatten() else {
+            done.push(c);
+            continue;
+        };
+        for pixels in [far, near] {
+            for &i in &pixels {
+                labels.labels[i] = next;
+            }
+            queue.push_back((component_of(next, &pixels, labels.width), splits + 1));
+            next += 1;
+        }
+    }
+    // Raster order of the first pixel, as connected_components gives it, then labels 1..=n.
+    done.sort_by_key(|c| (c.bbox.y_min, c.bbox.x_min, c.label));
+    let mut renumber = vec![0u32; next as usize];
+    for (k, c) in done.iter_mut().enumerate() {
+        renumber[c.label as usize] = k as u32 + 1;
+        c.label = k as u32 + 1;
+    }
+    for label in &mut labels.labels {
+        *label = renumber.get(*label as usize).copied().unwrap_or(0);
+    }
+    labels.components = done;
+    labels
+}
+
+/// The component of pixels `pixels` (row-major indices into an image `width` wide).
+fn component_of(label: u32, pixels: &[usize], width: usize) -> Component {
+    let mut bbox = PixelBox { x_min: u32::MAX, y_min: u32::MAX, x_max: 0, y_max: 0 };
+    let (mut sx, mut sy) = (0.0, 0.0);
+    for &i in pixels {
+        let (x, y) = ((i % width) as u32, (i / width) as u32);
+        bbox = PixelBox {
+            x_min: bbox.x_min.min(x),
+            y_min: bbox.y_min.min(y),
+            x_max: bbox.x_max.max(x),
+            y_max: bbox.y_max.max(y),
+        };
+        sx += f64::from(x);
+        sy += f64::from(y);
+    }
+    let n = pixels.len().max(1) as f64;
+    Component { label, area: pixels.len(), bbox, centroid: [sx / n, sy / n] }
+}
+
+/// The (far, near) pixels of component `c` if it is two objects one behind the other, else
+/// `None`. The split is the largest jump of the lowest row between neighbouring columns,
+/// taken only when
+/// * the jump is at least `max(4 px, 12 % of the box height)`, and the far side is level
+///   beside it (three steps of at most a row that sum to at most a row) — a yawed cube's side
+///   face slopes on past any steep stretch of it;
+/// * the far side is at least 4 columns wide and the near side 3, and the far side's lowest
+///   row is a jump above the near side's (its floor contact is farther away) — a single
+///   object's steep side face ends at its silhouette's edge, with no flat far side beyond it;
+/// * the far side never reaches lower than half a jump below its row at the split — a
+///   dumbbell's raised bar has a bell on each side, so the bar side always does — and does not
+///   touch the image border (a dumbbell cut by the frame shows one bell and its bar);
+/// * the far side stands on visible floor beside the split (the pixel under its lowest row is
+///   unsaturated and bright): an object whose lower part is hidden by a nearer one of another
+///   colour has a jump of its own, but that occluder, not floor, lies under it.
+///
+/// Columns on the far side go to the far object. On the near side the far object may show above
+/// the near one until its own edge, where the top row jumps down: the near object's top is the
+/// highest top row beyond that edge, and near-side pixels above it go to the far object.
+fn layered_split(labels: &Labels, hsv: &[Hsv], c: &Component, min_area: usize) -> Option<(Vec<usize>, Vec<usize>)> {
+    let (b, w) = (c.bbox, labels.width);
+    let at = |x: u32, y: u32| y as usize * w + x as usize;
+    // Per column: (top, bottom) rows of the component's pixels.
+    let cols: Vec<Option<(u32, u32)>> = (b.x_min..=b.x_max)
+        .map(|x| {
+            let mut rows = (b.y_min..=b.y_max).filter(|&y| labels.labels[at(x, y)] == c.label);
+            let top = rows.next()?;
+            Some((top, rows.next_back().unwrap_or(top)))
+        })
+        .collect();
+    let n = cols.len();
+    let jump_min = 4.0f64.max(0.12 * f64::from(b.y_max - b.y_min + 1));
+    let bottom = |i: usize| cols[i].map(|(_, bo)| f64::from(bo));
+    // The near object's side: the largest jump of the lowest row between neighbouring columns.
+    // (A yawed near box whose side face shows slants there instead, over a few columns; splitting
+    // on such ramps too cost more single objects — a cube's own sloped face — than it found.)
+    let (split, jump) = (0..n.saturating_sub(1))
+        .filter_map(|i| Some((i, bottom(i + 1)? - bottom(i)?)))
+        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))?;
+    if jump.abs() < jump_min {
+        return None;
+    }
+    // Far and near column ranges (indices into `cols`), each listed from the split outwards.
+    let (far, near): (Vec<usize>, Vec<usize>) = if jump > 0.0 {
+        ((0..=split).rev().collect(), (split + 1..n).collect())
+    } else {
+        ((split + 1..n).collect(), (0..=split).rev().collect())
+    };
+    if far.len() < 4 || near.len() < 3 {
+        return None;
+    }
+    let lowest = |side: &[usize]| side.iter().filter_map(|&i| bottom(i)).fold(f64::MIN, f64::max);
+    let far_at_split = bottom(far[0])?;
+    let beside: Vec<f64> = far.windows(2).take(3).filter_map(|p| Some(bottom(p[1])? - bottom(p[0])?)).collect();
+    if beside.len() < 3
+        || beside.iter().any(|s| s.abs() > 1.0)
+        || beside.iter().sum::<f64>().abs() > 1.0
+        || lowest(&far) + jump_min > lowest(&near)
+        || lowest(&far) > far_at_split + jump_min / 2.0
+    {
+        return None;
+    }
+    let border = |i: usize| {
+        let x = b.x_min as usize + i;
+        x == 0 || x + 1 >= w
+    };
+    let on_floor = |i: usize| {
+        let (x, y) = (b.x_min + i as u32, cols[i].map_or(u32::MAX, |(_, bo)| bo) as usize + 1);
+        y < labels.height && hsv.get(y * w + x as usize).is_some_and(|p| p.s < 0.2 && p.v > 0.5)
+    };
+    if far.iter().any(|&i| border(i)) || !far.iter().take(2).all(|&i| on_floor(i)) {
+        return None;
+    }
+    // Where the far object stops showing above the near one: the first top-row jump down.
+    let top = |i: usize| cols[i].map(|(t, _)| f64::from(t));
+    let edge = near.windows(2).position(|p| matches!((top(p[0]), top(p[1])), (Some(a), Some(z)) if z - a >= jump_min));
+    let own = edge.map_or(&near[..], |k| &near[k + 1..]);
+    let near_top = own.iter().filter_map(|&i| cols[i].map(|(t, _)| t)).min()?;
+    let (mut far_px, mut near_px) = (Vec::new(), Vec::new());
+    for (i, x) in (b.x_min..=b.x_max).enumerate() {
+        let near_column = if jump > 0.0 { i > split } else { i <= split };
+        for y in b.y_min..=b.y_max {
+            if labels.labels[at(x, y)] == c.label {
+                if near_column && y >= near_top { near_px.push(at(x, y)) } else { far_px.push(at(x, y)) }
+            }
+        }
+    }
+    (far_px.len() >= min_area.max(1) && near_px.len() >= min_area.max(1)).then_some((far_px, near_px))
 }
 
 /// (column, row) of the silhouette's lowest point: the centre of the run of columns that reach

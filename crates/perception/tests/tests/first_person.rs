@@ -7,6 +7,7 @@ use ferrobot_sim::{
     CAMERA_HEIGHT_M, CameraKind, CameraSpec, Object, RobotSpec, Scenario, Shape, Vec2, World, capture_camera,
     colour_by_name,
 };
+use std::f64::consts::FRAC_PI_2;
 
 const W: u32 = 320;
 const H: u32 = 240;
@@ -149,4 +150,65 @@ fn the_silhouette_forest_tells_the_shapes_apart() {
     }
     assert!(right * 10 >= total * 9, "{right} of {total} views classified right");
     assert_eq!(forest.feature_importances().len(), SilhouetteFeatures::NAMES.len());
+}
+
+/// The pixel box of object `index` as the render shows it (occlusion included).
+fn drawn_box(w: &World, index: usize) -> BoundingBox {
+    let owners = ferrobot_sim::first_person_owners(w, 0, None).unwrap();
+    let me = Some(ferrobot_sim::Owner::new(ferrobot_sim::Owner::OBJECT, index));
+    let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, 0.0f64, 0.0f64);
+    for (k, _) in owners.iter().enumerate().filter(|(_, o)| **o == me) {
+        let (x, y) = ((k % W as usize) as f64, (k / W as usize) as f64);
+        (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x + 1.0), y1.max(y + 1.0));
+    }
+    BoundingBox { x_min: x0, y_min: y0, x_max: x1, y_max: y1 }
+}
+
+#[test]
+fn same_coloured_objects_one_behind_the_other_come_apart() {
+    // A blue book in front of the left half of a blue cube, its spine to the camera: one blob
+    // in a flat-coloured render, the book's right edge in front of the cube.
+    let objects = vec![
+        object("cube", "blue", Shape::Box { width: 0.1, height: 0.1 }, Pose2::new(0.105 + 0.95, -0.05, 0.2)),
+        object("book", "blue", Shape::Box { width: 0.14, height: 0.09 }, Pose2::new(0.105 + 0.78, 0.03, FRAC_PI_2)),
+    ];
+    let w = world(Pose2::new(0.0, 0.0, 0.0), objects);
+    let image = from_color_image(&capture_camera(&w, 0).unwrap()).unwrap();
+    let found = segment_first_person(&image, &camera(), eye(&w), &DetectorConfig::default()).unwrap();
+    let (cube, book) = (drawn_box(&w, 0), drawn_box(&w, 1));
+    assert!(cube.iou(&book) > 0.0, "the scene must overlap the two in the image: {cube:?} {book:?}");
+    assert_eq!(found.len(), 2, "{found:#?}");
+    for (name, truth) in [("cube", cube), ("book", book)] {
+        let best = found.iter().map(|d| d.bbox.iou(&truth)).fold(0.0, f64::max);
+        assert!(best >= 0.7, "the {name} ({truth:?}) is found only at IoU {best:.2}: {found:#?}");
+    }
+}
+
+#[test]
+fn one_object_stays_one_detection_at_every_yaw() {
+    // A dumbbell's raised bar and a cube's steep side face are outline steps of one object.
+    for class in FIRST_PERSON_CLASSES {
+        for k in 0..12 {
+            let (size, range, yaw) = (f64::from(k % 3) / 2.0, 0.4 + 0.07 * f64::from(k), 0.27 * f64::from(k));
+            let w = {
+                let (kind, shape) = match class {
+                    ObjectClass::Ball => ("ball", Shape::Circle { radius: 0.03 + 0.03 * size }),
+                    ObjectClass::Cube => ("cube", Shape::Box { width: 0.06 + 0.06 * size, height: 0.06 + 0.06 * size }),
+                    ObjectClass::Book => {
+                        ("book", Shape::Box { width: 1.6 * (0.07 + 0.03 * size), height: 0.07 + 0.03 * size })
+                    }
+                    ObjectClass::Dumbbell => {
+                        ("dumbbell", Shape::Box { width: 2.8 * (0.035 + 0.015 * size), height: 0.035 + 0.015 * size })
+                    }
+                };
+                world(
+                    Pose2::new(0.0, 0.0, 0.0),
+                    vec![object(kind, "orange", shape, Pose2::new(0.105 + range, 0.0, yaw))],
+                )
+            };
+            let image = from_color_image(&capture_camera(&w, 0).unwrap()).unwrap();
+            let found = segment_first_person(&image, &camera(), eye(&w), &DetectorConfig::default()).unwrap();
+            assert_eq!(found.len(), 1, "{class:?} at {range:.2} m, yaw {yaw:.2}: {found:#?}");
+        }
+    }
 }
