@@ -110,8 +110,9 @@ fn first_person_detections_land_on_the_objects() {
     assert_eq!(again, found, "same image, same detections");
 }
 
-/// One object of `class` alone in view at `range` m and yaw `yaw`; its silhouette features.
-fn view(class: ObjectClass, size: f64, range: f64, yaw: f64) -> Option<SilhouetteFeatures> {
+/// One orange object of `class` (`size` in [0, 1] of the bench's range) alone in view at
+/// `range` m and yaw `yaw`.
+fn alone(class: ObjectClass, size: f64, range: f64, yaw: f64) -> World {
     let (kind, shape) = match class {
         ObjectClass::Ball => ("ball", Shape::Circle { radius: 0.03 + 0.03 * size }),
         ObjectClass::Cube => ("cube", Shape::Box { width: 0.06 + 0.06 * size, height: 0.06 + 0.06 * size }),
@@ -120,10 +121,18 @@ fn view(class: ObjectClass, size: f64, range: f64, yaw: f64) -> Option<Silhouett
             ("dumbbell", Shape::Box { width: 2.8 * (0.035 + 0.015 * size), height: 0.035 + 0.015 * size })
         }
     };
-    let w = world(Pose2::new(0.0, 0.0, 0.0), vec![object(kind, "orange", shape, Pose2::new(0.105 + range, 0.0, yaw))]);
-    let image = from_color_image(&capture_camera(&w, 0).unwrap()).unwrap();
-    let found = segment_first_person(&image, &camera(), eye(&w), &DetectorConfig::default()).unwrap();
-    found.into_iter().next().map(|d| d.features)
+    world(Pose2::new(0.0, 0.0, 0.0), vec![object(kind, "orange", shape, Pose2::new(0.105 + range, 0.0, yaw))])
+}
+
+/// What the detector finds in `w`'s camera image.
+fn detect(w: &World) -> Vec<FirstPersonDetection> {
+    let image = from_color_image(&capture_camera(w, 0).unwrap()).unwrap();
+    segment_first_person(&image, &camera(), eye(w), &DetectorConfig::default()).unwrap()
+}
+
+/// The silhouette features of one object alone in view (see [`alone`]).
+fn view(class: ObjectClass, size: f64, range: f64, yaw: f64) -> Option<SilhouetteFeatures> {
+    detect(&alone(class, size, range, yaw)).into_iter().next().map(|d| d.features)
 }
 
 #[test]
@@ -173,8 +182,7 @@ fn same_coloured_objects_one_behind_the_other_come_apart() {
         object("book", "blue", Shape::Box { width: 0.14, height: 0.09 }, Pose2::new(0.105 + 0.78, 0.03, FRAC_PI_2)),
     ];
     let w = world(Pose2::new(0.0, 0.0, 0.0), objects);
-    let image = from_color_image(&capture_camera(&w, 0).unwrap()).unwrap();
-    let found = segment_first_person(&image, &camera(), eye(&w), &DetectorConfig::default()).unwrap();
+    let found = detect(&w);
     let (cube, book) = (drawn_box(&w, 0), drawn_box(&w, 1));
     assert!(cube.iou(&book) > 0.0, "the scene must overlap the two in the image: {cube:?} {book:?}");
     assert_eq!(found.len(), 2, "{found:#?}");
@@ -190,24 +198,7 @@ fn one_object_stays_one_detection_at_every_yaw() {
     for class in FIRST_PERSON_CLASSES {
         for k in 0..12 {
             let (size, range, yaw) = (f64::from(k % 3) / 2.0, 0.4 + 0.07 * f64::from(k), 0.27 * f64::from(k));
-            let w = {
-                let (kind, shape) = match class {
-                    ObjectClass::Ball => ("ball", Shape::Circle { radius: 0.03 + 0.03 * size }),
-                    ObjectClass::Cube => ("cube", Shape::Box { width: 0.06 + 0.06 * size, height: 0.06 + 0.06 * size }),
-                    ObjectClass::Book => {
-                        ("book", Shape::Box { width: 1.6 * (0.07 + 0.03 * size), height: 0.07 + 0.03 * size })
-                    }
-                    ObjectClass::Dumbbell => {
-                        ("dumbbell", Shape::Box { width: 2.8 * (0.035 + 0.015 * size), height: 0.035 + 0.015 * size })
-                    }
-                };
-                world(
-                    Pose2::new(0.0, 0.0, 0.0),
-                    vec![object(kind, "orange", shape, Pose2::new(0.105 + range, 0.0, yaw))],
-                )
-            };
-            let image = from_color_image(&capture_camera(&w, 0).unwrap()).unwrap();
-            let found = segment_first_person(&image, &camera(), eye(&w), &DetectorConfig::default()).unwrap();
+            let found = detect(&alone(class, size, range, yaw));
             assert_eq!(found.len(), 1, "{class:?} at {range:.2} m, yaw {yaw:.2}: {found:#?}");
         }
     }
