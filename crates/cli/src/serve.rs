@@ -15,7 +15,7 @@ pub struct ServeCommand {
     /// Database URL: `sqlite://FILE?mode=rwc` (created if absent) or `postgres://user:pass@host/db`.
     #[arg(long, default_value = "sqlite://ferrobot.db?mode=rwc")]
     db: String,
-    /// Scenario YAML for the world (default: the task crate's built-in default world).
+    /// Scenario YAML for the world (default: the simulator's built-in default world, crates/sim/worlds/home.yaml).
     #[arg(long)]
     world: Option<PathBuf>,
     /// Seed of the world.
@@ -51,8 +51,17 @@ pub fn run(command: ServeCommand) -> anyhow::Result<()> {
             on_interrupt: if command.on_interrupt == "fail" { InterruptPolicy::Fail } else { InterruptPolicy::Requeue },
             body_limit: command.body_limit,
         },
-        world: command.world,
-        seed: command.seed,
     };
-    serve_blocking(options).context("ferrobot serve")
+    let (world, seed) = (command.world, command.seed);
+    // The server drives whatever robot it is handed; `ferrobot serve` hands it the simulator's.
+    let robot: ferrobot_server::RobotFactory = Box::new(move || {
+        let world = match world {
+            Some(path) => ferrobot_sim::load_world(&path, seed),
+            None => ferrobot_sim::home_world(seed),
+        }
+        .map_err(|e| e.to_string())?;
+        let robot = ferrobot_sim::SimulatedRobot::new(world, 0).map_err(|e| e.to_string())?;
+        Ok(Box::new(robot) as Box<dyn ferrobot_core::robot::Robot>)
+    });
+    serve_blocking(options, robot).context("ferrobot serve")
 }

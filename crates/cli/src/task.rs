@@ -6,10 +6,11 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context as _;
 use clap::Subcommand;
-use ferrobot_sim::{EpisodeRecorder, RenderOptions, World};
+use ferrobot_core::robot::Robot;
+use ferrobot_sim::{EpisodeRecorder, RenderOptions, SimulatedRobot, World};
 use ferrobot_task::{
     Detector, Faults, LlmPlanner, NoObserver, Observer, RunOptions, Session, TaskEvent, TaskMetrics, TaskReport,
-    TaskSpec, default_world, read_instructions, run_bench,
+    TaskSpec, read_instructions, run_bench,
 };
 use serde_json::json;
 
@@ -21,7 +22,7 @@ pub enum TaskCommand {
     Run {
         /// The command, e.g. "put the red ball in the red bin".
         command: String,
-        /// Scenario YAML (default: the built-in world, crates/task/worlds/home.yaml).
+        /// Scenario YAML (default: the built-in world, crates/sim/worlds/home.yaml).
         #[arg(long)]
         world: Option<PathBuf>,
         /// Seed of the world's noise.
@@ -145,7 +146,7 @@ pub fn run(command: TaskCommand) -> anyhow::Result<()> {
                 "--time-limit must be a positive number of seconds"
             );
             let llm = llm_planner(&planner, llm_url, model)?;
-            let mut session = Session::new(load(world.as_deref(), seed)?, 0)?;
+            let mut session = Session::new(load(world.as_deref(), seed)?);
             let spec = match understand(&mut session, &command, llm.as_ref()) {
                 Ok(spec) => spec,
                 Err((error, suggestions)) => {
@@ -160,9 +161,9 @@ pub fn run(command: TaskCommand) -> anyhow::Result<()> {
             let options = RunOptions { faults, time_limit_s: time_limit, seed, detector, ..RunOptions::default() };
             let mut recorder = match &gif {
                 Some(_) => {
-                    let mut r =
-                        EpisodeRecorder::new(session.world(), RenderOptions::default()).context("GIF recorder")?;
-                    r.capture(session.world());
+                    let world = sim_world(&session)?;
+                    let mut r = EpisodeRecorder::new(world, RenderOptions::default()).context("GIF recorder")?;
+                    r.capture(world);
                     Some(r)
                 }
                 None => None,
@@ -170,7 +171,7 @@ pub fn run(command: TaskCommand) -> anyhow::Result<()> {
             let mut observer = Watch { recorder: recorder.as_mut(), every: gif_every.max(1), steps: 0 };
             let report = session.run(&command, &spec, &options, &mut observer);
             if let (Some(path), Some(r)) = (&gif, recorder.as_mut()) {
-                r.capture(session.world());
+                r.capture(sim_world(&session)?);
                 r.write_gif(path).with_context(|| format!("writing {}", path.display()))?;
                 eprintln!("wrote {} ({} frames)", path.display(), r.frame_count());
             }
@@ -181,7 +182,7 @@ pub fn run(command: TaskCommand) -> anyhow::Result<()> {
         }
         TaskCommand::Parse { command, world, planner, llm_url, model, json } => {
             let llm = llm_planner(&planner, llm_url, model)?;
-            let mut session = Session::new(load(world.as_deref(), 0)?, 0)?;
+            let mut session = Session::new(load(world.as_deref(), 0)?);
             match understand(&mut session, &command, llm.as_ref()) {
                 Ok(spec) => crate::output::emit(json, &spec),
                 Err((error, suggestions)) => {
@@ -196,7 +197,16 @@ pub fn run(command: TaskCommand) -> anyhow::Result<()> {
             let list = read_instructions(&instructions)?;
             anyhow::ensure!(!list.is_empty(), "{}: no instructions", instructions.display());
             eprintln!("running {} instructions in {worlds} worlds…", list.len());
-            let (report, tasks) = run_bench(&list, worlds, seed, detector)?;
+            // Each world is built once; every instruction starts from a copy of it.
+            let built: Vec<(u64, World)> = (0..worlds as u64)
+                .map(|k| seed.wrapping_add(k))
+                .map(|s| ferrobot_sim::random_home_world(s).map(|w| (s, w)))
+                .collect::<Result<_, _>>()?;
+            let make = |s: u64| -> Result<Box<dyn Robot>, String> {
+                let (_, world) = built.iter().find(|(k, _)| *k == s).ok_or_else(|| format!("no world {s}"))?;
+                Ok(Box::new(SimulatedRobot::new(world.clone(), 0).map_err(|e| e.to_string())?))
+            };
+            let (report, tasks) = run_bench(&list, worlds, seed, detector, &make)?;
             if let Some(path) = &log {
                 let mut text = String::new();
                 for t in &tasks {
@@ -210,12 +220,18 @@ pub fn run(command: TaskCommand) -> anyhow::Result<()> {
     }
 }
 
-/// The world file, or the built-in world.
-fn load(path: Option<&Path>, seed: u64) -> anyhow::Result<World> {
-    Ok(match path {
+/// The first robot of the world file, or of the built-in world.
+fn load(path: Option<&Path>, seed: u64) -> anyhow::Result<Box<dyn Robot>> {
+    let world = match path {
         Some(p) => ferrobot_sim::load_world(p, seed)?,
-        None => default_world(seed)?,
-    })
+        None => ferrobot_sim::home_world(seed)?,
+    };
+    Ok(Box::new(SimulatedRobot::new(world, 0)?))
+}
+
+/// The simulated world behind a session's robot (the CLI's robots always are simulated).
+fn sim_world(session: &Session) -> anyhow::Result<&World> {
+    SimulatedRobot::world_of(session.robot()).context("the robot is not simulated: no world to draw")
 }
 
 fn parse_detector(name: &str) -> anyhow::Result<Detector> {
@@ -325,10 +341,11 @@ struct Watch<'a> {
 }
 
 impl Observer for Watch<'_> {
-    fn on_step(&mut self, world: &World) {
+    fn on_step(&mut self, robot: &dyn Robot) {
         self.steps += 1;
         if self.steps % self.every == 0
             && let Some(r) = self.recorder.as_mut()
+            && let Some(world) = SimulatedRobot::world_of(robot)
         {
             r.capture(world);
         }
@@ -336,8 +353,8 @@ impl Observer for Watch<'_> {
 }
 
 /// The REPL.
-fn shell(world: World, speak: bool) -> anyhow::Result<()> {
-    let mut session = Session::new(world, 0)?;
+fn shell(robot: Box<dyn Robot>, speak: bool) -> anyhow::Result<()> {
+    let mut session = Session::new(robot);
     let voice = speak && espeak_available();
     if speak && !voice {
         eprintln!(

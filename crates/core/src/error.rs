@@ -88,6 +88,23 @@ pub enum CoreError {
         /// What happened.
         message: String,
     },
+    /// A manipulator could not pick or place: the message is the robot's own reason.
+    #[error("{message}")]
+    Manipulation {
+        /// How far the target was from the arm's base when it was out of reach (m); `None`
+        /// for every other reason (not graspable, too heavy, occupied spot, …).
+        out_of_reach_m: Option<f64>,
+        /// The robot's reason, as it says it.
+        message: String,
+    },
+    /// A robot lacks what a request needs (see [`crate::robot::Capability`]).
+    #[error("robot `{robot}` has no {capability}")]
+    Unsupported {
+        /// The robot's name.
+        robot: String,
+        /// What it lacks, in words (`arm`, `overhead camera`, …).
+        capability: String,
+    },
 }
 
 /// Shorthand for results in this crate.

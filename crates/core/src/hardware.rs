@@ -4,7 +4,36 @@
 
 use crate::error::{CoreError, Result};
 use crate::geometry::{Pose2, Twist2};
+use crate::shape::Vec2;
 use serde::{Deserialize, Serialize};
+
+/// A velocity command in the body frame: forward `vx` (m/s), sideways `vy` (m/s, holonomic
+/// bases only) and yaw rate `omega` (rad/s). [`Twist2`] is its non-holonomic special case.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Command {
+    /// Forward speed (m/s).
+    pub vx: f64,
+    /// Leftward speed (m/s); ignored by non-holonomic bases.
+    pub vy: f64,
+    /// Yaw rate (rad/s), counter-clockwise positive.
+    pub omega: f64,
+}
+
+impl Command {
+    /// Stand still.
+    pub const STOP: Command = Command { vx: 0.0, vy: 0.0, omega: 0.0 };
+
+    /// A forward-and-turn command (m/s, rad/s).
+    pub fn new(vx: f64, omega: f64) -> Self {
+        Self { vx, vy: 0.0, omega }
+    }
+}
+
+impl From<Twist2> for Command {
+    fn from(t: Twist2) -> Self {
+        Command::new(t.linear, t.angular)
+    }
+}
 
 /// A mobile base driven by body-frame velocity commands.
 pub trait DriveBase: Send {
@@ -17,6 +46,27 @@ pub trait DriveBase: Send {
     /// Stops the base (zero velocity).
     fn stop(&mut self) -> Result<()> {
         self.send_velocity(&Twist2::ZERO)
+    }
+    /// Commands a body-frame velocity with a sideways part. A holonomic base overrides this;
+    /// the default sends `vx`/`omega` and refuses a sideways speed.
+    fn send_command(&mut self, command: &Command) -> Result<()> {
+        if command.vy != 0.0 {
+            return Err(CoreError::Hardware {
+                device: "drive base",
+                message: format!("sideways speed {} m/s on a non-holonomic base", command.vy),
+            });
+        }
+        self.send_velocity(&Twist2::new(command.vx, command.omega))
+    }
+    /// Engages the drive's emergency brake: every command is ignored and the wheels stop at
+    /// `decel_mps2` (m/s²) until [`DriveBase::release_brake`]. The default commands zero.
+    fn emergency_brake(&mut self, decel_mps2: f64) -> Result<()> {
+        let _ = decel_mps2;
+        self.stop()
+    }
+    /// Releases the emergency brake (the default does nothing: it never engaged one).
+    fn release_brake(&mut self) -> Result<()> {
+        Ok(())
     }
 }
 
@@ -63,6 +113,32 @@ pub struct ColorImage {
     pub stamp_s: f64,
 }
 
+/// Which way a camera looks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum CameraKind {
+    /// Looks forward from the robot: each column is a ray; with `height > 1` objects are drawn
+    /// as upright columns whose height falls off with distance (a 2-D image), with height 1 a
+    /// 1-D colour strip.
+    FirstPerson,
+    /// Looks down on the robot: a square window of the world centred on it, heading up.
+    TopDown,
+}
+
+/// A colour camera's settings.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CameraSpec {
+    /// First-person or top-down.
+    pub kind: CameraKind,
+    /// Image width (px).
+    pub width: u32,
+    /// Image height (px).
+    pub height: u32,
+    /// Horizontal field of view (rad), first-person only.
+    pub fov_rad: f64,
+    /// Side of the square window (m), top-down only; also the first-person view distance.
+    pub view_m: f64,
+}
+
 /// A colour camera.
 pub trait Camera: Send {
     /// Captures one image.
@@ -91,6 +167,48 @@ pub trait Gripper: Send {
     fn width_m(&self) -> Result<f64>;
     /// Whether an object is held.
     fn is_holding(&self) -> Result<bool>;
+}
+
+/// What a mobile manipulator's arm can take.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ManipulatorSpec {
+    /// Widest the gripper opens (m).
+    pub gripper_max_width_m: f64,
+    /// Heaviest object the arm lifts (kg).
+    pub payload_kg: f64,
+    /// Nearest and farthest reach from the arm's base (m).
+    pub reach_m: (f64, f64),
+}
+
+/// An arm with a gripper commanded by task: pick this object, put it down there. Its driver
+/// plans the arm's motion (inverse kinematics, a grasp, force control) itself; joint-level
+/// control is [`Arm`] and [`Gripper`]. Object indices are those of the robot's
+/// [`Scene`](crate::scene::Scene).
+pub trait Manipulator: Send {
+    /// What the arm can take.
+    fn spec(&self) -> ManipulatorSpec;
+    /// The object in the gripper, if any.
+    fn holding(&self) -> Option<usize>;
+    /// Grasps object `object` and lifts it. [`CoreError::Manipulation`] says why not, with the
+    /// distance when it is out of reach.
+    fn pick(&mut self, object: usize) -> Result<()>;
+    /// Puts what the gripper holds down at `at` (m, scene frame); returns the bin it landed in.
+    fn place(&mut self, at: Vec2) -> Result<Option<usize>>;
+}
+
+/// A force and torque at a sensor, in the sensor frame (N, N·m).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Wrench {
+    /// Force (N): x, y, z.
+    pub force_n: [f64; 3],
+    /// Torque (N·m): x, y, z.
+    pub torque_nm: [f64; 3],
+}
+
+/// A six-axis force/torque sensor (at a wrist, under a gripper).
+pub trait ForceTorqueSensor: Send {
+    /// The latest reading.
+    fn wrench(&mut self) -> Result<Wrench>;
 }
 
 /// A drive base that integrates commands exactly over a fixed step: each command advances the

@@ -20,17 +20,22 @@ pub mod hardware;
 pub mod movingai;
 mod raster;
 mod rng;
+pub mod robot;
 mod ros_map;
+pub mod scene;
+pub mod shape;
 
 pub use error::{CoreError, Result};
 pub use geometry::{Pose2, Twist2, angle_difference, normalize_angle};
 pub use graph::Graph;
 pub use grid::{Cell, GridMap, MapFormat};
+pub use hardware::Command;
 pub use movingai::{Scenario, ScenarioFile, read_map as read_movingai_map, read_scenarios};
 pub use nalgebra;
 pub use raster::{cell_colour, read_png, render as render_map, write_png};
 pub use rng::{ChaCha8Rng, seeded_rng, seeded_stream};
 pub use ros_map::{read_ros_map, write_ros_map};
+pub use shape::{Aabb, Primitive, Shape, Vec2};
 
 /// Reads a whole text file, naming the file when it can't be read.
 pub(crate) fn read_text(path: &std::path::Path) -> Result<String> {

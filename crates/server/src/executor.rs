@@ -1,25 +1,23 @@
-//! What the server runs tasks with. The worker thread owns an [`Executor`] (the simulator world
-//! is driven from one thread only); request handlers understand commands through a
+//! What the server runs tasks with. The worker thread owns an [`Executor`] (the robot is driven
+//! from one thread only); request handlers understand commands through a
 //! [`CommandParser`], which must answer while a task is running, so it reads a snapshot of the
 //! world model the worker publishes instead of waiting for the executor.
 
-use ferrobot_sim::World;
+use ferrobot_core::robot::Robot;
 use ferrobot_task::{Clarification, EStop, Observer, TaskReport, TaskSpec, WorldModel};
 
-/// Runs tasks in a simulated world. Lives on the worker thread.
+/// Runs tasks on a robot. Lives on the worker thread.
 pub trait Executor {
-    /// The world, for live views.
-    fn world(&self) -> &World;
-    /// Index of the robot that does the tasks.
-    fn robot(&self) -> usize;
+    /// The robot that does the tasks (read-only), for live views of it and its scene.
+    fn robot(&self) -> &dyn Robot;
     /// What the task layer knows now (objects, bins, places).
     fn model(&self) -> WorldModel;
     /// The emergency stop the runs obey.
     fn estop(&self) -> EStop;
     /// Runs one task to its end; the observer paces it, watches it and may cancel it.
     fn run(&mut self, command: &str, spec: &TaskSpec, observer: &mut dyn Observer) -> TaskReport;
-    /// One world step with the robot commanded still.
-    fn step_idle(&mut self);
+    /// One control step with the robot commanded still.
+    fn step_idle(&mut self) -> Result<(), String>;
 }
 
 /// Builds the executor on the worker thread (so it need not be `Send`).

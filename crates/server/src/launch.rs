@@ -1,12 +1,11 @@
-//! `ferrobot serve`: the production server (a `ferrobot_task::Session` over the default world or
-//! a scenario file) on a socket until Ctrl-C.
+//! `ferrobot serve`: the production server (a `ferrobot_task::Session` on the robot the binary
+//! hands it: the simulator's default world, a scenario file, a driver) on a socket until Ctrl-C.
 
 use std::net::SocketAddr;
-use std::path::PathBuf;
 use std::sync::Arc;
 
 use crate::error::ServerError;
-use crate::session_exec::{SessionExecutor, SessionParser};
+use crate::session_exec::{RobotFactory, SessionExecutor, SessionParser};
 use crate::state::{Server, ServerConfig, serve};
 
 /// Everything `ferrobot serve` takes.
@@ -16,29 +15,19 @@ pub struct ServeOptions {
     pub addr: SocketAddr,
     /// Database, token, speed, CORS, restart policy.
     pub config: ServerConfig,
-    /// A scenario YAML; `None` = the task crate's default world.
-    pub world: Option<PathBuf>,
-    /// The world's seed.
-    pub seed: u64,
 }
 
-/// Starts the server and serves until Ctrl-C (or SIGTERM). Prints the address and the dashboard
-/// URL (with the token) on stderr as soon as the socket is bound.
-pub fn serve_blocking(options: ServeOptions) -> Result<(), ServerError> {
+/// Starts the server on the robot `robot` builds (on the worker thread) and serves until Ctrl-C
+/// (or SIGTERM). Prints the address and the dashboard URL (with the token) on stderr as soon as
+/// the socket is bound.
+pub fn serve_blocking(options: ServeOptions, robot: RobotFactory) -> Result<(), ServerError> {
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .thread_name("ferrobot-server")
         .build()
         .map_err(|e| ServerError::Io { address: options.addr.to_string(), message: e.to_string() })?;
     runtime.block_on(async move {
-        let (world_path, seed) = (options.world.clone(), options.seed);
-        let factory = SessionExecutor::factory(
-            move || match world_path {
-                Some(path) => ferrobot_sim::load_world(&path, seed).map_err(|e| e.to_string()),
-                None => ferrobot_task::default_world(seed).map_err(|e| e.to_string()),
-            },
-            0,
-        );
+        let factory = SessionExecutor::factory(robot);
         let server = Server::start(options.config.clone(), factory, Arc::new(SessionParser::new())).await?;
         let listener = tokio::net::TcpListener::bind(options.addr)
             .await

@@ -2,7 +2,8 @@
 //!
 //! An `axum` HTTP API under `/api/v1` (OpenAPI document at `/api/v1/openapi.json`), a WebSocket
 //! of live state, a durable queue in SQLite or PostgreSQL (`sqlx`, runtime queries, embedded
-//! migrations), one worker thread that runs tasks in the simulator through `ferrobot-task`,
+//! migrations), one worker thread that runs tasks through `ferrobot-task` on any robot behind ferrobot-core's
+//! robot seam (the simulator by default),
 //! Prometheus metrics at `/metrics`, and the dashboard at `/`.
 //!
 //! ```
@@ -11,8 +12,13 @@
 //!
 //! # tokio::runtime::Builder::new_multi_thread().enable_all().build()?.block_on(async {
 //! let config = ServerConfig { database_url: "sqlite::memory:".into(), token: Some("secret".into()), ..ServerConfig::default() };
-//! // The world is built on the worker thread, which owns it from then on.
-//! let executor = SessionExecutor::factory(|| ferrobot_task::default_world(0).map_err(|e| e.to_string()), 0);
+//! // The robot (here the simulator's default world) is built on the worker thread, which owns
+//! // it from then on. Any `ferrobot_core::robot::Robot` will do.
+//! let executor = SessionExecutor::factory(Box::new(|| {
+//!     let world = ferrobot_sim::home_world(0).map_err(|e| e.to_string())?;
+//!     let robot = ferrobot_sim::SimulatedRobot::new(world, 0).map_err(|e| e.to_string())?;
+//!     Ok(Box::new(robot) as Box<dyn ferrobot_core::robot::Robot>)
+//! }));
 //! let server = Server::start(config, executor, Arc::new(SessionParser::new())).await?;
 //! assert_eq!(server.token(), "secret");
 //! let app = server.router(); // serve it with `ferrobot_server::serve(listener, app, shutdown)`
@@ -25,11 +31,11 @@
 //! ## The queue
 //! `POST /api/v1/tasks` parses the command (a clarification is a 422 and nothing is stored),
 //! INSERTs the task as `queued` and commits before the 201 is sent. One worker thread owns the
-//! `Session` (the simulator world): it claims the oldest queued task in one `UPDATE … RETURNING`
+//! `Session` (and its robot): it claims the oldest queued task in one `UPDATE … RETURNING`
 //! (`running`, `started_at`), runs it paced to `speed` simulated seconds per wall second,
 //! streams state frames (≈10 Hz), task changes and task events to the WebSocket, and writes the
 //! outcome (`succeeded` / `failed` / `cancelled`, reason, times, report). While the e-stop is
-//! latched nothing new starts. Between tasks the world is stepped idle at 10 Hz.
+//! latched nothing new starts. Between tasks the robot is stepped idle at 10 Hz.
 //!
 //! ## Restarts
 //! A start marks every task a previous process left `running` (a crash, SIGKILL, or a shutdown
@@ -65,5 +71,5 @@ pub use db::{Backend, Db, FinishedTask, InterruptPolicy, Outcome, Task, TaskStat
 pub use error::ServerError;
 pub use executor::{CommandParser, Executor, ExecutorFactory};
 pub use launch::{ServeOptions, serve_blocking};
-pub use session_exec::{SessionExecutor, SessionParser};
+pub use session_exec::{RobotFactory, SessionExecutor, SessionParser};
 pub use state::{Server, ServerConfig, serve};

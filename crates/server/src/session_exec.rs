@@ -2,37 +2,36 @@
 
 use std::sync::{Mutex, RwLock};
 
-use ferrobot_sim::World;
+use ferrobot_core::robot::Robot;
 use ferrobot_task::{Clarification, EStop, Observer, RunOptions, Session, TaskReport, TaskSpec, WorldModel};
 
 use crate::executor::{CommandParser, Executor, ExecutorFactory};
 
-/// The production executor: a [`ferrobot_task::Session`].
+/// The production executor: a [`ferrobot_task::Session`] on a robot.
 pub struct SessionExecutor {
     session: Session,
-    robot: usize,
     options: RunOptions,
 }
 
+/// Builds the robot the server drives, on the worker thread (a simulator's world need not be
+/// `Send`-built elsewhere; a driver opens its connection there).
+pub type RobotFactory = Box<dyn FnOnce() -> Result<Box<dyn Robot>, String> + Send>;
+
 impl SessionExecutor {
-    /// A session over `world`, tasks done by robot `robot`.
-    pub fn new(world: World, robot: usize) -> Result<SessionExecutor, String> {
-        let session = Session::new(world, robot).map_err(|e| e.to_string())?;
-        Ok(SessionExecutor { session, robot, options: RunOptions::default() })
+    /// A session on `robot`.
+    pub fn new(robot: Box<dyn Robot>) -> SessionExecutor {
+        SessionExecutor { session: Session::new(robot), options: RunOptions::default() }
     }
 
-    /// A factory for [`crate::Server::start`]: the world is built on the worker thread by `world`.
-    pub fn factory(world: impl FnOnce() -> Result<World, String> + Send + 'static, robot: usize) -> ExecutorFactory {
-        Box::new(move || Ok(Box::new(SessionExecutor::new(world()?, robot)?) as Box<dyn Executor>))
+    /// A factory for [`crate::Server::start`]: the robot is built on the worker thread by `robot`.
+    pub fn factory(robot: RobotFactory) -> ExecutorFactory {
+        Box::new(move || Ok(Box::new(SessionExecutor::new(robot()?)) as Box<dyn Executor>))
     }
 }
 
 impl Executor for SessionExecutor {
-    fn world(&self) -> &World {
-        self.session.world()
-    }
-    fn robot(&self) -> usize {
-        self.robot
+    fn robot(&self) -> &dyn Robot {
+        self.session.robot()
     }
     fn model(&self) -> WorldModel {
         self.session.model()
@@ -43,8 +42,8 @@ impl Executor for SessionExecutor {
     fn run(&mut self, command: &str, spec: &TaskSpec, observer: &mut dyn Observer) -> TaskReport {
         self.session.run(command, spec, &self.options, observer)
     }
-    fn step_idle(&mut self) {
-        self.session.step_idle();
+    fn step_idle(&mut self) -> Result<(), String> {
+        self.session.step_idle().map_err(|e| e.to_string())
     }
 }
 

@@ -1,8 +1,9 @@
 //! The world as the API shows it: `/api/v1/world`, `/api/v1/robots` and the WebSocket's state
-//! frames, built on the worker thread from the simulator's state (world frame, metres, radians).
+//! frames, built on the worker thread from the robot's scene (world frame, metres, radians).
 
-use ferrobot_core::Pose2;
-use ferrobot_sim::{Shape, World};
+use ferrobot_core::robot::Robot;
+use ferrobot_core::scene::{RobotView, Scene};
+use ferrobot_core::{Pose2, Shape};
 use ferrobot_task::WorldModel;
 use serde_json::{Value, json};
 
@@ -22,8 +23,8 @@ pub(crate) fn shape_json(shape: &Shape, pose: &Pose2) -> Value {
 
 /// Blocked cells of the world's grid map as boxes, one per horizontal run of blocked cells, so a
 /// warehouse map of thousands of cells draws as a few hundred rectangles.
-fn map_boxes(world: &World) -> Vec<Value> {
-    let Some(map) = &world.map else { return Vec::new() };
+fn map_boxes(world: &dyn Scene) -> Vec<Value> {
+    let Some(map) = world.static_map() else { return Vec::new() };
     let resolution = map.resolution();
     let yaw = map.origin().theta;
     let mut boxes = Vec::new();
@@ -51,38 +52,36 @@ fn map_boxes(world: &World) -> Vec<Value> {
     boxes
 }
 
-fn robot_name(world: &World, index: Option<usize>) -> Value {
-    index.and_then(|i| world.robots.get(i)).map_or(Value::Null, |r| Value::String(r.spec.name.clone()))
+fn robot_name(robots: &[RobotView], index: Option<usize>) -> Value {
+    index.and_then(|i| robots.get(i)).map_or(Value::Null, |r| Value::String(r.name.clone()))
 }
 
-fn holding(world: &World, robot: usize) -> Value {
-    world.objects.iter().find(|o| o.held_by == Some(robot)).map_or(Value::Null, |o| Value::String(o.name.clone()))
+fn holding(world: &dyn Scene, robot: usize) -> Value {
+    world.objects().iter().find(|o| o.held_by == Some(robot)).map_or(Value::Null, |o| Value::String(o.name.clone()))
 }
 
 /// The parts of `/api/v1/world` that never move: bounds, obstacles, bins, floor lines, places.
-pub(crate) fn world_static(world: &World, model: &WorldModel) -> serde_json::Map<String, Value> {
-    let mut obstacles: Vec<Value> = world.obstacles.iter().map(|o| shape_json(&o.shape, &o.pose)).collect();
+pub(crate) fn world_static(world: &dyn Scene, model: &WorldModel) -> serde_json::Map<String, Value> {
+    let mut obstacles: Vec<Value> = world.obstacles().iter().map(|o| shape_json(&o.shape, &o.pose)).collect();
     obstacles.extend(map_boxes(world));
     let bins: Vec<Value> = world
-        .bins
+        .bins()
         .iter()
         .map(|b| json!({"name": b.name, "colour": b.colour, "shape": shape_json(&b.shape, &b.pose)}))
         .collect();
     let nodes: Vec<Value> = world
-        .line_graph
+        .line_graph()
         .nodes
         .iter()
         .map(|n| json!({"name": n.name, "position": [n.position.x, n.position.y]}))
         .collect();
-    let edges: Vec<[usize; 2]> = world.line_graph.edges.iter().map(|&(a, b)| [a, b]).collect();
+    let edges: Vec<[usize; 2]> = world.line_graph().edges.iter().map(|&(a, b)| [a, b]).collect();
     let places: Vec<Value> =
         model.places.iter().map(|p| json!({"name": p.name, "position": p.position, "kind": p.kind})).collect();
     let mut map = serde_json::Map::new();
-    map.insert("name".into(), json!(world.name));
-    map.insert(
-        "bounds".into(),
-        json!({"min": [world.bounds.min.x, world.bounds.min.y], "max": [world.bounds.max.x, world.bounds.max.y]}),
-    );
+    map.insert("name".into(), json!(world.name()));
+    let b = world.bounds();
+    map.insert("bounds".into(), json!({"min": [b.min.x, b.min.y], "max": [b.max.x, b.max.y]}));
     map.insert("obstacles".into(), Value::Array(obstacles));
     map.insert("bins".into(), Value::Array(bins));
     map.insert("line_graph".into(), json!({"nodes": nodes, "edges": edges}));
@@ -91,10 +90,11 @@ pub(crate) fn world_static(world: &World, model: &WorldModel) -> serde_json::Map
 }
 
 /// The movable objects, full form, for `/api/v1/world`.
-pub(crate) fn world_objects(world: &World) -> Value {
+pub(crate) fn world_objects(world: &dyn Scene) -> Value {
+    let robots = world.robots();
     Value::Array(
         world
-            .objects
+            .objects()
             .iter()
             .map(|o| {
                 json!({
@@ -102,7 +102,7 @@ pub(crate) fn world_objects(world: &World) -> Value {
                     "kind": o.kind,
                     "colour": o.colour,
                     "shape": shape_json(&o.shape, &o.pose),
-                    "held_by": robot_name(world, o.held_by),
+                    "held_by": robot_name(&robots, o.held_by),
                 })
             })
             .collect(),
@@ -110,14 +110,14 @@ pub(crate) fn world_objects(world: &World) -> Value {
 }
 
 /// `/api/v1/robots`.
-pub(crate) fn robots(world: &World, estop: bool) -> Value {
+pub(crate) fn robots(world: &dyn Scene, estop: bool) -> Value {
     let robots: Vec<Value> = world
-        .robots
+        .robots()
         .iter()
         .enumerate()
         .map(|(i, r)| {
             json!({
-                "name": r.spec.name,
+                "name": r.name,
                 "pose": [r.pose.x, r.pose.y, r.pose.theta],
                 "velocity": [r.velocity.vx, r.velocity.omega],
                 "holding": holding(world, i),
@@ -129,17 +129,18 @@ pub(crate) fn robots(world: &World, estop: bool) -> Value {
 }
 
 /// One WebSocket state frame. The path is `planned` (what the task layer's last navigation
-/// planned) for the first robot, else the simulator controller's own path (pure-pursuit
-/// waypoints or the floor-line route); empty when there is none.
-pub(crate) fn state_frame(world: &World, estop: bool, planned: &[[f64; 2]]) -> Value {
-    let robots: Vec<Value> = world
-        .robots
+/// planned) for the task's robot, else the robot's own controller's path (a simulator's
+/// pure-pursuit waypoints or floor-line route); empty when there is none.
+pub(crate) fn state_frame(robot: &dyn Robot, estop: bool, planned: &[[f64; 2]]) -> Value {
+    let world = robot.scene();
+    let views = world.robots();
+    let robots: Vec<Value> = views
         .iter()
         .enumerate()
         .map(|(i, r)| {
-            let scan = r.spec.lidar.map_or(Value::Null, |lidar| {
-                let ranges: Vec<Value> = r
-                    .scan
+            let scan = r.scan.as_ref().map_or(Value::Null, |lidar| {
+                let ranges: Vec<Value> = lidar
+                    .ranges_m
                     .iter()
                     .map(|&d| {
                         // No return is reported as the maximum range (or ∞); say so with null.
@@ -151,18 +152,18 @@ pub(crate) fn state_frame(world: &World, estop: bool, planned: &[[f64; 2]]) -> V
                     })
                     .collect();
                 json!({
-                    "angle_min": lidar.angle_min_rad(),
-                    "angle_increment": lidar.angle_increment_rad(),
+                    "angle_min": lidar.angle_min_rad,
+                    "angle_increment": lidar.angle_increment_rad,
                     "ranges": ranges,
                 })
             });
-            let path: Vec<[f64; 2]> = if i == 0 && !planned.is_empty() {
+            let path: Vec<[f64; 2]> = if i == robot.scene_index() && !planned.is_empty() {
                 planned.to_vec()
             } else {
-                r.controller.planned_path(&world.line_graph).iter().map(|p| [p.x, p.y]).collect()
+                r.path.iter().map(|p| [p.x, p.y]).collect()
             };
             json!({
-                "name": r.spec.name,
+                "name": r.name,
                 "pose": [r.pose.x, r.pose.y, r.pose.theta],
                 "scan": scan,
                 "path": path,
@@ -171,9 +172,9 @@ pub(crate) fn state_frame(world: &World, estop: bool, planned: &[[f64; 2]]) -> V
         })
         .collect();
     let objects: Vec<Value> = world
-        .objects
+        .objects()
         .iter()
-        .map(|o| json!({"name": o.name, "position": [o.pose.x, o.pose.y], "held_by": robot_name(world, o.held_by)}))
+        .map(|o| json!({"name": o.name, "position": [o.pose.x, o.pose.y], "held_by": robot_name(&views, o.held_by)}))
         .collect();
-    json!({"type": "state", "t_s": world.time_s(), "robots": robots, "objects": objects, "estop": estop})
+    json!({"type": "state", "t_s": robot.time_s(), "robots": robots, "objects": objects, "estop": estop})
 }

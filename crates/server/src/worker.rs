@@ -1,13 +1,13 @@
-//! The task worker: one OS thread that owns the [`Executor`] (and so the simulated world), takes
+//! The task worker: one OS thread that owns the [`Executor`] (and so the robot), takes
 //! the oldest queued task, runs it paced to `--speed`, streams what happens to the WebSocket, and
-//! writes the outcome back. Between tasks it steps the world idle so the live view stays live.
+//! writes the outcome back. Between tasks it steps the robot idle so the live view stays live.
 
 use std::sync::Arc;
 use std::sync::atomic::Ordering;
 use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant};
 
-use ferrobot_sim::World;
+use ferrobot_core::robot::Robot;
 use ferrobot_task::{Observer, TaskEvent, TaskSpec};
 use serde_json::json;
 
@@ -44,13 +44,13 @@ impl Publisher {
     }
 
     /// Refreshes the snapshot and sends a state frame, at most every [`FRAME_INTERVAL`] unless forced.
-    fn publish(&mut self, world: &World, force: bool) {
+    fn publish(&mut self, robot: &dyn Robot, force: bool) {
         if !force && self.last_frame.is_some_and(|t| t.elapsed() < FRAME_INTERVAL) {
             return;
         }
         self.last_frame = Some(Instant::now());
         let estop = self.shared.estop_pressed();
-        let objects = telemetry::world_objects(world);
+        let objects = telemetry::world_objects(robot.scene());
         let world_body = if self.last_objects.as_ref() != Some(&objects) {
             let mut body = self.static_world.clone();
             body.insert("objects".into(), objects.clone());
@@ -59,8 +59,8 @@ impl Publisher {
         } else {
             None
         };
-        let frame: Arc<str> = telemetry::state_frame(world, estop, &self.path).to_string().into();
-        let robots: Arc<str> = telemetry::robots(world, estop).to_string().into();
+        let frame: Arc<str> = telemetry::state_frame(robot, estop, &self.path).to_string().into();
+        let robots: Arc<str> = telemetry::robots(robot.scene(), estop).to_string().into();
         {
             let mut snapshot = self.shared.snapshot.write().unwrap_or_else(|e| e.into_inner());
             if let Some(body) = world_body {
@@ -84,17 +84,17 @@ struct Watch<'a> {
 }
 
 impl Observer for Watch<'_> {
-    fn on_step(&mut self, world: &World) {
+    fn on_step(&mut self, robot: &dyn Robot) {
         self.publisher.count_step();
-        let (wall_start, sim_start) = *self.start.get_or_insert((Instant::now(), world.time_s()));
+        let (wall_start, sim_start) = *self.start.get_or_insert((Instant::now(), robot.time_s()));
         // Sleep until wall time catches up with simulated time / speed; never sleep off a debt
         // larger than one frame (a slow step must not make the next ones burst).
-        let due = Duration::from_secs_f64(((world.time_s() - sim_start) / self.speed).max(0.0));
+        let due = Duration::from_secs_f64(((robot.time_s() - sim_start) / self.speed).max(0.0));
         let elapsed = wall_start.elapsed();
         if due > elapsed {
             std::thread::sleep((due - elapsed).min(FRAME_INTERVAL));
         }
-        self.publisher.publish(world, false);
+        self.publisher.publish(robot, false);
     }
 
     fn on_event(&mut self, event: &TaskEvent) {
@@ -135,7 +135,7 @@ pub(crate) fn spawn(
         let model = executor.model();
         shared.parser.update_model(model.clone());
         let mut publisher = Publisher {
-            static_world: telemetry::world_static(executor.world(), &model),
+            static_world: telemetry::world_static(executor.robot().scene(), &model),
             shared: shared.clone(),
             last_frame: None,
             rate_window: (Instant::now(), 0),
@@ -144,7 +144,7 @@ pub(crate) fn spawn(
         };
         // The e-stop latch is the session's: the API presses it through this clone.
         let _ = shared.estop_slot.set(estop);
-        publisher.publish(executor.world(), true);
+        publisher.publish(executor.robot(), true);
         let _ = ready.send(Ok(()));
         run_loop(&shared, executor.as_mut(), &mut publisher, &wake, &runtime);
     })
@@ -168,9 +168,11 @@ fn run_loop(
         match next {
             Ok(Some(task)) => run_task(shared, executor, publisher, task, runtime),
             Ok(None) => {
-                executor.step_idle();
+                if let Err(error) = executor.step_idle() {
+                    eprintln!("ferrobot-server: worker: idle step: {error}");
+                }
                 publisher.count_step();
-                publisher.publish(executor.world(), false);
+                publisher.publish(executor.robot(), false);
                 match wake.recv_timeout(IDLE_INTERVAL) {
                     Ok(()) | Err(RecvTimeoutError::Timeout) => {}
                     Err(RecvTimeoutError::Disconnected) => return,
@@ -238,7 +240,7 @@ fn run_task(
     // The world view and the parser's model first: whoever sees the task finished must also see
     // the world it left behind.
     shared.parser.update_model(executor.model());
-    publisher.publish(executor.world(), true);
+    publisher.publish(executor.robot(), true);
     // The result must reach the database: retry through transient errors (a locked file, a
     // restarting PostgreSQL) rather than lose it.
     for attempt in 0.. {

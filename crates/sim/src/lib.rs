@@ -39,10 +39,12 @@ mod error;
 mod font;
 mod geometry;
 mod hardware;
+mod home;
 mod nav_env;
 mod render;
 mod robot;
 mod scenario;
+mod seam;
 mod world;
 
 pub use arm::{ArmSpec, ArmState, GraspFailure};
@@ -53,10 +55,12 @@ pub use control::{Controller, LineFollower, Pid, PurePursuit, Wander};
 pub use error::{Result, SimError};
 pub use geometry::{Aabb, Primitive, Shape, Vec2};
 pub use hardware::{SharedWorld, SimRobot, share};
+pub use home::{HOME_WORLD_YAML, home_world, random_home_world};
 pub use nav_env::{NavigationConfig, NavigationEnv, ParallelVecEnv, step_worlds_parallel};
 pub use render::{EpisodeRecorder, RenderOptions, Renderer, render_png, write_png};
 pub use robot::{CameraKind, CameraSpec, Command, DriveModel, ImuReading, ImuSpec, LidarSpec, OdometrySpec, RobotSpec};
 pub use scenario::{COLOURS, colour_by_name, load_scenario, load_world, locate, parse_scenario};
+pub use seam::SimulatedRobot;
 pub use world::{
     Bin, Contact, LineGraph, LineNode, Object, Obstacle, Randomization, Robot, Scenario, World, integrate_body,
 };

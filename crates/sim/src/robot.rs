@@ -3,36 +3,9 @@
 use crate::arm::ArmSpec;
 use crate::control::Controller;
 use crate::geometry::Vec2;
-use ferrobot_core::{Pose2, Twist2};
+use ferrobot_core::Pose2;
+pub use ferrobot_core::hardware::{CameraKind, CameraSpec, Command};
 use serde::{Deserialize, Serialize};
-
-/// A velocity command in the body frame: forward `vx` (m/s), sideways `vy` (m/s, holonomic
-/// bases only) and yaw rate `omega` (rad/s).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Command {
-    /// Forward speed (m/s).
-    pub vx: f64,
-    /// Leftward speed (m/s); ignored by non-holonomic bases.
-    pub vy: f64,
-    /// Yaw rate (rad/s), counter-clockwise positive.
-    pub omega: f64,
-}
-
-impl Command {
-    /// Stand still.
-    pub const STOP: Command = Command { vx: 0.0, vy: 0.0, omega: 0.0 };
-
-    /// A forward-and-turn command (m/s, rad/s).
-    pub fn new(vx: f64, omega: f64) -> Self {
-        Self { vx, vy: 0.0, omega }
-    }
-}
-
-impl From<Twist2> for Command {
-    fn from(t: Twist2) -> Self {
-        Command::new(t.linear, t.angular)
-    }
-}
 
 /// How a base moves, with its limits.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -181,32 +154,6 @@ pub struct ImuReading {
     pub accel_x_mps2: f64,
     /// Leftward (centripetal) acceleration (m/s²).
     pub accel_y_mps2: f64,
-}
-
-/// What a camera sees.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum CameraKind {
-    /// Looks forward from the robot: each column is a ray; with `height > 1` objects are drawn
-    /// as upright columns whose height falls off with distance (a 2-D image), with height 1 a
-    /// 1-D colour strip.
-    FirstPerson,
-    /// Looks down on the robot: a square window of the world centred on it, heading up.
-    TopDown,
-}
-
-/// A colour camera's settings.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct CameraSpec {
-    /// First-person or top-down.
-    pub kind: CameraKind,
-    /// Image width (px).
-    pub width: u32,
-    /// Image height (px).
-    pub height: u32,
-    /// Horizontal field of view (rad), first-person only.
-    pub fov_rad: f64,
-    /// Side of the square window (m), top-down only; also the first-person view distance.
-    pub view_m: f64,
 }
 
 /// Everything needed to put one robot in a world.

@@ -5,112 +5,15 @@ use crate::arm::{ArmState, GraspFailure};
 use crate::bvh::{Bvh, Owner};
 use crate::control::Controller;
 use crate::error::{Result, SimError};
-use crate::geometry::{Aabb, Primitive, Shape, Vec2};
+use crate::geometry::{Aabb, Primitive, Vec2};
 use crate::robot::{Command, DriveModel, ImuReading, RobotSpec};
+pub use ferrobot_core::scene::{Bin, LineGraph, LineNode, Object, Obstacle};
 use ferrobot_core::{Cell, ChaCha8Rng, GridMap, Pose2, seeded_stream};
 use rand::Rng;
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 use std::path::PathBuf;
-
-/// A static obstacle.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Obstacle {
-    /// Its shape in its own frame.
-    pub shape: Shape,
-    /// Where it stands.
-    pub pose: Pose2,
-    /// Drawing and camera colour (RGB).
-    pub colour: [u8; 3],
-}
-
-/// A movable object: something to pick, carry and sort.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Object {
-    /// Name (unique in the world).
-    pub name: String,
-    /// Kind, e.g. `ball`, `dumbbell`, `cube`.
-    pub kind: String,
-    /// Colour (RGB) — what perception segments on and which bin it belongs in.
-    pub colour: [u8; 3],
-    /// Colour name as written in the scenario (`red`), if it had one.
-    pub colour_name: Option<String>,
-    /// Shape in its own frame.
-    pub shape: Shape,
-    /// Where it is.
-    pub pose: Pose2,
-    /// Mass (kg).
-    pub mass_kg: f64,
-    /// Whether a gripper may pick it up.
-    pub graspable: bool,
-    /// The robot carrying it, if any.
-    pub held_by: Option<usize>,
-}
-
-/// A coloured drop zone on the floor (not an obstacle).
-#[derive(Clone, Debug, PartialEq)]
-pub struct Bin {
-    /// Name (unique in the world).
-    pub name: String,
-    /// Colour (RGB); objects of this colour belong here.
-    pub colour: [u8; 3],
-    /// Colour name as written in the scenario, if it had one.
-    pub colour_name: Option<String>,
-    /// Zone shape.
-    pub shape: Shape,
-    /// Zone placement.
-    pub pose: Pose2,
-}
-
-/// One node of the floor-line graph.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct LineNode {
-    /// Name.
-    pub name: String,
-    /// Position (m).
-    pub position: Vec2,
-}
-
-/// Lines painted on the floor (the pick-and-sort robot's yellow roads): nodes joined by straight
-/// edges.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct LineGraph {
-    /// Nodes.
-    pub nodes: Vec<LineNode>,
-    /// Undirected edges as node index pairs.
-    pub edges: Vec<(usize, usize)>,
-    /// Painted line width (m), for drawing and cameras.
-    pub width_m: f64,
-}
-
-impl LineGraph {
-    /// The index of the node called `name`.
-    pub fn node(&self, name: &str) -> Option<usize> {
-        self.nodes.iter().position(|n| n.name == name)
-    }
-
-    /// Whether `a` and `b` are joined by an edge.
-    pub fn has_edge(&self, a: usize, b: usize) -> bool {
-        self.edges.iter().any(|&(u, v)| (u, v) == (a, b) || (u, v) == (b, a))
-    }
-
-    /// The graph as ferrobot-core's weighted graph (edge cost = length in m), for planners.
-    pub fn to_graph(&self) -> ferrobot_core::Graph {
-        let mut graph = ferrobot_core::Graph::new();
-        for n in &self.nodes {
-            graph.add_node(&n.name, Some((n.position.x, n.position.y)));
-        }
-        for &(a, b) in &self.edges {
-            let cost = self.nodes[a].position.distance(self.nodes[b].position);
-            // Both directions: the floor lines are two-way roads. Indices are in range by
-            // construction, so these cannot fail.
-            let _ = graph.add_edge(a, b, cost);
-            let _ = graph.add_edge(b, a, cost);
-        }
-        graph
-    }
-}
 
 /// Domain-randomization knobs: each is drawn once per world from the world's seed.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -815,6 +718,12 @@ impl World {
         self.statics.disc_overlap(p, radius, None).is_none()
             && self.object_bvh.disc_overlap(p, radius, None).is_none()
             && !self.point_in_static(p)
+    }
+
+    /// [`World::is_free`] against the static geometry alone (walls, obstacles, map cells): what
+    /// the world would answer with every object and robot taken out.
+    pub fn is_free_of_statics(&self, p: Vec2, radius: f64) -> bool {
+        self.statics.disc_overlap(p, radius, None).is_none() && !self.point_in_static(p)
     }
 
     /// Whether `p` is inside a lethal map cell or a solid obstacle (boundary segments alone do

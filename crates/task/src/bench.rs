@@ -7,9 +7,7 @@
 
 use std::path::Path;
 
-use ferrobot_core::{Pose2, seeded_stream};
-use ferrobot_sim::{Object, Shape, Vec2, World};
-use rand::Rng;
+use ferrobot_core::robot::Robot;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -18,90 +16,10 @@ use crate::exec::{Detector, RunOptions};
 use crate::metrics::{TaskMetrics, aggregate};
 use crate::report::NoObserver;
 use crate::session::Session;
-use crate::world::DEFAULT_WORLD_YAML;
 
-/// Distractors added to randomized worlds: (colour, kind).
-const DISTRACTORS: [(&str, &str); 2] = [("green", "ball"), ("yellow", "cube")];
-
-/// A randomized version of the default world: object and robot positions (and which
-/// distractors appear) drawn from `seed`.
-pub fn random_world(seed: u64) -> Result<World> {
-    let path = Path::new("worlds/home.yaml");
-    let mut scenario = ferrobot_sim::parse_scenario(DEFAULT_WORLD_YAML, path)?;
-    let mut rng = seeded_stream(seed, 0x7a5c);
-    let mut bare = scenario.clone();
-    bare.objects.clear();
-    bare.robots.clear();
-    let bare = World::new(bare, seed)?;
-    let b = scenario.bounds;
-    let graph = scenario.line_graph.clone();
-    let keep_clear: Vec<Vec2> = scenario.bins.iter().map(|b| Vec2::new(b.pose.x, b.pose.y)).collect();
-    let mut taken: Vec<Vec2> = Vec::new();
-    let draw = |rng: &mut ferrobot_core::ChaCha8Rng, taken: &mut Vec<Vec2>, clearance: f64| -> Option<Vec2> {
-        for _ in 0..2000 {
-            let p = Vec2::new(
-                b.min.x + 0.4 + (b.max.x - b.min.x - 0.8) * rng.random::<f64>(),
-                b.min.y + 0.4 + (b.max.y - b.min.y - 0.8) * rng.random::<f64>(),
-            );
-            // Keep the floor lines drivable: the robot (0.105 m) must pass the object's edge.
-            let on_line = graph.edges.iter().any(|&(i, j)| {
-                segment_distance(p, graph.nodes[i].position, graph.nodes[j].position) < clearance + 0.05
-            });
-            let near_place = graph.nodes.iter().any(|n| n.position.distance(p) < 0.55);
-            if bare.is_free(p, clearance)
-                && !on_line
-                && !near_place
-                && keep_clear.iter().all(|c| c.distance(p) > 0.75)
-                && taken.iter().all(|t| t.distance(p) > 0.6)
-            {
-                taken.push(p);
-                return Some(p);
-            }
-        }
-        None
-    };
-    let no_room =
-        || TaskError::Parse { path: path.to_path_buf(), line: 0, message: "no room left for an object".into() };
-    // The robot first, so objects keep their distance from it.
-    let start = draw(&mut rng, &mut taken, 0.4).ok_or_else(no_room)?;
-    let heading = std::f64::consts::TAU * rng.random::<f64>() - std::f64::consts::PI;
-    if let Some(r) = scenario.robots.first_mut() {
-        r.pose = Pose2::new(start.x, start.y, heading);
-    }
-    for o in &mut scenario.objects {
-        let p = draw(&mut rng, &mut taken, 0.3 + o.shape.bounding_radius()).ok_or_else(no_room)?;
-        o.pose = Pose2::new(p.x, p.y, std::f64::consts::PI * rng.random::<f64>());
-    }
-    for (colour, kind) in DISTRACTORS {
-        if rng.random::<f64>() < 0.5 {
-            continue;
-        }
-        let shape =
-            if kind == "ball" { Shape::Circle { radius: 0.03 } } else { Shape::Box { width: 0.05, height: 0.05 } };
-        let Some(p) = draw(&mut rng, &mut taken, 0.35) else { continue };
-        scenario.objects.push(Object {
-            name: format!("{colour}_{kind}"),
-            kind: kind.into(),
-            colour: ferrobot_sim::colour_by_name(colour).unwrap_or([128, 128, 128]),
-            colour_name: Some(colour.into()),
-            shape,
-            pose: Pose2::new(p.x, p.y, 0.0),
-            mass_kg: 0.1,
-            graspable: true,
-            held_by: None,
-        });
-    }
-    scenario.name = format!("home_random_{seed}");
-    Ok(World::new(scenario, seed)?)
-}
-
-/// Distance from a point to a segment (m).
-fn segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f64 {
-    let ab = b - a;
-    let len2 = ab.length_squared();
-    let t = if len2 > 0.0 { ((p - a).dot(ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
-    p.distance(a + ab * t)
-}
+/// Builds the robot of bench world `seed` in its starting state: called once per world to check
+/// it, then once per instruction, so that every instruction starts from the same state.
+pub type RobotFactory<'a> = dyn Fn(u64) -> std::result::Result<Box<dyn Robot>, String> + Sync + 'a;
 
 /// Reads an instruction list: one per line; blank lines and `#` comments are skipped.
 pub fn read_instructions(path: &Path) -> Result<Vec<String>> {
@@ -143,25 +61,31 @@ pub struct BenchReport {
     pub failures: Vec<(usize, String, String)>,
 }
 
-/// Runs every instruction in `worlds` randomized worlds (seeds `seed`, `seed + 1`, …) with the
+/// Runs every instruction in `worlds` worlds (seeds `seed`, `seed + 1`, …, each built by
+/// `make_robot`: for `ferrobot bench tasks`, randomized versions of the default world) with the
 /// given detector; returns the report and every task's metrics (world-major order).
 pub fn run_bench(
     instructions: &[String],
     worlds: usize,
     seed: u64,
     detector: Detector,
+    make_robot: &RobotFactory<'_>,
 ) -> Result<(BenchReport, Vec<TaskMetrics>)> {
-    let built: Vec<World> = (0..worlds).map(|k| random_world(seed.wrapping_add(k as u64))).collect::<Result<_>>()?;
+    let seeds: Vec<u64> = (0..worlds).map(|k| seed.wrapping_add(k as u64)).collect();
+    for &s in &seeds {
+        make_robot(s).map_err(|message| TaskError::BenchWorld { seed: s, message })?;
+    }
     let options = RunOptions { measure_wall_clock: false, seed, detector, ..RunOptions::default() };
-    let per_world: Vec<Vec<TaskMetrics>> = built
+    let per_world: Vec<Vec<TaskMetrics>> = seeds
         .par_iter()
         .enumerate()
-        .map(|(k, world)| {
+        .map(|(k, &world_seed)| {
             instructions
                 .iter()
                 .map(|text| {
-                    let Ok(mut session) = Session::new(world.clone(), 0) else {
-                        return TaskMetrics::parse_failure(text, k, "the world has no robot");
+                    let mut session = match make_robot(world_seed) {
+                        Ok(robot) => Session::new(robot),
+                        Err(e) => return TaskMetrics::parse_failure(text, k, &e),
                     };
                     match session.execute(text, &options, &mut NoObserver) {
                         Ok(report) => TaskMetrics::from_report(&report, k),

@@ -7,9 +7,9 @@ pub enum TaskError {
     /// The command was not understood, is ambiguous or impossible; the clarification says why.
     #[error("{0}")]
     Clarify(crate::spec::Clarification),
-    /// The simulator refused something.
-    #[error("simulator: {0}")]
-    Sim(#[from] ferrobot_sim::SimError),
+    /// The robot refused something or failed.
+    #[error("robot: {0}")]
+    Robot(#[from] ferrobot_core::CoreError),
     /// A behavior tree could not be built or ticked.
     #[error("behavior tree: {0}")]
     Bt(#[from] ferrobot_bt::BtError),
@@ -42,13 +42,13 @@ pub enum TaskError {
         /// What is wrong.
         message: String,
     },
-    /// The robot index does not name a robot of the world.
-    #[error("robot {robot}: the world has {count} robots")]
-    NoRobot {
-        /// The index asked for.
-        robot: usize,
-        /// How many robots the world has.
-        count: usize,
+    /// A benchmark world could not be built.
+    #[error("bench world {seed}: {message}")]
+    BenchWorld {
+        /// The world's seed.
+        seed: u64,
+        /// Why not.
+        message: String,
     },
     /// A written `TaskSpec` (from a language model or a request) does not fit the world.
     #[error("step {step}: {message}")]

@@ -5,13 +5,16 @@
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::Instant;
 
-use ferrobot_sim::{Command, Vec2, World};
+use ferrobot_core::robot::Robot;
+use ferrobot_core::scene::Scene;
+use ferrobot_core::{Command, Vec2};
 use serde::{Deserialize, Serialize};
 
 use crate::faults::{FaultState, Faults};
+use crate::guarded::GuardedRobot;
 use crate::plan::Destination;
 use crate::report::{Observer, TaskEvent};
-use crate::safety::{RobotState, SafetyLimits, SafetyMonitor, check_command, check_grip_force};
+use crate::safety::SafetyLimits;
 use crate::world::PlanningMap;
 
 /// How a run is done.
@@ -128,9 +131,8 @@ pub(crate) struct Progress {
 
 /// The shared state of one run.
 pub(crate) struct Exec {
-    pub world: World,
-    pub robot: usize,
-    pub monitor: SafetyMonitor,
+    /// The robot, behind its safety monitor: the executor holds no other handle on it.
+    pub robot: GuardedRobot,
     pub map: PlanningMap,
     pub skills: Vec<SkillSpec>,
     pub progress: Vec<Progress>,
@@ -163,16 +165,14 @@ pub(crate) struct Exec {
 pub(crate) const GRIP_FORCE_N: f64 = 12.0;
 
 impl Exec {
-    pub fn new(world: World, robot: usize, options: &RunOptions, estop: crate::report::EStop) -> Exec {
-        let radius = world.robots[robot].spec.radius_m;
-        let b = world.bounds;
+    pub fn new(robot: Box<dyn Robot>, options: &RunOptions, estop: crate::report::EStop) -> Exec {
+        let radius = robot.footprint_radius_m();
+        let b = robot.scene().bounds();
         let limits =
             options.limits.unwrap_or_else(|| SafetyLimits::for_robot([b.min.x, b.min.y], [b.max.x, b.max.y], radius));
-        let map = PlanningMap::new(&world, radius, 0.02, 0.09);
+        let map = PlanningMap::new(robot.scene(), radius, 0.02, 0.09);
         Exec {
-            world,
-            robot,
-            monitor: SafetyMonitor::new(limits, estop),
+            robot: GuardedRobot::new(robot, limits, estop),
             map,
             skills: Vec::new(),
             progress: Vec::new(),
@@ -197,9 +197,29 @@ impl Exec {
         }
     }
 
-    /// Simulated time (s).
+    /// The robot's clock (s): simulated time in a simulator.
     pub fn now(&self) -> f64 {
-        self.world.time_s()
+        self.robot.robot().time_s()
+    }
+
+    /// The control period (s).
+    pub fn step_s(&self) -> f64 {
+        self.robot.robot().step_s()
+    }
+
+    /// What the robot knows of the world.
+    pub fn scene(&self) -> &dyn Scene {
+        self.robot.scene()
+    }
+
+    /// The robot's footprint radius (m).
+    pub fn radius_m(&self) -> f64 {
+        self.robot.robot().footprint_radius_m()
+    }
+
+    /// The object the gripper holds.
+    pub fn held(&self) -> Option<usize> {
+        self.robot.holding()
     }
 
     pub fn log(&mut self, message: String) {
@@ -233,16 +253,16 @@ impl Exec {
 
     /// The robot's pose.
     pub fn pose(&self) -> ferrobot_core::Pose2 {
-        self.world.robots[self.robot].pose
+        self.robot.pose()
     }
 
     /// Asks for a command this tick (the safety monitor filters it before it is sent). The
     /// request is first ramped to 90 % of the monitor's acceleration limits, as a motion
     /// profile would, so the monitor only has to step in when something is really wrong.
     pub fn command(&mut self, c: Command) {
-        let l = self.monitor.limits;
-        let dt = self.world.step_s;
-        let last = self.monitor.last();
+        let l = self.robot.limits();
+        let dt = self.step_s();
+        let last = self.robot.monitor().last();
         let ramp = |prev: f64, want: f64, rise: f64| {
             let base = if prev * want > 0.0 { prev.abs() } else { 0.0 };
             if want.abs() > base + rise { want.signum() * (base + rise) } else { want }
@@ -255,11 +275,11 @@ impl Exec {
     /// Asks for a gripper force: limited by the monitor, checked independently. Returns the
     /// force that was applied (N).
     pub fn apply_grip_force(&mut self, requested_n: f64) -> f64 {
-        let (force, intervention) = self.monitor.grip_force(requested_n);
+        let (force, intervention, violation) = self.robot.grip_force(requested_n);
         if let Some(i) = intervention {
             self.intervene(i.action, i.reason);
         }
-        if let Some(v) = check_grip_force(&self.monitor.limits, force) {
+        if let Some(v) = violation {
             self.violations += 1;
             self.log(format!("safety violation: {v}"));
         }
@@ -270,32 +290,18 @@ impl Exec {
     /// independently against the limits; what fails the check counts as a violation.
     pub fn send(&mut self) {
         let requested = self.pending.take().unwrap_or(Command::STOP);
-        let dt = self.world.step_s;
-        let r = &self.world.robots[self.robot];
-        let (angle_min, increment) = r.spec.lidar.map_or((0.0, 0.0), |l| (l.angle_min_rad(), l.angle_increment_rad()));
-        let state =
-            RobotState { pose: r.pose, scan: &r.scan, angle_min_rad: angle_min, angle_increment_rad: increment };
-        let prev = self.monitor.last();
-        let estop_before = self.monitor.estop.is_pressed();
-        let (sent, interventions) = self.monitor.filter(requested, &state, dt);
-        let estop = estop_before || self.monitor.estop.is_pressed();
-        let broken = check_command(&self.monitor.limits, prev, sent, &state, estop, dt);
-        self.vetoed = interventions.iter().any(|i| i.action.starts_with("veto"));
-        for i in interventions {
+        let outcome = self.robot.send(requested);
+        self.vetoed = outcome.vetoed;
+        for i in outcome.interventions {
             self.intervene(i.action, i.reason);
         }
-        if !broken.is_empty() {
+        if !outcome.violations.is_empty() {
             self.violations += 1;
-            let message = format!("safety violation: {}", broken.join("; "));
+            let message = format!("safety violation: {}", outcome.violations.join("; "));
             self.log(message);
         }
-        self.world.set_command(self.robot, sent);
-        // While the stop is latched the drive brakes at its emergency deceleration (the zero
-        // command alone would only ramp the wheels down at the normal limit); a reset releases it.
-        if self.monitor.estop.is_pressed() {
-            self.world.emergency_brake(self.robot, self.monitor.limits.estop_decel_mps2);
-        } else {
-            self.world.release_emergency_brake(self.robot);
+        if let Some(e) = outcome.drive_error {
+            self.log(format!("drive: {e}"));
         }
     }
 }
@@ -332,7 +338,7 @@ pub(crate) fn control_loop(
     loop {
         let stop_reason = {
             let ex = lock(shared);
-            if ex.monitor.estop.is_pressed() {
+            if ex.robot.estop_pressed() {
                 Some("emergency stop")
             } else if ex.now() - start > options.time_limit_s {
                 Some("time limit")
@@ -352,8 +358,8 @@ pub(crate) fn control_loop(
                 let last = ex.failure.clone().map(|f| format!(" (last problem: {f})")).unwrap_or_default();
                 format!("time limit of {} s reached{last}", options.time_limit_s)
             } else {
-                let v = ex.world.robots[ex.robot].velocity.vx.abs();
-                let a = ex.monitor.limits.estop_decel_mps2;
+                let v = ex.robot.robot().velocity().vx.abs();
+                let a = ex.robot.limits().estop_decel_mps2;
                 let t_s = ex.now();
                 let message = format!(
                     "emergency stop: braking at {a} m/s² from {v:.3} m/s, stopping in {:.1} mm",
@@ -399,16 +405,23 @@ pub(crate) fn control_loop(
             }
         }
         ex.send();
-        ex.world.step();
+        if let Err(e) = ex.robot.step() {
+            let message = format!("the robot failed to step: {e}");
+            let t_s = ex.now();
+            ex.events.push(TaskEvent::Log { t_s, message: message.clone() });
+            flush_events(&mut ex, &mut delivered, observer);
+            return Outcome { success: false, failure: Some(message) };
+        }
         let pose = ex.pose();
         ex.distance_m += pose.distance(&last_pose);
         last_pose = pose;
-        if ex.world.robots[ex.robot].in_contact && !ex.world.contacts.is_empty() {
-            let what: Vec<String> = ex.world.contacts.iter().map(|c| ex.world.describe(c.other)).collect();
+        let contacts = ex.robot.robot().contacts();
+        if !contacts.is_empty() {
+            let what: Vec<String> = contacts.iter().map(|&c| ex.scene().describe(c)).collect();
             let message = format!("contact with {}", what.join(", "));
             ex.log(message);
         }
-        observer.on_step(&ex.world);
+        observer.on_step(ex.robot.robot());
         flush_events(&mut ex, &mut delivered, observer);
     }
 }
@@ -425,30 +438,28 @@ fn flush_events(ex: &mut Exec, delivered: &mut usize, observer: &mut dyn Observe
     }
 }
 
-/// Executes a grounded plan in `world` with robot `robot`: builds the behavior tree, ticks it
-/// under the safety monitor and returns the report. `command` and `spec` are recorded in it.
-/// This is what [`Session::run`](crate::Session::run) calls after resolving; tests call it with
-/// plans built by hand.
+/// Executes a grounded plan with `robot`: builds the behavior tree, ticks it under the safety
+/// monitor and returns the report, and the robot for the next run. `command` and `spec` are
+/// recorded in the report. This is what [`Session::run`](crate::Session::run) calls after
+/// resolving; tests call it with plans built by hand.
 #[allow(clippy::too_many_arguments)]
 pub fn run_plan(
-    world: &mut World,
-    robot: usize,
+    robot: Box<dyn Robot>,
     command: &str,
     spec: &crate::spec::TaskSpec,
     plan: &crate::plan::Plan,
     options: &RunOptions,
     estop: &crate::report::EStop,
     observer: &mut dyn Observer,
-) -> crate::report::TaskReport {
-    run_plan_perceiving(world, robot, command, spec, plan, options, estop, observer, &mut Vec::new())
+) -> (crate::report::TaskReport, Box<dyn Robot>) {
+    run_plan_perceiving(robot, command, spec, plan, options, estop, observer, &mut Vec::new())
 }
 
 /// [`run_plan`] with the perception model's object list: `perceived` is what perception knew
 /// before the run and what it knows after it.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn run_plan_perceiving(
-    world: &mut World,
-    robot: usize,
+    robot: Box<dyn Robot>,
     command: &str,
     spec: &crate::spec::TaskSpec,
     plan: &crate::plan::Plan,
@@ -456,9 +467,9 @@ pub(crate) fn run_plan_perceiving(
     estop: &crate::report::EStop,
     observer: &mut dyn Observer,
     perceived: &mut Vec<crate::model::ObjectInfo>,
-) -> crate::report::TaskReport {
-    let start_s = world.time_s();
-    let mut exec = Exec::new(world.clone(), robot, options, estop.clone());
+) -> (crate::report::TaskReport, Box<dyn Robot>) {
+    let start_s = robot.time_s();
+    let mut exec = Exec::new(robot, options, estop.clone());
     exec.perceived = perceived.clone();
     let shared: Shared = Arc::new(Mutex::new(exec));
     let built = {
@@ -475,10 +486,12 @@ pub(crate) fn run_plan_perceiving(
             }
         },
     };
-    let ex = lock(&shared);
-    *world = ex.world.clone();
+    // Every tree leaf holding the shared state is gone with the tree: the state is ours again.
+    let Ok(ex) = Arc::try_unwrap(shared).map(|m| m.into_inner().unwrap_or_else(|e| e.into_inner())) else {
+        unreachable!("the behavior tree, the only other holder of the run's state, was dropped")
+    };
     perceived.clone_from(&ex.perceived);
-    let sim_time_s = world.time_s() - start_s;
+    let sim_time_s = ex.now() - start_s;
     let failure_reason = outcome.failure.map(|f| {
         if ex.retries > 0 && !f.starts_with("cancelled") && !f.starts_with("emergency") {
             format!("{f} (gave up after {} recoveries)", ex.retries)
@@ -486,7 +499,7 @@ pub(crate) fn run_plan_perceiving(
             f
         }
     });
-    crate::report::TaskReport {
+    let report = crate::report::TaskReport {
         command: command.to_string(),
         parsed: spec.clone(),
         success: outcome.success,
@@ -504,7 +517,8 @@ pub(crate) fn run_plan_perceiving(
         } else {
             crate::model::ModelSource::GroundTruth
         },
-        events: ex.events.clone(),
+        events: ex.events,
         tree_xml,
-    }
+    };
+    (report, ex.robot.into_inner())
 }

@@ -2,10 +2,14 @@
 //! resolved against a [`WorldModel`] into a [`Plan`], turned into a behavior tree of skills and
 //! executed in the simulator under a safety monitor, with recovery and metrics.
 //!
-//! ```
-//! use ferrobot_task::{ClarificationKind, NoObserver, RunOptions, Session, default_world};
+//! The task layer drives any robot behind ferrobot-core's [`Robot`](ferrobot_core::robot::Robot)
+//! seam; here the simulator's:
 //!
-//! let mut session = Session::new(default_world(7)?, 0)?;
+//! ```
+//! use ferrobot_sim::{SimulatedRobot, home_world};
+//! use ferrobot_task::{ClarificationKind, NoObserver, RunOptions, Session};
+//!
+//! let mut session = Session::new(Box::new(SimulatedRobot::new(home_world(7)?, 0)?));
 //! let command = "put the red ball in the red bin";
 //! let spec = session.parse(command).expect("understood");
 //! let report = session.run(command, &spec, &RunOptions::default(), &mut NoObserver);
@@ -16,7 +20,7 @@
 //! // A command it cannot do gets an answer, not a guess.
 //! let answer = session.parse("lift the wall").unwrap_err();
 //! assert_eq!(answer.kind, ClarificationKind::Impossible);
-//! # Ok::<(), ferrobot_task::TaskError>(())
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
 //! Commands go through [`parse_command`] (English → [`TaskSpec`], with [`Context`] for
@@ -38,6 +42,7 @@ mod bench;
 mod error;
 mod exec;
 mod faults;
+mod guarded;
 mod lang;
 mod llm;
 mod metrics;
@@ -56,10 +61,11 @@ mod tree;
 mod world;
 // (module list: add `mod <name>;` above this line)
 
-pub use bench::{BenchReport, random_world, read_instructions, run_bench};
+pub use bench::{BenchReport, RobotFactory, read_instructions, run_bench};
 pub use error::{Result, TaskError};
 pub use exec::{Detector, RunOptions, run_plan};
 pub use faults::Faults;
+pub use guarded::{GuardedRobot, SendOutcome};
 pub use lang::{Context, parse_command, vocabulary};
 pub use llm::{LlmPlanner, spec_from_json, spec_schema};
 pub use metrics::{Aggregate, TaskMetrics, aggregate, percentile};
@@ -73,5 +79,4 @@ pub use safety::{
 };
 pub use session::Session;
 pub use spec::{Clarification, ClarificationKind, Location, ObjectQuery, Selector, Size, Step, TaskSpec};
-pub use world::default_world;
 // (re-exports: add `pub use <name>::…;` above this line)

@@ -7,7 +7,8 @@
 //! top-down one, otherwise a [`SEARCH_VIEW_M`] window at [`SEARCH_PX`] pixels a side. Shape
 //! classes need it: a first-person image draws balls and cubes alike as upright rectangles.
 
-use ferrobot_sim::{CameraKind, CameraSpec, Command, Vec2};
+use ferrobot_core::hardware::{CameraKind, CameraSpec};
+use ferrobot_core::{Command, Vec2};
 
 use crate::exec::{Cause, Exec};
 use crate::model::ObjectInfo;
@@ -43,8 +44,8 @@ pub(crate) fn describe_query(q: &ObjectQuery) -> String {
 pub(crate) fn actuated_object(ex: &Exec, name: &str) -> Option<usize> {
     let seen = ex.perceived.iter().find(|o| o.name == name)?;
     let p = Vec2::new(seen.position[0], seen.position[1]);
-    ex.world
-        .objects
+    ex.scene()
+        .objects()
         .iter()
         .enumerate()
         .map(|(i, o)| (i, Vec2::new(o.pose.x, o.pose.y).distance(p)))
@@ -56,8 +57,7 @@ pub(crate) fn actuated_object(ex: &Exec, name: &str) -> Option<usize> {
 /// Captures one top-down image around the robot, detects objects in it and merges them into
 /// `ex.perceived`. Returns how many objects the image showed.
 pub(crate) fn perceive(ex: &mut Exec) -> Result<usize, String> {
-    let robot = ex.robot;
-    let own = ex.world.robots[robot].spec.camera;
+    let own = ex.robot.robot().camera_spec();
     let spec = match own {
         Some(c) if c.kind == CameraKind::TopDown => c,
         _ => CameraSpec {
@@ -68,17 +68,13 @@ pub(crate) fn perceive(ex: &mut Exec) -> Result<usize, String> {
             view_m: SEARCH_VIEW_M,
         },
     };
-    // Render through the simulator's camera model with this spec, then put the robot's back.
-    ex.world.robots[robot].spec.camera = Some(spec);
-    let frame = ferrobot_sim::capture_camera(&ex.world, robot);
-    ex.world.robots[robot].spec.camera = own;
-    let frame = frame.ok_or("the robot has no camera")?;
-    ex.detection_s += ex.world.step_s;
+    let frame = ex.robot.overhead_view(spec).map_err(|_| "the robot has no camera")?;
+    ex.detection_s += ex.step_s();
     let image = ferrobot_perception::from_color_image(&frame).map_err(|e| e.to_string())?;
     let found = ferrobot_perception::detect(&image, &ferrobot_perception::DetectorConfig::default())
         .map_err(|e| e.to_string())?;
     let pose = ex.pose();
-    let radius = ex.world.robots[robot].spec.radius_m;
+    let radius = ex.radius_m();
     let (w, h) = (f64::from(spec.width), f64::from(spec.height));
     let metres_per_px = spec.view_m / w.max(h);
     let mut seen = 0;
@@ -111,7 +107,7 @@ fn merge(ex: &mut Exec, colour: &str, kind: &str, position: [f64; 2], size_m: f6
             && (o.position[0] - position[0]).hypot(o.position[1] - position[1]) <= SAME_OBJECT_M
     };
     let p = Vec2::new(position[0], position[1]);
-    let in_bin = ex.world.bins.iter().find(|b| b.shape.contains(&b.pose, p)).map(|b| b.name.clone());
+    let in_bin = ex.scene().bins().iter().find(|b| b.shape.contains(&b.pose, p)).map(|b| b.name.clone());
     if let Some(o) = ex.perceived.iter_mut().find(|o| near(o)) {
         o.position = position;
         o.size_m = size_m;
@@ -148,7 +144,7 @@ impl Search {
     /// Looks from where the robot is first, then from `hints`, then from a grid of viewpoints
     /// over the room, visited nearest first.
     pub fn new(ex: &mut Exec, query: ObjectQuery, hints: &[[f64; 2]]) -> Search {
-        let b = ex.world.bounds;
+        let b = ex.scene().bounds();
         let mut grid = Vec::new();
         let mut y = b.min.y + VIEWPOINT_SPACING_M / 2.0;
         while y < b.max.y {

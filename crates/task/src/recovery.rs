@@ -3,7 +3,7 @@
 //! tree's Fallback tries the next); each run emits [`TaskEvent::Recovery`](crate::TaskEvent)
 //! and counts as a retry. The tree bounds them with `RetryUntilSuccessful`.
 
-use ferrobot_sim::Vec2;
+use ferrobot_core::Vec2;
 
 use crate::exec::{Cause, Exec, SkillSpec};
 use crate::report::TaskEvent;
@@ -48,7 +48,7 @@ fn skill_goal(ex: &Exec, index: usize) -> Option<Vec2> {
             Some(p(*goal))
         }
         SkillSpec::Detect { object } | SkillSpec::Pick { object } | SkillSpec::Approach { object } => {
-            ex.world.objects.get(*object).map(|o| Vec2::new(o.pose.x, o.pose.y))
+            ex.scene().objects().get(*object).map(|o| Vec2::new(o.pose.x, o.pose.y))
         }
         SkillSpec::Place { to } => Some(p(to.point)),
         SkillSpec::Wait { .. } | SkillSpec::Stop | SkillSpec::Search { .. } => None,
@@ -77,7 +77,7 @@ pub(crate) fn start_recovery(ex: &mut Exec, kind: &str, index: usize) -> Result<
         "other_viewpoint" => {
             ex.progress[index].angle += 1;
             let Some(SkillSpec::Detect { object }) = ex.skills.get(index).cloned() else { return Ok(Some(Run::Done)) };
-            let o = &ex.world.objects[object];
+            let o = &ex.scene().objects()[object];
             let target = Vec2::new(o.pose.x, o.pose.y);
             let name = o.name.clone();
             // Alternate between a nearer and a farther ring of viewpoints.
@@ -93,7 +93,12 @@ pub(crate) fn start_recovery(ex: &mut Exec, kind: &str, index: usize) -> Result<
         }
         "back_away_and_replan" => {
             let range = 1.0;
-            let marked = ex.map.mark_scan(&ex.world, ex.robot, range);
+            let marked = {
+                let scan = ex.robot.scan();
+                let pose = ex.pose();
+                let scene = ex.robot.scene();
+                ex.map.mark_scan(scene, scan.as_ref(), pose, range)
+            };
             ex.progress[index].via = None;
             ex.log(format!("recovery: backing away; marked {marked} new obstacle points within {range} m on the map"));
             Ok(Some(Run::BackAway { until_s: ex.now() + 2.5, from: here }))
@@ -106,7 +111,7 @@ pub(crate) fn start_recovery(ex: &mut Exec, kind: &str, index: usize) -> Result<
             let normal = Vec2::new(-d.y / len, d.x / len);
             let side = if attempt % 2 == 1 { 1.0 } else { -1.0 };
             let offset = 0.6 + 0.3 * f64::from(attempt / 2);
-            let grid = ex.map.grid(&ex.world, None);
+            let grid = ex.map.grid(ex.scene(), None);
             let mut via = None;
             for scale in [1.0, 0.5, 1.5] {
                 let p = mid + normal * (side * offset * scale);

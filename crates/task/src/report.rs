@@ -112,8 +112,8 @@ impl TaskReport {
 
 /// Watches a run: live views, pacing and cancellation.
 pub trait Observer {
-    /// Called after every simulator step.
-    fn on_step(&mut self, _world: &ferrobot_sim::World) {}
+    /// Called after every control step, with the robot (read-only) as it is after the step.
+    fn on_step(&mut self, _robot: &dyn ferrobot_core::robot::Robot) {}
     /// Called for every event, as it happens.
     fn on_event(&mut self, _event: &TaskEvent) {}
     /// Called when a skill plans a new path for the robot (world frame, m), for live views.

@@ -7,8 +7,8 @@
 //! the limits, not from the monitor's code): the executor runs it on every command that reaches
 //! the robot and counts what fails as safety violations.
 
+use ferrobot_core::Command;
 use ferrobot_core::Pose2;
-use ferrobot_sim::Command;
 use serde::{Deserialize, Serialize};
 
 use crate::report::EStop;
@@ -36,7 +36,7 @@ pub struct SafetyLimits {
     pub max_grip_force_n: f64,
     /// Deceleration the drive brakes at once the emergency stop latches (m/s²): the drive's
     /// quick stop, far above the normal acceleration limits, applied by the executor through
-    /// [`World::emergency_brake`](ferrobot_sim::World::emergency_brake) rather than by
+    /// [`DriveBase::emergency_brake`](ferrobot_core::hardware::DriveBase::emergency_brake) rather than by
     /// commanding zero speed and letting the normal ramp bring the wheels down.
     #[serde(default = "default_estop_decel")]
     pub estop_decel_mps2: f64,

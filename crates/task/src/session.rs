@@ -1,9 +1,8 @@
-//! A task session: one world, one robot, one conversation. Parse a command (ambiguity is
+//! A task session: one robot, one conversation. Parse a command (ambiguity is
 //! answered before anything moves), run it, and keep "it"/"there" for the next one.
 
-use ferrobot_sim::{Command, World};
+use ferrobot_core::robot::Robot;
 
-use crate::error::{Result, TaskError};
 use crate::exec::{Detector, RunOptions, run_plan_perceiving};
 use crate::lang::{Context, parse_command};
 use crate::model::{ObjectInfo, WorldModel};
@@ -11,21 +10,23 @@ use crate::report::{EStop, Observer, TaskReport};
 use crate::resolve::resolve;
 use crate::spec::{Clarification, TaskSpec};
 
-/// A robot in a world, taking commands one after another.
+/// A robot taking commands one after another. The robot is anything behind ferrobot-core's
+/// [`Robot`] seam: the simulator's [`SimulatedRobot`](https://docs.rs/ferrobot-sim), a ROS 2
+/// driver, a test's scripted robot.
 ///
 /// ```
-/// use ferrobot_task::{NoObserver, RunOptions, Session, default_world};
-/// let mut session = Session::new(default_world(1)?, 0)?;
+/// use ferrobot_sim::{SimulatedRobot, home_world};
+/// use ferrobot_task::{NoObserver, RunOptions, Session};
+/// let mut session = Session::new(Box::new(SimulatedRobot::new(home_world(1)?, 0)?));
 /// let spec = session.parse("wait 1 second").expect("understood");
 /// let report = session.run("wait 1 second", &spec, &RunOptions::default(), &mut NoObserver);
 /// assert!(report.success);
 /// assert_eq!(report.safety_violations, 0);
-/// # Ok::<(), ferrobot_task::TaskError>(())
+/// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
-#[derive(Debug)]
 pub struct Session {
-    world: World,
-    robot: usize,
+    /// Always `Some` between runs; a run borrows it.
+    robot: Option<Box<dyn Robot>>,
     home: [f64; 3],
     context: Context,
     estop: EStop,
@@ -34,34 +35,32 @@ pub struct Session {
 }
 
 impl Session {
-    /// A session for robot `robot` of `world`; where the robot stands now is "home".
-    pub fn new(world: World, robot: usize) -> Result<Session> {
-        let Some(r) = world.robots.get(robot) else {
-            return Err(TaskError::NoRobot { robot, count: world.robots.len() });
-        };
-        let home = [r.pose.x, r.pose.y, r.pose.theta];
-        Ok(Session { world, robot, home, context: Context::default(), estop: EStop::new(), perceived: Vec::new() })
+    /// A session for `robot`; where it stands now is "home".
+    pub fn new(robot: Box<dyn Robot>) -> Session {
+        let p = robot.pose();
+        let home = [p.x, p.y, p.theta];
+        Session { robot: Some(robot), home, context: Context::default(), estop: EStop::new(), perceived: Vec::new() }
     }
 
-    /// The world as it is now.
-    pub fn world(&self) -> &World {
-        &self.world
+    /// The robot, read-only (its scene is the world as it knows it now).
+    pub fn robot(&self) -> &dyn Robot {
+        self.robot.as_deref().expect("the robot is back after every run")
     }
 
-    /// The robot's index.
-    pub fn robot(&self) -> usize {
-        self.robot
+    /// The robot back, when the session ends.
+    pub fn into_robot(self) -> Box<dyn Robot> {
+        self.robot.expect("the robot is back after every run")
     }
 
-    /// What the task layer knows now (from the simulator's ground truth).
+    /// What the task layer knows now (from the robot's scene).
     pub fn model(&self) -> WorldModel {
-        WorldModel::from_world(&self.world, self.robot, self.home)
+        WorldModel::from_robot(self.robot(), self.home)
     }
 
     /// What the task layer knows from perception alone ([`Detector::Perception`] runs): the
     /// objects the camera has detected so far, nothing from the simulator's object list.
     pub fn perception_model(&self) -> WorldModel {
-        WorldModel::from_perception(&self.world, self.robot, self.home, &self.perceived)
+        WorldModel::from_perception(self.robot(), self.home, &self.perceived)
     }
 
     /// The conversation's context ("it", "them", "there").
@@ -117,17 +116,11 @@ impl Session {
                 return report;
             }
         };
-        run_plan_perceiving(
-            &mut self.world,
-            self.robot,
-            command,
-            spec,
-            &plan,
-            options,
-            &self.estop,
-            observer,
-            &mut self.perceived,
-        )
+        let robot = self.robot.take().expect("the robot is back after every run");
+        let (report, robot) =
+            run_plan_perceiving(robot, command, spec, &plan, options, &self.estop, observer, &mut self.perceived);
+        self.robot = Some(robot);
+        report
     }
 
     /// Parses and runs a command; a clarification comes back as the error.
@@ -141,16 +134,31 @@ impl Session {
         Ok(self.run(command, &spec, options, observer))
     }
 
-    /// One world step with the robot commanded still (a live view between tasks). While the
+    /// One control step with the robot commanded still (a live view between tasks). While the
     /// e-stop is latched the drive's emergency brake stays engaged (at
     /// [`ESTOP_DECEL_MPS2`](crate::ESTOP_DECEL_MPS2)); once reset it is released.
-    pub fn step_idle(&mut self) {
-        self.world.set_command(self.robot, Command::STOP);
-        if self.estop.is_pressed() {
-            self.world.emergency_brake(self.robot, crate::safety::ESTOP_DECEL_MPS2);
-        } else {
-            self.world.release_emergency_brake(self.robot);
+    pub fn step_idle(&mut self) -> crate::Result<()> {
+        let pressed = self.estop.is_pressed();
+        let Some(robot) = self.robot.as_mut() else { return Ok(()) };
+        if let Some(drive) = robot.drive() {
+            drive.stop()?;
+            if pressed {
+                drive.emergency_brake(crate::safety::ESTOP_DECEL_MPS2)?;
+            } else {
+                drive.release_brake()?;
+            }
         }
-        self.world.step();
+        robot.step()?;
+        Ok(())
+    }
+}
+
+impl std::fmt::Debug for Session {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Session")
+            .field("robot", &self.robot.as_ref().map(|r| r.name().to_string()))
+            .field("home", &self.home)
+            .field("context", &self.context)
+            .finish_non_exhaustive()
     }
 }

@@ -3,10 +3,11 @@
 //! wait, stop and dock. Each is a small state machine advanced once per control step; the
 //! command it wants goes through the safety monitor (see [`Exec::command`]).
 
+use ferrobot_core::scene::{Bin, Object};
 use ferrobot_core::{Cell, GridMap, Pose2, normalize_angle};
+use ferrobot_core::{Command, CoreError, Shape, Vec2};
 use ferrobot_plan::grid::{AStar, Connectivity, GridPlanner, SearchGrid, SearchLimits};
 use ferrobot_plan::tracking::PurePursuit;
-use ferrobot_sim::{Command, GraspFailure, SimError, Vec2};
 
 use crate::exec::{Cause, Exec, SkillSpec};
 use crate::world::line_of_sight;
@@ -58,7 +59,7 @@ fn pos(ex: &Exec) -> Vec2 {
 }
 
 fn object_pos(ex: &Exec, object: usize) -> Vec2 {
-    let o = &ex.world.objects[object];
+    let o = &ex.scene().objects()[object];
     Vec2::new(o.pose.x, o.pose.y)
 }
 
@@ -130,7 +131,7 @@ pub(crate) fn plan_path(ex: &mut Exec, from: Vec2, to: Vec2, exclude: Option<usi
         return Err(format!("the planner gave up on a path from {} to {} (injected)", fmt_p(from), fmt_p(to)));
     }
     let timer = ex.plan_timer();
-    let grid = ex.map.grid(&ex.world, exclude);
+    let grid = ex.map.grid(ex.scene(), exclude);
     let result = plan_on(&grid, from, to);
     ex.add_planning(timer);
     result
@@ -239,7 +240,7 @@ impl Navigator {
         ex.new_path = Some(points.clone());
         let mut nav = Navigator::along(ex, points, face, label);
         nav.target = target
-            .and_then(|i| ex.world.objects.get(i))
+            .and_then(|i| ex.scene().objects().get(i))
             .map(|o| (Vec2::new(o.pose.x, o.pose.y), o.shape.bounding_radius()));
         if end.distance(goal) > 0.06 {
             ex.log(format!("{label}: {} is not free; driving to {} instead", fmt_p(goal), fmt_p(end)));
@@ -267,8 +268,8 @@ impl Navigator {
             turning: false,
             target: None,
             known: ex
-                .world
-                .objects
+                .scene()
+                .objects()
                 .iter()
                 .filter(|o| o.held_by.is_none())
                 .map(|o| (Vec2::new(o.pose.x, o.pose.y), o.shape.bounding_radius()))
@@ -286,8 +287,7 @@ impl Navigator {
         let pose = ex.pose();
         let here = Vec2::new(pose.x, pose.y);
         let now = ex.now();
-        let r = &ex.world.robots[ex.robot];
-        if r.in_contact {
+        if ex.robot.robot().in_contact() {
             ex.command(Command::STOP);
             return Err((Cause::Collision, format!("{}: the robot touched something at {}", self.label, fmt_p(here))));
         }
@@ -343,12 +343,11 @@ impl Navigator {
         tracker.goal_tolerance_m = 0.0;
         let twist = tracker.compute(&pose, &self.path);
         // Unknown obstacles ahead (walls and known obstacles are in the map already).
-        let radius = ex.world.robots[ex.robot].spec.radius_m;
+        let radius = ex.radius_m();
         let mut blocked: Option<f64> = None;
-        if let Some(lidar) = ex.world.robots[ex.robot].spec.lidar {
-            let r = &ex.world.robots[ex.robot];
-            let (a0, inc) = (lidar.angle_min_rad(), lidar.angle_increment_rad());
-            for (k, &range) in r.scan.iter().enumerate() {
+        if let Some(scan) = ex.robot.robot().last_scan() {
+            let (a0, inc) = (scan.angle_min_rad, scan.angle_increment_rad);
+            for (k, &range) in scan.ranges_m.iter().enumerate() {
                 let bearing = normalize_angle(a0 + inc * k as f64);
                 if bearing.abs() > 0.35 || range > radius + 0.2 || range > remaining + 0.05 {
                     continue;
@@ -357,7 +356,7 @@ impl Navigator {
                 let p = Vec2::new(pose.x + range * a.cos(), pose.y + range * a.sin());
                 let is_target = self.target.is_some_and(|(c, r)| c.distance(p) <= r + 0.03);
                 let is_known = self.known.iter().any(|&(c, r)| c.distance(p) <= r + 0.03);
-                if !is_target && !is_known && !crate::world::near_static(&ex.world, p) {
+                if !is_target && !is_known && !crate::world::near_static(ex.scene(), p) {
                     blocked = Some(blocked.map_or(range, |b: f64| b.min(range)));
                 }
             }
@@ -399,10 +398,10 @@ fn maybe_block_corridor(ex: &mut Exec, nav: &mut Navigator) {
         let normal = Vec2::new(-dir.y, dir.x);
         let angle = normal.y.atan2(normal.x);
         let robot = pos(ex);
-        let clear_of_objects = ex.world.objects.iter().all(|o| Vec2::new(o.pose.x, o.pose.y).distance(p) > 0.5);
-        if robot.distance(p) > 0.6 && clear_of_objects && ex.world.is_free(p, 0.15) {
-            let shape = ferrobot_sim::Shape::Box { width: 0.7, height: 0.12 };
-            ex.world.objects.push(ferrobot_sim::Object {
+        let clear_of_objects = ex.scene().objects().iter().all(|o| Vec2::new(o.pose.x, o.pose.y).distance(p) > 0.5);
+        if robot.distance(p) > 0.6 && clear_of_objects && ex.scene().is_free(p, 0.15) {
+            let shape = Shape::Box { width: 0.7, height: 0.12 };
+            let blocker = Object {
                 name: "blocker".into(),
                 kind: "obstacle".into(),
                 colour: [90, 90, 90],
@@ -412,8 +411,12 @@ fn maybe_block_corridor(ex: &mut Exec, nav: &mut Navigator) {
                 mass_kg: 50.0,
                 graspable: false,
                 held_by: None,
-            });
-            ex.world.refresh_objects();
+            };
+            if let Err(e) = ex.robot.spawn_obstacle(blocker) {
+                ex.log(format!("fault: cannot block the corridor: {e}"));
+                ex.faults.block_corridor = false;
+                return;
+            }
             ex.faults.block_corridor = false;
             ex.log(format!("fault: a new obstacle blocks the path at {}", fmt_p(p)));
             return;
@@ -453,7 +456,7 @@ pub(crate) fn approach_point(
     k: usize,
     exclude: Option<usize>,
 ) -> Option<Vec2> {
-    let grid = ex.map.grid(&ex.world, exclude);
+    let grid = ex.map.grid(ex.scene(), exclude);
     let here = pos(ex);
     let base = (here.y - target.y).atan2(here.x - target.x);
     let offsets = [0.0, 0.785, -0.785, 1.571, -1.571, 2.356, -2.356, std::f64::consts::PI, 0.39, -0.39, 1.18, -1.18];
@@ -471,8 +474,9 @@ pub(crate) fn approach_point(
 
 /// Standoff from an object's centre to stand at to grasp it (m).
 fn grasp_standoff(ex: &Exec, object: usize) -> f64 {
-    let radius = ex.world.robots[ex.robot].spec.radius_m;
-    radius + ex.monitor.limits.min_obstacle_m + APPROACH_GAP_M - 0.04 + ex.world.objects[object].shape.bounding_radius()
+    let radius = ex.radius_m();
+    radius + ex.robot.limits().min_obstacle_m + APPROACH_GAP_M - 0.04
+        + ex.scene().objects()[object].shape.bounding_radius()
 }
 
 /// A skill in progress.
@@ -532,13 +536,13 @@ pub(crate) fn start_skill(ex: &mut Exec, index: usize) -> Result<Run, (Cause, St
             Ok(Run::Nav { nav, then_log: Some("docked: charging".into()) })
         }
         SkillSpec::Approach { object } => {
-            if ex.world.objects[object].held_by.is_some() {
+            if ex.scene().objects()[object].held_by.is_some() {
                 return Ok(Run::Done);
             }
             // Look from where the arm can reach: the pick that follows then only has to turn.
             let target = object_pos(ex, object);
             let standoff = grasp_standoff(ex, object);
-            let name = ex.world.objects[object].name.clone();
+            let name = ex.scene().objects()[object].name.clone();
             if (pos(ex).distance(target) - standoff).abs() < 0.05 {
                 return Ok(Run::Done);
             }
@@ -564,7 +568,7 @@ pub(crate) fn start_skill(ex: &mut Exec, index: usize) -> Result<Run, (Cause, St
 }
 
 fn start_line(ex: &mut Exec, goal: Vec2, label: &str) -> Result<Run, (Cause, String)> {
-    let graph = ex.world.line_graph.clone();
+    let graph = ex.scene().line_graph().clone();
     let target = (0..graph.nodes.len())
         .min_by(|&a, &b| graph.nodes[a].position.distance(goal).total_cmp(&graph.nodes[b].position.distance(goal)))
         .filter(|&i| graph.nodes[i].position.distance(goal) < 0.05)
@@ -600,17 +604,17 @@ fn start_line(ex: &mut Exec, goal: Vec2, label: &str) -> Result<Run, (Cause, Str
 }
 
 fn start_pick(ex: &mut Exec, index: usize, object: usize) -> Result<Run, (Cause, String)> {
-    let o = &ex.world.objects[object];
+    let o = &ex.scene().objects()[object];
     let name = o.name.clone();
-    let r = &ex.world.robots[ex.robot];
-    if o.held_by == Some(ex.robot) {
+    let me = ex.robot.robot();
+    if o.held_by == Some(me.scene_index()) {
         return Ok(Run::Done);
     }
-    let Some(arm) = r.spec.arm else {
-        return Err((Cause::Fatal, format!("robot `{}` has no arm to pick `{name}` with", r.spec.name)));
+    let Some((arm, held)) = me.manipulator_state() else {
+        return Err((Cause::Fatal, format!("robot `{}` has no arm to pick `{name}` with", me.name())));
     };
-    if let Some(h) = r.arm.and_then(|a| a.held) {
-        return Err((Cause::Fatal, format!("the gripper already holds `{}`", ex.world.objects[h].name)));
+    if let Some(h) = held {
+        return Err((Cause::Fatal, format!("the gripper already holds `{}`", ex.scene().objects()[h].name)));
     }
     if !o.graspable {
         return Err((Cause::Fatal, format!("`{name}` cannot be picked up: it is not graspable")));
@@ -641,18 +645,18 @@ fn start_pick(ex: &mut Exec, index: usize, object: usize) -> Result<Run, (Cause,
 }
 
 fn place_spots(ex: &Exec, to: &crate::plan::Destination) -> Vec<Vec2> {
-    let held = ex.world.robots[ex.robot].arm.and_then(|a| a.held);
-    let clearance = held.map_or(0.05, |h| ex.world.objects[h].shape.bounding_radius()) + 0.015;
-    let b = ex.world.bounds;
+    let held = ex.held();
+    let clearance = held.map_or(0.05, |h| ex.scene().objects()[h].shape.bounding_radius()) + 0.015;
+    let b = ex.scene().bounds();
     let ok = |p: Vec2| {
         p.x > b.min.x + 0.1
             && p.x < b.max.x - 0.1
             && p.y > b.min.y + 0.1
             && p.y < b.max.y - 0.1
-            && ex.world.is_free(p, clearance)
+            && ex.scene().is_free(p, clearance)
     };
     let mut spots = Vec::new();
-    let bin = to.bin.as_ref().and_then(|name| ex.world.bins.iter().find(|b| &b.name == name));
+    let bin = to.bin.as_ref().and_then(|name| ex.scene().bins().iter().find(|b| &b.name == name));
     if let Some(bin) = bin {
         let centre = Vec2::new(bin.pose.x, bin.pose.y);
         let reach = bin.shape.bounding_radius();
@@ -696,7 +700,7 @@ fn place_spots(ex: &Exec, to: &crate::plan::Destination) -> Vec<Vec2> {
 }
 
 fn start_place(ex: &mut Exec, index: usize, to: &crate::plan::Destination) -> Result<Run, (Cause, String)> {
-    if ex.world.robots[ex.robot].arm.and_then(|a| a.held).is_none() {
+    if ex.held().is_none() {
         return Err((Cause::Fatal, format!("nothing in the gripper to put at {}", to.label)));
     }
     let spots = place_spots(ex, to);
@@ -767,14 +771,14 @@ pub(crate) fn update_skill(ex: &mut Exec, index: usize, run: &mut Run) -> Result
         }
         Run::Detect { steps, object } => {
             ex.command(Command::STOP);
-            ex.detection_s += ex.world.step_s;
+            ex.detection_s += ex.step_s();
             *steps += 1;
             if *steps < DETECT_STEPS {
                 return Ok(Poll::Running);
             }
             let o = *object;
-            let name = ex.world.objects[o].name.clone();
-            if ex.world.objects[o].held_by.is_some() {
+            let name = ex.scene().objects()[o].name.clone();
+            if ex.scene().objects()[o].held_by.is_some() {
                 return Ok(Poll::Done);
             }
             let here = pos(ex);
@@ -788,7 +792,9 @@ pub(crate) fn update_skill(ex: &mut Exec, index: usize, run: &mut Run) -> Result
             if ex.detector == crate::exec::Detector::Camera {
                 let seen = camera_sees(ex, o)?;
                 ex.log(format!("camera: {seen}"));
-            } else if here.distance(target) > DETECT_RANGE_M || !line_of_sight(&ex.world, ex.robot, here, o) {
+            } else if here.distance(target) > DETECT_RANGE_M
+                || !line_of_sight(ex.scene(), ex.robot.robot().scene_index(), here, o)
+            {
                 return Err((Cause::NotDetected, format!("`{name}` is not in view from {}", fmt_p(here))));
             }
             ex.log(format!("detected `{name}` at {}", fmt_p(target)));
@@ -807,17 +813,17 @@ pub(crate) fn update_skill(ex: &mut Exec, index: usize, run: &mut Run) -> Result
                 return Ok(Poll::Running);
             }
             let o = *object;
-            let name = ex.world.objects[o].name.clone();
+            let name = ex.scene().objects()[o].name.clone();
             let force = ex.apply_grip_force(ex.grip_force_n);
             ex.grasps += 1;
             if crate::faults::FaultState::take(&mut ex.faults.force_trips) {
                 let reading = force * 1.8;
-                if let Some(i) = ex.monitor.check_force_reading(reading) {
+                if let Some(i) = ex.robot.check_force_reading(reading) {
                     ex.intervene(i.action, i.reason.clone());
                     return Err((Cause::ForceLimit, format!("grasping `{name}`: {} (injected)", i.reason)));
                 }
             }
-            let needed = ex.world.objects[o].mass_kg * 9.81 / (2.0 * 0.5) * 1.5;
+            let needed = ex.scene().objects()[o].mass_kg * 9.81 / (2.0 * 0.5) * 1.5;
             if force + 1e-9 < needed {
                 return Err((
                     Cause::GraspFailed,
@@ -827,12 +833,12 @@ pub(crate) fn update_skill(ex: &mut Exec, index: usize, run: &mut Run) -> Result
             if crate::faults::FaultState::take(&mut ex.faults.grasp_failures) {
                 return Err((Cause::GraspFailed, format!("`{name}` slipped out of the gripper (injected)")));
             }
-            match ex.world.pick(ex.robot, o) {
+            match ex.robot.pick(o) {
                 Ok(()) => {
                     ex.log(format!("picked `{name}` with {force:.1} N"));
                     Ok(Poll::Done)
                 }
-                Err(SimError::Grasp(GraspFailure::OutOfReach { distance_m, .. })) => {
+                Err(CoreError::Manipulation { out_of_reach_m: Some(distance_m), .. }) => {
                     Err((Cause::OutOfReach, format!("`{name}` is {distance_m:.3} m from the shoulder: out of reach")))
                 }
                 Err(e) => Err((Cause::Fatal, format!("cannot pick `{name}`: {e}"))),
@@ -845,21 +851,20 @@ pub(crate) fn update_skill(ex: &mut Exec, index: usize, run: &mut Run) -> Result
 
 /// Looks for object `o` in the robot's camera image: a blob of its colour (ferrobot-perception's
 /// HSV segmentation) whose columns cover the object's bearing.
-fn camera_sees(ex: &Exec, o: usize) -> Result<String, (Cause, String)> {
-    let object = &ex.world.objects[o];
+fn camera_sees(ex: &mut Exec, o: usize) -> Result<String, (Cause, String)> {
+    let object = ex.scene().objects()[o].clone();
     let name = object.name.clone();
     let miss = |why: String| (Cause::NotDetected, format!("the camera does not see `{name}`: {why}"));
     let colour = object.colour_name.clone().ok_or_else(|| miss("it has no named colour".into()))?;
-    let robot = &ex.world.robots[ex.robot];
-    let spec = robot.spec.camera.ok_or_else(|| miss("the robot has no camera".into()))?;
-    let frame = ferrobot_sim::capture_camera(&ex.world, ex.robot).ok_or_else(|| miss("no image".into()))?;
+    let spec = ex.robot.robot().camera_spec().ok_or_else(|| miss("the robot has no camera".into()))?;
+    let frame = ex.robot.capture().ok_or_else(|| miss("no image".into()))?;
     let image = ferrobot_perception::from_color_image(&frame).map_err(|e| miss(e.to_string()))?;
     let colors = ferrobot_perception::palette_for(&[colour.as_str()]).map_err(|e| miss(e.to_string()))?;
     let config = ferrobot_perception::DetectorConfig { colors, ..ferrobot_perception::DetectorConfig::default() };
     let found = ferrobot_perception::detect(&image, &config).map_err(|e| miss(e.to_string()))?;
     // The column the object's centre projects to (pinhole camera at the robot's front edge).
-    let pose = robot.pose;
-    let eye = Vec2::new(pose.x, pose.y) + Vec2::from_angle(pose.theta) * robot.spec.radius_m;
+    let pose = ex.pose();
+    let eye = Vec2::new(pose.x, pose.y) + Vec2::from_angle(pose.theta) * ex.radius_m();
     let bearing = normalize_angle((object.pose.y - eye.y).atan2(object.pose.x - eye.x) - pose.theta);
     let w = f64::from(spec.width);
     let focal = (w / 2.0) / (spec.fov_rad / 2.0).tan();
@@ -896,12 +901,12 @@ fn update_place(ex: &mut Exec, index: usize, run: &mut Run) -> Result<Poll, (Cau
     }
     ex.command(Command::STOP);
     let spot = spots[*current];
-    let held = ex.world.robots[ex.robot].arm.and_then(|a| a.held);
-    let name = held.map_or_else(|| "?".to_string(), |h| ex.world.objects[h].name.clone());
-    match ex.world.place(ex.robot, spot) {
+    let held = ex.held();
+    let name = held.map_or_else(|| "?".to_string(), |h| ex.scene().objects()[h].name.clone());
+    match ex.robot.place(spot) {
         Ok(landed) => {
-            let where_ = landed.map_or_else(|| label.clone(), |b| ex.world.bins[b].name.clone());
-            if bin.is_some() && landed.map(|b| ex.world.bins[b].name.clone()) != *bin {
+            let where_ = landed.map_or_else(|| label.clone(), |b| ex.scene().bins()[b].name.clone());
+            if bin.is_some() && landed.map(|b| ex.scene().bins()[b].name.clone()) != *bin {
                 ex.log(format!("placed `{name}` at {} but outside {label}", fmt_p(spot)));
             } else {
                 ex.log(format!("placed `{name}` in {where_} at {}", fmt_p(spot)));
@@ -922,7 +927,7 @@ fn update_place(ex: &mut Exec, index: usize, run: &mut Run) -> Result<Poll, (Cau
 }
 
 /// Whether a disc of radius `margin_m` about `p` lies inside the bin (probed in 8 directions).
-fn well_inside(bin: &ferrobot_sim::Bin, p: Vec2, margin_m: f64) -> bool {
+fn well_inside(bin: &Bin, p: Vec2, margin_m: f64) -> bool {
     bin.shape.contains(&bin.pose, p)
         && (0..8).all(|k| {
             let q = p + Vec2::from_angle(k as f64 * std::f64::consts::FRAC_PI_4) * margin_m;

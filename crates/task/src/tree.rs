@@ -10,7 +10,7 @@ use std::time::Duration;
 use ferrobot_bt::{
     BehaviorTreeFactory, BtError, NodeContext, NodeMeta, NodeStatus, PortModel, StatefulAction, TreeLogger,
 };
-use ferrobot_sim::Vec2;
+use ferrobot_core::Vec2;
 
 use crate::exec::{Cause, Exec, Progress, Shared, SkillSpec, TransitionBuffer, lock};
 use crate::order::{OrderProblem, object_value};
@@ -80,11 +80,16 @@ impl Builder<'_> {
             return crate::perceive::actuated_object(self.ex, name)
                 .ok_or_else(|| format!("perception has not seen `{name}`, or nothing lies where it was seen"));
         }
-        self.ex.world.object_index(name).map_err(|_| format!("there is no object `{name}` in the world"))
+        self.ex
+            .scene()
+            .objects()
+            .iter()
+            .position(|o| o.name == name)
+            .ok_or_else(|| format!("there is no object `{name}` in the world"))
     }
 
     fn fetch(&mut self, object: usize, depth: usize) {
-        let name = self.ex.world.objects[object].name.clone();
+        let name = self.ex.scene().objects()[object].name.clone();
         self.leaf("Approach", &format!("approach {name}"), SkillSpec::Approach { object }, depth);
         self.leaf("Detect", &format!("detect {name}"), SkillSpec::Detect { object }, depth);
         self.leaf("Pick", &format!("pick {name}"), SkillSpec::Pick { object }, depth);
@@ -186,13 +191,13 @@ impl Builder<'_> {
             return Ok((0..items.len()).collect());
         }
         let timer = self.ex.plan_timer();
-        let grid = self.ex.map.grid(&self.ex.world, None);
+        let grid = self.ex.map.grid(self.ex.scene(), None);
         let pose = self.ex.pose();
         let start = Vec2::new(pose.x, pose.y);
         let mut picks = Vec::new();
         let mut values = Vec::new();
         for item in items {
-            let o = &self.ex.world.objects[self.object(&item.object)?];
+            let o = &self.ex.scene().objects()[self.object(&item.object)?];
             picks.push(Vec2::new(o.pose.x, o.pose.y));
             values.push(object_value(&o.kind));
         }

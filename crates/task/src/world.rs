@@ -1,30 +1,19 @@
-//! The world model from the simulator's ground truth, the repo's default world, and the
-//! planning map (a rasterized, inflated occupancy grid of a world).
+//! The world model read from a robot's scene, and the planning map (a rasterized, inflated
+//! occupancy grid of the scene).
 
-use ferrobot_core::{Cell, GridMap, Pose2};
-use ferrobot_sim::{Owner, Vec2, World};
+use ferrobot_core::hardware::LaserScan;
+use ferrobot_core::robot::Robot;
+use ferrobot_core::scene::{LineGraph, Scene, Thing};
+use ferrobot_core::{Cell, GridMap, Pose2, Vec2};
 
-use crate::error::Result;
 use crate::model::{BinInfo, ModelSource, ObjectInfo, PlaceInfo, PlaceKind, RobotInfo, WorldModel};
-
-/// The default world's scenario text, embedded so it loads from any directory.
-pub(crate) const DEFAULT_WORLD_YAML: &str = include_str!("../worlds/home.yaml");
 
 /// Things people may name that no robot can move.
 const FIXTURES: [&str; 6] = ["wall", "table", "shelf", "pillar", "floor", "door"];
 
-/// The repository's default world (`crates/task/worlds/home.yaml`): a 6 m × 4.5 m room with an
-/// internal wall, a table, a pillar and a shelf, objects of four colours and four types (among
-/// them a blue cube, for perception's "find the blue cube") plus a crate that cannot be lifted,
-/// a bin per colour, floor lines and the named places `dock`, `shelf`, `kitchen` and `door`. `seed` drives the simulator's noise.
-pub fn default_world(seed: u64) -> Result<World> {
-    let scenario = ferrobot_sim::parse_scenario(DEFAULT_WORLD_YAML, std::path::Path::new("worlds/home.yaml"))?;
-    Ok(World::new(scenario, seed)?)
-}
-
 /// The kind of a named place: line-graph nodes without edges are named places; `dock` is the
 /// dock, names starting with `shelf` are shelves.
-fn place_kind(graph: &ferrobot_sim::LineGraph, index: usize) -> PlaceKind {
+fn place_kind(graph: &LineGraph, index: usize) -> PlaceKind {
     let name = graph.nodes[index].name.as_str();
     if name == "dock" || name.starts_with("dock_") {
         PlaceKind::Dock
@@ -38,21 +27,27 @@ fn place_kind(graph: &ferrobot_sim::LineGraph, index: usize) -> PlaceKind {
 }
 
 impl WorldModel {
-    /// The world model of robot `robot` read from the simulator's state (exact positions);
-    /// `home` is where the task session started. The source is [`ModelSource::GroundTruth`].
-    pub fn from_world(world: &World, robot: usize, home: [f64; 3]) -> WorldModel {
-        let r = world.robots.get(robot);
-        let holding =
-            r.and_then(|r| r.arm).and_then(|a| a.held).and_then(|i| world.objects.get(i)).map(|o| o.name.clone());
+    /// The world model of `robot` read from its scene (exact positions in a simulator); `home`
+    /// is where the task session started. The source is [`ModelSource::GroundTruth`].
+    pub fn from_robot(robot: &dyn Robot, home: [f64; 3]) -> WorldModel {
+        let world = robot.scene();
+        let held = robot.manipulator_state().and_then(|(_, held)| held);
+        let holding = held.and_then(|i| world.objects().get(i)).map(|o| o.name.clone());
+        let pose = robot.pose();
         let robot_info = RobotInfo {
-            name: r.map_or_else(String::new, |r| r.spec.name.clone()),
-            pose: r.map_or(home, |r| [r.pose.x, r.pose.y, r.pose.theta]),
+            name: robot.name().to_string(),
+            pose: [pose.x, pose.y, pose.theta],
             home,
             holding,
-            has_arm: r.is_some_and(|r| r.spec.arm.is_some()),
+            has_arm: robot.manipulator_state().is_some(),
         };
+        WorldModel::from_scene(world, robot_info)
+    }
+
+    /// The world model of a scene for a robot described by `robot_info`.
+    fn from_scene(world: &dyn Scene, robot_info: RobotInfo) -> WorldModel {
         let objects = world
-            .objects
+            .objects()
             .iter()
             .enumerate()
             .map(|(i, o)| ObjectInfo {
@@ -63,16 +58,16 @@ impl WorldModel {
                 size_m: 2.0 * o.shape.bounding_radius(),
                 mass_kg: o.mass_kg,
                 graspable: o.graspable,
-                in_bin: world.bin_of(i).map(|b| world.bins[b].name.clone()),
+                in_bin: world.bin_of(i).map(|b| world.bins()[b].name.clone()),
                 held: o.held_by.is_some(),
             })
             .collect();
         let bins = world
-            .bins
+            .bins()
             .iter()
             .map(|b| BinInfo { name: b.name.clone(), colour: b.colour_name.clone(), position: [b.pose.x, b.pose.y] })
             .collect();
-        let graph = &world.line_graph;
+        let graph = world.line_graph();
         let places = (0..graph.nodes.len())
             .map(|i| PlaceInfo {
                 name: graph.nodes[i].name.clone(),
@@ -81,7 +76,7 @@ impl WorldModel {
             })
             .collect();
         let mut fixtures: Vec<String> = FIXTURES.iter().map(|s| s.to_string()).collect();
-        for o in world.objects.iter().filter(|o| !o.graspable) {
+        for o in world.objects().iter().filter(|o| !o.graspable) {
             if !fixtures.contains(&o.kind) {
                 fixtures.push(o.kind.clone());
             }
@@ -91,21 +86,13 @@ impl WorldModel {
 
     /// The perception world model: the robot's own state (pose from localization, what its
     /// gripper holds), the map's bins, places and fixed things, and only the objects in
-    /// `perceived` (what the camera has detected so far). The simulator's object list is not
+    /// `perceived` (what the camera has detected so far). The scene's object list is not
     /// read. The source is [`ModelSource::Perception`].
-    pub fn from_perception(world: &World, robot: usize, home: [f64; 3], perceived: &[ObjectInfo]) -> WorldModel {
-        let mut bare = world.clone();
-        // What the robot holds is its own state; the rest of the object list is unknown.
-        let held = bare.robots.get(robot).and_then(|r| r.arm).and_then(|a| a.held);
-        let holding = held.and_then(|i| bare.objects.get(i)).map(|o| o.name.clone());
-        bare.objects.clear();
-        for r in &mut bare.robots {
-            if let Some(arm) = r.arm.as_mut() {
-                arm.held = None;
-            }
-        }
-        let mut model = WorldModel::from_world(&bare, robot, home);
-        model.robot.holding = holding;
+    pub fn from_perception(robot: &dyn Robot, home: [f64; 3], perceived: &[ObjectInfo]) -> WorldModel {
+        let mut model = WorldModel::from_robot(robot, home);
+        // What the robot holds is its own state; the rest of the object list is unknown, and
+        // so are the fixed things only the object list names.
+        model.fixtures.truncate(FIXTURES.len());
         model.objects = perceived.to_vec();
         model.source = ModelSource::Perception;
         model
@@ -133,12 +120,8 @@ const SOFT_COST: f32 = 6.0;
 impl PlanningMap {
     /// Rasterizes the world's static geometry (walls, obstacles, map) for a robot of
     /// `robot_radius_m`, with lethal and soft margins added to it.
-    pub fn new(world: &World, robot_radius_m: f64, hard_margin_m: f64, soft_margin_m: f64) -> PlanningMap {
-        let mut bare = world.clone();
-        bare.objects.clear();
-        bare.robots.clear();
-        bare.refresh_objects();
-        let b = world.bounds;
+    pub fn new(world: &dyn Scene, robot_radius_m: f64, hard_margin_m: f64, soft_margin_m: f64) -> PlanningMap {
+        let b = world.bounds();
         let w = ((b.max.x - b.min.x) / MAP_RESOLUTION_M).ceil().max(1.0) as usize;
         let h = ((b.max.y - b.min.y) / MAP_RESOLUTION_M).ceil().max(1.0) as usize;
         let mut map = GridMap::new(w, h).with_frame(MAP_RESOLUTION_M, Pose2::new(b.min.x, b.min.y, 0.0));
@@ -148,9 +131,9 @@ impl PlanningMap {
             for x in 0..w {
                 let (px, py) = map.cell_to_world(x, y);
                 let p = Vec2::new(px, py);
-                let cell = if !bare.is_free(p, hard) {
+                let cell = if !world.is_free_of_statics(p, hard) {
                     Cell::Lethal
-                } else if !bare.is_free(p, soft) {
+                } else if !world.is_free_of_statics(p, soft) {
                     Cell::Cost(SOFT_COST)
                 } else {
                     Cell::Free
@@ -163,9 +146,9 @@ impl PlanningMap {
     }
 
     /// The grid for one plan: statics, plus every free object except `exclude`, plus marks.
-    pub fn grid(&self, world: &World, exclude: Option<usize>) -> GridMap {
+    pub fn grid(&self, world: &dyn Scene, exclude: Option<usize>) -> GridMap {
         let mut map = self.statics.clone();
-        for (i, o) in world.objects.iter().enumerate() {
+        for (i, o) in world.objects().iter().enumerate() {
             if Some(i) == exclude || o.held_by.is_some() {
                 continue;
             }
@@ -205,10 +188,9 @@ impl PlanningMap {
         }
     }
 
-    /// Marks the LiDAR returns of robot `robot` within `range_m` as obstacles.
-    pub fn mark_scan(&mut self, world: &World, robot: usize, range_m: f64) -> usize {
-        let Some(scan) = world.laser_scan(robot) else { return 0 };
-        let pose = world.robots[robot].pose;
+    /// Marks the returns of `scan`, taken at `pose`, within `range_m` as obstacles.
+    pub fn mark_scan(&mut self, world: &dyn Scene, scan: Option<&LaserScan>, pose: Pose2, range_m: f64) -> usize {
+        let Some(scan) = scan else { return 0 };
         let mut added = 0;
         for (k, &r) in scan.ranges_m.iter().enumerate() {
             if !r.is_finite() || r > range_m {
@@ -229,10 +211,10 @@ impl PlanningMap {
 }
 
 /// Whether a point lies on (within 2 cm of) a wall or obstacle.
-pub(crate) fn near_static(world: &World, p: Vec2) -> bool {
-    let b = world.bounds;
+pub(crate) fn near_static(world: &dyn Scene, p: Vec2) -> bool {
+    let b = world.bounds();
     let wall = (p.x - b.min.x).abs().min((p.x - b.max.x).abs()).min((p.y - b.min.y).abs()).min((p.y - b.max.y).abs());
-    wall < 0.02 || world.obstacles.iter().any(|o| o.shape.distance_to(&o.pose, p) < 0.02)
+    wall < 0.02 || world.obstacles().iter().any(|o| o.shape.distance_to(&o.pose, p) < 0.02)
 }
 
 /// The nearest cell of the map to a point outside it.
@@ -245,16 +227,13 @@ fn clamp_cell(map: &GridMap, x: f64, y: f64) -> Option<(usize, usize)> {
 }
 
 /// Whether the first thing a ray from `from` towards object `object` meets is that object.
-pub(crate) fn line_of_sight(world: &World, robot: usize, from: Vec2, object: usize) -> bool {
-    let Some(o) = world.objects.get(object) else { return false };
+pub(crate) fn line_of_sight(world: &dyn Scene, robot: usize, from: Vec2, object: usize) -> bool {
+    let Some(o) = world.objects().get(object) else { return false };
     let target = Vec2::new(o.pose.x, o.pose.y);
     let d = target.distance(from);
     if d < 1e-9 {
         return true;
     }
     let dir = (target - from) * (1.0 / d);
-    match world.cast_dir(from, dir, d + 0.2, Some(Owner::new(Owner::ROBOT, robot))) {
-        Some(hit) => hit.owner == Owner::new(Owner::OBJECT, object),
-        None => false,
-    }
+    world.first_hit(from, dir, d + 0.2, Some(robot)).is_some_and(|(thing, _)| thing == Thing::Object(object))
 }

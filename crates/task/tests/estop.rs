@@ -2,10 +2,9 @@
 //! from full speed (0.22 m/s) the default robot is still within N = 1 control step of the stop
 //! (0.05 s; it needs 0.044 s at 5 m/s²), and the distance it covers is v²/(2·a_estop).
 
-use ferrobot_sim::{Command, World};
+use ferrobot_sim::Command;
 use ferrobot_task::{
     Action, Destination, ESTOP_DECEL_MPS2, EStop, Observer, Plan, RunOptions, SafetyLimits, TaskEvent, TaskSpec,
-    default_world, run_plan,
 };
 
 /// Control steps within which the robot is stationary after an e-stop at full speed.
@@ -23,7 +22,8 @@ struct PressAtSpeed {
 }
 
 impl Observer for PressAtSpeed {
-    fn on_step(&mut self, world: &World) {
+    fn on_step(&mut self, robot: &dyn ferrobot_core::robot::Robot) {
+        let world = crate::robot_world(robot);
         let r = &world.robots[0];
         if self.pressed_at.is_none() && r.pose.x > 2.0 && r.velocity.vx > 0.215 {
             self.estop.press();
@@ -47,13 +47,21 @@ fn the_default_estop_deceleration_is_far_above_the_normal_limits() {
 
 #[test]
 fn an_estop_at_full_speed_stops_the_robot_within_one_step_after_v2_over_2a() {
-    let mut world = default_world(1).expect("default world");
+    let mut world = crate::default_world(1).expect("default world");
     // From the start (0.9, 0.9) along the open floor line to n2 (5.1, 0.9): a straight drive.
     let plan = go_to(5.1, 0.9);
     let estop = EStop::new();
     let mut observer = PressAtSpeed { estop: estop.clone(), pressed_at: None };
-    let report =
-        run_plan(&mut world, 0, "", &TaskSpec { steps: vec![] }, &plan, &RunOptions::default(), &estop, &mut observer);
+    let report = crate::run_plan(
+        &mut world,
+        0,
+        "",
+        &TaskSpec { steps: vec![] },
+        &plan,
+        &RunOptions::default(),
+        &estop,
+        &mut observer,
+    );
     assert_eq!(report.failure_reason.as_deref(), Some("emergency stop"));
     assert!(observer.pressed_at.is_some(), "the robot reached full speed");
     let a = ESTOP_DECEL_MPS2;
@@ -99,7 +107,7 @@ fn an_estop_at_full_speed_stops_the_robot_within_one_step_after_v2_over_2a() {
 fn the_brake_covers_v2_over_2a_for_any_deceleration_and_releases() {
     // From 0.2 m/s, 0.2 / (a·0.05) steps rounded up: the stop falls inside the last one.
     for (a, steps) in [(0.45, 9usize), (0.9, 5), (1.9, 3), (5.0, 1), (40.0, 1)] {
-        let mut world = default_world(3).expect("default world");
+        let mut world = crate::default_world(3).expect("default world");
         world.robots[0].spec.slip_std = 0.0;
         world.set_command(0, Command::new(0.2, 0.0));
         world.run(40);
@@ -124,12 +132,12 @@ fn the_brake_covers_v2_over_2a_for_any_deceleration_and_releases() {
 
 #[test]
 fn a_session_keeps_braking_while_latched_and_releases_on_reset() {
-    let mut session = ferrobot_task::Session::new(default_world(1).expect("world"), 0).expect("session");
+    let mut session = crate::session(crate::default_world(1).expect("world"));
     let estop = session.estop();
     estop.press();
-    session.step_idle();
-    assert_eq!(session.world().robots[0].emergency_brake_mps2, Some(ESTOP_DECEL_MPS2));
+    session.step_idle().expect("idle step");
+    assert_eq!(crate::world(&session).robots[0].emergency_brake_mps2, Some(ESTOP_DECEL_MPS2));
     estop.reset();
-    session.step_idle();
-    assert_eq!(session.world().robots[0].emergency_brake_mps2, None);
+    session.step_idle().expect("idle step");
+    assert_eq!(crate::world(&session).robots[0].emergency_brake_mps2, None);
 }

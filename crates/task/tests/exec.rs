@@ -4,7 +4,6 @@
 use super::recoveries;
 use ferrobot_task::{
     Action, Delivery, Destination, EStop, Faults, NoObserver, Plan, RunOptions, TaskEvent, TaskReport, TaskSpec,
-    default_world, run_plan,
 };
 
 fn bin(world: &ferrobot_sim::World, name: &str) -> Destination {
@@ -13,13 +12,13 @@ fn bin(world: &ferrobot_sim::World, name: &str) -> Destination {
 }
 
 fn deliver(objects: &[(&str, &str)]) -> (ferrobot_sim::World, Plan) {
-    let world = default_world(1).expect("default world");
+    let world = crate::default_world(1).expect("default world");
     let items = objects.iter().map(|(o, b)| Delivery { object: (*o).into(), to: bin(&world, b) }).collect();
     (world, Plan { actions: vec![Action::Deliver { items }] })
 }
 
 fn run(world: &mut ferrobot_sim::World, plan: &Plan, options: &RunOptions) -> TaskReport {
-    run_plan(world, 0, "", &TaskSpec { steps: vec![] }, plan, options, &EStop::new(), &mut NoObserver)
+    crate::run_plan(world, 0, "", &TaskSpec { steps: vec![] }, plan, options, &EStop::new(), &mut NoObserver)
 }
 
 fn logs(report: &TaskReport) -> Vec<String> {
@@ -108,7 +107,7 @@ fn every_fault_at_once_still_completes() {
 
 #[test]
 fn a_crate_is_not_picked_and_the_reason_says_why() {
-    let world0 = default_world(1).unwrap();
+    let world0 = crate::default_world(1).unwrap();
     let mut world = world0.clone();
     let plan = Plan { actions: vec![Action::Pick { object: "crate".into() }] };
     let report = run(&mut world, &plan, &RunOptions::default());
@@ -142,7 +141,7 @@ fn multi_object_deliveries_follow_the_value_minus_distance_order() {
 
 #[test]
 fn follows_the_floor_lines_and_docks() {
-    let mut world = default_world(2).unwrap();
+    let mut world = crate::default_world(2).unwrap();
     let graph = world.line_graph.clone();
     let n = |name: &str| {
         let i = graph.node(name).unwrap();
@@ -168,7 +167,7 @@ fn follows_the_floor_lines_and_docks() {
 struct CancelAfter(u32);
 
 impl ferrobot_task::Observer for CancelAfter {
-    fn on_step(&mut self, _world: &ferrobot_sim::World) {
+    fn on_step(&mut self, _robot: &dyn ferrobot_core::robot::Robot) {
         self.0 = self.0.saturating_sub(1);
     }
     fn cancelled(&mut self) -> bool {
@@ -179,7 +178,7 @@ impl ferrobot_task::Observer for CancelAfter {
 #[test]
 fn an_observer_can_cancel_a_run() {
     let (mut world, plan) = deliver(&[("blue_ball", "blue_bin")]);
-    let report = run_plan(
+    let report = crate::run_plan(
         &mut world,
         0,
         "",
@@ -197,7 +196,8 @@ fn an_observer_can_cancel_a_run() {
 struct PressAfter(u32, EStop, Vec<f64>);
 
 impl ferrobot_task::Observer for PressAfter {
-    fn on_step(&mut self, world: &ferrobot_sim::World) {
+    fn on_step(&mut self, robot: &dyn ferrobot_core::robot::Robot) {
+        let world = crate::robot_world(robot);
         self.0 = self.0.saturating_sub(1);
         if self.0 == 0 {
             self.1.press();
@@ -211,14 +211,22 @@ fn the_emergency_stop_ends_the_run_and_stays_latched() {
     let (mut world, plan) = deliver(&[("blue_ball", "blue_bin")]);
     let estop = EStop::new();
     let mut observer = PressAfter(100, estop.clone(), Vec::new());
-    let report =
-        run_plan(&mut world, 0, "", &TaskSpec { steps: vec![] }, &plan, &RunOptions::default(), &estop, &mut observer);
+    let report = crate::run_plan(
+        &mut world,
+        0,
+        "",
+        &TaskSpec { steps: vec![] },
+        &plan,
+        &RunOptions::default(),
+        &estop,
+        &mut observer,
+    );
     assert_eq!(report.failure_reason.as_deref(), Some("emergency stop"));
     assert!(observer.2[98] > 0.0, "it was moving before the stop");
     assert_eq!(observer.2.len(), 100, "no step ran after the stop was pressed");
     assert_eq!(world.robots[0].external.map(|c| (c.vx, c.omega)), Some((0.0, 0.0)), "the last command is stop");
     assert!(estop.is_pressed(), "latched until reset");
-    let again = run_plan(
+    let again = crate::run_plan(
         &mut world,
         0,
         "",

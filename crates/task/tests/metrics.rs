@@ -1,6 +1,6 @@
 //! Metrics: percentiles, aggregates, the JSONL line, the world model's source.
 
-use ferrobot_task::{ModelSource, Session, TaskMetrics, WorldModel, aggregate, default_world, percentile};
+use ferrobot_task::{ModelSource, TaskMetrics, WorldModel, aggregate, percentile};
 
 #[test]
 fn percentiles_are_nearest_rank() {
@@ -33,8 +33,8 @@ fn aggregates_count_parse_failures_as_not_completed() {
 
 #[test]
 fn the_world_model_is_ground_truth_and_says_so() {
-    let world = default_world(0).unwrap();
-    let model = WorldModel::from_world(&world, 0, [0.9, 0.9, 0.0]);
+    let world = crate::default_world(0).unwrap();
+    let model = WorldModel::from_robot(&ferrobot_sim::SimulatedRobot::new(world.clone(), 0).unwrap(), [0.9, 0.9, 0.0]);
     assert_eq!(model.source, ModelSource::GroundTruth);
     assert_eq!(model.objects.len(), world.objects.len());
     assert!(model.objects.iter().any(|o| o.name == "crate" && !o.graspable));
@@ -43,8 +43,9 @@ fn the_world_model_is_ground_truth_and_says_so() {
         assert!(model.places.iter().any(|p| p.name == place), "{place}");
     }
     assert_eq!(model.bins.len(), 4);
-    let session = Session::new(world, 0).unwrap();
+    let session = crate::session(world);
     let report = serde_json::to_value(session.model()).unwrap();
     assert_eq!(report["source"], "ground_truth");
-    assert!(Session::new(default_world(0).unwrap(), 3).is_err(), "no robot 3");
+    let err = ferrobot_sim::SimulatedRobot::new(crate::default_world(0).unwrap(), 3).unwrap_err();
+    assert_eq!(err.to_string(), "no robot `3` in this world");
 }

@@ -1,7 +1,7 @@
 //! The perception world model: objects come only from camera detections, and Find searches
 //! viewpoints until what was asked for is seen.
 
-use ferrobot_task::{Detector, ModelSource, NoObserver, RunOptions, Session, TaskEvent, default_world};
+use ferrobot_task::{Detector, ModelSource, NoObserver, RunOptions, Session, TaskEvent};
 
 /// How close a detection's position must be to the simulated object's (m): the top-down
 /// window's 0.5 cm pixels, plus the robot's pose noise.
@@ -18,7 +18,7 @@ fn find(session: &mut Session, command: &str) -> ferrobot_task::TaskReport {
 
 #[test]
 fn finds_the_blue_cube_with_ground_truth_off() {
-    let mut session = Session::new(default_world(1).expect("world"), 0).expect("session");
+    let mut session = crate::session(crate::default_world(1).expect("world"));
     assert!(session.perception_model().objects.is_empty(), "perception starts knowing no objects");
     let report = find(&mut session, "find the blue cube");
     assert!(report.success, "{:?}", report.failure_reason);
@@ -31,7 +31,7 @@ fn finds_the_blue_cube_with_ground_truth_off() {
         .iter()
         .find(|o| o.colour.as_deref() == Some("blue") && o.kind == "cube")
         .expect("a blue cube in the perception model");
-    let truth = session.world().objects.iter().find(|o| o.name == "blue_cube").expect("blue_cube");
+    let truth = crate::world(&session).objects.iter().find(|o| o.name == "blue_cube").expect("blue_cube");
     let error = (cube.position[0] - truth.pose.x).hypot(cube.position[1] - truth.pose.y);
     assert!(
         error <= POSITION_TOLERANCE_M,
@@ -45,7 +45,7 @@ fn finds_the_blue_cube_with_ground_truth_off() {
 
 #[test]
 fn an_unseen_object_is_searched_for() {
-    let mut session = Session::new(default_world(1).expect("world"), 0).expect("session");
+    let mut session = crate::session(crate::default_world(1).expect("world"));
     assert!(find(&mut session, "find the blue cube").success);
     let before = session.perception_model();
     let is_green_cube = |o: &ferrobot_task::ObjectInfo| o.colour.as_deref() == Some("green") && o.kind == "cube";
@@ -59,7 +59,7 @@ fn an_unseen_object_is_searched_for() {
     assert!(report.distance_m > 0.5, "it drove to other viewpoints ({} m)", report.distance_m);
     let model = session.perception_model();
     let cube = model.objects.iter().find(|o| is_green_cube(o)).expect("now perceived");
-    let truth = session.world().objects.iter().find(|o| o.name == "green_cube").expect("green_cube");
+    let truth = crate::world(&session).objects.iter().find(|o| o.name == "green_cube").expect("green_cube");
     let error = (cube.position[0] - truth.pose.x).hypot(cube.position[1] - truth.pose.y);
     assert!(error <= POSITION_TOLERANCE_M, "detected at {:?}", cube.position);
     // What was seen before is kept: the blue cube is still in the model.
@@ -69,7 +69,7 @@ fn an_unseen_object_is_searched_for() {
 #[test]
 fn same_seed_same_report() {
     let run = || {
-        let mut session = Session::new(default_world(3).expect("world"), 0).expect("session");
+        let mut session = crate::session(crate::default_world(3).expect("world"));
         let report = find(&mut session, "find the blue cube");
         serde_json::to_string(&report).expect("json")
     };
@@ -78,7 +78,7 @@ fn same_seed_same_report() {
 
 #[test]
 fn a_perceived_object_can_be_picked_through_the_simulator() {
-    let mut session = Session::new(default_world(1).expect("world"), 0).expect("session");
+    let mut session = crate::session(crate::default_world(1).expect("world"));
     // Nothing seen yet: a pick has nothing to act on, and says so without moving.
     let spec = session.parse("pick up the blue cube").expect("understood");
     let report = session.run("pick up the blue cube", &spec, &options(), &mut NoObserver);
@@ -90,6 +90,9 @@ fn a_perceived_object_can_be_picked_through_the_simulator() {
     let report = find(&mut session, "pick up the blue cube");
     assert!(report.success, "{:?}", report.failure_reason);
     assert_eq!(report.model_source, ModelSource::Perception);
-    let held = session.world().robots[0].arm.and_then(|a| a.held).map(|i| session.world().objects[i].name.clone());
+    let held = crate::world(&session).robots[0]
+        .arm
+        .and_then(|a| a.held)
+        .map(|i| crate::world(&session).objects[i].name.clone());
     assert_eq!(held.as_deref(), Some("blue_cube"));
 }

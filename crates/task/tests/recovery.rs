@@ -4,8 +4,7 @@
 
 use super::recoveries;
 use ferrobot_task::{
-    Action, Destination, EStop, Faults, NoObserver, Plan, RunOptions, TaskEvent, TaskReport, TaskSpec, default_world,
-    run_plan,
+    Action, Destination, EStop, Faults, NoObserver, Plan, RunOptions, TaskEvent, TaskReport, TaskSpec,
 };
 
 fn go_to(x: f64, y: f64) -> Plan {
@@ -26,10 +25,10 @@ fn logs(report: &TaskReport) -> Vec<String> {
 
 #[test]
 fn a_planner_failure_is_recovered_by_replanning_via_a_waypoint() {
-    let mut world = default_world(1).expect("default world");
+    let mut world = crate::default_world(1).expect("default world");
     let faults = Faults::parse(&["planner-fail:1".to_string()]).expect("fault");
     let options = RunOptions { faults, ..RunOptions::default() };
-    let report = run_plan(
+    let report = crate::run_plan(
         &mut world,
         0,
         "go to (2, 2)",
@@ -65,7 +64,7 @@ fn a_planner_failure_is_recovered_by_replanning_via_a_waypoint() {
 fn a_goal_inside_a_closed_pen_gets_bounded_waypoint_replans_then_a_reason() {
     // World set-up: four heavy boards close a 0.6 m pen round (1.6, 2.3). The inside is free
     // space, so the goal is on the map, but no path leads in.
-    let mut world = default_world(1).expect("default world");
+    let mut world = crate::default_world(1).expect("default world");
     let (cx, cy) = (1.6, 2.3);
     let boards =
         [(cx - 0.35, cy, 0.1, 0.8), (cx + 0.35, cy, 0.1, 0.8), (cx, cy - 0.35, 0.8, 0.1), (cx, cy + 0.35, 0.8, 0.1)];
@@ -84,7 +83,7 @@ fn a_goal_inside_a_closed_pen_gets_bounded_waypoint_replans_then_a_reason() {
     }
     world.refresh_objects();
     let start = world.robots[0].pose;
-    let report = run_plan(
+    let report = crate::run_plan(
         &mut world,
         0,
         "go to (1.6, 2.3)",

@@ -509,8 +509,8 @@ fn unknown_places_and_bins_are_named() {
 
 #[test]
 fn the_default_world_grounds_its_own_names() {
-    let world = ferrobot_task::default_world(0).unwrap_or_else(|e| panic!("{e}"));
-    let model = WorldModel::from_world(&world, 0, [0.9, 0.9, 0.0]);
+    let world = crate::default_world(0).unwrap_or_else(|e| panic!("{e}"));
+    let model = WorldModel::from_robot(&ferrobot_sim::SimulatedRobot::new(world, 0).unwrap(), [0.9, 0.9, 0.0]);
     for text in [
         "put the red ball in the red bin",
         "sort everything",

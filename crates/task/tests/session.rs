@@ -1,10 +1,10 @@
 //! The Session API the server and the CLI use: parse before anything moves, run, context.
 
-use ferrobot_task::{NoObserver, RunOptions, Session, default_world};
+use ferrobot_task::{NoObserver, RunOptions};
 
 #[test]
 fn parse_then_run_keeps_the_context_for_it_and_there() {
-    let mut s = Session::new(default_world(3).unwrap(), 0).unwrap();
+    let mut s = crate::session(crate::default_world(3).unwrap());
     let spec = s.parse("pick up the red ball").expect("understood");
     let report = s.run("pick up the red ball", &spec, &RunOptions::default(), &mut NoObserver);
     assert!(report.success, "{:?}", report.failure_reason);
@@ -19,8 +19,8 @@ fn parse_then_run_keeps_the_context_for_it_and_there() {
 
 #[test]
 fn unsupported_and_ambiguous_commands_get_an_answer_and_nothing_moves() {
-    let mut s = Session::new(default_world(3).unwrap(), 0).unwrap();
-    let before = s.world().robots[0].pose;
+    let mut s = crate::session(crate::default_world(3).unwrap());
+    let before = crate::world(&s).robots[0].pose;
     for bad in [
         "",
         "frobnicate the ball",
@@ -40,26 +40,26 @@ fn unsupported_and_ambiguous_commands_get_an_answer_and_nothing_moves() {
             }
         }
     }
-    assert_eq!(s.world().robots[0].pose, before);
+    assert_eq!(crate::world(&s).robots[0].pose, before);
 }
 
 #[test]
 fn the_estop_handle_blocks_runs_until_reset() {
-    let mut s = Session::new(default_world(3).unwrap(), 0).unwrap();
+    let mut s = crate::session(crate::default_world(3).unwrap());
     s.estop().press();
     let report = s.execute("go to the kitchen", &RunOptions::default(), &mut NoObserver).unwrap();
     assert_eq!(report.failure_reason.as_deref(), Some("emergency stop"));
     s.estop().reset();
     let report = s.execute("wait 1 second", &RunOptions::default(), &mut NoObserver).unwrap();
     assert!(report.success);
-    let t = s.world().time_s();
-    s.step_idle();
-    assert!(s.world().time_s() > t);
+    let t = crate::world(&s).time_s();
+    s.step_idle().expect("idle step");
+    assert!(crate::world(&s).time_s() > t);
 }
 
 #[test]
 fn a_which_one_question_is_answered_by_a_bare_reply() {
-    let mut s = Session::new(default_world(3).unwrap(), 0).unwrap();
+    let mut s = crate::session(crate::default_world(3).unwrap());
     let question = s.parse("pick up the cube").unwrap_err();
     assert_eq!(question.kind, ferrobot_task::ClarificationKind::Ambiguous, "{question:?}");
     let reply = question.suggestions.first().expect("the choices are offered").clone();
@@ -78,7 +78,7 @@ fn observers_hear_of_every_planned_path() {
             self.0.push(path.to_vec());
         }
     }
-    let mut s = Session::new(default_world(3).unwrap(), 0).unwrap();
+    let mut s = crate::session(crate::default_world(3).unwrap());
     let mut paths = Paths::default();
     let report = s.execute("go to the kitchen", &RunOptions::default(), &mut paths).expect("understood");
     assert!(report.success, "{:?}", report.failure_reason);

@@ -80,8 +80,11 @@ pub fn config(url: &str, speed: f64) -> ServerConfig {
 /// The production server: a `ferrobot_task::Session` over the default world (seed 0), the real
 /// parser. At a large `speed` tasks run far faster than real time.
 pub async fn session_server(config: ServerConfig) -> Server {
-    let factory =
-        ferrobot_server::SessionExecutor::factory(|| ferrobot_task::default_world(0).map_err(|e| e.to_string()), 0);
+    let factory = ferrobot_server::SessionExecutor::factory(Box::new(|| {
+        let world = ferrobot_sim::home_world(0).map_err(|e| e.to_string())?;
+        let robot = ferrobot_sim::SimulatedRobot::new(world, 0).map_err(|e| e.to_string())?;
+        Ok(Box::new(robot) as Box<dyn ferrobot_core::robot::Robot>)
+    }));
     Server::start(config, factory, Arc::new(ferrobot_server::SessionParser::new())).await.expect("server starts")
 }
 
