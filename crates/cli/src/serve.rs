@@ -4,16 +4,17 @@ use std::net::SocketAddr;
 use std::path::PathBuf;
 
 use anyhow::Context;
-use ferrobot_server::{InterruptPolicy, ServeOptions, ServerConfig, serve_blocking};
+use ferrobot_server::{InterruptPolicy, ReadAccess, ServeOptions, ServerConfig, serve_blocking};
 
 /// Serve the dashboard and the task API (`/api/v1`), running tasks in the simulator.
 #[derive(clap::Args, Debug)]
 pub struct ServeCommand {
-    /// Address to listen on (loopback by default; port 0 picks a free port).
+    /// Address to listen on (loopback by default; port 0 picks a free port). Off loopback, reads
+    /// (tasks, world, WebSocket) need the token as POSTs do, unless --public-read.
     #[arg(long, default_value = "127.0.0.1:8080")]
     addr: SocketAddr,
-    /// Database URL: `sqlite://FILE?mode=rwc` (created if absent) or `postgres://user:pass@host/db`.
-    #[arg(long, default_value = "sqlite://ferrobot.db?mode=rwc")]
+    /// Database URL: `sqlite://FILE` (created if absent, unless `?mode=ro` or `?mode=rw`) or `postgres://user:pass@host/db`.
+    #[arg(long, default_value = "sqlite://ferrobot.db")]
     db: String,
     /// Scenario YAML for the world (default: the task crate's built-in default world).
     #[arg(long)]
@@ -36,6 +37,10 @@ pub struct ServeCommand {
     /// Largest request body (bytes).
     #[arg(long, default_value_t = 64 * 1024)]
     body_limit: usize,
+    /// Let anyone who can reach the server read tasks, world and the WebSocket without the token
+    /// (on a loopback address reads are open anyway).
+    #[arg(long)]
+    public_read: bool,
 }
 
 /// Runs `ferrobot serve` until Ctrl-C.
@@ -50,6 +55,7 @@ pub fn run(command: ServeCommand) -> anyhow::Result<()> {
             cors_origin: command.cors,
             on_interrupt: if command.on_interrupt == "fail" { InterruptPolicy::Fail } else { InterruptPolicy::Requeue },
             body_limit: command.body_limit,
+            read_access: ReadAccess::for_address(command.addr, command.public_read),
         },
         world: command.world,
         seed: command.seed,

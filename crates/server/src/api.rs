@@ -1,5 +1,6 @@
 //! The HTTP API: routes, the JSON body extractor, authentication, metrics and panic guards.
 
+use std::borrow::Cow;
 use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -21,7 +22,7 @@ use tower_http::cors::{AllowOrigin, CorsLayer};
 
 use crate::db::TaskStatus;
 use crate::error::{ApiError, error_body};
-use crate::state::Shared;
+use crate::state::{ReadAccess, Shared};
 
 /// Longest accepted command (characters): a sentence or three, not a document.
 pub(crate) const MAX_COMMAND_CHARS: usize = 1000;
@@ -104,30 +105,147 @@ fn constant_time_eq(a: &[u8], b: &[u8]) -> bool {
     a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
 }
 
-async fn authenticate(State(shared): State<AppState>, request: Request, next: Next) -> Response {
-    let mutating = !matches!(*request.method(), Method::GET | Method::HEAD | Method::OPTIONS);
-    if mutating {
-        let presented = request
-            .headers()
-            .get(header::AUTHORIZATION)
-            .and_then(|v| v.to_str().ok())
-            .and_then(|v| v.strip_prefix("Bearer ").or_else(|| v.strip_prefix("bearer ")))
-            .map(str::trim);
-        if !presented.is_some_and(|t| constant_time_eq(t.as_bytes(), shared.token.as_bytes())) {
-            return ApiError::Unauthorized.into_response();
+/// The token a request presents: `Authorization: Bearer <token>` (the scheme in any case, as
+/// RFC 9110 §11.1 has it), or `?token=` on the WebSocket, whose browser API cannot set headers.
+fn presented_token(request: &Request) -> Option<Cow<'_, str>> {
+    let header = request.headers().get(header::AUTHORIZATION).and_then(|v| v.to_str().ok()).and_then(|value| {
+        let (scheme, token) = value.trim().split_once(' ')?;
+        scheme.eq_ignore_ascii_case("bearer").then(|| Cow::Borrowed(token.trim()))
+    });
+    header.or_else(|| {
+        (request.uri().path() == WEBSOCKET_PATH)
+            .then(|| request.uri().query())
+            .flatten()
+            .and_then(|query| query.split('&').find_map(|pair| pair.strip_prefix("token=")))
+            .and_then(percent_decoded)
+    })
+}
+
+/// `%XX` escapes decoded (what `encodeURIComponent` writes); `None` when they do not make UTF-8.
+fn percent_decoded(raw: &str) -> Option<Cow<'_, str>> {
+    if !raw.contains('%') {
+        return Some(Cow::Borrowed(raw));
+    }
+    let bytes = raw.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i] == b'%' {
+            let hex = raw.get(i + 1..i + 3)?;
+            out.push(u8::from_str_radix(hex, 16).ok()?);
+            i += 3;
+        } else {
+            out.push(bytes[i]);
+            i += 1;
         }
+    }
+    String::from_utf8(out).ok().map(Cow::Owned)
+}
+
+/// The WebSocket's route (it alone also takes the token as `?token=`).
+const WEBSOCKET_PATH: &str = "/api/v1/ws";
+
+/// Reads that show nothing of the robot or its history, open even when reads need the token:
+/// the dashboard page itself (it asks for the token), probes and the API description.
+fn always_open(path: &str) -> bool {
+    matches!(
+        path,
+        "/" | "/assets/app.js" | "/assets/style.css" | "/api/v1/health" | "/api/v1/ready" | "/api/v1/openapi.json"
+    )
+}
+
+async fn authenticate(State(shared): State<AppState>, request: Request, next: Next) -> Response {
+    let needs_token = match *request.method() {
+        // A CORS preflight carries no credentials by design.
+        Method::OPTIONS => false,
+        Method::GET | Method::HEAD => shared.read_access == ReadAccess::Token && !always_open(request.uri().path()),
+        _ => true,
+    };
+    if needs_token
+        && !presented_token(&request).is_some_and(|t| constant_time_eq(t.as_bytes(), shared.token.as_bytes()))
+    {
+        return ApiError::Unauthorized.into_response();
     }
     next.run(request).await
 }
 
-/// A JSON body, with 413 for too large and 400 naming the problem (line, column, field).
+/// A request body type, and the sentence that says what it must look like.
+pub(crate) trait BodyShape: DeserializeOwned {
+    /// "a JSON object with …", for the 400 a body of another shape gets.
+    const SHAPE: &'static str;
+}
+
+/// A JSON body, with 413 for too large, 415 for a body declared as something other than JSON,
+/// and 400 naming the problem (line, column, field) in words without the server's type names.
 pub(crate) struct JsonBody<T>(pub(crate) T);
 
-impl<T: DeserializeOwned> FromRequest<AppState> for JsonBody<T> {
+/// Whether a `Content-Type` names JSON: `application/json` or a `+json` type, parameters allowed.
+fn is_json_media_type(content_type: &str) -> bool {
+    let essence = content_type.split(';').next().unwrap_or("").trim().to_ascii_lowercase();
+    essence == "application/json" || (essence.starts_with("application/") && essence.ends_with("+json"))
+}
+
+/// What a JSON value is, in words, for "got an array".
+fn json_kind(value: &Value) -> &'static str {
+    match value {
+        Value::Null => "null",
+        Value::Bool(_) => "a boolean",
+        Value::Number(_) => "a number",
+        Value::String(_) => "a string",
+        Value::Array(_) => "an array",
+        Value::Object(_) => "an object",
+    }
+}
+
+/// serde's messages name the Rust types they expected ("expected struct SubmitBody", "internally
+/// tagged enum Step") and its own data model ("sequence", "map"); a client knows only the JSON,
+/// so those become JSON words.
+pub(crate) fn plain_serde_message(message: &str) -> String {
+    let mut out = String::with_capacity(message.len());
+    let mut rest = message;
+    while let Some((index, word)) = ["struct ", "internally tagged enum ", "adjacently tagged enum ", "enum "]
+        .iter()
+        .filter_map(|word| rest.find(word).map(|i| (i, *word)))
+        .min_by_key(|(i, word)| (*i, std::cmp::Reverse(word.len())))
+    {
+        let after = &rest[index + word.len()..];
+        let name_len = after.find(|c: char| !(c.is_ascii_alphanumeric() || c == '_')).unwrap_or(after.len());
+        out.push_str(&rest[..index]);
+        if name_len > 0 && after.starts_with(|c: char| c.is_ascii_uppercase()) {
+            out.push_str(if word == "enum " { "one of the documented values" } else { "a JSON object" });
+            rest = &after[name_len..];
+            // "struct X with 2 elements": serde's count of a struct's fields read from an array.
+            if let Some(tail) = rest.strip_prefix(" with ") {
+                let digits = tail.find(|c: char| !c.is_ascii_digit()).unwrap_or(tail.len());
+                let tail = &tail[digits..];
+                if digits > 0 && (tail.starts_with(" elements") || tail.starts_with(" element")) {
+                    rest = tail.strip_prefix(" elements").or_else(|| tail.strip_prefix(" element")).unwrap_or(tail);
+                }
+            }
+        } else {
+            out.push_str(word);
+            rest = after;
+        }
+    }
+    out.push_str(rest);
+    out.replace("invalid type: sequence", "invalid type: an array")
+        .replace("invalid type: map", "invalid type: an object")
+        .replace("invalid type: unit value", "invalid type: null")
+}
+
+impl<T: BodyShape> FromRequest<AppState> for JsonBody<T> {
     type Rejection = ApiError;
 
     async fn from_request(request: Request, state: &AppState) -> Result<Self, ApiError> {
         let limit = state.body_limit;
+        // No Content-Type is read as JSON (a bare `curl --data-binary`); a declared other type
+        // (`text/plain`, a form) is refused rather than guessed at.
+        if let Some(declared) = request.headers().get(header::CONTENT_TYPE) {
+            let declared = String::from_utf8_lossy(declared.as_bytes()).into_owned();
+            if !is_json_media_type(&declared) {
+                return Err(ApiError::UnsupportedMediaType(declared));
+            }
+        }
         let bytes = match Bytes::from_request(request, state).await {
             Ok(bytes) => bytes,
             Err(rejection) if rejection.status() == StatusCode::PAYLOAD_TOO_LARGE => {
@@ -138,11 +256,19 @@ impl<T: DeserializeOwned> FromRequest<AppState> for JsonBody<T> {
             }
         };
         if bytes.iter().all(u8::is_ascii_whitespace) {
-            return Err(ApiError::BadRequest("the body is empty; expected a JSON object".to_owned()));
+            return Err(ApiError::BadRequest(format!("the body is empty; it must be {}", T::SHAPE)));
+        }
+        // serde would read an array positionally into the fields (`["go"]` as a command), so
+        // any top level other than an object is refused before the fields are looked at.
+        if bytes.iter().find(|b| !b.is_ascii_whitespace()) != Some(&b'{') {
+            return Err(match serde_json::from_slice::<Value>(&bytes) {
+                Ok(value) => ApiError::BadRequest(format!("the body must be {}; got {}", T::SHAPE, json_kind(&value))),
+                Err(e) => ApiError::BadRequest(format!("invalid JSON body: {}", plain_serde_message(&e.to_string()))),
+            });
         }
         serde_json::from_slice(&bytes)
             .map(JsonBody)
-            .map_err(|e| ApiError::BadRequest(format!("invalid JSON body: {e}")))
+            .map_err(|e| ApiError::BadRequest(format!("invalid JSON body: {}", plain_serde_message(&e.to_string()))))
     }
 }
 
@@ -205,6 +331,10 @@ struct CommandBody {
     command: String,
 }
 
+impl BodyShape for CommandBody {
+    const SHAPE: &'static str = "a JSON object with a `command` field (text)";
+}
+
 /// `{"command": "…"}` or `{"spec": {…}}`.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -213,6 +343,10 @@ struct SubmitBody {
     command: Option<String>,
     #[serde(default)]
     spec: Option<Value>,
+}
+
+impl BodyShape for SubmitBody {
+    const SHAPE: &'static str = "a JSON object with a `command` field (text) or a `spec` field (a TaskSpec)";
 }
 
 fn check_command(command: &str) -> Result<&str, ApiError> {
@@ -238,8 +372,16 @@ fn parse_command(shared: &Shared, command: &str) -> Result<TaskSpec, ApiError> {
 }
 
 fn check_spec(spec: Value) -> Result<TaskSpec, ApiError> {
-    let spec: TaskSpec = ferrobot_task::spec_from_json(&spec)
-        .map_err(|e| ApiError::BadRequest(format!("`spec` is not a TaskSpec: {e}")))?;
+    // As for the body: serde would read an array positionally into the spec's fields.
+    if !spec.is_object() {
+        return Err(ApiError::BadRequest(format!(
+            "`spec` must be a JSON object (a TaskSpec with `steps`); got {}",
+            json_kind(&spec)
+        )));
+    }
+    let spec: TaskSpec = ferrobot_task::spec_from_json(&spec).map_err(|e| {
+        ApiError::BadRequest(format!("`spec` is not a TaskSpec: {}", plain_serde_message(&e.to_string())))
+    })?;
     if spec.steps.is_empty() {
         return Err(ApiError::BadRequest("`spec.steps` is empty".to_owned()));
     }
@@ -404,6 +546,10 @@ struct EStopBody {
     engaged: bool,
 }
 
+impl BodyShape for EStopBody {
+    const SHAPE: &'static str = "a JSON object with an `engaged` field (true or false)";
+}
+
 async fn estop(State(shared): State<AppState>, JsonBody(body): JsonBody<EStopBody>) -> ApiResult {
     let Some(latch) = shared.estop_slot.get() else {
         return Err(ApiError::Internal("the worker has not started".to_owned()));
@@ -456,4 +602,43 @@ async fn prometheus(State(shared): State<AppState>) -> ApiResult {
     let tasks: Vec<(&str, i64)> = counts.iter().map(|(s, n)| (s.as_str(), *n)).collect();
     Ok(([(header::CONTENT_TYPE, "text/plain; version=0.0.4; charset=utf-8")], shared.metrics.render(&tasks))
         .into_response())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::plain_serde_message;
+
+    #[test]
+    fn serde_messages_lose_rust_type_names_and_keep_the_rest() {
+        for (raw, plain) in [
+            (
+                "invalid type: string \"go\", expected struct SubmitBody",
+                "invalid type: string \"go\", expected a JSON object",
+            ),
+            ("invalid length 0, expected struct TaskSpec with 1 element", "invalid length 0, expected a JSON object"),
+            (
+                "invalid length 1, expected struct Pair with 2 elements at line 1",
+                "invalid length 1, expected a JSON object at line 1",
+            ),
+            (
+                "invalid type: integer `5`, expected internally tagged enum Step",
+                "invalid type: integer `5`, expected a JSON object",
+            ),
+            (
+                "invalid type: map, expected enum Colour",
+                "invalid type: an object, expected one of the documented values",
+            ),
+            (
+                "invalid type: sequence, expected a string at line 1 column 12",
+                "invalid type: an array, expected a string at line 1 column 12",
+            ),
+            (
+                "unknown variant `fly`, expected one of `wait`, `stop`",
+                "unknown variant `fly`, expected one of `wait`, `stop`",
+            ),
+            ("the struct keyword and an enum value stay", "the struct keyword and an enum value stay"),
+        ] {
+            assert_eq!(plain_serde_message(raw), plain, "{raw}");
+        }
+    }
 }

@@ -54,8 +54,12 @@ pub fn submit(request: &SubmitRequest) -> Result<Value, ServerError> {
                     return Err(client_error(&base, format!("task {id} did not finish within {:?}", request.timeout)));
                 }
                 tokio::time::sleep(Duration::from_millis(100)).await;
-                let response =
-                    client.get(format!("{base}/api/v1/tasks/{id}")).send().await.map_err(|e| client_error(&base, e))?;
+                let response = client
+                    .get(format!("{base}/api/v1/tasks/{id}"))
+                    .bearer_auth(&request.token)
+                    .send()
+                    .await
+                    .map_err(|e| client_error(&base, e))?;
                 task = api_json(&base, response).await?;
             }
         }
@@ -180,13 +184,14 @@ pub fn bench(config: &BenchConfig) -> Result<BenchReport, ServerError> {
                     n += 1;
                     let kind =
                         if write_every > 0 && n % write_every == 0 { Kind::Submit } else { READS[(n % 6) as usize] };
+                    // Reads carry the token too: a server off loopback refuses them without it.
                     let request = match kind {
                         Kind::Health => client.get(format!("{base}/api/v1/health")),
-                        Kind::List => client.get(format!("{base}/api/v1/tasks?limit=20")),
-                        Kind::Get => client.get(format!("{base}/api/v1/tasks/{known_id}")),
-                        Kind::Robots => client.get(format!("{base}/api/v1/robots")),
-                        Kind::World => client.get(format!("{base}/api/v1/world")),
-                        Kind::Summary => client.get(format!("{base}/api/v1/metrics/summary")),
+                        Kind::List => client.get(format!("{base}/api/v1/tasks?limit=20")).bearer_auth(&token),
+                        Kind::Get => client.get(format!("{base}/api/v1/tasks/{known_id}")).bearer_auth(&token),
+                        Kind::Robots => client.get(format!("{base}/api/v1/robots")).bearer_auth(&token),
+                        Kind::World => client.get(format!("{base}/api/v1/world")).bearer_auth(&token),
+                        Kind::Summary => client.get(format!("{base}/api/v1/metrics/summary")).bearer_auth(&token),
                         Kind::Submit => client.post(format!("{base}/api/v1/tasks")).bearer_auth(&token).json(&body),
                     };
                     let sent = Instant::now();

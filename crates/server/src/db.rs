@@ -6,12 +6,15 @@
 //! RFC 3339 `TEXT` (they sort correctly as strings), JSON as `TEXT`, aggregates other than
 //! `COUNT(*)` done in Rust (PostgreSQL's `AVG` is `NUMERIC`, which Any cannot decode).
 
+use std::io::Read as _;
+use std::path::{Path, PathBuf};
 use std::str::FromStr;
 use std::time::Duration;
 
 use serde::{Deserialize, Serialize};
 use sqlx::any::{AnyPoolOptions, AnyRow};
-use sqlx::{AnyPool, Executor as _, Row};
+use sqlx::sqlite::SqliteConnectOptions;
+use sqlx::{AnyConnection, AnyPool, Connection as _, Executor as _, Row};
 
 use crate::clock::now_rfc3339;
 use crate::error::ServerError;
@@ -221,6 +224,111 @@ const TASK_COLUMNS: &str =
 pub struct Db {
     pool: AnyPool,
     backend: Backend,
+    /// The SQLite file this connect created (it did not exist before), so a start that fails
+    /// later can remove it again.
+    created: Option<PathBuf>,
+}
+
+/// The first 16 bytes of every SQLite 3 database file (https://www.sqlite.org/fileformat.html).
+const SQLITE_HEADER: &[u8; 16] = b"SQLite format 3\0";
+
+/// What an SQLite URL asks for, checked against the file system before anything is opened.
+struct SqliteTarget {
+    /// The URL to connect with (`mode=rwc` added when the URL named no mode).
+    url: String,
+    /// The file, when the database is not in memory.
+    file: Option<PathBuf>,
+    /// Whether the file does not exist yet and will be created.
+    creates: bool,
+}
+
+fn db_config(message: String) -> ServerError {
+    ServerError::Config { field: "--db", message }
+}
+
+/// Reads the URL's `mode` (sqlx and SQLite: `ro`, `rw`, `rwc`, `memory`) and looks at the file:
+/// a missing file is created unless the URL asked for `ro` or `rw` (SQLite's words for "open an
+/// existing database only"); an existing file must be empty (SQLite treats that as a new
+/// database) or start with the SQLite header, because otherwise SQLite accepts the open and
+/// fails every statement, which the pool would retry until its timeout.
+fn sqlite_target(url: &str) -> Result<SqliteTarget, ServerError> {
+    let options = SqliteConnectOptions::from_str(url).map_err(|e| db_config(format!("`{url}`: {e}")))?;
+    let query = url.split_once('?').map_or("", |(_, query)| query);
+    let mode = query.split('&').find_map(|pair| pair.strip_prefix("mode="));
+    let path = options.get_filename();
+    let in_memory = mode == Some("memory") || path.to_string_lossy().starts_with("file:sqlx-in-memory-");
+    if in_memory {
+        return Ok(SqliteTarget { url: url.to_owned(), file: None, creates: false });
+    }
+    let shown = path.display();
+    if path.as_os_str().is_empty() {
+        return Err(db_config(format!("`{url}` names no file (write `sqlite://FILE` or `sqlite::memory:`)")));
+    }
+    if path.is_dir() {
+        return Err(db_config(format!("{shown} is a directory, not a SQLite database")));
+    }
+    if path.exists() {
+        check_sqlite_header(path)?;
+        return Ok(SqliteTarget { url: url.to_owned(), file: Some(path.to_path_buf()), creates: false });
+    }
+    match mode {
+        Some("ro") => {
+            return Err(db_config(format!(
+                "{shown} does not exist (`mode=ro` opens an existing database and never creates one)"
+            )));
+        }
+        Some("rw") => {
+            return Err(db_config(format!(
+                "{shown} does not exist (`mode=rw` opens an existing database; use `mode=rwc` or leave `mode` out to create it)"
+            )));
+        }
+        _ => {}
+    }
+    let parent = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    if !parent.is_dir() {
+        return Err(db_config(format!("cannot create {shown}: the directory {} does not exist", parent.display())));
+    }
+    let url = match mode {
+        Some(_) => url.to_owned(),
+        None if url.contains('?') => format!("{url}&mode=rwc"),
+        None => format!("{url}?mode=rwc"),
+    };
+    Ok(SqliteTarget { url, file: Some(path.to_path_buf()), creates: true })
+}
+
+fn check_sqlite_header(path: &Path) -> Result<(), ServerError> {
+    let shown = path.display();
+    let mut head = Vec::with_capacity(SQLITE_HEADER.len());
+    std::fs::File::open(path)
+        .and_then(|file| file.take(SQLITE_HEADER.len() as u64).read_to_end(&mut head))
+        .map_err(|e| db_config(format!("cannot read {shown}: {e}")))?;
+    if head.is_empty() || head == SQLITE_HEADER {
+        Ok(())
+    } else {
+        Err(db_config(format!("{shown} is not a SQLite database (it does not start with the SQLite header)")))
+    }
+}
+
+/// Removes a database file this process created, with the WAL and shared-memory files SQLite
+/// keeps beside it.
+fn remove_created(file: &Path) {
+    for suffix in ["", "-wal", "-shm"] {
+        let mut name = file.as_os_str().to_owned();
+        name.push(suffix);
+        let _ = std::fs::remove_file(PathBuf::from(name));
+    }
+}
+
+/// The statements every SQLite connection starts with.
+async fn sqlite_session_pragmas(conn: &mut AnyConnection) -> Result<(), sqlx::Error> {
+    // WAL: readers never wait for the writer. synchronous=NORMAL keeps every committed
+    // transaction across a process kill (the WAL is written before COMMIT returns); only a
+    // power loss can lose the last ones.
+    conn.execute("PRAGMA journal_mode = WAL").await?;
+    conn.execute("PRAGMA synchronous = NORMAL").await?;
+    conn.execute("PRAGMA busy_timeout = 5000").await?;
+    conn.execute("PRAGMA foreign_keys = ON").await?;
+    Ok(())
 }
 
 fn db_error(context: &'static str) -> impl Fn(sqlx::Error) -> ServerError {
@@ -228,38 +336,70 @@ fn db_error(context: &'static str) -> impl Fn(sqlx::Error) -> ServerError {
 }
 
 impl Db {
-    /// Connects (creating an SQLite file when the URL says `mode=rwc`) and applies migrations.
+    /// Connects and applies migrations. An SQLite file that does not exist is created unless
+    /// the URL says `mode=ro` or `mode=rw` ([`Db::created_file`] tells); a file that is not an
+    /// SQLite database is refused at once. When creating, connecting or migrating fails, a file
+    /// this call created is removed again.
     pub async fn connect(url: &str) -> Result<Db, ServerError> {
         sqlx::any::install_default_drivers();
         let backend = Backend::from_url(url)?;
+        let target = match backend {
+            Backend::Sqlite => sqlite_target(url)?,
+            Backend::Postgres => SqliteTarget { url: url.to_owned(), file: None, creates: false },
+        };
+        let created = target.file.clone().filter(|_| target.creates);
+        match Db::open(backend, &target.url, url, created.clone()).await {
+            Ok(db) => Ok(db),
+            Err(error) => {
+                if let Some(file) = &created {
+                    remove_created(file);
+                }
+                Err(error)
+            }
+        }
+    }
+
+    async fn open(backend: Backend, url: &str, shown: &str, created: Option<PathBuf>) -> Result<Db, ServerError> {
+        let connecting =
+            |e: sqlx::Error| ServerError::Database { context: "connecting", message: format!("{shown}: {e}") };
+        // One plain connection first: the pool retries a failing connect until its acquire
+        // timeout and then reports only "pool timed out"; this answers at once with the cause
+        // (connection refused, permission denied, a locked or unreadable file).
+        let mut probe = AnyConnection::connect(url).await.map_err(connecting)?;
+        if backend == Backend::Sqlite {
+            sqlite_session_pragmas(&mut probe).await.map_err(connecting)?;
+        }
+        probe.close().await.map_err(connecting)?;
         let options = match backend {
             // SQLite allows one writer at a time; a few connections let reads proceed in
             // parallel under WAL while the queue writes. More would only contend on the lock.
             Backend::Sqlite => AnyPoolOptions::new()
                 .max_connections(if url.contains(":memory:") { 1 } else { 6 })
                 .min_connections(1)
-                .after_connect(|conn, _meta| {
-                    Box::pin(async move {
-                        // WAL: readers never wait for the writer. synchronous=NORMAL keeps every
-                        // committed transaction across a process kill (the WAL is written before
-                        // COMMIT returns); only a power loss can lose the last ones.
-                        conn.execute("PRAGMA journal_mode = WAL").await?;
-                        conn.execute("PRAGMA synchronous = NORMAL").await?;
-                        conn.execute("PRAGMA busy_timeout = 5000").await?;
-                        conn.execute("PRAGMA foreign_keys = ON").await?;
-                        Ok(())
-                    })
-                }),
+                .after_connect(|conn, _meta| Box::pin(async move { sqlite_session_pragmas(conn).await })),
             Backend::Postgres => AnyPoolOptions::new().max_connections(16),
         };
-        let pool = options
-            .acquire_timeout(Duration::from_secs(10))
-            .connect(url)
-            .await
-            .map_err(|e| ServerError::Database { context: "connecting", message: format!("{url}: {e}") })?;
-        let db = Db { pool, backend };
-        db.migrate().await?;
+        let pool = options.acquire_timeout(Duration::from_secs(10)).connect(url).await.map_err(connecting)?;
+        let db = Db { pool, backend, created };
+        if let Err(error) = db.migrate().await {
+            db.pool.close().await;
+            return Err(error);
+        }
         Ok(db)
+    }
+
+    /// The SQLite file this connect created, if it created one.
+    pub fn created_file(&self) -> Option<&Path> {
+        self.created.as_deref()
+    }
+
+    /// Closes every connection and, when this connect created the SQLite file, removes it: for
+    /// a start that fails after the database was opened.
+    pub(crate) async fn close_and_remove_created(&self) {
+        self.pool.close().await;
+        if let Some(file) = &self.created {
+            remove_created(file);
+        }
     }
 
     /// Which engine this is.
@@ -496,14 +636,40 @@ impl Db {
     /// [`InterruptPolicy::Requeue`] a queued copy of each is added in the same transaction.
     /// Returns (interrupted ids, requeued copies).
     pub async fn recover_interrupted(&self, policy: InterruptPolicy) -> Result<(Vec<i64>, Vec<Task>), ServerError> {
+        self.mark_interrupted(None, policy, "interrupted: the server stopped while the task was running").await
+    }
+
+    /// At a graceful shutdown: the task this process was running (if it is still `running`)
+    /// becomes `interrupted` at once, and is re-queued by `policy`, exactly as the next start
+    /// would have done. Returns (interrupted ids, requeued copies).
+    pub async fn interrupt_on_shutdown(
+        &self,
+        id: i64,
+        policy: InterruptPolicy,
+    ) -> Result<(Vec<i64>, Vec<Task>), ServerError> {
+        self.mark_interrupted(Some(id), policy, "interrupted: the server was shut down while the task was running")
+            .await
+    }
+
+    /// Marks `running` tasks (all, or the one `only` names) interrupted with `reason`, and
+    /// queues a copy of each under [`InterruptPolicy::Requeue`], in one transaction.
+    async fn mark_interrupted(
+        &self,
+        only: Option<i64>,
+        policy: InterruptPolicy,
+        reason: &str,
+    ) -> Result<(Vec<i64>, Vec<Task>), ServerError> {
         let mut tx = self.pool.begin().await.map_err(db_error("starting recovery"))?;
         let now = now_rfc3339();
+        let (first, last) = only.map_or((1, i64::MAX), |id| (id, id));
         let rows = sqlx::query(
-            "UPDATE tasks SET status = 'interrupted', finished_at = $1, \
-             failure_reason = 'interrupted: the server stopped while the task was running' \
-             WHERE status = 'running' RETURNING id, command, spec",
+            "UPDATE tasks SET status = 'interrupted', finished_at = $1, failure_reason = $2 \
+             WHERE status = 'running' AND id BETWEEN $3 AND $4 RETURNING id, command, spec",
         )
         .bind(&now)
+        .bind(reason)
+        .bind(first)
+        .bind(last)
         .fetch_all(&mut *tx)
         .await
         .map_err(db_error("marking interrupted tasks"))?;

@@ -53,6 +53,8 @@ pub(crate) enum ApiError {
     Conflict(String),
     /// 413.
     PayloadTooLarge(usize),
+    /// 415: the body was declared as this `Content-Type`, not JSON.
+    UnsupportedMediaType(String),
     /// 422, the parser's answer.
     Clarification(Clarification),
     /// 500; the message is for the log, the client sees a generic sentence plus it.
@@ -85,6 +87,13 @@ impl IntoResponse for ApiError {
             ApiError::PayloadTooLarge(limit) => (
                 StatusCode::PAYLOAD_TOO_LARGE,
                 error_body("payload_too_large", &format!("the request body is larger than {limit} bytes")),
+            ),
+            ApiError::UnsupportedMediaType(declared) => (
+                StatusCode::UNSUPPORTED_MEDIA_TYPE,
+                error_body(
+                    "unsupported_media_type",
+                    &format!("the body must be JSON sent as `Content-Type: application/json`, not `{declared}`"),
+                ),
             ),
             ApiError::Clarification(c) => (
                 StatusCode::UNPROCESSABLE_ENTITY,

@@ -7,14 +7,14 @@ use std::sync::Arc;
 
 use crate::error::ServerError;
 use crate::session_exec::{SessionExecutor, SessionParser};
-use crate::state::{Server, ServerConfig, serve};
+use crate::state::{ReadAccess, Server, ServerConfig, serve};
 
 /// Everything `ferrobot serve` takes.
 #[derive(Clone, Debug)]
 pub struct ServeOptions {
     /// Where to listen (`127.0.0.1:8080`; port 0 picks a free one).
     pub addr: SocketAddr,
-    /// Database, token, speed, CORS, restart policy.
+    /// Database, token, speed, CORS, restart policy, read access (see [`ReadAccess::for_address`]).
     pub config: ServerConfig,
     /// A scenario YAML; `None` = the task crate's default world.
     pub world: Option<PathBuf>,
@@ -39,13 +39,18 @@ pub fn serve_blocking(options: ServeOptions) -> Result<(), ServerError> {
             },
             0,
         );
-        let server = Server::start(options.config.clone(), factory, Arc::new(SessionParser::new())).await?;
+        // Bind first: a taken port fails the start before the database is touched (and before
+        // a new database file is created).
         let listener = tokio::net::TcpListener::bind(options.addr)
             .await
             .map_err(|e| ServerError::Io { address: options.addr.to_string(), message: e.to_string() })?;
         let bound = listener
             .local_addr()
             .map_err(|e| ServerError::Io { address: options.addr.to_string(), message: e.to_string() })?;
+        let server = Server::start(options.config.clone(), factory, Arc::new(SessionParser::new())).await?;
+        if let Some(file) = server.database_created() {
+            eprintln!("ferrobot serve: created the SQLite database {}", file.display());
+        }
         if !server.interrupted().is_empty() {
             eprintln!(
                 "ferrobot serve: {} task(s) were running when the server last stopped: marked interrupted {:?}, re-queued as {:?}",
@@ -58,13 +63,35 @@ pub fn serve_blocking(options: ServeOptions) -> Result<(), ServerError> {
             eprintln!("ferrobot serve: generated an API token and stored it in the database (use --token or FERROBOT_TOKEN to choose one)");
         }
         eprintln!("ferrobot serve: {} database, listening on http://{bound}", server.backend().name());
+        eprintln!("ferrobot serve: {}", read_access_line(server.read_access(), bound));
         eprintln!("ferrobot serve: dashboard http://{bound}/?token={}", server.token());
         let router = server.router();
         serve(listener, router, shutdown_signal()).await?;
         eprintln!("ferrobot serve: stopping");
-        server.shutdown().await;
+        let stopped = server.shutdown().await;
+        if !stopped.interrupted.is_empty() {
+            eprintln!(
+                "ferrobot serve: task(s) {:?} were running: marked interrupted, re-queued as {:?} for the next start",
+                stopped.interrupted, stopped.requeued
+            );
+        }
         Ok(())
     })
+}
+
+/// The start-up line that says who may read.
+fn read_access_line(access: ReadAccess, bound: SocketAddr) -> String {
+    match access {
+        ReadAccess::Public if bound.ip().is_loopback() => {
+            "reads need no token (loopback address: only this machine can connect); POSTs need the token".to_owned()
+        }
+        ReadAccess::Public => format!(
+            "reads need no token (--public-read): anyone who can reach {bound} sees the world and the task history; POSTs need the token"
+        ),
+        ReadAccess::Token => {
+            "reads and POSTs need the token (not a loopback address; --public-read opens reads)".to_owned()
+        }
+    }
 }
 
 async fn shutdown_signal() {

@@ -32,17 +32,30 @@
 //! latched nothing new starts. Between tasks the world is stepped idle at 10 Hz.
 //!
 //! ## Restarts
-//! A start marks every task a previous process left `running` (a crash, SIGKILL, or a shutdown
-//! mid-task) as `interrupted`, with `finished_at` and a reason. With
-//! [`InterruptPolicy::Requeue`] (the default) it also queues a copy of each, `rerun_of` naming
-//! the original, in the same transaction; with [`InterruptPolicy::Fail`] the row stays
+//! A graceful shutdown ([`Server::shutdown`]: Ctrl-C or SIGTERM for `ferrobot serve`) halts the
+//! running task and marks it `interrupted` at once. A start marks every task a previous process
+//! left `running` (a crash or SIGKILL) as `interrupted`, with `finished_at` and a reason. With
+//! [`InterruptPolicy::Requeue`] (the default) either also queues a copy of each, `rerun_of`
+//! naming the original, in the same transaction; with [`InterruptPolicy::Fail`] the row stays
 //! `interrupted` and nothing is queued. Either way no task disappears.
 //!
+//! ## The database
+//! `sqlite://FILE` creates FILE when it does not exist, unless the URL says `mode=ro` or
+//! `mode=rw` (SQLite's "existing database only"); [`Server::database_created`] tells. A file
+//! that is not an SQLite database is refused at once ("FILE is not a SQLite database"), and a
+//! start that fails removes a database file it created.
+//!
 //! ## Security
-//! POSTs need `Authorization: Bearer <token>` (compared in constant time; 401 JSON otherwise).
-//! The token is the configured one, or one generated on first start and stored in the
-//! database's `settings` table. Bodies over the limit (64 KiB by default) get 413 JSON,
-//! malformed ones 400 JSON naming the problem; unknown fields are errors; commands are 1–1000
+//! POSTs need `Authorization: Bearer <token>` (the scheme word in any case, `bearer` too;
+//! compared in constant time; 401 JSON otherwise). With [`ReadAccess::Token`] reads need it too
+//! (every GET but the dashboard page, its assets, health, readiness and the OpenAPI document;
+//! the WebSocket also takes `?token=`, as browsers cannot give it headers); `ferrobot serve`
+//! picks that off loopback unless `--public-read` ([`ReadAccess::for_address`]). The token is
+//! the configured one, or one generated on first start and stored in the database's `settings`
+//! table. Bodies are JSON objects: a body declared as another `Content-Type` (`text/plain`, a
+//! form) gets 415 JSON, one with no `Content-Type` is read as JSON; bodies over the limit
+//! (64 KiB by default) get 413 JSON; malformed ones, arrays and other non-objects get 400 JSON
+//! naming the problem in JSON terms; unknown fields are errors; commands are 1–1000
 //! characters. CORS is off unless an origin is configured; a panicking handler answers 500 JSON.
 #![deny(missing_docs)]
 
@@ -66,4 +79,4 @@ pub use error::ServerError;
 pub use executor::{CommandParser, Executor, ExecutorFactory};
 pub use launch::{ServeOptions, serve_blocking};
 pub use session_exec::{SessionExecutor, SessionParser};
-pub use state::{Server, ServerConfig, serve};
+pub use state::{ReadAccess, Server, ServerConfig, Stopped, serve};

@@ -27,6 +27,11 @@ fn secured() -> Value {
     json!([{"bearer": []}])
 }
 
+/// Reads: the token, or none where reads are public (loopback, `--public-read`).
+fn read_secured() -> Value {
+    json!([{"bearer": []}, {}])
+}
+
 /// The task crate's TaskSpec schema (a JSON Schema 2020-12 document), re-rooted under
 /// `components/schemas`: its `$defs` become sibling schemas and its references follow them.
 fn task_spec_schemas() -> serde_json::Map<String, Value> {
@@ -53,7 +58,7 @@ pub(crate) fn document() -> Value {
                 "type": "object",
                 "required": ["code", "message"],
                 "properties": {
-                    "code": {"enum": ["unauthorized", "bad_request", "payload_too_large", "not_found", "clarification", "conflict", "internal", "method_not_allowed"]},
+                    "code": {"enum": ["unauthorized", "bad_request", "payload_too_large", "not_found", "clarification", "conflict", "internal", "method_not_allowed", "unsupported_media_type"]},
                     "message": {"type": "string"},
                     "kind": {"type": "string", "description": "clarification only: empty, unknown_word, unparsed, ambiguous, not_found, impossible, no_context"},
                     "suggestions": {"type": "array", "items": {"type": "string"}}
@@ -147,6 +152,7 @@ pub(crate) fn document() -> Value {
     let unauthorized = error_response("missing or wrong bearer token");
     let bad_request = error_response("malformed body, unknown field, empty or too long command");
     let too_large = error_response("body over the limit");
+    let not_json = error_response("the body was sent with a Content-Type other than application/json");
     let clarification = error_response("the command was not understood: a question back, with suggestions");
     let not_found = error_response("no such task");
     json!({
@@ -154,10 +160,10 @@ pub(crate) fn document() -> Value {
         "info": {
             "title": "ferrobot task server",
             "version": env!("CARGO_PKG_VERSION"),
-            "description": "Submit plain-language robot tasks, watch them run in the simulator, keep their history. POSTs need `Authorization: Bearer <token>`."
+            "description": "Submit plain-language robot tasks, watch them run in the simulator, keep their history. POSTs need `Authorization: Bearer <token>` (the scheme in any case: `bearer` works). Reads (every GET but the dashboard page, its assets, health, ready and this document) need it too when the server listens off loopback without `--public-read`; the WebSocket also takes it as `?token=`. Bodies are JSON objects: a body sent with another Content-Type (text/plain, a form) is a 415; one without a Content-Type is read as JSON."
         },
         "components": {
-            "securitySchemes": {"bearer": {"type": "http", "scheme": "bearer"}},
+            "securitySchemes": {"bearer": {"type": "http", "scheme": "bearer", "description": "the server's token (`--token`, FERROBOT_TOKEN, or generated on first start and printed); the scheme word is case-insensitive"}},
             "schemas": schemas
         },
         "paths": {
@@ -176,12 +182,13 @@ pub(crate) fn document() -> Value {
                 "requestBody": json_body(json!({"$ref": "#/components/schemas/Command"})),
                 "responses": {
                     "200": ok("what it means", json!({"type": "object", "properties": {"spec": {"$ref": "#/components/schemas/TaskSpec"}}})),
-                    "400": bad_request.clone(), "401": unauthorized.clone(), "413": too_large.clone(), "422": clarification.clone()
+                    "400": bad_request.clone(), "401": unauthorized.clone(), "413": too_large.clone(), "415": not_json.clone(), "422": clarification.clone()
                 }
             }},
             "/api/v1/tasks": {
                 "get": {
-                    "summary": "List tasks, newest first",
+                    "summary": "List tasks, newest first; page with limit and offset, filter by status",
+                    "security": read_secured(),
                     "parameters": [
                         {"name": "status", "in": "query", "schema": {"$ref": "#/components/schemas/TaskStatus"}},
                         {"name": "limit", "in": "query", "schema": {"type": "integer", "minimum": 0, "maximum": 500, "default": 50}},
@@ -189,7 +196,7 @@ pub(crate) fn document() -> Value {
                     ],
                     "responses": {
                         "200": ok("a page", json!({"type": "object", "properties": {"tasks": {"type": "array", "items": task_ref()}, "total": {"type": "integer"}}})),
-                        "400": bad_request.clone()
+                        "400": bad_request.clone(), "401": unauthorized.clone()
                     }
                 },
                 "post": {
@@ -198,14 +205,15 @@ pub(crate) fn document() -> Value {
                     "requestBody": json_body(json!({"$ref": "#/components/schemas/Submit"})),
                     "responses": {
                         "201": ok("queued", task_ref()),
-                        "400": bad_request.clone(), "401": unauthorized.clone(), "413": too_large.clone(), "422": clarification.clone()
+                        "400": bad_request.clone(), "401": unauthorized.clone(), "413": too_large.clone(), "415": not_json.clone(), "422": clarification.clone()
                     }
                 }
             },
             "/api/v1/tasks/{id}": {"get": {
                 "summary": "One task, with its report once finished",
+                "security": read_secured(),
                 "parameters": [id_parameter()],
-                "responses": {"200": ok("the task", task_ref()), "400": bad_request.clone(), "404": not_found.clone()}
+                "responses": {"200": ok("the task", task_ref()), "400": bad_request.clone(), "401": unauthorized.clone(), "404": not_found.clone()}
             }},
             "/api/v1/tasks/{id}/cancel": {"post": {
                 "summary": "Cancel: queued at once, running when the worker halts it",
@@ -219,20 +227,22 @@ pub(crate) fn document() -> Value {
                 "parameters": [id_parameter()],
                 "responses": {"201": ok("the new task", task_ref()), "401": unauthorized.clone(), "404": not_found.clone()}
             }},
-            "/api/v1/robots": {"get": {"summary": "Robots and their state", "responses": {"200": ok("robots", json!({"type": "object", "properties": {"robots": {"type": "array", "items": {"$ref": "#/components/schemas/Robot"}}}}))}}},
-            "/api/v1/world": {"get": {"summary": "The world: bounds, obstacles, bins, objects, floor lines, places", "responses": {"200": ok("the world", json!({"$ref": "#/components/schemas/World"}))}}},
-            "/api/v1/metrics/summary": {"get": {"summary": "Task counts, completion rate, task times", "responses": {"200": ok("summary", json!({"$ref": "#/components/schemas/Summary"}))}}},
+            "/api/v1/robots": {"get": {"summary": "Robots and their state", "security": read_secured(), "responses": {"401": unauthorized.clone(), "200": ok("robots", json!({"type": "object", "properties": {"robots": {"type": "array", "items": {"$ref": "#/components/schemas/Robot"}}}}))}}},
+            "/api/v1/world": {"get": {"summary": "The world: bounds, obstacles, bins, objects, floor lines, places", "security": read_secured(), "responses": {"401": unauthorized.clone(), "200": ok("the world", json!({"$ref": "#/components/schemas/World"}))}}},
+            "/api/v1/metrics/summary": {"get": {"summary": "Task counts, completion rate, task times", "security": read_secured(), "responses": {"401": unauthorized.clone(), "200": ok("summary", json!({"$ref": "#/components/schemas/Summary"}))}}},
             "/api/v1/estop": {"post": {
                 "summary": "Latch (true) or reset (false) the emergency stop",
                 "security": secured(),
                 "requestBody": json_body(json!({"type": "object", "additionalProperties": false, "required": ["engaged"], "properties": {"engaged": {"type": "boolean"}}})),
-                "responses": {"200": ok("the latch now", json!({"type": "object", "properties": {"engaged": {"type": "boolean"}}})), "400": bad_request, "401": unauthorized, "413": too_large}
+                "responses": {"200": ok("the latch now", json!({"type": "object", "properties": {"engaged": {"type": "boolean"}}})), "400": bad_request.clone(), "401": unauthorized.clone(), "413": too_large, "415": not_json}
             }},
             "/api/v1/ws": {"get": {
                 "summary": "WebSocket: text frames {type: state|task|event}; state ≈10 Hz with poses, LiDAR, paths, objects, estop",
-                "responses": {"101": {"description": "switching protocols"}}
+                "security": read_secured(),
+                "parameters": [{"name": "token", "in": "query", "schema": {"type": "string"}, "description": "the token, for browsers (which cannot set headers on a WebSocket)"}],
+                "responses": {"101": {"description": "switching protocols"}, "401": unauthorized.clone()}
             }},
-            "/metrics": {"get": {"summary": "Prometheus metrics", "responses": {"200": {"description": "text exposition 0.0.4", "content": {"text/plain": {}}}}}}
+            "/metrics": {"get": {"summary": "Prometheus metrics (off loopback, scrape with `authorization: {credentials: TOKEN}`)", "security": read_secured(), "responses": {"200": {"description": "text exposition 0.0.4", "content": {"text/plain": {}}}, "401": unauthorized}}}
         }
     })
 }

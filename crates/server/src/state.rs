@@ -8,7 +8,7 @@ use ferrobot_task::EStop;
 use rand::RngCore as _;
 use tokio::sync::broadcast;
 
-use crate::db::{Db, InterruptPolicy, Task};
+use crate::db::{Db, InterruptPolicy, Task, TaskStatus};
 use crate::error::ServerError;
 use crate::executor::{CommandParser, ExecutorFactory};
 use crate::metrics::Metrics;
@@ -28,6 +28,37 @@ pub struct ServerConfig {
     pub on_interrupt: InterruptPolicy,
     /// Largest accepted request body (bytes).
     pub body_limit: usize,
+    /// Whether reads (tasks, world, robots, summary, metrics, the WebSocket) need the token.
+    pub read_access: ReadAccess,
+}
+
+/// Who may read the server's state: its world, its robots and its task history.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ReadAccess {
+    /// Every read needs the token as POSTs do (`Authorization: Bearer`, or `?token=` on the
+    /// WebSocket, which browsers cannot give headers). The dashboard page, its assets, health,
+    /// readiness and the OpenAPI document stay open: they show nothing of the robot.
+    #[default]
+    Token,
+    /// Reads need no token: for a server only this machine can reach, or one meant to be watched.
+    Public,
+}
+
+impl ReadAccess {
+    /// What `ferrobot serve` picks: public on a loopback address (only this machine can
+    /// connect) or when `public_read` is asked for, else the token.
+    pub fn for_address(address: std::net::SocketAddr, public_read: bool) -> ReadAccess {
+        if public_read || address.ip().is_loopback() { ReadAccess::Public } else { ReadAccess::Token }
+    }
+}
+
+/// What a graceful [`Server::shutdown`] did with the task that was running.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Stopped {
+    /// The task that was running, now `interrupted` (empty when none ran).
+    pub interrupted: Vec<i64>,
+    /// Its queued copy (policy `requeue`), which the next start runs.
+    pub requeued: Vec<i64>,
 }
 
 impl Default for ServerConfig {
@@ -39,6 +70,7 @@ impl Default for ServerConfig {
             cors_origin: None,
             on_interrupt: InterruptPolicy::Requeue,
             body_limit: 64 * 1024,
+            read_access: ReadAccess::Token,
         }
     }
 }
@@ -60,6 +92,11 @@ pub(crate) struct Shared {
     pub(crate) speed: f64,
     pub(crate) body_limit: usize,
     pub(crate) cors_origin: Option<String>,
+    pub(crate) read_access: ReadAccess,
+    pub(crate) on_interrupt: InterruptPolicy,
+    /// The task the worker is running (0 = none), followed through [`Shared::task_changed`]: a
+    /// graceful shutdown marks it interrupted.
+    pub(crate) running_task: AtomicI64,
     pub(crate) parser: Arc<dyn CommandParser>,
     pub(crate) metrics: Metrics,
     /// Pre-serialized frames for WebSocket clients.
@@ -88,6 +125,11 @@ impl Shared {
     /// Tells WebSocket clients (and caches) that a task changed.
     pub(crate) fn task_changed(&self, task: &Task) {
         self.generation.fetch_add(1, Ordering::SeqCst);
+        if task.status == TaskStatus::Running {
+            self.running_task.store(task.id, Ordering::SeqCst);
+        } else if task.status.is_finished() {
+            let _ = self.running_task.compare_exchange(task.id, 0, Ordering::SeqCst, Ordering::SeqCst);
+        }
         if self.frames.receiver_count() > 0 {
             let frame = serde_json::json!({"type": "task", "task": task}).to_string();
             let _ = self.frames.send(frame.into());
@@ -125,6 +167,22 @@ impl Server {
             });
         }
         let db = Db::connect(&config.database_url).await?;
+        match Server::start_on(db.clone(), config, executor, parser).await {
+            Ok(server) => Ok(server),
+            Err(error) => {
+                // A failed start leaves no database file behind that it created.
+                db.close_and_remove_created().await;
+                Err(error)
+            }
+        }
+    }
+
+    async fn start_on(
+        db: Db,
+        config: ServerConfig,
+        executor: ExecutorFactory,
+        parser: Arc<dyn CommandParser>,
+    ) -> Result<Server, ServerError> {
         let (token, token_generated) = match config.token {
             Some(token) if token.trim().is_empty() => {
                 return Err(ServerError::Config { field: "--token", message: "the token is empty".to_owned() });
@@ -151,6 +209,9 @@ impl Server {
             speed: config.speed,
             body_limit: config.body_limit,
             cors_origin: config.cors_origin,
+            read_access: config.read_access,
+            on_interrupt: config.on_interrupt,
+            running_task: AtomicI64::new(0),
             parser,
             metrics: Metrics::default(),
             frames,
@@ -216,12 +277,41 @@ impl Server {
         self.shared.db.backend()
     }
 
-    /// Stops the worker (a running task stays `running` in the database and is recovered by
-    /// the next start, as after a crash) and waits for it.
-    pub async fn shutdown(mut self) {
+    /// The SQLite file this start created (it did not exist before).
+    pub fn database_created(&self) -> Option<&std::path::Path> {
+        self.shared.db.created_file()
+    }
+
+    /// Who may read without the token.
+    pub fn read_access(&self) -> ReadAccess {
+        self.shared.read_access
+    }
+
+    /// Stops the worker and waits for it; then the task it was running (halted mid-way) is
+    /// marked `interrupted` and, by the restart policy, re-queued for the next start, as a
+    /// start after a crash would. Should that write fail, the row stays `running` and the next
+    /// start recovers it (the failure is logged on stderr).
+    pub async fn shutdown(mut self) -> Stopped {
         self.signal_stop();
         if let Some(worker) = self.worker.take() {
             let _ = tokio::task::spawn_blocking(move || worker.join()).await;
+        }
+        // The worker has returned, so no `running` frame can follow: this id is final.
+        let running = self.shared.running_task.swap(0, Ordering::SeqCst);
+        if running == 0 {
+            return Stopped::default();
+        }
+        match self.shared.db.interrupt_on_shutdown(running, self.shared.on_interrupt).await {
+            Ok((interrupted, copies)) => {
+                for copy in &copies {
+                    self.shared.task_changed(copy);
+                }
+                Stopped { interrupted, requeued: copies.iter().map(|t| t.id).collect() }
+            }
+            Err(error) => {
+                eprintln!("ferrobot-server: shutdown: marking task {running} interrupted: {error}");
+                Stopped::default()
+            }
         }
     }
 

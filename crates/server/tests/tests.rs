@@ -8,5 +8,7 @@ mod api;
 mod common;
 #[path = "tests/socket.rs"]
 mod socket;
+#[path = "tests/startup.rs"]
+mod startup;
 #[path = "tests/storage.rs"]
 mod storage;

@@ -416,3 +416,193 @@ async fn a_real_pick_and_place_moves_the_ball_into_the_bin_and_reports_the_tree(
     assert_eq!(spec["spec"]["steps"][0]["object"]["name"], "red_ball", "{spec}");
     server.shutdown().await;
 }
+
+/// One POST with the given `Content-Type` (or none) and `Authorization` header value.
+async fn post_as(
+    app: &axum::Router,
+    uri: &str,
+    content_type: Option<&str>,
+    authorization: &str,
+    body: &str,
+) -> (StatusCode, Value) {
+    let mut request = axum::http::Request::builder().method("POST").uri(uri).header("authorization", authorization);
+    if let Some(content_type) = content_type {
+        request = request.header("content-type", content_type);
+    }
+    let request = request.body(axum::body::Body::from(body.to_owned())).unwrap();
+    let response = tower::ServiceExt::oneshot(app.clone(), request).await.unwrap();
+    let status = response.status();
+    let bytes = axum::body::to_bytes(response.into_body(), usize::MAX).await.unwrap();
+    (status, serde_json::from_slice(&bytes).unwrap_or(Value::Null))
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bodies_that_are_not_json_objects_get_400_in_plain_words() {
+    let server = session_server(config(&sqlite_url(), 1e6)).await;
+    let app = server.router();
+    let shape = "a JSON object with a `command` field (text) or a `spec` field (a TaskSpec)";
+    let submit = format!("the body must be {shape}");
+    let cases: &[(&str, &str, String)] = &[
+        // serde used to read this positionally as {"command": "go"}, and the parser answered 422.
+        ("/api/v1/tasks", r#"["go"]"#, format!("{submit}; got an array")),
+        ("/api/v1/tasks", r#"  ["wait 1 seconds", null]"#, format!("{submit}; got an array")),
+        ("/api/v1/tasks", r#""wait 1 seconds""#, format!("{submit}; got a string")),
+        ("/api/v1/tasks", "42", format!("{submit}; got a number")),
+        ("/api/v1/tasks", "null", format!("{submit}; got null")),
+        ("/api/v1/tasks", " \n", format!("the body is empty; it must be {shape}")),
+        (
+            "/api/v1/parse",
+            r#"["stop"]"#,
+            "the body must be a JSON object with a `command` field (text); got an array".to_owned(),
+        ),
+        (
+            "/api/v1/estop",
+            "[true]",
+            "the body must be a JSON object with an `engaged` field (true or false); got an array".to_owned(),
+        ),
+        (
+            "/api/v1/estop",
+            "true",
+            "the body must be a JSON object with an `engaged` field (true or false); got a boolean".to_owned(),
+        ),
+        ("/api/v1/tasks", "[1,", "invalid JSON body: EOF while parsing a value at line 1 column 3".to_owned()),
+    ];
+    for (uri, body, expected) in cases {
+        let (status, error) = post(&app, uri, body).await;
+        assert_error(status, &error, 400, "bad_request");
+        assert_eq!(error["error"]["message"], expected.as_str(), "{uri} {body}");
+    }
+    // No message names a Rust type or serde's data model, whatever is wrong where.
+    let spec = "`spec` is not a TaskSpec: ";
+    for (body, expected) in [
+        (r#"{"spec": {"steps": [5]}}"#, format!("{spec}invalid type: integer `5`, expected a JSON object")),
+        (r#"{"spec": {"steps": [{"action": "wait"}]}}"#, format!("{spec}missing field `seconds`")),
+        (
+            r#"{"spec": {"steps": [{"action": "place", "object": 3}]}}"#,
+            format!("{spec}invalid type: integer `3`, expected a JSON object"),
+        ),
+        (r#"{"spec": []}"#, "`spec` must be a JSON object (a TaskSpec with `steps`); got an array".to_owned()),
+        (r#"{"spec": "stop"}"#, "`spec` must be a JSON object (a TaskSpec with `steps`); got a string".to_owned()),
+        (
+            r#"{"command": ["go"]}"#,
+            "invalid JSON body: invalid type: an array, expected a string at line 1 column 12".to_owned(),
+        ),
+        (
+            r#"{"command": {"text": "go"}}"#,
+            "invalid JSON body: invalid type: an object, expected a string at line 1 column 12".to_owned(),
+        ),
+    ] {
+        let (status, error) = post(&app, "/api/v1/tasks", body).await;
+        assert_error(status, &error, 400, "bad_request");
+        assert_eq!(error["error"]["message"], expected.as_str(), "{body}");
+    }
+    let (_, list) = get(&app, "/api/v1/tasks").await;
+    assert_eq!(list["total"], 0, "nothing stored");
+    server.shutdown().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_body_declared_as_another_type_is_415_and_the_bearer_scheme_is_case_insensitive() {
+    let server = session_server(config(&sqlite_url(), 1e6)).await;
+    let app = server.router();
+    let bearer = format!("Bearer {TOKEN}");
+    let body = r#"{"command": "wait 1 seconds"}"#;
+    for declared in ["text/plain", "text/plain; charset=utf-8", "application/x-www-form-urlencoded"] {
+        let (status, error) = post_as(&app, "/api/v1/tasks", Some(declared), &bearer, body).await;
+        assert_error(status, &error, 415, "unsupported_media_type");
+        assert_eq!(
+            error["error"]["message"],
+            format!("the body must be JSON sent as `Content-Type: application/json`, not `{declared}`")
+        );
+    }
+    // JSON in its spellings, and no Content-Type at all, are read.
+    for declared in
+        [Some("application/json"), Some("Application/JSON; charset=utf-8"), Some("application/merge-patch+json"), None]
+    {
+        let (status, task) = post_as(&app, "/api/v1/tasks", declared, &bearer, body).await;
+        assert_eq!(status, StatusCode::CREATED, "{declared:?}: {task}");
+    }
+    // RFC 9110: the scheme word is case-insensitive.
+    for scheme in ["bearer", "BEARER", "BeArEr"] {
+        let (status, task) =
+            post_as(&app, "/api/v1/tasks", Some("application/json"), &format!("{scheme} {TOKEN}"), body).await;
+        assert_eq!(status, StatusCode::CREATED, "{scheme}: {task}");
+    }
+    let (status, error) =
+        post_as(&app, "/api/v1/tasks", Some("application/json"), &format!("Token {TOKEN}"), body).await;
+    assert_error(status, &error, 401, "unauthorized");
+    let (_, list) = get(&app, "/api/v1/tasks").await;
+    assert_eq!(list["total"], 7, "four typed JSON and three bearer spellings: {list}");
+    server.shutdown().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn reads_need_the_token_when_protected_and_not_when_public() {
+    let reads = [
+        "/api/v1/tasks",
+        "/api/v1/tasks?status=queued&limit=5",
+        "/api/v1/tasks/1",
+        "/api/v1/robots",
+        "/api/v1/world",
+        "/api/v1/metrics/summary",
+        "/api/v1/ws",
+        "/metrics",
+    ];
+    let open = ["/", "/assets/app.js", "/assets/style.css", "/api/v1/health", "/api/v1/ready", "/api/v1/openapi.json"];
+    let mut protected = config(&sqlite_url(), 1e6);
+    protected.read_access = ferrobot_server::ReadAccess::Token;
+    let server = session_server(protected).await;
+    assert_eq!(server.read_access(), ferrobot_server::ReadAccess::Token);
+    let app = server.router();
+    let (status, task) = post(&app, "/api/v1/tasks", r#"{"command": "wait 1 seconds"}"#).await;
+    assert_eq!((status, task["id"].as_i64()), (StatusCode::CREATED, Some(1)), "{task}");
+    for uri in reads {
+        for token in [None, Some("wrong-token")] {
+            let (status, error) = call(&app, "GET", uri, token, None).await;
+            assert_error(status, &error, 401, "unauthorized");
+        }
+        if uri != "/api/v1/ws" {
+            let (status, _) = call_raw(&app, "GET", uri, Some(TOKEN), None).await;
+            assert_eq!(status, StatusCode::OK, "{uri} with the token");
+        }
+    }
+    for uri in open {
+        let (status, _) = call_raw(&app, "GET", uri, None, None).await;
+        assert_eq!(status, StatusCode::OK, "{uri} is open");
+    }
+    // The WebSocket takes the token as a query parameter too (a browser cannot set headers on
+    // it); past authentication an in-process request, which cannot upgrade, is refused by the
+    // upgrade itself, not with 401.
+    let (status, _) = call_raw(&app, "GET", &format!("/api/v1/ws?token={TOKEN}"), None, None).await;
+    assert_ne!(status, StatusCode::UNAUTHORIZED);
+    let (status, _) = call_raw(&app, "GET", "/api/v1/ws?token=wrong", None, None).await;
+    assert_eq!(status, StatusCode::UNAUTHORIZED);
+    // Elsewhere a token in the URL is not accepted: it would end up in logs and histories.
+    let (status, _) = call_raw(&app, "GET", &format!("/api/v1/tasks?token={TOKEN}"), None, None).await;
+    assert_eq!(status, StatusCode::UNAUTHORIZED);
+    server.shutdown().await;
+    // Public (loopback, or --public-read): the same reads need no token.
+    let server = session_server(config(&sqlite_url(), 1e6)).await;
+    assert_eq!(server.read_access(), ferrobot_server::ReadAccess::Public);
+    let app = server.router();
+    for uri in reads.iter().filter(|u| **u != "/api/v1/ws" && **u != "/api/v1/tasks/1") {
+        let (status, _) = call_raw(&app, "GET", uri, None, None).await;
+        assert_eq!(status, StatusCode::OK, "{uri} is public");
+    }
+    let (status, _) = call_raw(&app, "GET", "/api/v1/ws", None, None).await;
+    assert_ne!(status, StatusCode::UNAUTHORIZED);
+    server.shutdown().await;
+}
+
+#[test]
+fn serve_protects_reads_off_loopback_unless_public_read() {
+    use ferrobot_server::ReadAccess;
+    let at = |addr: &str, public_read| ReadAccess::for_address(addr.parse().unwrap(), public_read);
+    assert_eq!(at("127.0.0.1:8080", false), ReadAccess::Public);
+    assert_eq!(at("127.0.0.2:8080", false), ReadAccess::Public);
+    assert_eq!(at("[::1]:8080", false), ReadAccess::Public);
+    assert_eq!(at("0.0.0.0:8080", false), ReadAccess::Token);
+    assert_eq!(at("[::]:8080", false), ReadAccess::Token);
+    assert_eq!(at("192.168.1.20:8080", false), ReadAccess::Token);
+    assert_eq!(at("0.0.0.0:8080", true), ReadAccess::Public);
+}

@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 use axum::Router;
 use axum::body::Body;
 use axum::http::{Request, StatusCode};
-use ferrobot_server::{InterruptPolicy, Server, ServerConfig};
+use ferrobot_server::{InterruptPolicy, ReadAccess, Server, ServerConfig};
 use serde_json::Value;
 use tower::ServiceExt as _;
 
@@ -74,6 +74,8 @@ pub fn config(url: &str, speed: f64) -> ServerConfig {
         cors_origin: None,
         on_interrupt: InterruptPolicy::Requeue,
         body_limit: 64 * 1024,
+        // As on loopback; the read-protection tests switch it.
+        read_access: ReadAccess::Public,
     }
 }
 

@@ -151,3 +151,68 @@ async fn readiness_names_the_backend() {
         server.shutdown().await;
     }
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_graceful_shutdown_marks_the_running_task_interrupted_at_once() {
+    for url in backends().await {
+        for policy in [InterruptPolicy::Requeue, InterruptPolicy::Fail] {
+            let url = if policy == InterruptPolicy::Fail {
+                if url.starts_with("sqlite") {
+                    crate::common::sqlite_url()
+                } else {
+                    crate::common::postgres_url().await.unwrap()
+                }
+            } else {
+                url.clone()
+            };
+            // One simulated second per wall second: the 200 s wait is surely running at the stop.
+            let mut cfg = config(&url, 1.0);
+            cfg.on_interrupt = policy;
+            let server = session_server(cfg.clone()).await;
+            let app = server.router();
+            let (status, long) = post(&app, "/api/v1/tasks", r#"{"command": "wait 200 seconds"}"#).await;
+            assert_eq!(status, StatusCode::CREATED, "{url}: {long}");
+            let (_, queued) = post(&app, "/api/v1/tasks", r#"{"command": "wait 1 seconds"}"#).await;
+            let id = long["id"].as_i64().unwrap();
+            wait_for(&app, id, |t| t["status"] == "running").await;
+            // What `ferrobot serve` calls on Ctrl-C or SIGTERM, once the socket has closed.
+            let stopped = server.shutdown().await;
+            assert_eq!(stopped.interrupted, [id], "{url} {policy:?}");
+            // Read the rows as the database holds them now, before any start could recover them.
+            let db = Db::connect(&url).await.unwrap();
+            let old = db.task(id, false).await.unwrap().unwrap();
+            assert_eq!(old.status, TaskStatus::Interrupted, "{url}: {old:?}");
+            assert_eq!(
+                old.failure_reason.as_deref(),
+                Some("interrupted: the server was shut down while the task was running")
+            );
+            assert!(old.finished_at.is_some() && old.started_at.is_some(), "{old:?}");
+            let waiting = db.task(queued["id"].as_i64().unwrap(), false).await.unwrap().unwrap();
+            assert_eq!(waiting.status, TaskStatus::Queued, "a task that never started stays queued");
+            match policy {
+                InterruptPolicy::Requeue => {
+                    assert_eq!(stopped.requeued.len(), 1, "{url}");
+                    let copy = db.task(stopped.requeued[0], false).await.unwrap().unwrap();
+                    assert_eq!((copy.status, copy.rerun_of), (TaskStatus::Queued, Some(id)), "{copy:?}");
+                    assert_eq!(copy.command, "wait 200 seconds");
+                }
+                InterruptPolicy::Fail => assert!(stopped.requeued.is_empty(), "{url}"),
+            }
+            drop(db);
+            // The next start finds nothing left running: it was all settled at the shutdown.
+            let next = session_server(cfg).await;
+            assert!(next.interrupted().is_empty() && next.requeued().is_empty(), "{url}: {:?}", next.interrupted());
+            next.shutdown().await;
+        }
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_graceful_shutdown_with_nothing_running_interrupts_nothing() {
+    let server = session_server(config(&crate::common::sqlite_url(), 1e6)).await;
+    let app = server.router();
+    let (_, task) = post(&app, "/api/v1/tasks", r#"{"command": "wait 1 seconds"}"#).await;
+    let done = wait_for(&app, task["id"].as_i64().unwrap(), finished).await;
+    assert_eq!(done["status"], "succeeded");
+    assert_eq!(server.shutdown().await, ferrobot_server::Stopped::default());
+}
