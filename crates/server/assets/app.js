@@ -16,6 +16,10 @@
   const MAX_LIVE_EVENTS = 5000;
   const MAX_SHOWN_EVENTS = 1000;
   const DEFAULT_ROBOT_RADIUS = 0.105;
+  const TASK_PAGE = 50;
+  // Label placement on the map: line height and how far (in lines) a label may move from its anchor.
+  const LABEL_LINE_PX = 14;
+  const LABEL_MAX_SHIFT = 6;
 
   const $ = (id) => document.getElementById(id);
   const el = {
@@ -26,7 +30,8 @@
     showLidar: $('show-lidar'), showPath: $('show-path'), showLabels: $('show-labels'),
     commandForm: $('command-form'), commandInput: $('command-input'), commandSubmit: $('command-submit'),
     parseReply: $('parse-reply'), taskList: $('task-list'), taskTotal: $('task-total'),
-    taskFilter: $('task-filter'), detail: $('task-detail'), metricsText: $('metrics-text'),
+    taskFilter: $('task-filter'), taskNewer: $('task-newer'), taskOlder: $('task-older'), taskRange: $('task-range'),
+    detail: $('task-detail'), metricsText: $('metrics-text'),
     chartCompletion: $('chart-completion'), chartTimes: $('chart-times'),
   };
 
@@ -36,6 +41,11 @@
     state: null,
     tasks: new Map(),
     total: 0,
+    // The list's page: the newest `offset` tasks (of the filter) are skipped.
+    offset: 0,
+    // Map labels collected while drawing, then laid out together so none overlap.
+    pendingLabels: [],
+    labelBoxes: [],
     selected: null,
     detail: null,
     liveEvents: new Map(),
@@ -146,7 +156,8 @@
   async function api(method, path, body) {
     const headers = { Accept: 'application/json' };
     if (body !== undefined) headers['Content-Type'] = 'application/json';
-    if (method !== 'GET' && app.token) headers.Authorization = `Bearer ${app.token}`;
+    // Reads too: a server off loopback protects them with the same token.
+    if (app.token) headers.Authorization = `Bearer ${app.token}`;
     let res;
     try {
       res = await fetch(API + path, {
@@ -315,18 +326,60 @@
     return false;
   }
 
-  function label(text, x, y, colour, align) {
+  // A label is only collected here; drawLabels() places them all once the map is drawn.
+  // `rank` orders who gets the preferred spot: robots (0), objects (1), bins (2), places (3).
+  function label(text, x, y, colour, rank) {
     if (!el.showLabels.checked || !text) return;
     const [sx, sy] = toScreen(x, y);
+    app.pendingLabels.push({ text, sx, sy, colour: colour || '#222', rank: isNum(rank) ? rank : 3 });
+  }
+
+  const boxesOverlap = (a, b) => a.x < b.x + b.w && b.x < a.x + a.w && a.y < b.y + b.h && b.y < a.y + a.h;
+
+  // Greedy placement: each label, in rank order, takes the first free spot among right of its
+  // anchor, then one line up or down at a time (alternating), then the same on the left. A label
+  // that finds no free spot within LABEL_MAX_SHIFT lines is left out rather than drawn over
+  // another. A moved label gets a thin leader line back to its anchor.
+  function drawLabels() {
+    const labels = app.pendingLabels;
+    app.pendingLabels = [];
     setScreenTransform();
     ctx.font = '11px system-ui, sans-serif';
-    ctx.textAlign = align || 'left';
+    ctx.textAlign = 'left';
     ctx.textBaseline = 'middle';
-    ctx.lineWidth = 3;
-    ctx.strokeStyle = 'rgba(255, 255, 255, 0.85)';
-    ctx.strokeText(text, sx + 6, sy - 8);
-    ctx.fillStyle = colour || '#222';
-    ctx.fillText(text, sx + 6, sy - 8);
+    const placed = [];
+    const order = labels.map((l, i) => [l, i]).sort((a, b) => a[0].rank - b[0].rank || a[1] - b[1]);
+    for (const [l] of order) {
+      const w = Math.ceil(ctx.measureText(l.text).width) + 4;
+      const hgt = LABEL_LINE_PX - 1;
+      let spot = null;
+      for (const side of [1, -1]) {
+        for (let k = 0; k <= 2 * LABEL_MAX_SHIFT && !spot; k += 1) {
+          const shift = k === 0 ? 0 : (k % 2 ? -1 : 1) * Math.ceil(k / 2);
+          const cy = l.sy - 8 + shift * LABEL_LINE_PX;
+          const x = side > 0 ? l.sx + 4 : l.sx - 4 - w;
+          const box = { x, y: cy - hgt / 2, w, h: hgt };
+          if (!placed.some((p) => boxesOverlap(p, box))) spot = { box, cy, shift };
+        }
+        if (spot) break;
+      }
+      if (!spot) continue;
+      placed.push({ ...spot.box, text: l.text });
+      if (spot.shift !== 0 || spot.box.x < l.sx) {
+        ctx.beginPath();
+        ctx.moveTo(l.sx, l.sy);
+        ctx.lineTo(spot.box.x < l.sx ? spot.box.x + spot.box.w : spot.box.x, spot.cy);
+        ctx.strokeStyle = 'rgba(40, 40, 40, 0.45)';
+        ctx.lineWidth = 1;
+        ctx.stroke();
+      }
+      ctx.lineWidth = 3;
+      ctx.strokeStyle = 'rgba(255, 255, 255, 0.85)';
+      ctx.strokeText(l.text, spot.box.x + 2, spot.cy);
+      ctx.fillStyle = l.colour;
+      ctx.fillText(l.text, spot.box.x + 2, spot.cy);
+    }
+    app.labelBoxes = placed;
     setWorldTransform();
   }
 
@@ -343,6 +396,8 @@
   }
 
   function draw() {
+    app.pendingLabels = [];
+    app.labelBoxes = [];
     const dpr = window.devicePixelRatio || 1;
     ctx.setTransform(1, 0, 0, 1, 0, 0);
     ctx.clearRect(0, 0, el.canvas.width, el.canvas.height);
@@ -413,7 +468,7 @@
       ctx.lineWidth = px(2);
       ctx.stroke();
       const c = shapeCentre(b.shape);
-      if (c) label(str(b.name), c[0], c[1], '#333');
+      if (c) label(str(b.name), c[0], c[1], '#333', 2);
     }
 
     // Static obstacles.
@@ -459,7 +514,7 @@
         ctx.lineWidth = px(1.5);
         ctx.stroke();
       }
-      label(str(p.name), x, y, isDock ? '#1f6f42' : (p.kind === 'line_node' ? '#7a6210' : '#4a3391'));
+      label(str(p.name), x, y, isDock ? '#1f6f42' : (p.kind === 'line_node' ? '#7a6210' : '#4a3391'), 3);
     }
 
     const robots = robotsNow();
@@ -562,7 +617,7 @@
         ctx.strokeStyle = 'rgba(0, 0, 0, 0.6)';
         ctx.stroke();
       }
-      if (!heldBy) label(str(o.name), target[0], target[1], '#333');
+      if (!heldBy) label(str(o.name), target[0], target[1], '#333', 1);
     }
 
     // Robots: a disc with a heading arrow.
@@ -590,8 +645,9 @@
       ctx.closePath();
       ctx.fillStyle = '#f5f7fa';
       ctx.fill();
-      label(str(r.name), x + rad, y + rad, '#0b4f8a');
+      label(str(r.name), x + rad, y + rad, '#0b4f8a', 0);
     }
+    drawLabels();
 
     // Screen-space overlays: a scale bar and the e-stop warning.
     setScreenTransform();
@@ -717,7 +773,9 @@
     const proto = window.location.protocol === 'https:' ? 'wss:' : 'ws:';
     let socket;
     try {
-      socket = new WebSocket(`${proto}//${window.location.host}${API}/ws`);
+      // A browser cannot put headers on a WebSocket: the token rides in the query.
+      const query = app.token ? `?token=${encodeURIComponent(app.token)}` : '';
+      socket = new WebSocket(`${proto}//${window.location.host}${API}/ws${query}`);
     } catch (_) {
       scheduleReconnect();
       return;
@@ -806,7 +864,8 @@
   function onTaskFrame(task) {
     if (!isNum(task.id)) return;
     const prev = app.tasks.get(task.id);
-    upsertTask(task);
+    // On an older page only the tasks shown there are updated; a new task belongs to page one.
+    if (app.offset === 0 || prev) upsertTask(task);
     if (app.selected === task.id) {
       if (FINISHED.has(task.status) && (!prev || prev.status !== task.status)) loadDetail(task.id);
       else renderDetail();
@@ -918,7 +977,8 @@
     const box = sugg.length
       ? h('div', { class: 'suggestions', 'data-testid': 'suggestions' }, h('span', { class: 'muted' }, 'try: '), sugg.map((s) => h('button', {
         type: 'button', 'data-testid': 'suggestion', 'aria-label': `use suggestion: ${s}`,
-        onclick: () => { el.commandInput.value = s; el.commandInput.focus(); },
+        // The chip is the answer: send it, as if typed and sent.
+        onclick: () => { el.commandInput.value = s; submitCommand(s); },
       }, s)))
       : null;
     el.parseReply.dataset.clarification = str(error && error.kind);
@@ -978,17 +1038,25 @@
   async function refreshTasks() {
     clearTimeout(taskTimer);
     const filter = el.taskFilter.value;
-    const r = await api('GET', `/tasks?limit=50&offset=0${filter ? `&status=${encodeURIComponent(filter)}` : ''}`);
-    if (filter !== el.taskFilter.value) return; // the filter changed meanwhile; a newer refresh runs
+    const offset = app.offset;
+    const r = await api('GET', `/tasks?limit=${TASK_PAGE}&offset=${offset}${filter ? `&status=${encodeURIComponent(filter)}` : ''}`);
+    // The filter or the page changed meanwhile; a newer refresh runs.
+    if (filter !== el.taskFilter.value || offset !== app.offset) return;
     if (r.ok && r.data && Array.isArray(r.data.tasks)) {
       const listed = r.data.tasks.filter((t) => t && isNum(t.id));
       const maxId = listed.reduce((m, t) => Math.max(m, t.id), -Infinity);
       const next = new Map();
-      // Keep tasks the WebSocket told us about that are newer than this page of the list.
-      for (const [id, t] of app.tasks) if (id > maxId) next.set(id, t);
+      // On the first page, keep tasks the WebSocket told us about that are newer than the list.
+      if (offset === 0) for (const [id, t] of app.tasks) if (id > maxId) next.set(id, t);
       for (const t of listed) next.set(t.id, { ...(app.tasks.get(t.id) || {}), ...t });
       app.tasks = next;
       app.total = isNum(r.data.total) ? r.data.total : listed.length;
+      // The page emptied (tasks were filtered away): step back to the last page that has some.
+      if (!listed.length && offset > 0 && app.total > 0) {
+        app.offset = Math.max(0, Math.floor((app.total - 1) / TASK_PAGE) * TASK_PAGE);
+        refreshTasks();
+        return;
+      }
       renderTaskList();
     }
     taskTimer = setTimeout(refreshTasks, TASK_POLL_MS);
@@ -1014,6 +1082,12 @@
     const filter = el.taskFilter.value;
     const tasks = sortedTasks().filter((t) => !filter || t.status === filter);
     el.taskTotal.textContent = app.total > tasks.length ? `${tasks.length} of ${app.total}` : `${tasks.length}`;
+    // Newest first: "newer" goes toward page one, "older" toward the first task ever queued.
+    const first = tasks.length ? app.offset + 1 : 0;
+    const last = app.offset + Math.min(tasks.length, TASK_PAGE);
+    el.taskRange.textContent = app.total > TASK_PAGE || app.offset > 0 ? `${first}–${last} of ${Math.max(app.total, last)}` : '';
+    el.taskNewer.disabled = app.offset === 0;
+    el.taskOlder.disabled = app.offset + TASK_PAGE >= app.total;
     const items = tasks.map((t) => h('li', {
       'data-testid': 'task-row', 'data-task-id': t.id, 'data-status': str(t.status),
       class: app.selected === t.id ? 'selected' : '', tabindex: 0, role: 'button',
@@ -1307,12 +1381,29 @@
       e.preventDefault();
       setToken(el.tokenInput.value, true);
       if (el.banner.dataset.code === 'unauthorized') { el.banner.hidden = true; el.banner.dataset.code = ''; }
+      // Where reads need the token, nothing could load before it: load it all now, and reconnect
+      // the WebSocket with it.
+      const old = app.ws.socket;
+      app.ws.socket = null;
+      if (old) old.close();
+      connectWs();
+      loadWorld();
+      refreshTasks();
+      refreshMetrics();
     });
     el.commandForm.addEventListener('submit', (e) => {
       e.preventDefault();
       submitCommand(el.commandInput.value);
     });
-    el.taskFilter.addEventListener('change', () => { app.tasks = new Map(); renderTaskList(); refreshTasks(); });
+    el.taskFilter.addEventListener('change', () => { app.offset = 0; app.tasks = new Map(); renderTaskList(); refreshTasks(); });
+    const turnPage = (offset) => {
+      app.offset = Math.max(0, offset);
+      app.tasks = new Map();
+      renderTaskList();
+      refreshTasks();
+    };
+    el.taskNewer.addEventListener('click', () => turnPage(app.offset - TASK_PAGE));
+    el.taskOlder.addEventListener('click', () => turnPage(app.offset + TASK_PAGE));
     el.estopButton.addEventListener('click', () => postEstop(true));
     el.estopReset.addEventListener('click', () => postEstop(false));
     initViewControls();
@@ -1344,6 +1435,9 @@
     get view() { return { ...app.view }; },
     get hasToken() { return !!app.token; },
     get lastError() { return app.lastError; },
+    get offset() { return app.offset; },
+    // Screen boxes (CSS px) of the map labels last drawn: {x, y, w, h, text}.
+    get labelBoxes() { return app.labelBoxes.map((b) => ({ ...b })); },
   });
 
   if (document.readyState === 'loading') document.addEventListener('DOMContentLoaded', init);

@@ -15,8 +15,10 @@
 // drawn and the WebSocket to stream state, asks something the parser cannot understand (expects a
 // clarification), submits a real command, sees the robot pose change in the WebSocket frames, waits
 // for the task to turn `succeeded` in the list and its behavior tree to show in the detail panel,
-// takes the screenshot, then latches the e-stop (checked in the page and with GET /api/v1/robots)
-// and resets it. It also fails if the page throws or requests anything from another origin.
+// takes the screenshot, clicks a suggestion chip (it must send its answer), checks that no two map
+// labels overlap (fitted and zoomed out, with an object lying in a bin), pages the task list with
+// newer/older and filters it by status (55 tasks queued behind a latched e-stop), then latches the
+// e-stop (checked in the page and with GET /api/v1/robots) and resets it. It also fails if the page throws or requests anything from another origin.
 // Any failure exits 1 with the step that failed.
 
 import { chromium } from 'playwright-core';
@@ -60,9 +62,31 @@ async function step(name, fn) {
 }
 
 async function getJson(p) {
-  const res = await fetch(baseUrl + p, { headers: { Accept: 'application/json' } });
+  const res = await fetch(baseUrl + p, { headers: { Accept: 'application/json', Authorization: `Bearer ${token}` } });
   if (!res.ok) fail(`GET ${p} -> HTTP ${res.status}: ${await res.text()}`);
   return res.json();
+}
+
+async function postJson(p, body) {
+  const res = await fetch(baseUrl + p, {
+    method: 'POST',
+    headers: { Accept: 'application/json', 'Content-Type': 'application/json', Authorization: `Bearer ${token}` },
+    body: JSON.stringify(body),
+  });
+  if (!res.ok) fail(`POST ${p} -> HTTP ${res.status}: ${await res.text()}`);
+  return res.json();
+}
+
+// The first pair of label boxes (screen px) that overlap, or null.
+function overlappingPair(boxes) {
+  for (let i = 0; i < boxes.length; i += 1) {
+    for (let j = i + 1; j < boxes.length; j += 1) {
+      const a = boxes[i];
+      const b = boxes[j];
+      if (a.x < b.x + b.w && b.x < a.x + a.w && a.y < b.y + b.h && b.y < a.y + a.h) return [a, b];
+    }
+  }
+  return null;
 }
 
 // GET /api/v1/robots until every robot reports `estop === want` (the server answers from a snapshot
@@ -237,6 +261,107 @@ async function main() {
     await step(`screenshot ${path.relative(repoRoot, screenshot)}`, async () => {
       fs.mkdirSync(path.dirname(screenshot), { recursive: true });
       await page.screenshot({ path: screenshot, fullPage: true });
+    });
+
+    await step('a suggestion chip sends its answer when clicked', async () => {
+      // Any of these gets a question back with suggestions (an unknown place, an unknown word).
+      let chip = null;
+      for (const ask of ['go to the pantry', 'flibber the wug', 'pick up the wug']) {
+        await page.fill('[data-testid="command-input"]', ask);
+        await page.press('[data-testid="command-input"]', 'Enter');
+        await page.waitForSelector('[data-testid="parse-reply"][data-kind="clarification"], [data-testid="parse-reply"][data-kind="ok"], [data-testid="parse-reply"][data-kind="error"]', { timeout: 15000 });
+        chip = await page.$('[data-testid="suggestion"]');
+        if (chip) { log(`  "${ask}" -> suggestions`); break; }
+      }
+      if (!chip) fail('no command got suggestion chips');
+      const answer = (await chip.textContent()).trim();
+      const question = (await page.textContent('[data-testid="parse-reply"]')).trim();
+      const sent = page.waitForRequest((r) => r.url().endsWith('/api/v1/parse') && r.method() === 'POST' &&
+        JSON.parse(r.postData() || '{}').command === answer, { timeout: 10000 });
+      await chip.click();
+      await sent;
+      // Answered: the reply is about the chip's text now, not the old question.
+      await page.waitForFunction((old) => {
+        const r = document.querySelector('[data-testid="parse-reply"]');
+        return r && r.dataset.kind !== 'pending' && r.textContent.trim() !== old;
+      }, question, { timeout: 15000 });
+      log(`  clicked "${answer}": ${(await page.textContent('[data-testid="parse-reply"]')).trim().slice(0, 120)}`);
+    });
+
+    await step('map labels never overlap, zoomed in or out, with an object in a bin', async () => {
+      // An object lying in a bin puts its label right on the bin's ("red" over "red_bin" before).
+      const placed = await postJson('/api/v1/tasks', { command: 'put the red ball in the red bin' });
+      const deadline = Date.now() + taskTimeoutMs;
+      for (;;) {
+        const t = await getJson(`/api/v1/tasks/${placed.id}`);
+        if (!['queued', 'running'].includes(t.status)) {
+          if (t.status !== 'succeeded') fail(`task #${placed.id} ended ${t.status}: ${t.failure_reason}`);
+          break;
+        }
+        if (Date.now() > deadline) fail(`task #${placed.id} still ${t.status}`);
+        await page.waitForTimeout(250);
+      }
+      const box = await page.locator('[data-testid="world-canvas"]').boundingBox();
+      for (const [zoom, steps] of [['fitted', 0], ['zoomed out', 4], ['zoomed out further', 4]]) {
+        if (steps) {
+          await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
+          for (let i = 0; i < steps; i += 1) await page.mouse.wheel(0, 240);
+        }
+        const before = await page.evaluate(() => window.__ferrobot.drawCount);
+        await page.waitForFunction((n) => window.__ferrobot.drawCount > n + 1, before, { timeout: 10000 });
+        const boxes = await page.evaluate(() => window.__ferrobot.labelBoxes);
+        if (boxes.length < 4) fail(`${zoom}: only ${boxes.length} labels drawn`);
+        const pair = overlappingPair(boxes);
+        if (pair) fail(`${zoom}: labels "${pair[0].text}" and "${pair[1].text}" overlap: ${JSON.stringify(pair)}`);
+        log(`  ${zoom}: ${boxes.length} labels, none overlapping`);
+      }
+      await page.click('[data-testid="fit-button"]');
+    });
+
+    await step('the task list pages with newer/older and filters by status', async () => {
+      // Latched, so the new tasks stay queued and the counts hold still.
+      await postJson('/api/v1/estop', { engaged: true });
+      await robotsEstop(true);
+      for (let i = 0; i < 55; i += 1) await postJson('/api/v1/tasks', { command: `wait ${1 + (i % 3)} seconds` });
+      const all = await getJson('/api/v1/tasks?limit=500');
+      const ids = all.tasks.map((t) => t.id);
+      const total = all.total;
+      const rowIds = () => page.$$eval('[data-testid="task-row"]', (rows) => rows.map((r) => Number(r.dataset.taskId)));
+      await page.waitForFunction((n) => window.__ferrobot.total === n, total, { timeout: 15000 });
+      await page.waitForFunction((t) => document.querySelector('[data-testid="task-range"]').textContent === `1–50 of ${t}`, total, { timeout: 15000 });
+      let shown = await rowIds();
+      if (shown.length !== 50 || shown[0] !== ids[0] || shown[49] !== ids[49]) fail(`page 1 shows ${shown.length} rows from #${shown[0]} to #${shown.at(-1)}`);
+      if (!(await page.isDisabled('[data-testid="task-newer"]'))) fail('"newer" is enabled on the first page');
+      await page.click('[data-testid="task-older"]');
+      await page.waitForFunction((first) => {
+        const row = document.querySelector('[data-testid="task-row"]');
+        return window.__ferrobot.offset === 50 && row && Number(row.dataset.taskId) === first;
+      }, ids[50], { timeout: 10000 });
+      shown = await rowIds();
+      const expected = ids.slice(50, 100);
+      if (JSON.stringify(shown) !== JSON.stringify(expected)) fail(`page 2 shows ${JSON.stringify(shown)}, expected ${JSON.stringify(expected)}`);
+      const range = await page.textContent('[data-testid="task-range"]');
+      if (range !== `51–${50 + expected.length} of ${total}`) fail(`page 2 range says "${range}"`);
+      await page.click('[data-testid="task-newer"]');
+      await page.waitForFunction((first) => {
+        const row = document.querySelector('[data-testid="task-row"]');
+        return window.__ferrobot.offset === 0 && row && Number(row.dataset.taskId) === first;
+      }, ids[0], { timeout: 10000 });
+      // The status filter asks the server (so paging counts only matching tasks).
+      const queued = await getJson('/api/v1/tasks?status=queued&limit=0');
+      await page.selectOption('[data-testid="task-filter"]', 'queued');
+      await page.waitForFunction((t) => window.__ferrobot.total === t &&
+        document.querySelector('[data-testid="task-range"]').textContent === `1–50 of ${t}`, queued.total, { timeout: 10000 });
+      const statuses = await page.$$eval('[data-testid="task-row"]', (rows) => rows.map((r) => r.dataset.status));
+      if (statuses.length !== 50 || statuses.some((x) => x !== 'queued')) fail(`the queued filter shows ${JSON.stringify([...new Set(statuses)])}`);
+      await page.selectOption('[data-testid="task-filter"]', 'succeeded');
+      await page.waitForFunction(() => {
+        const rows = [...document.querySelectorAll('[data-testid="task-row"]')];
+        return window.__ferrobot.offset === 0 && rows.length > 0 && rows.every((r) => r.dataset.status === 'succeeded');
+      }, null, { timeout: 10000 });
+      await page.selectOption('[data-testid="task-filter"]', '');
+      await postJson('/api/v1/estop', { engaged: false });
+      await robotsEstop(false);
     });
 
     await step('e-stop latches', async () => {
