@@ -1,6 +1,7 @@
 //! `ferrobot serve` durability: SIGKILL in the middle of a burst of submissions; after a restart
 //! on the same database every acknowledged (201) task is there with a consistent status, and the
-//! task that was running is marked interrupted and re-queued.
+//! task that was running is marked interrupted and re-queued. SIGTERM marks it interrupted (and
+//! re-queues it) before the server exits.
 
 use std::io::{BufRead as _, BufReader, Read as _, Write as _};
 use std::net::{SocketAddr, TcpStream};
@@ -15,6 +16,12 @@ const TOKEN: &str = "durability-test-token";
 
 /// Starts `ferrobot serve` on a free port; returns the child and the address it printed.
 fn start_server(db: &str, speed: &str) -> (Child, SocketAddr) {
+    let (child, addr, _) = start_server_logged(db, speed);
+    (child, addr)
+}
+
+/// [`start_server`], and every line the server writes on stderr (now and until it exits).
+fn start_server_logged(db: &str, speed: &str) -> (Child, SocketAddr, Arc<Mutex<Vec<String>>>) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_ferrobot"))
         .args(["serve", "--addr", "127.0.0.1:0", "--db", db, "--token", TOKEN, "--speed", speed])
         .stdout(Stdio::null())
@@ -23,6 +30,8 @@ fn start_server(db: &str, speed: &str) -> (Child, SocketAddr) {
         .expect("the binary runs");
     let stderr = child.stderr.take().unwrap();
     let (tx, rx) = std::sync::mpsc::channel();
+    let log = Arc::new(Mutex::new(Vec::new()));
+    let kept = log.clone();
     std::thread::spawn(move || {
         let mut lines = BufReader::new(stderr).lines();
         let mut tx = Some(tx);
@@ -33,10 +42,11 @@ fn start_server(db: &str, speed: &str) -> (Child, SocketAddr) {
                     let _ = tx.send(rest.trim().to_owned());
                 }
             }
+            kept.lock().unwrap().push(line);
         }
     });
     let addr = rx.recv_timeout(Duration::from_secs(120)).expect("the server prints its address");
-    (child, addr.parse().expect("a socket address"))
+    (child, addr.parse().expect("a socket address"), log)
 }
 
 /// One HTTP/1.1 request on a fresh connection.
@@ -183,6 +193,67 @@ fn client_submit_prints_the_stored_task_and_bad_tokens_exit_2() {
     let stderr = String::from_utf8_lossy(&refused.stderr);
     assert_eq!(stderr.lines().count(), 1, "{stderr}");
     assert!(stderr.contains("HTTP 401 unauthorized"), "{stderr}");
+    let _ = child.kill();
+    let _ = child.wait();
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn sigterm_marks_the_running_task_interrupted_before_the_server_exits() {
+    let dir = std::env::temp_dir().join(format!("ferrobot-sigterm-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let db_path = dir.join("tasks.db");
+    // As the README writes it: no `?mode=rwc`, and the file does not exist yet.
+    let db = format!("sqlite://{}", db_path.display());
+    let (mut child, addr, log) = start_server_logged(&db, "1");
+    let started = log.lock().unwrap().clone();
+    assert!(
+        started.contains(&format!("ferrobot serve: created the SQLite database {}", db_path.display())),
+        "{started:?}"
+    );
+    assert!(
+        started.iter().any(|l| l.starts_with("ferrobot serve: reads need no token (loopback address")),
+        "the start says who may read: {started:?}"
+    );
+    let (status, long) = http(addr, "POST", "/api/v1/tasks", Some(r#"{"command": "wait 200 seconds"}"#)).unwrap();
+    assert_eq!(status, 201, "{long}");
+    let id = long["id"].as_i64().unwrap();
+    let start = Instant::now();
+    while task(addr, id)["status"] != "running" {
+        assert!(start.elapsed() < Duration::from_secs(60), "the worker never took the task");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let killed = Command::new("kill").args(["-TERM", &child.id().to_string()]).status().expect("kill runs");
+    assert!(killed.success());
+    let start = Instant::now();
+    let exit = loop {
+        if let Some(exit) = child.try_wait().unwrap() {
+            break exit;
+        }
+        assert!(start.elapsed() < Duration::from_secs(60), "the server did not stop on SIGTERM");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    assert!(exit.success(), "a graceful stop exits 0: {exit:?}");
+    let stopped = log.lock().unwrap().clone();
+    assert!(
+        stopped
+            .iter()
+            .any(|l| l.starts_with(&format!("ferrobot serve: task(s) [{id}] were running: marked interrupted"))),
+        "{stopped:?}"
+    );
+    // The next start finds nothing left running: the shutdown settled it (the reason says so;
+    // a start's own recovery would say "the server stopped while the task was running").
+    let (mut child, addr, log) = start_server_logged(&db, "1000000");
+    let old = task(addr, id);
+    assert_eq!(old["status"], "interrupted", "{old}");
+    assert_eq!(old["failure_reason"], "interrupted: the server was shut down while the task was running");
+    let restarted = log.lock().unwrap().clone();
+    assert!(!restarted.iter().any(|l| l.contains("were running when the server last stopped")), "{restarted:?}");
+    assert!(!restarted.iter().any(|l| l.contains("created the SQLite database")), "{restarted:?}");
+    let (_, list) = http(addr, "GET", "/api/v1/tasks?limit=10", None).unwrap();
+    let copy = list["tasks"].as_array().unwrap().iter().find(|t| t["rerun_of"] == id).cloned();
+    assert_eq!(copy.map(|c| c["command"].clone()), Some("wait 200 seconds".into()), "re-queued by the default policy");
     let _ = child.kill();
     let _ = child.wait();
     let _ = std::fs::remove_dir_all(&dir);
