@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 use axum::Router;
 use axum::body::Body;
 use axum::http::{Request, StatusCode};
-use ferrobot_server::{InterruptPolicy, Server, ServerConfig};
+use ferrobot_server::{InterruptPolicy, ReadAccess, Server, ServerConfig};
 use serde_json::Value;
 use tower::ServiceExt as _;
 
@@ -74,17 +74,15 @@ pub fn config(url: &str, speed: f64) -> ServerConfig {
         cors_origin: None,
         on_interrupt: InterruptPolicy::Requeue,
         body_limit: 64 * 1024,
+        // As on loopback; the read-protection tests switch it.
+        read_access: ReadAccess::Public,
     }
 }
 
 /// The production server: a `ferrobot_task::Session` over the default world (seed 0), the real
 /// parser. At a large `speed` tasks run far faster than real time.
 pub async fn session_server(config: ServerConfig) -> Server {
-    let factory = ferrobot_server::SessionExecutor::factory(Box::new(|| {
-        let world = ferrobot_sim::home_world(0).map_err(|e| e.to_string())?;
-        let robot = ferrobot_sim::SimulatedRobot::new(world, 0).map_err(|e| e.to_string())?;
-        Ok(Box::new(robot) as Box<dyn ferrobot_core::robot::Robot>)
-    }));
+    let factory = ferrobot_server::SessionExecutor::factory(home_robot());
     Server::start(config, factory, Arc::new(ferrobot_server::SessionParser::new())).await.expect("server starts")
 }
 
@@ -168,4 +166,13 @@ pub async fn engage_estop(app: &Router) {
         assert!(start.elapsed() < Duration::from_secs(30), "{robots}");
         tokio::time::sleep(Duration::from_millis(20)).await;
     }
+}
+
+/// Robot 0 of the simulator's default world (seed 0), built on the worker thread.
+pub fn home_robot() -> ferrobot_server::RobotFactory {
+    Box::new(|| {
+        let world = ferrobot_sim::home_world(0).map_err(|e| e.to_string())?;
+        let robot = ferrobot_sim::SimulatedRobot::new(world, 0).map_err(|e| e.to_string())?;
+        Ok(Box::new(robot) as Box<dyn ferrobot_core::robot::Robot>)
+    })
 }
