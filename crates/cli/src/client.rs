@@ -27,6 +27,10 @@ pub enum ClientCommand {
         /// Give up waiting after this many seconds.
         #[arg(long, default_value_t = 600.0)]
         timeout: f64,
+        /// Conversation id: "it" and "there" refer to earlier commands of the same session (else
+        /// FERROBOT_SESSION; without one a command has no context).
+        #[arg(long)]
+        session: Option<String>,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
@@ -66,10 +70,17 @@ fn token(token: Option<String>) -> anyhow::Result<String> {
 /// Runs a client command.
 pub fn run(command: ClientCommand) -> anyhow::Result<()> {
     match command {
-        ClientCommand::Submit { command, url, token: t, wait, timeout, json } => {
+        ClientCommand::Submit { command, url, token: t, wait, timeout, session, json } => {
+            let session = session.or_else(|| std::env::var("FERROBOT_SESSION").ok().filter(|s| !s.is_empty()));
             anyhow::ensure!(timeout.is_finite() && timeout > 0.0, "--timeout must be a positive number of seconds");
-            let request =
-                SubmitRequest { url, token: token(t)?, command, wait, timeout: Duration::from_secs_f64(timeout) };
+            let request = SubmitRequest {
+                url,
+                token: token(t)?,
+                command,
+                session,
+                wait,
+                timeout: Duration::from_secs_f64(timeout),
+            };
             let task = ferrobot_server::submit(&request)?;
             let keys = ["id", "command", "status", "failure_reason", "created_at", "started_at", "finished_at"];
             let stored: serde_json::Map<String, serde_json::Value> =

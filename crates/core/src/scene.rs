@@ -23,6 +23,8 @@ use serde::{Deserialize, Serialize};
 /// A static obstacle.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Obstacle {
+    /// What people call it (`table`, `shelf`), if the world says.
+    pub name: Option<String>,
     /// Its shape in its own frame.
     pub shape: Shape,
     /// Where it stands.

@@ -35,7 +35,23 @@
     chartCompletion: $('chart-completion'), chartTimes: $('chart-times'),
   };
 
+  // This tab's conversation with the robot: "it", "there" and an open "which one?" are kept
+  // per session on the server, so two people (or a tab and a curl) never share them.
+  function sessionId() {
+    const key = 'ferrobot-session';
+    let id = null;
+    try { id = sessionStorage.getItem(key); } catch (_) { id = null; }
+    if (!id) {
+      const bytes = new Uint8Array(12);
+      (window.crypto || {}).getRandomValues ? window.crypto.getRandomValues(bytes) : bytes.forEach((_, i) => { bytes[i] = Math.floor(Math.random() * 256); });
+      id = 'dash-' + Array.from(bytes, (b) => b.toString(16).padStart(2, '0')).join('');
+      try { sessionStorage.setItem(key, id); } catch (_) { /* private mode: one id per page load */ }
+    }
+    return id;
+  }
+
   const app = {
+    session: sessionId(),
     token: '',
     world: null,
     state: null,
@@ -994,7 +1010,7 @@
     el.commandSubmit.disabled = true;
     try {
       reply('pending', 'parsing…');
-      const p = await api('POST', '/parse', { command });
+      const p = await api('POST', '/parse', { command, session: app.session });
       if (!p.ok) {
         if (p.status === 422) showClarification(p.error);
         else reply('error', errorText(p));
@@ -1002,7 +1018,7 @@
       }
       const summary = describeSpec(p.data && p.data.spec);
       reply('pending', `Understood: ${summary} — submitting…`);
-      const t = await api('POST', '/tasks', { command });
+      const t = await api('POST', '/tasks', { command, session: app.session });
       if (!t.ok) {
         if (t.status === 422) showClarification(t.error);
         else reply('error', errorText(t));

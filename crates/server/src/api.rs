@@ -22,6 +22,7 @@ use tower_http::cors::{AllowOrigin, CorsLayer};
 
 use crate::db::TaskStatus;
 use crate::error::{ApiError, error_body};
+use crate::executor::Parsed;
 use crate::state::{ReadAccess, Shared};
 
 /// Longest accepted command (characters): a sentence or three, not a document.
@@ -329,6 +330,9 @@ async fn openapi() -> Response {
 #[serde(deny_unknown_fields)]
 struct CommandBody {
     command: String,
+    /// The conversation this command belongs to (see [`check_session`]).
+    #[serde(default)]
+    session: Option<String>,
 }
 
 impl BodyShape for CommandBody {
@@ -343,6 +347,9 @@ struct SubmitBody {
     command: Option<String>,
     #[serde(default)]
     spec: Option<Value>,
+    /// The conversation a command belongs to (see [`check_session`]).
+    #[serde(default)]
+    session: Option<String>,
 }
 
 impl BodyShape for SubmitBody {
@@ -366,9 +373,27 @@ fn check_command(command: &str) -> Result<&str, ApiError> {
     Ok(trimmed)
 }
 
-fn parse_command(shared: &Shared, command: &str) -> Result<TaskSpec, ApiError> {
+/// A session id is what a client picks to keep its own conversation ("it", "there", an open
+/// "which one?"): 1–64 letters, digits, `-`, `_` or `.`. Without one a command has no context.
+fn check_session(session: Option<&str>) -> Result<Option<&str>, ApiError> {
+    match session {
+        None => Ok(None),
+        Some(id)
+            if (1..=64).contains(&id.len())
+                && id.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.')) =>
+        {
+            Ok(Some(id))
+        }
+        Some(_) => Err(ApiError::BadRequest(
+            "`session` must be 1–64 letters, digits, `-`, `_` or `.` (any id your client keeps)".to_owned(),
+        )),
+    }
+}
+
+fn parse_command(shared: &Shared, session: Option<&str>, command: &str) -> Result<Parsed, ApiError> {
     let command = check_command(command)?;
-    shared.parser.parse(command).map_err(ApiError::Clarification)
+    let session = check_session(session)?;
+    shared.parser.parse(session, command).map_err(ApiError::Clarification)
 }
 
 fn check_spec(spec: Value) -> Result<TaskSpec, ApiError> {
@@ -389,8 +414,8 @@ fn check_spec(spec: Value) -> Result<TaskSpec, ApiError> {
 }
 
 async fn parse(State(shared): State<AppState>, JsonBody(body): JsonBody<CommandBody>) -> ApiResult {
-    let spec = parse_command(&shared, &body.command)?;
-    Ok(json_response(StatusCode::OK, &json!({ "spec": spec })))
+    let parsed = parse_command(&shared, body.session.as_deref(), &body.command)?;
+    Ok(json_response(StatusCode::OK, &json!({ "spec": parsed.spec })))
 }
 
 async fn submit(State(shared): State<AppState>, JsonBody(body): JsonBody<SubmitBody>) -> ApiResult {
@@ -400,10 +425,18 @@ async fn submit(State(shared): State<AppState>, JsonBody(body): JsonBody<SubmitB
             return Err(ApiError::BadRequest("the body needs `command` (text) or `spec` (a TaskSpec)".to_owned()));
         }
         (Some(command), None) => {
-            let spec = parse_command(&shared, &command)?;
-            (command.trim().to_owned(), spec)
+            let parsed = parse_command(&shared, body.session.as_deref(), &command)?;
+            // An answer to "which one?" ("the cube near n5") is stored as the whole command it
+            // completes ("put the cube near n5 in the red bin"), so the task list reads true.
+            let text = if parsed.answered_question { parsed.spec.to_string() } else { command.trim().to_owned() };
+            (text, parsed.spec)
         }
-        (None, Some(spec)) => (String::new(), check_spec(spec)?),
+        (None, Some(spec)) => {
+            let spec = check_spec(spec)?;
+            shared.parser.check(&spec).map_err(ApiError::Clarification)?;
+            // The task list shows what the spec says, as a command a person could have typed.
+            (spec.to_string(), spec)
+        }
     };
     let spec = serde_json::to_value(&spec).map_err(|e| ApiError::Internal(e.to_string()))?;
     // Committed before the 201 is sent: an acknowledged task survives a crash.

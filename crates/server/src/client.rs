@@ -26,6 +26,8 @@ pub struct SubmitRequest {
     pub token: String,
     /// The command.
     pub command: String,
+    /// The conversation it belongs to ("it", "there" refer to that session's earlier commands).
+    pub session: Option<String>,
     /// Wait until the task finishes.
     pub wait: bool,
     /// Give up waiting after this long.
@@ -41,7 +43,10 @@ pub fn submit(request: &SubmitRequest) -> Result<Value, ServerError> {
         let response = client
             .post(format!("{base}/api/v1/tasks"))
             .bearer_auth(&request.token)
-            .json(&json!({"command": request.command}))
+            .json(&match &request.session {
+                Some(session) => json!({"command": request.command, "session": session}),
+                None => json!({"command": request.command}),
+            })
             .send()
             .await
             .map_err(|e| client_error(&base, e))?;

@@ -23,10 +23,28 @@ pub trait Executor {
 /// Builds the executor on the worker thread (so it need not be `Send`).
 pub type ExecutorFactory = Box<dyn FnOnce() -> Result<Box<dyn Executor>, String> + Send>;
 
-/// Understands a command, against the latest world model the worker published.
+/// What a command was understood as.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Parsed {
+    /// The spec.
+    pub spec: TaskSpec,
+    /// Whether the command answered the session's open question ("the one near n5" after
+    /// "which cube?"): the task then stores the whole command the spec says, not the answer.
+    pub answered_question: bool,
+}
+
+/// Understands a command, against the latest world model the worker published. Conversation
+/// context ("it", "there", an open "which one?") belongs to a session: a client that sends no
+/// session id has none, and sessions never see each other's.
 pub trait CommandParser: Send + Sync {
-    /// The spec a command means, or the question to ask back.
-    fn parse(&self, command: &str) -> Result<TaskSpec, Clarification>;
+    /// The spec a command means in `session`'s conversation, or the question to ask back.
+    fn parse(&self, session: Option<&str>, command: &str) -> Result<Parsed, Clarification>;
+    /// Checks a spec submitted as such with the same checks a typed command gets: it fits the
+    /// world (objects, places, points) as the latest model knows it. The default accepts all.
+    fn check(&self, spec: &TaskSpec) -> Result<(), Clarification> {
+        let _ = spec;
+        Ok(())
+    }
     /// The worker's newest world model (after each task, and at start).
     fn update_model(&self, model: WorldModel);
 }

@@ -87,17 +87,25 @@ pub(crate) fn document() -> Value {
         "Submit": {
             "type": "object",
             "additionalProperties": false,
-            "description": "exactly one of command and spec",
+            "description": "exactly one of command and spec; a spec gets the same checks as a command (422 when it does not fit the world) and its task's command is the spec in words",
             "properties": {
                 "command": {"type": "string", "minLength": 1, "maxLength": crate::api::MAX_COMMAND_CHARS},
-                "spec": {"$ref": "#/components/schemas/TaskSpec"}
+                "spec": {"$ref": "#/components/schemas/TaskSpec"},
+                "session": {"$ref": "#/components/schemas/Session"}
             }
         },
         "Command": {
             "type": "object",
             "additionalProperties": false,
             "required": ["command"],
-            "properties": {"command": {"type": "string", "minLength": 1, "maxLength": crate::api::MAX_COMMAND_CHARS}}
+            "properties": {
+                "command": {"type": "string", "minLength": 1, "maxLength": crate::api::MAX_COMMAND_CHARS},
+                "session": {"$ref": "#/components/schemas/Session"}
+            }
+        },
+        "Session": {
+            "type": "string", "pattern": "^[A-Za-z0-9._-]{1,64}$",
+            "description": "the client's conversation id: \"it\", \"there\" and an open \"which one?\" belong to it (kept 30 min after its last command); without one a command has no context"
         },
         "Point": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2, "description": "[x, y] (m), world frame"},
         "Pose": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3, "description": "[x (m), y (m), yaw (rad)]"},

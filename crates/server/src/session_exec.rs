@@ -1,11 +1,13 @@
 //! The production executor and parser: `ferrobot_task::Session`, `parse_command` and `resolve`.
 
+use std::collections::HashMap;
 use std::sync::{Mutex, RwLock};
+use std::time::{Duration, Instant};
 
 use ferrobot_core::robot::Robot;
 use ferrobot_task::{Clarification, EStop, Observer, RunOptions, Session, TaskReport, TaskSpec, WorldModel};
 
-use crate::executor::{CommandParser, Executor, ExecutorFactory};
+use crate::executor::{CommandParser, Executor, ExecutorFactory, Parsed};
 
 /// The production executor: a [`ferrobot_task::Session`] on a robot.
 pub struct SessionExecutor {
@@ -47,13 +49,18 @@ impl Executor for SessionExecutor {
     }
 }
 
+/// How long a session's conversation context is kept after its last command.
+pub const SESSION_TTL: Duration = Duration::from_secs(30 * 60);
+/// Most sessions kept at once; the least recently used goes first.
+const MAX_SESSIONS: usize = 10_000;
+
 /// The production parser: `ferrobot_task::parse_command` then `resolve` against the latest
-/// model, with one conversation context for the whole server ("it", "them", "there" refer to
-/// the previous command, whoever sent it).
+/// model, with one conversation context per session id ("it", "them", "there" refer to that
+/// session's previous command), forgotten after [`SESSION_TTL`] of silence.
 #[derive(Default)]
 pub struct SessionParser {
     model: RwLock<Option<WorldModel>>,
-    context: Mutex<ferrobot_task::Context>,
+    sessions: Mutex<HashMap<String, (ferrobot_task::Context, Instant)>>,
 }
 
 impl SessionParser {
@@ -61,12 +68,33 @@ impl SessionParser {
     pub fn new() -> SessionParser {
         SessionParser::default()
     }
+
+    /// The context of `session` (a fresh one for none or an unknown id).
+    fn context(&self, session: Option<&str>) -> ferrobot_task::Context {
+        let Some(id) = session else { return ferrobot_task::Context::default() };
+        let mut sessions = self.sessions.lock().unwrap_or_else(|e| e.into_inner());
+        sessions.retain(|_, (_, seen)| seen.elapsed() < SESSION_TTL);
+        sessions.get(id).map(|(c, _)| c.clone()).unwrap_or_default()
+    }
+
+    fn store(&self, session: Option<&str>, context: ferrobot_task::Context) {
+        let Some(id) = session else { return };
+        let mut sessions = self.sessions.lock().unwrap_or_else(|e| e.into_inner());
+        if sessions.len() >= MAX_SESSIONS && !sessions.contains_key(id) {
+            let oldest = sessions.iter().min_by_key(|(_, (_, seen))| *seen).map(|(k, _)| k.clone());
+            if let Some(k) = oldest {
+                sessions.remove(&k);
+            }
+        }
+        sessions.insert(id.to_owned(), (context, Instant::now()));
+    }
 }
 
 impl CommandParser for SessionParser {
-    fn parse(&self, command: &str) -> Result<TaskSpec, Clarification> {
+    fn parse(&self, session: Option<&str>, command: &str) -> Result<Parsed, Clarification> {
         let model = self.model.read().unwrap_or_else(|e| e.into_inner()).clone();
-        let mut context = self.context.lock().unwrap_or_else(|e| e.into_inner());
+        let mut context = self.context(session);
+        let answering = context.pending.is_some();
         let spec = ferrobot_task::parse_command(command, &context)?;
         if let Some(model) = model {
             // Resolving now reports ambiguity and missing objects before anything is queued;
@@ -76,11 +104,26 @@ impl CommandParser for SessionParser {
                 // Keep a "which one?" question open so a bare reply ("the one near n2")
                 // completes it.
                 context.pending = trial.pending;
+                self.store(session, context);
                 return Err(clarification);
             }
-            *context = trial;
+            context = trial;
         }
-        Ok(spec)
+        let answered_question = answering && context.pending.is_none();
+        self.store(session, context);
+        Ok(Parsed { spec, answered_question })
+    }
+
+    fn check(&self, spec: &TaskSpec) -> Result<(), Clarification> {
+        let Some(model) = self.model.read().unwrap_or_else(|e| e.into_inner()).clone() else { return Ok(()) };
+        spec.validate(&model).map_err(|e| Clarification {
+            error: e.to_string(),
+            kind: ferrobot_task::ClarificationKind::Impossible,
+            suggestions: Vec::new(),
+        })?;
+        // Grounding reports missing objects, ambiguity and points outside the world before
+        // anything is queued; the conversation's context is not touched by a spec.
+        ferrobot_task::resolve(spec, &model, &mut ferrobot_task::Context::default()).map(|_| ())
     }
 
     fn update_model(&self, model: WorldModel) {

@@ -24,7 +24,7 @@ pub fn cluttered_world(robots: usize, beams: usize, seed: u64) -> World {
             1 => Shape::Circle { radius: rng.random_range(0.1..0.35) },
             _ => Shape::Polygon { points: vec![Vec2::new(-0.3, -0.2), Vec2::new(0.35, -0.15), Vec2::new(0.0, 0.3)] },
         };
-        scenario.obstacles.push(Obstacle { shape, pose: Pose2::new(x, y, angle), colour: [90, 90, 100] });
+        scenario.obstacles.push(Obstacle { name: None, shape, pose: Pose2::new(x, y, angle), colour: [90, 90, 100] });
     }
     let lidar = LidarSpec { beams: beams.max(1), ..LidarSpec::LDS01 };
     let mut placed: Vec<Vec2> = Vec::new();

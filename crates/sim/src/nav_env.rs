@@ -94,6 +94,7 @@ impl NavigationEnv {
         let blocks = [(1.5, 1.5, 0.3), (3.5, 1.2, 0.25), (2.5, 2.5, 0.35), (1.0, 3.6, 0.3), (3.8, 3.5, 0.3)];
         for (x, y, r) in blocks {
             scenario.obstacles.push(Obstacle {
+                name: None,
                 shape: Shape::Circle { radius: r },
                 pose: Pose2::new(x, y, 0.0),
                 colour: [90, 90, 100],
@@ -101,6 +102,7 @@ impl NavigationEnv {
         }
         for (x, y, w, h) in [(0.8, 2.4, 0.6, 0.2), (4.2, 2.3, 0.2, 0.8), (2.6, 4.3, 0.8, 0.2)] {
             scenario.obstacles.push(Obstacle {
+                name: None,
                 shape: Shape::Box { width: w, height: h },
                 pose: Pose2::new(x, y, 0.0),
                 colour: [90, 90, 100],

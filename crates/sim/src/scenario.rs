@@ -69,6 +69,7 @@ enum RawColour {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawShape {
+    name: Option<String>,
     shape: ShapeKind,
     center: Option<[f64; 2]>,
     angle: Option<f64>,
@@ -542,7 +543,7 @@ impl Checker<'_> {
                 Some(c) => self.colour(&format!("{field}.colour"), c)?.0,
                 None => [90, 90, 100],
             };
-            scenario.obstacles.push(Obstacle { shape, pose, colour });
+            scenario.obstacles.push(Obstacle { name: o.name.clone(), shape, pose, colour });
         }
 
         for (i, o) in raw.objects.iter().enumerate() {

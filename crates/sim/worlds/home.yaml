@@ -9,10 +9,10 @@ step_s: 0.05
 bounds: {min: [0.0, 0.0], max: [6.0, 4.5]}
 
 obstacles:
-  - {shape: box, center: [3.0, 2.4], size: [0.12, 2.0], colour: grey}      # internal wall
-  - {shape: box, center: [1.3, 3.5], size: [0.8, 0.5], colour: brown}      # table
-  - {shape: circle, center: [4.6, 1.5], radius: 0.15, colour: grey}        # pillar
-  - {shape: box, center: [5.85, 3.0], size: [0.3, 0.8], colour: brown}     # shelf
+  - {name: wall, shape: box, center: [3.0, 2.4], size: [0.12, 2.0], colour: grey}      # internal wall
+  - {name: table, shape: box, center: [1.3, 3.5], size: [0.8, 0.5], colour: brown}
+  - {name: pillar, shape: circle, center: [4.6, 1.5], radius: 0.15, colour: grey}
+  - {name: shelf, shape: box, center: [5.85, 3.0], size: [0.3, 0.8], colour: brown}
 
 objects:
   - {name: red_ball, type: ball, colour: red, shape: circle, center: [1.8, 1.6], radius: 0.03, mass: 0.1, graspable: true}

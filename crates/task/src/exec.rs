@@ -438,6 +438,69 @@ fn flush_events(ex: &mut Exec, delivered: &mut usize, observer: &mut dyn Observe
     }
 }
 
+/// How far from a goal point the robot may end and still be there (m).
+const AT_GOAL_M: f64 = 0.1;
+/// How far from its destination point a delivered object may lie (m): the place skill tries
+/// spots on rings up to 0.36 m out when the point itself is taken.
+const DELIVERED_NEAR_M: f64 = 0.4;
+
+/// The first goal of `plan` that does not hold in the robot's scene after a run the tree
+/// reports done: a delivered object not in its bin (or not near its point), or the robot not at
+/// the place its last move was to. Goals a later action undoes (the object is picked again) are
+/// not checked; objects the scene does not know (perception's names) are not either.
+fn unmet_goal(ex: &Exec, plan: &crate::plan::Plan) -> Option<String> {
+    use crate::plan::Action;
+    let scene = ex.scene();
+    let object_index = |name: &str| scene.objects().iter().position(|o| o.name == name);
+    let moved_later = |k: usize, name: &str| {
+        plan.actions[k + 1..].iter().any(|a| match a {
+            Action::Pick { object } => object == name,
+            Action::Deliver { items } => items.iter().any(|d| d.object == name),
+            _ => false,
+        })
+    };
+    for (k, action) in plan.actions.iter().enumerate() {
+        let Action::Deliver { items } = action else { continue };
+        for item in items.iter().filter(|d| !moved_later(k, &d.object)) {
+            let Some(i) = object_index(&item.object) else { continue };
+            let o = &scene.objects()[i];
+            if o.held_by.is_some() {
+                return Some(format!("`{}` is still in the gripper, not at {}", item.object, item.to.label));
+            }
+            match &item.to.bin {
+                Some(bin) => {
+                    let landed = scene.bin_of(i).map(|b| scene.bins()[b].name.clone());
+                    if landed.as_deref() != Some(bin.as_str()) {
+                        return Some(format!("`{}` is not in {bin} at the end of the run", item.object));
+                    }
+                }
+                None => {
+                    let d = Vec2::new(o.pose.x, o.pose.y).distance(Vec2::new(item.to.point[0], item.to.point[1]));
+                    if d > DELIVERED_NEAR_M {
+                        return Some(format!(
+                            "`{}` lies {d:.2} m from {} at the end of the run",
+                            item.object, item.to.label
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    let last_move = plan.actions.iter().rev().find_map(|a| match a {
+        Action::GoTo { to, .. } | Action::Dock { at: to } => Some(Some(to)),
+        Action::Wait { .. } | Action::Stop => None,
+        _ => Some(None),
+    });
+    if let Some(Some(to)) = last_move {
+        let p = ex.pose();
+        let d = Vec2::new(p.x, p.y).distance(Vec2::new(to.point[0], to.point[1]));
+        if d > AT_GOAL_M {
+            return Some(format!("the robot stopped {d:.2} m from {}", to.label));
+        }
+    }
+    None
+}
+
 /// Executes a grounded plan with `robot`: builds the behavior tree, ticks it under the safety
 /// monitor and returns the report, and the robot for the next run. `command` and `spec` are
 /// recorded in the report. This is what [`Session::run`](crate::Session::run) calls after
@@ -491,6 +554,11 @@ pub(crate) fn run_plan_perceiving(
         unreachable!("the behavior tree, the only other holder of the run's state, was dropped")
     };
     perceived.clone_from(&ex.perceived);
+    // The tree says it finished; the world must agree before the report says so.
+    let outcome = match (outcome.success, unmet_goal(&ex, plan)) {
+        (true, Some(reason)) => Outcome { success: false, failure: Some(reason) },
+        _ => outcome,
+    };
     let sim_time_s = ex.now() - start_s;
     let failure_reason = outcome.failure.map(|f| {
         if ex.retries > 0 && !f.starts_with("cancelled") && !f.starts_with("emergency") {

@@ -69,7 +69,7 @@ pub use guarded::{GuardedRobot, SendOutcome};
 pub use lang::{Context, parse_command, vocabulary};
 pub use llm::{LlmPlanner, spec_from_json, spec_schema};
 pub use metrics::{Aggregate, TaskMetrics, aggregate, percentile};
-pub use model::{BinInfo, ModelSource, ObjectInfo, PlaceInfo, PlaceKind, RobotInfo, WorldModel};
+pub use model::{BinInfo, ModelSource, ObjectInfo, PlaceInfo, PlaceKind, RobotInfo, SolidInfo, WorldModel};
 pub use order::{DISCOUNT, EXACT_MAX, OrderProblem, object_value};
 pub use plan::{Action, Delivery, Destination, Plan};
 pub use report::{EStop, NoObserver, Observer, TaskEvent, TaskReport};

@@ -30,6 +30,25 @@ pub struct WorldModel {
     /// Fixed things people may name but the robot cannot move (`wall`, `table`, `shelf`, and the
     /// kinds of non-graspable objects), for "I can't lift the wall".
     pub fixtures: Vec<String>,
+    /// The region the robot may drive in, `[min_x, min_y, max_x, max_y]` (m); `None` when not
+    /// known (goals are then not checked against it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bounds: Option<[f64; 4]>,
+    /// The fixed solid things with their footprints, for checking goals ("(1.3, 3.5) is inside
+    /// the table").
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub solids: Vec<SolidInfo>,
+}
+
+/// A fixed solid thing: a wall, a table, a pillar.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SolidInfo {
+    /// What people call it (`table`; `obstacle 3` when the world does not say).
+    pub name: String,
+    /// Its footprint in its own frame.
+    pub shape: ferrobot_core::Shape,
+    /// Where it stands: x (m), y (m), yaw (rad).
+    pub pose: [f64; 3],
 }
 
 /// The robot's state.
@@ -45,6 +64,9 @@ pub struct RobotInfo {
     pub holding: Option<String>,
     /// Whether it has an arm and gripper at all.
     pub has_arm: bool,
+    /// Radius of a disc covering its footprint (m): how close to a solid thing its centre can go.
+    #[serde(default)]
+    pub radius_m: f64,
 }
 
 /// One movable object.

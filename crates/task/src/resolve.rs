@@ -128,6 +128,89 @@ fn point_label(p: [f64; 2]) -> String {
     format!("({}, {})", num(p[0]), num(p[1]))
 }
 
+/// Clearance kept between the robot's edge and a solid thing at a goal (m): the planning map's
+/// lethal margin.
+const GOAL_CLEARANCE_M: f64 = 0.02;
+
+/// Checks that the robot's centre can stand at `p`: inside the world, clear of every solid
+/// thing by the robot's radius. When it cannot, the answer says why and, where a free point is
+/// near, offers it (a [`ClarificationKind::Confirm`] whose suggestion is the command to say).
+fn check_point(model: &WorldModel, p: [f64; 2]) -> Result<(), Clarification> {
+    let Some([x0, y0, x1, y1]) = model.bounds else { return Ok(()) };
+    let r = model.robot.radius_m.max(0.0) + GOAL_CLEARANCE_M;
+    let label = point_label(p);
+    let span = format!("{}–{}", point_label([x0, y0]), point_label([x1, y1]));
+    if !(x0..=x1).contains(&p[0]) || !(y0..=y1).contains(&p[1]) {
+        let inside = [p[0].clamp(x0 + r, x1 - r), p[1].clamp(y0 + r, y1 - r)];
+        let offer = nearest_free(model, inside, r).unwrap_or(inside);
+        return Err(clarify(
+            ClarificationKind::Impossible,
+            format!("{label} is outside the world, which spans {span}."),
+            vec![format!("go to {}", point_label(offer))],
+        ));
+    }
+    let Some((what, inside)) = blocker(model, p, r) else { return Ok(()) };
+    let question = match nearest_free(model, p, r) {
+        Some(q) if inside => {
+            (format!("{label} is inside the {what}; shall I go next to it, to {}?", point_label(q)), q)
+        }
+        Some(q) => {
+            (format!("{label} is too close to the {what} for the robot; shall I go to {} instead?", point_label(q)), q)
+        }
+        None => {
+            return Err(clarify(
+                ClarificationKind::Impossible,
+                format!(
+                    "{label} is {} the {what}, and there is no free point near it.",
+                    if inside { "inside" } else { "too close to" }
+                ),
+                vec![],
+            ));
+        }
+    };
+    Err(clarify(ClarificationKind::Confirm, question.0, vec![format!("go to {}", point_label(question.1))]))
+}
+
+/// The solid thing (or wall) the robot's disc of radius `r` at `p` would touch, and whether `p`
+/// lies inside it.
+fn blocker(model: &WorldModel, p: [f64; 2], r: f64) -> Option<(String, bool)> {
+    let q = ferrobot_core::Vec2::new(p[0], p[1]);
+    for s in &model.solids {
+        let pose = ferrobot_core::Pose2::new(s.pose[0], s.pose[1], s.pose[2]);
+        if s.shape.contains(&pose, q) {
+            return Some((s.name.clone(), true));
+        }
+        if s.shape.distance_to(&pose, q) < r {
+            return Some((s.name.clone(), false));
+        }
+    }
+    let [x0, y0, x1, y1] = model.bounds?;
+    let wall = (p[0] - x0).min(x1 - p[0]).min(p[1] - y0).min(y1 - p[1]);
+    (wall < r).then(|| ("wall".to_string(), false))
+}
+
+/// The free point nearest `p` on a 5 cm grid (so the offer reads as round numbers), within 1.5 m.
+fn nearest_free(model: &WorldModel, p: [f64; 2], r: f64) -> Option<[f64; 2]> {
+    const STEP_M: f64 = 0.05;
+    let base = [(p[0] / STEP_M).round() * STEP_M, (p[1] / STEP_M).round() * STEP_M];
+    let [x0, y0, x1, y1] = model.bounds?;
+    let mut best: Option<([f64; 2], f64)> = None;
+    for i in -30i32..=30 {
+        for j in -30i32..=30 {
+            let q = [base[0] + f64::from(i) * STEP_M, base[1] + f64::from(j) * STEP_M];
+            let q = [(q[0] * 100.0).round() / 100.0, (q[1] * 100.0).round() / 100.0];
+            let d = (q[0] - p[0]).hypot(q[1] - p[1]);
+            if best.is_some_and(|(_, b)| d >= b) || !(x0..=x1).contains(&q[0]) || !(y0..=y1).contains(&q[1]) {
+                continue;
+            }
+            if blocker(model, q, r).is_none() {
+                best = Some((q, d));
+            }
+        }
+    }
+    best.map(|(q, _)| q)
+}
+
 struct Resolver<'a> {
     model: &'a WorldModel,
     /// Where the robot will be when the next step starts.
@@ -617,6 +700,7 @@ impl<'a> Resolver<'a> {
                     ));
                 }
                 let p = [*x, *y];
+                check_point(self.model, p)?;
                 Ok((Destination { label: point_label(p), point: p, bin: None }, Location::Point { x: *x, y: *y }))
             }
             Location::Bin { name: Some(name), .. } => {

@@ -48,6 +48,8 @@ const DETECT_STEPS: u32 = 8;
 const GRASP_STEPS: u32 = 6;
 /// Farthest the detector sees an object (m).
 const DETECT_RANGE_M: f64 = 3.0;
+/// A path whose end is farther than this from the goal (m) did not reach the goal.
+const END_GAP_M: f64 = 0.06;
 
 fn v(p: [f64; 2]) -> Vec2 {
     Vec2::new(p[0], p[1])
@@ -210,6 +212,9 @@ pub(crate) struct Navigator {
     aligned: bool,
     /// Length of the planned path (m).
     pub length_m: f64,
+    /// How far the path's end is from the goal asked for (m): more than a few centimetres means
+    /// the goal itself is not free and the path ends at the nearest free point.
+    pub end_gap_m: f64,
 }
 
 impl Navigator {
@@ -242,7 +247,8 @@ impl Navigator {
         nav.target = target
             .and_then(|i| ex.scene().objects().get(i))
             .map(|o| (Vec2::new(o.pose.x, o.pose.y), o.shape.bounding_radius()));
-        if end.distance(goal) > 0.06 {
+        nav.end_gap_m = end.distance(goal);
+        if nav.end_gap_m > END_GAP_M {
             ex.log(format!("{label}: {} is not free; driving to {} instead", fmt_p(goal), fmt_p(end)));
         }
         Ok(nav)
@@ -276,6 +282,7 @@ impl Navigator {
                 .collect(),
             aligned: false,
             length_m,
+            end_gap_m: 0.0,
         };
         // After `known` is taken: an obstacle that appears now is one the map did not have.
         maybe_block_corridor(ex, &mut nav);
@@ -529,10 +536,12 @@ pub(crate) fn start_skill(ex: &mut Exec, index: usize) -> Result<Run, (Cause, St
         SkillSpec::Navigate { goal, label } => {
             let nav = Navigator::plan(ex, v(goal), via, None, None, &format!("go to {label}"))
                 .map_err(|m| (Cause::NoPath, m))?;
+            reachable(&nav, &label)?;
             Ok(Run::Nav { nav, then_log: Some(format!("arrived at {label}")) })
         }
         SkillSpec::Dock { at } => {
             let nav = Navigator::plan(ex, v(at), via, None, None, "dock").map_err(|m| (Cause::NoPath, m))?;
+            reachable(&nav, "the dock")?;
             Ok(Run::Nav { nav, then_log: Some("docked: charging".into()) })
         }
         SkillSpec::Approach { object } => {
@@ -565,6 +574,22 @@ pub(crate) fn start_skill(ex: &mut Exec, index: usize) -> Result<Run, (Cause, St
             Ok(Run::Done)
         }
     }
+}
+
+/// A goal the person named must be reached, not the nearest free point to it: driving there and
+/// saying "arrived" would report a success that did not happen.
+fn reachable(nav: &Navigator, label: &str) -> Result<(), (Cause, String)> {
+    if nav.end_gap_m > END_GAP_M {
+        return Err((
+            Cause::Fatal,
+            format!(
+                "{label} is not reachable: it is not free space (the nearest free point is {} m away, at {})",
+                format_args!("{:.2}", nav.end_gap_m),
+                fmt_p(nav.goal)
+            ),
+        ));
+    }
+    Ok(())
 }
 
 fn start_line(ex: &mut Exec, goal: Vec2, label: &str) -> Result<Run, (Cause, String)> {
@@ -907,10 +932,13 @@ fn update_place(ex: &mut Exec, index: usize, run: &mut Run) -> Result<Poll, (Cau
         Ok(landed) => {
             let where_ = landed.map_or_else(|| label.clone(), |b| ex.scene().bins()[b].name.clone());
             if bin.is_some() && landed.map(|b| ex.scene().bins()[b].name.clone()) != *bin {
-                ex.log(format!("placed `{name}` at {} but outside {label}", fmt_p(spot)));
-            } else {
-                ex.log(format!("placed `{name}` in {where_} at {}", fmt_p(spot)));
+                // Never report a delivery that did not happen.
+                return Err((
+                    Cause::Fatal,
+                    format!("put `{name}` down at {} but it landed outside {label}", fmt_p(spot)),
+                ));
             }
+            ex.log(format!("placed `{name}` in {where_} at {}", fmt_p(spot)));
             *retreat = Some((ex.now() + RETREAT_S, pos(ex)));
             Ok(Poll::Running)
         }

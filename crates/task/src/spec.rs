@@ -193,10 +193,118 @@ pub enum ClarificationKind {
     Impossible,
     /// "it" / "them" / "there" with nothing said before.
     NoContext,
+    /// It cannot be done as said, but something close can: the suggestion is the offer ("(1.3,
+    /// 3.5) is inside the table; shall I go next to it, to (1.3, 3.1)?").
+    Confirm,
 }
 
 impl std::fmt::Display for Clarification {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(&self.error)
+    }
+}
+
+/// A number as a person writes it: at most two decimals, no trailing zeros.
+fn number(v: f64) -> String {
+    let s = format!("{v:.2}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" { "0".into() } else { s.to_string() }
+}
+
+impl std::fmt::Display for ObjectQuery {
+    /// The phrase a person would say: "the red ball", "all blue objects", "red_ball".
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if let Some(name) = &self.name {
+            return f.write_str(name);
+        }
+        let plural = self.selector == Selector::All;
+        let lead = match self.selector {
+            Selector::The => "the ",
+            Selector::Any => "a ",
+            Selector::Nearest => "the nearest ",
+            Selector::Farthest => "the farthest ",
+            Selector::LeftMost => "the left-most ",
+            Selector::RightMost => "the right-most ",
+            Selector::All => "all ",
+        };
+        let mut words: Vec<String> = Vec::new();
+        match self.size {
+            Some(Size::Small) => words.push("small".into()),
+            Some(Size::Large) => words.push("large".into()),
+            None => {}
+        }
+        if let Some(c) = &self.colour {
+            words.push(c.clone());
+        }
+        let kind = self.kind.clone().unwrap_or_else(|| "object".into());
+        words.push(if plural && !kind.ends_with('s') { format!("{kind}s") } else { kind });
+        write!(f, "{lead}{}", words.join(" "))?;
+        match self.near.as_deref() {
+            None => Ok(()),
+            Some(Location::NextTo { object }) => write!(f, " next to {object}"),
+            Some(Location::Place { name }) => write!(f, " near {name}"),
+            Some(Location::Point { x, y }) => write!(f, " near ({}, {})", number(*x), number(*y)),
+            Some(Location::Bin { name: Some(name), .. }) => write!(f, " near {name}"),
+            Some(Location::Bin { name: None, colour: Some(c) }) => write!(f, " near the {c} bin"),
+            Some(other) => write!(f, " {other}"),
+        }
+    }
+}
+
+impl std::fmt::Display for Location {
+    /// The phrase after a verb: "in the red bin", "to (2, 1)", "next to the blue box".
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Location::Bin { name: Some(name), .. } => write!(f, "in {name}"),
+            Location::Bin { name: None, colour: Some(c) } => write!(f, "in the {c} bin"),
+            Location::Bin { name: None, colour: None } => f.write_str("in the matching bin"),
+            Location::Place { name } => write!(f, "to {name}"),
+            Location::Point { x, y } => write!(f, "to ({}, {})", number(*x), number(*y)),
+            Location::NextTo { object } => write!(f, "next to {object}"),
+            Location::Home => f.write_str("home"),
+            Location::Dock => f.write_str("to the dock"),
+            Location::There => f.write_str("there"),
+        }
+    }
+}
+
+/// A location after a verb of motion: "to the red bin", "to (2, 1)", "home".
+fn towards(target: &Location) -> String {
+    match target {
+        Location::Bin { name: Some(name), .. } => format!("to {name}"),
+        Location::Bin { name: None, colour: Some(c) } => format!("to the {c} bin"),
+        Location::Bin { name: None, colour: None } => "to the matching bin".into(),
+        other => other.to_string(),
+    }
+}
+
+impl std::fmt::Display for TaskSpec {
+    /// The spec as a command a person could have typed: "go to (2, 1), then wait 3 seconds".
+    /// Tasks submitted as a spec show this as their command.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let steps: Vec<String> = self
+            .steps
+            .iter()
+            .map(|step| match step {
+                Step::Pick { object } => format!("pick up {object}"),
+                Step::Place { object: Some(o), target } => format!("put {o} {target}"),
+                Step::Place { object: None, target } => format!("put it {target}"),
+                Step::Bring { object, target: Location::Home } => format!("bring {object} here"),
+                Step::Bring { object, target } => format!("bring {object} {target}"),
+                Step::Navigate { target: Location::Home } => "go home".into(),
+                Step::Navigate { target } => format!("go {}", towards(target)),
+                Step::Find { object } => format!("find {object}"),
+                Step::Sort { objects } if objects.kind.is_none() && objects.colour.is_none() => {
+                    "sort everything".into()
+                }
+                Step::Sort { objects } => format!("sort {objects}"),
+                Step::FollowLine { target } => format!("follow the line {}", towards(target)),
+                Step::Stop => "stop".into(),
+                Step::Wait { seconds } => format!("wait {} seconds", number(*seconds)),
+                Step::Return => "come back".into(),
+                Step::Charge => "charge".into(),
+            })
+            .collect();
+        f.write_str(&steps.join(", then "))
     }
 }

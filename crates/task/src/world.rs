@@ -6,7 +6,7 @@ use ferrobot_core::robot::Robot;
 use ferrobot_core::scene::{LineGraph, Scene, Thing};
 use ferrobot_core::{Cell, GridMap, Pose2, Vec2};
 
-use crate::model::{BinInfo, ModelSource, ObjectInfo, PlaceInfo, PlaceKind, RobotInfo, WorldModel};
+use crate::model::{BinInfo, ModelSource, ObjectInfo, PlaceInfo, PlaceKind, RobotInfo, SolidInfo, WorldModel};
 
 /// Things people may name that no robot can move.
 const FIXTURES: [&str; 6] = ["wall", "table", "shelf", "pillar", "floor", "door"];
@@ -40,6 +40,7 @@ impl WorldModel {
             home,
             holding,
             has_arm: robot.manipulator_state().is_some(),
+            radius_m: robot.footprint_radius_m(),
         };
         WorldModel::from_scene(world, robot_info)
     }
@@ -81,7 +82,27 @@ impl WorldModel {
                 fixtures.push(o.kind.clone());
             }
         }
-        WorldModel { source: ModelSource::GroundTruth, robot: robot_info, objects, bins, places, fixtures }
+        let b = world.bounds();
+        let solids = world
+            .obstacles()
+            .iter()
+            .enumerate()
+            .map(|(i, o)| SolidInfo {
+                name: o.name.clone().unwrap_or_else(|| format!("obstacle {i}")),
+                shape: o.shape.clone(),
+                pose: [o.pose.x, o.pose.y, o.pose.theta],
+            })
+            .collect();
+        WorldModel {
+            source: ModelSource::GroundTruth,
+            robot: robot_info,
+            objects,
+            bins,
+            places,
+            fixtures,
+            bounds: Some([b.min.x, b.min.y, b.max.x, b.max.y]),
+            solids,
+        }
     }
 
     /// The perception world model: the robot's own state (pose from localization, what its

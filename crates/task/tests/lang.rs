@@ -571,6 +571,7 @@ fn tiny_world() -> WorldModel {
             home: [0.0, 0.0, 0.0],
             holding: None,
             has_arm: true,
+            radius_m: 0.105,
         },
         objects: vec![
             o("red_ball", "ball", "red", 1.0, 0.0),
@@ -583,6 +584,8 @@ fn tiny_world() -> WorldModel {
             PlaceInfo { name: "dock".into(), position: [0.0, 1.0], kind: PlaceKind::Dock },
         ],
         fixtures: vec!["wall".into()],
+        bounds: None,
+        solids: Vec::new(),
     }
 }
 

@@ -20,6 +20,7 @@ fn world() -> WorldModel {
             home: [0.6, 0.6, 0.0],
             holding: None,
             has_arm: true,
+            radius_m: 0.105,
         },
         objects: vec![ObjectInfo {
             name: "red_ball".into(),
@@ -35,6 +36,8 @@ fn world() -> WorldModel {
         bins: vec![BinInfo { name: "red_bin".into(), colour: Some("red".into()), position: [1.35, 0.2] }],
         places: vec![PlaceInfo { name: "n4".into(), position: [2.1, 1.6], kind: PlaceKind::LineNode }],
         fixtures: vec!["wall".into()],
+        bounds: None,
+        solids: Vec::new(),
     }
 }
 

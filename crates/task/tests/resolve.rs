@@ -45,6 +45,7 @@ fn room(objects: Vec<ObjectInfo>) -> WorldModel {
             home: [0.6, 0.6, 0.0],
             holding: None,
             has_arm: true,
+            radius_m: 0.105,
         },
         objects,
         bins: vec![
@@ -53,6 +54,8 @@ fn room(objects: Vec<ObjectInfo>) -> WorldModel {
         ],
         places,
         fixtures: vec!["wall".into(), "table".into(), "cube".into()],
+        bounds: None,
+        solids: Vec::new(),
     }
 }
 

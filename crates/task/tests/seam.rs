@@ -32,6 +32,8 @@ struct Scripted {
     time_s: f64,
     held: Option<usize>,
     has_arm: bool,
+    /// A faulty arm: it lets go 0.6 m short of where it was asked to put things.
+    drops_short: bool,
     /// Every command the drive received, for the test to check against the limits.
     sent: Arc<Mutex<Vec<Command>>>,
 }
@@ -47,6 +49,7 @@ impl Scripted {
             time_s: 0.0,
             held: None,
             has_arm,
+            drops_short: false,
             sent: Arc::new(Mutex::new(Vec::new())),
         };
         robot.sense();
@@ -218,6 +221,7 @@ impl Manipulator for Scripted {
         if d > REACH_M {
             return Err(CoreError::Manipulation { out_of_reach_m: Some(d), message: format!("{d:.3} m away") });
         }
+        let at = if self.drops_short { at + Vec2::new(0.6, 0.0) } else { at };
         let o = &mut self.scene.objects[held];
         o.pose = Pose2::new(at.x, at.y, 0.0);
         o.held_by = None;
@@ -231,6 +235,7 @@ fn room() -> SceneData {
     let mut scene = SceneData::empty(Vec2::new(0.0, 0.0), Vec2::new(4.0, 3.0));
     scene.name = "scripted room".into();
     scene.obstacles.push(ferrobot_core::scene::Obstacle {
+        name: None,
         shape: Shape::Circle { radius: 0.2 },
         pose: Pose2::new(2.0, 2.0, 0.0),
         colour: [90, 90, 90],
@@ -310,4 +315,18 @@ fn the_emergency_stop_brakes_the_scripted_robot_through_its_drive() {
     assert_eq!(report.failure_reason.as_deref(), Some("emergency stop"));
     session.step_idle().expect("idle step");
     assert_eq!(session.robot().pose(), Pose2::new(0.5, 0.5, 0.0), "it never moved");
+}
+
+#[test]
+fn a_place_that_drops_short_is_a_failure_not_a_success() {
+    let mut robot = Scripted::new(room(), Pose2::new(0.5, 0.5, 0.0), true);
+    robot.drops_short = true;
+    let mut session = Session::new(Box::new(robot));
+    let report = session
+        .execute("put the red ball in the red bin", &RunOptions::default(), &mut NoObserver)
+        .expect("understood");
+    assert!(!report.success, "the ball is not in the bin");
+    let reason = report.failure_reason.unwrap_or_default();
+    assert!(reason.contains("landed outside red_bin"), "{reason}");
+    assert_eq!(session.robot().scene().bin_of(0), None);
 }

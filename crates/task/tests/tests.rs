@@ -13,6 +13,7 @@ mod resolve;
 mod safety;
 mod seam;
 mod session;
+mod truth;
 // (test modules: add `mod <name>;` lines above this one, files in tests/<name>.rs)
 
 use ferrobot_task::{TaskEvent, TaskReport};

@@ -88,10 +88,10 @@ async fn a_submitted_command_is_queued_run_and_reported() {
     assert!((done["sim_time_s"].as_f64().unwrap() - 2.0).abs() <= 0.2, "{done}");
     assert_eq!(done["report"]["success"], true);
     assert!(done["report"]["events"].is_array());
-    // A spec is accepted as it is.
+    // A spec is accepted when it fits the world; its task reads as the command it means.
     let (status, task) = post(&app, "/api/v1/tasks", r#"{"spec": {"steps": [{"action": "stop"}]}}"#).await;
     assert_eq!(status, StatusCode::CREATED, "{task}");
-    assert_eq!(task["command"], "");
+    assert_eq!(task["command"], "stop");
     let done = wait_for(&app, task["id"].as_i64().unwrap(), finished).await;
     assert_eq!(done["status"], "succeeded");
     server.shutdown().await;
@@ -394,7 +394,8 @@ pub fn assert_task_shape(task: &Value) {
 async fn a_real_pick_and_place_moves_the_ball_into_the_bin_and_reports_the_tree() {
     let server = session_server(config(&sqlite_url(), 1e6)).await;
     let app = server.router();
-    let (status, task) = post(&app, "/api/v1/tasks", r#"{"command": "put the red ball in the red bin"}"#).await;
+    let (status, task) =
+        post(&app, "/api/v1/tasks", r#"{"command": "put the red ball in the red bin", "session": "s1"}"#).await;
     assert_eq!(status, StatusCode::CREATED, "{task}");
     assert_eq!(task["spec"]["steps"][0]["action"], "place");
     let done = wait_for(&app, task["id"].as_i64().unwrap(), finished).await;
@@ -410,10 +411,72 @@ async fn a_real_pick_and_place_moves_the_ball_into_the_bin_and_reports_the_tree(
     let center = &ball["shape"]["center"];
     let (x, y) = (center[0].as_f64().unwrap(), center[1].as_f64().unwrap());
     assert!((x - 0.45).abs() <= 0.25 && (y - 0.35).abs() <= 0.2, "{ball}");
-    // "it" refers to the last object: the server keeps one conversation.
-    let (status, spec) = post(&app, "/api/v1/parse", r#"{"command": "bring it to the kitchen"}"#).await;
+    // "it" refers to the session's last object…
+    let (status, spec) =
+        post(&app, "/api/v1/parse", r#"{"command": "bring it to the kitchen", "session": "s1"}"#).await;
     assert_eq!(status, StatusCode::OK, "{spec}");
     assert_eq!(spec["spec"]["steps"][0]["object"]["name"], "red_ball", "{spec}");
+    // …and to nothing for another client, or for one that keeps no session.
+    for body in
+        [r#"{"command": "bring it to the kitchen", "session": "s2"}"#, r#"{"command": "bring it to the kitchen"}"#]
+    {
+        let (status, answer) = post(&app, "/api/v1/parse", body).await;
+        assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{answer}");
+        assert_eq!(answer["error"]["kind"], "no_context", "{answer}");
+    }
+    server.shutdown().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_answered_question_is_stored_as_the_whole_command_and_questions_stay_in_their_session() {
+    let server = session_server(config(&sqlite_url(), 1e6)).await;
+    let app = server.router();
+    let (status, question) =
+        post(&app, "/api/v1/tasks", r#"{"command": "put the cube in the red bin", "session": "alice"}"#).await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{question}");
+    assert_eq!(question["error"]["kind"], "ambiguous", "{question}");
+    let answer = question["error"]["suggestions"][0].as_str().unwrap().to_owned();
+    // Bob's bare answer is not an answer to Alice's question.
+    let body = |session: &str| json!({"command": answer, "session": session}).to_string();
+    let (status, _) = post(&app, "/api/v1/tasks", &body("bob")).await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
+    let (status, task) = post(&app, "/api/v1/tasks", &body("alice")).await;
+    assert_eq!(status, StatusCode::CREATED, "{task}");
+    let command = task["command"].as_str().unwrap();
+    assert!(
+        command.starts_with("put ") && command.ends_with(" in the red bin") && command.contains("cube"),
+        "{command}"
+    );
+    assert_ne!(command, answer, "the stored command is the whole request, not the bare answer");
+    let (status, bad) = post(&app, "/api/v1/parse", r#"{"command": "wait 1 second", "session": "no spaces"}"#).await;
+    assert_eq!(status, StatusCode::BAD_REQUEST, "{bad}");
+    server.shutdown().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_spec_gets_the_checks_a_command_gets_at_submit_time() {
+    let server = session_server(config(&sqlite_url(), 1e6)).await;
+    let app = server.router();
+    let cases = [
+        (
+            r#"{"spec": {"steps": [{"action": "wait", "seconds": -5}]}}"#,
+            "step 1: wait of -5 s: seconds must be finite and ≥ 0",
+        ),
+        (r#"{"spec": {"steps": [{"action": "navigate", "target": {"kind": "place", "name": "attic"}}]}}"#, ""),
+        (r#"{"spec": {"steps": [{"action": "navigate", "target": {"kind": "point", "x": 1e308, "y": -1e308}}]}}"#, ""),
+        (r#"{"command": "go to (100, 100)"}"#, "(100, 100) is outside the world, which spans (0, 0)–(6, 4.5)."),
+        (r#"{"command": "go to (-3, 2)"}"#, "(-3, 2) is outside the world, which spans (0, 0)–(6, 4.5)."),
+        (r#"{"command": "go to (1.3, 3.5)"}"#, "(1.3, 3.5) is inside the table; shall I go next to it, to (1.3, 3.1)?"),
+    ];
+    for (body, message) in cases {
+        let (status, answer) = post(&app, "/api/v1/tasks", body).await;
+        assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{body}: {answer}");
+        if !message.is_empty() {
+            assert_eq!(answer["error"]["message"], message, "{body}");
+        }
+    }
+    let (_, tasks) = get(&app, "/api/v1/tasks").await;
+    assert_eq!(tasks["total"], 0, "nothing was stored: {tasks}");
     server.shutdown().await;
 }
 

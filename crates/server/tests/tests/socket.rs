@@ -243,6 +243,7 @@ async fn the_client_submits_and_waits_and_the_load_generator_counts_without_erro
             url: base.clone(),
             token: TOKEN.to_owned(),
             command: "wait 1 second".to_owned(),
+            session: None,
             wait: true,
             timeout: Duration::from_secs(60),
         };

@@ -33,6 +33,7 @@ fn fast_robot_does_not_tunnel_through_a_thin_wall() {
     // 5 m/s at 20 Hz moves 0.25 m a step; the wall is 1 cm thick.
     let mut s = room_with_robot(-5.0, -5.0, 5.0, 5.0, Pose2::new(0.0, 0.0, 0.0), LidarSpec::LDS01);
     s.obstacles.push(Obstacle {
+        name: None,
         shape: Shape::Box { width: 0.01, height: 2.0 },
         pose: Pose2::new(1.0, 0.0, 0.0),
         colour: [0, 0, 0],
@@ -82,6 +83,7 @@ fn robots_driving_head_on_stop_without_overlapping() {
 fn a_robot_may_not_start_inside_an_obstacle() {
     let mut s = room_with_robot(-3.0, -3.0, 3.0, 3.0, Pose2::new(0.0, 0.0, 0.0), LidarSpec::LDS01);
     s.obstacles.push(Obstacle {
+        name: None,
         shape: Shape::Circle { radius: 0.2 },
         pose: Pose2::new(0.25, 0.0, 0.0),
         colour: [0, 0, 0],

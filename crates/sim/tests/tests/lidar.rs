@@ -58,6 +58,7 @@ fn walls_stay_exact_for_a_turned_robot() {
 fn circle_ranges_follow_the_quadratic() {
     let mut s = room_with_robot(-10.0, -10.0, 10.0, 10.0, Pose2::new(0.0, 0.0, 0.0), wide_lidar(3600));
     s.obstacles.push(Obstacle {
+        name: None,
         shape: Shape::Circle { radius: 0.5 },
         pose: Pose2::new(2.0, 0.0, 0.0),
         colour: [0, 0, 0],
@@ -82,6 +83,7 @@ fn circle_ranges_follow_the_quadratic() {
 fn box_corner_is_hit_where_the_slabs_meet() {
     let mut s = room_with_robot(-10.0, -10.0, 10.0, 10.0, Pose2::new(0.0, 0.0, 0.0), wide_lidar(360));
     s.obstacles.push(Obstacle {
+        name: None,
         shape: Shape::Box { width: 1.0, height: 1.0 },
         pose: Pose2::new(1.5, 1.5, 0.0),
         colour: [0, 0, 0],
