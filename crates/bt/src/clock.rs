@@ -3,6 +3,11 @@
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 
+/// `now + ms`, saturating: a huge `msec` from the XML means "never", not a panic.
+pub(crate) fn deadline_after(now: Duration, ms: u64) -> Duration {
+    now.checked_add(Duration::from_millis(ms)).unwrap_or(Duration::MAX)
+}
+
 enum ClockInner {
     Real(Instant),
     Manual(Mutex<Duration>),

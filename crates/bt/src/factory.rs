@@ -1,8 +1,11 @@
 //! The factory: registry of node types and tree definitions, and instantiation with load-time
 //! validation (unknown IDs with suggestions, child counts, strict ports, scripts).
 
-use crate::builtins::{ChildRule, builtin_behavior, builtin_child_rule, builtin_models, builtin_script_port};
-use crate::node::{Behavior, Conditions, Node, PortBinding, PortSource, blackboard_key};
+use crate::builtins::{
+    ChildRule, Sequence, SubTree, builtin_behavior, builtin_child_rule, builtin_models, builtin_script_port,
+};
+use crate::node::{Behavior, Conditions, CustomBehavior, Node, StatefulBehavior, SyncBehavior};
+use crate::port::{PortBinding, PortSource, blackboard_key};
 use crate::xml::{TreeDefinition, XmlElement, parse_document, write_document};
 use crate::{
     Blackboard, BtError, Clock, ControlContext, CustomNode, NodeContext, NodeKind, NodeMeta, NodeModel, NodeStatus,
@@ -789,7 +792,7 @@ impl BehaviorTreeFactory {
                                     ports,
                                     blackboard,
                                     conditions,
-                                    Behavior::Sequence { current: 0, skipped: 0, memory: false, asynchronous: false },
+                                    Box::new(Sequence::new(false, false)),
                                     element,
                                     file,
                                     &path,
@@ -812,9 +815,9 @@ impl BehaviorTreeFactory {
                 }
             };
             match implementation {
-                NodeImpl::Sync(a) => Behavior::Sync(a),
-                NodeImpl::Stateful(a) => Behavior::Stateful(a),
-                NodeImpl::Custom(c) => Behavior::Custom(c),
+                NodeImpl::Sync(a) => Box::new(SyncBehavior(a)) as Box<dyn Behavior>,
+                NodeImpl::Stateful(a) => Box::new(StatefulBehavior(a)),
+                NodeImpl::Custom(c) => Box::new(CustomBehavior(c)),
             }
         };
         self.finish(meta, ports, blackboard, conditions, behavior, element, file, &path, depth, state)
@@ -865,7 +868,7 @@ impl BehaviorTreeFactory {
         ports: Vec<PortBinding>,
         blackboard: &Blackboard,
         conditions: Option<Box<Conditions>>,
-        behavior: Behavior,
+        behavior: Box<dyn Behavior>,
         element: &XmlElement,
         file: &Arc<PathBuf>,
         path: &str,
@@ -987,7 +990,7 @@ impl BehaviorTreeFactory {
             ports: Vec::new(),
             blackboard: blackboard.clone(),
             conditions,
-            behavior: Behavior::SubTree,
+            behavior: Box::new(SubTree),
             children: vec![root],
         })
     }

@@ -117,10 +117,12 @@ mod error;
 mod factory;
 mod fsm;
 mod logger;
+mod meta;
 mod mock;
 mod model;
 mod nav2;
 mod node;
+mod port;
 mod script;
 mod status;
 mod tree;
@@ -136,10 +138,11 @@ pub use logger::{
     ConsoleLogger, JsonlLogger, NodeStatistics, StatisticsLogger, Transition, TransitionRecorder, TreeLogger,
     parse_jsonl, replay,
 };
+pub use meta::NodeMeta;
 pub use mock::{MockNode, MockSpec, MockStep};
 pub use model::{NodeKind, NodeModel, PortDirection, PortModel};
 pub use nav2::register_nav2_nodes;
-pub use node::{ControlContext, CustomNode, NodeContext, NodeMeta, StatefulAction, SyncAction};
+pub use node::{ControlContext, CustomNode, NodeContext, StatefulAction, SyncAction};
 pub use script::Script;
 pub use status::NodeStatus;
 pub use tree::{NodeSnapshot, Tree};

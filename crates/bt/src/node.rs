@@ -1,61 +1,10 @@
 //! Tree nodes: the tick protocol (pre/post conditions, status changes, halt) and the contexts
 //! user nodes see.
 
-use crate::builtins::{halt_behavior, tick_behavior};
-use crate::{
-    Blackboard, BtError, Clock, NodeKind, NodeStatus, PortDirection, PortType, PortValue, Script, ScriptEnums,
-    TreeLogger, Value,
-};
-use std::path::PathBuf;
+use crate::port::{PortBinding, PortSource, read_port, read_port_value, write_port};
+use crate::{Blackboard, BtError, Clock, NodeMeta, NodeStatus, PortValue, Script, ScriptEnums, TreeLogger, Value};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-
-/// What a tree knows about one node instance, for loggers and exports.
-#[derive(Clone, Debug, PartialEq)]
-pub struct NodeMeta {
-    /// Pre-order index in the tree, unique, 0 for the root.
-    pub uid: u32,
-    /// Registration ID (`"Sequence"`, `"ComputePathToPose"`).
-    pub id: String,
-    /// The `name` attribute, or the ID when there is none.
-    pub name: String,
-    /// Names from the root down to this node, joined by `/`.
-    pub path: String,
-    /// Kind.
-    pub kind: NodeKind,
-    /// The XML attributes as written (ports and `_` attributes, not `ID`/`name`).
-    pub attributes: Vec<(String, String)>,
-    /// Source file (empty for trees built in code).
-    pub file: Arc<PathBuf>,
-    /// 1-based line in the source file (0 when built in code).
-    pub line: usize,
-    /// Depth from the root (root = 0).
-    pub depth: usize,
-}
-
-#[derive(Clone, Debug)]
-pub(crate) enum PortSource {
-    Literal(String),
-    Key(String),
-    Unset,
-}
-
-#[derive(Clone, Debug)]
-pub(crate) struct PortBinding {
-    pub name: String,
-    pub direction: PortDirection,
-    pub port_type: PortType,
-    pub source: PortSource,
-}
-
-/// `{key}` → `Some("key")`; `{=}` means "same name as the port".
-pub(crate) fn blackboard_key(text: &str, port: &str) -> Option<String> {
-    let inner = text.trim().strip_prefix('{')?.strip_suffix('}')?;
-    if inner == "=" {
-        return Some(port.to_string());
-    }
-    (!inner.is_empty()).then(|| inner.to_string())
-}
 
 /// Pre-conditions in BT.CPP's evaluation order, and post-conditions.
 #[derive(Clone, Debug, Default)]
@@ -110,41 +59,85 @@ pub trait CustomNode: Send {
     fn halt(&mut self) {}
 }
 
-pub(crate) enum Behavior {
-    Sequence { current: usize, skipped: usize, memory: bool, asynchronous: bool },
-    ReactiveSequence { running: Option<usize> },
-    Fallback { current: usize, skipped: usize, asynchronous: bool },
-    ReactiveFallback { running: Option<usize> },
-    Parallel { completed: Vec<bool>, successes: usize, failures: usize },
-    ParallelAll { completed: Vec<bool>, failures: usize },
-    IfThenElse { branch: usize },
-    WhileDoElse,
-    Switch { cases: usize, running: Option<usize> },
-    TryCatch { current: usize, catching: bool, skipped: usize },
-    Inverter,
-    ForceSuccess,
-    ForceFailure,
-    Repeat { count: i64 },
-    Retry { count: i64 },
-    KeepRunningUntilFailure,
-    Timeout { started: bool, deadline: Duration },
-    Delay { started: bool, deadline: Duration },
-    RunOnce { result: Option<NodeStatus> },
-    Precondition { script: Option<Script>, running: bool },
-    EntryUpdated { seen: u64, running: bool, if_not_updated: NodeStatus },
-    Loop { item: PortType, queue: Option<crate::SharedQueue>, running: bool },
-    SubTree,
-    AlwaysSuccess,
-    AlwaysFailure,
-    Script(Option<Script>),
-    ScriptCondition(Option<Script>),
-    SetBlackboard,
-    UnsetBlackboard,
-    WasEntryUpdated { seen: u64 },
-    Sleep { deadline: Option<Duration> },
-    Sync(Box<dyn SyncAction>),
-    Stateful(Box<dyn StatefulAction>),
-    Custom(Box<dyn CustomNode>),
+/// What a node does when ticked: a built-in's state (`crate::builtins`) or a user's node. The
+/// protocol around it — pre/post conditions, status changes, halting — is [`Node`]'s, so a
+/// behaviour only decides the status of this tick and resets its own state on a halt.
+pub(crate) trait Behavior: Send {
+    /// One tick; `node.status` is still the status before this tick.
+    fn tick(&mut self, node: NodeParts<'_>, ctx: &mut TickContext<'_>) -> Result<NodeStatus, BtError>;
+    /// The node is being halted: reset the behaviour's own state. The children are reset
+    /// right after, so only a behaviour that must act on them first (TryCatch) touches them.
+    fn halt(&mut self, _node: NodeParts<'_>, _ctx: &mut TickContext<'_>) {}
+}
+
+/// Everything of a node but its behaviour, lent to the behaviour for one tick or halt.
+pub(crate) struct NodeParts<'n> {
+    pub status: &'n mut NodeStatus,
+    pub meta: &'n NodeMeta,
+    pub ports: &'n [PortBinding],
+    pub blackboard: &'n Blackboard,
+    pub children: &'n mut [Node],
+}
+
+/// The error for a child that broke the tick protocol by returning IDLE.
+pub(crate) fn idle_child_error(meta: &NodeMeta, child: usize) -> BtError {
+    BtError::Logic { node: meta.path.clone(), message: format!("child {child} returned IDLE") }
+}
+
+/// A [`SyncAction`] as a node's behaviour.
+pub(crate) struct SyncBehavior(pub Box<dyn SyncAction>);
+
+impl Behavior for SyncBehavior {
+    fn tick(&mut self, node: NodeParts<'_>, ctx: &mut TickContext<'_>) -> Result<NodeStatus, BtError> {
+        let NodeParts { meta, ports, blackboard, .. } = node;
+        let mut node_ctx = NodeContext { meta, ports, blackboard, tick: ctx };
+        let result = self.0.tick(&mut node_ctx)?;
+        if result == NodeStatus::Running {
+            return Err(BtError::Logic {
+                node: meta.path.clone(),
+                message: "a synchronous action or condition must never return RUNNING".into(),
+            });
+        }
+        Ok(result)
+    }
+}
+
+/// A [`StatefulAction`] as a node's behaviour: BT.CPP's `StatefulActionNode`.
+pub(crate) struct StatefulBehavior(pub Box<dyn StatefulAction>);
+
+impl Behavior for StatefulBehavior {
+    fn tick(&mut self, node: NodeParts<'_>, ctx: &mut TickContext<'_>) -> Result<NodeStatus, BtError> {
+        let NodeParts { status, meta, ports, blackboard, .. } = node;
+        let mut node_ctx = NodeContext { meta, ports, blackboard, tick: ctx };
+        match *status {
+            NodeStatus::Idle | NodeStatus::Skipped => self.0.on_start(&mut node_ctx),
+            NodeStatus::Running => self.0.on_running(&mut node_ctx),
+            other => Ok(other),
+        }
+    }
+
+    fn halt(&mut self, node: NodeParts<'_>, ctx: &mut TickContext<'_>) {
+        let NodeParts { status, meta, ports, blackboard, .. } = node;
+        if *status == NodeStatus::Running {
+            let mut node_ctx = NodeContext { meta, ports, blackboard, tick: ctx };
+            self.0.on_halted(&mut node_ctx);
+        }
+    }
+}
+
+/// A [`CustomNode`] as a node's behaviour.
+pub(crate) struct CustomBehavior(pub Box<dyn CustomNode>);
+
+impl Behavior for CustomBehavior {
+    fn tick(&mut self, node: NodeParts<'_>, ctx: &mut TickContext<'_>) -> Result<NodeStatus, BtError> {
+        let NodeParts { status, meta, ports, blackboard, children } = node;
+        let mut control = ControlContext { status, meta, ports, blackboard, children, tick: ctx };
+        self.0.tick(&mut control)
+    }
+
+    fn halt(&mut self, _node: NodeParts<'_>, _ctx: &mut TickContext<'_>) {
+        self.0.halt();
+    }
 }
 
 /// State shared by every node during one tick of the root.
@@ -170,7 +163,7 @@ pub(crate) struct Node {
     pub ports: Vec<PortBinding>,
     pub blackboard: Blackboard,
     pub conditions: Option<Box<Conditions>>,
-    pub behavior: Behavior,
+    pub behavior: Box<dyn Behavior>,
     pub children: Vec<Node>,
 }
 
@@ -206,7 +199,10 @@ impl Node {
                 self.halt(ctx);
                 NodeStatus::Skipped
             }
-            None => tick_behavior(self, ctx)?,
+            None => {
+                let (behavior, parts) = self.split();
+                behavior.tick(parts, ctx)?
+            }
         };
         if status == NodeStatus::Idle {
             return Err(BtError::Logic { node: self.meta.path.clone(), message: "a tick must not return IDLE".into() });
@@ -230,6 +226,12 @@ impl Node {
             }
         }
         Ok(status)
+    }
+
+    /// The behaviour and, apart from it, the rest of the node it works on.
+    fn split(&mut self) -> (&mut dyn Behavior, NodeParts<'_>) {
+        let Node { status, meta, ports, blackboard, behavior, children, .. } = self;
+        (behavior.as_mut(), NodeParts { status, meta, ports, blackboard, children })
     }
 
     fn script_error(&self, message: String) -> BtError {
@@ -264,7 +266,9 @@ impl Node {
 
     /// BT.CPP's `haltNode`: the node's own halt, then its `_onHalted` script.
     pub(crate) fn halt(&mut self, ctx: &mut TickContext<'_>) {
-        halt_behavior(self, ctx);
+        let (behavior, parts) = self.split();
+        behavior.halt(parts, ctx);
+        reset_children(&mut self.children, ctx);
         if let Some(script) = self.conditions.as_ref().and_then(|c| c.on_halted.as_ref()) {
             if let Err(message) = script.run(&self.blackboard, ctx.enums) {
                 if ctx.halt_error.is_none() {
@@ -302,97 +306,6 @@ pub struct NodeContext<'n, 'a> {
     pub(crate) ports: &'n [PortBinding],
     pub(crate) blackboard: &'n Blackboard,
     pub(crate) tick: &'n mut TickContext<'a>,
-}
-
-pub(crate) fn port_binding<'p>(
-    ports: &'p [PortBinding],
-    meta: &NodeMeta,
-    name: &str,
-) -> Result<&'p PortBinding, BtError> {
-    ports.iter().find(|p| p.name == name).ok_or_else(|| BtError::Port {
-        node: meta.path.clone(),
-        port: name.to_string(),
-        message: "not declared in the node's model".into(),
-    })
-}
-
-pub(crate) fn read_port_value(
-    ports: &[PortBinding],
-    meta: &NodeMeta,
-    blackboard: &Blackboard,
-    enums: &ScriptEnums,
-    name: &str,
-) -> Result<Option<Value>, BtError> {
-    let binding = port_binding(ports, meta, name)?;
-    Ok(match &binding.source {
-        PortSource::Literal(text) => {
-            Some(binding.port_type.parse_literal(text, enums).unwrap_or_else(|| Value::Str(text.clone())))
-        }
-        PortSource::Key(key) => match blackboard.get(key) {
-            Some(Value::Empty) | None => None,
-            Some(v) => Some(v),
-        },
-        PortSource::Unset => None,
-    })
-}
-
-pub(crate) fn read_port<T: PortValue>(
-    ports: &[PortBinding],
-    meta: &NodeMeta,
-    blackboard: &Blackboard,
-    enums: &ScriptEnums,
-    name: &str,
-) -> Result<T, BtError> {
-    let error = |message: String| BtError::Port { node: meta.path.clone(), port: name.to_string(), message };
-    let binding = port_binding(ports, meta, name)?;
-    let value = match &binding.source {
-        PortSource::Literal(text) => Value::Str(text.clone()),
-        PortSource::Key(key) => match blackboard.get(key) {
-            Some(Value::Empty) | None => return Err(error(format!("blackboard entry `{key}` is not set"))),
-            Some(v) => v,
-        },
-        PortSource::Unset => return Err(error("not set in the XML and has no default".into())),
-    };
-    if let Some(v) = T::from_value(&value) {
-        return Ok(v);
-    }
-    if let Value::Str(text) = &value {
-        if let Some(v) = enums.get(text.trim()).and_then(|&e| T::from_value(&Value::Int(e))) {
-            return Ok(v);
-        }
-    }
-    Err(error(format!("cannot convert {value:?} to {}", T::port_type().cpp_name())))
-}
-
-pub(crate) fn write_port(
-    ports: &[PortBinding],
-    meta: &NodeMeta,
-    blackboard: &Blackboard,
-    enums: &ScriptEnums,
-    name: &str,
-    value: Value,
-) -> Result<(), BtError> {
-    let binding = port_binding(ports, meta, name)?;
-    if binding.direction == PortDirection::Input {
-        return Err(BtError::Port {
-            node: meta.path.clone(),
-            port: name.to_string(),
-            message: "is an input port; only output and inout ports can be written".into(),
-        });
-    }
-    match &binding.source {
-        PortSource::Key(key) => blackboard.set_with_enums(key, value, enums),
-        PortSource::Literal(text) => Err(BtError::Port {
-            node: meta.path.clone(),
-            port: name.to_string(),
-            message: format!("output port holds the literal `{text}`, not a `{{key}}`"),
-        }),
-        PortSource::Unset => Err(BtError::Port {
-            node: meta.path.clone(),
-            port: name.to_string(),
-            message: "output port is not connected to a blackboard entry".into(),
-        }),
-    }
 }
 
 impl NodeContext<'_, '_> {
