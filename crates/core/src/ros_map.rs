@@ -36,7 +36,7 @@ fn trinary() -> String {
 pub fn read_ros_map(path: impl AsRef<Path>) -> Result<GridMap> {
     let path = path.as_ref();
     let text = crate::read_text(path)?;
-    let yaml: MapYaml = serde_yaml::from_str(&text).map_err(|e| CoreError::Invalid {
+    let yaml: MapYaml = serde_norway::from_str(&text).map_err(|e| CoreError::Invalid {
         path: path.to_path_buf(),
         line: e.location().map_or(0, |l| l.line()),
         message: e.to_string(),

@@ -65,6 +65,24 @@ fn ros_yaml_errors_name_the_field_and_line() {
     assert!(matches!(read_ros_map(&path), Err(CoreError::Io { .. })));
 }
 
+/// The YAML parser's own errors keep their line and column: a wrong type and broken syntax.
+#[test]
+fn ros_yaml_parser_errors_keep_their_position() {
+    let path = scratch("syntax.yaml");
+    std::fs::write(
+        &path,
+        "image: x.pgm\nresolution: fine\norigin: [0, 0, 0]\noccupied_thresh: 0.65\nfree_thresh: 0.2\n",
+    )
+    .unwrap();
+    let err = read_ros_map(&path).unwrap_err().to_string();
+    assert!(err.ends_with(":2: resolution: invalid type: string \"fine\", expected f64 at line 2 column 13"), "{err}");
+    std::fs::write(&path, "image: x.pgm\nresolution: 0.1\norigin: [0, 0, 0\n").unwrap();
+    let err = read_ros_map(&path).unwrap_err().to_string();
+    let expected =
+        ":4: did not find expected ',' or ']' at line 4 column 1, while parsing a flow sequence at line 3 column 9";
+    assert!(err.ends_with(expected), "{err}");
+}
+
 #[test]
 fn png_and_movingai_writers_round_trip() {
     let map = GridMap::from_ascii("..@.\n.@..\n....").unwrap();

@@ -291,14 +291,14 @@ pub fn load_world(path: impl AsRef<Path>, seed: u64) -> Result<World> {
 
 /// Parses scenario text; `path` names it in errors and anchors relative map paths.
 pub fn parse_scenario(text: &str, path: &Path) -> Result<Scenario> {
-    let raw: RawScenario = serde_yaml::from_str(text).map_err(|e| yaml_error(&e, path))?;
+    let raw: RawScenario = serde_norway::from_str(text).map_err(|e| yaml_error(&e, path))?;
     let mut checker = Checker { text, path };
     checker.build(raw)
 }
 
-/// Turns serde_yaml's "robots[0].pose: invalid length 2, … at line 3 column 11" into a located
+/// Turns the YAML parser's "robots[0].pose: invalid length 2, … at line 3 column 11" into a located
 /// error with the field path separated from the message.
-fn yaml_error(e: &serde_yaml::Error, path: &Path) -> SimError {
+fn yaml_error(e: &serde_norway::Error, path: &Path) -> SimError {
     let (line, column) = e.location().map_or((0, 0), |l| (l.line(), l.column()));
     let mut message = e.to_string();
     if let Some(cut) = message.rfind(" at line ") {
