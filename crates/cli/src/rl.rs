@@ -4,7 +4,7 @@
 use anyhow::{Context, bail};
 use clap::Subcommand;
 use ferrobot_learn::{
-    CartPole, DqnConfig, Env, LrSchedule, Td3Config, TrainOptions, TrainRequest, VecEnv, check_golden_file,
+    CartPole, DqnConfig, Env, LrSchedule, Progress, Td3Config, TrainOptions, TrainRequest, VecEnv, check_golden_file,
     evaluate_run, time_dqn_update, time_mlp_step, time_td3_update, train_run_with,
 };
 use std::path::PathBuf;
@@ -14,6 +14,40 @@ use std::time::Instant;
 const GYM_BASELINE: &str = include_str!("../../learn/benches/gym_baseline.py");
 /// The Stable-Baselines3 / PyTorch update-time script.
 const SB3_BASELINE: &str = include_str!("../../learn/benches/sb3_update.py");
+
+/// A training run's progress as an indicatif bar on stderr (stdout keeps the one JSON object).
+struct ProgressBar(indicatif::ProgressBar);
+
+impl ProgressBar {
+    fn new() -> ProgressBar {
+        let bar = indicatif::ProgressBar::new(0);
+        let style = indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} steps  {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> ");
+        bar.set_style(style);
+        ProgressBar(bar)
+    }
+}
+
+impl Progress for ProgressBar {
+    fn start(&self, total_steps: usize, step: usize) {
+        self.0.set_length(total_steps as u64);
+        self.0.reset_elapsed();
+        self.0.set_position(step as u64);
+    }
+
+    fn advance(&self, step: usize) {
+        self.0.set_position(step as u64);
+    }
+
+    fn message(&self, text: String) {
+        self.0.set_message(text);
+    }
+
+    fn finish(&self) {
+        self.0.finish_and_clear();
+    }
+}
 
 /// Reinforcement-learning commands.
 #[derive(Subcommand, Debug)]
@@ -147,7 +181,7 @@ pub fn run(command: RlCommand) -> anyhow::Result<()> {
                 None => None,
             };
             let options = TrainOptions { checkpoint_every, resume, stop_after, lr_schedule };
-            let summary = train_run_with(&request, &options, &out, true)?;
+            let summary = train_run_with(&request, &options, &out, &ProgressBar::new())?;
             if json {
                 outln!("{}", serde_json::to_string(&summary)?);
             } else {

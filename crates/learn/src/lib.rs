@@ -14,7 +14,7 @@
 //! * Deep: [`train_dqn`] (double DQN optional), [`train_td3`] (DDPG as a special case),
 //!   [`train_sac`], [`train_ppo`] and [`train_reinforce`] (learned baseline optional) on a small
 //!   [`Mlp`] with hand-written backpropagation and [`Adam`], each with a selectable
-//!   [`LrSchedule`]; [`train_run`] / [`evaluate_run`] drive a whole run with a progress bar, a
+//!   [`LrSchedule`]; [`train_run`] / [`evaluate_run`] drive a whole run reporting to a [`Progress`], a
 //!   safetensors checkpoint, a CSV and a PNG [`LearningCurve`]; [`train_run_with`] adds
 //!   [`TrainOptions`]: periodic checkpoints and bit-exact resuming for DQN, PPO, TD3/DDPG, SAC
 //!   and REINFORCE (networks, targets, optimizers, replay, noise, generators and the env's own
@@ -65,6 +65,7 @@ mod nn;
 mod numpy_random;
 mod pick_and_sort;
 mod ppo;
+mod progress;
 mod reach;
 mod reinforce;
 mod resume;
@@ -90,6 +91,7 @@ pub use nn::{Adam, Mlp, time_mlp_step};
 pub use numpy_random::NumpyRng;
 pub use pick_and_sort::{MAX_OBJECTS, PickAndSort, ShortestPaths, SortBin, SortObject};
 pub use ppo::{PpoAgent, PpoConfig, evaluate_ppo, train_ppo};
+pub use progress::{NoProgress, Progress};
 pub use reach::TwoLinkReach;
 pub use reinforce::{
     PolicyAction, PolicyHead, ReinforceAgent, ReinforceConfig, ReinforceTrainer, evaluate_reinforce, train_reinforce,

@@ -12,13 +12,14 @@ use crate::env::Env;
 use crate::error::LearnError;
 use crate::lr::LrSchedule;
 use crate::nn::{Adam, Mlp};
+use crate::progress::Progress;
 use crate::reach::TwoLinkReach;
 use crate::reinforce::{
     PolicyAction, PolicyHead, ReinforceAgent, ReinforceConfig, ReinforceTrainer, evaluate_reinforce,
 };
 use crate::run::{
-    CheckpointInfo, RunSummary, TrainRequest, check_network, insert_network, io_error, progress_bar, read_network,
-    summary, write_deep_run,
+    CheckpointInfo, RunSummary, TrainRequest, check_network, insert_network, io_error, read_network, summary,
+    write_deep_run,
 };
 use crate::safetensors::{Tensor, TensorData, from_safetensors, to_safetensors};
 use rand_chacha::ChaCha8Rng;
@@ -333,7 +334,7 @@ fn run<E>(
     request: &TrainRequest,
     options: &TrainOptions,
     out_dir: &Path,
-    show_progress: bool,
+    progress: &dyn Progress,
     started: Instant,
     max_episode_steps: usize,
 ) -> Result<RunSummary, LearnError>
@@ -360,20 +361,19 @@ where
     };
     let every = options.checkpoint_every.filter(|e| *e > 0);
     let stop = options.stop_after.unwrap_or(usize::MAX).min(request.steps);
-    let bar = progress_bar(request.steps, show_progress);
-    bar.set_position(trainer.steps() as u64);
+    progress.start(request.steps, trainer.steps());
     while trainer.steps() < stop {
         let before = trainer.steps();
         trainer.update(env, request.steps, |step, episode_return| {
             curve.push(step, episode_return);
-            bar.set_position(step as u64);
-            bar.set_message(format!("return (last 20) {:.2}", curve.recent_mean(20)));
+            progress.advance(step);
+            progress.message(format!("return (last 20) {:.2}", curve.recent_mean(20)));
         })?;
         if every.is_some_and(|e| trainer.steps() / e > before / e) && trainer.steps() < stop {
             save(out_dir, &info, &trainer, &curve)?;
         }
     }
-    bar.finish_and_clear();
+    progress.finish();
     save(out_dir, &info, &trainer, &curve)?;
     let agent = trainer.agent();
     let eval_seed = request.seed.wrapping_add(1_000_000);
@@ -395,7 +395,7 @@ pub(crate) fn train_reinforce_run(
     request: &TrainRequest,
     options: &TrainOptions,
     out_dir: &Path,
-    show_progress: bool,
+    progress: &dyn Progress,
     started: Instant,
 ) -> Result<RunSummary, LearnError> {
     match request.env.as_str() {
@@ -404,7 +404,7 @@ pub(crate) fn train_reinforce_run(
             request,
             options,
             out_dir,
-            show_progress,
+            progress,
             started,
             crate::classic::CartPole::MAX_EPISODE_STEPS,
         ),
@@ -413,7 +413,7 @@ pub(crate) fn train_reinforce_run(
             request,
             options,
             out_dir,
-            show_progress,
+            progress,
             started,
             TwoLinkReach::MAX_EPISODE_STEPS,
         ),

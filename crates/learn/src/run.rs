@@ -1,5 +1,5 @@
 //! Training runs as the command line drives them: pick an environment and algorithm by name,
-//! train for a step budget with a progress bar, evaluate deterministically, and write the
+//! train for a step budget reporting progress, evaluate deterministically, and write the
 //! checkpoint, hyperparameters, learning-curve CSV and PNG to a folder.
 
 use crate::classic::CartPole;
@@ -13,6 +13,7 @@ use crate::lr::LrSchedule;
 use crate::nn::Mlp;
 use crate::pick_and_sort::PickAndSort;
 use crate::ppo::{PpoAgent, PpoConfig, PpoTrainer, evaluate_ppo};
+use crate::progress::Progress;
 use crate::reach::TwoLinkReach;
 use crate::reinforce::ReinforceConfig;
 use crate::resume::{TrainOptions, evaluate_reinforce_run, reach_figures_with, train_reinforce_run};
@@ -123,18 +124,6 @@ pub(crate) fn mean_std(values: &[f64]) -> (f64, f64) {
     (mean, var.sqrt())
 }
 
-pub(crate) fn progress_bar(steps: usize, show: bool) -> indicatif::ProgressBar {
-    if !show {
-        return indicatif::ProgressBar::hidden();
-    }
-    let bar = indicatif::ProgressBar::new(steps as u64);
-    let style = indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} steps  {msg}")
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-        .progress_chars("=> ");
-    bar.set_style(style);
-    bar
-}
-
 fn tabular_defaults(env: &str, steps: usize, seed: u64) -> (TabularConfig, usize) {
     match env {
         // Undiscounted, so the greedy policy minimizes total terrain cost exactly.
@@ -222,9 +211,10 @@ pub(crate) fn io_error(path: &Path) -> impl Fn(std::io::Error) -> LearnError + '
 }
 
 /// Trains as `request` says, evaluates the greedy policy, and writes `out_dir/checkpoint.safetensors`,
-/// `checkpoint.json`, `curve.csv` and `curve.png`. `show_progress` draws a progress bar on stderr.
-pub fn train_run(request: &TrainRequest, out_dir: &Path, show_progress: bool) -> Result<RunSummary, LearnError> {
-    train_run_with(request, &TrainOptions::default(), out_dir, show_progress)
+/// `checkpoint.json`, `curve.csv` and `curve.png`, reporting the training to `progress`
+/// ([`crate::NoProgress`] for none).
+pub fn train_run(request: &TrainRequest, out_dir: &Path, progress: &dyn Progress) -> Result<RunSummary, LearnError> {
+    train_run_with(request, &TrainOptions::default(), out_dir, progress)
 }
 
 /// [`train_run`] with checkpointing, resuming and a learning-rate schedule: see
@@ -235,26 +225,26 @@ pub fn train_run_with(
     request: &TrainRequest,
     options: &TrainOptions,
     out_dir: &Path,
-    show_progress: bool,
+    progress: &dyn Progress,
 ) -> Result<RunSummary, LearnError> {
     let started = Instant::now();
     if request.eval_episodes == 0 {
         return Err(LearnError::Parameter { name: "eval_episodes", message: "must be at least 1".into() });
     }
     if request.algo == "reinforce" {
-        return train_reinforce_run(request, options, out_dir, show_progress, started);
+        return train_reinforce_run(request, options, out_dir, progress, started);
     }
     if request.algo == "dqn" || request.algo == "double-dqn" {
-        return train_deep(request, options, out_dir, show_progress, started);
+        return train_deep(request, options, out_dir, progress, started);
     }
     if request.algo == "td3" || request.algo == "ddpg" {
-        return train_continuous(request, options, out_dir, show_progress, started);
+        return train_continuous(request, options, out_dir, progress, started);
     }
     if request.algo == "ppo" {
-        return train_policy_gradient(request, options, out_dir, show_progress, started);
+        return train_policy_gradient(request, options, out_dir, progress, started);
     }
     if request.algo == "sac" {
-        return train_soft_actor_critic(request, options, out_dir, show_progress, started);
+        return train_soft_actor_critic(request, options, out_dir, progress, started);
     }
     if options.checkpoint_every.is_some() || options.resume.is_some() || options.stop_after.is_some() {
         return Err(LearnError::Parameter {
@@ -274,13 +264,13 @@ pub fn train_run_with(
     let task = TabularTask::new(&request.env)?;
     let algo = algorithm(&request.algo)?;
     let (config, max_steps) = tabular_defaults(&request.env, request.steps, request.seed);
-    let bar = progress_bar(request.steps, show_progress);
+    progress.start(request.steps, 0);
     let mut curve = LearningCurve::default();
     let mut on_episode = |step: usize, episode_return: f64| {
         curve.push(step, episode_return);
-        bar.set_position(step as u64);
+        progress.advance(step);
         if curve.points.len() % 64 == 0 {
-            bar.set_message(format!("return (last 100) {:.2}", curve.recent_mean(100)));
+            progress.message(format!("return (last 100) {:.2}", curve.recent_mean(100)));
         }
     };
     let outcome = match &task {
@@ -294,7 +284,7 @@ pub fn train_run_with(
             &mut on_episode,
         )?,
     };
-    bar.finish_and_clear();
+    progress.finish();
     let returns = task.evaluate(&outcome.q, request.eval_episodes, request.seed.wrapping_add(1_000_000), max_steps);
     let (mean, std) = mean_std(&returns);
     std::fs::create_dir_all(out_dir).map_err(io_error(out_dir))?;
@@ -506,7 +496,7 @@ fn train_deep(
     request: &TrainRequest,
     options: &TrainOptions,
     out_dir: &Path,
-    show_progress: bool,
+    progress: &dyn Progress,
     started: Instant,
 ) -> Result<RunSummary, LearnError> {
     let mut env = deep_env(&request.env)?;
@@ -520,7 +510,7 @@ fn train_deep(
         ..CheckpointInfo::for_request(request.clone(), CartPole::MAX_EPISODE_STEPS)
     };
     let mut run = EnvRun { trainer, env };
-    let driven = drive(&mut run, &info, options, out_dir, show_progress, 20)?;
+    let driven = drive(&mut run, &info, options, out_dir, progress, 20)?;
     let agent = run.trainer.agent();
     let returns = evaluate_dqn(&mut run.env, &agent, request.eval_episodes, request.seed.wrapping_add(1_000_000));
     let extra = run_extra(&driven, run.trainer.steps(), BTreeMap::new());
@@ -630,7 +620,7 @@ fn train_continuous(
     request: &TrainRequest,
     options: &TrainOptions,
     out_dir: &Path,
-    show_progress: bool,
+    progress: &dyn Progress,
     started: Instant,
 ) -> Result<RunSummary, LearnError> {
     let env = ContinuousEnv::new(&request.env)?;
@@ -642,7 +632,7 @@ fn train_continuous(
     let trainer = Td3Trainer::new(&mut env, &config, request.steps)?;
     let info = CheckpointInfo { td3: Some(config), ..CheckpointInfo::for_request(request, max_episode_steps) };
     let run = EnvRun { trainer, env };
-    finish_continuous(run, &info, options, out_dir, show_progress, started, Td3Trainer::agent, Td3Agent::act)
+    finish_continuous(run, &info, options, out_dir, progress, started, Td3Trainer::agent, Td3Agent::act)
 }
 
 /// Trains a TD3/DDPG or SAC run to its budget, then evaluates the policy `agent` takes from the
@@ -653,7 +643,7 @@ fn finish_continuous<T, A>(
     info: &CheckpointInfo,
     options: &TrainOptions,
     out_dir: &Path,
-    show_progress: bool,
+    progress: &dyn Progress,
     started: Instant,
     agent: impl FnOnce(&T) -> A,
     act: impl Fn(&A, &[f32]) -> Vec<f32>,
@@ -661,7 +651,7 @@ fn finish_continuous<T, A>(
 where
     EnvRun<T, Box<dyn StatefulEnv<Vec<f32>>>>: Resumable,
 {
-    let driven = drive(&mut run, info, options, out_dir, show_progress, 10)?;
+    let driven = drive(&mut run, info, options, out_dir, progress, 10)?;
     let agent = agent(&run.trainer);
     let (episodes, seed) = (info.request.eval_episodes, info.request.seed.wrapping_add(1_000_000));
     let returns = evaluate_policy(&mut run.env, |obs| act(&agent, obs), episodes, seed);
@@ -709,7 +699,7 @@ fn train_policy_gradient(
     request: &TrainRequest,
     options: &TrainOptions,
     out_dir: &Path,
-    show_progress: bool,
+    progress: &dyn Progress,
     started: Instant,
 ) -> Result<RunSummary, LearnError> {
     deep_env(&request.env)?;
@@ -721,7 +711,7 @@ fn train_policy_gradient(
         ppo: Some(config),
         ..CheckpointInfo::for_request(request.clone(), CartPole::MAX_EPISODE_STEPS)
     };
-    let driven = drive(&mut trainer, &info, options, out_dir, show_progress, 20)?;
+    let driven = drive(&mut trainer, &info, options, out_dir, progress, 20)?;
     let agent = trainer.agent();
     let returns =
         evaluate_ppo(&mut CartPole::make(), &agent, request.eval_episodes, request.seed.wrapping_add(1_000_000));
@@ -749,7 +739,7 @@ fn train_soft_actor_critic(
     request: &TrainRequest,
     options: &TrainOptions,
     out_dir: &Path,
-    show_progress: bool,
+    progress: &dyn Progress,
     started: Instant,
 ) -> Result<RunSummary, LearnError> {
     let env = ContinuousEnv::new(&request.env)?;
@@ -761,7 +751,7 @@ fn train_soft_actor_critic(
     let trainer = SacTrainer::new(&mut env, &config, request.steps)?;
     let info = CheckpointInfo { sac: Some(config), ..CheckpointInfo::for_request(request, max_episode_steps) };
     let run = EnvRun { trainer, env };
-    finish_continuous(run, &info, options, out_dir, show_progress, started, SacTrainer::agent, SacAgent::act)
+    finish_continuous(run, &info, options, out_dir, progress, started, SacTrainer::agent, SacAgent::act)
 }
 
 /// This run's hyperparameters: a resumed checkpoint's set `name` (read by `saved`), else `fresh`

@@ -13,8 +13,9 @@ use crate::env::Env;
 use crate::error::LearnError;
 use crate::nn::{Adam, Mlp};
 use crate::ppo::PpoTrainer;
+use crate::progress::Progress;
 use crate::resume::TrainOptions;
-use crate::run::{CheckpointInfo, TrainRequest, insert_network, io_error, progress_bar, read_network, write_deep_run};
+use crate::run::{CheckpointInfo, TrainRequest, insert_network, io_error, read_network, write_deep_run};
 use crate::sac::SacTrainer;
 use crate::safetensors::{Tensor, TensorData, from_safetensors, to_safetensors};
 use crate::td3::Td3Trainer;
@@ -369,7 +370,7 @@ pub(crate) fn drive(
     info: &CheckpointInfo,
     options: &TrainOptions,
     out_dir: &Path,
-    show_progress: bool,
+    progress: &dyn Progress,
     window: usize,
 ) -> Result<Driven, LearnError> {
     let mut curve = LearningCurve::default();
@@ -382,22 +383,21 @@ pub(crate) fn drive(
     }
     let every = options.checkpoint_every.filter(|e| *e > 0);
     let stop = options.stop_after.unwrap_or(usize::MAX);
-    let bar = progress_bar(info.request.steps, show_progress);
-    bar.set_position(run.steps() as u64);
+    progress.start(info.request.steps, run.steps());
     while !run.finished() && run.steps() < stop {
         let before = run.steps();
         let until = every.map_or(usize::MAX, |e| (before / e + 1) * e).min(stop);
         run.advance(until, &mut |step, episode_return| {
             curve.push(step, episode_return);
-            bar.set_position(step as u64);
-            bar.set_message(format!("return (last {window}) {:.1}", curve.recent_mean(window)));
+            progress.advance(step);
+            progress.message(format!("return (last {window}) {:.1}", curve.recent_mean(window)));
         })?;
         let crossed = every.is_some_and(|e| run.steps() / e > before / e);
         if crossed && run.steps() < stop && !run.finished() {
             save(run, info, &curve, out_dir)?;
         }
     }
-    bar.finish_and_clear();
+    progress.finish();
     save(run, info, &curve, out_dir)?;
     Ok(Driven { curve, resumed_at })
 }
@@ -561,16 +561,16 @@ mod tests {
         let (whole, stopped, marked) =
             (scratch(&format!("{name}_w")), scratch(&format!("{name}_s")), scratch(&format!("{name}_m")));
         let mut run = make();
-        drive(&mut run, info, &TrainOptions::default(), &whole, false, 10).unwrap();
+        drive(&mut run, info, &TrainOptions::default(), &whole, &crate::NoProgress, 10).unwrap();
         let stop = TrainOptions { stop_after: Some(k), ..TrainOptions::default() };
-        drive(&mut make(), info, &stop, &stopped, false, 10).unwrap();
+        drive(&mut make(), info, &stop, &stopped, &crate::NoProgress, 10).unwrap();
         let resume = TrainOptions { resume: Some(stopped.clone()), ..TrainOptions::default() };
         let mut resumed = make();
-        let driven = drive(&mut resumed, info, &resume, &stopped, false, 10).unwrap();
+        let driven = drive(&mut resumed, info, &resume, &stopped, &crate::NoProgress, 10).unwrap();
         assert!(driven.resumed_at.is_some_and(|at| at >= k));
         assert_eq!(run.policy_tensors(), resumed.policy_tensors(), "{name}");
         let every = TrainOptions { checkpoint_every: Some(every), ..TrainOptions::default() };
-        drive(&mut make(), info, &every, &marked, false, 10).unwrap();
+        drive(&mut make(), info, &every, &marked, &crate::NoProgress, 10).unwrap();
         for file in ["checkpoint.safetensors", "train_state.safetensors", "train_state.json", "curve.csv"] {
             let read = |dir: &Path| std::fs::read(dir.join(file)).unwrap();
             assert!(read(&whole) == read(&stopped), "{name}: {file} differs after resuming");

@@ -1,7 +1,7 @@
 //! Checkpointed REINFORCE runs resume bit for bit: training 2N steps in one go, training N and
 //! resuming to 2N, and stopping at N and resuming all end with the same bytes.
 
-use ferrobot_learn::{LrSchedule, TrainOptions, TrainRequest, evaluate_run, train_run, train_run_with};
+use ferrobot_learn::{LrSchedule, NoProgress, TrainOptions, TrainRequest, evaluate_run, train_run, train_run_with};
 use std::path::{Path, PathBuf};
 
 fn scratch(name: &str) -> PathBuf {
@@ -42,10 +42,10 @@ fn train_2n_equals_train_n_plus_resume_n() {
     for env in ["CartPole-v1", "two-link-reach"] {
         let n = 1_500;
         let (whole, half, resumed, marked) = (scratch("whole"), scratch("half"), scratch("resumed"), scratch("marked"));
-        let full = train_run(&request(env, 2 * n), &whole, false).unwrap();
-        let first = train_run(&request(env, n), &half, false).unwrap();
+        let full = train_run(&request(env, 2 * n), &whole, &NoProgress).unwrap();
+        let first = train_run(&request(env, n), &half, &NoProgress).unwrap();
         assert!(first.extra["trained_steps"].as_u64().unwrap() >= n as u64);
-        let second = train_run_with(&request(env, 2 * n), &resume(&half), &resumed, false).unwrap();
+        let second = train_run_with(&request(env, 2 * n), &resume(&half), &resumed, &NoProgress).unwrap();
         assert_eq!(second.extra["resumed_at_step"], first.extra["trained_steps"]);
         assert_eq!(second.eval_mean_return, full.eval_mean_return);
         assert_same_files(&whole, &resumed);
@@ -56,7 +56,7 @@ fn train_2n_equals_train_n_plus_resume_n() {
         let moved = state.replace(&format!("\"{position}\""), &format!("\"{}\"", position + 16));
         std::fs::write(half.join("train_state.json"), moved).unwrap();
         let tampered = scratch("tampered");
-        train_run_with(&request(env, 2 * n), &resume(&half), &tampered, false).unwrap();
+        train_run_with(&request(env, 2 * n), &resume(&half), &tampered, &NoProgress).unwrap();
         assert_ne!(
             std::fs::read(whole.join("checkpoint.safetensors")).unwrap(),
             std::fs::read(tampered.join("checkpoint.safetensors")).unwrap()
@@ -64,7 +64,7 @@ fn train_2n_equals_train_n_plus_resume_n() {
         std::fs::remove_dir_all(tampered).ok();
         // Writing checkpoints along the way changes nothing.
         let options = TrainOptions { checkpoint_every: Some(500), ..TrainOptions::default() };
-        train_run_with(&request(env, 2 * n), &options, &marked, false).unwrap();
+        train_run_with(&request(env, 2 * n), &options, &marked, &NoProgress).unwrap();
         assert_same_files(&whole, &marked);
         for dir in [whole, half, resumed, marked] {
             std::fs::remove_dir_all(dir).ok();
@@ -76,18 +76,18 @@ fn train_2n_equals_train_n_plus_resume_n() {
 fn an_interrupted_run_with_a_decaying_schedule_resumes_exactly() {
     let (whole, stopped) = (scratch("cos_whole"), scratch("cos_stopped"));
     let cosine = TrainOptions { lr_schedule: Some(LrSchedule::Cosine), ..TrainOptions::default() };
-    train_run_with(&request("CartPole-v1", 3_000), &cosine, &whole, false).unwrap();
+    train_run_with(&request("CartPole-v1", 3_000), &cosine, &whole, &NoProgress).unwrap();
     let interrupted = TrainOptions { stop_after: Some(1_000), ..cosine.clone() };
-    let partial = train_run_with(&request("CartPole-v1", 3_000), &interrupted, &stopped, false).unwrap();
+    let partial = train_run_with(&request("CartPole-v1", 3_000), &interrupted, &stopped, &NoProgress).unwrap();
     assert!(partial.extra["trained_steps"].as_u64().unwrap() < 3_000);
     // Resume in place: the same folder is read, then overwritten.
-    train_run_with(&request("CartPole-v1", 3_000), &resume(&stopped), &stopped, false).unwrap();
+    train_run_with(&request("CartPole-v1", 3_000), &resume(&stopped), &stopped, &NoProgress).unwrap();
     assert_same_files(&whole, &stopped);
     let info = std::fs::read_to_string(whole.join("checkpoint.json")).unwrap();
     assert!(info.contains("\"lr_schedule\": \"cosine\""), "{info}");
     // And a constant schedule gives other weights.
     let constant = scratch("constant");
-    train_run(&request("CartPole-v1", 3_000), &constant, false).unwrap();
+    train_run(&request("CartPole-v1", 3_000), &constant, &NoProgress).unwrap();
     assert_ne!(
         std::fs::read(whole.join("checkpoint.safetensors")).unwrap(),
         std::fs::read(constant.join("checkpoint.safetensors")).unwrap()
@@ -100,7 +100,7 @@ fn an_interrupted_run_with_a_decaying_schedule_resumes_exactly() {
 #[test]
 fn reinforce_checkpoints_evaluate_and_report_the_reach_figures() {
     let dir = scratch("eval");
-    let summary = train_run(&request("two-link-reach", 2_000), &dir, false).unwrap();
+    let summary = train_run(&request("two-link-reach", 2_000), &dir, &NoProgress).unwrap();
     for key in ["final_distance_mean_m", "ik_distance_mean_m", "final_within_2cm"] {
         assert!(summary.extra[key].is_number(), "{key}");
     }
@@ -113,14 +113,15 @@ fn reinforce_checkpoints_evaluate_and_report_the_reach_figures() {
 #[test]
 fn resuming_the_wrong_run_or_algorithm_is_an_error() {
     let dir = scratch("wrong");
-    train_run(&request("CartPole-v1", 600), &dir, false).unwrap();
-    let error = train_run_with(&request("two-link-reach", 1_000), &resume(&dir), &scratch("x"), false).unwrap_err();
+    train_run(&request("CartPole-v1", 600), &dir, &NoProgress).unwrap();
+    let error =
+        train_run_with(&request("two-link-reach", 1_000), &resume(&dir), &scratch("x"), &NoProgress).unwrap_err();
     assert!(error.to_string().contains("cannot resume it as two-link-reach reinforce"), "{error}");
     let tabular = TrainRequest { env: "gridworld".into(), algo: "q-learning".into(), ..request("CartPole-v1", 100) };
     let options = TrainOptions { checkpoint_every: Some(10), ..TrainOptions::default() };
-    let error = train_run_with(&tabular, &options, &scratch("y"), false).unwrap_err();
+    let error = train_run_with(&tabular, &options, &scratch("y"), &NoProgress).unwrap_err();
     assert!(error.to_string().contains("implemented for the deep algorithms, not q-learning"), "{error}");
-    let missing = train_run_with(&request("CartPole-v1", 100), &resume(Path::new("/nonexistent/x")), &dir, false);
+    let missing = train_run_with(&request("CartPole-v1", 100), &resume(Path::new("/nonexistent/x")), &dir, &NoProgress);
     assert!(missing.is_err());
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -4,7 +4,9 @@
 //! along the way. A mismatched or corrupted train state is refused with an exact error.
 
 use super::resume::{assert_same_files, resume};
-use ferrobot_learn::{TrainOptions, TrainRequest, from_safetensors, to_safetensors, train_run, train_run_with};
+use ferrobot_learn::{
+    NoProgress, TrainOptions, TrainRequest, from_safetensors, to_safetensors, train_run, train_run_with,
+};
 use std::path::PathBuf;
 
 fn scratch(name: &str) -> PathBuf {
@@ -27,19 +29,19 @@ fn stop_resume_equals_uninterrupted(env: &str, algo: &str, steps: usize, k: usiz
     let name = format!("{algo}_{}", env.split('-').next().unwrap_or(env));
     let (whole, stopped, marked) =
         (scratch(&format!("{name}_whole")), scratch(&format!("{name}_stopped")), scratch(&format!("{name}_marked")));
-    let full = train_run(&request(env, algo, steps), &whole, false).unwrap();
-    let partial = train_run_with(&request(env, algo, steps), &stop_after(k), &stopped, false).unwrap();
+    let full = train_run(&request(env, algo, steps), &whole, &NoProgress).unwrap();
+    let partial = train_run_with(&request(env, algo, steps), &stop_after(k), &stopped, &NoProgress).unwrap();
     let at = partial.extra["trained_steps"].as_u64().unwrap();
     assert!(at >= k as u64 && at < steps as u64, "{algo}: stopped at {at}");
     let weights_at_k = std::fs::read(stopped.join("checkpoint.safetensors")).unwrap();
-    let resumed = train_run_with(&request(env, algo, steps), &resume(&stopped), &stopped, false).unwrap();
+    let resumed = train_run_with(&request(env, algo, steps), &resume(&stopped), &stopped, &NoProgress).unwrap();
     assert_eq!(resumed.extra["resumed_at_step"].as_u64(), Some(at), "{algo}");
     assert_eq!(resumed.extra["trained_steps"], full.extra["trained_steps"], "{algo}");
     assert_eq!(resumed.eval_mean_return, full.eval_mean_return, "{algo}");
     assert_same_files(&whole, &stopped);
     assert_ne!(weights_at_k, std::fs::read(whole.join("checkpoint.safetensors")).unwrap(), "{algo} did not train");
     let options = TrainOptions { checkpoint_every: Some(every), ..TrainOptions::default() };
-    train_run_with(&request(env, algo, steps), &options, &marked, false).unwrap();
+    train_run_with(&request(env, algo, steps), &options, &marked, &NoProgress).unwrap();
     assert_same_files(&whole, &marked);
     for dir in [whole, stopped, marked] {
         std::fs::remove_dir_all(dir).ok();
@@ -86,12 +88,13 @@ fn sac_resumes_bit_for_bit() {
 fn a_mismatched_or_corrupted_train_state_is_an_exact_error() {
     let dir = scratch("errors");
     let sac = request("Pendulum-v1", "sac", 115);
-    train_run_with(&sac, &stop_after(105), &dir, false).unwrap();
+    train_run_with(&sac, &stop_after(105), &dir, &NoProgress).unwrap();
     let json_path = dir.join("checkpoint.json");
     let state_path = dir.join("train_state.json");
     let tensor_path = dir.join("train_state.safetensors");
-    let message =
-        |request: &TrainRequest| train_run_with(request, &resume(&dir), &scratch("x"), false).unwrap_err().to_string();
+    let message = |request: &TrainRequest| {
+        train_run_with(request, &resume(&dir), &scratch("x"), &NoProgress).unwrap_err().to_string()
+    };
 
     // Another algorithm or env than the checkpoint's.
     let td3 = request("Pendulum-v1", "td3", 115);
@@ -126,7 +129,7 @@ fn a_mismatched_or_corrupted_train_state_is_an_exact_error() {
     std::fs::write(&tensor_path, &good_tensors).unwrap();
 
     // Restored, it resumes.
-    let resumed = train_run_with(&sac, &resume(&dir), &dir, false).unwrap();
+    let resumed = train_run_with(&sac, &resume(&dir), &dir, &NoProgress).unwrap();
     assert_eq!(resumed.extra["resumed_at_step"].as_u64(), Some(105));
     std::fs::remove_dir_all(&dir).ok();
 }

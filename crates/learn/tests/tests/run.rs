@@ -1,6 +1,8 @@
 //! Training runs write a checkpoint that evaluates to the same figures, a CSV and a PNG.
 
-use ferrobot_learn::{Tensor, TensorData, TrainRequest, evaluate_run, from_safetensors, to_safetensors, train_run};
+use ferrobot_learn::{
+    NoProgress, Tensor, TensorData, TrainRequest, evaluate_run, from_safetensors, to_safetensors, train_run,
+};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -15,7 +17,7 @@ fn gridworld_run_reaches_the_optimum_and_reloads() {
     let dir = scratch("grid");
     let request =
         TrainRequest { env: "gridworld".into(), algo: "q-learning".into(), steps: 60_000, seed: 0, eval_episodes: 100 };
-    let summary = train_run(&request, &dir, false).unwrap();
+    let summary = train_run(&request, &dir, &NoProgress).unwrap();
     assert_eq!(summary.eval_mean_return, -10.0);
     assert_eq!(summary.eval_std_return, 0.0);
     assert_eq!(summary.extra["optimal_return"], serde_json::json!(-10.0));
@@ -38,7 +40,7 @@ fn pick_and_sort_run_reports_the_node_sequence() {
         seed: 1,
         eval_episodes: 100,
     };
-    let summary = train_run(&request, &dir, false).unwrap();
+    let summary = train_run(&request, &dir, &NoProgress).unwrap();
     assert_eq!(summary.extra["action_sequence"], summary.extra["optimal_order"]);
     assert_eq!(summary.eval_mean_return, summary.extra["optimal_return"].as_f64().unwrap());
     std::fs::remove_dir_all(&dir).ok();
@@ -49,8 +51,8 @@ fn same_seed_same_checkpoint_bytes() {
     let (a, b) = (scratch("det_a"), scratch("det_b"));
     let request =
         TrainRequest { env: "gridworld".into(), algo: "sarsa".into(), steps: 5_000, seed: 4, eval_episodes: 1 };
-    train_run(&request, &a, false).unwrap();
-    train_run(&request, &b, false).unwrap();
+    train_run(&request, &a, &NoProgress).unwrap();
+    train_run(&request, &b, &NoProgress).unwrap();
     for file in ["checkpoint.safetensors", "curve.csv", "curve.png"] {
         assert_eq!(std::fs::read(a.join(file)).unwrap(), std::fs::read(b.join(file)).unwrap(), "{file}");
     }
@@ -61,7 +63,7 @@ fn same_seed_same_checkpoint_bytes() {
 #[test]
 fn unknown_names_are_errors_not_panics() {
     let request = TrainRequest { env: "gridworld".into(), algo: "ppo2".into(), steps: 10, seed: 0, eval_episodes: 1 };
-    let error = train_run(&request, &scratch("bad"), false).unwrap_err();
+    let error = train_run(&request, &scratch("bad"), &NoProgress).unwrap_err();
     assert!(error.to_string().starts_with("invalid parameter `algo`: `ppo2` is not one of"), "{error}");
     assert!(evaluate_run(Path::new("/nonexistent/ferrobot"), 1).is_err());
 }
@@ -71,7 +73,7 @@ fn a_checkpoint_for_another_task_is_an_error() {
     let dir = scratch("mismatch");
     let request =
         TrainRequest { env: "gridworld".into(), algo: "q-learning".into(), steps: 100, seed: 0, eval_episodes: 1 };
-    train_run(&request, &dir, false).unwrap();
+    train_run(&request, &dir, &NoProgress).unwrap();
     let info = std::fs::read_to_string(dir.join("checkpoint.json")).unwrap();
     std::fs::write(dir.join("checkpoint.json"), info.replace("\"gridworld\"", "\"pick-and-sort\"")).unwrap();
     let error = evaluate_run(&dir, 1).unwrap_err();

@@ -3,8 +3,8 @@
 //! unscheduled run), and runs record it.
 
 use ferrobot_learn::{
-    CartPole, DqnConfig, LrSchedule, Pendulum, PpoConfig, SacConfig, Td3Config, TrainOptions, TrainRequest, train_dqn,
-    train_ppo, train_run_with, train_sac, train_td3,
+    CartPole, DqnConfig, LrSchedule, NoProgress, Pendulum, PpoConfig, SacConfig, Td3Config, TrainOptions, TrainRequest,
+    train_dqn, train_ppo, train_run_with, train_sac, train_td3,
 };
 
 const SCHEDULES: [LrSchedule; 3] = [LrSchedule::Constant, LrSchedule::Linear, LrSchedule::Cosine];
@@ -56,11 +56,11 @@ fn runs_record_the_schedule_and_tabular_runs_refuse_one() {
     let dir = std::env::temp_dir().join(format!("ferrobot_learn_schedule_{}", std::process::id()));
     let request = TrainRequest { env: "CartPole-v1".into(), algo: "ppo".into(), steps: 512, seed: 0, eval_episodes: 1 };
     let options = TrainOptions { lr_schedule: Some(LrSchedule::Cosine), ..TrainOptions::default() };
-    train_run_with(&request, &options, &dir, false).unwrap();
+    train_run_with(&request, &options, &dir, &NoProgress).unwrap();
     let info = std::fs::read_to_string(dir.join("checkpoint.json")).unwrap();
     assert!(info.contains("\"lr_schedule\": \"cosine\""), "{info}");
     let tabular = TrainRequest { env: "gridworld".into(), algo: "q-learning".into(), ..request };
-    let error = train_run_with(&tabular, &options, &dir, false).unwrap_err();
+    let error = train_run_with(&tabular, &options, &dir, &NoProgress).unwrap_err();
     assert!(error.to_string().contains("q-learning is tabular"), "{error}");
     std::fs::remove_dir_all(&dir).ok();
 }
