@@ -64,13 +64,9 @@ pub fn run(command: BenchCommand) -> anyhow::Result<()> {
     }
 }
 
-fn median(values: &mut [f64]) -> f64 {
-    values.sort_by(f64::total_cmp);
-    let n = values.len();
-    if n == 0 {
-        return f64::NAN;
-    }
-    if n % 2 == 1 { values[n / 2] } else { (values[n / 2 - 1] + values[n / 2]) / 2.0 }
+/// The median of a benchmark's rounds; NaN (JSON null) for none.
+fn median(values: &[f64]) -> f64 {
+    ferrobot_core::stats::median(values).unwrap_or(f64::NAN)
 }
 
 /// Fixed-point unit for the `pathfinding` baseline, which needs integer (`Ord`) costs:
@@ -221,7 +217,7 @@ fn bench_grid(map_path: PathBuf, scen_path: PathBuf, rounds: usize, json: bool) 
     std::hint::black_box(sink);
     let n = queries.len().max(1) as f64;
     let figures = |rounds_ms: &Vec<f64>, expansions: usize| {
-        let median_ms = median(&mut rounds_ms.clone());
+        let median_ms = median(rounds_ms);
         PlannerFigures { median_ms, ms_per_path: median_ms / n, expansions, rounds_ms: rounds_ms.clone() }
     };
     let ours_astar = figures(&times[0], expansions[0]);
@@ -383,8 +379,8 @@ fn bench_replan(
     let Some((verified, blocked, astar_expansions, dstar_expansions, replans_done, initial_ms)) = report else {
         bail!("--rounds must be at least 1");
     };
-    let fresh_astar_ms = median(&mut astar_runs);
-    let dstar_lite_ms = median(&mut dstar_runs);
+    let fresh_astar_ms = median(&astar_runs);
+    let dstar_lite_ms = median(&dstar_runs);
     emit(
         json,
         &ReplanBench {

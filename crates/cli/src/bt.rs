@@ -340,10 +340,9 @@ fn measure_python(python: &str, seconds: f64) -> Result<PyFigures, String> {
     serde_json::from_slice(&output.stdout).map_err(|e| format!("py_trees output: {e}"))
 }
 
-fn median(values: &mut [f64]) -> f64 {
-    values.sort_by(|a, b| a.total_cmp(b));
-    let n = values.len();
-    if n % 2 == 1 { values[n / 2] } else { (values[n / 2 - 1] + values[n / 2]) / 2.0 }
+/// The median of a benchmark's rounds; NaN (JSON null) for none.
+fn median(values: &[f64]) -> f64 {
+    ferrobot_core::stats::median(values).unwrap_or(f64::NAN)
 }
 
 fn bench(pairs: usize, seconds: f64, json: bool) -> anyhow::Result<()> {
@@ -379,8 +378,8 @@ fn bench(pairs: usize, seconds: f64, json: bool) -> anyhow::Result<()> {
             "name": "py_trees",
             "version": version,
             "python": python,
-            "deep_ns_per_node_tick": median(&mut py_deep),
-            "wide_ns_per_node_tick": median(&mut py_wide),
+            "deep_ns_per_node_tick": median(&py_deep),
+            "wide_ns_per_node_tick": median(&py_wide),
         })
     };
     let value = serde_json::json!({
@@ -390,12 +389,12 @@ fn bench(pairs: usize, seconds: f64, json: bool) -> anyhow::Result<()> {
         },
         "pairs": pairs,
         "seconds_per_measurement": seconds,
-        "deep_ns_per_node_tick": median(&mut deep),
-        "wide_ns_per_node_tick": median(&mut wide),
+        "deep_ns_per_node_tick": median(&deep),
+        "wide_ns_per_node_tick": median(&wide),
         "target_ns_per_node_tick": 100.0,
         "baseline": baseline,
         "ratio_py_trees_over_ferrobot": if deep_ratio.is_empty() { serde_json::Value::Null } else {
-            serde_json::json!({ "deep": median(&mut deep_ratio), "wide": median(&mut wide_ratio) })
+            serde_json::json!({ "deep": median(&deep_ratio), "wide": median(&wide_ratio) })
         },
         "machine": MachineInfo::read(),
     });

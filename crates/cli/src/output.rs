@@ -34,27 +34,4 @@ pub fn emit<T: Serialize>(json: bool, value: &T) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Machine facts every benchmark prints next to its figures.
-#[derive(Serialize)]
-pub struct MachineInfo {
-    /// Logical CPUs available.
-    pub nproc: usize,
-    /// CPU model from /proc/cpuinfo.
-    pub cpu: String,
-}
-
-impl MachineInfo {
-    /// Reads the facts of this machine.
-    pub fn read() -> Self {
-        let cpu = std::fs::read_to_string("/proc/cpuinfo")
-            .ok()
-            .and_then(|text| {
-                text.lines()
-                    .find(|l| l.starts_with("model name"))
-                    .and_then(|l| l.split(':').nth(1))
-                    .map(|s| s.trim().to_string())
-            })
-            .unwrap_or_else(|| "unknown".into());
-        Self { nproc: std::thread::available_parallelism().map_or(1, |n| n.get()), cpu }
-    }
-}
+pub use ferrobot_core::machine::MachineInfo;

@@ -344,10 +344,9 @@ mod sample {
             .or_else(|| std::env::var("HOSTNAME").ok())
             .map(|h| one_word(&h))
             .unwrap_or_else(|| "UNKNOWN".into());
-        let cpu = std::fs::read_to_string("/proc/cpuinfo").ok().and_then(|text| {
-            let model = text.lines().find(|l| l.starts_with("model name"))?.split(':').nth(1)?.trim().to_string();
-            let count = text.lines().filter(|l| l.starts_with("processor")).count();
-            Some(format!("Model name: {model}\nCPU(s): {count}\n"))
+        let cpu = ferrobot_core::machine::cpu_model().map(|model| {
+            let count = ferrobot_core::machine::cpuinfo_processors().unwrap_or(0);
+            format!("Model name: {model}\nCPU(s): {count}\n")
         });
         (host, cpu)
     }
@@ -391,13 +390,7 @@ mod sample {
         (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
     }
 
-    /// Median (mean of the middle two for an even count), or `None` for no values.
-    pub(super) fn median(v: &[f64]) -> Option<f64> {
-        let mut v = v.to_vec();
-        v.sort_by(f64::total_cmp);
-        let n = v.len();
-        (n > 0).then(|| if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) })
-    }
+    pub(super) use ferrobot_core::stats::median;
 
     pub fn run(args: SampleArgs) -> anyhow::Result<()> {
         if !(args.time_limit > 0.0 && args.time_limit.is_finite()) {

@@ -1,6 +1,7 @@
 //! `ferrobot rl …`: reinforcement learning — Gymnasium-exact environments, training runs,
 //! evaluation of checkpoints and environment throughput against Gymnasium.
 
+use crate::output::MachineInfo;
 use anyhow::{Context, bail};
 use clap::Subcommand;
 use ferrobot_learn::{
@@ -293,10 +294,9 @@ fn torch_update(script: &std::path::Path, mode: &str, steps: usize) -> anyhow::R
     Ok((seconds, value))
 }
 
-fn median(mut values: Vec<f64>) -> f64 {
-    values.sort_by(f64::total_cmp);
-    let n = values.len();
-    if n % 2 == 1 { values[n / 2] } else { (values[n / 2 - 1] + values[n / 2]) / 2.0 }
+/// The median of a benchmark's rounds; NaN (JSON null) for none.
+fn median(values: Vec<f64>) -> f64 {
+    ferrobot_core::stats::median(&values).unwrap_or(f64::NAN)
 }
 
 fn bench(steps: usize, rounds: usize, no_baseline: bool, no_updates: bool, json: bool) -> anyhow::Result<()> {
@@ -353,15 +353,7 @@ fn bench(steps: usize, rounds: usize, no_baseline: bool, no_updates: bool, json:
     }
     let single = median(single);
     let vector = median(vector);
-    let cpu = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|text| {
-            text.lines()
-                .find(|l| l.starts_with("model name"))
-                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
-        })
-        .unwrap_or_else(|| "unknown".into());
-    let nproc = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    let MachineInfo { cpu, nproc } = MachineInfo::read();
     let mut value = serde_json::json!({
         "env": "CartPole-v1",
         "steps_per_round": steps,

@@ -17,10 +17,12 @@ mod geometry;
 mod graph;
 mod grid;
 pub mod hardware;
+pub mod machine;
 pub mod movingai;
 mod raster;
 mod rng;
 mod ros_map;
+pub mod stats;
 
 pub use error::{CoreError, Result};
 pub use geometry::{Pose2, Twist2, angle_difference, normalize_angle};

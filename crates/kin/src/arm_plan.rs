@@ -5,6 +5,7 @@
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+use ferrobot_core::stats::quantile_nearest;
 use ferrobot_plan::sampling::{ConfigSpace, PlannerLimits, Problem, RealVectorSpace, RrtConnect, shortcut};
 use ferrobot_plan::trajectory::{JointTrajectory, Limits, time_parameterize_path};
 use nalgebra::Isometry3;
@@ -415,17 +416,9 @@ pub struct ArmBenchReport {
     pub failures: Vec<ArmBenchFailure>,
 }
 
-fn median(values: &mut [f64]) -> f64 {
-    percentile(values, 0.5)
-}
-
-fn percentile(values: &mut [f64], p: f64) -> f64 {
-    if values.is_empty() {
-        return 0.0;
-    }
-    values.sort_by(f64::total_cmp);
-    let index = ((values.len() - 1) as f64 * p).round() as usize;
-    values[index]
+/// A measured value (not an interpolation) at quantile `q`; 0 for no values.
+fn percentile(values: &[f64], q: f64) -> f64 {
+    quantile_nearest(values, q).unwrap_or(0.0)
 }
 
 /// The benchmark: `targets` poses from FK of random collision-free configurations (so each is
@@ -527,10 +520,10 @@ pub fn run_arm_bench(
         report.mean_ik_solutions = ik_total as f64 / times.len() as f64;
         report.mean_collision_free_solutions = free_total as f64 / times.len() as f64;
     }
-    report.median_plan_ms = median(&mut times);
-    report.p95_plan_ms = percentile(&mut times, 0.95);
-    report.median_raw_length_rad = median(&mut raw);
-    report.median_length_rad = median(&mut lengths);
-    report.median_duration_s = median(&mut durations);
+    report.median_plan_ms = percentile(&times, 0.5);
+    report.p95_plan_ms = percentile(&times, 0.95);
+    report.median_raw_length_rad = percentile(&raw, 0.5);
+    report.median_length_rad = percentile(&lengths, 0.5);
+    report.median_duration_s = percentile(&durations, 0.5);
     Ok(report)
 }

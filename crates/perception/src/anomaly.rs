@@ -16,6 +16,7 @@
 use crate::error::{PerceptionError, Result};
 use crate::kmeans::{KMeans, Scaler};
 use crate::metrics::{f1_score, roc_auc};
+use ferrobot_core::stats::{median, quantile};
 use rand::Rng;
 use rand::seq::index::sample;
 use rand_distr::{Distribution, StandardNormal};
@@ -424,22 +425,17 @@ pub struct RobustZ {
     scale: Vec<f64>,
 }
 
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 { v[n / 2] } else { (v[n / 2 - 1] + v[n / 2]) / 2.0 }
-}
-
 impl RobustZ {
     /// Learns per-feature medians and MADs (a zero MAD becomes 1 so the feature passes through).
     pub fn fit(rows: &[Vec<f64>]) -> Result<Self> {
         let d = check_rows(rows, 1, "robust z-score")?;
         let (mut med, mut scale) = (Vec::with_capacity(d), Vec::with_capacity(d));
         for j in 0..d {
-            let mut col: Vec<f64> = rows.iter().map(|r| r[j]).collect();
-            let m = median(&mut col);
-            let mut dev: Vec<f64> = col.iter().map(|x| (x - m).abs()).collect();
-            let mad = 1.4826 * median(&mut dev);
+            // check_rows asked for at least one row, so neither column is empty.
+            let col: Vec<f64> = rows.iter().map(|r| r[j]).collect();
+            let m = median(&col).unwrap_or(0.0);
+            let dev: Vec<f64> = col.iter().map(|x| (x - m).abs()).collect();
+            let mad = 1.4826 * median(&dev).unwrap_or(0.0);
             med.push(m);
             scale.push(if mad > 0.0 { mad } else { 1.0 });
         }
@@ -475,15 +471,6 @@ pub struct DetectionScore {
     pub recall_per_fault: Vec<(FaultKind, f64)>,
 }
 
-/// The `q`-quantile (0 ≤ q ≤ 1, linear interpolation) of `v`.
-fn quantile(v: &[f64], q: f64) -> f64 {
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    let pos = q.clamp(0.0, 1.0) * (s.len() - 1) as f64;
-    let (lo, hi) = (pos.floor() as usize, pos.ceil() as usize);
-    s[lo] + (s[hi] - s[lo]) * (pos - lo as f64)
-}
-
 /// Scores `detector` on `test`, flagging scores above the `quantile` of its scores on the
 /// healthy `calibration` rows (so about `1 − quantile` of healthy windows are flagged).
 pub fn score_detector(
@@ -501,7 +488,8 @@ pub fn score_detector(
         });
     }
     let cal: Vec<f64> = calibration.iter().map(|r| detector.score(r)).collect::<Result<_>>()?;
-    let threshold = quantile(&cal, quantile_level);
+    // Not empty: `calibration` was checked above.
+    let threshold = quantile(&cal, quantile_level).unwrap_or(f64::INFINITY);
     let scores: Vec<f64> = test.iter().map(|r| detector.score(r)).collect::<Result<_>>()?;
     let truth: Vec<bool> = faults.iter().map(Option::is_some).collect();
     let flagged: Vec<bool> = scores.iter().map(|s| *s > threshold).collect();
