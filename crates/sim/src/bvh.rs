@@ -1,8 +1,15 @@
 //! A bounding-volume hierarchy over segments and discs, for ray casts and overlap queries.
 //!
-//! Hand-written rather than `parry2d` because the simulator needs f64 exactness (LiDAR ranges
-//! equal analytic distances to 1e-9 m; parry2d is f32) and a flat, allocation-free traversal that
-//! meets the throughput target; the tree is the usual median-split binary BVH in one array.
+//! Hand-written rather than parry's because it is faster on the LiDAR workload at the same
+//! exactness. parry2d is f32, but parry2d-f64 is not: the `bvh_vs_parry` example casts the same
+//! 100,000 rays (free-space origins, uniform directions, 3.5 m range) through this tree and
+//! through a parry2d-f64 0.25 `Compound` of `Segment`s and `Ball`s built from the benchmark
+//! world's 344 static primitives. Every ray agrees (85,472 hits, largest difference 9.4e-12 m),
+//! and parry takes 1.33–1.50× as long per ray (397–443 ns against 264–334 ns, three runs on a
+//! shared 2-core machine). parry builds its tree faster (53–67 µs against 136–161 µs), but the
+//! static tree is built once per world and cast through hundreds of thousands of times. The
+//! tree here is a flat binary BVH in one array (SAH splits, leaves of two, typed primitive
+//! tests without dynamic dispatch, a fixed stack and no allocation per ray).
 
 use crate::geometry::{Aabb, Primitive, Vec2};
 
