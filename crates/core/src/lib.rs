@@ -23,6 +23,7 @@ mod raster;
 mod rng;
 mod ros_map;
 pub mod stats;
+pub mod suggest;
 
 pub use error::{CoreError, Result};
 pub use geometry::{Pose2, Twist2, angle_difference, normalize_angle};
