@@ -17,6 +17,7 @@ mod geometry;
 mod graph;
 mod grid;
 pub mod hardware;
+pub mod machine;
 pub mod movingai;
 mod raster;
 mod rng;
@@ -24,6 +25,8 @@ pub mod robot;
 mod ros_map;
 pub mod scene;
 pub mod shape;
+pub mod stats;
+pub mod suggest;
 
 pub use error::{CoreError, Result};
 pub use geometry::{Pose2, Twist2, angle_difference, normalize_angle};
