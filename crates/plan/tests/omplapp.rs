@@ -114,3 +114,29 @@ fn bad_files_name_the_problem() {
     assert!(error.contains("start state") && error.contains("in collision"), "{error}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Issue 17: the collision index bucketed the world by the robot's size, so a world mesh 1e9 m
+/// wide asked for ~1e19 buckets and aborted. The index now has at most 1024 buckets a side.
+#[test]
+fn issue_17_huge_world_mesh_does_not_abort() {
+    let dir = std::env::temp_dir().join(format!("ferrobot-omplapp-huge-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::copy(data("car2_planar_robot.dae"), dir.join("car.dae")).unwrap();
+    let world = std::fs::read_to_string(data("car2_planar_robot.dae")).unwrap();
+    assert!(world.contains("<matrix>"));
+    let world = world.replacen("<matrix>", "<scale>1e9 1e9 1e9</scale><matrix>", 1);
+    std::fs::write(dir.join("w.dae"), world).unwrap();
+    let cfg = dir.join("huge.cfg");
+    std::fs::write(
+        &cfg,
+        "[problem]\nrobot = car.dae\nworld = w.dae\nstart.x = 1\nstart.y = 2\nstart.theta = 0\n\
+         goal.x = 3\ngoal.y = 4\ngoal.theta = 0\nvolume.min.x = -5e10\nvolume.max.x = 5e10\n\
+         volume.min.y = -5e10\nvolume.max.y = 5e10\n",
+    )
+    .unwrap();
+    let app = OmplAppProblem::load(&cfg).unwrap();
+    // The scaled car covers the origin; far outside it the robot is free.
+    assert!(!app.is_valid(&Pose2 { x: 0.0, y: 0.0, theta: 0.0 }));
+    assert!(app.is_valid(&Pose2 { x: 4.0e10, y: 4.0e10, theta: 0.0 }));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

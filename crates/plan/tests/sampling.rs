@@ -93,6 +93,33 @@ fn loader_errors_name_the_line() {
     assert!(matches!(OmplGridEnv::load(Path::new("/nonexistent/env.txt")), Err(PlanError::Io { .. })));
 }
 
+/// Issue 17: a header saying `discretization(cells): 4294967297 15` made `plan sample` allocate
+/// 64 GB and abort (exit 134). The size is now checked against a limit and the file first.
+#[test]
+fn issue_17_ompl_grid_header_too_large_is_an_error_not_an_abort() {
+    let p = Path::new("huge.txt");
+    let huge = "discretization(cells): 4294967297 15\nstart(cells): 0 0\nend(cells): 1 1\nenvironment:\n0 0\n";
+    match OmplGridEnv::parse(huge, p) {
+        Err(e) => assert_eq!(
+            e.to_string(),
+            "huge.txt:1: discretization(cells): 4294967297 x 15 is more than the limit of 67108864 cells"
+        ),
+        Ok(_) => panic!("a 4294967297 x 15 world was accepted"),
+    }
+    let overflow =
+        format!("discretization(cells): {} 2\nstart(cells): 0 0\nend(cells): 0 0\nenvironment:\n0\n", usize::MAX);
+    assert!(matches!(OmplGridEnv::parse(&overflow, p), Err(PlanError::Parse { line: 1, .. })));
+    // Under the limit but more cells than the file can hold: refused before allocating.
+    let lying = "discretization(cells): 8000 8000\nstart(cells): 0 0\nend(cells): 1 1\nenvironment:\n0 0\n";
+    match OmplGridEnv::parse(lying, p) {
+        Err(e) => assert_eq!(
+            e.to_string(),
+            "huge.txt:1: discretization(cells): 8000 x 8000 = 64000000 cells, but the file's 84 bytes hold at most 42"
+        ),
+        Ok(_) => panic!("accepted"),
+    }
+}
+
 #[test]
 fn rrt_connect_solves_env1_validly_and_deterministically() {
     let problem = env1();

@@ -22,6 +22,10 @@ pub struct OmplGridEnv {
 }
 
 impl OmplGridEnv {
+    /// The most cells a problem file may declare (8192 × 8192): the header is checked against it,
+    /// and against the cells the file can hold, before anything is allocated.
+    pub const MAX_CELLS: usize = 1 << 26;
+
     /// Reads an OMPL `envN.txt` file.
     pub fn load(path: &Path) -> Result<Self, PlanError> {
         let text = std::fs::read_to_string(path)
@@ -58,7 +62,29 @@ impl OmplGridEnv {
         }
         // OMPL reads the cells as one whitespace-separated stream (`in >> grid[i][j]`), so line
         // breaks carry no meaning: env1 has W lines of H cells, env2 has H lines of W.
-        let cells = width.checked_mul(height).ok_or_else(|| err(n_size, "world too large".into()))?;
+        // Check the declared size before allocating: a header saying `4294967297 15` once made
+        // the reader ask for 64 GB and abort.
+        let too_large = || {
+            err(
+                n_size,
+                format!(
+                    "discretization(cells): {width} x {height} is more than the limit of {} cells",
+                    Self::MAX_CELLS
+                ),
+            )
+        };
+        let cells = width.checked_mul(height).filter(|&c| c <= Self::MAX_CELLS).ok_or_else(too_large)?;
+        // Every cell is one digit and cells are separated by whitespace.
+        let room = text.len().div_ceil(2);
+        if cells > room {
+            return Err(err(
+                n_size,
+                format!(
+                    "discretization(cells): {width} x {height} = {cells} cells, but the file's {} bytes hold at most {room}",
+                    text.len()
+                ),
+            ));
+        }
         let mut blocked = Vec::with_capacity(cells);
         let mut last_line = n_size;
         for (n, line) in lines {

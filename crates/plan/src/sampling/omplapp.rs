@@ -241,6 +241,10 @@ impl WorldIndex {
     fn new(triangles: Vec<Triangle2>, cell: f64) -> Self {
         let boxes: Vec<_> = triangles.iter().map(|t| aabb(t.iter())).collect();
         let (lo, hi) = aabb(triangles.iter().flatten());
+        // At most 1024 buckets a side whatever the meshes' scale: a world 1e9 m wide bucketed by
+        // a 1 m robot would otherwise ask for 1e18 buckets. Non-finite extents get one bucket.
+        let extent = (hi[0] - lo[0]).max(hi[1] - lo[1]);
+        let cell = if extent.is_finite() { cell.max(extent / 1024.0) } else { f64::INFINITY };
         let size =
             [(((hi[0] - lo[0]) / cell).ceil() as usize).max(1), (((hi[1] - lo[1]) / cell).ceil() as usize).max(1)];
         let mut index = Self { triangles, boxes, origin: lo, cell, size, cells: vec![Vec::new(); size[0] * size[1]] };
@@ -413,7 +417,7 @@ fn load_collada(path: &Path) -> Result<ColladaMesh, PlanError> {
                             .iter()
                             .filter_map(|i| i.attribute("offset").and_then(|o| o.parse::<usize>().ok()))
                             .max()
-                            .map_or(1, |o| o + 1);
+                            .map_or(1, |o| o.saturating_add(1));
                         let vertex_input = inputs
                             .iter()
                             .find(|i| i.attribute("semantic") == Some("VERTEX"))
@@ -443,7 +447,8 @@ fn load_collada(path: &Path) -> Result<ColladaMesh, PlanError> {
                             };
                             let mut at = 0;
                             for n in sizes {
-                                if at + n > indices.len() {
+                                // `at ≤ len` holds, so this can't overflow as `at + n` could.
+                                if n > indices.len() - at {
                                     return Err(err(Some(p), "fewer indices than the polygon sizes need".into()));
                                 }
                                 for k in 1..n.saturating_sub(1) {
