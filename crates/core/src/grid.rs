@@ -47,6 +47,16 @@ impl Cell {
     }
 }
 
+/// `width · height`, or an error naming `what` (e.g. "the header's") when it overflows or is
+/// more than [`GridMap::MAX_CELLS`]; readers call this before allocating.
+pub(crate) fn check_cells(width: usize, height: usize, path: &Path, line: usize, what: &str) -> Result<usize> {
+    width.checked_mul(height).filter(|&cells| cells <= GridMap::MAX_CELLS).ok_or_else(|| CoreError::Invalid {
+        path: path.to_path_buf(),
+        line,
+        message: format!("{what} {width}×{height} cells is more than the limit of {} cells", GridMap::MAX_CELLS),
+    })
+}
+
 /// The file format a map was read from (reported by `ferrobot map info`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -95,6 +105,11 @@ pub struct GridMap {
 }
 
 impl GridMap {
+    /// The most cells a map read from a file may have (8192 × 8192, 512 MiB of cells): every
+    /// reader checks the size a header declares against it, and against the data present,
+    /// before it allocates.
+    pub const MAX_CELLS: usize = 1 << 26;
+
     /// An all-free map of `width × height` cells, 1 m per cell, origin at (0, 0).
     pub fn new(width: usize, height: usize) -> Self {
         Self::filled(width, height, Cell::Free)
@@ -314,6 +329,7 @@ impl GridMap {
             });
         };
         let width = first.chars().count();
+        check_cells(width, rows.len(), path, 1, "the grid")?;
         let mut cells = Vec::with_capacity(width * rows.len());
         let mut letters = Vec::with_capacity(width * rows.len());
         for (row, line) in rows.iter().enumerate() {

@@ -70,8 +70,21 @@ pub fn parse_map(text: &str, path: &Path) -> Result<GridMap> {
     if !rest.is_empty() {
         return Err(syntax(map_line, "`map`", &format!("map {rest}")));
     }
-    let mut cells = Vec::with_capacity(width * height);
-    let mut letters = Vec::with_capacity(width * height);
+    // Check the declared size before allocating: `height 65536` / `width 65536` passes the
+    // per-side check but asked for 32 GiB of cells and aborted.
+    let count = crate::grid::check_cells(width, height, path, map_line, "height × width")?;
+    if count > text.len() {
+        return Err(CoreError::Invalid {
+            path: path.to_path_buf(),
+            line: map_line,
+            message: format!(
+                "height × width {height}×{width} = {count} cells, but the file is only {} bytes",
+                text.len()
+            ),
+        });
+    }
+    let mut cells = Vec::with_capacity(count);
+    let mut letters = Vec::with_capacity(count);
     let mut last_line = map_line;
     for row in 0..height {
         let Some((n, line)) = lines.next() else {

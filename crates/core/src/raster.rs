@@ -8,9 +8,8 @@ use std::path::Path;
 /// (alpha 0 = unknown). Use a ROS YAML next to the image for thresholds and resolution.
 pub fn read_png(path: impl AsRef<Path>) -> Result<GridMap> {
     let path = path.as_ref();
-    let image = image::open(path)
-        .map_err(|e| CoreError::Image { path: path.to_path_buf(), message: e.to_string() })?
-        .to_luma_alpha8();
+    let bytes = std::fs::read(path).map_err(|source| CoreError::Io { path: path.to_path_buf(), reason: source })?;
+    let image = decode_checked(&bytes, path)?.to_luma_alpha8();
     let (width, height) = (image.width() as usize, image.height() as usize);
     let cells = image
         .pixels()
@@ -62,6 +61,9 @@ pub fn write_png(map: &GridMap, path: impl AsRef<Path>) -> Result<()> {
     render(map, 1).save(path).map_err(|e| CoreError::Image { path: path.to_path_buf(), message: e.to_string() })
 }
 
+/// The largest map image read: a 16-bit PGM of [`GridMap::MAX_CELLS`] pixels and its header.
+const MAX_IMAGE_BYTES: u64 = 2 * GridMap::MAX_CELLS as u64 + (1 << 20);
+
 /// A decoded 8-bit greyscale image (PGM P2/P5 or any format `image` reads).
 pub(crate) struct Grey {
     pub width: usize,
@@ -73,12 +75,24 @@ pub(crate) struct Grey {
 /// Reads a greyscale image for map_server: PGM (P2 text or P5 binary, maxval ≤ 255 or ≤ 65535)
 /// by hand so errors can say what is wrong, anything else through `image`.
 pub(crate) fn read_grey(path: &Path) -> Result<Grey> {
+    // A map YAML names its image, and `image: /dev/zero` would otherwise be read forever.
+    let metadata =
+        std::fs::metadata(path).map_err(|source| CoreError::Io { path: path.to_path_buf(), reason: source })?;
+    let refused = if !metadata.is_file() {
+        Some("not a regular file".to_string())
+    } else if metadata.len() > MAX_IMAGE_BYTES {
+        Some(format!("{} bytes is more than the limit of {MAX_IMAGE_BYTES} bytes for a map image", metadata.len()))
+    } else {
+        None
+    };
+    if let Some(message) = refused {
+        return Err(CoreError::Image { path: path.to_path_buf(), message });
+    }
     let bytes = std::fs::read(path).map_err(|source| CoreError::Io { path: path.to_path_buf(), reason: source })?;
     if bytes.starts_with(b"P5") || bytes.starts_with(b"P2") {
         return parse_pgm(&bytes, path);
     }
-    let image = image::load_from_memory(&bytes)
-        .map_err(|e| CoreError::Image { path: path.to_path_buf(), message: e.to_string() })?;
+    let image = decode_checked(&bytes, path)?;
     let has_alpha = image.color().has_alpha();
     let la = image.to_luma_alpha8();
     Ok(Grey {
@@ -87,6 +101,20 @@ pub(crate) fn read_grey(path: &Path) -> Result<Grey> {
         pixels: la.pixels().map(|p| p.0[0]).collect(),
         alpha: has_alpha.then(|| la.pixels().map(|p| p.0[1]).collect()),
     })
+}
+
+/// Decodes an image after checking the size its header declares against
+/// [`GridMap::MAX_CELLS`], so a 100 000 × 100 000 PNG of a few bytes is refused unread.
+fn decode_checked(bytes: &[u8], path: &Path) -> Result<image::DynamicImage> {
+    let bad = |e: image::ImageError| CoreError::Image { path: path.to_path_buf(), message: e.to_string() };
+    let reader = || {
+        image::ImageReader::new(std::io::Cursor::new(bytes))
+            .with_guessed_format()
+            .map_err(|e| CoreError::Io { path: path.to_path_buf(), reason: e })
+    };
+    let (width, height) = reader()?.into_dimensions().map_err(bad)?;
+    crate::grid::check_cells(width as usize, height as usize, path, 0, "the image's")?;
+    reader()?.decode().map_err(bad)
 }
 
 fn parse_pgm(bytes: &[u8], path: &Path) -> Result<Grey> {
@@ -119,7 +147,7 @@ fn parse_pgm(bytes: &[u8], path: &Path) -> Result<Grey> {
     if width == 0 || height == 0 || maxval == 0 || maxval > 65535 {
         return Err(bad(format!("PGM header has width {width}, height {height}, maxval {maxval}")));
     }
-    let count = width.checked_mul(height).ok_or_else(|| bad("PGM size overflows".into()))?;
+    let count = crate::grid::check_cells(width, height, path, 0, "the PGM header's")?;
     let scale = |v: usize| ((v * 255 + maxval / 2) / maxval).min(255) as u8;
     let pixels = if binary {
         position += 1; // exactly one whitespace byte ends the header

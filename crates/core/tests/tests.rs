@@ -116,3 +116,81 @@ proptest! {
         prop_assert_eq!(movingai::format_map(&map), text);
     }
 }
+
+/// Issue 17: `height 65536` / `width 65536` passed the per-side check, and the reader reserved
+/// 2 × 4 Gi cells (32 GiB) before reading a row, which aborts.
+#[test]
+fn issue_17_movingai_header_larger_than_the_limit_or_the_file_is_refused() {
+    let huge = "type octile\nheight 65536\nwidth 65536\nmap\n..\n";
+    let err = movingai::parse_map(huge, Path::new("huge.map")).unwrap_err().to_string();
+    assert_eq!(err, "huge.map:4: height × width 65536×65536 cells is more than the limit of 67108864 cells");
+    let lying = "type octile\nheight 8000\nwidth 8000\nmap\n..\n";
+    let err = movingai::parse_map(lying, Path::new("lying.map")).unwrap_err().to_string();
+    assert_eq!(err, "lying.map:4: height × width 8000×8000 = 64000000 cells, but the file is only 42 bytes");
+}
+
+/// Issue 17: a binary PGM whose header says 2³² × (2³² − 1) 16-bit pixels overflowed the byte
+/// count (a panic in debug builds, a wrapped size in release).
+#[test]
+fn issue_17_pgm_header_size_is_checked_against_the_limit() {
+    let pgm = scratch("huge.pgm");
+    std::fs::write(&pgm, "P5\n4294967296 4294967295\n65535\n\0\0").unwrap();
+    let yaml = scratch("huge.yaml");
+    std::fs::write(
+        &yaml,
+        "image: huge.pgm\nresolution: 0.1\norigin: [0, 0, 0]\noccupied_thresh: 0.65\nfree_thresh: 0.2\n",
+    )
+    .unwrap();
+    let err = read_ros_map(&yaml).unwrap_err().to_string();
+    assert!(
+        err.ends_with(
+            "huge.pgm:0: the PGM header's 4294967296×4294967295 cells is more than the limit of 67108864 cells"
+        ),
+        "{err}"
+    );
+}
+
+/// Issue 17: a map YAML naming `/dev/zero` as its image was read until memory ran out.
+#[test]
+fn issue_17_ros_map_image_must_be_a_regular_file() {
+    let yaml = scratch("zero.yaml");
+    std::fs::write(
+        &yaml,
+        "image: /dev/zero\nresolution: 0.1\norigin: [0, 0, 0]\noccupied_thresh: 0.65\nfree_thresh: 0.2\n",
+    )
+    .unwrap();
+    let err = read_ros_map(&yaml).unwrap_err().to_string();
+    assert_eq!(err, "/dev/zero: image: not a regular file");
+}
+
+/// A PNG's header is checked before its pixels are decoded: 20000 × 20000 is over the limit.
+#[test]
+fn png_dimensions_are_checked_before_decoding() {
+    let small = scratch("small.png");
+    ferrobot_core::write_png(&GridMap::new(1, 1), &small).unwrap();
+    let mut bytes = std::fs::read(&small).unwrap();
+    // IHDR's data (width, height, …) starts at byte 16; its CRC covers the type and data.
+    bytes[16..20].copy_from_slice(&20_000u32.to_be_bytes());
+    bytes[20..24].copy_from_slice(&20_000u32.to_be_bytes());
+    let crc = crc32(&bytes[12..29]);
+    bytes[29..33].copy_from_slice(&crc.to_be_bytes());
+    let big = scratch("big.png");
+    std::fs::write(&big, &bytes).unwrap();
+    let err = ferrobot_core::read_png(&big).unwrap_err().to_string();
+    assert!(
+        err.ends_with("big.png:0: the image's 20000×20000 cells is more than the limit of 67108864 cells"),
+        "{err}"
+    );
+}
+
+/// CRC-32 (ISO 3309, as PNG uses), bitwise.
+fn crc32(data: &[u8]) -> u32 {
+    let mut crc = !0u32;
+    for &byte in data {
+        crc ^= u32::from(byte);
+        for _ in 0..8 {
+            crc = if crc & 1 == 1 { (crc >> 1) ^ 0xEDB8_8320 } else { crc >> 1 };
+        }
+    }
+    !crc
+}
