@@ -361,14 +361,7 @@ impl DqnTrainer {
         self.step = state.value("step")?;
         let d = self.buffer.obs_dim;
         self.obs = state.f32s("obs", Some(d))?;
-        let [capacity, len, next]: [usize; 3] = state.value("replay")?;
-        if capacity == 0 || len > capacity || next >= capacity {
-            return Err(LearnError::Parse {
-                path: state.json_path().to_path_buf(),
-                line: 1,
-                message: format!("`replay` [{capacity}, {len}, {next}] is not a buffer position"),
-            });
-        }
+        let [capacity, len, next] = state.replay_position(self.buffer.capacity)?;
         let mut buffer = ReplayBuffer::new(d, capacity);
         buffer.obs[..len * d].copy_from_slice(&state.f32s("replay.obs", Some(len * d))?);
         buffer.next_obs[..len * d].copy_from_slice(&state.f32s("replay.next_obs", Some(len * d))?);

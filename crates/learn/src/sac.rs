@@ -418,7 +418,7 @@ impl SacTrainer {
         self.obs = state.f32s("obs", Some(self.replay.obs_dim))?;
         self.episode_return = f64::from_bits(state.value("episode_return")?);
         self.step = state.value("step")?;
-        self.replay = Replay::load_state(state, self.replay.obs_dim, self.replay.act_dim)?;
+        self.replay = Replay::load_state(state, self.replay.obs_dim, self.replay.act_dim, self.replay.capacity)?;
         Ok(())
     }
 }

@@ -6,6 +6,9 @@ use crate::error::LearnError;
 use std::collections::BTreeMap;
 use std::path::Path;
 
+/// The longest JSON header read (100 MB, the reference implementation's limit).
+const MAX_HEADER_BYTES: u64 = 100_000_000;
+
 /// A tensor's values, row-major.
 #[derive(Debug, Clone, PartialEq)]
 pub enum TensorData {
@@ -84,9 +87,16 @@ pub fn from_safetensors(bytes: &[u8], path: &Path) -> Result<SafetensorsContent,
     let bad = |message: String| LearnError::Parse { path: path.to_path_buf(), line: 1, message };
     let length = bytes
         .get(..8)
-        .map(|b| u64::from_le_bytes(b.try_into().unwrap_or([0; 8])) as usize)
+        .map(|b| u64::from_le_bytes(b.try_into().unwrap_or([0; 8])))
         .ok_or_else(|| bad("shorter than the 8-byte header length".into()))?;
-    let header = bytes.get(8..8 + length).ok_or_else(|| bad(format!("header of {length} bytes runs past the end")))?;
+    // Checked as u64 so that a length near 2^64 neither overflows nor wraps on 32-bit targets.
+    if length > MAX_HEADER_BYTES {
+        return Err(bad(format!("header length {length} bytes is more than the limit of {MAX_HEADER_BYTES} bytes")));
+    }
+    let length = length as usize;
+    let header = bytes.get(8..8 + length).ok_or_else(|| {
+        bad(format!("header length {length} bytes runs past the end of the file ({} bytes)", bytes.len()))
+    })?;
     let header: serde_json::Map<String, serde_json::Value> =
         serde_json::from_slice(header).map_err(|e| bad(format!("header is not a JSON object: {e}")))?;
     let data = &bytes[8 + length..];
@@ -116,8 +126,16 @@ pub fn from_safetensors(bytes: &[u8], path: &Path) -> Result<SafetensorsContent,
         let offsets: [usize; 2] = serde_json::from_value(entry["data_offsets"].clone())
             .map_err(|e| bad(format!("tensor `{name}`: bad offsets: {e}")))?;
         let raw = data.get(offsets[0]..offsets[1]).ok_or_else(|| bad(format!("tensor `{name}` runs past the end")))?;
-        if raw.len() != element_size * shape.iter().product::<usize>() {
-            return Err(bad(format!("tensor `{name}`: {} bytes for shape {shape:?}", raw.len())));
+        // The shape is checked against the bytes present with overflow-checked arithmetic: a
+        // shape like [2^32, 2^32, 2] must be an error, not an overflow.
+        let expected = shape.iter().try_fold(element_size, |n: usize, &d| n.checked_mul(d));
+        if expected != Some(raw.len()) {
+            return Err(bad(format!(
+                "tensor `{name}`: shape {shape:?} of {} needs {} bytes, data_offsets give {}",
+                entry["dtype"].as_str().unwrap_or_default(),
+                expected.map_or_else(|| "more than 2^64".to_string(), |n| n.to_string()),
+                raw.len()
+            )));
         }
         let data = if element_size == 4 {
             TensorData::F32(raw.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect())
@@ -127,4 +145,49 @@ pub fn from_safetensors(bytes: &[u8], path: &Path) -> Result<SafetensorsContent,
         tensors.insert(name, Tensor { shape, data });
     }
     Ok((tensors, metadata))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn file(header: &str) -> Vec<u8> {
+        let mut bytes = (header.len() as u64).to_le_bytes().to_vec();
+        bytes.extend_from_slice(header.as_bytes());
+        bytes
+    }
+
+    fn error(bytes: &[u8]) -> String {
+        from_safetensors(bytes, Path::new("w.safetensors")).unwrap_err().to_string()
+    }
+
+    /// Issue 17: a header length near 2^64 overflowed `8 + length` (a panic in debug builds).
+    #[test]
+    fn issue_17_header_length_is_checked_against_the_limit() {
+        let mut bytes = u64::MAX.to_le_bytes().to_vec();
+        bytes.extend_from_slice(b"{}");
+        assert_eq!(
+            error(&bytes),
+            "w.safetensors:1: header length 18446744073709551615 bytes is more than the limit of 100000000 bytes"
+        );
+        let mut bytes = 1000u64.to_le_bytes().to_vec();
+        bytes.extend_from_slice(b"{}");
+        assert_eq!(error(&bytes), "w.safetensors:1: header length 1000 bytes runs past the end of the file (10 bytes)");
+    }
+
+    /// Issue 17: a shape whose product overflows `usize` panicked in debug builds.
+    #[test]
+    fn issue_17_tensor_shape_is_checked_against_the_data() {
+        let huge = file(r#"{"w":{"dtype":"F32","shape":[4294967296,4294967296,2],"data_offsets":[0,0]}}"#);
+        assert_eq!(
+            error(&huge),
+            "w.safetensors:1: tensor `w`: shape [4294967296, 4294967296, 2] of F32 needs more than 2^64 bytes, data_offsets give 0"
+        );
+        let mut short = file(r#"{"w":{"dtype":"F64","shape":[2,3],"data_offsets":[0,8]}}"#);
+        short.extend_from_slice(&[0; 8]);
+        assert_eq!(
+            error(&short),
+            "w.safetensors:1: tensor `w`: shape [2, 3] of F64 needs 48 bytes, data_offsets give 8"
+        );
+    }
 }

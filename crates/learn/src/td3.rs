@@ -242,15 +242,15 @@ impl Replay {
     }
 
     /// The replay [`save_state`](Self::save_state) wrote, for `obs_dim`/`act_dim` transitions.
-    pub(crate) fn load_state(state: &StateReader, obs_dim: usize, act_dim: usize) -> Result<Self, LearnError> {
-        let [capacity, len, next]: [usize; 3] = state.value("replay")?;
-        if capacity == 0 || len > capacity || next >= capacity {
-            return Err(LearnError::Parse {
-                path: state.json_path().to_path_buf(),
-                line: 1,
-                message: format!("`replay` [{capacity}, {len}, {next}] is not a buffer position"),
-            });
-        }
+    /// `max_capacity` is the capacity of the resumed run's own buffer: a larger one in the file
+    /// is refused before the buffer is allocated.
+    pub(crate) fn load_state(
+        state: &StateReader,
+        obs_dim: usize,
+        act_dim: usize,
+        max_capacity: usize,
+    ) -> Result<Self, LearnError> {
+        let [capacity, len, next] = state.replay_position(max_capacity)?;
         let (d, a) = (obs_dim, act_dim);
         let mut replay = Replay::new(d, a, capacity);
         replay.obs[..len * d].copy_from_slice(&state.f32s("replay.obs", Some(len * d))?);
@@ -528,7 +528,7 @@ impl Td3Trainer {
         self.obs = state.f32s("obs", Some(self.replay.obs_dim))?;
         self.episode_return = f64::from_bits(state.value("episode_return")?);
         self.step = state.value("step")?;
-        self.replay = Replay::load_state(state, self.replay.obs_dim, self.replay.act_dim)?;
+        self.replay = Replay::load_state(state, self.replay.obs_dim, self.replay.act_dim, self.replay.capacity)?;
         Ok(())
     }
 }

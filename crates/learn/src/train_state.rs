@@ -252,6 +252,24 @@ impl StateReader {
         serde_json::from_value(value.clone()).map_err(|e| bad(&self.json_path, format!("`{name}`: {e}")))
     }
 
+    /// The replay buffer's `[capacity, len, next]`, checked to be a position in a buffer of at
+    /// most `max_capacity` transitions (the buffer the resumed run already has) before anything
+    /// is allocated:
+    /// a capacity of 10^15 in a hand-edited file would otherwise abort the resume.
+    pub(crate) fn replay_position(&self, max_capacity: usize) -> Result<[usize; 3], LearnError> {
+        let [capacity, len, next]: [usize; 3] = self.value("replay")?;
+        if capacity == 0 || len > capacity || next >= capacity {
+            return Err(bad(&self.json_path, format!("`replay` [{capacity}, {len}, {next}] is not a buffer position")));
+        }
+        if capacity > max_capacity {
+            return Err(bad(
+                &self.json_path,
+                format!("`replay` capacity {capacity} is more than the run's buffer of {max_capacity} transitions"),
+            ));
+        }
+        Ok([capacity, len, next])
+    }
+
     pub(crate) fn adam(&self, name: &str) -> Result<Adam, LearnError> {
         self.value(name)
     }

@@ -115,6 +115,18 @@ fn a_mismatched_or_corrupted_train_state_is_an_exact_error() {
     assert_eq!(message(&sac), format!("{}:1: `env_state` does not fit this environment", state_path.display()));
     std::fs::write(&state_path, &good_state).unwrap();
 
+    // Issue 17: a replay capacity beyond the run's own buffer is refused before it is allocated
+    // (10^15 transitions would abort).
+    let mut value: serde_json::Value = serde_json::from_str(&good_state).unwrap();
+    value["replay"][0] = serde_json::json!(1_000_000_000_000_000u64);
+    std::fs::write(&state_path, serde_json::to_string(&value).unwrap()).unwrap();
+    let expected = format!(
+        "{}:1: `replay` capacity 1000000000000000 is more than the run's buffer of 115 transitions",
+        state_path.display()
+    );
+    assert_eq!(message(&sac), expected);
+    std::fs::write(&state_path, &good_state).unwrap();
+
     // A truncated tensor file, then one that lacks the replay's observations.
     let good_tensors = std::fs::read(&tensor_path).unwrap();
     std::fs::write(&tensor_path, &good_tensors[..4]).unwrap();
