@@ -128,6 +128,64 @@ pub(crate) fn repair(text: &str) -> (String, Vec<usize>) {
     (out, lines)
 }
 
+/// The elements still open at the end of `text` (outermost first) with their 1-based lines: a
+/// tag scan that skips comments, CDATA, declarations and quoted attribute values. Only used to
+/// explain a file that ends too early, so it need not validate anything.
+fn open_elements(text: &str) -> Vec<(String, usize)> {
+    let bytes = text.as_bytes();
+    let mut open: Vec<(String, usize)> = Vec::new();
+    let (mut i, mut line) = (0, 1);
+    let name_end = |from: usize| {
+        bytes[from..]
+            .iter()
+            .position(|b| b.is_ascii_whitespace() || matches!(b, b'>' | b'/'))
+            .map_or(bytes.len(), |p| from + p)
+    };
+    while i < bytes.len() {
+        if bytes[i] == b'\n' {
+            line += 1;
+        }
+        if bytes[i] != b'<' {
+            i += 1;
+            continue;
+        }
+        let rest = &text[i..];
+        let skip = [("<!--", "-->"), ("<![CDATA[", "]]>"), ("<?", "?>"), ("<!", ">")]
+            .iter()
+            .find(|(open, _)| rest.starts_with(open))
+            .map(|(_, close)| rest.find(close).map_or(rest.len(), |e| e + close.len()));
+        if let Some(length) = skip {
+            line += rest[..length].matches('\n').count();
+            i += length;
+            continue;
+        }
+        if rest.starts_with("</") {
+            open.pop();
+            i += 2;
+            continue;
+        }
+        let end = name_end(i + 1);
+        let (tag, tag_line) = (text[i + 1..end].to_string(), line);
+        // To the tag's `>`, outside quotes, counting lines.
+        let (mut j, mut quote) = (end, None);
+        while j < bytes.len() {
+            match (quote, bytes[j]) {
+                (_, b'\n') => line += 1,
+                (None, b'"' | b'\'') => quote = Some(bytes[j]),
+                (Some(q), b) if b == q => quote = None,
+                (None, b'>') => break,
+                _ => {}
+            }
+            j += 1;
+        }
+        if j >= bytes.len() || bytes[j - 1] != b'/' {
+            open.push((tag, tag_line));
+        }
+        i = j + 1;
+    }
+    open
+}
+
 fn convert(node: roxmltree::Node<'_, '_>, doc: &roxmltree::Document<'_>) -> XmlElement {
     XmlElement {
         tag: node.tag_name().name().to_string(),
@@ -149,10 +207,23 @@ pub(crate) fn parse_document(text: &str, file: &Path) -> Result<ParsedDocument, 
         })
         .collect();
     let options = roxmltree::ParsingOptions { allow_dtd: true, ..Default::default() };
-    let doc = roxmltree::Document::parse_with_options(&repaired, options).map_err(|e| BtError::Xml {
-        file: file.to_path_buf(),
-        line: e.pos().row as usize,
-        message: e.to_string(),
+    let doc = roxmltree::Document::parse_with_options(&repaired, options).map_err(|e| match e {
+        // roxmltree puts this at 1:1; the file breaks where it ends, inside the open elements.
+        roxmltree::Error::UnclosedRootNode => {
+            let last_line = repaired.lines().count().max(1);
+            let open: Vec<String> = open_elements(&repaired)
+                .iter()
+                .rev()
+                .take(3)
+                .map(|(tag, line)| format!("<{tag}> (line {line})"))
+                .collect();
+            BtError::Xml {
+                file: file.to_path_buf(),
+                line: last_line,
+                message: format!("the file ends with {} still open; is it truncated?", open.join(" inside ")),
+            }
+        }
+        e => BtError::Xml { file: file.to_path_buf(), line: e.pos().row as usize, message: e.to_string() },
     })?;
     let root = doc.root_element();
     let line_of = |n: roxmltree::Node<'_, '_>| doc.text_pos_at(n.range().start).row as usize;

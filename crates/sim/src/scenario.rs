@@ -16,6 +16,10 @@ use ferrobot_core::{GridMap, Pose2};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
+/// The longest command latency a scenario may ask for (steps): the randomized draw adds one to
+/// the range's width, which overflowed for `[0, 18446744073709551615]`.
+const MAX_LATENCY_STEPS: usize = 100_000;
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawScenario {
@@ -631,6 +635,12 @@ impl Checker<'_> {
                 mass_scale: range("randomization.mass_scale", rr.mass_scale)?,
                 latency_steps: match rr.latency_steps {
                     None => None,
+                    Some([_, hi]) if hi > MAX_LATENCY_STEPS => {
+                        return Err(self.error(
+                            "randomization.latency_steps",
+                            format!("{hi} steps is more than the {MAX_LATENCY_STEPS} supported"),
+                        ));
+                    }
                     Some([lo, hi]) if hi >= lo => Some((lo, hi)),
                     Some([lo, hi]) => {
                         return Err(self.error("randomization.latency_steps", format!("range [{lo}, {hi}] is empty")));
@@ -695,6 +705,12 @@ impl Checker<'_> {
                 spec.slip_std = self.non_negative(&f("drive.slip_std"), s)?;
             }
             spec.latency_steps = d.latency_steps.unwrap_or(0);
+            if spec.latency_steps > MAX_LATENCY_STEPS {
+                return Err(self.error(
+                    f("drive.latency_steps"),
+                    format!("{} steps is more than the {MAX_LATENCY_STEPS} supported", spec.latency_steps),
+                ));
+            }
         }
         if let Some(l) = &r.lidar {
             let mut lidar = LidarSpec::LDS01;

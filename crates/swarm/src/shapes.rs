@@ -22,9 +22,17 @@ pub enum Shape {
 }
 
 impl Shape {
-    /// Parses `line`, `circle`, `square`, `triangle` or `polygon:K`; anything else is read as a
-    /// point-set file (see [`read_point_set`]).
+    /// The shape names [`Shape::parse`] knows (besides point-set files).
+    pub const NAMES: &'static [&'static str] = &["line", "circle", "square", "triangle", "polygon:K"];
+
+    /// The most sides a `polygon:K` may have.
+    pub const MAX_POLYGON_SIDES: usize = 10_000;
+
+    /// Parses `line`, `circle`, `square`, `triangle` or `polygon:K`; anything else must be an
+    /// existing point-set file (see [`read_point_set`]). A name that is neither is an "unknown
+    /// shape" error listing the shapes (with a did-you-mean), not a file-not-found one.
     pub fn parse(text: &str) -> Result<Shape> {
+        let invalid = |message: String| SwarmError::Parameter { name: "shape", message };
         Ok(match text {
             "line" => Shape::Line,
             "circle" => Shape::Circle,
@@ -32,13 +40,32 @@ impl Shape {
             "triangle" => Shape::Triangle,
             _ => {
                 if let Some(k) = text.strip_prefix("polygon:") {
-                    let sides = k.parse::<usize>().ok().filter(|&s| s >= 3).ok_or(SwarmError::Parameter {
-                        name: "shape",
-                        message: format!("`{text}`: polygon needs an integer side count ≥ 3, as in polygon:5"),
+                    let sides = k.parse::<usize>().ok().filter(|&s| s >= 3).ok_or_else(|| {
+                        invalid(format!("`{text}`: polygon needs an integer side count ≥ 3, as in polygon:5"))
                     })?;
+                    if sides > Self::MAX_POLYGON_SIDES {
+                        return Err(invalid(format!(
+                            "`{text}`: {sides} sides is more than the {} supported",
+                            Self::MAX_POLYGON_SIDES
+                        )));
+                    }
                     Shape::Polygon(sides)
-                } else {
+                } else if Path::new(text).exists() {
                     Shape::Points(read_point_set(Path::new(text))?)
+                } else if text.contains(['/', '\\', '.']) {
+                    return Err(invalid(format!(
+                        "`{text}`: no such point-set file (shapes: {}, or an existing .png or `x y` text file)",
+                        Self::NAMES.join(", ")
+                    )));
+                } else {
+                    let mut message = format!(
+                        "unknown shape `{text}`; known: {}, or a point-set file (.png or `x y` text)",
+                        Self::NAMES.join(", ")
+                    );
+                    if let Some(close) = suggestion(text) {
+                        message.push_str(&format!("; did you mean `{close}`?"));
+                    }
+                    return Err(invalid(message));
                 }
             }
         })
@@ -67,6 +94,38 @@ impl Shape {
             Shape::Points(points) => sample_points(points, n, spacing),
         }
     }
+}
+
+/// A shape name close to `text`: `polygon:6` for "hexagon" and its kin, else the nearest
+/// built-in name within a third of its letters.
+fn suggestion(text: &str) -> Option<String> {
+    let text = text.to_lowercase();
+    let named = [("pentagon", 5), ("hexagon", 6), ("heptagon", 7), ("octagon", 8), ("nonagon", 9), ("decagon", 10)];
+    if let Some((_, sides)) = named.iter().find(|(name, _)| *name == text) {
+        return Some(format!("polygon:{sides}"));
+    }
+    ["line", "circle", "square", "triangle"]
+        .iter()
+        .map(|name| (edit_distance(&text, name), *name))
+        .filter(|(d, name)| *d > 0 && *d <= name.len().div_ceil(3))
+        .min_by_key(|(d, _)| *d)
+        .map(|(_, name)| name.to_string())
+}
+
+/// Levenshtein distance in characters.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut diagonal = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let substitution = diagonal + usize::from(ca != cb);
+            diagonal = row[j + 1];
+            row[j + 1] = substitution.min(row[j] + 1).min(row[j + 1] + 1);
+        }
+    }
+    row[b.len()]
 }
 
 /// Vertices of a regular polygon on the unit circle, counter-clockwise from `start` (rad).
@@ -143,14 +202,27 @@ fn sample_points(points: &[(f64, f64)], n: usize, spacing: f64) -> Vec<(f64, f64
     picked.iter().map(|p| ((p.0 - cx) * scale, (p.1 - cy) * scale)).collect()
 }
 
+/// The most pixels a point-set image may have (4096 × 4096).
+const MAX_IMAGE_PIXELS: u64 = 1 << 24;
+
 /// Reads a point set: a PNG image (every dark pixel, luma < 128, is a point; y points up) or a
 /// text file of `x y` pairs, one per line (`#` starts a comment; commas also separate).
 pub fn read_point_set(path: &Path) -> Result<Vec<(f64, f64)>> {
     let is_png = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("png"));
     if is_png {
-        let image = image::open(path)
-            .map_err(|e| SwarmError::Parameter { name: "shape", message: format!("{}: {e}", path.display()) })?
-            .to_luma8();
+        let bad = |e: &dyn std::fmt::Display| SwarmError::Parameter {
+            name: "shape",
+            message: format!("{}: {e}", path.display()),
+        };
+        let reader = || image::ImageReader::open(path).and_then(|r| r.with_guessed_format()).map_err(|e| bad(&e));
+        // The header's size is checked before the pixels are decoded.
+        let (width, height) = reader()?.into_dimensions().map_err(|e| bad(&e))?;
+        if u64::from(width) * u64::from(height) > MAX_IMAGE_PIXELS {
+            return Err(bad(&format!(
+                "{width}×{height} pixels is more than the {MAX_IMAGE_PIXELS} a point-set image may have"
+            )));
+        }
+        let image = reader()?.decode().map_err(|e| bad(&e))?.to_luma8();
         let h = image.height() as f64;
         let points: Vec<(f64, f64)> = image
             .enumerate_pixels()

@@ -95,6 +95,17 @@ fn malformed_xml_reports_the_line() {
     assert!(matches!(e, BtError::Xml { line: 4, .. }), "{e}");
 }
 
+/// Issue 17: a file cut off inside its tree was reported at line 1 ("the root node was opened
+/// but never closed"); it is now reported where it ends, with the elements left open.
+#[test]
+fn issue_17_truncated_xml_is_reported_where_it_ends() {
+    let truncated = "<root BTCPP_format=\"4\">\n  <!-- a <comment> -->\n  <BehaviorTree ID=\"T\">\n    <Sequence name=\"a > b\">\n      <A/>\n      <A\n         x=\"1\"/>\n";
+    assert_eq!(
+        load_error(truncated).to_string(),
+        "<text 1>:7: XML error: the file ends with <Sequence> (line 4) inside <BehaviorTree> (line 3) inside <root> (line 1) still open; is it truncated?"
+    );
+}
+
 #[test]
 fn first_element_must_be_root() {
     let e = load_error("<tree/>");

@@ -104,3 +104,16 @@ fn the_format_reference_in_the_scenarios_readme_parses() {
     assert_eq!(scenario.robots[0].lidar.unwrap().beams, 360);
     ferrobot_sim::World::new(scenario, 0).unwrap();
 }
+
+/// Issue 17: `latency_steps: [0, 18446744073709551615]` overflowed the randomized draw (a panic
+/// in debug builds); latencies are now checked against a stated limit.
+#[test]
+fn issue_17_latency_steps_beyond_the_limit_are_refused() {
+    let e = error_of("latency_range", &format!("{HEAD}randomization:\n  latency_steps: [0, 18446744073709551615]\n"));
+    assert_eq!(e, "S:3:3: randomization.latency_steps: 18446744073709551615 steps is more than the 100000 supported");
+    let e = error_of(
+        "latency_drive",
+        &format!("{HEAD}robots:\n  - name: a\n    pose: [1, 1, 0]\n    drive:\n      latency_steps: 100001\n"),
+    );
+    assert_eq!(e, "S:6:7: robots[0].drive.latency_steps: 100001 steps is more than the 100000 supported");
+}

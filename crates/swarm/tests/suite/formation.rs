@@ -177,3 +177,24 @@ fn formation_is_deterministic_and_rejects_bad_input() {
         "invalid shape: `polygon:2`: polygon needs an integer side count ≥ 3, as in polygon:5"
     );
 }
+
+/// Issue 17: `--shape hexagon` answered "hexagon: No such file or directory"; a name that is
+/// neither a shape nor a path says so and lists the shapes, and `polygon:K` has a stated limit.
+#[test]
+fn issue_17_unknown_shapes_list_the_known_ones() {
+    let message = |text: &str| Shape::parse(text).unwrap_err().to_string();
+    assert_eq!(
+        message("hexagon"),
+        "invalid shape: unknown shape `hexagon`; known: line, circle, square, triangle, polygon:K, or a point-set file (.png or `x y` text); did you mean `polygon:6`?"
+    );
+    assert!(message("cirle").ends_with("; did you mean `circle`?"), "{}", message("cirle"));
+    assert!(message("blob").ends_with("(.png or `x y` text)"), "{}", message("blob"));
+    assert_eq!(
+        message("shapes/star.txt"),
+        "invalid shape: `shapes/star.txt`: no such point-set file (shapes: line, circle, square, triangle, polygon:K, or an existing .png or `x y` text file)"
+    );
+    assert_eq!(
+        message("polygon:10001"),
+        "invalid shape: `polygon:10001`: 10001 sides is more than the 10000 supported"
+    );
+}
