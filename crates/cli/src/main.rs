@@ -25,6 +25,7 @@ mod plan;
 mod rl;
 mod serve;
 mod sim;
+mod suggest;
 mod swarm;
 mod task;
 // (module list: add `mod <area>;` above this line)
@@ -131,8 +132,23 @@ fn main() {
         // (dispatch: add arms above this line)
     };
     if let Err(error) = result {
-        // One line, the whole cause chain: the user sees what and where without a backtrace.
-        eprintln!("error: {error:#}");
+        eprintln!("error: {}", one_line(&error));
         std::process::exit(2);
     }
+}
+
+/// One line, the whole cause chain: the user sees what and where without a backtrace. A cause
+/// the message already ends with is not repeated (errors that print their source, such as
+/// "x.yaml: stream did not contain valid UTF-8", would otherwise say it twice), and line breaks
+/// inside a cause become one space.
+fn one_line(error: &anyhow::Error) -> String {
+    let mut line = error.to_string();
+    for cause in error.chain().skip(1) {
+        let cause = cause.to_string();
+        if !line.ends_with(&cause) {
+            line.push_str(": ");
+            line.push_str(&cause);
+        }
+    }
+    line.lines().map(str::trim).filter(|l| !l.is_empty()).collect::<Vec<_>>().join(" ")
 }

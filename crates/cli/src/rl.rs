@@ -4,8 +4,8 @@
 use anyhow::{Context, bail};
 use clap::Subcommand;
 use ferrobot_learn::{
-    CartPole, DqnConfig, Env, LrSchedule, Td3Config, TrainOptions, TrainRequest, VecEnv, check_golden_file,
-    evaluate_run, time_dqn_update, time_mlp_step, time_td3_update, train_run_with,
+    CartPole, DqnConfig, Env, LrSchedule, RUN_ALGOS, RUN_ENVS, Td3Config, TrainOptions, TrainRequest, VecEnv,
+    check_golden_file, evaluate_run, time_dqn_update, time_mlp_step, time_td3_update, train_run_with,
 };
 use std::path::PathBuf;
 use std::time::Instant;
@@ -139,6 +139,13 @@ pub fn run(command: RlCommand) -> anyhow::Result<()> {
             stop_after,
             json,
         } => {
+            // Names first, before any output folder is touched or a network is built.
+            if !RUN_ALGOS.contains(&algo.as_str()) {
+                bail!("--algo: {}", crate::suggest::unknown("algorithm", &algo, RUN_ALGOS));
+            }
+            if !RUN_ENVS.contains(&env.as_str()) {
+                bail!("--env: {}", crate::suggest::unknown("environment", &env, RUN_ENVS));
+            }
             let request = TrainRequest { env, algo, steps, seed, eval_episodes };
             let lr_schedule = match lr_schedule {
                 Some(name) => Some(LrSchedule::parse(&name).with_context(|| {

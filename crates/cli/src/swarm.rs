@@ -372,11 +372,14 @@ pub fn run(command: SwarmCommand) -> anyhow::Result<()> {
             emit(json, &report)
         }
         SwarmCommand::Gallery { shapes, robots, seed, gif, size, json } => {
+            // Every shape is checked before the first one is simulated: a typo in the last
+            // shape must not cost the minutes of running the others.
+            let parsed = shapes.iter().map(|shape| Shape::parse(shape)).collect::<Result<Vec<_>, _>>()?;
             let mut runs = Vec::new();
             let mut traces = Vec::new();
-            for shape in &shapes {
+            for (shape, parsed) in shapes.iter().zip(parsed) {
                 let (report, trace) =
-                    run_formation_traced(&FormationConfig::new(Shape::parse(shape)?, robots, seed), TRACE_EVERY_STEPS)?;
+                    run_formation_traced(&FormationConfig::new(parsed, robots, seed), TRACE_EVERY_STEPS)?;
                 eprintln!("{shape}: converged {} in {} s", report.converged, report.time_s);
                 runs.push(report);
                 traces.push(trace);
