@@ -1,9 +1,5 @@
-//! Any bytes fed to the MovingAI map and ASCII parsers give a map or an error, never a panic.
+//! libFuzzer driver for [`ferrobot_fuzz_targets::movingai_map`]: any bytes give a value or an error,
+//! never a panic or an unbounded allocation.
 #![no_main]
 
-libfuzzer_sys::fuzz_target!(|data: &[u8]| {
-    if let Ok(text) = std::str::from_utf8(data) {
-        let _ = ferrobot_core::movingai::parse_map(text, std::path::Path::new("fuzz.map"));
-        let _ = ferrobot_core::GridMap::from_ascii(text);
-    }
-});
+libfuzzer_sys::fuzz_target!(|data: &[u8]| ferrobot_fuzz_targets::movingai_map(data));

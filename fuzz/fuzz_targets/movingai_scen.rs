@@ -1,8 +1,5 @@
-//! Any bytes fed to the scenario parser give scenarios or an error, never a panic.
+//! libFuzzer driver for [`ferrobot_fuzz_targets::movingai_scen`]: any bytes give a value or an error,
+//! never a panic or an unbounded allocation.
 #![no_main]
 
-libfuzzer_sys::fuzz_target!(|data: &[u8]| {
-    if let Ok(text) = std::str::from_utf8(data) {
-        let _ = ferrobot_core::movingai::parse_scenarios(text, std::path::Path::new("fuzz.scen"));
-    }
-});
+libfuzzer_sys::fuzz_target!(|data: &[u8]| ferrobot_fuzz_targets::movingai_scen(data));

@@ -16,6 +16,9 @@ use ferrobot_core::{GridMap, Pose2};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
+/// The largest number a scenario may give for a coordinate or size (m), a speed or an angle.
+const MAX_MAGNITUDE: f64 = 10_000.0;
+
 /// The longest command latency a scenario may ask for (steps): the randomized draw adds one to
 /// the range's width, which overflowed for `[0, 18446744073709551615]`.
 const MAX_LATENCY_STEPS: usize = 100_000;
@@ -407,9 +410,20 @@ impl Checker<'_> {
 
     fn positive(&self, field: &str, value: f64) -> Result<f64> {
         if value.is_finite() && value > 0.0 {
+            self.within_limit(field, &[value])?;
             Ok(value)
         } else {
             Err(self.error(field, format!("must be a positive number, found {value}")))
+        }
+    }
+
+    /// Every number a scenario gives (coordinates and sizes in m, speeds, angles) is at most
+    /// [`MAX_MAGNITUDE`] in size: the world cuts walls and edges into half-metre pieces, so a
+    /// wall 1e9 m long would be two billion of them.
+    fn within_limit(&self, field: &str, values: &[f64]) -> Result<()> {
+        match values.iter().find(|v| v.abs() > MAX_MAGNITUDE) {
+            Some(v) => Err(self.error(field, format!("{v} is more than the {MAX_MAGNITUDE} supported (m)"))),
+            None => Ok(()),
         }
     }
 
@@ -424,7 +438,7 @@ impl Checker<'_> {
     fn finite(&self, field: &str, values: &[f64]) -> Result<()> {
         match values.iter().find(|v| !v.is_finite()) {
             Some(v) => Err(self.error(field, format!("must be finite, found {v}"))),
-            None => Ok(()),
+            None => self.within_limit(field, values),
         }
     }
 
@@ -536,6 +550,17 @@ impl Checker<'_> {
             let resolution = self.positive("map.resolution", m.resolution.unwrap_or(map.resolution()))?;
             let origin = m.origin.map_or(map.origin(), |o| Pose2::new(o[0], o[1], 0.0));
             self.finite("map.origin", &[origin.x, origin.y])?;
+            let extent = map.width().max(map.height()) as f64 * resolution;
+            if extent > MAX_MAGNITUDE {
+                return Err(self.error(
+                    "map.resolution",
+                    format!(
+                        "{}×{} cells of {resolution} m is {extent} m across, more than the {MAX_MAGNITUDE} supported",
+                        map.width(),
+                        map.height()
+                    ),
+                ));
+            }
             scenario.map = Some(map.with_frame(resolution, origin));
         }
 

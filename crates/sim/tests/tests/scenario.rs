@@ -117,3 +117,14 @@ fn issue_17_latency_steps_beyond_the_limit_are_refused() {
     );
     assert_eq!(e, "S:6:7: robots[0].drive.latency_steps: 100001 steps is more than the 100000 supported");
 }
+
+/// Issue 17 (found by the seeded mutation test): `bounds.max` of 1.8e19 m made the world cut its
+/// boundary walls into ~1e20 half-metre pieces (a capacity-overflow panic; 1e9 m asked for
+/// 9.6 GB). Every coordinate and size now has a stated limit.
+#[test]
+fn issue_17_huge_coordinates_are_refused_before_the_walls_are_cut() {
+    let e = error_of("huge_bounds", "bounds: {min: [0, 0], max: [4.2, 18446744073709551616.2]}\n");
+    assert_eq!(e, "S:1:23: bounds.max: 18446744073709552000 is more than the 10000 supported (m)");
+    let e = error_of("huge_box", &format!("{HEAD}obstacles:\n  - {{shape: box, center: [1, 1], size: [1e9, 1]}}\n"));
+    assert_eq!(e, "S:3:34: obstacles[0].size: 1000000000 is more than the 10000 supported (m)");
+}
