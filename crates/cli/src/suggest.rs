@@ -2,6 +2,7 @@
 
 /// The one sentence for an unknown `name` of `kind`: the known names, and the closest one when
 /// it is a plausible typo (at most a third of its letters wrong).
+use ferrobot_core::suggest::edit_distance;
 pub fn unknown(kind: &str, name: &str, known: &[&str]) -> String {
     let mut message = format!("unknown {kind} `{name}`; known: {}", known.join(", "));
     if let Some(close) = closest(name, known) {
@@ -19,22 +20,6 @@ pub fn closest<'a>(name: &str, known: &[&'a str]) -> Option<&'a str> {
         .filter(|(d, k)| *d > 0 && *d <= k.chars().count().div_ceil(3))
         .min_by_key(|(d, _)| *d)
         .map(|(_, k)| k)
-}
-
-/// Levenshtein distance in characters.
-fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut row: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut diagonal = row[0];
-        row[0] = i + 1;
-        for (j, &cb) in b.iter().enumerate() {
-            let substitution = diagonal + usize::from(ca != cb);
-            diagonal = row[j + 1];
-            row[j + 1] = substitution.min(row[j] + 1).min(row[j + 1] + 1);
-        }
-    }
-    row[b.len()]
 }
 
 #[cfg(test)]

@@ -5,12 +5,14 @@ use std::path::PathBuf;
 #[non_exhaustive]
 pub enum SimError {
     /// A file could not be read or written.
-    #[error("{path}: {source}")]
+    // The reason is part of the message and deliberately not a `#[source]`: error chains
+    // printed with `{:#}` would otherwise say it twice ("not valid UTF-8: not valid UTF-8").
+    #[error("{path}: {reason}")]
     Io {
         /// The file.
         path: PathBuf,
         /// The operating system's reason.
-        source: std::io::Error,
+        reason: std::io::Error,
     },
     /// A scenario field is missing, mistyped or out of range.
     #[error("{path}:{line}:{column}: {field}: {message}")]

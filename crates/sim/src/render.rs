@@ -365,7 +365,7 @@ pub fn render_png(world: &World, options: &RenderOptions) -> Result<Vec<u8>> {
 pub fn write_png(world: &World, options: &RenderOptions, path: impl AsRef<Path>) -> Result<()> {
     let path = path.as_ref();
     let bytes = render_png(world, options)?;
-    std::fs::write(path, bytes).map_err(|source| SimError::Io { path: path.to_path_buf(), source })
+    std::fs::write(path, bytes).map_err(|reason| SimError::Io { path: path.to_path_buf(), reason })
 }
 
 /// Collects frames of an episode and writes them as an animated GIF.
@@ -437,6 +437,6 @@ impl EpisodeRecorder {
     pub fn write_gif(&self, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();
         let bytes = self.gif_bytes()?;
-        std::fs::write(path, bytes).map_err(|source| SimError::Io { path: path.to_path_buf(), source })
+        std::fs::write(path, bytes).map_err(|reason| SimError::Io { path: path.to_path_buf(), reason })
     }
 }

@@ -278,7 +278,7 @@ pub fn colour_by_name(name: &str) -> Option<[u8; 3]> {
 /// Reads a scenario file. Relative map paths are resolved against the scenario's folder.
 pub fn load_scenario(path: impl AsRef<Path>) -> Result<Scenario> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|source| SimError::Io { path: path.to_path_buf(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|reason| SimError::Io { path: path.to_path_buf(), reason })?;
     parse_scenario(&text, path)
 }
 
@@ -286,7 +286,7 @@ pub fn load_scenario(path: impl AsRef<Path>) -> Result<Scenario> {
 /// starting inside a wall) are located in the file too.
 pub fn load_world(path: impl AsRef<Path>, seed: u64) -> Result<World> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|source| SimError::Io { path: path.to_path_buf(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|reason| SimError::Io { path: path.to_path_buf(), reason })?;
     let scenario = parse_scenario(&text, path)?;
     World::new(scenario, seed).map_err(|e| match e {
         SimError::Scenario { field, message, .. } => {

@@ -1,6 +1,7 @@
 //! Formation shapes sampled to N target slots (metres, centred on the origin).
 
 use crate::error::{Result, SwarmError};
+use ferrobot_core::suggest::edit_distance;
 use std::path::Path;
 
 /// A formation shape.
@@ -110,22 +111,6 @@ fn suggestion(text: &str) -> Option<String> {
         .filter(|(d, name)| *d > 0 && *d <= name.len().div_ceil(3))
         .min_by_key(|(d, _)| *d)
         .map(|(_, name)| name.to_string())
-}
-
-/// Levenshtein distance in characters.
-fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut row: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut diagonal = row[0];
-        row[0] = i + 1;
-        for (j, &cb) in b.iter().enumerate() {
-            let substitution = diagonal + usize::from(ca != cb);
-            diagonal = row[j + 1];
-            row[j + 1] = substitution.min(row[j] + 1).min(row[j + 1] + 1);
-        }
-    }
-    row[b.len()]
 }
 
 /// Vertices of a regular polygon on the unit circle, counter-clockwise from `start` (rad).
