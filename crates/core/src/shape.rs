@@ -20,6 +20,7 @@ pub struct Vec2 {
 
 impl Vec2 {
     /// A vector from its components (m).
+    #[inline]
     pub const fn new(x: f64, y: f64) -> Self {
         Self { x, y }
     }
@@ -31,11 +32,13 @@ impl Vec2 {
     }
 
     /// Dot product.
+    #[inline]
     pub fn dot(self, o: Vec2) -> f64 {
         self.x * o.x + self.y * o.y
     }
 
     /// z component of the 3-D cross product (positive when `o` is counter-clockwise of `self`).
+    #[inline]
     pub fn cross(self, o: Vec2) -> f64 {
         self.x * o.y - self.y * o.x
     }
@@ -46,6 +49,7 @@ impl Vec2 {
     }
 
     /// Squared length.
+    #[inline]
     pub fn length_squared(self) -> f64 {
         self.dot(self)
     }
@@ -66,10 +70,52 @@ impl Vec2 {
         let (x, y) = pose.transform_point(self.x, self.y);
         Vec2::new(x, y)
     }
+
+    /// The 2×2 determinant `[self o]` (the same number as [`Vec2::cross`], under the name the
+    /// ORCA paper uses).
+    #[inline]
+    pub fn det(self, o: Vec2) -> f64 {
+        self.x * o.y - self.y * o.x
+    }
+
+    /// Squared length (as [`Vec2::length_squared`]).
+    #[inline]
+    pub fn norm_sq(self) -> f64 {
+        self.x * self.x + self.y * self.y
+    }
+
+    /// Length as `√(x² + y²)`: cheaper than [`Vec2::length`]'s overflow-safe `hypot` and what
+    /// the swarm's inner loops (and RVO2) compute; the two may differ in the last bit.
+    #[inline]
+    pub fn norm(self) -> f64 {
+        self.norm_sq().sqrt()
+    }
+
+    /// Unit vector in the same direction (the zero vector stays zero), by [`Vec2::norm`].
+    #[inline]
+    pub fn normalized(self) -> Vec2 {
+        let n = self.norm();
+        if n > 0.0 { Vec2::new(self.x / n, self.y / n) } else { self }
+    }
+
+    /// Rotated by +90°.
+    #[inline]
+    pub fn perp(self) -> Vec2 {
+        Vec2::new(-self.y, self.x)
+    }
+}
+
+impl Mul<Vec2> for f64 {
+    type Output = Vec2;
+    #[inline]
+    fn mul(self, v: Vec2) -> Vec2 {
+        Vec2::new(self * v.x, self * v.y)
+    }
 }
 
 impl Add for Vec2 {
     type Output = Vec2;
+    #[inline]
     fn add(self, o: Vec2) -> Vec2 {
         Vec2::new(self.x + o.x, self.y + o.y)
     }
@@ -77,6 +123,7 @@ impl Add for Vec2 {
 
 impl Sub for Vec2 {
     type Output = Vec2;
+    #[inline]
     fn sub(self, o: Vec2) -> Vec2 {
         Vec2::new(self.x - o.x, self.y - o.y)
     }
@@ -84,6 +131,7 @@ impl Sub for Vec2 {
 
 impl Mul<f64> for Vec2 {
     type Output = Vec2;
+    #[inline]
     fn mul(self, s: f64) -> Vec2 {
         Vec2::new(self.x * s, self.y * s)
     }
@@ -91,6 +139,7 @@ impl Mul<f64> for Vec2 {
 
 impl Neg for Vec2 {
     type Output = Vec2;
+    #[inline]
     fn neg(self) -> Vec2 {
         Vec2::new(-self.x, -self.y)
     }
