@@ -37,8 +37,8 @@ pub enum PlanCommand {
     /// Run a sampling-based planner many times on an OMPL problem (env .txt grid world).
     Sample(sample::SampleArgs),
     /// Our RRT-Connect and RRT* next to C++ OMPL's on the same problem, validity rule,
-    /// resolution and time limit (`ferrobot bench sample`); the OMPL driver in
-    /// crates/plan/benches/ompl is compiled with g++ against the system's libompl-dev.
+    /// resolution and time limit (`ferrobot bench sample`); ferrobot-plan's OMPL driver
+    /// (`bench::ompl`) is compiled with g++ against the system's libompl-dev.
     Bench(ompl_bench::BenchArgs),
     /// A time-optimal 1-D motion profile: trapezoidal, or S-curve (jerk-limited) with --max-jerk.
     Trajectory(trajectory::TrajectoryArgs),
@@ -566,14 +566,11 @@ mod ompl_bench {
     use super::sample::{Attempt, LogHeader, Run, log_name, log_runs, mean, measure_attempts, median, write_log};
     use crate::output::emit;
     use anyhow::Context;
+    use ferrobot_plan::bench::ompl::{DriverInput, OmplDriver, export_se2, ompl_seed};
     use ferrobot_plan::sampling::{DEFAULT_RESOLUTION, LogPlanner, OMPL_GRID_RESOLUTION, OmplAppProblem, OmplGridEnv};
-    use serde::{Deserialize, Serialize};
-    use std::path::{Path, PathBuf};
-    use std::process::Command;
+    use serde::Serialize;
+    use std::path::PathBuf;
     use std::time::{Instant, SystemTime};
-
-    /// The driver's source, found next to the sources this binary was built from.
-    const DRIVER_SOURCE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../plan/benches/ompl/env_bench.cpp");
 
     /// Options of `plan bench`.
     #[derive(clap::Args, Debug)]
@@ -598,7 +595,8 @@ mod ompl_bench {
         /// Base seed (ours: per-run streams; OMPL: `RNG::setSeed(seed + 1)`, as it rejects 0).
         #[arg(long, default_value_t = 0)]
         seed: u64,
-        /// The C++ driver's source (default: crates/plan/benches/ompl/env_bench.cpp).
+        /// The C++ driver's source (default: the one built into this binary, ferrobot-plan's
+        /// benches/ompl/env_bench.cpp).
         #[arg(long)]
         driver: Option<PathBuf>,
         /// Also write every run, ours and OMPL's, in OMPL's benchmark log format (for
@@ -695,115 +693,15 @@ mod ompl_bench {
         ompl_log: Option<String>,
     }
 
-    #[derive(Deserialize)]
-    struct DriverRun {
-        solved: bool,
-        solve_s: f64,
-        simplify_s: f64,
-        raw_length: f64,
-        length: f64,
-        valid: bool,
-    }
-
-    #[derive(Deserialize)]
-    struct DriverOutput {
-        runs: Vec<DriverRun>,
-        ompl_version: String,
-    }
-
-    /// FNV-1a of the driver's source and flags, so an edited driver is rebuilt.
-    fn fingerprint(text: &str) -> u64 {
-        text.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3))
-    }
-
-    fn pkg_config(flag: &str) -> Result<Vec<String>, String> {
-        let output = Command::new("pkg-config")
-            .args([flag, "ompl"])
-            .output()
-            .map_err(|e| format!("pkg-config could not run ({e}); install pkg-config and libompl-dev"))?;
-        if !output.status.success() {
-            return Err(format!(
-                "pkg-config finds no `ompl` ({}); install libompl-dev (Debian/Ubuntu: apt-get install libompl-dev)",
-                String::from_utf8_lossy(&output.stderr).trim()
-            ));
-        }
-        Ok(String::from_utf8_lossy(&output.stdout).split_whitespace().map(str::to_string).collect())
-    }
-
-    /// Compiles the driver (once per source version) and returns the binary and the command.
-    fn build_driver(source: &Path) -> Result<(PathBuf, String), String> {
-        let text = std::fs::read_to_string(source)
-            .map_err(|e| format!("{}: cannot read the OMPL driver source: {e}", source.display()))?;
-        let cflags = pkg_config("--cflags")?;
-        // Debian's ompl.pc names boost .so files that only the -dev packages install, and a
-        // bogus -L; libompl.so already links boost itself, so keep flags and files that exist.
-        let libs: Vec<String> = pkg_config("--libs")?
-            .into_iter()
-            .filter(|l| {
-                if let Some(dir) = l.strip_prefix("-L") {
-                    Path::new(dir).is_dir()
-                } else if l.starts_with('-') {
-                    true
-                } else {
-                    Path::new(l).exists()
-                }
-            })
-            .collect();
-        let dir = std::env::temp_dir().join("ferrobot-ompl-bench");
-        std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-        let key = fingerprint(&format!("{text}{cflags:?}{libs:?}"));
-        let binary = dir.join(format!("env_bench-{key:016x}"));
-        let mut args: Vec<String> = vec!["-O2".into(), "-std=c++17".into(), source.display().to_string()];
-        args.extend(["-o".into(), binary.display().to_string()]);
-        // -std from pkg-config (c++14) would override ours; the driver needs only C++14 anyway.
-        args.extend(cflags.into_iter().filter(|f| !f.starts_with("-std=")));
-        args.extend(libs);
-        let command = format!("g++ {}", args.join(" "));
-        if !binary.exists() {
-            eprintln!("compiling the OMPL driver: {command}");
-            let output = Command::new("g++")
-                .args(&args)
-                .output()
-                .map_err(|e| format!("g++ could not run ({e}); install g++"))?;
-            if !output.status.success() {
-                return Err(format!(
-                    "compiling the OMPL driver failed: {}",
-                    String::from_utf8_lossy(&output.stderr).lines().take(5).collect::<Vec<_>>().join(" | ")
-                ));
-            }
-        }
-        Ok((binary, command))
-    }
-
-    /// What the driver is told: the problem file it reads and the shared settings.
-    struct DriverInput<'a> {
-        problem: &'a Path,
-        time_limit: f64,
-        resolution: f64,
-        seed: u64,
-    }
-
+    /// Runs the driver and turns its runs into ours; a solved run whose simplified path fails
+    /// OMPL's own check is an error, not a figure.
     fn run_driver(
-        binary: &Path,
-        args: &DriverInput,
+        driver: &OmplDriver,
+        input: &DriverInput,
         planner: &str,
         runs: usize,
     ) -> anyhow::Result<(Vec<Attempt>, String)> {
-        let output = Command::new(binary)
-            .arg(args.problem)
-            .arg(planner)
-            .arg(runs.to_string())
-            .arg(args.time_limit.to_string())
-            .arg(args.resolution.to_string())
-            // OMPL refuses seed 0 (it silently uses 1), so seed K is passed as K + 1.
-            .arg(args.seed.wrapping_add(1).max(1).to_string())
-            .output()
-            .with_context(|| format!("running {}", binary.display()))?;
-        if !output.status.success() {
-            anyhow::bail!("the OMPL driver failed: {}", String::from_utf8_lossy(&output.stderr).trim());
-        }
-        let parsed: DriverOutput =
-            serde_json::from_slice(&output.stdout).context("the OMPL driver printed no valid JSON")?;
+        let parsed = driver.run(input, planner, runs)?;
         let mut attempts = Vec::new();
         for (i, r) in parsed.runs.iter().enumerate() {
             if !r.solved {
@@ -830,29 +728,6 @@ mod ompl_bench {
     /// The solved runs of `attempts`.
     fn solved(attempts: &[Attempt]) -> Vec<Run> {
         attempts.iter().filter_map(|a| a.run.clone()).collect()
-    }
-
-    /// Writes an omplapp problem's footprint triangles for the driver (`.se2` text: bounds,
-    /// start, goal, then the robot's and the world's triangles, one per line as 6 numbers).
-    fn export_se2(app: &OmplAppProblem) -> anyhow::Result<PathBuf> {
-        use std::fmt::Write as _;
-        let mut text = String::new();
-        let [x0, x1, y0, y1] = app.bounds();
-        let (s, g) = (app.start(), app.goal());
-        writeln!(text, "bounds {x0:?} {x1:?} {y0:?} {y1:?}")?;
-        writeln!(text, "start {:?} {:?} {:?}", s.x, s.y, s.theta)?;
-        writeln!(text, "goal {:?} {:?} {:?}", g.x, g.y, g.theta)?;
-        for (label, triangles) in [("robot", app.robot_triangles()), ("world", app.world_triangles())] {
-            writeln!(text, "{label} {}", triangles.len())?;
-            for t in triangles {
-                writeln!(text, "{:?} {:?} {:?} {:?} {:?} {:?}", t[0][0], t[0][1], t[1][0], t[1][1], t[2][0], t[2][1])?;
-            }
-        }
-        let dir = std::env::temp_dir().join("ferrobot-ompl-bench");
-        std::fs::create_dir_all(&dir).with_context(|| dir.display().to_string())?;
-        let path = dir.join(format!("{}-{}.se2", app.name(), std::process::id()));
-        std::fs::write(&path, text).with_context(|| path.display().to_string())?;
-        Ok(path)
     }
 
     fn ratio(a: Option<f64>, b: Option<f64>) -> Option<f64> {
@@ -904,7 +779,8 @@ mod ompl_bench {
                 args.problem.display()
             ),
         };
-        let input = DriverInput { problem: &driver_problem, time_limit: args.time_limit, resolution, seed: args.seed };
+        let input =
+            DriverInput { problem: &driver_problem, time_limit_s: args.time_limit, resolution, seed: args.seed };
         let ours = Side {
             rrt_connect: Stats::of(args.runs, &solved(&ours_connect)),
             rrt_star: Stats::of(args.star_runs, &solved(&ours_star)),
@@ -917,9 +793,9 @@ mod ompl_bench {
             },
             LogPlanner { name: log_name("rrt-star"), common: Default::default(), runs: log_runs(&ours_star, true) },
         ];
-        let source = args.driver.clone().unwrap_or_else(|| PathBuf::from(DRIVER_SOURCE));
-        let ompl = match build_driver(&source) {
-            Err(reason) => {
+        let ompl = match OmplDriver::build(args.driver.as_deref()) {
+            Err(error) => {
+                let reason = error.to_string();
                 eprintln!("warning: OMPL baseline unavailable: {reason}");
                 OmplSide {
                     available: false,
@@ -930,10 +806,10 @@ mod ompl_bench {
                     rrt_star: None,
                 }
             }
-            Ok((binary, command)) => {
+            Ok(driver) => {
                 eprintln!("OMPL: RRTConnect x {}, RRTstar x {}", args.runs, args.star_runs);
-                let (connect, version) = run_driver(&binary, &input, "rrtconnect", args.runs)?;
-                let (star, _) = run_driver(&binary, &input, "rrtstar", args.star_runs)?;
+                let (connect, version) = run_driver(&driver, &input, "rrtconnect", args.runs)?;
+                let (star, _) = run_driver(&driver, &input, "rrtstar", args.star_runs)?;
                 // OMPL's own names for its planners, as its Benchmark would log them.
                 for (label, attempts) in [("geometric_RRTConnect", &connect), ("geometric_RRTstar", &star)] {
                     let runs = log_runs(attempts, true);
@@ -943,7 +819,7 @@ mod ompl_bench {
                     available: true,
                     reason: None,
                     version: Some(version),
-                    compile_command: Some(command),
+                    compile_command: Some(driver.compile_command().to_string()),
                     rrt_connect: Some(Stats::of(connect.len(), &solved(&connect))),
                     rrt_star: Some(Stats::of(star.len(), &solved(&star))),
                 }
@@ -961,7 +837,7 @@ mod ompl_bench {
                 args.problem.display(),
                 args.seed,
                 ompl.version.as_deref().unwrap_or("(unavailable)"),
-                args.seed.wrapping_add(1).max(1),
+                ompl_seed(args.seed),
                 args.runs,
                 args.star_runs
             );

@@ -153,4 +153,19 @@ pub enum PlanError {
         /// What is wrong.
         reason: String,
     },
+
+    // Baselines of the benchmarks (`bench::ompl`).
+    /// A baseline cannot be built on this machine (a tool or library is missing, or it does
+    /// not compile); the reason says what to install.
+    #[error("{reason}")]
+    BaselineUnavailable {
+        /// What is missing and how to get it.
+        reason: String,
+    },
+    /// A built baseline ran but failed or printed something unreadable.
+    #[error("{message}")]
+    BaselineFailed {
+        /// What went wrong.
+        message: String,
+    },
 }

@@ -3,6 +3,7 @@
 mod benchmark_log;
 mod graph_search;
 mod grid_search;
+mod ompl_bench;
 mod omplapp;
 mod sampling;
 mod trajectory;
