@@ -323,17 +323,27 @@ struct PyFigures {
     wide_ns_per_node_tick: f64,
 }
 
-fn py_trees_script() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../bt/benches/py_trees_baseline.py")
+/// py_trees' side of `bt bench`, embedded so the binary needs no checkout (it is written to a
+/// temp file to run).
+const PY_TREES_BASELINE: &str = include_str!("../../bt/benches/py_trees_baseline.py");
+
+fn py_trees_script() -> Result<PathBuf, String> {
+    let path = std::env::temp_dir().join(format!("ferrobot-py_trees_baseline-{}.py", std::process::id()));
+    std::fs::write(&path, PY_TREES_BASELINE).map_err(|e| format!("writing {}: {e}", path.display()))?;
+    Ok(path)
 }
 
 fn measure_python(python: &str, seconds: f64) -> Result<PyFigures, String> {
+    let script = py_trees_script()?;
     let output = std::process::Command::new(python)
-        .arg(py_trees_script())
+        .arg(&script)
         .arg("--seconds")
         .arg(seconds.to_string())
         .output()
-        .map_err(|e| format!("{python}: {e}"))?;
+        .map_err(|e| format!("{python}: {e}"));
+    // The script is rewritten for every measurement; a leftover copy is harmless.
+    let _ = std::fs::remove_file(&script);
+    let output = output?;
     if !output.status.success() {
         return Err(String::from_utf8_lossy(&output.stderr).lines().last().unwrap_or("py_trees failed").to_string());
     }

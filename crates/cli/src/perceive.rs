@@ -1,19 +1,13 @@
 //! `ferrobot perceive …`: detect coloured objects in images; measure the detector on scenes
 //! rendered by the simulator's top-down camera against their ground truth; measure RANSAC plane
-//! fitting on synthetic clouds with known planes.
+//! fitting on synthetic clouds with known planes. The scenes themselves come from
+//! `ferrobot_perception::bench` (its `bench` feature); this module only scores them.
 
 use crate::output::{MachineInfo, emit};
 use anyhow::Context;
 use clap::Subcommand;
-use ferrobot_core::Pose2;
-use ferrobot_perception::{
-    BoundingBox, Detection, DetectorConfig, LabeledBox, ObjectClass, detect, evaluate, from_color_image,
-    nearest_to_center, palette_for, scale_brightness, top_down_to_world,
-};
-use ferrobot_sim::{
-    CameraKind, CameraSpec, Object, RobotSpec, Scenario, Shape, Vec2, World, capture_camera, colour_by_name,
-};
-use rand::Rng;
+use ferrobot_perception::bench::top_down;
+use ferrobot_perception::{Detection, DetectorConfig, LabeledBox, detect, evaluate, nearest_to_center, palette_for};
 use serde::Serialize;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -208,19 +202,20 @@ pub fn run(command: PerceiveCommand) -> anyhow::Result<()> {
             let mut detect_s = 0.0;
             let mut size = [0, 0];
             for k in 0..scenes {
-                let scene = random_scene(seed, k as u64, occlusion)?;
+                let scene = top_down::scene(seed, k as u64, occlusion)?;
                 size = [scene.image.width(), scene.image.height()];
                 let t = Instant::now();
                 let detections = detect(&scene.image, &config)?;
                 detect_s += t.elapsed().as_secs_f64();
-                for (_, colour, bbox) in &scene.truth {
+                for truth in &scene.truth {
+                    let bbox = &truth.bbox;
                     if let Some(d) = detections
                         .iter()
                         .filter(|d| d.bbox.iou(bbox) >= 0.5)
                         .max_by(|a, b| a.bbox.iou(bbox).total_cmp(&b.bbox.iou(bbox)))
                     {
                         colour_seen += 1;
-                        colour_hits += usize::from(&d.color == colour);
+                        colour_hits += usize::from(d.color == truth.colour);
                     }
                 }
                 preds.push(
@@ -230,11 +225,7 @@ pub fn run(command: PerceiveCommand) -> anyhow::Result<()> {
                         .collect(),
                 );
                 truths.push(
-                    scene
-                        .truth
-                        .iter()
-                        .map(|(class, _, bbox)| LabeledBox { class: *class, bbox: *bbox, score: 1.0 })
-                        .collect(),
+                    scene.truth.iter().map(|t| LabeledBox { class: t.class, bbox: t.bbox, score: 1.0 }).collect(),
                 );
             }
             let r = evaluate(&preds, &truths, 0.5);
@@ -301,140 +292,4 @@ pub fn run(command: PerceiveCommand) -> anyhow::Result<()> {
             )
         }
     }
-}
-
-/// A rendered scene and its ground truth: (class, colour name, pixel box) per object.
-struct Scene {
-    image: image::RgbImage,
-    truth: Vec<(ObjectClass, String, BoundingBox)>,
-}
-
-const VIEW_M: f64 = 1.2;
-const PIXELS: u32 = 240;
-const SCENE_COLOURS: [&str; 8] = ["red", "orange", "yellow", "green", "cyan", "blue", "purple", "magenta"];
-
-/// A graspable 0.2 kg bench object at (x, y) with a random heading, in a named scene colour.
-fn scene_object(
-    index: usize,
-    kind: &str,
-    colour: &str,
-    shape: Shape,
-    x: f64,
-    y: f64,
-    rng: &mut impl Rng,
-) -> anyhow::Result<Object> {
-    Ok(Object {
-        name: format!("object{index}"),
-        kind: kind.to_string(),
-        colour: colour_by_name(colour).context("scene colour")?,
-        colour_name: Some(colour.to_string()),
-        shape,
-        pose: Pose2::new(x, y, rng.random_range(-std::f64::consts::PI..std::f64::consts::PI)),
-        mass_kg: 0.2,
-        graspable: true,
-        held_by: None,
-    })
-}
-
-/// Scene `index` of the bench with `seed`: a robot with a top-down camera at a random heading,
-/// 2–6 objects of random type, size, pose and colour in view, and a random brightness scale in
-/// [0.8, 1.1] (lighting). With probability `occlusion` an object may overlap earlier ones (which
-/// the simulator draws on top) or stick out of the view; otherwise objects never touch.
-fn random_scene(seed: u64, index: u64, occlusion: f64) -> anyhow::Result<Scene> {
-    let mut rng = ferrobot_core::seeded_rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(index));
-    let mut scenario = Scenario::empty(Vec2::new(-2.0, -2.0), Vec2::new(2.0, 2.0));
-    let theta = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
-    let pose = Pose2::new(0.0, 0.0, theta);
-    let mut robot = RobotSpec::turtlebot3_burger("camera", pose);
-    robot.lidar = None;
-    robot.camera =
-        Some(CameraSpec { kind: CameraKind::TopDown, width: PIXELS, height: PIXELS, fov_rad: 1.0, view_m: VIEW_M });
-    let robot_radius = robot.radius_m;
-    scenario.robots.push(robot);
-    let n = rng.random_range(2..=6);
-    // Bounding circles already placed (centre, radius), the robot first: objects never overlap.
-    let mut placed: Vec<(Vec2, f64)> = vec![(Vec2::new(0.0, 0.0), robot_radius)];
-    let mut kinds = Vec::new();
-    for i in 0..n {
-        let class =
-            [ObjectClass::Ball, ObjectClass::Cube, ObjectClass::Book, ObjectClass::Dumbbell][rng.random_range(0..4)];
-        let shape = match class {
-            ObjectClass::Ball => Shape::Circle { radius: rng.random_range(0.03..0.06) },
-            ObjectClass::Cube => {
-                let s = rng.random_range(0.06..0.12);
-                Shape::Box { width: s, height: s }
-            }
-            ObjectClass::Book => {
-                let s = rng.random_range(0.07..0.1);
-                Shape::Box { width: s * rng.random_range(1.45..1.75), height: s }
-            }
-            ObjectClass::Dumbbell => {
-                let s = rng.random_range(0.035..0.05);
-                Shape::Box { width: s * rng.random_range(2.5..3.2), height: s }
-            }
-        };
-        let reach = match shape {
-            Shape::Circle { radius } => radius,
-            Shape::Box { width, height } => 0.5 * width.hypot(height),
-            _ => 0.1,
-        };
-        // Rejection sampling inside the view's inscribed disc (any heading keeps it in view).
-        let occluded = rng.random_bool(occlusion);
-        let spot = (0..200).find_map(|_| {
-            let p = Vec2::new(rng.random_range(-0.6..0.6), rng.random_range(-0.6..0.6));
-            let fits = if occluded {
-                // Overlapping others or the frame edge is allowed, the robot (drawn on top) is not.
-                p.distance(placed[0].0) > placed[0].1 + reach + 0.015 && p.x.hypot(p.y) < VIEW_M / 2.0 + 0.3 * reach
-            } else {
-                p.x.hypot(p.y) + reach < VIEW_M / 2.0 - 0.01
-                    && placed.iter().all(|(q, r)| p.distance(*q) > r + reach + 0.015)
-            };
-            fits.then_some(p)
-        });
-        let Some(p) = spot else { continue };
-        placed.push((p, reach));
-        let colour = SCENE_COLOURS[rng.random_range(0..SCENE_COLOURS.len())];
-        scenario.objects.push(scene_object(i, class.name(), colour, shape, p.x, p.y, &mut rng)?);
-        kinds.push((class, colour.to_string()));
-    }
-    let world = World::new(scenario, seed).context("building the bench scene")?;
-    let frame = capture_camera(&world, 0).context("the bench robot has a camera")?;
-    let lighting = rng.random_range(0.8..1.1);
-    let image = scale_brightness(&from_color_image(&frame)?, lighting)?;
-    // Ground truth: the pixels each object owns through the camera model — the first object
-    // containing a pixel's centre is drawn there, as in the simulator. Objects that are less than
-    // 40 % visible (of their in-view area ignoring occlusion) are left out.
-    let n = world.objects.len();
-    let mut boxes = vec![(f64::MAX, f64::MAX, f64::MIN, f64::MIN); n];
-    let (mut visible, mut unoccluded) = (vec![0usize; n], vec![0usize; n]);
-    for row in 0..PIXELS {
-        for col in 0..PIXELS {
-            let (cx, cy) = (f64::from(col) + 0.5, f64::from(row) + 0.5);
-            let w = top_down_to_world([cx, cy], pose, VIEW_M, PIXELS, PIXELS);
-            let q = Vec2::new(w[0], w[1]);
-            let mut owner = None;
-            for (i, o) in world.objects.iter().enumerate() {
-                if o.shape.contains(&o.pose, q) {
-                    unoccluded[i] += 1;
-                    owner = owner.or(Some(i));
-                }
-            }
-            if let Some(i) = owner {
-                visible[i] += 1;
-                let b = &mut boxes[i];
-                b.0 = b.0.min(f64::from(col));
-                b.1 = b.1.min(f64::from(row));
-                b.2 = b.2.max(f64::from(col) + 1.0);
-                b.3 = b.3.max(f64::from(row) + 1.0);
-            }
-        }
-    }
-    let mut truth = Vec::new();
-    for (i, (class, colour)) in kinds.into_iter().enumerate() {
-        if visible[i] > 0 && visible[i] as f64 >= 0.4 * unoccluded[i] as f64 {
-            let (x0, y0, x1, y1) = boxes[i];
-            truth.push((class, colour, BoundingBox { x_min: x0, y_min: y0, x_max: x1, y_max: y1 }));
-        }
-    }
-    Ok(Scene { image, truth })
 }

@@ -50,6 +50,12 @@ pub enum PerceptionError {
         /// What is degenerate.
         reason: &'static str,
     },
+    /// A benchmark scene could not be built (the `bench` feature's simulator scenes).
+    #[error("{reason}")]
+    BenchScene {
+        /// What failed, and the simulator's answer.
+        reason: String,
+    },
 }
 
 /// Shorthand for results of this crate.

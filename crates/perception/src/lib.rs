@@ -35,6 +35,8 @@
 #![deny(missing_docs)]
 
 mod anomaly;
+#[cfg(feature = "bench")]
+pub mod bench;
 mod binary;
 mod color;
 mod contour;
