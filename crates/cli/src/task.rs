@@ -18,7 +18,8 @@ use serde_json::json;
 #[derive(Subcommand, Debug)]
 pub enum TaskCommand {
     /// Run one English command in a world: parse, plan a behavior tree, execute it in the
-    /// simulator under the safety monitor; prints the report.
+    /// simulator under the safety monitor; prints the report. Exits 2 (after the report, with
+    /// one error line) when the command was not understood or the task failed.
     Run {
         /// The command, e.g. "put the red ball in the red bin".
         command: String,
@@ -155,7 +156,8 @@ pub fn run(command: TaskCommand) -> anyhow::Result<()> {
                         "suggestions": suggestions, "sim_time_s": 0.0, "retries": 0, "safety_violations": 0,
                         "safety_interventions": 0,
                     });
-                    return crate::output::emit(json, &value);
+                    crate::output::emit(json, &value)?;
+                    anyhow::bail!("not understood: {error}");
                 }
             };
             let options = RunOptions { faults, time_limit_s: time_limit, seed, detector, ..RunOptions::default() };
@@ -178,7 +180,13 @@ pub fn run(command: TaskCommand) -> anyhow::Result<()> {
             if let Some(path) = &log {
                 write_log(path, &report)?;
             }
-            crate::output::emit(json, &report_json(&report, seed, detector, verbose))
+            crate::output::emit(json, &report_json(&report, seed, detector, verbose))?;
+            // The report is printed either way; the exit code says whether the task was done
+            // (2, as `client submit` answers a command it could not run).
+            if !report.success {
+                anyhow::bail!("task failed: {}", report.failure_reason.as_deref().unwrap_or("unknown reason"));
+            }
+            Ok(())
         }
         TaskCommand::Parse { command, world, planner, llm_url, model, json } => {
             let llm = llm_planner(&planner, llm_url, model)?;

@@ -118,3 +118,37 @@ fn task_run_with_the_perception_model_finds_the_blue_cube() {
     assert_eq!(v["model_source"], "perception", "{v}");
     assert_eq!(v["safety_violations"], 0);
 }
+
+/// Issue 17: one exit-code convention. `task run` still prints its report, then exits 2 with one
+/// error line when the command was not understood or the task failed (as `client submit`).
+#[test]
+fn task_run_exits_2_after_the_report_when_not_understood_or_failed() {
+    let out = ferrobot(&["task", "run", "frobnicate the ball", "--json"]);
+    assert_eq!(out.status.code(), Some(2));
+    let stdout = String::from_utf8(out.stdout.clone()).unwrap();
+    assert_eq!(stdout.lines().count(), 1, "{stdout}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["success"], false);
+    assert!(v["parsed"].is_null());
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr),
+        "error: not understood: I don't know the word 'frobnicate'; I can: pick up, put, bring, go, find, sort, \
+         follow the line, stop, wait, come back, charge.\n"
+    );
+
+    let out = ferrobot(&["task", "run", "go to the kitchen", "--fault", "planner-fail:50", "--seed", "1", "--json"]);
+    assert_eq!(out.status.code(), Some(2));
+    let stdout = String::from_utf8(out.stdout.clone()).unwrap();
+    assert_eq!(stdout.lines().count(), 1, "{stdout}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["success"], false);
+    let reason = v["failure_reason"].as_str().unwrap();
+    assert!(reason.starts_with("the planner gave up on a path from"), "{reason}");
+    assert_eq!(String::from_utf8_lossy(&out.stderr), format!("error: task failed: {reason}\n"));
+
+    // Without --json the same: the report for people, then the error line, exit 2.
+    let out = ferrobot(&["task", "run", "frobnicate the ball"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("success: false"));
+    assert_eq!(String::from_utf8_lossy(&out.stderr).lines().count(), 1);
+}
