@@ -152,10 +152,11 @@ fn nearer_objects_hide_farther_ones_and_the_image_matches_its_owners() {
     assert_eq!(capture_camera(&world, 0), capture_camera(&world, 0), "same world, same bytes");
 }
 
-/// Writes a scene of every kind as a PNG to `$FERROBOT_CAMERA_DUMP` (for eyes, not for CI).
+/// One object of every kind in view at once (the scene `examples/camera_scenes.rs` writes as a
+/// PNG): each shows, in its own colour exactly where the owner map puts it, and the ones that
+/// are wider than they are tall on screen (dumbbell, book) are, while ball and kettlebell are not.
 #[test]
-fn dump_scenes_for_inspection() {
-    let Ok(dir) = std::env::var("FERROBOT_CAMERA_DUMP") else { return };
+fn every_kind_shows_in_its_own_colour_where_it_owns_pixels() {
     let theta = 0.6;
     let objects = vec![
         object("ball", Shape::Circle { radius: 0.05 }, Pose2::new(0.6, 0.25, 0.0)),
@@ -173,8 +174,28 @@ fn dump_scenes_for_inspection() {
             o
         })
         .collect();
-    let image = capture_camera(&world_with(objects), 0).unwrap();
-    let rgba: Vec<u8> = image.rgb.chunks(3).flat_map(|p| [p[0], p[1], p[2], 255]).collect();
-    let size = tiny_skia::IntSize::from_wh(image.width, image.height).unwrap();
-    tiny_skia::Pixmap::from_vec(rgba, size).unwrap().save_png(format!("{dir}/scene.png")).unwrap();
+    let world = world_with(objects);
+    let image = capture_camera(&world, 0).unwrap();
+    let owners = first_person_owners(&world, 0, None).unwrap();
+    for (i, colour) in colours.iter().enumerate() {
+        let (mut count, mut x, mut y) = (0, (W as usize, 0), (H as usize, 0));
+        for (k, o) in owners.iter().enumerate() {
+            let px = &image.rgb[k * 3..k * 3 + 3];
+            let mine = *o == Some(Owner::new(Owner::OBJECT, i));
+            assert_eq!(mine, px == colour, "object {i} at pixel {k}: owner {o:?}, colour {px:?}");
+            if mine {
+                count += 1;
+                let (c, r) = (k % W as usize, k / W as usize);
+                x = (x.0.min(c), x.1.max(c));
+                y = (y.0.min(r), y.1.max(r));
+            }
+        }
+        assert!(count > 100, "object {i} shows only {count} pixels");
+        let (w, h) = (x.1 - x.0 + 1, y.1 - y.0 + 1);
+        match i {
+            1 | 2 => assert!(w > h, "object {i} is {w} × {h} px"),
+            0 | 4 => assert!(h * 2 > w, "object {i} is {w} × {h} px"),
+            _ => {}
+        }
+    }
 }
