@@ -13,9 +13,23 @@ use serde::Serialize;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-/// Benchmark commands.
+/// `ferrobot bench [<name>]`: without a name, the list of every benchmark.
+#[derive(clap::Args, Debug)]
+pub struct BenchArgs {
+    #[command(subcommand)]
+    command: Option<BenchCommand>,
+}
+
+/// Benchmark commands (the area benchmarks of [`BENCHMARKS`] are reached by rewriting the
+/// arguments before parsing, see `main`).
 #[derive(Subcommand, Debug)]
 pub enum BenchCommand {
+    /// List every benchmark with a one-line description (the same as `ferrobot bench`).
+    List {
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
     /// Our A* and JPS against the `pathfinding` crate's A* on every scenario of a MovingAI file.
     Grid {
         /// The MovingAI map.
@@ -54,14 +68,136 @@ pub enum BenchCommand {
     },
 }
 
-/// Runs a benchmark.
-pub fn run(command: BenchCommand) -> anyhow::Result<()> {
-    match command {
+/// Runs a benchmark, or lists them.
+pub fn run(args: BenchArgs) -> anyhow::Result<()> {
+    match args.command.unwrap_or(BenchCommand::List { json: false }) {
+        BenchCommand::List { json } => list(json),
         BenchCommand::Grid { map, scen, rounds, json } => bench_grid(map, scen, rounds, json),
         BenchCommand::Replan { map, seed, pairs, replans, rounds, json } => {
             bench_replan(map, seed, pairs, replans, rounds, json)
         }
     }
+}
+
+/// One benchmark `ferrobot bench` offers.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Benchmark {
+    /// Its name: `ferrobot bench <name>`.
+    pub name: &'static str,
+    /// The area command it is also reachable as (`bt` for `ferrobot bt bench`), or none for
+    /// the benchmarks that live under `bench` only.
+    pub area: Option<&'static str>,
+    /// What it measures, in one line.
+    pub description: &'static str,
+}
+
+/// Every benchmark of the CLI. `ferrobot bench <name> …` for one with an area runs
+/// `ferrobot <area> bench …` with the same flags.
+pub const BENCHMARKS: [Benchmark; 11] = [
+    Benchmark {
+        name: "grid",
+        area: None,
+        description: "our A* and JPS against the pathfinding crate's A* on every scenario of a MovingAI file",
+    },
+    Benchmark {
+        name: "replan",
+        area: None,
+        description: "incremental D* Lite against fresh A* while cells on the path close",
+    },
+    Benchmark {
+        name: "sample",
+        area: Some("plan"),
+        description: "RRT-Connect and RRT* against C++ OMPL's on one OMPL problem, same validity rule and time limit",
+    },
+    Benchmark {
+        name: "arm",
+        area: Some("kin"),
+        description: "arm planning among work-cell boxes: closed-form IK, RRT-Connect, timing, checked trajectories",
+    },
+    Benchmark {
+        name: "bt",
+        area: Some("bt"),
+        description: "ns per node tick on a deep and a wide behavior tree, with py_trees on the same trees",
+    },
+    Benchmark {
+        name: "sim",
+        area: Some("sim"),
+        description: "simulator throughput: wandering robots with LiDARs in a cluttered room, one core",
+    },
+    Benchmark {
+        name: "orca",
+        area: Some("swarm"),
+        description: "ORCA step time at the given agent counts, with RVO2 on the same scenes",
+    },
+    Benchmark {
+        name: "rl",
+        area: Some("rl"),
+        description: "CartPole-v1 steps per second, single and 8-env vector, next to Gymnasium's",
+    },
+    Benchmark {
+        name: "perception",
+        area: Some("perceive"),
+        description: "object detection on rendered scenes scored against the simulator's ground truth",
+    },
+    Benchmark {
+        name: "tasks",
+        area: Some("task"),
+        description: "every instruction of a list in randomized worlds: completion, safety, task time",
+    },
+    Benchmark {
+        name: "server",
+        area: Some("client"),
+        description: "closed-loop load of reads and task submissions on a running `ferrobot serve`",
+    },
+];
+
+/// The area command behind `ferrobot bench <name>`, if `name` is one of the area benchmarks.
+pub fn area_of(name: &str) -> Option<&'static str> {
+    BENCHMARKS.iter().find(|b| b.name == name).and_then(|b| b.area)
+}
+
+/// The catalogue as people read it: one line per benchmark, for `bench list` and `bench --help`.
+pub fn catalogue_text() -> String {
+    let width = BENCHMARKS.iter().map(|b| b.name.len()).max().unwrap_or(0);
+    let mut text = String::from("Benchmarks (`ferrobot bench <name> --help` for each one's flags):\n");
+    for b in &BENCHMARKS {
+        let same = b.area.map(|a| format!(" (= `ferrobot {a} bench`)")).unwrap_or_default();
+        text.push_str(&format!("  {:width$}  {}{same}\n", b.name, b.description));
+    }
+    text
+}
+
+#[derive(Serialize)]
+struct Listing {
+    benchmarks: Vec<ListedBenchmark>,
+}
+
+#[derive(Serialize)]
+struct ListedBenchmark {
+    name: &'static str,
+    /// The command that runs it.
+    command: String,
+    /// The same benchmark under its area, if it has one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    area_command: Option<String>,
+    description: &'static str,
+}
+
+fn list(json: bool) -> anyhow::Result<()> {
+    if !json {
+        outln!("{}", catalogue_text().trim_end());
+        return Ok(());
+    }
+    let benchmarks = BENCHMARKS
+        .iter()
+        .map(|b| ListedBenchmark {
+            name: b.name,
+            command: format!("ferrobot bench {}", b.name),
+            area_command: b.area.map(|a| format!("ferrobot {a} bench")),
+            description: b.description,
+        })
+        .collect();
+    emit(true, &Listing { benchmarks })
 }
 
 /// The median of a benchmark's rounds; NaN (JSON null) for none.

@@ -30,7 +30,7 @@ mod swarm;
 mod task;
 // (module list: add `mod <area>;` above this line)
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 /// ferrobot: an autonomy stack for robots.
 #[derive(Parser, Debug)]
@@ -48,12 +48,8 @@ enum Command {
     /// Plan paths: grid search over MovingAI scenarios.
     #[command(subcommand)]
     Plan(plan::PlanCommand),
-    /// Benchmarks against the baselines users would otherwise pick.
-    #[command(
-        subcommand,
-        after_help = "Also: `bench bt`, `bench sim`, `bench orca`, `bench rl`, `bench perception` run `bt bench`, `sim bench`, `swarm bench`, `rl bench`, `perceive bench`."
-    )]
-    Bench(bench::BenchCommand),
+    /// Benchmarks against the baselines users would otherwise pick; `ferrobot bench` lists them all.
+    Bench(bench::BenchArgs),
     /// Demonstrations that produce a picture.
     #[command(subcommand)]
     Demo(demo::DemoCommand),
@@ -90,34 +86,29 @@ enum Command {
     // (command list: add variants above this line)
 }
 
-/// Benchmarks owned by an area are reachable both as `ferrobot <area> bench` and, for the
-/// contract names the issues use, as `ferrobot bench <name>`.
-const BENCH_ALIASES: [(&str, &str); 9] = [
-    ("bt", "bt"),
-    ("sim", "sim"),
-    ("orca", "swarm"),
-    ("rl", "rl"),
-    ("perception", "perceive"),
-    ("arm", "kin"),
-    ("sample", "plan"),
-    ("tasks", "task"),
-    ("server", "client"),
-];
-
 fn main() {
     let mut args: Vec<std::ffi::OsString> = std::env::args_os().collect();
-    if args.len() >= 3 && args[1] == "bench" {
-        let name = args[2].to_string_lossy().into_owned();
-        if let Some((_, area)) = BENCH_ALIASES.iter().find(|(alias, _)| *alias == name) {
-            args[1] = (*area).into();
-            args[2] = "bench".into();
-        }
+    // Benchmarks owned by an area are reachable both as `ferrobot <area> bench` and as
+    // `ferrobot bench <name>` (the names the issues and the README use).
+    if args.len() >= 3
+        && args[1] == "bench"
+        && let Some(area) = bench::area_of(&args[2].to_string_lossy())
+    {
+        args[1] = area.into();
+        args[2] = "bench".into();
     }
-    let cli = Cli::parse_from(args);
+    // `ferrobot bench --help` shows the whole catalogue, not only the subcommands `bench` owns.
+    let matches = Cli::command()
+        .mut_subcommand("bench", |bench| bench.after_help(bench::catalogue_text()))
+        .get_matches_from(args);
+    let cli = match Cli::from_arg_matches(&matches) {
+        Ok(cli) => cli,
+        Err(error) => error.exit(),
+    };
     let result = match cli.command {
         Command::Map(command) => map::run(command),
         Command::Plan(command) => plan::run(command),
-        Command::Bench(command) => bench::run(command),
+        Command::Bench(args) => bench::run(args),
         Command::Demo(command) => demo::run(command),
         Command::Rl(command) => rl::run(command),
         Command::Kin(command) => kin::run(command),

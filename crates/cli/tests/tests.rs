@@ -141,6 +141,40 @@ fn bench_aliases_reach_the_area_benchmarks() {
     assert!(out.status.success());
     assert!(String::from_utf8_lossy(&out.stdout).contains("agent"));
 }
+
+/// Issue 16: `ferrobot bench` lists every benchmark, each reachable as `ferrobot bench <name>`.
+#[test]
+fn bench_lists_every_benchmark_and_each_name_runs() {
+    let names = ["grid", "replan", "sample", "arm", "bt", "sim", "orca", "rl", "perception", "tasks", "server"];
+    let listing = json(&ferrobot(&["bench", "list", "--json"]));
+    let listed: Vec<&str> =
+        listing["benchmarks"].as_array().unwrap().iter().map(|b| b["name"].as_str().unwrap()).collect();
+    assert_eq!(listed, names);
+    for b in listing["benchmarks"].as_array().unwrap() {
+        let name = b["name"].as_str().unwrap();
+        assert_eq!(b["command"], format!("ferrobot bench {name}"));
+        assert!(b["description"].as_str().unwrap().len() > 20, "{b}");
+        // Each one parses its own flags: its help names the command it runs.
+        let help = ferrobot(&["bench", name, "--help"]);
+        assert!(help.status.success(), "bench {name} --help: {}", String::from_utf8_lossy(&help.stderr));
+        let usage = match b["area_command"].as_str() {
+            Some(area) => format!("Usage: {area}"),
+            None => format!("Usage: ferrobot bench {name}"),
+        };
+        assert!(String::from_utf8_lossy(&help.stdout).contains(&usage), "bench {name} --help lacks `{usage}`");
+    }
+    assert_eq!(listing["benchmarks"][6]["area_command"], "ferrobot swarm bench");
+    // `ferrobot bench` alone and `ferrobot bench --help` show the same catalogue for people.
+    let bare = ferrobot(&["bench"]);
+    assert!(bare.status.success());
+    let bare = String::from_utf8(bare.stdout).unwrap();
+    assert_eq!(bare.lines().count(), 1 + names.len(), "{bare}");
+    let help = String::from_utf8(ferrobot(&["bench", "--help"]).stdout).unwrap();
+    for name in names {
+        let line = bare.lines().find(|l| l.trim_start().starts_with(&format!("{name} "))).unwrap();
+        assert!(help.contains(line), "bench --help lacks `{line}`");
+    }
+}
 #[test]
 fn a_closed_stdout_pipe_ends_the_program_quietly() {
     // The reader goes away before the result is written, as with `ferrobot … --json | head -c 0`.
