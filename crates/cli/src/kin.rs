@@ -73,7 +73,7 @@ pub enum KinCommand {
         /// Link half-thickness (m); 0 treats links as segments.
         #[arg(long, default_value_t = 0.0)]
         link_radius: f64,
-        /// Output PNG (q1 left→right, q2 bottom→top).
+        /// Output PNG: the map (θ1 left→right, θ2 bottom→top) with its axes titled and ticked.
         #[arg(short, long)]
         output: PathBuf,
         /// Print one JSON object.
@@ -134,8 +134,8 @@ pub enum KinCommand {
         /// Cells per axis of the drawn C-space map.
         #[arg(long, default_value_t = 260)]
         cells: usize,
-        /// Output PNG.
-        #[arg(long)]
+        /// Output PNG (`--out` is the older spelling; `-o/--output` as every other picture).
+        #[arg(short, long = "output", visible_alias = "out")]
         out: PathBuf,
         /// Print one JSON object.
         #[arg(long)]
@@ -418,7 +418,7 @@ pub fn run(command: KinCommand) -> anyhow::Result<()> {
             let arm = TwoLinkArm::new(lengths[0], lengths[1])?.with_link_radius(link_radius)?;
             let rects = load_obstacles(&obstacles)?;
             let map = CSpaceMap::compute(&arm, &rects, cells)?;
-            map.save_png(&output)?;
+            map.save_plot_png(&output)?;
             emit(
                 json,
                 &CspaceReport {

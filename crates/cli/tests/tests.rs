@@ -199,3 +199,33 @@ mod ml;
 mod ompl_log;
 mod server;
 mod task;
+
+/// `kin cspace-prm` writes its picture with `-o/--output` as every other picture command does;
+/// `--out`, the spelling the README used, still works.
+#[test]
+fn cspace_prm_takes_output_like_the_other_picture_commands() {
+    let dir = std::env::temp_dir().join(format!("ferrobot-cspace-prm-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for flag in ["-o", "--output", "--out"] {
+        let png = dir.join(format!("prm{flag}.png"));
+        let args = ["kin", "cspace-prm", "--nodes", "60", "--cells", "40", "--seed", "1", flag, png.to_str().unwrap()];
+        let v = json(&ferrobot(&[&args[..], &["--json"]].concat()));
+        assert_eq!(v["png"], png.to_str().unwrap());
+        assert!(image::open(&png).is_ok(), "{flag}: no PNG");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `kin cspace` draws the map with titled axes (θ1, θ2 in rad) around it, not bare cells.
+#[test]
+fn kin_cspace_png_has_room_for_its_axis_titles() {
+    let png = std::env::temp_dir().join(format!("ferrobot-cspace-{}.png", std::process::id()));
+    let obstacles = Path::new(env!("CARGO_MANIFEST_DIR")).join("../kin/tests/data/three_rects.json");
+    let args = ["kin", "cspace", "--links", "1.0,0.8", "--obstacles", obstacles.to_str().unwrap(), "--cells", "90"];
+    let v = json(&ferrobot(&[&args[..], &["-o", png.to_str().unwrap(), "--json"]].concat()));
+    assert_eq!(v["cells_per_axis"], 90);
+    let image = image::open(&png).unwrap().to_rgb8();
+    // 90 cells drawn 4 px each, with margins for the ticks and titles on the left and below.
+    assert!(image.width() > 360 + 40 && image.height() > 360 + 40, "{:?}", image.dimensions());
+    std::fs::remove_file(&png).unwrap();
+}

@@ -355,3 +355,176 @@ impl CSpaceMap {
             .map_err(|error| KinError::Image { path: path.display().to_string(), message: error.to_string() })
     }
 }
+
+/// The smallest side of the map in [`CSpaceMap::to_plot`] (px): small grids are scaled up so
+/// the axis labels stay readable next to them.
+const PLOT_MIN_SIDE: u32 = 360;
+/// Glyph pixels are drawn as `FONT_SCALE`² blocks.
+const FONT_SCALE: u32 = 2;
+/// Margins around the map in the plot (px): room for the tick labels and the axis titles.
+const PLOT_LEFT: u32 = 64;
+const PLOT_BOTTOM: u32 = 56;
+const PLOT_TOP: u32 = 12;
+const PLOT_RIGHT: u32 = 18;
+const INK: image::Rgb<u8> = image::Rgb([30, 30, 30]);
+
+/// 5 × 7 glyphs for the characters the plot's labels use, one row per entry, bit 4 leftmost.
+fn glyph(ch: char) -> [u8; 7] {
+    match ch {
+        'θ' => [0b01110, 0b10001, 0b10001, 0b11111, 0b10001, 0b10001, 0b01110],
+        'π' => [0, 0, 0b11111, 0b01010, 0b01010, 0b01010, 0b01010],
+        '0' => [0b01110, 0b10001, 0b10011, 0b10101, 0b11001, 0b10001, 0b01110],
+        '1' => [0b00100, 0b01100, 0b00100, 0b00100, 0b00100, 0b00100, 0b01110],
+        '2' => [0b01110, 0b10001, 0b00001, 0b00010, 0b00100, 0b01000, 0b11111],
+        '(' => [0b00010, 0b00100, 0b01000, 0b01000, 0b01000, 0b00100, 0b00010],
+        ')' => [0b01000, 0b00100, 0b00010, 0b00010, 0b00010, 0b00100, 0b01000],
+        'r' => [0, 0, 0b10110, 0b11001, 0b10000, 0b10000, 0b10000],
+        'a' => [0, 0, 0b01110, 0b00001, 0b01111, 0b10001, 0b01111],
+        'd' => [0b00001, 0b00001, 0b01101, 0b10011, 0b10001, 0b10001, 0b01111],
+        '-' | '−' => [0, 0, 0, 0b11111, 0, 0, 0],
+        _ => [0; 7],
+    }
+}
+
+/// Width of `text` in the plot's font (px): 6 columns per character at [`FONT_SCALE`].
+fn text_width(text: &str) -> u32 {
+    6 * FONT_SCALE * text.chars().count() as u32
+}
+
+/// Draws `text` left to right with its top-left corner at (x, y), or, with `upward`, rotated a
+/// quarter turn to read bottom to top with its bottom-left corner at (x, y).
+fn draw_text(image: &mut image::RgbImage, x: u32, y: u32, text: &str, upward: bool) {
+    for (i, ch) in text.chars().enumerate() {
+        for (row, bits) in glyph(ch).iter().enumerate() {
+            for col in 0..5u32 {
+                if bits & (0b10000 >> col) == 0 {
+                    continue;
+                }
+                for (dx, dy) in (0..FONT_SCALE).flat_map(|dx| (0..FONT_SCALE).map(move |dy| (dx, dy))) {
+                    // Along the text and down the glyph, in unrotated pixels.
+                    let along = FONT_SCALE * (6 * i as u32 + col) + dx;
+                    let down = FONT_SCALE * row as u32 + dy;
+                    let (px, py) = if upward { (x + down, y.checked_sub(along)) } else { (x + along, Some(y + down)) };
+                    if let Some(py) = py
+                        && px < image.width()
+                        && py < image.height()
+                    {
+                        image.put_pixel(px, py, INK);
+                    }
+                }
+            }
+        }
+    }
+}
+
+impl CSpaceMap {
+    /// The map as a plot a reader can take in alone: [`CSpaceMap::to_image`] scaled to at least
+    /// 360 px, framed, with ticks at −π, 0 and π on both axes and the axis titles "θ1 (rad)"
+    /// (horizontal) and "θ2 (rad)" (vertical).
+    pub fn to_plot(&self) -> image::RgbImage {
+        let cells = self.cells_per_axis as u32;
+        let scale = PLOT_MIN_SIDE.div_ceil(cells).max(1);
+        let side = cells * scale;
+        let (width, height) = (PLOT_LEFT + side + PLOT_RIGHT, PLOT_TOP + side + PLOT_BOTTOM);
+        let mut plot = image::RgbImage::from_pixel(width, height, image::Rgb([255, 255, 255]));
+        let map = self.to_image();
+        for (x, y, pixel) in plot.enumerate_pixels_mut() {
+            if (PLOT_LEFT..PLOT_LEFT + side).contains(&x) && (PLOT_TOP..PLOT_TOP + side).contains(&y) {
+                *pixel = *map.get_pixel((x - PLOT_LEFT) / scale, (y - PLOT_TOP) / scale);
+            }
+        }
+        // The frame, one pixel outside the map.
+        let (left, right, top, bottom) = (PLOT_LEFT - 1, PLOT_LEFT + side, PLOT_TOP - 1, PLOT_TOP + side);
+        for x in left..=right {
+            plot.put_pixel(x, top, INK);
+            plot.put_pixel(x, bottom, INK);
+        }
+        for y in top..=bottom {
+            plot.put_pixel(left, y, INK);
+            plot.put_pixel(right, y, INK);
+        }
+        let glyph_height = 7 * FONT_SCALE;
+        for (k, label) in ["-π", "0", "π"].into_iter().enumerate() {
+            // Ticks at −π, 0, π: the map's edges and its middle.
+            let offset = side * k as u32 / 2;
+            let (tick_x, tick_y) = (PLOT_LEFT + offset.min(side - 1), PLOT_TOP + side - 1 - offset.min(side - 1));
+            for d in 1..=5 {
+                plot.put_pixel(tick_x, bottom + d, INK);
+                plot.put_pixel(left - d, tick_y, INK);
+            }
+            let w = text_width(label);
+            draw_text(&mut plot, (tick_x + FONT_SCALE).saturating_sub(w / 2), bottom + 8, label, false);
+            let label_y = (tick_y + 1).saturating_sub(glyph_height / 2).min(height - glyph_height);
+            draw_text(&mut plot, left - 8 - w, label_y, label, false);
+        }
+        let title = "θ1 (rad)";
+        draw_text(&mut plot, PLOT_LEFT + side / 2 - text_width(title) / 2, bottom + 12 + glyph_height, title, false);
+        let title = "θ2 (rad)";
+        draw_text(&mut plot, 6, PLOT_TOP + side / 2 + text_width(title) / 2, title, true);
+        plot
+    }
+
+    /// Writes [`CSpaceMap::to_plot`] as PNG.
+    pub fn save_plot_png(&self, path: impl AsRef<Path>) -> Result<(), KinError> {
+        let path = path.as_ref();
+        self.to_plot()
+            .save_with_format(path, image::ImageFormat::Png)
+            .map_err(|error| KinError::Image { path: path.display().to_string(), message: error.to_string() })
+    }
+}
+
+#[cfg(test)]
+mod plot_tests {
+    use super::*;
+
+    fn map(cells: usize) -> CSpaceMap {
+        let arm = TwoLinkArm::new(1.0, 0.8).unwrap();
+        CSpaceMap::compute(&arm, &[Rect::new(1.2, -0.3, 1.6, 0.3).unwrap()], cells).unwrap()
+    }
+
+    fn ink_in(plot: &image::RgbImage, xs: std::ops::Range<u32>, ys: std::ops::Range<u32>) -> usize {
+        ys.flat_map(|y| xs.clone().map(move |x| (x, y))).filter(|&(x, y)| *plot.get_pixel(x, y) == INK).count()
+    }
+
+    #[test]
+    fn the_plot_holds_the_map_scaled_inside_margins_with_both_axis_titles() {
+        let map = map(90);
+        let plot = map.to_plot();
+        // 90 cells scale by 4 to 360 px.
+        assert_eq!(plot.dimensions(), (PLOT_LEFT + 360 + PLOT_RIGHT, PLOT_TOP + 360 + PLOT_BOTTOM));
+        let image = map.to_image();
+        for (cx, cy) in [(0, 0), (45, 12), (89, 89), (30, 70)] {
+            let pixel = plot.get_pixel(PLOT_LEFT + 4 * cx + 2, PLOT_TOP + 4 * cy + 1);
+            assert_eq!(pixel, image.get_pixel(cx, cy), "cell ({cx}, {cy})");
+        }
+        // The θ1 title under the middle of the map, the θ2 title left of it: ink in both boxes.
+        let (side, h) = (360, 7 * FONT_SCALE);
+        let below = PLOT_TOP + side + 12 + h;
+        assert!(ink_in(&plot, PLOT_LEFT + 120..PLOT_LEFT + 240, below..below + h) > 40);
+        assert!(ink_in(&plot, 6..6 + h, PLOT_TOP + 120..PLOT_TOP + 240) > 40);
+        // Nothing is drawn in the margins' far corners.
+        assert_eq!(ink_in(&plot, 0..6, 0..PLOT_TOP), 0);
+        assert_eq!(ink_in(&plot, PLOT_LEFT + side + 6..plot.width(), plot.height() - 6..plot.height()), 0);
+    }
+
+    #[test]
+    fn the_vertical_title_reads_bottom_to_top() {
+        // "θ2": drawn upward, the θ (first character) lies below the 2.
+        let mut image = image::RgbImage::from_pixel(40, 60, image::Rgb([255, 255, 255]));
+        draw_text(&mut image, 2, 50, "θ2", true);
+        let rows_with_ink: Vec<u32> = (0..60).filter(|&y| (0..40).any(|x| *image.get_pixel(x, y) == INK)).collect();
+        let (first, last) = (rows_with_ink[0], *rows_with_ink.last().unwrap());
+        assert_eq!(last, 50, "the text starts at its bottom-left corner");
+        assert_eq!(first, 50 + 1 - 11 * FONT_SCALE, "two characters upward");
+        // θ is symmetric top to bottom; "2" has a full bottom row: rotated, that is the column
+        // nearest the top of the run at x = 2 + 6 * FONT_SCALE.
+        let x = 2 + 6 * FONT_SCALE;
+        assert!((first..first + 5 * FONT_SCALE).all(|y| *image.get_pixel(x, y) == INK));
+    }
+
+    #[test]
+    fn small_maps_are_scaled_up_and_big_ones_kept() {
+        assert_eq!(map(10).to_plot().width(), PLOT_LEFT + 360 + PLOT_RIGHT);
+        assert_eq!(map(400).to_plot().width(), PLOT_LEFT + 400 + PLOT_RIGHT);
+    }
+}
