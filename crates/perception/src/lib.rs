@@ -10,6 +10,10 @@
 //! patches of the simulator's objects, antipodal parallel-jaw labels and a small CNN
 //! (`ferrobot_learn::Cnn`) that ranks grasp candidates ([`grasp_experiment`]).
 //!
+//! The `bench` feature adds `bench`: the benchmark scenes `ferrobot bench perception` scores
+//! (rendered by ferrobot-sim, with their ground truth). Without it this crate does not depend on
+//! the simulator.
+//!
 //! Find a red ball in a picture:
 //!
 //! ```
