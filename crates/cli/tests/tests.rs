@@ -141,6 +141,40 @@ fn bench_aliases_reach_the_area_benchmarks() {
     assert!(out.status.success());
     assert!(String::from_utf8_lossy(&out.stdout).contains("agent"));
 }
+
+/// Issue 16: `ferrobot bench` lists every benchmark, each reachable as `ferrobot bench <name>`.
+#[test]
+fn bench_lists_every_benchmark_and_each_name_runs() {
+    let names = ["grid", "replan", "sample", "arm", "bt", "sim", "orca", "rl", "perception", "tasks", "server"];
+    let listing = json(&ferrobot(&["bench", "list", "--json"]));
+    let listed: Vec<&str> =
+        listing["benchmarks"].as_array().unwrap().iter().map(|b| b["name"].as_str().unwrap()).collect();
+    assert_eq!(listed, names);
+    for b in listing["benchmarks"].as_array().unwrap() {
+        let name = b["name"].as_str().unwrap();
+        assert_eq!(b["command"], format!("ferrobot bench {name}"));
+        assert!(b["description"].as_str().unwrap().len() > 20, "{b}");
+        // Each one parses its own flags: its help names the command it runs.
+        let help = ferrobot(&["bench", name, "--help"]);
+        assert!(help.status.success(), "bench {name} --help: {}", String::from_utf8_lossy(&help.stderr));
+        let usage = match b["area_command"].as_str() {
+            Some(area) => format!("Usage: {area}"),
+            None => format!("Usage: ferrobot bench {name}"),
+        };
+        assert!(String::from_utf8_lossy(&help.stdout).contains(&usage), "bench {name} --help lacks `{usage}`");
+    }
+    assert_eq!(listing["benchmarks"][6]["area_command"], "ferrobot swarm bench");
+    // `ferrobot bench` alone and `ferrobot bench --help` show the same catalogue for people.
+    let bare = ferrobot(&["bench"]);
+    assert!(bare.status.success());
+    let bare = String::from_utf8(bare.stdout).unwrap();
+    assert_eq!(bare.lines().count(), 1 + names.len(), "{bare}");
+    let help = String::from_utf8(ferrobot(&["bench", "--help"]).stdout).unwrap();
+    for name in names {
+        let line = bare.lines().find(|l| l.trim_start().starts_with(&format!("{name} "))).unwrap();
+        assert!(help.contains(line), "bench --help lacks `{line}`");
+    }
+}
 #[test]
 fn a_closed_stdout_pipe_ends_the_program_quietly() {
     // The reader goes away before the result is written, as with `ferrobot … --json | head -c 0`.
@@ -166,3 +200,33 @@ mod ml;
 mod ompl_log;
 mod server;
 mod task;
+
+/// `kin cspace-prm` writes its picture with `-o/--output` as every other picture command does;
+/// `--out`, the spelling the README used, still works.
+#[test]
+fn cspace_prm_takes_output_like_the_other_picture_commands() {
+    let dir = std::env::temp_dir().join(format!("ferrobot-cspace-prm-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for flag in ["-o", "--output", "--out"] {
+        let png = dir.join(format!("prm{flag}.png"));
+        let args = ["kin", "cspace-prm", "--nodes", "60", "--cells", "40", "--seed", "1", flag, png.to_str().unwrap()];
+        let v = json(&ferrobot(&[&args[..], &["--json"]].concat()));
+        assert_eq!(v["png"], png.to_str().unwrap());
+        assert!(image::open(&png).is_ok(), "{flag}: no PNG");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `kin cspace` draws the map with titled axes (θ1, θ2 in rad) around it, not bare cells.
+#[test]
+fn kin_cspace_png_has_room_for_its_axis_titles() {
+    let png = std::env::temp_dir().join(format!("ferrobot-cspace-{}.png", std::process::id()));
+    let obstacles = Path::new(env!("CARGO_MANIFEST_DIR")).join("../kin/tests/data/three_rects.json");
+    let args = ["kin", "cspace", "--links", "1.0,0.8", "--obstacles", obstacles.to_str().unwrap(), "--cells", "90"];
+    let v = json(&ferrobot(&[&args[..], &["-o", png.to_str().unwrap(), "--json"]].concat()));
+    assert_eq!(v["cells_per_axis"], 90);
+    let image = image::open(&png).unwrap().to_rgb8();
+    // 90 cells drawn 4 px each, with margins for the ticks and titles on the left and below.
+    assert!(image.width() > 360 + 40 && image.height() > 360 + 40, "{:?}", image.dimensions());
+    std::fs::remove_file(&png).unwrap();
+}
