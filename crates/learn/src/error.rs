@@ -41,4 +41,7 @@ pub enum LearnError {
         /// The ids this crate knows.
         known: String,
     },
+    /// A network could not be built, saved or loaded (its message unchanged).
+    #[error(transparent)]
+    Nn(#[from] ferrobot_nn::NnError),
 }

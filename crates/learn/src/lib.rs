@@ -53,15 +53,12 @@
 #![deny(missing_docs)]
 
 mod classic;
-mod conv;
 mod curve;
 mod dqn;
 mod env;
 mod error;
 mod golden;
 mod gridworld;
-mod lr;
-mod nn;
 mod numpy_random;
 mod pick_and_sort;
 mod ppo;
@@ -70,7 +67,6 @@ mod reinforce;
 mod resume;
 mod run;
 mod sac;
-mod safetensors;
 mod tabular;
 mod td3;
 mod train_state;
@@ -78,15 +74,16 @@ mod vector;
 mod wrappers;
 
 pub use classic::{Acrobot, CartPole, MountainCarContinuous, Pendulum};
-pub use conv::{Cnn, CnnConfig, ConvLayer, bce_with_logits};
 pub use curve::LearningCurve;
 pub use dqn::{DqnAgent, DqnConfig, ReplayBuffer, evaluate_dqn, time_dqn_update, train_dqn};
 pub use env::{Env, Info, Space, Step, evaluate_policy};
 pub use error::LearnError;
+pub use ferrobot_nn::{
+    Adam, Cnn, CnnConfig, ConvLayer, LrSchedule, Mlp, NnError, SafetensorsContent, Tensor, TensorData, bce_with_logits,
+    from_safetensors, time_mlp_step, to_safetensors,
+};
 pub use golden::{GoldenReport, check_golden, check_golden_file};
 pub use gridworld::{GRID_MOVES, GridWorld, Terrain};
-pub use lr::LrSchedule;
-pub use nn::{Adam, Mlp, time_mlp_step};
 pub use numpy_random::NumpyRng;
 pub use pick_and_sort::{MAX_OBJECTS, PickAndSort, ShortestPaths, SortBin, SortObject};
 pub use ppo::{PpoAgent, PpoConfig, evaluate_ppo, train_ppo};
@@ -97,7 +94,6 @@ pub use reinforce::{
 pub use resume::TrainOptions;
 pub use run::{CheckpointInfo, RUN_ALGOS, RUN_ENVS, RunSummary, TrainRequest, evaluate_run, train_run, train_run_with};
 pub use sac::{SacAgent, SacConfig, evaluate_sac, train_sac};
-pub use safetensors::{SafetensorsContent, Tensor, TensorData, from_safetensors, to_safetensors};
 pub use tabular::{
     FiniteMdp, QTable, Schedule, TabularAlgorithm, TabularConfig, TabularOutcome, Transition, ValueIterationOutcome,
     evaluate_greedy, q_learning, sarsa, train_tabular, value_iteration,

@@ -6,10 +6,10 @@
 
 use crate::env::Env;
 use crate::error::LearnError;
-use crate::lr::LrSchedule;
-use crate::nn::{Adam, Mlp, Network};
 use crate::train_state::{StateReader, StateWriter};
 use crate::vector::VecEnv;
+use ferrobot_nn::LrSchedule;
+use ferrobot_nn::{Adam, Mlp, Network};
 use nalgebra::DMatrix;
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};

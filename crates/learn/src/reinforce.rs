@@ -13,10 +13,10 @@
 
 use crate::env::{Env, Space};
 use crate::error::LearnError;
-use crate::lr::LrSchedule;
-use crate::nn::{Adam, Mlp, Network, ParamVector};
 use crate::ppo::{sample, softmax};
 use crate::td3::unscale;
+use ferrobot_nn::LrSchedule;
+use ferrobot_nn::{Adam, Mlp, Network, ParamVector};
 use nalgebra::DMatrix;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

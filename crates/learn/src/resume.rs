@@ -10,8 +10,6 @@ use crate::curve::LearningCurve;
 use crate::curve::write_file;
 use crate::env::Env;
 use crate::error::LearnError;
-use crate::lr::LrSchedule;
-use crate::nn::{Adam, Mlp};
 use crate::reach::TwoLinkReach;
 use crate::reinforce::{
     PolicyAction, PolicyHead, ReinforceAgent, ReinforceConfig, ReinforceTrainer, evaluate_reinforce,
@@ -20,7 +18,9 @@ use crate::run::{
     CheckpointInfo, RunSummary, TrainRequest, check_network, insert_network, io_error, progress_bar, read_network,
     summary, write_deep_run,
 };
-use crate::safetensors::{Tensor, TensorData, from_safetensors, to_safetensors};
+use ferrobot_nn::LrSchedule;
+use ferrobot_nn::{Adam, Mlp};
+use ferrobot_nn::{Tensor, TensorData, from_safetensors, to_safetensors};
 use rand_chacha::ChaCha8Rng;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

@@ -9,20 +9,20 @@ use crate::dqn::{DqnAgent, DqnConfig, DqnTrainer, evaluate_dqn};
 use crate::env::{Env, evaluate_policy};
 use crate::error::LearnError;
 use crate::gridworld::GridWorld;
-use crate::lr::LrSchedule;
-use crate::nn::Mlp;
 use crate::pick_and_sort::PickAndSort;
 use crate::ppo::{PpoAgent, PpoConfig, PpoTrainer, evaluate_ppo};
 use crate::reach::TwoLinkReach;
 use crate::reinforce::ReinforceConfig;
 use crate::resume::{TrainOptions, evaluate_reinforce_run, reach_figures_with, train_reinforce_run};
 use crate::sac::{SacAgent, SacConfig, SacTrainer};
-use crate::safetensors::{Tensor, TensorData, from_safetensors, to_safetensors};
 use crate::tabular::{
     QTable, Schedule, TabularAlgorithm, TabularConfig, evaluate_greedy, train_tabular, value_iteration,
 };
 use crate::td3::{ActionNoise, Td3Agent, Td3Config, Td3Trainer};
 use crate::train_state::{Driven, EnvRun, Resumable, StatefulEnv, drive, resumed_info, saved_config};
+use ferrobot_nn::LrSchedule;
+use ferrobot_nn::Mlp;
+use ferrobot_nn::{Tensor, TensorData, from_safetensors, to_safetensors};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Instant;

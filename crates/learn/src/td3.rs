@@ -7,9 +7,9 @@
 
 use crate::env::{Env, Space};
 use crate::error::LearnError;
-use crate::lr::LrSchedule;
-use crate::nn::{Adam, Mlp, Network};
 use crate::train_state::{StateReader, StateWriter};
+use ferrobot_nn::LrSchedule;
+use ferrobot_nn::{Adam, Mlp, Network};
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

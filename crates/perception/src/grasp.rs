@@ -1,4 +1,4 @@
-//! Grasp quality from depth patches: a small CNN ([`ferrobot_learn::Cnn`]) learns which
+//! Grasp quality from depth patches: a small CNN ([`ferrobot_nn::Cnn`]) learns which
 //! top-down parallel-jaw grasps on the simulator's objects hold, from a depth image around each
 //! candidate, and ranks candidates by its score.
 //!
@@ -27,7 +27,7 @@
 use crate::error::{PerceptionError, Result};
 use crate::metrics::roc_auc;
 use ferrobot_core::{Pose2, seeded_stream};
-use ferrobot_learn::{Adam, Cnn, CnnConfig};
+use ferrobot_nn::{Adam, Cnn, CnnConfig};
 use rand::Rng;
 use rand::seq::SliceRandom;
 use rand_distr::{Distribution, StandardNormal};
@@ -648,7 +648,7 @@ pub fn train_grasp_model(data: &GraspDataset, training: &GraspTraining) -> Resul
             reason: "needs candidates, epochs ≥ 1 and a batch size ≥ 1",
         });
     }
-    let learn = |e: ferrobot_learn::LearnError| {
+    let learn = |e: ferrobot_nn::NnError| {
         let _ = e;
         PerceptionError::Degenerate { what: "grasp CNN", reason: "the network rejected the patch shape" }
     };

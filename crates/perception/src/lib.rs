@@ -8,7 +8,7 @@
 //! telemetry modes, and anomaly detectors (isolation forest, Mahalanobis to k-means clusters,
 //! robust z-scores) scored on telemetry windows with injected faults. Grasp quality: depth
 //! patches of the simulator's objects, antipodal parallel-jaw labels and a small CNN
-//! (`ferrobot_learn::Cnn`) that ranks grasp candidates ([`grasp_experiment`]).
+//! (`ferrobot_nn::Cnn`) that ranks grasp candidates ([`grasp_experiment`]).
 //!
 //! Find a red ball in a picture:
 //!

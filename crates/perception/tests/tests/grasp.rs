@@ -196,7 +196,7 @@ fn training_is_deterministic_and_checkpoints_round_trip() {
     assert_ne!(other.to_safetensors(), net.to_safetensors());
     let path = std::env::temp_dir().join(format!("ferrobot-grasp-{}.safetensors", std::process::id()));
     net.save(&path).unwrap();
-    let mut loaded = ferrobot_learn::Cnn::load(&path).unwrap();
+    let mut loaded = ferrobot_nn::Cnn::load(&path).unwrap();
     std::fs::remove_file(&path).unwrap();
     assert_eq!(score_candidates(&mut loaded, &data).unwrap(), score_candidates(&mut net, &data).unwrap());
 }

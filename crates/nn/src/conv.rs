@@ -11,8 +11,8 @@
 //! is the head's input. Checkpoints store PyTorch's layouts (`[out, in, kh, kw]` kernels, a
 //! CHW-ordered flatten), so a `torch.nn.Sequential` of the same architecture loads them.
 
-use crate::error::LearnError;
-use crate::nn::{Adam, Mlp, Network, ParamVector};
+use crate::error::NnError;
+use crate::mlp::{Adam, Mlp, Network, ParamVector};
 use crate::safetensors::{Tensor, TensorData, from_safetensors, to_safetensors};
 use nalgebra::{DMatrix, DMatrixView, DMatrixViewMut};
 use rand::SeedableRng;
@@ -79,8 +79,8 @@ impl CnnConfig {
 
     /// `(channels, height, width)` of the input and after every trunk layer; an error names the
     /// first layer that does not fit.
-    pub fn shapes(&self) -> Result<Vec<[usize; 3]>, LearnError> {
-        let bad = |name, message: String| Err(LearnError::Parameter { name, message });
+    pub fn shapes(&self) -> Result<Vec<[usize; 3]>, NnError> {
+        let bad = |name, message: String| Err(NnError::Parameter { name, message });
         if self.channels == 0 || self.height == 0 || self.width == 0 {
             return bad("input", format!("{} × {} × {} has no values", self.channels, self.height, self.width));
         }
@@ -235,7 +235,7 @@ enum TrunkLayer {
 /// The same seed and the same batches give the same bytes of weights.
 ///
 /// ```
-/// use ferrobot_learn::{Adam, Cnn, CnnConfig};
+/// use ferrobot_nn::{Adam, Cnn, CnnConfig};
 ///
 /// let mut net = Cnn::new(&CnnConfig::grasp_quality(32), 0)?;
 /// let patches = vec![0.5f32; 4 * 32 * 32]; // four 32 × 32 one-channel images
@@ -243,7 +243,7 @@ enum TrunkLayer {
 /// let loss = net.train_bce(&patches, &[1.0, 0.0, 0.0, 1.0], &mut adam)?;
 /// assert!(loss > 0.0);
 /// assert_eq!(net.predict(&patches, 4)?.len(), 4); // one logit each
-/// # Ok::<(), ferrobot_learn::LearnError>(())
+/// # Ok::<(), ferrobot_nn::NnError>(())
 /// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct Cnn {
@@ -263,7 +263,7 @@ pub struct Cnn {
 
 impl Cnn {
     /// A network with architecture `config`, initialized from `seed`.
-    pub fn new(config: &CnnConfig, seed: u64) -> Result<Self, LearnError> {
+    pub fn new(config: &CnnConfig, seed: u64) -> Result<Self, NnError> {
         let shapes = config.shapes()?;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut values = Vec::new();
@@ -308,7 +308,7 @@ impl Cnn {
             })
             .collect();
         let head = Mlp::from_parameters(&parameters)
-            .ok_or_else(|| LearnError::Parameter { name: "hidden", message: "dense sizes do not chain".into() })?;
+            .ok_or_else(|| NnError::Parameter { name: "hidden", message: "dense sizes do not chain".into() })?;
         Ok(Self {
             config: config.clone(),
             shapes,
@@ -348,9 +348,9 @@ impl Cnn {
     /// Forward pass over `batch` samples laid end to end (each `height × width × channels`,
     /// channels fastest), keeping what [`backward`](Self::backward) needs. Returns the logits,
     /// `outputs` per sample, sample after sample.
-    pub fn forward(&mut self, input: &[f32], batch: usize) -> Result<&[f32], LearnError> {
+    pub fn forward(&mut self, input: &[f32], batch: usize) -> Result<&[f32], NnError> {
         if batch == 0 || input.len() != batch * self.input_len() {
-            return Err(LearnError::Parameter {
+            return Err(NnError::Parameter {
                 name: "input",
                 message: format!(
                     "{} values for a batch of {batch} samples of {} (need a non-empty batch)",
@@ -419,17 +419,17 @@ impl Cnn {
 
     /// Backpropagates `dL/d(logits)` of the last [`forward`](Self::forward) (same layout as the
     /// logits), storing every parameter gradient and the input gradient.
-    pub fn backward(&mut self, grad_logits: &[f32]) -> Result<(), LearnError> {
+    pub fn backward(&mut self, grad_logits: &[f32]) -> Result<(), NnError> {
         self.backward_with(grad_logits, true)
     }
 
     /// [`backward`](Self::backward), skipping the first layer's input gradient unless
     /// `input_gradient` (training never needs it, and for a convolution it is a gemm and a
     /// col2im over the largest activation).
-    fn backward_with(&mut self, grad_logits: &[f32], input_gradient: bool) -> Result<(), LearnError> {
+    fn backward_with(&mut self, grad_logits: &[f32], input_gradient: bool) -> Result<(), NnError> {
         let batch = self.batch;
         if batch == 0 || grad_logits.len() != batch * self.config.outputs {
-            return Err(LearnError::Parameter {
+            return Err(NnError::Parameter {
                 name: "grad_logits",
                 message: format!(
                     "{} values after a forward pass over {batch} samples of {} outputs",
@@ -515,11 +515,11 @@ impl Cnn {
     /// binary cross-entropy on the logits, backward, Adam. Returns the loss before the step.
     /// (It does not compute [`input_gradient`](Self::input_gradient) when the first layer is a
     /// convolution.)
-    pub fn train_bce(&mut self, input: &[f32], labels: &[f32], adam: &mut Adam) -> Result<f32, LearnError> {
+    pub fn train_bce(&mut self, input: &[f32], labels: &[f32], adam: &mut Adam) -> Result<f32, NnError> {
         let batch = input.len() / self.input_len().max(1);
         let logits = self.forward(input, batch)?;
         if labels.len() != logits.len() {
-            return Err(LearnError::Parameter {
+            return Err(NnError::Parameter {
                 name: "labels",
                 message: format!("{} labels for {} logits", labels.len(), logits.len()),
             });
@@ -531,7 +531,7 @@ impl Cnn {
     }
 
     /// Logits for `batch` samples (a forward pass without the need for a backward).
-    pub fn predict(&mut self, input: &[f32], batch: usize) -> Result<Vec<f32>, LearnError> {
+    pub fn predict(&mut self, input: &[f32], batch: usize) -> Result<Vec<f32>, NnError> {
         Ok(self.forward(input, batch)?.to_vec())
     }
 
@@ -612,15 +612,15 @@ impl Cnn {
     /// Rebuilds a network from [`to_safetensors`](Self::to_safetensors) bytes (`path` names the
     /// input in errors). Optimizer moments are not stored: a loaded network is for inference or
     /// fine-tuning from fresh moments.
-    pub fn from_safetensors(bytes: &[u8], path: &Path) -> Result<Self, LearnError> {
-        let bad = |message: String| LearnError::Parse { path: path.to_path_buf(), line: 1, message };
+    pub fn from_safetensors(bytes: &[u8], path: &Path) -> Result<Self, NnError> {
+        let bad = |message: String| NnError::Parse { path: path.to_path_buf(), line: 1, message };
         let (tensors, metadata) = from_safetensors(bytes, path)?;
         let config: CnnConfig = serde_json::from_str(
             metadata.get("config").ok_or_else(|| bad("no `config` metadata: not a ferrobot CNN".into()))?,
         )
         .map_err(|e| bad(format!("`config` metadata: {e}")))?;
         let mut net = Cnn::new(&config, 0)?;
-        let get = |name: &str, shape: &[usize]| -> Result<Vec<f32>, LearnError> {
+        let get = |name: &str, shape: &[usize]| -> Result<Vec<f32>, NnError> {
             match tensors.get(name) {
                 Some(Tensor { shape: s, data: TensorData::F32(v) }) if s == shape => Ok(v.clone()),
                 Some(t) => Err(bad(format!("tensor `{name}` has shape {:?}, expected F32 {shape:?}", t.shape))),
@@ -668,14 +668,13 @@ impl Cnn {
     }
 
     /// Writes [`to_safetensors`](Self::to_safetensors) to `path`.
-    pub fn save(&self, path: &Path) -> Result<(), LearnError> {
-        std::fs::write(path, self.to_safetensors())
-            .map_err(|source| LearnError::Io { path: path.to_path_buf(), source })
+    pub fn save(&self, path: &Path) -> Result<(), NnError> {
+        std::fs::write(path, self.to_safetensors()).map_err(|source| NnError::Io { path: path.to_path_buf(), source })
     }
 
     /// Reads a network written by [`save`](Self::save).
-    pub fn load(path: &Path) -> Result<Self, LearnError> {
-        let bytes = std::fs::read(path).map_err(|source| LearnError::Io { path: path.to_path_buf(), source })?;
+    pub fn load(path: &Path) -> Result<Self, NnError> {
+        let bytes = std::fs::read(path).map_err(|source| NnError::Io { path: path.to_path_buf(), source })?;
         Self::from_safetensors(&bytes, path)
     }
 }
@@ -927,9 +926,9 @@ mod tests {
     fn bad_shapes_are_errors() {
         let mut config = small_config();
         config.trunk.push(ConvLayer::Conv { out_channels: 1, kernel: 9, stride: 1, padding: 0 });
-        assert!(matches!(Cnn::new(&config, 0), Err(LearnError::Parameter { name: "trunk", .. })));
+        assert!(matches!(Cnn::new(&config, 0), Err(NnError::Parameter { name: "trunk", .. })));
         let mut net = Cnn::new(&small_config(), 0).unwrap();
-        assert!(matches!(net.forward(&[0.0; 5], 1), Err(LearnError::Parameter { name: "input", .. })));
+        assert!(matches!(net.forward(&[0.0; 5], 1), Err(NnError::Parameter { name: "input", .. })));
         assert!(net.backward(&[0.0]).is_err());
     }
 

@@ -2,7 +2,8 @@
 //! length, a JSON header naming each tensor's dtype, shape and byte range, then the raw
 //! little-endian data. Written by hand: the format is this small.
 
-use crate::error::LearnError;
+// The reader's errors keep the name they had in ferrobot-learn, so its code moved unchanged.
+use crate::error::NnError as LearnError;
 use std::collections::BTreeMap;
 use std::path::Path;
 

@@ -11,7 +11,7 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 /// What an agent needs from a function approximator.
-pub(crate) trait Network: Clone {
+pub trait Network: Clone {
     /// Forward pass over a batch (`inputs × batch`), keeping what `backward` needs.
     fn forward(&mut self, input: &DMatrix<f32>) -> &DMatrix<f32>;
     /// Backpropagates `dL/d(output)` of the last `forward`, storing parameter gradients.
@@ -215,7 +215,7 @@ impl Mlp {
     /// Adam's moment estimates per layer, `[m_weight, v_weight, m_bias, v_bias]` (weights in
     /// nalgebra's column-major order): with the weights and [`Adam`] they are the whole
     /// optimizer state a resumed run needs.
-    pub(crate) fn moments(&self) -> Vec<[Vec<f32>; 4]> {
+    pub fn moments(&self) -> Vec<[Vec<f32>; 4]> {
         self.layers
             .iter()
             .map(|l| {
@@ -231,7 +231,7 @@ impl Mlp {
 
     /// Copies `other`'s weights and biases (same layer sizes) into this network, keeping this
     /// network's activations and optimizer moments.
-    pub(crate) fn set_parameters_from(&mut self, other: &Mlp) {
+    pub fn set_parameters_from(&mut self, other: &Mlp) {
         for (layer, source) in self.layers.iter_mut().zip(&other.layers) {
             layer.weight.copy_from(&source.weight);
             layer.bias.copy_from(&source.bias);
@@ -239,7 +239,7 @@ impl Mlp {
     }
 
     /// Restores [`moments`](Self::moments); `false` (and nothing changed) if shapes differ.
-    pub(crate) fn set_moments(&mut self, moments: &[[Vec<f32>; 4]]) -> bool {
+    pub fn set_moments(&mut self, moments: &[[Vec<f32>; 4]]) -> bool {
         let fits = moments.len() == self.layers.len()
             && self.layers.iter().zip(moments).all(|(l, [mw, vw, mb, vb])| {
                 mw.len() == l.weight.len()
@@ -262,20 +262,26 @@ impl Mlp {
 /// A free parameter vector trained with its own [`Adam`] (a Gaussian policy's log standard
 /// deviations, which do not depend on the state).
 #[derive(Debug, Clone, PartialEq)]
-pub(crate) struct ParamVector {
-    pub(crate) value: Vec<f32>,
-    pub(crate) grad: Vec<f32>,
-    pub(crate) m: Vec<f32>,
-    pub(crate) v: Vec<f32>,
+pub struct ParamVector {
+    /// The parameters.
+    pub value: Vec<f32>,
+    /// Their gradient, set by the caller before [`adam_step`](Self::adam_step).
+    pub grad: Vec<f32>,
+    /// Adam's first-moment estimates.
+    pub m: Vec<f32>,
+    /// Adam's second-moment estimates.
+    pub v: Vec<f32>,
 }
 
 impl ParamVector {
-    pub(crate) fn new(value: Vec<f32>) -> Self {
+    /// The vector `value` with zero gradient and moments.
+    pub fn new(value: Vec<f32>) -> Self {
         let n = value.len();
         Self { value, grad: vec![0.0; n], m: vec![0.0; n], v: vec![0.0; n] }
     }
 
-    pub(crate) fn adam_step(&mut self, adam: &mut Adam) {
+    /// One Adam step with the stored gradient.
+    pub fn adam_step(&mut self, adam: &mut Adam) {
         adam.step += 1;
         let correction1 = 1.0 - adam.beta1.powi(adam.step);
         let correction2_sqrt = (1.0 - adam.beta2.powi(adam.step)).sqrt();
