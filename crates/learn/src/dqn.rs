@@ -2,9 +2,9 @@
 //! an optional double-DQN target (van Hasselt et al. 2016), following Stable-Baselines3's
 //! `DQN` step for step so its zoo hyperparameters carry over.
 
-use crate::env::Env;
 use crate::error::LearnError;
 use crate::train_state::{StateReader, StateWriter};
+use ferrobot_env::Env;
 use ferrobot_nn::LrSchedule;
 use ferrobot_nn::{Adam, Mlp, Network};
 use nalgebra::DMatrix;
@@ -405,7 +405,7 @@ pub fn evaluate_dqn<E: Env<Observation = Vec<f32>, Action = usize>>(
     episodes: usize,
     seed: u64,
 ) -> Vec<f64> {
-    crate::env::evaluate_policy(env, |obs| agent.act(obs), episodes, seed)
+    ferrobot_env::evaluate_policy(env, |obs| agent.act(obs), episodes, seed)
 }
 
 /// Seconds per DQN gradient step (sample, target forward, online forward, Huber backward,

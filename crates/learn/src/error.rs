@@ -41,6 +41,9 @@ pub enum LearnError {
         /// The ids this crate knows.
         known: String,
     },
+    /// An environment could not be built or a golden file replayed (its message unchanged).
+    #[error(transparent)]
+    Env(#[from] ferrobot_env::EnvError),
     /// A network could not be built, saved or loaded (its message unchanged).
     #[error(transparent)]
     Nn(#[from] ferrobot_nn::NnError),

@@ -4,10 +4,10 @@
 //! schedules. Follows Stable-Baselines3's `PPO` (separate tanh actor and critic networks,
 //! time-limit bootstrapping) so the zoo's hyperparameters carry over.
 
-use crate::env::Env;
 use crate::error::LearnError;
 use crate::train_state::{StateReader, StateWriter};
-use crate::vector::VecEnv;
+use ferrobot_env::Env;
+use ferrobot_env::VecEnv;
 use ferrobot_nn::LrSchedule;
 use ferrobot_nn::{Adam, Mlp, Network};
 use nalgebra::DMatrix;
@@ -404,5 +404,5 @@ pub fn evaluate_ppo<E: Env<Observation = Vec<f32>, Action = usize>>(
     episodes: usize,
     seed: u64,
 ) -> Vec<f64> {
-    crate::env::evaluate_policy(env, |obs| agent.act(obs), episodes, seed)
+    ferrobot_env::evaluate_policy(env, |obs| agent.act(obs), episodes, seed)
 }

@@ -11,10 +11,10 @@
 //! run's whole state between two updates is the networks, the optimizers, one random generator
 //! and three counters: [`ReinforceTrainer`] can stop after any update and resume bit for bit.
 
-use crate::env::{Env, Space};
 use crate::error::LearnError;
 use crate::ppo::{sample, softmax};
 use crate::td3::unscale;
+use ferrobot_env::{Env, Space};
 use ferrobot_nn::LrSchedule;
 use ferrobot_nn::{Adam, Mlp, Network, ParamVector};
 use nalgebra::DMatrix;
@@ -485,5 +485,5 @@ where
     E: Env<Observation = Vec<f32>>,
     E::Action: PolicyAction,
 {
-    crate::env::evaluate_policy(env, |obs| agent.act::<E::Action>(obs), episodes, seed)
+    ferrobot_env::evaluate_policy(env, |obs| agent.act::<E::Action>(obs), episodes, seed)
 }

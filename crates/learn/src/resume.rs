@@ -8,9 +8,7 @@
 
 use crate::curve::LearningCurve;
 use crate::curve::write_file;
-use crate::env::Env;
 use crate::error::LearnError;
-use crate::reach::TwoLinkReach;
 use crate::reinforce::{
     PolicyAction, PolicyHead, ReinforceAgent, ReinforceConfig, ReinforceTrainer, evaluate_reinforce,
 };
@@ -18,6 +16,8 @@ use crate::run::{
     CheckpointInfo, RunSummary, TrainRequest, check_network, insert_network, io_error, progress_bar, read_network,
     summary, write_deep_run,
 };
+use ferrobot_env::Env;
+use ferrobot_env::TwoLinkReach;
 use ferrobot_nn::LrSchedule;
 use ferrobot_nn::{Adam, Mlp};
 use ferrobot_nn::{Tensor, TensorData, from_safetensors, to_safetensors};
@@ -400,13 +400,13 @@ pub(crate) fn train_reinforce_run(
 ) -> Result<RunSummary, LearnError> {
     match request.env.as_str() {
         "CartPole-v1" => run(
-            &mut crate::classic::CartPole::make(),
+            &mut ferrobot_env::CartPole::make(),
             request,
             options,
             out_dir,
             show_progress,
             started,
-            crate::classic::CartPole::MAX_EPISODE_STEPS,
+            ferrobot_env::CartPole::MAX_EPISODE_STEPS,
         ),
         TwoLinkReach::ID => run(
             &mut TwoLinkReach::make(),
@@ -440,7 +440,7 @@ pub(crate) fn evaluate_reinforce_run(
             check_network(&actor, 4, 2, "actor", path)?;
             let agent =
                 ReinforceAgent { actor, baseline: None, log_std: Vec::new(), head: PolicyHead::Categorical { n: 2 } };
-            let returns = evaluate_reinforce(&mut crate::classic::CartPole::make(), &agent, episodes, seed);
+            let returns = evaluate_reinforce(&mut ferrobot_env::CartPole::make(), &agent, episodes, seed);
             Ok(summary(info, &returns, started, BTreeMap::new()))
         }
         TwoLinkReach::ID => {

@@ -2,24 +2,23 @@
 //! train for a step budget with a progress bar, evaluate deterministically, and write the
 //! checkpoint, hyperparameters, learning-curve CSV and PNG to a folder.
 
-use crate::classic::CartPole;
-use crate::classic::{MountainCarContinuous, Pendulum};
 use crate::curve::{LearningCurve, write_file};
 use crate::dqn::{DqnAgent, DqnConfig, DqnTrainer, evaluate_dqn};
-use crate::env::{Env, evaluate_policy};
 use crate::error::LearnError;
-use crate::gridworld::GridWorld;
-use crate::pick_and_sort::PickAndSort;
 use crate::ppo::{PpoAgent, PpoConfig, PpoTrainer, evaluate_ppo};
-use crate::reach::TwoLinkReach;
 use crate::reinforce::ReinforceConfig;
 use crate::resume::{TrainOptions, evaluate_reinforce_run, reach_figures_with, train_reinforce_run};
 use crate::sac::{SacAgent, SacConfig, SacTrainer};
-use crate::tabular::{
-    QTable, Schedule, TabularAlgorithm, TabularConfig, evaluate_greedy, train_tabular, value_iteration,
-};
+use crate::tabular::{Schedule, TabularAlgorithm, TabularConfig, evaluate_greedy, train_tabular, value_iteration};
 use crate::td3::{ActionNoise, Td3Agent, Td3Config, Td3Trainer};
 use crate::train_state::{Driven, EnvRun, Resumable, StatefulEnv, drive, resumed_info, saved_config};
+use ferrobot_env::CartPole;
+use ferrobot_env::GridWorld;
+use ferrobot_env::PickAndSort;
+use ferrobot_env::QTable;
+use ferrobot_env::TwoLinkReach;
+use ferrobot_env::{Env, evaluate_policy};
+use ferrobot_env::{MountainCarContinuous, Pendulum};
 use ferrobot_nn::LrSchedule;
 use ferrobot_nn::Mlp;
 use ferrobot_nn::{Tensor, TensorData, from_safetensors, to_safetensors};
@@ -179,7 +178,7 @@ impl TabularTask {
 
     /// `(states, actions)` of the task's Q-table.
     fn table_size(&self) -> (usize, usize) {
-        use crate::env::Env;
+        use ferrobot_env::Env;
         let (observations, actions) = match self {
             Self::Grid(world) => (world.observation_space(), world.action_space()),
             Self::Sort(task) => (task.observation_space(), task.action_space()),
@@ -191,7 +190,7 @@ impl TabularTask {
         match self {
             Self::Grid(world) => evaluate_greedy(&mut world.clone().with_time_limit(max_steps), q, episodes, seed),
             Self::Sort(task) => {
-                evaluate_greedy(&mut crate::wrappers::TimeLimit::new(task.clone(), max_steps), q, episodes, seed)
+                evaluate_greedy(&mut ferrobot_env::TimeLimit::new(task.clone(), max_steps), q, episodes, seed)
             }
         }
     }
@@ -287,12 +286,9 @@ pub fn train_run_with(
         TabularTask::Grid(world) => {
             train_tabular(&mut world.clone().with_time_limit(max_steps), algo, &config, &mut on_episode)?
         }
-        TabularTask::Sort(sort) => train_tabular(
-            &mut crate::wrappers::TimeLimit::new(sort.clone(), max_steps),
-            algo,
-            &config,
-            &mut on_episode,
-        )?,
+        TabularTask::Sort(sort) => {
+            train_tabular(&mut ferrobot_env::TimeLimit::new(sort.clone(), max_steps), algo, &config, &mut on_episode)?
+        }
     };
     bar.finish_and_clear();
     let returns = task.evaluate(&outcome.q, request.eval_episodes, request.seed.wrapping_add(1_000_000), max_steps);
@@ -387,7 +383,7 @@ pub fn evaluate_run(dir: &Path, episodes: usize) -> Result<RunSummary, LearnErro
     })
 }
 
-fn deep_env(env: &str) -> Result<crate::wrappers::TimeLimit<CartPole>, LearnError> {
+fn deep_env(env: &str) -> Result<ferrobot_env::TimeLimit<CartPole>, LearnError> {
     match env {
         "CartPole-v1" => Ok(CartPole::make()),
         _ => Err(LearnError::Parameter { name: "env", message: format!("`{env}` has no DQN setup; use CartPole-v1") }),
@@ -558,9 +554,9 @@ fn evaluate_deep(
 
 /// A continuous-control env by name, with its time limit.
 enum ContinuousEnv {
-    Pendulum(crate::wrappers::TimeLimit<Pendulum>),
-    MountainCar(crate::wrappers::TimeLimit<MountainCarContinuous>),
-    Reach(Box<crate::wrappers::TimeLimit<TwoLinkReach>>),
+    Pendulum(ferrobot_env::TimeLimit<Pendulum>),
+    MountainCar(ferrobot_env::TimeLimit<MountainCarContinuous>),
+    Reach(Box<ferrobot_env::TimeLimit<TwoLinkReach>>),
 }
 
 impl ContinuousEnv {

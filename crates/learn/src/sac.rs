@@ -3,10 +3,10 @@
 //! against the minimum of twin critics, plus the temperature α tuned towards a target entropy
 //! of −dim(A). Follows Stable-Baselines3's `SAC` so the zoo's hyperparameters carry over.
 
-use crate::env::{Env, Space};
 use crate::error::LearnError;
 use crate::td3::{Replay, store_env_step, unscale};
 use crate::train_state::{StateReader, StateWriter};
+use ferrobot_env::{Env, Space};
 use ferrobot_nn::LrSchedule;
 use ferrobot_nn::{Adam, Mlp, Network};
 use nalgebra::DMatrix;
@@ -444,5 +444,5 @@ pub fn evaluate_sac<E: Env<Observation = Vec<f32>, Action = Vec<f32>>>(
     episodes: usize,
     seed: u64,
 ) -> Vec<f64> {
-    crate::env::evaluate_policy(env, |obs| agent.act(obs), episodes, seed)
+    ferrobot_env::evaluate_policy(env, |obs| agent.act(obs), episodes, seed)
 }

@@ -1,7 +1,7 @@
 //! Tabular reinforcement learning: Q-learning, SARSA, ε-greedy schedules and value iteration.
 
-use crate::env::Env;
 use crate::error::LearnError;
+use ferrobot_env::{Env, FiniteMdp, QTable, Transition};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -45,87 +45,27 @@ impl Schedule {
     }
 }
 
-/// Action values `Q(s, a)` of a finite MDP, stored row-major by state.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct QTable {
-    n_states: usize,
-    n_actions: usize,
-    values: Vec<f64>,
+/// A greedy action with ties broken uniformly at random (training: a zero-initialized table
+/// must not always try action 0 first).
+fn greedy_random_ties(q: &QTable, state: usize, rng: &mut ChaCha8Rng) -> usize {
+    let best = q.max(state);
+    let row = q.row(state);
+    let ties = row.iter().filter(|&&v| v == best).count();
+    let mut pick = rng.random_range(0..ties.max(1));
+    for (action, &value) in row.iter().enumerate() {
+        if value == best {
+            if pick == 0 {
+                return action;
+            }
+            pick -= 1;
+        }
+    }
+    0
 }
 
-impl QTable {
-    /// A table of zeros.
-    pub fn new(n_states: usize, n_actions: usize) -> Self {
-        Self { n_states, n_actions, values: vec![0.0; n_states * n_actions] }
-    }
-
-    /// Number of states.
-    pub fn n_states(&self) -> usize {
-        self.n_states
-    }
-
-    /// Number of actions.
-    pub fn n_actions(&self) -> usize {
-        self.n_actions
-    }
-
-    /// `Q(state, action)`.
-    pub fn get(&self, state: usize, action: usize) -> f64 {
-        self.values[state * self.n_actions + action]
-    }
-
-    /// Sets `Q(state, action)`.
-    pub fn set(&mut self, state: usize, action: usize, value: f64) {
-        self.values[state * self.n_actions + action] = value;
-    }
-
-    /// The values of one state.
-    pub fn row(&self, state: usize) -> &[f64] {
-        &self.values[state * self.n_actions..(state + 1) * self.n_actions]
-    }
-
-    /// `max_a Q(state, a)`.
-    pub fn max(&self, state: usize) -> f64 {
-        self.row(state).iter().copied().fold(f64::NEG_INFINITY, f64::max)
-    }
-
-    /// The greedy action; ties go to the lowest index, so evaluation is deterministic.
-    pub fn greedy(&self, state: usize) -> usize {
-        let row = self.row(state);
-        let mut best = 0;
-        for (action, &value) in row.iter().enumerate() {
-            if value > row[best] {
-                best = action;
-            }
-        }
-        best
-    }
-
-    /// A greedy action with ties broken uniformly at random (training: a zero-initialized table
-    /// must not always try action 0 first).
-    fn greedy_random_ties(&self, state: usize, rng: &mut ChaCha8Rng) -> usize {
-        let best = self.max(state);
-        let row = self.row(state);
-        let ties = row.iter().filter(|&&v| v == best).count();
-        let mut pick = rng.random_range(0..ties.max(1));
-        for (action, &value) in row.iter().enumerate() {
-            if value == best {
-                if pick == 0 {
-                    return action;
-                }
-                pick -= 1;
-            }
-        }
-        0
-    }
-
-    fn epsilon_greedy(&self, state: usize, epsilon: f64, rng: &mut ChaCha8Rng) -> usize {
-        if rng.random::<f64>() < epsilon {
-            rng.random_range(0..self.n_actions)
-        } else {
-            self.greedy_random_ties(state, rng)
-        }
-    }
+/// ε-greedy: a uniform action with probability `epsilon`, else a greedy one (ties at random).
+fn epsilon_greedy(q: &QTable, state: usize, epsilon: f64, rng: &mut ChaCha8Rng) -> usize {
+    if rng.random::<f64>() < epsilon { rng.random_range(0..q.n_actions()) } else { greedy_random_ties(q, state, rng) }
 }
 
 /// Hyperparameters of [`q_learning`] and [`sarsa`].
@@ -216,7 +156,7 @@ fn train<E: Env<Observation = usize, Action = usize>>(
     let mut seed = Some(config.seed);
     while step < total {
         let (mut state, _) = env.reset(seed.take());
-        let mut action = q.epsilon_greedy(state, config.epsilon.value(step, total), &mut rng);
+        let mut action = epsilon_greedy(&q, state, config.epsilon.value(step, total), &mut rng);
         let mut episode_return = 0.0;
         let mut length = 0;
         loop {
@@ -225,7 +165,7 @@ fn train<E: Env<Observation = usize, Action = usize>>(
             length += 1;
             episode_return += transition.reward;
             let next = transition.obs;
-            let next_action = q.epsilon_greedy(next, config.epsilon.value(step, total), &mut rng);
+            let next_action = epsilon_greedy(&q, next, config.epsilon.value(step, total), &mut rng);
             // A terminal state has value 0; a truncated one keeps its value (bootstrap).
             let bootstrap = if transition.terminated {
                 0.0
@@ -305,30 +245,7 @@ pub fn evaluate_greedy<E: Env<Observation = usize, Action = usize>>(
     episodes: usize,
     seed: u64,
 ) -> Vec<f64> {
-    crate::env::evaluate_policy(env, |state| q.greedy(*state), episodes, seed)
-}
-
-/// One possible outcome of an action in a [`FiniteMdp`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Transition {
-    /// Probability of this outcome.
-    pub probability: f64,
-    /// The state it leads to.
-    pub next_state: usize,
-    /// Its reward.
-    pub reward: f64,
-    /// Whether `next_state` is terminal (its value is 0).
-    pub terminal: bool,
-}
-
-/// A finite MDP with a known model, for exact solution by [`value_iteration`].
-pub trait FiniteMdp {
-    /// Number of states.
-    fn n_states(&self) -> usize;
-    /// Number of actions (the same in every state).
-    fn n_actions(&self) -> usize;
-    /// The outcomes of `action` in `state`; probabilities sum to 1.
-    fn transitions(&self, state: usize, action: usize) -> Vec<Transition>;
+    ferrobot_env::evaluate_policy(env, |state| q.greedy(*state), episodes, seed)
 }
 
 /// The exact solution of a finite MDP.

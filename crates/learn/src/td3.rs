@@ -5,9 +5,9 @@
 //! carry over. DDPG (Lillicrap et al. 2016) is the special case of one critic, no delay and no
 //! smoothing ([`Td3Config::ddpg`]), exactly as Stable-Baselines3 defines it.
 
-use crate::env::{Env, Space};
 use crate::error::LearnError;
 use crate::train_state::{StateReader, StateWriter};
+use ferrobot_env::{Env, Space};
 use ferrobot_nn::LrSchedule;
 use ferrobot_nn::{Adam, Mlp, Network};
 use nalgebra::DMatrix;
@@ -554,7 +554,7 @@ pub fn evaluate_td3<E: Env<Observation = Vec<f32>, Action = Vec<f32>>>(
     episodes: usize,
     seed: u64,
 ) -> Vec<f64> {
-    crate::env::evaluate_policy(env, |obs| agent.act(obs), episodes, seed)
+    ferrobot_env::evaluate_policy(env, |obs| agent.act(obs), episodes, seed)
 }
 
 /// Seconds per TD3 gradient step (critic update every step, actor and targets every

@@ -9,59 +9,19 @@
 
 use crate::curve::{LearningCurve, write_file};
 use crate::dqn::DqnTrainer;
-use crate::env::Env;
 use crate::error::LearnError;
 use crate::ppo::PpoTrainer;
 use crate::resume::TrainOptions;
 use crate::run::{CheckpointInfo, TrainRequest, insert_network, io_error, progress_bar, read_network, write_deep_run};
 use crate::sac::SacTrainer;
 use crate::td3::Td3Trainer;
+use ferrobot_env::Env;
+use ferrobot_env::EnvState;
 use ferrobot_nn::{Adam, Mlp};
 use ferrobot_nn::{Tensor, TensorData, from_safetensors, to_safetensors};
 use rand_chacha::ChaCha8Rng;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-
-/// An environment whose whole state — physics, precision tags, random generator, step counters
-/// — can be saved as 64-bit words and restored, so a checkpointed run continues mid-episode
-/// bit for bit.
-pub(crate) trait EnvState {
-    /// Everything the environment needs to continue exactly.
-    fn save_state(&self) -> Vec<u64>;
-    /// Restores [`save_state`](Self::save_state)'s words; `false` if they do not fit.
-    fn load_state(&mut self, words: &[u64]) -> bool;
-}
-
-impl<E: EnvState + ?Sized> EnvState for Box<E> {
-    fn save_state(&self) -> Vec<u64> {
-        (**self).save_state()
-    }
-
-    fn load_state(&mut self, words: &[u64]) -> bool {
-        (**self).load_state(words)
-    }
-}
-
-/// ChaCha8's position as seven words: the 32-byte key, the stream, the word position's halves.
-pub(crate) fn chacha_words(rng: &ChaCha8Rng) -> [u64; 7] {
-    let seed = rng.get_seed();
-    let key = |i: usize| u64::from_le_bytes(seed[8 * i..8 * i + 8].try_into().unwrap_or([0; 8]));
-    let position = rng.get_word_pos();
-    [key(0), key(1), key(2), key(3), rng.get_stream(), (position >> 64) as u64, position as u64]
-}
-
-/// The generator [`chacha_words`] saved.
-pub(crate) fn chacha_from_words(words: &[u64]) -> Option<ChaCha8Rng> {
-    let [a, b, c, d, stream, high, low] = words else { return None };
-    let mut seed = [0u8; 32];
-    for (chunk, key) in seed.chunks_mut(8).zip([a, b, c, d]) {
-        chunk.copy_from_slice(&key.to_le_bytes());
-    }
-    let mut rng = <ChaCha8Rng as rand::SeedableRng>::from_seed(seed);
-    rng.set_stream(*stream);
-    rng.set_word_pos((u128::from(*high) << 64) | u128::from(*low));
-    Some(rng)
-}
 
 /// A ChaCha8 generator's position in `train_state.json`: the key as 64 hex digits, the stream
 /// and the word position as a decimal string (a u128).
@@ -529,11 +489,11 @@ impl<E: StatefulEnv<usize>> Resumable for PpoTrainer<E> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::classic::{CartPole, Pendulum};
     use crate::dqn::DqnConfig;
     use crate::ppo::PpoConfig;
     use crate::sac::SacConfig;
     use crate::td3::{ActionNoise, Td3Config};
+    use ferrobot_env::{CartPole, Pendulum};
 
     fn scratch(name: &str) -> PathBuf {
         let dir = std::env::temp_dir().join(format!("ferrobot_train_state_{name}_{}", std::process::id()));
@@ -647,8 +607,8 @@ mod tests {
 
     #[test]
     fn env_states_round_trip_mid_episode() {
-        use crate::classic::MountainCarContinuous;
-        use crate::reach::TwoLinkReach;
+        use ferrobot_env::MountainCarContinuous;
+        use ferrobot_env::TwoLinkReach;
         fn check<E: StatefulEnv<Vec<f32>>>(mut env: E, mut fresh: E, action: Vec<f32>) {
             env.reset(Some(9));
             for _ in 0..5 {

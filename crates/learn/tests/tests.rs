@@ -2,16 +2,12 @@
 
 #[path = "tests/dqn.rs"]
 mod dqn;
-#[path = "tests/golden.rs"]
-mod golden;
 #[path = "tests/gridworld.rs"]
 mod gridworld;
 #[path = "tests/pick_and_sort.rs"]
 mod pick_and_sort;
 #[path = "tests/ppo.rs"]
 mod ppo;
-#[path = "tests/reach.rs"]
-mod reach;
 #[path = "tests/reinforce.rs"]
 mod reinforce;
 #[path = "tests/resume.rs"]
@@ -26,5 +22,3 @@ mod sac;
 mod schedule;
 #[path = "tests/td3.rs"]
 mod td3;
-#[path = "tests/vector.rs"]
-mod vector;

@@ -56,7 +56,7 @@ pub use error::{Result, SimError};
 pub use geometry::{Aabb, Primitive, Shape, Vec2};
 pub use hardware::{SharedWorld, SimRobot, share};
 pub use home::{HOME_WORLD_YAML, home_world, random_home_world};
-pub use nav_env::{NavigationConfig, NavigationEnv, ParallelVecEnv, step_worlds_parallel};
+pub use nav_env::{NavigationConfig, NavigationEnv, step_worlds_parallel};
 pub use render::{EpisodeRecorder, RenderOptions, Renderer, render_png, write_png};
 pub use robot::{CameraKind, CameraSpec, Command, DriveModel, ImuReading, ImuSpec, LidarSpec, OdometrySpec, RobotSpec};
 pub use scenario::{COLOURS, colour_by_name, load_scenario, load_world, locate, parse_scenario};

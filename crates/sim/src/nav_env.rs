@@ -1,12 +1,13 @@
-//! Reinforcement-learning hooks: a navigation task with learn's `Env` contract, and a vector env
-//! that steps many worlds in parallel with rayon.
+//! Reinforcement-learning hooks: a navigation task with ferrobot-env's `Env` contract (step many
+//! of them in parallel with `ferrobot_env::VecEnv::par_step`), and many worlds stepped in parallel
+//! with rayon.
 
 use crate::control::Controller;
 use crate::geometry::{Shape, Vec2};
 use crate::robot::{Command, LidarSpec, RobotSpec};
 use crate::world::{Obstacle, Scenario, World};
 use ferrobot_core::{ChaCha8Rng, Pose2, angle_difference, seeded_rng};
-use ferrobot_learn::{Env, Info, Space, Step, VecStep};
+use ferrobot_env::{Env, Info, Space, Step};
 use rand::Rng;
 use rayon::prelude::*;
 
@@ -55,7 +56,7 @@ impl Default for NavigationConfig {
 /// * Reward: `progress_reward` per metre closer, `step_reward` every step, `goal_reward` on
 ///   arrival and `collision_reward` on contact; both end the episode (`terminated`).
 ///
-/// Episodes have no time limit of their own: wrap in `ferrobot_learn::TimeLimit`.
+/// Episodes have no time limit of their own: wrap in `ferrobot_env::TimeLimit`.
 #[derive(Clone, Debug)]
 pub struct NavigationEnv {
     template: Scenario,
@@ -234,92 +235,6 @@ impl Env for NavigationEnv {
 
     fn action_space(&self) -> Space {
         Space::box1(vec![-1.0, -1.0], vec![1.0, 1.0])
-    }
-}
-
-/// Many environments stepped in parallel with rayon, with learn's `VecEnv` semantics: same-step
-/// auto-reset, the ended episode's last observation in `final_obs`, env `i` seeded `seed + i`.
-/// Each env owns its world and random streams, so results do not depend on thread scheduling.
-#[derive(Clone, Debug)]
-pub struct ParallelVecEnv<E> {
-    envs: Vec<E>,
-}
-
-impl<E> ParallelVecEnv<E>
-where
-    E: Env + Send,
-    E::Observation: Send,
-    E::Action: Sync,
-{
-    /// Wraps the environments.
-    pub fn new(envs: Vec<E>) -> Self {
-        Self { envs }
-    }
-
-    /// Number of environments.
-    pub fn len(&self) -> usize {
-        self.envs.len()
-    }
-
-    /// Whether there are none.
-    pub fn is_empty(&self) -> bool {
-        self.envs.is_empty()
-    }
-
-    /// The environments.
-    pub fn envs(&self) -> &[E] {
-        &self.envs
-    }
-
-    /// Resets every env in parallel; env `i` gets `seed + i` when a seed is given.
-    pub fn reset(&mut self, seed: Option<u64>) -> Vec<E::Observation> {
-        self.envs
-            .par_iter_mut()
-            .enumerate()
-            .map(|(i, env)| env.reset(seed.map(|s| s.wrapping_add(i as u64))).0)
-            .collect()
-    }
-
-    /// Steps env `i` with `actions[i]` in parallel, resetting those whose episode ends. Extra
-    /// actions are ignored; envs without an action are not stepped and report nothing.
-    pub fn step(&mut self, actions: &[E::Action]) -> VecStep<E::Observation> {
-        type Outcome<O> = (Step<O>, Option<O>);
-        let results: Vec<Outcome<E::Observation>> = self
-            .envs
-            .par_iter_mut()
-            .zip(actions.par_iter())
-            .map(|(env, action)| {
-                let step = env.step(action);
-                let first = step.done().then(|| env.reset(None).0);
-                (step, first)
-            })
-            .collect();
-        let n = results.len();
-        let mut out = VecStep {
-            obs: Vec::with_capacity(n),
-            rewards: Vec::with_capacity(n),
-            terminated: Vec::with_capacity(n),
-            truncated: Vec::with_capacity(n),
-            final_obs: Vec::with_capacity(n),
-            infos: Vec::with_capacity(n),
-        };
-        for (step, first) in results {
-            out.rewards.push(step.reward);
-            out.terminated.push(step.terminated);
-            out.truncated.push(step.truncated);
-            out.infos.push(step.info);
-            match first {
-                Some(first) => {
-                    out.final_obs.push(Some(step.obs));
-                    out.obs.push(first);
-                }
-                None => {
-                    out.final_obs.push(None);
-                    out.obs.push(step.obs);
-                }
-            }
-        }
-        out
     }
 }
 

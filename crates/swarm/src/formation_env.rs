@@ -23,7 +23,7 @@
 use crate::assignment::{CostMatrix, hungarian};
 use crate::error::{Result, SwarmError};
 use crate::formation::{FormationConfig, plan_offsets, run_formation_traced, start_positions};
-use ferrobot_learn::{Env, Info, Space, Step};
+use ferrobot_env::{Env, Info, Space, Step};
 use rand::Rng;
 use serde::Serialize;
 use std::f64::consts::PI;
@@ -172,7 +172,7 @@ fn crashed(x: f64, y: f64, others: &[(f64, f64)], radius: f64, half: f64) -> boo
 /// One follower driving to its slot among standing team mates, inside a walled arena.
 ///
 /// ```
-/// use ferrobot_learn::{Env, Space};
+/// use ferrobot_env::{Env, Space};
 /// use ferrobot_swarm::{FormationEnv, FormationEnvConfig, FORMATION_OBS_DIM};
 /// let mut env = FormationEnv::new(FormationEnvConfig::default())?;
 /// let (obs, _) = env.reset(Some(3));

@@ -9,9 +9,8 @@
 
 use crate::error::{Result, SwarmError};
 use crate::formation_env::{FORMATION_OBS_DIM, FormationEnv, FormationEnvConfig};
-use ferrobot_learn::{
-    ActionNoise, Env, Info, LrSchedule, SacAgent, SacConfig, Space, Step, Td3Agent, Td3Config, TimeLimit,
-};
+use ferrobot_env::{Env, Info, Space, Step, TimeLimit};
+use ferrobot_learn::{ActionNoise, LrSchedule, SacAgent, SacConfig, Td3Agent, Td3Config};
 use serde::Serialize;
 
 /// The learner.

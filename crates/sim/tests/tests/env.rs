@@ -1,7 +1,8 @@
-//! The navigation task keeps Gymnasium's contract; the parallel vector env matches the serial one.
+//! The navigation task keeps Gymnasium's contract; stepping its vector env in parallel matches
+//! stepping it serially.
 
-use ferrobot_learn::{Env, VecEnv};
-use ferrobot_sim::{NavigationEnv, ParallelVecEnv};
+use ferrobot_env::{Env, VecEnv};
+use ferrobot_sim::NavigationEnv;
 
 #[test]
 fn navigation_env_spaces_resets_and_termination() {
@@ -46,15 +47,15 @@ fn turning_towards_the_goal_earns_progress_reward() {
 }
 
 #[test]
-fn parallel_vector_env_equals_the_serial_one() {
+fn parallel_stepping_equals_serial_stepping() {
     let n = 4;
     let mut serial = VecEnv::new((0..n).map(|_| NavigationEnv::cluttered_room()).collect());
-    let mut parallel = ParallelVecEnv::new((0..n).map(|_| NavigationEnv::cluttered_room()).collect());
-    assert_eq!(serial.reset(Some(9)), parallel.reset(Some(9)));
+    let mut parallel = VecEnv::new((0..n).map(|_| NavigationEnv::cluttered_room()).collect());
+    assert_eq!(serial.reset(Some(9)), parallel.par_reset(Some(9)));
     for t in 0..60 {
         let actions: Vec<Vec<f32>> = (0..n).map(|i| vec![0.5, ((t + i) % 5) as f32 / 2.0 - 1.0]).collect();
         let a = serial.step(&actions);
-        let b = parallel.step(&actions);
+        let b = parallel.par_step(&actions);
         assert_eq!(a, b, "step {t}");
     }
 }

@@ -1,7 +1,7 @@
 //! The thesis's formation environment: spaces, determinism, LiDAR geometry, rewards, and the
 //! per-robot policy harness against assignment + ORCA.
 
-use ferrobot_learn::{Env, Space};
+use ferrobot_env::{Env, Space};
 use ferrobot_swarm::{
     FORMATION_OBS_DIM, FormationAlgorithm, FormationConfig, FormationEnv, FormationEnvConfig, FormationTrainConfig,
     Shape, SwarmError, analytic_formation_report, evaluate_formation_env, heading_policy, run_formation_with_policy,

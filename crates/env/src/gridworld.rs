@@ -1,8 +1,8 @@
 //! A grid world with terrain costs: the tutorial's Exercise 1 (terrain-adaptive navigation).
 
 use crate::env::{Env, Info, Space, Step};
-use crate::error::LearnError;
-use crate::tabular::{FiniteMdp, QTable, Transition};
+use crate::error::EnvError;
+use crate::mdp::{FiniteMdp, QTable, Transition};
 use crate::wrappers::TimeLimit;
 use std::path::PathBuf;
 
@@ -76,7 +76,7 @@ impl GridWorld {
 
     /// Parses rows of terrain characters (`r`/`.` road, `g` grass, `s` sand, `w` water,
     /// `#` obstacle); `start` and `goal` are `(row, column)` and must be passable.
-    pub fn parse(text: &str, start: (usize, usize), goal: (usize, usize)) -> Result<Self, LearnError> {
+    pub fn parse(text: &str, start: (usize, usize), goal: (usize, usize)) -> Result<Self, EnvError> {
         let path = PathBuf::from("<grid>");
         let mut cells = Vec::new();
         let mut width = 0;
@@ -87,7 +87,7 @@ impl GridWorld {
                 continue;
             }
             let row: Option<Vec<Terrain>> = line.chars().map(Terrain::from_char).collect();
-            let row = row.ok_or_else(|| LearnError::Parse {
+            let row = row.ok_or_else(|| EnvError::Parse {
                 path: path.clone(),
                 line: line_index + 1,
                 message: format!("unknown terrain in `{line}` (use r . g s w #)"),
@@ -95,7 +95,7 @@ impl GridWorld {
             if height == 0 {
                 width = row.len();
             } else if row.len() != width {
-                return Err(LearnError::Parse {
+                return Err(EnvError::Parse {
                     path: path.clone(),
                     line: line_index + 1,
                     message: format!("row has {} cells, the first row {width}", row.len()),
@@ -105,12 +105,12 @@ impl GridWorld {
             height += 1;
         }
         if height == 0 {
-            return Err(LearnError::Parse { path, line: 1, message: "the grid is empty".into() });
+            return Err(EnvError::Parse { path, line: 1, message: "the grid is empty".into() });
         }
         let world = Self { width, height, cells, start, goal, bump_cost: 5.0, position: start };
         for (name, cell) in [("start", start), ("goal", goal)] {
             if cell.0 >= height || cell.1 >= width || world.terrain(cell).cost().is_none() {
-                return Err(LearnError::Parameter {
+                return Err(EnvError::Parameter {
                     name,
                     message: format!("cell {cell:?} is off the {height}×{width} grid or impassable"),
                 });

@@ -8,7 +8,7 @@
 
 use crate::classic::{Acrobot, CartPole, MountainCarContinuous, Pendulum};
 use crate::env::{Env, Space, Step};
-use crate::error::LearnError;
+use crate::error::EnvError;
 use crate::wrappers::TimeLimit;
 use std::path::{Path, PathBuf};
 
@@ -116,14 +116,14 @@ fn hex32(token: &str) -> Option<u32> {
 }
 
 /// Replays a golden file.
-pub fn check_golden_file(path: &Path) -> Result<GoldenReport, LearnError> {
-    let text = std::fs::read_to_string(path).map_err(|source| LearnError::Io { path: path.to_path_buf(), source })?;
+pub fn check_golden_file(path: &Path) -> Result<GoldenReport, EnvError> {
+    let text = std::fs::read_to_string(path).map_err(|source| EnvError::Io { path: path.to_path_buf(), source })?;
     check_golden(&text, path)
 }
 
 /// Replays golden text; `path` only names the input in errors.
-pub fn check_golden(text: &str, path: &Path) -> Result<GoldenReport, LearnError> {
-    let bad = |line: usize, message: String| LearnError::Parse { path: PathBuf::from(path), line, message };
+pub fn check_golden(text: &str, path: &Path) -> Result<GoldenReport, EnvError> {
+    let bad = |line: usize, message: String| EnvError::Parse { path: PathBuf::from(path), line, message };
     let mut report =
         GoldenReport { trajectories: 0, steps: 0, mismatches: 0, reset_mismatches: 0, first_mismatches: Vec::new() };
     let mut env: Option<(Box<dyn Replay>, String)> = None;

@@ -1,6 +1,6 @@
 use super::{EnvRng, pow2, pow2_f32};
 use crate::env::{Env, Info, Space, Step};
-use crate::train_state::EnvState;
+use crate::state::EnvState;
 use crate::wrappers::TimeLimit;
 use std::f64::consts::PI;
 

@@ -1,7 +1,7 @@
 //! The two-link reaching arm: kinematics, dynamics invariants, the elbow's limit, the reward and
 //! the seeded reset.
 
-use ferrobot_learn::{Env, Space, TwoLinkReach};
+use ferrobot_env::{Env, Space, TwoLinkReach};
 use std::f64::consts::FRAC_PI_2;
 
 fn close(a: f64, b: f64, tolerance: f64) -> bool {

@@ -1,6 +1,6 @@
 //! Gymnasium 1.4 golden trajectories: every observation, reward, flag and state bit must match.
 
-use ferrobot_learn::check_golden_file;
+use ferrobot_env::check_golden_file;
 use std::path::Path;
 
 fn golden_path() -> std::path::PathBuf {

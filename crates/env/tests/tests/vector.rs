@@ -1,6 +1,6 @@
 //! Vector envs, time limits and wrappers keep Gymnasium's contract.
 
-use ferrobot_learn::{
+use ferrobot_env::{
     CartPole, Env, EpisodeStatistics, FrameStack, NormalizeObservation, NormalizeReward, Pendulum, Space, TimeLimit,
     VecEnv,
 };

@@ -1,6 +1,6 @@
 use super::{EnvRng, pow2};
 use crate::env::{Env, Info, Space, Step};
-use crate::train_state::EnvState;
+use crate::state::EnvState;
 use crate::wrappers::TimeLimit;
 
 const MIN_ACTION: f64 = -1.0;

@@ -3,7 +3,7 @@
 //! manipulator equations, not MuJoCo — returns are comparable in kind, not bit for bit.
 
 use crate::env::{Env, Info, Space, Step};
-use crate::train_state::{EnvState, chacha_from_words, chacha_words};
+use crate::state::{EnvState, chacha_from_words, chacha_words};
 use crate::wrappers::TimeLimit;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

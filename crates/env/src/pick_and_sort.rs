@@ -2,8 +2,8 @@
 //! drops each in the bin of its colour, learning the order that maximizes value minus distance.
 
 use crate::env::{Env, Info, Space, Step};
-use crate::error::LearnError;
-use crate::tabular::{FiniteMdp, QTable, Transition};
+use crate::error::EnvError;
+use crate::mdp::{FiniteMdp, QTable, Transition};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::path::{Path, PathBuf};
@@ -128,8 +128,8 @@ impl PickAndSort {
         start: usize,
         objects: Vec<SortObject>,
         bins: Vec<SortBin>,
-    ) -> Result<Self, LearnError> {
-        let parameter = |name, message: String| LearnError::Parameter { name, message };
+    ) -> Result<Self, EnvError> {
+        let parameter = |name, message: String| EnvError::Parameter { name, message };
         if objects.is_empty() || objects.len() > MAX_OBJECTS {
             return Err(parameter("objects", format!("{} objects; 1 to {MAX_OBJECTS} are supported", objects.len())));
         }
@@ -171,8 +171,8 @@ impl PickAndSort {
 
     /// Parses an instance: lines `nodes N`, `start NODE`, `edge A B LENGTH_M`,
     /// `object KIND COLOUR VALUE NODE`, `bin COLOUR NODE`; `#` starts a comment.
-    pub fn parse(text: &str, path: &Path) -> Result<Self, LearnError> {
-        let bad = |line: usize, message: String| LearnError::Parse { path: PathBuf::from(path), line, message };
+    pub fn parse(text: &str, path: &Path) -> Result<Self, EnvError> {
+        let bad = |line: usize, message: String| EnvError::Parse { path: PathBuf::from(path), line, message };
         let mut n_nodes = None;
         let mut start = 0;
         let (mut edges, mut objects, mut bins) = (Vec::new(), Vec::new(), Vec::new());
@@ -180,13 +180,13 @@ impl PickAndSort {
             let line_no = index + 1;
             let line = raw.split('#').next().unwrap_or("").trim();
             let fields: Vec<&str> = line.split_whitespace().collect();
-            let number = |i: usize| -> Result<f64, LearnError> {
+            let number = |i: usize| -> Result<f64, EnvError> {
                 fields
                     .get(i)
                     .and_then(|f| f.parse::<f64>().ok())
                     .ok_or_else(|| bad(line_no, format!("field {} of `{line}` must be a number", i + 1)))
             };
-            let node = |i: usize| -> Result<usize, LearnError> {
+            let node = |i: usize| -> Result<usize, EnvError> {
                 fields
                     .get(i)
                     .and_then(|f| f.parse::<usize>().ok())
@@ -223,12 +223,9 @@ impl PickAndSort {
     /// A random instance: a connected graph of `n_nodes` (a random spanning tree plus extra
     /// edges, lengths uniform in [1, 10) m), `m` objects of values 50 or 100 at random nodes in
     /// `n_colours` colours, one bin per colour. Same seed, same instance.
-    pub fn random(n_nodes: usize, m: usize, n_colours: usize, seed: u64) -> Result<Self, LearnError> {
+    pub fn random(n_nodes: usize, m: usize, n_colours: usize, seed: u64) -> Result<Self, EnvError> {
         if n_nodes < 2 || n_colours == 0 {
-            return Err(LearnError::Parameter {
-                name: "n_nodes",
-                message: "need at least 2 nodes and 1 colour".into(),
-            });
+            return Err(EnvError::Parameter { name: "n_nodes", message: "need at least 2 nodes and 1 colour".into() });
         }
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut edges = Vec::new();
@@ -428,7 +425,7 @@ impl FiniteMdp for PickAndSort {
     }
 }
 
-/// The shipped example (also `tests/data/pick_and_sort_example.txt`).
+/// The shipped example (also ferrobot-learn's `tests/data/pick_and_sort_example.txt`).
 const EXAMPLE: &str = "\
 # The roomba seed's world: floor lines between 10 marked nodes (lengths in metres).
 nodes 10

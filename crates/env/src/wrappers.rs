@@ -1,6 +1,7 @@
 //! Wrappers that change an environment's episodes or signals without touching its dynamics.
 
 use crate::env::{Env, Info, Space, Step};
+use crate::state::EnvState;
 
 /// Ends episodes after `max_episode_steps` steps by setting `truncated` (never `terminated`),
 /// as `gymnasium.make(id)` does with the registered limit.
@@ -39,7 +40,7 @@ impl<E> TimeLimit<E> {
 }
 
 /// The elapsed steps of the episode, then the wrapped env's words.
-impl<E: crate::train_state::EnvState> crate::train_state::EnvState for TimeLimit<E> {
+impl<E: EnvState> EnvState for TimeLimit<E> {
     fn save_state(&self) -> Vec<u64> {
         let mut words = vec![self.elapsed as u64];
         words.extend(self.env.save_state());

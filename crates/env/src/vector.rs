@@ -1,6 +1,9 @@
-//! Several copies of an environment stepped together, with automatic resets.
+//! Several copies of an environment stepped together — one after the other or in parallel —
+//! with automatic resets.
 
-use crate::env::{Env, Info, Space};
+use crate::env::{Env, Info, Space, Step};
+use crate::state::EnvState;
+use rayon::prelude::*;
 
 /// The result of one [`VecEnv::step`], one entry per sub-environment.
 #[derive(Debug, Clone, PartialEq)]
@@ -78,36 +81,76 @@ impl<E: Env> VecEnv<E> {
     pub fn step(&mut self, actions: &[E::Action]) -> VecStep<E::Observation> {
         assert_eq!(actions.len(), self.envs.len(), "one action per sub-environment");
         let n = self.envs.len();
-        let mut out = VecStep {
-            obs: Vec::with_capacity(n),
-            rewards: Vec::with_capacity(n),
-            terminated: Vec::with_capacity(n),
-            truncated: Vec::with_capacity(n),
-            final_obs: Vec::with_capacity(n),
-            infos: Vec::with_capacity(n),
-        };
-        for (env, action) in self.envs.iter_mut().zip(actions) {
-            let step = env.step(action);
-            let done = step.done();
-            out.rewards.push(step.reward);
-            out.terminated.push(step.terminated);
-            out.truncated.push(step.truncated);
-            out.infos.push(step.info);
-            if done {
-                let (first, _) = env.reset(None);
+        gather(n, self.envs.iter_mut().zip(actions).map(|(env, action)| step_one(env, action)))
+    }
+}
+
+/// Stepping and resetting the envs in parallel on rayon's threads. Each env owns its state and
+/// random streams, so the results are [`step`](VecEnv::step)'s and [`reset`](VecEnv::reset)'s
+/// exactly, whatever the thread scheduling (worth it for envs whose step is expensive, such as
+/// a simulated world with a LiDAR).
+impl<E> VecEnv<E>
+where
+    E: Env + Send,
+    E::Observation: Send,
+    E::Action: Sync,
+{
+    /// [`reset`](Self::reset), the envs in parallel.
+    pub fn par_reset(&mut self, seed: Option<u64>) -> Vec<E::Observation> {
+        self.envs
+            .par_iter_mut()
+            .enumerate()
+            .map(|(i, env)| env.reset(seed.map(|s| s.wrapping_add(i as u64))).0)
+            .collect()
+    }
+
+    /// [`step`](Self::step), the envs in parallel.
+    pub fn par_step(&mut self, actions: &[E::Action]) -> VecStep<E::Observation> {
+        assert_eq!(actions.len(), self.envs.len(), "one action per sub-environment");
+        let outcomes: Vec<_> =
+            self.envs.par_iter_mut().zip(actions.par_iter()).map(|(env, action)| step_one(env, action)).collect();
+        gather(outcomes.len(), outcomes)
+    }
+}
+
+/// One env's step and, where its episode ended, the first observation of the next one.
+fn step_one<E: Env>(env: &mut E, action: &E::Action) -> (Step<E::Observation>, Option<E::Observation>) {
+    let step = env.step(action);
+    let first = step.done().then(|| env.reset(None).0);
+    (step, first)
+}
+
+/// The `n` envs' outcomes, in order, as one [`VecStep`].
+fn gather<O>(n: usize, outcomes: impl IntoIterator<Item = (Step<O>, Option<O>)>) -> VecStep<O> {
+    let mut out = VecStep {
+        obs: Vec::with_capacity(n),
+        rewards: Vec::with_capacity(n),
+        terminated: Vec::with_capacity(n),
+        truncated: Vec::with_capacity(n),
+        final_obs: Vec::with_capacity(n),
+        infos: Vec::with_capacity(n),
+    };
+    for (step, first) in outcomes {
+        out.rewards.push(step.reward);
+        out.terminated.push(step.terminated);
+        out.truncated.push(step.truncated);
+        out.infos.push(step.info);
+        match first {
+            Some(first) => {
                 out.final_obs.push(Some(step.obs));
                 out.obs.push(first);
-            } else {
+            }
+            None => {
                 out.final_obs.push(None);
                 out.obs.push(step.obs);
             }
         }
-        out
     }
+    out
 }
 
 /// The number of envs, then each env's word count and words.
-impl<E: crate::train_state::EnvState> crate::train_state::EnvState for VecEnv<E> {
+impl<E: EnvState> EnvState for VecEnv<E> {
     fn save_state(&self) -> Vec<u64> {
         let mut words = vec![self.envs.len() as u64];
         for env in &self.envs {

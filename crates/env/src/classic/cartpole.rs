@@ -1,6 +1,6 @@
 use super::EnvRng;
 use crate::env::{Env, Info, Space, Step};
-use crate::train_state::EnvState;
+use crate::state::EnvState;
 use crate::wrappers::TimeLimit;
 
 const GRAVITY: f64 = 9.8;
