@@ -2,8 +2,8 @@
 //! an optional double-DQN target (van Hasselt et al. 2016), following Stable-Baselines3's
 //! `DQN` step for step so its zoo hyperparameters carry over.
 
+use crate::checkpoint::{StateReader, StateWriter};
 use crate::error::LearnError;
-use crate::train_state::{StateReader, StateWriter};
 use ferrobot_env::Env;
 use ferrobot_nn::LrSchedule;
 use ferrobot_nn::{Adam, Mlp, Network};

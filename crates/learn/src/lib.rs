@@ -29,12 +29,14 @@
 
 #![deny(missing_docs)]
 
+mod checkpoint;
 mod curve;
 mod dqn;
 mod error;
 mod ppo;
+mod progress;
 mod reinforce;
-mod resume;
+mod request;
 mod run;
 mod sac;
 mod tabular;
@@ -59,11 +61,12 @@ pub use ppo::{PpoAgent, PpoConfig, evaluate_ppo, train_ppo};
 pub use reinforce::{
     PolicyAction, PolicyHead, ReinforceAgent, ReinforceConfig, ReinforceTrainer, evaluate_reinforce, train_reinforce,
 };
-pub use resume::TrainOptions;
-pub use run::{CheckpointInfo, RUN_ALGOS, RUN_ENVS, RunSummary, TrainRequest, evaluate_run, train_run, train_run_with};
+pub use request::{CheckpointInfo, RUN_ALGOS, RUN_ENVS, TrainRequest};
+pub use run::{RunSummary, evaluate_run, train_run, train_run_with};
 pub use sac::{SacAgent, SacConfig, evaluate_sac, train_sac};
 pub use tabular::{
     Schedule, TabularAlgorithm, TabularConfig, TabularOutcome, ValueIterationOutcome, evaluate_greedy, q_learning,
     sarsa, train_tabular, value_iteration,
 };
 pub use td3::{ActionNoise, Td3Agent, Td3Config, evaluate_td3, time_td3_update, train_td3};
+pub use train_state::TrainOptions;

@@ -4,8 +4,8 @@
 //! schedules. Follows Stable-Baselines3's `PPO` (separate tanh actor and critic networks,
 //! time-limit bootstrapping) so the zoo's hyperparameters carry over.
 
+use crate::checkpoint::{StateReader, StateWriter};
 use crate::error::LearnError;
-use crate::train_state::{StateReader, StateWriter};
 use ferrobot_env::Env;
 use ferrobot_env::VecEnv;
 use ferrobot_nn::LrSchedule;

@@ -2,50 +2,30 @@
 //! train for a step budget with a progress bar, evaluate deterministically, and write the
 //! checkpoint, hyperparameters, learning-curve CSV and PNG to a folder.
 
+use crate::checkpoint::{check_bounds, check_network, f32_tensor, io_error, read_network};
 use crate::curve::{LearningCurve, write_file};
 use crate::dqn::{DqnAgent, DqnConfig, DqnTrainer, evaluate_dqn};
 use crate::error::LearnError;
 use crate::ppo::{PpoAgent, PpoConfig, PpoTrainer, evaluate_ppo};
-use crate::reinforce::ReinforceConfig;
-use crate::resume::{TrainOptions, evaluate_reinforce_run, reach_figures_with, train_reinforce_run};
+use crate::progress::progress_bar;
+use crate::reinforce::{
+    PolicyAction, PolicyHead, ReinforceAgent, ReinforceConfig, ReinforceTrainer, evaluate_reinforce,
+};
+use crate::request::{CheckpointInfo, RUN_ALGOS, RUN_ENVS, TrainRequest, unknown};
 use crate::sac::{SacAgent, SacConfig, SacTrainer};
 use crate::tabular::{Schedule, TabularAlgorithm, TabularConfig, evaluate_greedy, train_tabular, value_iteration};
 use crate::td3::{ActionNoise, Td3Agent, Td3Config, Td3Trainer};
-use crate::train_state::{Driven, EnvRun, Resumable, StatefulEnv, drive, resumed_info, saved_config};
-use ferrobot_env::CartPole;
-use ferrobot_env::GridWorld;
-use ferrobot_env::PickAndSort;
-use ferrobot_env::QTable;
-use ferrobot_env::TwoLinkReach;
-use ferrobot_env::{Env, evaluate_policy};
-use ferrobot_env::{MountainCarContinuous, Pendulum};
-use ferrobot_nn::LrSchedule;
-use ferrobot_nn::Mlp;
-use ferrobot_nn::{Tensor, TensorData, from_safetensors, to_safetensors};
+use crate::train_state::{
+    Driven, EnvRun, Resumable, StatefulEnv, TrainOptions, drive, load_reinforce, resumed_info, save_reinforce,
+    saved_config,
+};
+use ferrobot_env::{
+    CartPole, Env, GridWorld, MountainCarContinuous, Pendulum, PickAndSort, QTable, TwoLinkReach, evaluate_policy,
+};
+use ferrobot_nn::{LrSchedule, Tensor, TensorData, from_safetensors, to_safetensors};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Instant;
-
-/// Environments [`train_run`] knows, by the names the CLI accepts.
-pub const RUN_ENVS: &[&str] =
-    &["gridworld", "pick-and-sort", "CartPole-v1", "Pendulum-v1", "MountainCarContinuous-v0", "two-link-reach"];
-/// Algorithms [`train_run`] knows.
-pub const RUN_ALGOS: &[&str] = &["q-learning", "sarsa", "dqn", "double-dqn", "ppo", "td3", "ddpg", "sac", "reinforce"];
-
-/// What to train.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct TrainRequest {
-    /// Environment name (one of [`RUN_ENVS`]).
-    pub env: String,
-    /// Algorithm name (one of [`RUN_ALGOS`]).
-    pub algo: String,
-    /// Environment steps of training.
-    pub steps: usize,
-    /// Seed of everything random in the run.
-    pub seed: u64,
-    /// Episodes of the deterministic evaluation after training (at least 1).
-    pub eval_episodes: usize,
-}
 
 /// The figures of a finished run (the CLI prints them as JSON).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -69,44 +49,6 @@ pub struct RunSummary {
     pub extra: BTreeMap<String, serde_json::Value>,
 }
 
-/// The hyperparameter file written next to the checkpoint (`checkpoint.json`).
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct CheckpointInfo {
-    /// What was trained.
-    pub request: TrainRequest,
-    /// Tabular hyperparameters, for tabular algorithms.
-    #[serde(default)]
-    pub tabular: Option<TabularConfig>,
-    /// DQN hyperparameters, for `dqn` and `double-dqn`.
-    #[serde(default)]
-    pub dqn: Option<DqnConfig>,
-    /// TD3 hyperparameters, for `td3` and `ddpg`.
-    #[serde(default)]
-    pub td3: Option<Td3Config>,
-    /// PPO hyperparameters, for `ppo`.
-    #[serde(default)]
-    pub ppo: Option<PpoConfig>,
-    /// SAC hyperparameters, for `sac`.
-    #[serde(default)]
-    pub sac: Option<SacConfig>,
-    /// REINFORCE hyperparameters, for `reinforce`.
-    #[serde(default)]
-    pub reinforce: Option<ReinforceConfig>,
-    /// Episode time limit used in training and evaluation.
-    pub max_episode_steps: usize,
-}
-
-impl CheckpointInfo {
-    /// The info of `request` with no algorithm's hyperparameters set yet (each run fills in its own).
-    pub(crate) fn for_request(request: TrainRequest, max_episode_steps: usize) -> Self {
-        Self { request, tabular: None, dqn: None, td3: None, ppo: None, sac: None, reinforce: None, max_episode_steps }
-    }
-}
-
-pub(crate) fn unknown(kind: &'static str, name: &str, known: &[&str]) -> LearnError {
-    LearnError::Parameter { name: kind, message: format!("`{name}` is not one of {}", known.join(", ")) }
-}
-
 fn algorithm(name: &str) -> Result<TabularAlgorithm, LearnError> {
     match name {
         "q-learning" => Ok(TabularAlgorithm::QLearning),
@@ -120,18 +62,6 @@ pub(crate) fn mean_std(values: &[f64]) -> (f64, f64) {
     let mean = values.iter().sum::<f64>() / n;
     let var = values.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n;
     (mean, var.sqrt())
-}
-
-pub(crate) fn progress_bar(steps: usize, show: bool) -> indicatif::ProgressBar {
-    if !show {
-        return indicatif::ProgressBar::hidden();
-    }
-    let bar = indicatif::ProgressBar::new(steps as u64);
-    let style = indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} steps  {msg}")
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-        .progress_chars("=> ");
-    bar.set_style(style);
-    bar
 }
 
 fn tabular_defaults(env: &str, steps: usize, seed: u64) -> (TabularConfig, usize) {
@@ -214,10 +144,6 @@ impl TabularTask {
         }
         extra
     }
-}
-
-pub(crate) fn io_error(path: &Path) -> impl Fn(std::io::Error) -> LearnError + '_ {
-    move |source| LearnError::Io { path: path.to_path_buf(), source }
 }
 
 /// Trains as `request` says, evaluates the greedy policy, and writes `out_dir/checkpoint.safetensors`,
@@ -388,95 +314,6 @@ fn deep_env(env: &str) -> Result<ferrobot_env::TimeLimit<CartPole>, LearnError> 
         "CartPole-v1" => Ok(CartPole::make()),
         _ => Err(LearnError::Parameter { name: "env", message: format!("`{env}` has no DQN setup; use CartPole-v1") }),
     }
-}
-
-/// Layers saved under `{prefix}.{2i}.weight` / `.bias`, Stable-Baselines3's `nn.Sequential`
-/// names (Linear layers at even indices, ReLUs between).
-pub(crate) fn insert_network(tensors: &mut BTreeMap<String, Tensor>, prefix: &str, network: &Mlp) {
-    for (i, (shape, weight, bias)) in network.parameters().into_iter().enumerate() {
-        let name = format!("{prefix}.{}", 2 * i);
-        tensors.insert(format!("{name}.bias"), Tensor { shape: vec![shape[0]], data: TensorData::F32(bias) });
-        tensors.insert(format!("{name}.weight"), Tensor { shape, data: TensorData::F32(weight) });
-    }
-}
-
-pub(crate) fn read_network(tensors: &BTreeMap<String, Tensor>, prefix: &str, path: &Path) -> Result<Mlp, LearnError> {
-    let mut parameters = Vec::new();
-    for i in 0.. {
-        let name = format!("{prefix}.{}", 2 * i);
-        let (Some(weight), Some(bias)) = (tensors.get(&format!("{name}.weight")), tensors.get(&format!("{name}.bias")))
-        else {
-            break;
-        };
-        let (TensorData::F32(w), TensorData::F32(b)) = (&weight.data, &bias.data) else {
-            return Err(LearnError::Parse {
-                path: path.to_path_buf(),
-                line: 1,
-                message: format!("{name} must be F32"),
-            });
-        };
-        parameters.push((weight.shape.clone(), w.clone(), b.clone()));
-    }
-    Mlp::from_parameters(&parameters).ok_or_else(|| LearnError::Parse {
-        path: path.to_path_buf(),
-        line: 1,
-        message: format!("the {prefix} tensors do not form a network"),
-    })
-}
-
-/// A loaded network must fit the environment it will act in (or `predict` would panic).
-pub(crate) fn check_network(
-    network: &Mlp,
-    inputs: usize,
-    outputs: usize,
-    name: &str,
-    path: &Path,
-) -> Result<(), LearnError> {
-    let sizes = network.sizes();
-    if sizes.first() != Some(&inputs) || sizes.last() != Some(&outputs) {
-        return Err(LearnError::Parse {
-            path: path.to_path_buf(),
-            line: 1,
-            message: format!(
-                "network `{name}` has layer sizes {sizes:?}; the env needs {inputs} inputs and {outputs} outputs"
-            ),
-        });
-    }
-    Ok(())
-}
-
-pub(crate) fn check_bounds(low: &[f32], high: &[f32], act_dim: usize, path: &Path) -> Result<(), LearnError> {
-    if low.len() != act_dim || high.len() != act_dim {
-        return Err(LearnError::Parse {
-            path: path.to_path_buf(),
-            line: 1,
-            message: format!(
-                "action bounds have {} and {} values; the env has {act_dim} actions",
-                low.len(),
-                high.len()
-            ),
-        });
-    }
-    Ok(())
-}
-
-pub(crate) fn write_deep_run(
-    out_dir: &Path,
-    info: &CheckpointInfo,
-    tensors: &BTreeMap<String, Tensor>,
-    curve: &LearningCurve,
-) -> Result<(), LearnError> {
-    std::fs::create_dir_all(out_dir).map_err(io_error(out_dir))?;
-    let metadata = BTreeMap::from([
-        ("env".to_string(), info.request.env.clone()),
-        ("algo".to_string(), info.request.algo.clone()),
-    ]);
-    write_file(&out_dir.join("checkpoint.safetensors"), &to_safetensors(tensors, &metadata))?;
-    let json = serde_json::to_string_pretty(info)
-        .map_err(|e| LearnError::Parameter { name: "checkpoint", message: e.to_string() })?;
-    write_file(&out_dir.join("checkpoint.json"), json.as_bytes())?;
-    curve.write_csv(&out_dir.join("curve.csv"))?;
-    curve.write_png(&out_dir.join("curve.png"), 640, 360)
 }
 
 pub(crate) fn summary(
@@ -790,4 +627,209 @@ fn reach_extra(
     seed: u64,
 ) -> BTreeMap<String, serde_json::Value> {
     if env == TwoLinkReach::ID { reach_figures_with(act, episodes, seed).1 } else { BTreeMap::new() }
+}
+
+/// REINFORCE's defaults per environment: the crate's CartPole settings, and for the arm a wider
+/// network, more episodes per step and a smaller rate (continuous actions are noisier).
+///
+/// The arm's torques (200 N m per unit action on about 1 kg m² with 1 N m s/rad damping) make
+/// a unit action spin it at up to 200 rad/s, so useful actions are a few hundredths: the mean
+/// starts near 0 (gain 0.01) and stays inside the bounds (tanh), the noise starts at σ = 0.22
+/// (log −1.5; at −0.5 the draws spin the arm for whole episodes), and γ = 0.97 shortens the
+/// noisy returns to the ~1 s the arm coasts. It needs millions of steps (3 M take 30–45 s).
+pub(crate) fn reinforce_defaults(env: &str, seed: u64) -> ReinforceConfig {
+    match env {
+        TwoLinkReach::ID => ReinforceConfig {
+            learning_rate: 1e-3,
+            baseline_learning_rate: 3e-3,
+            gamma: 0.97,
+            episodes_per_update: 16,
+            hidden: vec![64, 64],
+            initial_log_std: -1.5,
+            squash_mean: true,
+            mean_init_gain: 0.01,
+            seed,
+            ..ReinforceConfig::default()
+        },
+        _ => ReinforceConfig { seed, ..ReinforceConfig::default() },
+    }
+}
+
+/// Deterministic evaluation on the arm, with the final distance to the target of each episode
+/// and what the inverse-kinematics solution would leave.
+fn reach_figures(
+    agent: &ReinforceAgent,
+    episodes: usize,
+    seed: u64,
+) -> (Vec<f64>, BTreeMap<String, serde_json::Value>) {
+    reach_figures_with(|obs| agent.act::<Vec<f32>>(obs), episodes, seed)
+}
+
+/// [`reach_figures`] for any deterministic policy `act`.
+pub(crate) fn reach_figures_with(
+    act: impl Fn(&[f32]) -> Vec<f32>,
+    episodes: usize,
+    seed: u64,
+) -> (Vec<f64>, BTreeMap<String, serde_json::Value>) {
+    let mut env = TwoLinkReach::make();
+    let (mut returns, mut finals, mut ik) = (Vec::new(), Vec::new(), Vec::new());
+    for episode in 0..episodes {
+        let (mut obs, _) = env.reset(Some(seed.wrapping_add(episode as u64)));
+        ik.push(TwoLinkReach::ik_distance(env.inner().target()));
+        let mut total = 0.0;
+        loop {
+            let step = env.step(&act(&obs));
+            total += step.reward;
+            if step.done() {
+                finals.push(env.inner().distance());
+                break;
+            }
+            obs = step.obs;
+        }
+        returns.push(total);
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    let within = finals.iter().filter(|d| **d < 0.02).count() as f64 / finals.len().max(1) as f64;
+    let extra = BTreeMap::from([
+        ("final_distance_mean_m".to_string(), serde_json::json!(mean(&finals))),
+        ("ik_distance_mean_m".to_string(), serde_json::json!(mean(&ik))),
+        ("final_within_2cm".to_string(), serde_json::json!(within)),
+    ]);
+    (returns, extra)
+}
+
+/// Trains (or resumes) REINFORCE on `env` to the request's budget, checkpointing as `options` say,
+/// then evaluates it.
+fn reinforce_run<E>(
+    env: &mut E,
+    request: &TrainRequest,
+    options: &TrainOptions,
+    out_dir: &Path,
+    show_progress: bool,
+    started: Instant,
+    max_episode_steps: usize,
+) -> Result<RunSummary, LearnError>
+where
+    E: Env<Observation = Vec<f32>>,
+    E::Action: PolicyAction,
+{
+    let (mut trainer, mut curve) = match &options.resume {
+        Some(dir) => load_reinforce(dir, request, env)?,
+        None => {
+            let mut config = reinforce_defaults(&request.env, request.seed);
+            if let Some(schedule) = options.lr_schedule {
+                config.lr_schedule = schedule;
+            }
+            (ReinforceTrainer::new(env, &config)?, LearningCurve::default())
+        }
+    };
+    let resumed_at = options.resume.as_ref().map(|_| trainer.steps());
+    // The effective request: a resumed run keeps its seed.
+    let request = TrainRequest { seed: trainer.config().seed, ..request.clone() };
+    let info = CheckpointInfo {
+        reinforce: Some(trainer.config().clone()),
+        ..CheckpointInfo::for_request(request.clone(), max_episode_steps)
+    };
+    let every = options.checkpoint_every.filter(|e| *e > 0);
+    let stop = options.stop_after.unwrap_or(usize::MAX).min(request.steps);
+    let bar = progress_bar(request.steps, show_progress);
+    bar.set_position(trainer.steps() as u64);
+    while trainer.steps() < stop {
+        let before = trainer.steps();
+        trainer.update(env, request.steps, |step, episode_return| {
+            curve.push(step, episode_return);
+            bar.set_position(step as u64);
+            bar.set_message(format!("return (last 20) {:.2}", curve.recent_mean(20)));
+        })?;
+        if every.is_some_and(|e| trainer.steps() / e > before / e) && trainer.steps() < stop {
+            save_reinforce(out_dir, &info, &trainer, &curve)?;
+        }
+    }
+    bar.finish_and_clear();
+    save_reinforce(out_dir, &info, &trainer, &curve)?;
+    let agent = trainer.agent();
+    let eval_seed = request.seed.wrapping_add(1_000_000);
+    let (returns, mut extra) = if request.env == TwoLinkReach::ID {
+        reach_figures(&agent, request.eval_episodes, eval_seed)
+    } else {
+        (evaluate_reinforce(env, &agent, request.eval_episodes, eval_seed), BTreeMap::new())
+    };
+    extra.insert("train_episodes".into(), serde_json::json!(curve.points.len()));
+    extra.insert("trained_steps".into(), serde_json::json!(trainer.steps()));
+    if let Some(step) = resumed_at {
+        extra.insert("resumed_at_step".into(), serde_json::json!(step));
+    }
+    Ok(summary(&info, &returns, started, extra))
+}
+
+/// Trains (or resumes) a REINFORCE run on CartPole-v1 or the two-link arm.
+pub(crate) fn train_reinforce_run(
+    request: &TrainRequest,
+    options: &TrainOptions,
+    out_dir: &Path,
+    show_progress: bool,
+    started: Instant,
+) -> Result<RunSummary, LearnError> {
+    match request.env.as_str() {
+        "CartPole-v1" => reinforce_run(
+            &mut ferrobot_env::CartPole::make(),
+            request,
+            options,
+            out_dir,
+            show_progress,
+            started,
+            ferrobot_env::CartPole::MAX_EPISODE_STEPS,
+        ),
+        TwoLinkReach::ID => reinforce_run(
+            &mut TwoLinkReach::make(),
+            request,
+            options,
+            out_dir,
+            show_progress,
+            started,
+            TwoLinkReach::MAX_EPISODE_STEPS,
+        ),
+        other => Err(LearnError::Parameter {
+            name: "env",
+            message: format!("`{other}` has no REINFORCE setup; use CartPole-v1 or two-link-reach"),
+        }),
+    }
+}
+
+/// Evaluates a REINFORCE checkpoint folder.
+pub(crate) fn evaluate_reinforce_run(
+    info: &CheckpointInfo,
+    tensors: &BTreeMap<String, Tensor>,
+    path: &Path,
+    episodes: usize,
+    started: Instant,
+) -> Result<RunSummary, LearnError> {
+    let actor = read_network(tensors, "actor", path)?.with_tanh_hidden();
+    let seed = info.request.seed.wrapping_add(2_000_000);
+    let episodes = episodes.max(1);
+    match info.request.env.as_str() {
+        "CartPole-v1" => {
+            check_network(&actor, 4, 2, "actor", path)?;
+            let agent =
+                ReinforceAgent { actor, baseline: None, log_std: Vec::new(), head: PolicyHead::Categorical { n: 2 } };
+            let returns = evaluate_reinforce(&mut ferrobot_env::CartPole::make(), &agent, episodes, seed);
+            Ok(summary(info, &returns, started, BTreeMap::new()))
+        }
+        TwoLinkReach::ID => {
+            check_network(&actor, 10, 2, "actor", path)?;
+            let squash = info.reinforce.as_ref().is_some_and(|config| config.squash_mean);
+            let actor = if squash { actor.with_tanh_output() } else { actor };
+            let low = f32_tensor(tensors, "action_low", path)?;
+            let high = f32_tensor(tensors, "action_high", path)?;
+            check_bounds(&low, &high, 2, path)?;
+            let log_std = f32_tensor(tensors, "log_std", path)?;
+            let agent = ReinforceAgent { actor, baseline: None, log_std, head: PolicyHead::Gaussian { low, high } };
+            let (returns, extra) = reach_figures(&agent, episodes, seed);
+            Ok(summary(info, &returns, started, extra))
+        }
+        other => Err(LearnError::Parameter {
+            name: "env",
+            message: format!("`{other}` has no REINFORCE setup; use CartPole-v1 or two-link-reach"),
+        }),
+    }
 }

@@ -3,9 +3,9 @@
 //! against the minimum of twin critics, plus the temperature α tuned towards a target entropy
 //! of −dim(A). Follows Stable-Baselines3's `SAC` so the zoo's hyperparameters carry over.
 
+use crate::checkpoint::{StateReader, StateWriter};
 use crate::error::LearnError;
 use crate::td3::{Replay, store_env_step, unscale};
-use crate::train_state::{StateReader, StateWriter};
 use ferrobot_env::{Env, Space};
 use ferrobot_nn::LrSchedule;
 use ferrobot_nn::{Adam, Mlp, Network};

@@ -5,8 +5,8 @@
 //! carry over. DDPG (Lillicrap et al. 2016) is the special case of one critic, no delay and no
 //! smoothing ([`Td3Config::ddpg`]), exactly as Stable-Baselines3 defines it.
 
+use crate::checkpoint::{StateReader, StateWriter};
 use crate::error::LearnError;
-use crate::train_state::{StateReader, StateWriter};
 use ferrobot_env::{Env, Space};
 use ferrobot_nn::LrSchedule;
 use ferrobot_nn::{Adam, Mlp, Network};

@@ -1,268 +1,34 @@
-//! The resumable state of a deep-RL run, shared by DQN, PPO, TD3/DDPG and SAC: networks with
-//! their Adam moments, target networks, optimizers, random generators, replay buffers, the
-//! environment's own state (its generator included), counters and the learning curve.
+//! The resumable state of a run and how a run saves and resumes ([`TrainOptions`]).
+//!
+//! DQN, PPO, TD3/DDPG and SAC share one layout: networks with their Adam moments, target
+//! networks, optimizers, random generators, replay buffers, the environment's own state (its
+//! generator included), counters and the learning curve, each trainer writing its part with a
+//! [`StateWriter`]. REINFORCE keeps its own older layout (the same two files: Adam's moments and
+//! step counts, the generator's position, the step / episode / update counters and the curve).
 //!
 //! Tensors go to `train_state.safetensors`, everything else to `train_state.json`, next to the
 //! policy checkpoint every run writes. [`drive`] runs any [`Resumable`] trainer to its budget
 //! with periodic checkpoints, an optional early stop and an optional resume, so an interrupted
 //! run continued with the same budget ends with the same bytes as one that never stopped.
 
+use crate::checkpoint::{
+    StateReader, StateWriter, bad, check_network, f32_tensor, flat, insert_moments, insert_network, io_error,
+    read_json, read_moments, read_network, read_tensors,
+};
 use crate::curve::{LearningCurve, write_file};
 use crate::dqn::DqnTrainer;
 use crate::error::LearnError;
 use crate::ppo::PpoTrainer;
-use crate::resume::TrainOptions;
-use crate::run::{CheckpointInfo, TrainRequest, insert_network, io_error, progress_bar, read_network, write_deep_run};
+use crate::progress::progress_bar;
+use crate::reinforce::{PolicyAction, PolicyHead, ReinforceAgent, ReinforceTrainer};
+use crate::request::{CheckpointInfo, TrainRequest};
 use crate::sac::SacTrainer;
 use crate::td3::Td3Trainer;
-use ferrobot_env::Env;
-use ferrobot_env::EnvState;
-use ferrobot_nn::{Adam, Mlp};
-use ferrobot_nn::{Tensor, TensorData, from_safetensors, to_safetensors};
+use ferrobot_env::{Env, EnvState};
+use ferrobot_nn::{Adam, LrSchedule, Tensor, TensorData, to_safetensors};
 use rand_chacha::ChaCha8Rng;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-
-/// A ChaCha8 generator's position in `train_state.json`: the key as 64 hex digits, the stream
-/// and the word position as a decimal string (a u128).
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-struct RngState {
-    seed: String,
-    stream: u64,
-    word_pos: String,
-}
-
-/// Collects a run's state, then writes the two files.
-pub(crate) struct StateWriter {
-    tensors: BTreeMap<String, Tensor>,
-    json: serde_json::Map<String, serde_json::Value>,
-}
-
-fn flat(values: &[f32]) -> Tensor {
-    Tensor { shape: vec![values.len()], data: TensorData::F32(values.to_vec()) }
-}
-
-impl StateWriter {
-    pub(crate) fn new(request: &TrainRequest, step: usize) -> Self {
-        let mut json = serde_json::Map::new();
-        json.insert("env".into(), serde_json::json!(request.env));
-        json.insert("algo".into(), serde_json::json!(request.algo));
-        json.insert("step".into(), serde_json::json!(step));
-        Self { tensors: BTreeMap::new(), json }
-    }
-
-    /// A trained network: weights and Adam moments.
-    pub(crate) fn network(&mut self, prefix: &str, network: &Mlp) {
-        self.weights(prefix, network);
-        for (i, [mw, vw, mb, vb]) in network.moments().iter().enumerate() {
-            let name = format!("{prefix}.{}", 2 * i);
-            self.tensors.insert(format!("{name}.weight.exp_avg"), flat(mw));
-            self.tensors.insert(format!("{name}.weight.exp_avg_sq"), flat(vw));
-            self.tensors.insert(format!("{name}.bias.exp_avg"), flat(mb));
-            self.tensors.insert(format!("{name}.bias.exp_avg_sq"), flat(vb));
-        }
-    }
-
-    /// A network's weights only (a target network, never stepped by Adam).
-    pub(crate) fn weights(&mut self, prefix: &str, network: &Mlp) {
-        insert_network(&mut self.tensors, prefix, network);
-    }
-
-    pub(crate) fn f32s(&mut self, name: &str, values: &[f32]) {
-        self.tensors.insert(name.into(), flat(values));
-    }
-
-    pub(crate) fn flags(&mut self, name: &str, values: &[bool]) {
-        let values: Vec<f32> = values.iter().map(|&b| if b { 1.0 } else { 0.0 }).collect();
-        self.f32s(name, &values);
-    }
-
-    /// Any serializable value in the JSON file (exact for integers, strings and f32s).
-    pub(crate) fn value<T: serde::Serialize>(&mut self, name: &str, value: &T) {
-        let value = serde_json::to_value(value).unwrap_or(serde_json::Value::Null);
-        self.json.insert(name.into(), value);
-    }
-
-    pub(crate) fn adam(&mut self, name: &str, adam: &Adam) {
-        self.value(name, adam);
-    }
-
-    pub(crate) fn rng(&mut self, name: &str, rng: &ChaCha8Rng) {
-        let state = RngState {
-            seed: rng.get_seed().iter().map(|b| format!("{b:02x}")).collect(),
-            stream: rng.get_stream(),
-            word_pos: rng.get_word_pos().to_string(),
-        };
-        self.value(name, &state);
-    }
-
-    /// An environment's state words.
-    pub(crate) fn env(&mut self, name: &str, env: &(impl EnvState + ?Sized)) {
-        self.value(name, &env.save_state());
-    }
-
-    fn curve(&mut self, curve: &LearningCurve) {
-        let steps: Vec<f64> = curve.points.iter().map(|p| p.0 as f64).collect();
-        let returns: Vec<f64> = curve.points.iter().map(|p| p.1).collect();
-        self.tensors.insert("curve.step".into(), Tensor { shape: vec![steps.len()], data: TensorData::F64(steps) });
-        self.tensors
-            .insert("curve.return".into(), Tensor { shape: vec![returns.len()], data: TensorData::F64(returns) });
-    }
-
-    fn write(self, dir: &Path) -> Result<(), LearnError> {
-        write_file(&dir.join("train_state.safetensors"), &to_safetensors(&self.tensors, &BTreeMap::new()))?;
-        let json = serde_json::to_string_pretty(&serde_json::Value::Object(self.json))
-            .map_err(|e| LearnError::Parameter { name: "train_state", message: e.to_string() })?;
-        write_file(&dir.join("train_state.json"), json.as_bytes())
-    }
-}
-
-/// A saved run's state, read back; every getter names the file and the missing or misfitting
-/// entry in its error.
-pub(crate) struct StateReader {
-    tensors: BTreeMap<String, Tensor>,
-    json: serde_json::Map<String, serde_json::Value>,
-    tensor_path: PathBuf,
-    json_path: PathBuf,
-}
-
-fn bad(path: &Path, message: String) -> LearnError {
-    LearnError::Parse { path: path.to_path_buf(), line: 1, message }
-}
-
-impl StateReader {
-    /// Opens `dir`'s train state, which must belong to `request`'s env and algorithm.
-    pub(crate) fn open(dir: &Path, request: &TrainRequest) -> Result<Self, LearnError> {
-        let json_path = dir.join("train_state.json");
-        let text = std::fs::read_to_string(&json_path).map_err(io_error(&json_path))?;
-        let json: serde_json::Map<String, serde_json::Value> = serde_json::from_str(&text)
-            .map_err(|e| LearnError::Parse { path: json_path.clone(), line: e.line(), message: e.to_string() })?;
-        let (env, algo) = (json.get("env").and_then(|v| v.as_str()), json.get("algo").and_then(|v| v.as_str()));
-        if env != Some(request.env.as_str()) || algo != Some(request.algo.as_str()) {
-            return Err(bad(
-                &json_path,
-                format!(
-                    "the train state is {} {}; cannot resume it as {} {}",
-                    env.unwrap_or("?"),
-                    algo.unwrap_or("?"),
-                    request.env,
-                    request.algo
-                ),
-            ));
-        }
-        let tensor_path = dir.join("train_state.safetensors");
-        let bytes = std::fs::read(&tensor_path).map_err(io_error(&tensor_path))?;
-        let tensors = from_safetensors(&bytes, &tensor_path)?.0;
-        Ok(Self { tensors, json, tensor_path, json_path })
-    }
-
-    /// Loads weights and Adam moments into `network`, which has the run's layer sizes and
-    /// activations.
-    pub(crate) fn network(&self, prefix: &str, network: &mut Mlp) -> Result<(), LearnError> {
-        self.weights(prefix, network)?;
-        let mut moments = Vec::new();
-        for i in 0..network.sizes().len() - 1 {
-            let name = format!("{prefix}.{}", 2 * i);
-            let get = |suffix: &str| self.f32s(&format!("{name}.{suffix}"), None);
-            moments.push([
-                get("weight.exp_avg")?,
-                get("weight.exp_avg_sq")?,
-                get("bias.exp_avg")?,
-                get("bias.exp_avg_sq")?,
-            ]);
-        }
-        if network.set_moments(&moments) {
-            Ok(())
-        } else {
-            Err(bad(&self.tensor_path, format!("the optimizer moments of `{prefix}` do not fit the network")))
-        }
-    }
-
-    /// Loads weights into `network` (its activations kept; layer sizes must match).
-    pub(crate) fn weights(&self, prefix: &str, network: &mut Mlp) -> Result<(), LearnError> {
-        let loaded = read_network(&self.tensors, prefix, &self.tensor_path)?;
-        if loaded.sizes() != network.sizes() {
-            return Err(bad(
-                &self.tensor_path,
-                format!("`{prefix}` has layer sizes {:?}; the run needs {:?}", loaded.sizes(), network.sizes()),
-            ));
-        }
-        network.set_parameters_from(&loaded);
-        Ok(())
-    }
-
-    /// An F32 tensor, of `len` values when given.
-    pub(crate) fn f32s(&self, name: &str, len: Option<usize>) -> Result<Vec<f32>, LearnError> {
-        match self.tensors.get(name).map(|t| &t.data) {
-            Some(TensorData::F32(values)) if len.is_none_or(|n| n == values.len()) => Ok(values.clone()),
-            Some(TensorData::F32(values)) => Err(bad(
-                &self.tensor_path,
-                format!("tensor `{name}` has {} values; the run needs {}", values.len(), len.unwrap_or(0)),
-            )),
-            _ => Err(bad(&self.tensor_path, format!("no F32 tensor `{name}`"))),
-        }
-    }
-
-    pub(crate) fn flags(&self, name: &str, len: usize) -> Result<Vec<bool>, LearnError> {
-        Ok(self.f32s(name, Some(len))?.iter().map(|v| *v != 0.0).collect())
-    }
-
-    pub(crate) fn value<T: serde::de::DeserializeOwned>(&self, name: &str) -> Result<T, LearnError> {
-        let value = self.json.get(name).ok_or_else(|| bad(&self.json_path, format!("no `{name}`")))?;
-        serde_json::from_value(value.clone()).map_err(|e| bad(&self.json_path, format!("`{name}`: {e}")))
-    }
-
-    pub(crate) fn adam(&self, name: &str) -> Result<Adam, LearnError> {
-        self.value(name)
-    }
-
-    pub(crate) fn rng(&self, name: &str) -> Result<ChaCha8Rng, LearnError> {
-        let state: RngState = self.value(name)?;
-        let wrong = || bad(&self.json_path, format!("`{name}.seed` must be 64 hex digits"));
-        if state.seed.len() != 64 || !state.seed.is_ascii() {
-            return Err(wrong());
-        }
-        let mut seed = [0u8; 32];
-        for (byte, i) in seed.iter_mut().zip((0..64).step_by(2)) {
-            *byte = u8::from_str_radix(&state.seed[i..i + 2], 16).map_err(|_| wrong())?;
-        }
-        let word_pos: u128 = state
-            .word_pos
-            .parse()
-            .map_err(|_| bad(&self.json_path, format!("`{name}.word_pos` must be a decimal integer")))?;
-        let mut rng = <ChaCha8Rng as rand::SeedableRng>::from_seed(seed);
-        rng.set_stream(state.stream);
-        rng.set_word_pos(word_pos);
-        Ok(rng)
-    }
-
-    /// Restores an environment from its saved words.
-    pub(crate) fn env(&self, name: &str, env: &mut (impl EnvState + ?Sized)) -> Result<(), LearnError> {
-        let words: Vec<u64> = self.value(name)?;
-        if env.load_state(&words) {
-            Ok(())
-        } else {
-            Err(bad(&self.json_path, format!("`{name}` does not fit this environment")))
-        }
-    }
-
-    fn curve(&self) -> Result<LearningCurve, LearnError> {
-        let steps = match self.tensors.get("curve.step").map(|t| &t.data) {
-            Some(TensorData::F64(values)) => values.clone(),
-            _ => return Err(bad(&self.tensor_path, "no F64 tensor `curve.step`".into())),
-        };
-        let returns = match self.tensors.get("curve.return").map(|t| &t.data) {
-            Some(TensorData::F64(values)) if values.len() == steps.len() => values.clone(),
-            _ => return Err(bad(&self.tensor_path, "no F64 tensor `curve.return` as long as `curve.step`".into())),
-        };
-        Ok(LearningCurve { points: steps.iter().map(|s| *s as usize).zip(returns).collect() })
-    }
-
-    /// The JSON file's path (for errors of the caller's own checks).
-    pub(crate) fn json_path(&self) -> &Path {
-        &self.json_path
-    }
-}
 
 /// A trainer that advances in pieces and saves and restores its whole state.
 pub(crate) trait Resumable {
@@ -316,7 +82,7 @@ pub(crate) struct Driven {
 
 fn save(run: &impl Resumable, info: &CheckpointInfo, curve: &LearningCurve, out_dir: &Path) -> Result<(), LearnError> {
     write_deep_run(out_dir, info, &run.policy_tensors(), curve)?;
-    let mut state = StateWriter::new(&info.request, run.steps());
+    let mut state = StateWriter::new(&info.request.env, &info.request.algo, run.steps());
     run.save_state(&mut state);
     state.curve(curve);
     state.write(out_dir)
@@ -335,7 +101,7 @@ pub(crate) fn drive(
     let mut curve = LearningCurve::default();
     let mut resumed_at = None;
     if let Some(dir) = &options.resume {
-        let state = StateReader::open(dir, &info.request)?;
+        let state = StateReader::open(dir, &info.request.env, &info.request.algo)?;
         run.load_state(&state)?;
         curve = state.curve()?;
         resumed_at = Some(run.steps());
@@ -633,4 +399,198 @@ mod tests {
         assert_eq!(cart.step(&0), fresh.step(&0));
         assert_eq!(cart.reset(None), fresh.reset(None));
     }
+}
+
+/// How a training run saves and resumes, beyond what it trains.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct TrainOptions {
+    /// Save a resumable checkpoint into the output folder whenever the step count crosses a
+    /// multiple of this (at the end of the update that crosses it).
+    pub checkpoint_every: Option<usize>,
+    /// Continue the run saved in this folder (its hyperparameters and seed; env and algorithm
+    /// must match the request).
+    pub resume: Option<PathBuf>,
+    /// Stop (with a resumable checkpoint) after the update that reaches this many steps, as an
+    /// interrupted run would; the schedule still spans the request's whole budget.
+    pub stop_after: Option<usize>,
+    /// Replace the algorithm's default learning-rate schedule.
+    pub lr_schedule: Option<LrSchedule>,
+}
+
+/// What `train_state.json` holds (the tensors are in `train_state.safetensors`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+struct TrainState {
+    step: usize,
+    episode: u64,
+    updates: usize,
+    /// ChaCha8's key as 64 hex digits, its stream and its word position (a decimal u128).
+    rng_seed: String,
+    rng_stream: u64,
+    rng_word_pos: String,
+    actor_adam: Adam,
+    baseline_adam: Adam,
+    log_std_adam: Adam,
+}
+
+fn policy_tensors(agent: &ReinforceAgent) -> BTreeMap<String, Tensor> {
+    let mut tensors = BTreeMap::new();
+    insert_network(&mut tensors, "actor", &agent.actor);
+    if let Some(baseline) = &agent.baseline {
+        insert_network(&mut tensors, "baseline", baseline);
+    }
+    if let PolicyHead::Gaussian { low, high } = &agent.head {
+        tensors.insert("log_std".into(), flat(&agent.log_std));
+        tensors.insert("action_low".into(), flat(low));
+        tensors.insert("action_high".into(), flat(high));
+    }
+    tensors
+}
+
+/// Writes a REINFORCE run's policy checkpoint and train state into `dir`.
+pub(crate) fn save_reinforce(
+    dir: &Path,
+    info: &CheckpointInfo,
+    trainer: &ReinforceTrainer,
+    curve: &LearningCurve,
+) -> Result<(), LearnError> {
+    write_deep_run(dir, info, &policy_tensors(&trainer.agent()), curve)?;
+    let mut tensors = BTreeMap::new();
+    insert_moments(&mut tensors, "actor", &trainer.actor);
+    if let Some(baseline) = &trainer.baseline {
+        insert_moments(&mut tensors, "baseline", baseline);
+    }
+    tensors.insert("log_std.exp_avg".into(), flat(&trainer.log_std.m));
+    tensors.insert("log_std.exp_avg_sq".into(), flat(&trainer.log_std.v));
+    let steps: Vec<f64> = curve.points.iter().map(|p| p.0 as f64).collect();
+    let returns: Vec<f64> = curve.points.iter().map(|p| p.1).collect();
+    tensors.insert("curve.step".into(), Tensor { shape: vec![steps.len()], data: TensorData::F64(steps) });
+    tensors.insert("curve.return".into(), Tensor { shape: vec![returns.len()], data: TensorData::F64(returns) });
+    write_file(&dir.join("train_state.safetensors"), &to_safetensors(&tensors, &BTreeMap::new()))?;
+    let seed: String = trainer.rng.get_seed().iter().map(|b| format!("{b:02x}")).collect();
+    let state = TrainState {
+        step: trainer.step,
+        episode: trainer.episode,
+        updates: trainer.updates,
+        rng_seed: seed,
+        rng_stream: trainer.rng.get_stream(),
+        rng_word_pos: trainer.rng.get_word_pos().to_string(),
+        actor_adam: trainer.actor_adam.clone(),
+        baseline_adam: trainer.baseline_adam.clone(),
+        log_std_adam: trainer.log_std_adam.clone(),
+    };
+    let json = serde_json::to_string_pretty(&state)
+        .map_err(|e| LearnError::Parameter { name: "train_state", message: e.to_string() })?;
+    write_file(&dir.join("train_state.json"), json.as_bytes())
+}
+
+/// Rebuilds the trainer and curve saved in `dir` for `env`.
+pub(crate) fn load_reinforce<E>(
+    dir: &Path,
+    request: &TrainRequest,
+    env: &E,
+) -> Result<(ReinforceTrainer, LearningCurve), LearnError>
+where
+    E: Env<Observation = Vec<f32>>,
+    E::Action: PolicyAction,
+{
+    let info_path = dir.join("checkpoint.json");
+    let info: CheckpointInfo = read_json(&info_path)?;
+    if info.request.env != request.env || info.request.algo != request.algo {
+        return Err(bad(
+            &info_path,
+            format!(
+                "the checkpoint is {} {}; cannot resume it as {} {}",
+                info.request.env, info.request.algo, request.env, request.algo
+            ),
+        ));
+    }
+    let config = info.reinforce.ok_or_else(|| bad(&info_path, "no `reinforce` hyperparameters".into()))?;
+    let mut trainer = ReinforceTrainer::new(env, &config)?;
+    let policy_path = dir.join("checkpoint.safetensors");
+    let policy = read_tensors(&policy_path)?;
+    let sizes = trainer.actor.sizes();
+    let squash = trainer.actor.has_tanh_output();
+    let actor = read_network(&policy, "actor", &policy_path)?.with_tanh_hidden();
+    trainer.actor = if squash { actor.with_tanh_output() } else { actor };
+    check_network(&trainer.actor, sizes[0], sizes[sizes.len() - 1], "actor", &policy_path)?;
+    if trainer.actor.sizes() != sizes {
+        return Err(bad(
+            &policy_path,
+            format!("actor has layer sizes {:?}; the run needs {sizes:?}", trainer.actor.sizes()),
+        ));
+    }
+    let state_path = dir.join("train_state.safetensors");
+    let state_tensors = read_tensors(&state_path)?;
+    read_moments(&state_tensors, "actor", &mut trainer.actor, &state_path)?;
+    if let Some(fresh) = &trainer.baseline {
+        let baseline = read_network(&policy, "baseline", &policy_path)?.with_tanh_hidden();
+        if baseline.sizes() != fresh.sizes() {
+            return Err(bad(&policy_path, format!("baseline has layer sizes {:?}", baseline.sizes())));
+        }
+        let mut baseline = baseline;
+        read_moments(&state_tensors, "baseline", &mut baseline, &state_path)?;
+        trainer.baseline = Some(baseline);
+    }
+    if !trainer.log_std.value.is_empty() {
+        let n = trainer.log_std.value.len();
+        let value = f32_tensor(&policy, "log_std", &policy_path)?;
+        let m = f32_tensor(&state_tensors, "log_std.exp_avg", &state_path)?;
+        let v = f32_tensor(&state_tensors, "log_std.exp_avg_sq", &state_path)?;
+        if value.len() != n || m.len() != n || v.len() != n {
+            return Err(bad(&state_path, format!("log_std needs {n} values")));
+        }
+        (trainer.log_std.value, trainer.log_std.m, trainer.log_std.v) = (value, m, v);
+    }
+    let curve_steps = match state_tensors.get("curve.step").map(|t| &t.data) {
+        Some(TensorData::F64(values)) => values.clone(),
+        _ => return Err(bad(&state_path, "no F64 tensor `curve.step`".into())),
+    };
+    let curve_returns = match state_tensors.get("curve.return").map(|t| &t.data) {
+        Some(TensorData::F64(values)) if values.len() == curve_steps.len() => values.clone(),
+        _ => return Err(bad(&state_path, "no F64 tensor `curve.return` as long as `curve.step`".into())),
+    };
+    let curve = LearningCurve { points: curve_steps.iter().map(|s| *s as usize).zip(curve_returns).collect() };
+    let json_path = dir.join("train_state.json");
+    let state: TrainState = read_json(&json_path)?;
+    let mut seed = [0u8; 32];
+    let digits = state.rng_seed.as_bytes();
+    if digits.len() != 64 {
+        return Err(bad(&json_path, "rng_seed must be 64 hex digits".into()));
+    }
+    for (byte, pair) in seed.iter_mut().zip(digits.chunks(2)) {
+        let text = std::str::from_utf8(pair).unwrap_or("");
+        *byte = u8::from_str_radix(text, 16).map_err(|_| bad(&json_path, "rng_seed must be 64 hex digits".into()))?;
+    }
+    let word_pos: u128 =
+        state.rng_word_pos.parse().map_err(|_| bad(&json_path, "rng_word_pos must be a decimal integer".into()))?;
+    let mut rng = <ChaCha8Rng as rand::SeedableRng>::from_seed(seed);
+    rng.set_stream(state.rng_stream);
+    rng.set_word_pos(word_pos);
+    trainer.rng = rng;
+    trainer.step = state.step;
+    trainer.episode = state.episode;
+    trainer.updates = state.updates;
+    trainer.actor_adam = state.actor_adam;
+    trainer.baseline_adam = state.baseline_adam;
+    trainer.log_std_adam = state.log_std_adam;
+    Ok((trainer, curve))
+}
+
+pub(crate) fn write_deep_run(
+    out_dir: &Path,
+    info: &CheckpointInfo,
+    tensors: &BTreeMap<String, Tensor>,
+    curve: &LearningCurve,
+) -> Result<(), LearnError> {
+    std::fs::create_dir_all(out_dir).map_err(io_error(out_dir))?;
+    let metadata = BTreeMap::from([
+        ("env".to_string(), info.request.env.clone()),
+        ("algo".to_string(), info.request.algo.clone()),
+    ]);
+    write_file(&out_dir.join("checkpoint.safetensors"), &to_safetensors(tensors, &metadata))?;
+    let json = serde_json::to_string_pretty(info)
+        .map_err(|e| LearnError::Parameter { name: "checkpoint", message: e.to_string() })?;
+    write_file(&out_dir.join("checkpoint.json"), json.as_bytes())?;
+    curve.write_csv(&out_dir.join("curve.csv"))?;
+    curve.write_png(&out_dir.join("curve.png"), 640, 360)
 }
