@@ -4,7 +4,7 @@
 use anyhow::{Context, bail};
 use clap::Subcommand;
 use ferrobot_learn::{
-    CartPole, DqnConfig, Env, LrSchedule, Td3Config, TrainOptions, TrainRequest, VecEnv, check_golden_file,
+    CartPole, DqnConfig, Env, LrSchedule, RUN_ALGOS, Td3Config, TrainOptions, TrainRequest, VecEnv, check_golden_file,
     evaluate_run, time_dqn_update, time_mlp_step, time_td3_update, train_run_with,
 };
 use std::path::PathBuf;
@@ -35,7 +35,7 @@ pub enum RlCommand {
         #[arg(long)]
         env: String,
         /// Algorithm: q-learning, sarsa, dqn, double-dqn, ppo, td3, ddpg, sac, reinforce.
-        #[arg(long)]
+        #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(RUN_ALGOS))]
         algo: String,
         /// Training budget in environment steps.
         #[arg(long, default_value_t = 100_000)]
@@ -139,7 +139,7 @@ pub fn run(command: RlCommand) -> anyhow::Result<()> {
             stop_after,
             json,
         } => {
-            let request = TrainRequest { env, algo, steps, seed, eval_episodes };
+            let request = TrainRequest::new(&env, &algo, steps, seed, eval_episodes)?;
             let lr_schedule = match lr_schedule {
                 Some(name) => Some(LrSchedule::parse(&name).with_context(|| {
                     format!("--lr-schedule `{name}` is not one of {}", LrSchedule::NAMES.join(", "))

@@ -8,7 +8,8 @@
 //!   [`train_sac`], [`train_ppo`] and [`train_reinforce`] (learned baseline optional) on a small
 //!   [`Mlp`] with hand-written backpropagation and [`Adam`], each with a selectable
 //!   [`LrSchedule`].
-//! * Runs: [`train_run`] / [`evaluate_run`] drive a whole [`TrainRequest`] with a progress
+//! * Runs: [`train_run`] / [`evaluate_run`] drive a whole run — a [`TrainRequest`] names the
+//!   environment and carries the [`Algorithm`] with its typed hyperparameters — with a progress
 //!   bar, a safetensors checkpoint, a CSV and a PNG [`LearningCurve`]; [`train_run_with`] adds
 //!   [`TrainOptions`]: periodic checkpoints and bit-exact resuming for DQN, PPO, TD3/DDPG, SAC
 //!   and REINFORCE (networks, targets, optimizers, replay, noise, generators and the env's own
@@ -61,7 +62,7 @@ pub use ppo::{PpoAgent, PpoConfig, evaluate_ppo, train_ppo};
 pub use reinforce::{
     PolicyAction, PolicyHead, ReinforceAgent, ReinforceConfig, ReinforceTrainer, evaluate_reinforce, train_reinforce,
 };
-pub use request::{CheckpointInfo, RUN_ALGOS, RUN_ENVS, TrainRequest};
+pub use request::{Algorithm, CheckpointInfo, RUN_ALGOS, RUN_ENVS, TrainRequest};
 pub use run::{RunSummary, evaluate_run, train_run, train_run_with};
 pub use sac::{SacAgent, SacConfig, evaluate_sac, train_sac};
 pub use tabular::{

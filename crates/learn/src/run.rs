@@ -11,10 +11,10 @@ use crate::progress::progress_bar;
 use crate::reinforce::{
     PolicyAction, PolicyHead, ReinforceAgent, ReinforceConfig, ReinforceTrainer, evaluate_reinforce,
 };
-use crate::request::{CheckpointInfo, RUN_ALGOS, RUN_ENVS, TrainRequest, unknown};
+use crate::request::{Algorithm, CheckpointInfo, RUN_ENVS, TrainRequest, unknown};
 use crate::sac::{SacAgent, SacConfig, SacTrainer};
-use crate::tabular::{Schedule, TabularAlgorithm, TabularConfig, evaluate_greedy, train_tabular, value_iteration};
-use crate::td3::{ActionNoise, Td3Agent, Td3Config, Td3Trainer};
+use crate::tabular::{TabularAlgorithm, evaluate_greedy, train_tabular, value_iteration};
+use crate::td3::{Td3Agent, Td3Config, Td3Trainer};
 use crate::train_state::{
     Driven, EnvRun, Resumable, StatefulEnv, TrainOptions, drive, load_reinforce, resumed_info, save_reinforce,
     saved_config,
@@ -49,14 +49,6 @@ pub struct RunSummary {
     pub extra: BTreeMap<String, serde_json::Value>,
 }
 
-fn algorithm(name: &str) -> Result<TabularAlgorithm, LearnError> {
-    match name {
-        "q-learning" => Ok(TabularAlgorithm::QLearning),
-        "sarsa" => Ok(TabularAlgorithm::Sarsa),
-        _ => Err(unknown("algo", name, RUN_ALGOS)),
-    }
-}
-
 pub(crate) fn mean_std(values: &[f64]) -> (f64, f64) {
     let n = values.len().max(1) as f64;
     let mean = values.iter().sum::<f64>() / n;
@@ -64,31 +56,9 @@ pub(crate) fn mean_std(values: &[f64]) -> (f64, f64) {
     (mean, var.sqrt())
 }
 
-fn tabular_defaults(env: &str, steps: usize, seed: u64) -> (TabularConfig, usize) {
-    match env {
-        // Undiscounted, so the greedy policy minimizes total terrain cost exactly.
-        "gridworld" => (
-            TabularConfig {
-                total_steps: steps,
-                alpha: Schedule::Constant(0.2),
-                gamma: 1.0,
-                epsilon: Schedule::Linear { start: 0.5, end: 0.01, fraction: 0.8 },
-                seed,
-            },
-            100,
-        ),
-        // Deterministic transitions: alpha = 1 makes every update exact.
-        _ => (
-            TabularConfig {
-                total_steps: steps,
-                alpha: Schedule::Constant(1.0),
-                gamma: 1.0,
-                epsilon: Schedule::Linear { start: 1.0, end: 0.05, fraction: 0.8 },
-                seed,
-            },
-            64,
-        ),
-    }
+/// The episode time limit of the tabular tasks.
+fn tabular_episode_limit(env: &str) -> usize {
+    if env == "gridworld" { 100 } else { 64 }
 }
 
 /// A tabular task behind one interface: the grid world or the pick-and-sort robot.
@@ -166,39 +136,40 @@ pub fn train_run_with(
     if request.eval_episodes == 0 {
         return Err(LearnError::Parameter { name: "eval_episodes", message: "must be at least 1".into() });
     }
-    if request.algo == "reinforce" {
-        return train_reinforce_run(request, options, out_dir, show_progress, started);
-    }
-    if request.algo == "dqn" || request.algo == "double-dqn" {
-        return train_deep(request, options, out_dir, show_progress, started);
-    }
-    if request.algo == "td3" || request.algo == "ddpg" {
-        return train_continuous(request, options, out_dir, show_progress, started);
-    }
-    if request.algo == "ppo" {
-        return train_policy_gradient(request, options, out_dir, show_progress, started);
-    }
-    if request.algo == "sac" {
-        return train_soft_actor_critic(request, options, out_dir, show_progress, started);
-    }
+    let (algo, config) = match &request.algorithm {
+        Algorithm::Reinforce(config) => {
+            return train_reinforce_run(request, config, options, out_dir, show_progress, started);
+        }
+        Algorithm::Dqn(config) => return train_deep(request, config, options, out_dir, show_progress, started),
+        Algorithm::Td3(config) | Algorithm::Ddpg(config) => {
+            return train_continuous(request, config, options, out_dir, show_progress, started);
+        }
+        Algorithm::Ppo(config) => {
+            return train_policy_gradient(request, config, options, out_dir, show_progress, started);
+        }
+        Algorithm::Sac(config) => {
+            return train_soft_actor_critic(request, config, options, out_dir, show_progress, started);
+        }
+        Algorithm::QLearning(config) => (TabularAlgorithm::QLearning, config),
+        Algorithm::Sarsa(config) => (TabularAlgorithm::Sarsa, config),
+    };
     if options.checkpoint_every.is_some() || options.resume.is_some() || options.stop_after.is_some() {
         return Err(LearnError::Parameter {
             name: "resume",
             message: format!(
                 "checkpoint-every, resume and stop-after are implemented for the deep algorithms, not {}",
-                request.algo
+                request.algorithm.name()
             ),
         });
     }
     if options.lr_schedule.is_some() {
         return Err(LearnError::Parameter {
             name: "lr_schedule",
-            message: format!("{} is tabular: its step size follows the alpha schedule", request.algo),
+            message: format!("{} is tabular: its step size follows the alpha schedule", request.algorithm.name()),
         });
     }
     let task = TabularTask::new(&request.env)?;
-    let algo = algorithm(&request.algo)?;
-    let (config, max_steps) = tabular_defaults(&request.env, request.steps, request.seed);
+    let max_steps = tabular_episode_limit(&request.env);
     let bar = progress_bar(request.steps, show_progress);
     let mut curve = LearningCurve::default();
     let mut on_episode = |step: usize, episode_return: f64| {
@@ -210,23 +181,23 @@ pub fn train_run_with(
     };
     let outcome = match &task {
         TabularTask::Grid(world) => {
-            train_tabular(&mut world.clone().with_time_limit(max_steps), algo, &config, &mut on_episode)?
+            train_tabular(&mut world.clone().with_time_limit(max_steps), algo, config, &mut on_episode)?
         }
         TabularTask::Sort(sort) => {
-            train_tabular(&mut ferrobot_env::TimeLimit::new(sort.clone(), max_steps), algo, &config, &mut on_episode)?
+            train_tabular(&mut ferrobot_env::TimeLimit::new(sort.clone(), max_steps), algo, config, &mut on_episode)?
         }
     };
     bar.finish_and_clear();
     let returns = task.evaluate(&outcome.q, request.eval_episodes, request.seed.wrapping_add(1_000_000), max_steps);
     let (mean, std) = mean_std(&returns);
     std::fs::create_dir_all(out_dir).map_err(io_error(out_dir))?;
-    let info = CheckpointInfo { tabular: Some(config), ..CheckpointInfo::for_request(request.clone(), max_steps) };
+    let info = CheckpointInfo { request: request.clone(), max_episode_steps: max_steps };
     save_q(out_dir, &outcome.q, &info)?;
     curve.write_csv(&out_dir.join("curve.csv"))?;
     curve.write_png(&out_dir.join("curve.png"), 640, 360)?;
     Ok(RunSummary {
         env: request.env.clone(),
-        algo: request.algo.clone(),
+        algo: request.algorithm.name().to_string(),
         steps: request.steps,
         eval_mean_return: mean,
         eval_std_return: std,
@@ -244,7 +215,7 @@ fn save_q(dir: &Path, q: &QTable, info: &CheckpointInfo) -> Result<(), LearnErro
     let tensors = BTreeMap::from([("q".to_string(), tensor)]);
     let metadata = BTreeMap::from([
         ("env".to_string(), info.request.env.clone()),
-        ("algo".to_string(), info.request.algo.clone()),
+        ("algo".to_string(), info.request.algorithm.name().to_string()),
     ]);
     write_file(&dir.join("checkpoint.safetensors"), &to_safetensors(&tensors, &metadata))?;
     let json = serde_json::to_string_pretty(info)
@@ -266,17 +237,14 @@ pub fn evaluate_run(dir: &Path, episodes: usize) -> Result<RunSummary, LearnErro
     let tensor_path = dir.join("checkpoint.safetensors");
     let bytes = std::fs::read(&tensor_path).map_err(io_error(&tensor_path))?;
     let (tensors, _) = from_safetensors(&bytes, &tensor_path)?;
-    if info.dqn.is_some() {
-        return evaluate_deep(&info, &tensors, &tensor_path, episodes, started);
-    }
-    if info.td3.is_some() || info.sac.is_some() {
-        return evaluate_continuous(&info, &tensors, &tensor_path, episodes, started);
-    }
-    if info.ppo.is_some() {
-        return evaluate_policy_gradient(&info, &tensors, &tensor_path, episodes, started);
-    }
-    if info.reinforce.is_some() {
-        return evaluate_reinforce_run(&info, &tensors, &tensor_path, episodes, started);
+    match &info.request.algorithm {
+        Algorithm::Dqn(_) => return evaluate_deep(&info, &tensors, &tensor_path, episodes, started),
+        Algorithm::Td3(_) | Algorithm::Ddpg(_) | Algorithm::Sac(_) => {
+            return evaluate_continuous(&info, &tensors, &tensor_path, episodes, started);
+        }
+        Algorithm::Ppo(_) => return evaluate_policy_gradient(&info, &tensors, &tensor_path, episodes, started),
+        Algorithm::Reinforce(_) => return evaluate_reinforce_run(&info, &tensors, &tensor_path, episodes, started),
+        Algorithm::QLearning(_) | Algorithm::Sarsa(_) => {}
     }
     let bad = |message: &str| LearnError::Parse { path: tensor_path.clone(), line: 1, message: message.to_string() };
     let tensor = tensors.get("q").ok_or_else(|| bad("no tensor `q`"))?;
@@ -299,7 +267,7 @@ pub fn evaluate_run(dir: &Path, episodes: usize) -> Result<RunSummary, LearnErro
     let (mean, std) = mean_std(&returns);
     Ok(RunSummary {
         env: info.request.env.clone(),
-        algo: info.request.algo.clone(),
+        algo: info.request.algorithm.name().to_string(),
         steps: info.request.steps,
         eval_mean_return: mean,
         eval_std_return: std,
@@ -325,7 +293,7 @@ pub(crate) fn summary(
     let (mean, std) = mean_std(returns);
     RunSummary {
         env: info.request.env.clone(),
-        algo: info.request.algo.clone(),
+        algo: info.request.algorithm.name().to_string(),
         steps: info.request.steps,
         eval_mean_return: mean,
         eval_std_return: std,
@@ -337,21 +305,19 @@ pub(crate) fn summary(
 
 fn train_deep(
     request: &TrainRequest,
+    fresh: &DqnConfig,
     options: &TrainOptions,
     out_dir: &Path,
     show_progress: bool,
     started: Instant,
 ) -> Result<RunSummary, LearnError> {
     let mut env = deep_env(&request.env)?;
-    let fresh = DqnConfig { double: request.algo == "double-dqn", seed: request.seed, ..DqnConfig::default() };
-    let config = run_config(options, request, "dqn", |info| info.dqn.as_ref(), fresh, |c| &mut c.lr_schedule)?;
-    // A resumed run keeps its seed.
-    let request = TrainRequest { seed: config.seed, ..request.clone() };
+    let saved = |a: &Algorithm| if let Algorithm::Dqn(c) = a { Some(c.clone()) } else { None };
+    let config = run_config(options, request, "dqn", saved, fresh.clone(), |c| &mut c.lr_schedule)?;
     let trainer = DqnTrainer::new(&mut env, &config, request.steps)?;
-    let info = CheckpointInfo {
-        dqn: Some(config),
-        ..CheckpointInfo::for_request(request.clone(), CartPole::MAX_EPISODE_STEPS)
-    };
+    // A resumed run keeps its seed.
+    let request = TrainRequest { seed: config.seed, algorithm: Algorithm::Dqn(config), ..request.clone() };
+    let info = CheckpointInfo { request: request.clone(), max_episode_steps: CartPole::MAX_EPISODE_STEPS };
     let mut run = EnvRun { trainer, env };
     let driven = drive(&mut run, &info, options, out_dir, show_progress, 20)?;
     let agent = run.trainer.agent();
@@ -429,38 +395,9 @@ impl ContinuousEnv {
     }
 }
 
-/// The RL-Zoo's settings per env: Pendulum-v1 with Gaussian noise σ = 0.1 after 10 k random
-/// steps; MountainCarContinuous-v0 as the zoo's td3.yml and ddpg.yml give it (Ornstein–Uhlenbeck
-/// noise σ = 0.5, the exploration that finds the goal; learning rate 1e-3, batch 256, net
-/// [400, 300], one gradient step per env step) with SB3's defaults for the rest (buffer 1 M,
-/// learning starts 100, γ = 0.99, τ = 0.005; TD3's delay 2 and smoothing 0.2 clipped at 0.5).
-fn continuous_config(env: &str, algo: &str, seed: u64) -> Td3Config {
-    let base = match env {
-        "MountainCarContinuous-v0" => Td3Config {
-            learning_rate: 1e-3,
-            batch_size: 256,
-            hidden: vec![400, 300],
-            gamma: 0.99,
-            tau: 0.005,
-            learning_starts: 100,
-            buffer_size: 1_000_000,
-            action_noise: ActionNoise::ornstein_uhlenbeck(0.5),
-            ..Td3Config::default()
-        },
-        _ => Td3Config::default(),
-    };
-    let mut config = Td3Config { seed, ..base };
-    if algo == "ddpg" {
-        // As Td3Config::ddpg: one critic, no delay, no target smoothing.
-        config.twin_critics = false;
-        config.policy_delay = 1;
-        config.target_policy_noise = 0.0;
-    }
-    config
-}
-
 fn train_continuous(
     request: &TrainRequest,
+    fresh: &Td3Config,
     options: &TrainOptions,
     out_dir: &Path,
     show_progress: bool,
@@ -469,11 +406,14 @@ fn train_continuous(
     let env = ContinuousEnv::new(&request.env)?;
     let max_episode_steps = env.max_episode_steps();
     let mut env = env.boxed();
-    let fresh = continuous_config(&request.env, &request.algo, request.seed);
-    let config = run_config(options, request, "td3", |info| info.td3.as_ref(), fresh, |c| &mut c.lr_schedule)?;
-    let request = TrainRequest { seed: config.seed, ..request.clone() };
+    let saved = |a: &Algorithm| if let Algorithm::Td3(c) | Algorithm::Ddpg(c) = a { Some(c.clone()) } else { None };
+    let config = run_config(options, request, "td3", saved, fresh.clone(), |c| &mut c.lr_schedule)?;
     let trainer = Td3Trainer::new(&mut env, &config, request.steps)?;
-    let info = CheckpointInfo { td3: Some(config), ..CheckpointInfo::for_request(request, max_episode_steps) };
+    let seed = config.seed;
+    let algorithm =
+        if matches!(request.algorithm, Algorithm::Ddpg(_)) { Algorithm::Ddpg(config) } else { Algorithm::Td3(config) };
+    let request = TrainRequest { seed, algorithm, ..request.clone() };
+    let info = CheckpointInfo { request, max_episode_steps };
     let run = EnvRun { trainer, env };
     finish_continuous(run, &info, options, out_dir, show_progress, started, Td3Trainer::agent, Td3Agent::act)
 }
@@ -514,7 +454,7 @@ fn evaluate_continuous(
     episodes: usize,
     started: Instant,
 ) -> Result<RunSummary, LearnError> {
-    let sac = info.sac.is_some();
+    let sac = matches!(info.request.algorithm, Algorithm::Sac(_));
     let (prefix, outputs_per_action) = if sac { ("actor.net", 2) } else { ("actor.mu", 1) };
     let actor = read_network(tensors, prefix, path)?;
     let bound = |name: &str| match tensors.get(name).map(|t| &t.data) {
@@ -540,20 +480,18 @@ fn evaluate_continuous(
 
 fn train_policy_gradient(
     request: &TrainRequest,
+    fresh: &PpoConfig,
     options: &TrainOptions,
     out_dir: &Path,
     show_progress: bool,
     started: Instant,
 ) -> Result<RunSummary, LearnError> {
     deep_env(&request.env)?;
-    let fresh = PpoConfig { seed: request.seed, ..PpoConfig::default() };
-    let config = run_config(options, request, "ppo", |info| info.ppo.as_ref(), fresh, |c| &mut c.lr_schedule)?;
-    let request = TrainRequest { seed: config.seed, ..request.clone() };
+    let saved = |a: &Algorithm| if let Algorithm::Ppo(c) = a { Some(c.clone()) } else { None };
+    let config = run_config(options, request, "ppo", saved, fresh.clone(), |c| &mut c.lr_schedule)?;
     let mut trainer = PpoTrainer::new(CartPole::make, &config, request.steps)?;
-    let info = CheckpointInfo {
-        ppo: Some(config),
-        ..CheckpointInfo::for_request(request.clone(), CartPole::MAX_EPISODE_STEPS)
-    };
+    let request = TrainRequest { seed: config.seed, algorithm: Algorithm::Ppo(config), ..request.clone() };
+    let info = CheckpointInfo { request: request.clone(), max_episode_steps: CartPole::MAX_EPISODE_STEPS };
     let driven = drive(&mut trainer, &info, options, out_dir, show_progress, 20)?;
     let agent = trainer.agent();
     let returns =
@@ -580,6 +518,7 @@ fn evaluate_policy_gradient(
 
 fn train_soft_actor_critic(
     request: &TrainRequest,
+    fresh: &SacConfig,
     options: &TrainOptions,
     out_dir: &Path,
     show_progress: bool,
@@ -588,11 +527,11 @@ fn train_soft_actor_critic(
     let env = ContinuousEnv::new(&request.env)?;
     let max_episode_steps = env.max_episode_steps();
     let mut env = env.boxed();
-    let fresh = SacConfig { seed: request.seed, ..SacConfig::default() };
-    let config = run_config(options, request, "sac", |info| info.sac.as_ref(), fresh, |c| &mut c.lr_schedule)?;
-    let request = TrainRequest { seed: config.seed, ..request.clone() };
+    let saved = |a: &Algorithm| if let Algorithm::Sac(c) = a { Some(c.clone()) } else { None };
+    let config = run_config(options, request, "sac", saved, fresh.clone(), |c| &mut c.lr_schedule)?;
     let trainer = SacTrainer::new(&mut env, &config, request.steps)?;
-    let info = CheckpointInfo { sac: Some(config), ..CheckpointInfo::for_request(request, max_episode_steps) };
+    let request = TrainRequest { seed: config.seed, algorithm: Algorithm::Sac(config), ..request.clone() };
+    let info = CheckpointInfo { request, max_episode_steps };
     let run = EnvRun { trainer, env };
     finish_continuous(run, &info, options, out_dir, show_progress, started, SacTrainer::agent, SacAgent::act)
 }
@@ -603,12 +542,12 @@ fn run_config<C: Clone>(
     options: &TrainOptions,
     request: &TrainRequest,
     name: &str,
-    saved: impl FnOnce(&CheckpointInfo) -> Option<&C>,
+    saved: impl FnOnce(&Algorithm) -> Option<C>,
     mut fresh: C,
     schedule: impl FnOnce(&mut C) -> &mut LrSchedule,
 ) -> Result<C, LearnError> {
     match resumed_info(options, request)? {
-        Some(info) => saved_config(options, saved(&info), name),
+        Some(info) => saved_config(options, saved(&info.request.algorithm).as_ref(), name),
         None => {
             if let Some(chosen) = options.lr_schedule {
                 *schedule(&mut fresh) = chosen;
@@ -627,32 +566,6 @@ fn reach_extra(
     seed: u64,
 ) -> BTreeMap<String, serde_json::Value> {
     if env == TwoLinkReach::ID { reach_figures_with(act, episodes, seed).1 } else { BTreeMap::new() }
-}
-
-/// REINFORCE's defaults per environment: the crate's CartPole settings, and for the arm a wider
-/// network, more episodes per step and a smaller rate (continuous actions are noisier).
-///
-/// The arm's torques (200 N m per unit action on about 1 kg m² with 1 N m s/rad damping) make
-/// a unit action spin it at up to 200 rad/s, so useful actions are a few hundredths: the mean
-/// starts near 0 (gain 0.01) and stays inside the bounds (tanh), the noise starts at σ = 0.22
-/// (log −1.5; at −0.5 the draws spin the arm for whole episodes), and γ = 0.97 shortens the
-/// noisy returns to the ~1 s the arm coasts. It needs millions of steps (3 M take 30–45 s).
-pub(crate) fn reinforce_defaults(env: &str, seed: u64) -> ReinforceConfig {
-    match env {
-        TwoLinkReach::ID => ReinforceConfig {
-            learning_rate: 1e-3,
-            baseline_learning_rate: 3e-3,
-            gamma: 0.97,
-            episodes_per_update: 16,
-            hidden: vec![64, 64],
-            initial_log_std: -1.5,
-            squash_mean: true,
-            mean_init_gain: 0.01,
-            seed,
-            ..ReinforceConfig::default()
-        },
-        _ => ReinforceConfig { seed, ..ReinforceConfig::default() },
-    }
 }
 
 /// Deterministic evaluation on the arm, with the final distance to the target of each episode
@@ -700,9 +613,11 @@ pub(crate) fn reach_figures_with(
 
 /// Trains (or resumes) REINFORCE on `env` to the request's budget, checkpointing as `options` say,
 /// then evaluates it.
+#[allow(clippy::too_many_arguments)]
 fn reinforce_run<E>(
     env: &mut E,
     request: &TrainRequest,
+    fresh: &ReinforceConfig,
     options: &TrainOptions,
     out_dir: &Path,
     show_progress: bool,
@@ -716,7 +631,7 @@ where
     let (mut trainer, mut curve) = match &options.resume {
         Some(dir) => load_reinforce(dir, request, env)?,
         None => {
-            let mut config = reinforce_defaults(&request.env, request.seed);
+            let mut config = fresh.clone();
             if let Some(schedule) = options.lr_schedule {
                 config.lr_schedule = schedule;
             }
@@ -725,11 +640,9 @@ where
     };
     let resumed_at = options.resume.as_ref().map(|_| trainer.steps());
     // The effective request: a resumed run keeps its seed.
-    let request = TrainRequest { seed: trainer.config().seed, ..request.clone() };
-    let info = CheckpointInfo {
-        reinforce: Some(trainer.config().clone()),
-        ..CheckpointInfo::for_request(request.clone(), max_episode_steps)
-    };
+    let config = trainer.config().clone();
+    let request = TrainRequest { seed: config.seed, algorithm: Algorithm::Reinforce(config), ..request.clone() };
+    let info = CheckpointInfo { request: request.clone(), max_episode_steps };
     let every = options.checkpoint_every.filter(|e| *e > 0);
     let stop = options.stop_after.unwrap_or(usize::MAX).min(request.steps);
     let bar = progress_bar(request.steps, show_progress);
@@ -765,6 +678,7 @@ where
 /// Trains (or resumes) a REINFORCE run on CartPole-v1 or the two-link arm.
 pub(crate) fn train_reinforce_run(
     request: &TrainRequest,
+    config: &ReinforceConfig,
     options: &TrainOptions,
     out_dir: &Path,
     show_progress: bool,
@@ -774,6 +688,7 @@ pub(crate) fn train_reinforce_run(
         "CartPole-v1" => reinforce_run(
             &mut ferrobot_env::CartPole::make(),
             request,
+            config,
             options,
             out_dir,
             show_progress,
@@ -783,6 +698,7 @@ pub(crate) fn train_reinforce_run(
         TwoLinkReach::ID => reinforce_run(
             &mut TwoLinkReach::make(),
             request,
+            config,
             options,
             out_dir,
             show_progress,
@@ -817,7 +733,7 @@ pub(crate) fn evaluate_reinforce_run(
         }
         TwoLinkReach::ID => {
             check_network(&actor, 10, 2, "actor", path)?;
-            let squash = info.reinforce.as_ref().is_some_and(|config| config.squash_mean);
+            let squash = matches!(&info.request.algorithm, Algorithm::Reinforce(config) if config.squash_mean);
             let actor = if squash { actor.with_tanh_output() } else { actor };
             let low = f32_tensor(tensors, "action_low", path)?;
             let high = f32_tensor(tensors, "action_high", path)?;

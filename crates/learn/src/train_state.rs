@@ -21,7 +21,7 @@ use crate::error::LearnError;
 use crate::ppo::PpoTrainer;
 use crate::progress::progress_bar;
 use crate::reinforce::{PolicyAction, PolicyHead, ReinforceAgent, ReinforceTrainer};
-use crate::request::{CheckpointInfo, TrainRequest};
+use crate::request::{Algorithm, CheckpointFile, CheckpointInfo, TrainRequest};
 use crate::sac::SacTrainer;
 use crate::td3::Td3Trainer;
 use ferrobot_env::{Env, EnvState};
@@ -53,24 +53,22 @@ pub(crate) fn resumed_info(
     options: &TrainOptions,
     request: &TrainRequest,
 ) -> Result<Option<CheckpointInfo>, LearnError> {
-    let Some(dir) = &options.resume else { return Ok(None) };
+    options.resume.as_deref().map(|dir| checkpoint_for(dir, request)).transpose()
+}
+
+/// The `checkpoint.json` in `dir`, which must be for `request`'s env and algorithm (checked
+/// before its hyperparameters are read).
+fn checkpoint_for(dir: &Path, request: &TrainRequest) -> Result<CheckpointInfo, LearnError> {
     let path = dir.join("checkpoint.json");
-    let text = std::fs::read_to_string(&path).map_err(io_error(&path))?;
-    let info: CheckpointInfo = serde_json::from_str(&text).map_err(|e| LearnError::Parse {
-        path: path.clone(),
-        line: e.line(),
-        message: e.to_string(),
-    })?;
-    if info.request.env != request.env || info.request.algo != request.algo {
+    let file: CheckpointFile = read_json(&path)?;
+    let (env, algo) = (&file.request.env, &file.request.algo);
+    if *env != request.env || algo != request.algorithm.name() {
         return Err(bad(
             &path,
-            format!(
-                "the checkpoint is {} {}; cannot resume it as {} {}",
-                info.request.env, info.request.algo, request.env, request.algo
-            ),
+            format!("the checkpoint is {env} {algo}; cannot resume it as {} {}", request.env, request.algorithm.name()),
         ));
     }
-    Ok(Some(info))
+    CheckpointInfo::try_from(file).map_err(|message| bad(&path, message))
 }
 
 /// What [`drive`] leaves besides the trained trainer.
@@ -82,7 +80,7 @@ pub(crate) struct Driven {
 
 fn save(run: &impl Resumable, info: &CheckpointInfo, curve: &LearningCurve, out_dir: &Path) -> Result<(), LearnError> {
     write_deep_run(out_dir, info, &run.policy_tensors(), curve)?;
-    let mut state = StateWriter::new(&info.request.env, &info.request.algo, run.steps());
+    let mut state = StateWriter::new(&info.request.env, info.request.algorithm.name(), run.steps());
     run.save_state(&mut state);
     state.curve(curve);
     state.write(out_dir)
@@ -101,7 +99,7 @@ pub(crate) fn drive(
     let mut curve = LearningCurve::default();
     let mut resumed_at = None;
     if let Some(dir) = &options.resume {
-        let state = StateReader::open(dir, &info.request.env, &info.request.algo)?;
+        let state = StateReader::open(dir, &info.request.env, info.request.algorithm.name())?;
         run.load_state(&state)?;
         curve = state.curve()?;
         resumed_at = Some(run.steps());
@@ -268,22 +266,13 @@ mod tests {
     }
 
     fn info(env: &str, algo: &str, steps: usize) -> CheckpointInfo {
-        CheckpointInfo {
-            request: TrainRequest { env: env.into(), algo: algo.into(), steps, seed: 1, eval_episodes: 1 },
-            tabular: None,
-            dqn: None,
-            td3: None,
-            ppo: None,
-            sac: None,
-            reinforce: None,
-            max_episode_steps: 0,
-        }
+        CheckpointInfo { request: TrainRequest::new(env, algo, steps, 1, 1).unwrap(), max_episode_steps: 0 }
     }
 
     /// An uninterrupted run, a run stopped at `k` and resumed by a fresh trainer, and one
     /// checkpointing every `every` steps leave the same files.
     fn resumes_exactly<R: Resumable>(make: impl Fn() -> R, info: &CheckpointInfo, k: usize, every: usize) {
-        let name = &info.request.algo;
+        let name = info.request.algorithm.name();
         let (whole, stopped, marked) =
             (scratch(&format!("{name}_w")), scratch(&format!("{name}_s")), scratch(&format!("{name}_m")));
         let mut run = make();
@@ -493,18 +482,10 @@ where
     E: Env<Observation = Vec<f32>>,
     E::Action: PolicyAction,
 {
-    let info_path = dir.join("checkpoint.json");
-    let info: CheckpointInfo = read_json(&info_path)?;
-    if info.request.env != request.env || info.request.algo != request.algo {
-        return Err(bad(
-            &info_path,
-            format!(
-                "the checkpoint is {} {}; cannot resume it as {} {}",
-                info.request.env, info.request.algo, request.env, request.algo
-            ),
-        ));
-    }
-    let config = info.reinforce.ok_or_else(|| bad(&info_path, "no `reinforce` hyperparameters".into()))?;
+    let info = checkpoint_for(dir, request)?;
+    let Algorithm::Reinforce(config) = info.request.algorithm else {
+        return Err(bad(&dir.join("checkpoint.json"), "no `reinforce` hyperparameters".into()));
+    };
     let mut trainer = ReinforceTrainer::new(env, &config)?;
     let policy_path = dir.join("checkpoint.safetensors");
     let policy = read_tensors(&policy_path)?;
@@ -585,7 +566,7 @@ pub(crate) fn write_deep_run(
     std::fs::create_dir_all(out_dir).map_err(io_error(out_dir))?;
     let metadata = BTreeMap::from([
         ("env".to_string(), info.request.env.clone()),
-        ("algo".to_string(), info.request.algo.clone()),
+        ("algo".to_string(), info.request.algorithm.name().to_string()),
     ]);
     write_file(&out_dir.join("checkpoint.safetensors"), &to_safetensors(tensors, &metadata))?;
     let json = serde_json::to_string_pretty(info)

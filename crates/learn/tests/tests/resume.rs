@@ -11,7 +11,7 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 fn request(env: &str, steps: usize) -> TrainRequest {
-    TrainRequest { env: env.into(), algo: "reinforce".into(), steps, seed: 3, eval_episodes: 5 }
+    TrainRequest::new(env, "reinforce", steps, 3, 5).unwrap()
 }
 
 /// Every file a resumable run writes.
@@ -116,7 +116,7 @@ fn resuming_the_wrong_run_or_algorithm_is_an_error() {
     train_run(&request("CartPole-v1", 600), &dir, false).unwrap();
     let error = train_run_with(&request("two-link-reach", 1_000), &resume(&dir), &scratch("x"), false).unwrap_err();
     assert!(error.to_string().contains("cannot resume it as two-link-reach reinforce"), "{error}");
-    let tabular = TrainRequest { env: "gridworld".into(), algo: "q-learning".into(), ..request("CartPole-v1", 100) };
+    let tabular = TrainRequest::new("gridworld", "q-learning", 100, 3, 5).unwrap();
     let options = TrainOptions { checkpoint_every: Some(10), ..TrainOptions::default() };
     let error = train_run_with(&tabular, &options, &scratch("y"), false).unwrap_err();
     assert!(error.to_string().contains("implemented for the deep algorithms, not q-learning"), "{error}");

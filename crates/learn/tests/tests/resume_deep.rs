@@ -14,7 +14,7 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 fn request(env: &str, algo: &str, steps: usize) -> TrainRequest {
-    TrainRequest { env: env.into(), algo: algo.into(), steps, seed: 5, eval_episodes: 2 }
+    TrainRequest::new(env, algo, steps, 5, 2).unwrap()
 }
 
 fn stop_after(k: usize) -> TrainOptions {

@@ -54,12 +54,12 @@ fn every_deep_agent_follows_its_schedule() {
 #[test]
 fn runs_record_the_schedule_and_tabular_runs_refuse_one() {
     let dir = std::env::temp_dir().join(format!("ferrobot_learn_schedule_{}", std::process::id()));
-    let request = TrainRequest { env: "CartPole-v1".into(), algo: "ppo".into(), steps: 512, seed: 0, eval_episodes: 1 };
+    let request = TrainRequest::new("CartPole-v1", "ppo", 512, 0, 1).unwrap();
     let options = TrainOptions { lr_schedule: Some(LrSchedule::Cosine), ..TrainOptions::default() };
     train_run_with(&request, &options, &dir, false).unwrap();
     let info = std::fs::read_to_string(dir.join("checkpoint.json")).unwrap();
     assert!(info.contains("\"lr_schedule\": \"cosine\""), "{info}");
-    let tabular = TrainRequest { env: "gridworld".into(), algo: "q-learning".into(), ..request };
+    let tabular = TrainRequest::new("gridworld", "q-learning", 512, 0, 1).unwrap();
     let error = train_run_with(&tabular, &options, &dir, false).unwrap_err();
     assert!(error.to_string().contains("q-learning is tabular"), "{error}");
     std::fs::remove_dir_all(&dir).ok();
