@@ -6,7 +6,8 @@
 //! * [`CartPole`], [`Pendulum`], [`MountainCarContinuous`] and [`Acrobot`] reproduce Gymnasium
 //!   1.4 bit for bit, seeded resets included ([`NumpyRng`] is NumPy's PCG64 stream);
 //!   [`check_golden_file`] replays golden trajectories.
-//! * [`VecEnv`] (auto-reset; stepped one env after the other or in parallel), [`TimeLimit`],
+//! * [`VecEnv`] (auto-reset; stepped one env after the other, or in parallel with the
+//!   `parallel` feature), [`TimeLimit`],
 //!   [`NormalizeObservation`], [`NormalizeReward`], [`FrameStack`], [`EpisodeStatistics`].
 //! * [`EnvState`]: an environment's whole state as words, so a checkpointed training run
 //!   continues mid-episode bit for bit.

@@ -3,6 +3,7 @@
 
 use crate::env::{Env, Info, Space, Step};
 use crate::state::EnvState;
+#[cfg(feature = "parallel")]
 use rayon::prelude::*;
 
 /// The result of one [`VecEnv::step`], one entry per sub-environment.
@@ -88,7 +89,8 @@ impl<E: Env> VecEnv<E> {
 /// Stepping and resetting the envs in parallel on rayon's threads. Each env owns its state and
 /// random streams, so the results are [`step`](VecEnv::step)'s and [`reset`](VecEnv::reset)'s
 /// exactly, whatever the thread scheduling (worth it for envs whose step is expensive, such as
-/// a simulated world with a LiDAR).
+/// a simulated world with a LiDAR). With the `parallel` feature.
+#[cfg(feature = "parallel")]
 impl<E> VecEnv<E>
 where
     E: Env + Send,

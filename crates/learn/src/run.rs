@@ -49,7 +49,7 @@ pub struct RunSummary {
     pub extra: BTreeMap<String, serde_json::Value>,
 }
 
-pub(crate) fn mean_std(values: &[f64]) -> (f64, f64) {
+fn mean_std(values: &[f64]) -> (f64, f64) {
     let n = values.len().max(1) as f64;
     let mean = values.iter().sum::<f64>() / n;
     let var = values.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n;
@@ -284,7 +284,7 @@ fn deep_env(env: &str) -> Result<ferrobot_env::TimeLimit<CartPole>, LearnError> 
     }
 }
 
-pub(crate) fn summary(
+fn summary(
     info: &CheckpointInfo,
     returns: &[f64],
     started: Instant,
@@ -579,7 +579,7 @@ fn reach_figures(
 }
 
 /// [`reach_figures`] for any deterministic policy `act`.
-pub(crate) fn reach_figures_with(
+fn reach_figures_with(
     act: impl Fn(&[f32]) -> Vec<f32>,
     episodes: usize,
     seed: u64,
@@ -676,7 +676,7 @@ where
 }
 
 /// Trains (or resumes) a REINFORCE run on CartPole-v1 or the two-link arm.
-pub(crate) fn train_reinforce_run(
+fn train_reinforce_run(
     request: &TrainRequest,
     config: &ReinforceConfig,
     options: &TrainOptions,
@@ -713,7 +713,7 @@ pub(crate) fn train_reinforce_run(
 }
 
 /// Evaluates a REINFORCE checkpoint folder.
-pub(crate) fn evaluate_reinforce_run(
+fn evaluate_reinforce_run(
     info: &CheckpointInfo,
     tensors: &BTreeMap<String, Tensor>,
     path: &Path,

@@ -30,6 +30,22 @@ use rand_chacha::ChaCha8Rng;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+/// How a training run saves and resumes, beyond what it trains.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct TrainOptions {
+    /// Save a resumable checkpoint into the output folder whenever the step count crosses a
+    /// multiple of this (at the end of the update that crosses it).
+    pub checkpoint_every: Option<usize>,
+    /// Continue the run saved in this folder (its hyperparameters and seed; env and algorithm
+    /// must match the request).
+    pub resume: Option<PathBuf>,
+    /// Stop (with a resumable checkpoint) after the update that reaches this many steps, as an
+    /// interrupted run would; the schedule still spans the request's whole budget.
+    pub stop_after: Option<usize>,
+    /// Replace the algorithm's default learning-rate schedule.
+    pub lr_schedule: Option<LrSchedule>,
+}
+
 /// A trainer that advances in pieces and saves and restores its whole state.
 pub(crate) trait Resumable {
     /// Environment steps taken.
@@ -250,162 +266,6 @@ impl<E: StatefulEnv<usize>> Resumable for PpoTrainer<E> {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::dqn::DqnConfig;
-    use crate::ppo::PpoConfig;
-    use crate::sac::SacConfig;
-    use crate::td3::{ActionNoise, Td3Config};
-    use ferrobot_env::{CartPole, Pendulum};
-
-    fn scratch(name: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("ferrobot_train_state_{name}_{}", std::process::id()));
-        std::fs::remove_dir_all(&dir).ok();
-        dir
-    }
-
-    fn info(env: &str, algo: &str, steps: usize) -> CheckpointInfo {
-        CheckpointInfo { request: TrainRequest::new(env, algo, steps, 1, 1).unwrap(), max_episode_steps: 0 }
-    }
-
-    /// An uninterrupted run, a run stopped at `k` and resumed by a fresh trainer, and one
-    /// checkpointing every `every` steps leave the same files.
-    fn resumes_exactly<R: Resumable>(make: impl Fn() -> R, info: &CheckpointInfo, k: usize, every: usize) {
-        let name = info.request.algorithm.name();
-        let (whole, stopped, marked) =
-            (scratch(&format!("{name}_w")), scratch(&format!("{name}_s")), scratch(&format!("{name}_m")));
-        let mut run = make();
-        drive(&mut run, info, &TrainOptions::default(), &whole, false, 10).unwrap();
-        let stop = TrainOptions { stop_after: Some(k), ..TrainOptions::default() };
-        drive(&mut make(), info, &stop, &stopped, false, 10).unwrap();
-        let resume = TrainOptions { resume: Some(stopped.clone()), ..TrainOptions::default() };
-        let mut resumed = make();
-        let driven = drive(&mut resumed, info, &resume, &stopped, false, 10).unwrap();
-        assert!(driven.resumed_at.is_some_and(|at| at >= k));
-        assert_eq!(run.policy_tensors(), resumed.policy_tensors(), "{name}");
-        let every = TrainOptions { checkpoint_every: Some(every), ..TrainOptions::default() };
-        drive(&mut make(), info, &every, &marked, false, 10).unwrap();
-        for file in ["checkpoint.safetensors", "train_state.safetensors", "train_state.json", "curve.csv"] {
-            let read = |dir: &Path| std::fs::read(dir.join(file)).unwrap();
-            assert!(read(&whole) == read(&stopped), "{name}: {file} differs after resuming");
-            assert!(read(&whole) == read(&marked), "{name}: {file} differs with checkpoints");
-        }
-        for dir in [whole, stopped, marked] {
-            std::fs::remove_dir_all(dir).ok();
-        }
-    }
-
-    #[test]
-    fn td3_with_ou_noise_resumes_across_episode_ends() {
-        // Pendulum's episodes end at 200 and 400; the stop at 330 is mid-episode.
-        let config = Td3Config {
-            hidden: vec![16],
-            batch_size: 16,
-            learning_starts: 50,
-            action_noise: ActionNoise::ornstein_uhlenbeck(0.5),
-            seed: 4,
-            ..Td3Config::default()
-        };
-        let make = || {
-            let mut env = Pendulum::make();
-            EnvRun { trainer: Td3Trainer::new(&mut env, &config, 450).unwrap(), env }
-        };
-        resumes_exactly(make, &info("Pendulum-v1", "td3", 450), 330, 170);
-    }
-
-    #[test]
-    fn sac_resumes_across_episode_ends() {
-        let config =
-            SacConfig { hidden: vec![16], batch_size: 16, learning_starts: 50, seed: 4, ..SacConfig::default() };
-        let make = || {
-            let mut env: Box<dyn StatefulEnv<Vec<f32>>> = Box::new(Pendulum::make());
-            EnvRun { trainer: SacTrainer::new(&mut env, &config, 450).unwrap(), env }
-        };
-        resumes_exactly(make, &info("Pendulum-v1", "sac", 450), 310, 130);
-    }
-
-    #[test]
-    fn dqn_resumes_with_a_wrapped_replay() {
-        // A 300-transition replay overwritten several times before the stop.
-        let config = DqnConfig {
-            hidden: vec![16],
-            batch_size: 16,
-            buffer_size: 300,
-            learning_starts: 100,
-            train_freq: 4,
-            gradient_steps: 1,
-            seed: 4,
-            ..DqnConfig::default()
-        };
-        let make = || {
-            let mut env = CartPole::make();
-            EnvRun { trainer: DqnTrainer::new(&mut env, &config, 1_500).unwrap(), env }
-        };
-        resumes_exactly(make, &info("CartPole-v1", "dqn", 1_500), 1_111, 400);
-    }
-
-    #[test]
-    fn ppo_resumes_between_rollouts() {
-        let config = PpoConfig {
-            n_envs: 3,
-            n_steps: 20,
-            batch_size: 16,
-            n_epochs: 2,
-            hidden: vec![8],
-            seed: 4,
-            ..PpoConfig::default()
-        };
-        let make = || PpoTrainer::new(CartPole::make, &config, 600).unwrap();
-        resumes_exactly(make, &info("CartPole-v1", "ppo", 600), 250, 100);
-    }
-
-    #[test]
-    fn env_states_round_trip_mid_episode() {
-        use ferrobot_env::MountainCarContinuous;
-        use ferrobot_env::TwoLinkReach;
-        fn check<E: StatefulEnv<Vec<f32>>>(mut env: E, mut fresh: E, action: Vec<f32>) {
-            env.reset(Some(9));
-            for _ in 0..5 {
-                env.step(&action);
-            }
-            let words = env.save_state();
-            assert!(fresh.load_state(&words));
-            assert!(!fresh.load_state(&words[..words.len() - 1]));
-            for _ in 0..3 {
-                assert_eq!(env.step(&action), fresh.step(&action));
-            }
-            // The generators continue alike too.
-            assert_eq!(env.reset(None), fresh.reset(None));
-        }
-        check(Pendulum::make(), Pendulum::make(), vec![0.7]);
-        check(MountainCarContinuous::make(), MountainCarContinuous::make(), vec![0.9]);
-        check(TwoLinkReach::make(), TwoLinkReach::make(), vec![0.3, -0.2]);
-        let (mut cart, mut fresh) = (CartPole::make(), CartPole::make());
-        cart.reset(Some(3));
-        cart.step(&1);
-        assert!(fresh.load_state(&cart.save_state()));
-        assert_eq!(cart.step(&0), fresh.step(&0));
-        assert_eq!(cart.reset(None), fresh.reset(None));
-    }
-}
-
-/// How a training run saves and resumes, beyond what it trains.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct TrainOptions {
-    /// Save a resumable checkpoint into the output folder whenever the step count crosses a
-    /// multiple of this (at the end of the update that crosses it).
-    pub checkpoint_every: Option<usize>,
-    /// Continue the run saved in this folder (its hyperparameters and seed; env and algorithm
-    /// must match the request).
-    pub resume: Option<PathBuf>,
-    /// Stop (with a resumable checkpoint) after the update that reaches this many steps, as an
-    /// interrupted run would; the schedule still spans the request's whole budget.
-    pub stop_after: Option<usize>,
-    /// Replace the algorithm's default learning-rate schedule.
-    pub lr_schedule: Option<LrSchedule>,
-}
-
 /// What `train_state.json` holds (the tensors are in `train_state.safetensors`).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 struct TrainState {
@@ -574,4 +434,144 @@ pub(crate) fn write_deep_run(
     write_file(&out_dir.join("checkpoint.json"), json.as_bytes())?;
     curve.write_csv(&out_dir.join("curve.csv"))?;
     curve.write_png(&out_dir.join("curve.png"), 640, 360)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dqn::DqnConfig;
+    use crate::ppo::PpoConfig;
+    use crate::sac::SacConfig;
+    use crate::td3::{ActionNoise, Td3Config};
+    use ferrobot_env::{CartPole, Pendulum};
+
+    fn scratch(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("ferrobot_train_state_{name}_{}", std::process::id()));
+        std::fs::remove_dir_all(&dir).ok();
+        dir
+    }
+
+    fn info(env: &str, algo: &str, steps: usize) -> CheckpointInfo {
+        CheckpointInfo { request: TrainRequest::new(env, algo, steps, 1, 1).unwrap(), max_episode_steps: 0 }
+    }
+
+    /// An uninterrupted run, a run stopped at `k` and resumed by a fresh trainer, and one
+    /// checkpointing every `every` steps leave the same files.
+    fn resumes_exactly<R: Resumable>(make: impl Fn() -> R, info: &CheckpointInfo, k: usize, every: usize) {
+        let name = info.request.algorithm.name();
+        let (whole, stopped, marked) =
+            (scratch(&format!("{name}_w")), scratch(&format!("{name}_s")), scratch(&format!("{name}_m")));
+        let mut run = make();
+        drive(&mut run, info, &TrainOptions::default(), &whole, false, 10).unwrap();
+        let stop = TrainOptions { stop_after: Some(k), ..TrainOptions::default() };
+        drive(&mut make(), info, &stop, &stopped, false, 10).unwrap();
+        let resume = TrainOptions { resume: Some(stopped.clone()), ..TrainOptions::default() };
+        let mut resumed = make();
+        let driven = drive(&mut resumed, info, &resume, &stopped, false, 10).unwrap();
+        assert!(driven.resumed_at.is_some_and(|at| at >= k));
+        assert_eq!(run.policy_tensors(), resumed.policy_tensors(), "{name}");
+        let every = TrainOptions { checkpoint_every: Some(every), ..TrainOptions::default() };
+        drive(&mut make(), info, &every, &marked, false, 10).unwrap();
+        for file in ["checkpoint.safetensors", "train_state.safetensors", "train_state.json", "curve.csv"] {
+            let read = |dir: &Path| std::fs::read(dir.join(file)).unwrap();
+            assert!(read(&whole) == read(&stopped), "{name}: {file} differs after resuming");
+            assert!(read(&whole) == read(&marked), "{name}: {file} differs with checkpoints");
+        }
+        for dir in [whole, stopped, marked] {
+            std::fs::remove_dir_all(dir).ok();
+        }
+    }
+
+    #[test]
+    fn td3_with_ou_noise_resumes_across_episode_ends() {
+        // Pendulum's episodes end at 200 and 400; the stop at 330 is mid-episode.
+        let config = Td3Config {
+            hidden: vec![16],
+            batch_size: 16,
+            learning_starts: 50,
+            action_noise: ActionNoise::ornstein_uhlenbeck(0.5),
+            seed: 4,
+            ..Td3Config::default()
+        };
+        let make = || {
+            let mut env = Pendulum::make();
+            EnvRun { trainer: Td3Trainer::new(&mut env, &config, 450).unwrap(), env }
+        };
+        resumes_exactly(make, &info("Pendulum-v1", "td3", 450), 330, 170);
+    }
+
+    #[test]
+    fn sac_resumes_across_episode_ends() {
+        let config =
+            SacConfig { hidden: vec![16], batch_size: 16, learning_starts: 50, seed: 4, ..SacConfig::default() };
+        let make = || {
+            let mut env: Box<dyn StatefulEnv<Vec<f32>>> = Box::new(Pendulum::make());
+            EnvRun { trainer: SacTrainer::new(&mut env, &config, 450).unwrap(), env }
+        };
+        resumes_exactly(make, &info("Pendulum-v1", "sac", 450), 310, 130);
+    }
+
+    #[test]
+    fn dqn_resumes_with_a_wrapped_replay() {
+        // A 300-transition replay overwritten several times before the stop.
+        let config = DqnConfig {
+            hidden: vec![16],
+            batch_size: 16,
+            buffer_size: 300,
+            learning_starts: 100,
+            train_freq: 4,
+            gradient_steps: 1,
+            seed: 4,
+            ..DqnConfig::default()
+        };
+        let make = || {
+            let mut env = CartPole::make();
+            EnvRun { trainer: DqnTrainer::new(&mut env, &config, 1_500).unwrap(), env }
+        };
+        resumes_exactly(make, &info("CartPole-v1", "dqn", 1_500), 1_111, 400);
+    }
+
+    #[test]
+    fn ppo_resumes_between_rollouts() {
+        let config = PpoConfig {
+            n_envs: 3,
+            n_steps: 20,
+            batch_size: 16,
+            n_epochs: 2,
+            hidden: vec![8],
+            seed: 4,
+            ..PpoConfig::default()
+        };
+        let make = || PpoTrainer::new(CartPole::make, &config, 600).unwrap();
+        resumes_exactly(make, &info("CartPole-v1", "ppo", 600), 250, 100);
+    }
+
+    #[test]
+    fn env_states_round_trip_mid_episode() {
+        use ferrobot_env::MountainCarContinuous;
+        use ferrobot_env::TwoLinkReach;
+        fn check<E: StatefulEnv<Vec<f32>>>(mut env: E, mut fresh: E, action: Vec<f32>) {
+            env.reset(Some(9));
+            for _ in 0..5 {
+                env.step(&action);
+            }
+            let words = env.save_state();
+            assert!(fresh.load_state(&words));
+            assert!(!fresh.load_state(&words[..words.len() - 1]));
+            for _ in 0..3 {
+                assert_eq!(env.step(&action), fresh.step(&action));
+            }
+            // The generators continue alike too.
+            assert_eq!(env.reset(None), fresh.reset(None));
+        }
+        check(Pendulum::make(), Pendulum::make(), vec![0.7]);
+        check(MountainCarContinuous::make(), MountainCarContinuous::make(), vec![0.9]);
+        check(TwoLinkReach::make(), TwoLinkReach::make(), vec![0.3, -0.2]);
+        let (mut cart, mut fresh) = (CartPole::make(), CartPole::make());
+        cart.reset(Some(3));
+        cart.step(&1);
+        assert!(fresh.load_state(&cart.save_state()));
+        assert_eq!(cart.step(&0), fresh.step(&0));
+        assert_eq!(cart.reset(None), fresh.reset(None));
+    }
 }
