@@ -1,7 +1,9 @@
 //! Several copies of an environment stepped together — one after the other or in parallel —
 //! with automatic resets.
 
-use crate::env::{Env, Info, Space, Step};
+#[cfg(feature = "parallel")]
+use crate::env::Step;
+use crate::env::{Env, Info, Space};
 use crate::state::EnvState;
 #[cfg(feature = "parallel")]
 use rayon::prelude::*;
@@ -82,7 +84,31 @@ impl<E: Env> VecEnv<E> {
     pub fn step(&mut self, actions: &[E::Action]) -> VecStep<E::Observation> {
         assert_eq!(actions.len(), self.envs.len(), "one action per sub-environment");
         let n = self.envs.len();
-        gather(n, self.envs.iter_mut().zip(actions).map(|(env, action)| step_one(env, action)))
+        let mut out = VecStep {
+            obs: Vec::with_capacity(n),
+            rewards: Vec::with_capacity(n),
+            terminated: Vec::with_capacity(n),
+            truncated: Vec::with_capacity(n),
+            final_obs: Vec::with_capacity(n),
+            infos: Vec::with_capacity(n),
+        };
+        for (env, action) in self.envs.iter_mut().zip(actions) {
+            let step = env.step(action);
+            let done = step.done();
+            out.rewards.push(step.reward);
+            out.terminated.push(step.terminated);
+            out.truncated.push(step.truncated);
+            out.infos.push(step.info);
+            if done {
+                let (first, _) = env.reset(None);
+                out.final_obs.push(Some(step.obs));
+                out.obs.push(first);
+            } else {
+                out.final_obs.push(None);
+                out.obs.push(step.obs);
+            }
+        }
+        out
     }
 }
 
@@ -116,13 +142,15 @@ where
 }
 
 /// One env's step and, where its episode ended, the first observation of the next one.
+#[cfg(feature = "parallel")]
 fn step_one<E: Env>(env: &mut E, action: &E::Action) -> (Step<E::Observation>, Option<E::Observation>) {
     let step = env.step(action);
     let first = step.done().then(|| env.reset(None).0);
     (step, first)
 }
 
-/// The `n` envs' outcomes, in order, as one [`VecStep`].
+/// The `n` envs' outcomes, in order, as one [`VecStep`] (what [`VecEnv::step`] builds env by env).
+#[cfg(feature = "parallel")]
 fn gather<O>(n: usize, outcomes: impl IntoIterator<Item = (Step<O>, Option<O>)>) -> VecStep<O> {
     let mut out = VecStep {
         obs: Vec::with_capacity(n),
