@@ -181,7 +181,7 @@ pub fn run(command: RlCommand) -> anyhow::Result<()> {
             if !RUN_ENVS.contains(&env.as_str()) {
                 bail!("--env: {}", crate::suggest::unknown("environment", &env, RUN_ENVS));
             }
-            let request = TrainRequest { env, algo, steps, seed, eval_episodes };
+            let request = TrainRequest::new(&env, &algo, steps, seed, eval_episodes)?;
             let lr_schedule = match lr_schedule {
                 Some(name) => Some(LrSchedule::parse(&name).with_context(|| {
                     format!("--lr-schedule `{name}` is not one of {}", LrSchedule::NAMES.join(", "))

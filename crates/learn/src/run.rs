@@ -1,53 +1,31 @@
 //! Training runs as the command line drives them: pick an environment and algorithm by name,
-//! train for a step budget reporting progress, evaluate deterministically, and write the
+//! train for a step budget reporting to a [`Progress`](crate::Progress), evaluate deterministically, and write the
 //! checkpoint, hyperparameters, learning-curve CSV and PNG to a folder.
 
-use crate::classic::CartPole;
-use crate::classic::{MountainCarContinuous, Pendulum};
+use crate::checkpoint::{check_bounds, check_network, f32_tensor, io_error, read_network};
 use crate::curve::{LearningCurve, write_file};
 use crate::dqn::{DqnAgent, DqnConfig, DqnTrainer, evaluate_dqn};
-use crate::env::{Env, evaluate_policy};
 use crate::error::LearnError;
-use crate::gridworld::GridWorld;
-use crate::lr::LrSchedule;
-use crate::nn::Mlp;
-use crate::pick_and_sort::PickAndSort;
 use crate::ppo::{PpoAgent, PpoConfig, PpoTrainer, evaluate_ppo};
 use crate::progress::Progress;
-use crate::reach::TwoLinkReach;
-use crate::reinforce::ReinforceConfig;
-use crate::resume::{TrainOptions, evaluate_reinforce_run, reach_figures_with, train_reinforce_run};
-use crate::sac::{SacAgent, SacConfig, SacTrainer};
-use crate::safetensors::{Tensor, TensorData, from_safetensors, to_safetensors};
-use crate::tabular::{
-    QTable, Schedule, TabularAlgorithm, TabularConfig, evaluate_greedy, train_tabular, value_iteration,
+use crate::reinforce::{
+    PolicyAction, PolicyHead, ReinforceAgent, ReinforceConfig, ReinforceTrainer, evaluate_reinforce,
 };
-use crate::td3::{ActionNoise, Td3Agent, Td3Config, Td3Trainer};
-use crate::train_state::{Driven, EnvRun, Resumable, StatefulEnv, drive, resumed_info, saved_config};
+use crate::request::{Algorithm, CheckpointInfo, RUN_ENVS, TrainRequest, unknown};
+use crate::sac::{SacAgent, SacConfig, SacTrainer};
+use crate::tabular::{TabularAlgorithm, evaluate_greedy, train_tabular, value_iteration};
+use crate::td3::{Td3Agent, Td3Config, Td3Trainer};
+use crate::train_state::{
+    Driven, EnvRun, Resumable, StatefulEnv, TrainOptions, drive, load_reinforce, resumed_info, save_reinforce,
+    saved_config,
+};
+use ferrobot_env::{
+    CartPole, Env, GridWorld, MountainCarContinuous, Pendulum, PickAndSort, QTable, TwoLinkReach, evaluate_policy,
+};
+use ferrobot_nn::{LrSchedule, Tensor, TensorData, from_safetensors, to_safetensors};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Instant;
-
-/// Environments [`train_run`] knows, by the names the CLI accepts.
-pub const RUN_ENVS: &[&str] =
-    &["gridworld", "pick-and-sort", "CartPole-v1", "Pendulum-v1", "MountainCarContinuous-v0", "two-link-reach"];
-/// Algorithms [`train_run`] knows.
-pub const RUN_ALGOS: &[&str] = &["q-learning", "sarsa", "dqn", "double-dqn", "ppo", "td3", "ddpg", "sac", "reinforce"];
-
-/// What to train.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct TrainRequest {
-    /// Environment name (one of [`RUN_ENVS`]).
-    pub env: String,
-    /// Algorithm name (one of [`RUN_ALGOS`]).
-    pub algo: String,
-    /// Environment steps of training.
-    pub steps: usize,
-    /// Seed of everything random in the run.
-    pub seed: u64,
-    /// Episodes of the deterministic evaluation after training (at least 1).
-    pub eval_episodes: usize,
-}
 
 /// The figures of a finished run (the CLI prints them as JSON).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -71,84 +49,16 @@ pub struct RunSummary {
     pub extra: BTreeMap<String, serde_json::Value>,
 }
 
-/// The hyperparameter file written next to the checkpoint (`checkpoint.json`).
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct CheckpointInfo {
-    /// What was trained.
-    pub request: TrainRequest,
-    /// Tabular hyperparameters, for tabular algorithms.
-    #[serde(default)]
-    pub tabular: Option<TabularConfig>,
-    /// DQN hyperparameters, for `dqn` and `double-dqn`.
-    #[serde(default)]
-    pub dqn: Option<DqnConfig>,
-    /// TD3 hyperparameters, for `td3` and `ddpg`.
-    #[serde(default)]
-    pub td3: Option<Td3Config>,
-    /// PPO hyperparameters, for `ppo`.
-    #[serde(default)]
-    pub ppo: Option<PpoConfig>,
-    /// SAC hyperparameters, for `sac`.
-    #[serde(default)]
-    pub sac: Option<SacConfig>,
-    /// REINFORCE hyperparameters, for `reinforce`.
-    #[serde(default)]
-    pub reinforce: Option<ReinforceConfig>,
-    /// Episode time limit used in training and evaluation.
-    pub max_episode_steps: usize,
-}
-
-impl CheckpointInfo {
-    /// The info of `request` with no algorithm's hyperparameters set yet (each run fills in its own).
-    pub(crate) fn for_request(request: TrainRequest, max_episode_steps: usize) -> Self {
-        Self { request, tabular: None, dqn: None, td3: None, ppo: None, sac: None, reinforce: None, max_episode_steps }
-    }
-}
-
-pub(crate) fn unknown(kind: &'static str, name: &str, known: &[&str]) -> LearnError {
-    LearnError::Parameter { name: kind, message: format!("`{name}` is not one of {}", known.join(", ")) }
-}
-
-fn algorithm(name: &str) -> Result<TabularAlgorithm, LearnError> {
-    match name {
-        "q-learning" => Ok(TabularAlgorithm::QLearning),
-        "sarsa" => Ok(TabularAlgorithm::Sarsa),
-        _ => Err(unknown("algo", name, RUN_ALGOS)),
-    }
-}
-
-pub(crate) fn mean_std(values: &[f64]) -> (f64, f64) {
+fn mean_std(values: &[f64]) -> (f64, f64) {
     let n = values.len().max(1) as f64;
     let mean = values.iter().sum::<f64>() / n;
     let var = values.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n;
     (mean, var.sqrt())
 }
 
-fn tabular_defaults(env: &str, steps: usize, seed: u64) -> (TabularConfig, usize) {
-    match env {
-        // Undiscounted, so the greedy policy minimizes total terrain cost exactly.
-        "gridworld" => (
-            TabularConfig {
-                total_steps: steps,
-                alpha: Schedule::Constant(0.2),
-                gamma: 1.0,
-                epsilon: Schedule::Linear { start: 0.5, end: 0.01, fraction: 0.8 },
-                seed,
-            },
-            100,
-        ),
-        // Deterministic transitions: alpha = 1 makes every update exact.
-        _ => (
-            TabularConfig {
-                total_steps: steps,
-                alpha: Schedule::Constant(1.0),
-                gamma: 1.0,
-                epsilon: Schedule::Linear { start: 1.0, end: 0.05, fraction: 0.8 },
-                seed,
-            },
-            64,
-        ),
-    }
+/// The episode time limit of the tabular tasks.
+fn tabular_episode_limit(env: &str) -> usize {
+    if env == "gridworld" { 100 } else { 64 }
 }
 
 /// A tabular task behind one interface: the grid world or the pick-and-sort robot.
@@ -168,7 +78,7 @@ impl TabularTask {
 
     /// `(states, actions)` of the task's Q-table.
     fn table_size(&self) -> (usize, usize) {
-        use crate::env::Env;
+        use ferrobot_env::Env;
         let (observations, actions) = match self {
             Self::Grid(world) => (world.observation_space(), world.action_space()),
             Self::Sort(task) => (task.observation_space(), task.action_space()),
@@ -180,7 +90,7 @@ impl TabularTask {
         match self {
             Self::Grid(world) => evaluate_greedy(&mut world.clone().with_time_limit(max_steps), q, episodes, seed),
             Self::Sort(task) => {
-                evaluate_greedy(&mut crate::wrappers::TimeLimit::new(task.clone(), max_steps), q, episodes, seed)
+                evaluate_greedy(&mut ferrobot_env::TimeLimit::new(task.clone(), max_steps), q, episodes, seed)
             }
         }
     }
@@ -206,13 +116,8 @@ impl TabularTask {
     }
 }
 
-pub(crate) fn io_error(path: &Path) -> impl Fn(std::io::Error) -> LearnError + '_ {
-    move |source| LearnError::Io { path: path.to_path_buf(), source }
-}
-
 /// Trains as `request` says, evaluates the greedy policy, and writes `out_dir/checkpoint.safetensors`,
-/// `checkpoint.json`, `curve.csv` and `curve.png`, reporting the training to `progress`
-/// ([`crate::NoProgress`] for none).
+/// `checkpoint.json`, `curve.csv` and `curve.png`. It reports to `progress` (the CLI draws a bar with it; [`NoProgress`](crate::NoProgress) reports nothing).
 pub fn train_run(request: &TrainRequest, out_dir: &Path, progress: &dyn Progress) -> Result<RunSummary, LearnError> {
     train_run_with(request, &TrainOptions::default(), out_dir, progress)
 }
@@ -231,39 +136,40 @@ pub fn train_run_with(
     if request.eval_episodes == 0 {
         return Err(LearnError::Parameter { name: "eval_episodes", message: "must be at least 1".into() });
     }
-    if request.algo == "reinforce" {
-        return train_reinforce_run(request, options, out_dir, progress, started);
-    }
-    if request.algo == "dqn" || request.algo == "double-dqn" {
-        return train_deep(request, options, out_dir, progress, started);
-    }
-    if request.algo == "td3" || request.algo == "ddpg" {
-        return train_continuous(request, options, out_dir, progress, started);
-    }
-    if request.algo == "ppo" {
-        return train_policy_gradient(request, options, out_dir, progress, started);
-    }
-    if request.algo == "sac" {
-        return train_soft_actor_critic(request, options, out_dir, progress, started);
-    }
+    let (algo, config) = match &request.algorithm {
+        Algorithm::Reinforce(config) => {
+            return train_reinforce_run(request, config, options, out_dir, progress, started);
+        }
+        Algorithm::Dqn(config) => return train_deep(request, config, options, out_dir, progress, started),
+        Algorithm::Td3(config) | Algorithm::Ddpg(config) => {
+            return train_continuous(request, config, options, out_dir, progress, started);
+        }
+        Algorithm::Ppo(config) => {
+            return train_policy_gradient(request, config, options, out_dir, progress, started);
+        }
+        Algorithm::Sac(config) => {
+            return train_soft_actor_critic(request, config, options, out_dir, progress, started);
+        }
+        Algorithm::QLearning(config) => (TabularAlgorithm::QLearning, config),
+        Algorithm::Sarsa(config) => (TabularAlgorithm::Sarsa, config),
+    };
     if options.checkpoint_every.is_some() || options.resume.is_some() || options.stop_after.is_some() {
         return Err(LearnError::Parameter {
             name: "resume",
             message: format!(
                 "checkpoint-every, resume and stop-after are implemented for the deep algorithms, not {}",
-                request.algo
+                request.algorithm.name()
             ),
         });
     }
     if options.lr_schedule.is_some() {
         return Err(LearnError::Parameter {
             name: "lr_schedule",
-            message: format!("{} is tabular: its step size follows the alpha schedule", request.algo),
+            message: format!("{} is tabular: its step size follows the alpha schedule", request.algorithm.name()),
         });
     }
     let task = TabularTask::new(&request.env)?;
-    let algo = algorithm(&request.algo)?;
-    let (config, max_steps) = tabular_defaults(&request.env, request.steps, request.seed);
+    let max_steps = tabular_episode_limit(&request.env);
     progress.start(request.steps, 0);
     let mut curve = LearningCurve::default();
     let mut on_episode = |step: usize, episode_return: f64| {
@@ -275,26 +181,23 @@ pub fn train_run_with(
     };
     let outcome = match &task {
         TabularTask::Grid(world) => {
-            train_tabular(&mut world.clone().with_time_limit(max_steps), algo, &config, &mut on_episode)?
+            train_tabular(&mut world.clone().with_time_limit(max_steps), algo, config, &mut on_episode)?
         }
-        TabularTask::Sort(sort) => train_tabular(
-            &mut crate::wrappers::TimeLimit::new(sort.clone(), max_steps),
-            algo,
-            &config,
-            &mut on_episode,
-        )?,
+        TabularTask::Sort(sort) => {
+            train_tabular(&mut ferrobot_env::TimeLimit::new(sort.clone(), max_steps), algo, config, &mut on_episode)?
+        }
     };
     progress.finish();
     let returns = task.evaluate(&outcome.q, request.eval_episodes, request.seed.wrapping_add(1_000_000), max_steps);
     let (mean, std) = mean_std(&returns);
     std::fs::create_dir_all(out_dir).map_err(io_error(out_dir))?;
-    let info = CheckpointInfo { tabular: Some(config), ..CheckpointInfo::for_request(request.clone(), max_steps) };
+    let info = CheckpointInfo { request: request.clone(), max_episode_steps: max_steps };
     save_q(out_dir, &outcome.q, &info)?;
     curve.write_csv(&out_dir.join("curve.csv"))?;
     curve.write_png(&out_dir.join("curve.png"), 640, 360)?;
     Ok(RunSummary {
         env: request.env.clone(),
-        algo: request.algo.clone(),
+        algo: request.algorithm.name().to_string(),
         steps: request.steps,
         eval_mean_return: mean,
         eval_std_return: std,
@@ -312,7 +215,7 @@ fn save_q(dir: &Path, q: &QTable, info: &CheckpointInfo) -> Result<(), LearnErro
     let tensors = BTreeMap::from([("q".to_string(), tensor)]);
     let metadata = BTreeMap::from([
         ("env".to_string(), info.request.env.clone()),
-        ("algo".to_string(), info.request.algo.clone()),
+        ("algo".to_string(), info.request.algorithm.name().to_string()),
     ]);
     write_file(&dir.join("checkpoint.safetensors"), &to_safetensors(&tensors, &metadata))?;
     let json = serde_json::to_string_pretty(info)
@@ -334,17 +237,14 @@ pub fn evaluate_run(dir: &Path, episodes: usize) -> Result<RunSummary, LearnErro
     let tensor_path = dir.join("checkpoint.safetensors");
     let bytes = std::fs::read(&tensor_path).map_err(io_error(&tensor_path))?;
     let (tensors, _) = from_safetensors(&bytes, &tensor_path)?;
-    if info.dqn.is_some() {
-        return evaluate_deep(&info, &tensors, &tensor_path, episodes, started);
-    }
-    if info.td3.is_some() || info.sac.is_some() {
-        return evaluate_continuous(&info, &tensors, &tensor_path, episodes, started);
-    }
-    if info.ppo.is_some() {
-        return evaluate_policy_gradient(&info, &tensors, &tensor_path, episodes, started);
-    }
-    if info.reinforce.is_some() {
-        return evaluate_reinforce_run(&info, &tensors, &tensor_path, episodes, started);
+    match &info.request.algorithm {
+        Algorithm::Dqn(_) => return evaluate_deep(&info, &tensors, &tensor_path, episodes, started),
+        Algorithm::Td3(_) | Algorithm::Ddpg(_) | Algorithm::Sac(_) => {
+            return evaluate_continuous(&info, &tensors, &tensor_path, episodes, started);
+        }
+        Algorithm::Ppo(_) => return evaluate_policy_gradient(&info, &tensors, &tensor_path, episodes, started),
+        Algorithm::Reinforce(_) => return evaluate_reinforce_run(&info, &tensors, &tensor_path, episodes, started),
+        Algorithm::QLearning(_) | Algorithm::Sarsa(_) => {}
     }
     let bad = |message: &str| LearnError::Parse { path: tensor_path.clone(), line: 1, message: message.to_string() };
     let tensor = tensors.get("q").ok_or_else(|| bad("no tensor `q`"))?;
@@ -367,7 +267,7 @@ pub fn evaluate_run(dir: &Path, episodes: usize) -> Result<RunSummary, LearnErro
     let (mean, std) = mean_std(&returns);
     Ok(RunSummary {
         env: info.request.env.clone(),
-        algo: info.request.algo.clone(),
+        algo: info.request.algorithm.name().to_string(),
         steps: info.request.steps,
         eval_mean_return: mean,
         eval_std_return: std,
@@ -377,103 +277,14 @@ pub fn evaluate_run(dir: &Path, episodes: usize) -> Result<RunSummary, LearnErro
     })
 }
 
-fn deep_env(env: &str) -> Result<crate::wrappers::TimeLimit<CartPole>, LearnError> {
+fn deep_env(env: &str) -> Result<ferrobot_env::TimeLimit<CartPole>, LearnError> {
     match env {
         "CartPole-v1" => Ok(CartPole::make()),
         _ => Err(LearnError::Parameter { name: "env", message: format!("`{env}` has no DQN setup; use CartPole-v1") }),
     }
 }
 
-/// Layers saved under `{prefix}.{2i}.weight` / `.bias`, Stable-Baselines3's `nn.Sequential`
-/// names (Linear layers at even indices, ReLUs between).
-pub(crate) fn insert_network(tensors: &mut BTreeMap<String, Tensor>, prefix: &str, network: &Mlp) {
-    for (i, (shape, weight, bias)) in network.parameters().into_iter().enumerate() {
-        let name = format!("{prefix}.{}", 2 * i);
-        tensors.insert(format!("{name}.bias"), Tensor { shape: vec![shape[0]], data: TensorData::F32(bias) });
-        tensors.insert(format!("{name}.weight"), Tensor { shape, data: TensorData::F32(weight) });
-    }
-}
-
-pub(crate) fn read_network(tensors: &BTreeMap<String, Tensor>, prefix: &str, path: &Path) -> Result<Mlp, LearnError> {
-    let mut parameters = Vec::new();
-    for i in 0.. {
-        let name = format!("{prefix}.{}", 2 * i);
-        let (Some(weight), Some(bias)) = (tensors.get(&format!("{name}.weight")), tensors.get(&format!("{name}.bias")))
-        else {
-            break;
-        };
-        let (TensorData::F32(w), TensorData::F32(b)) = (&weight.data, &bias.data) else {
-            return Err(LearnError::Parse {
-                path: path.to_path_buf(),
-                line: 1,
-                message: format!("{name} must be F32"),
-            });
-        };
-        parameters.push((weight.shape.clone(), w.clone(), b.clone()));
-    }
-    Mlp::from_parameters(&parameters).ok_or_else(|| LearnError::Parse {
-        path: path.to_path_buf(),
-        line: 1,
-        message: format!("the {prefix} tensors do not form a network"),
-    })
-}
-
-/// A loaded network must fit the environment it will act in (or `predict` would panic).
-pub(crate) fn check_network(
-    network: &Mlp,
-    inputs: usize,
-    outputs: usize,
-    name: &str,
-    path: &Path,
-) -> Result<(), LearnError> {
-    let sizes = network.sizes();
-    if sizes.first() != Some(&inputs) || sizes.last() != Some(&outputs) {
-        return Err(LearnError::Parse {
-            path: path.to_path_buf(),
-            line: 1,
-            message: format!(
-                "network `{name}` has layer sizes {sizes:?}; the env needs {inputs} inputs and {outputs} outputs"
-            ),
-        });
-    }
-    Ok(())
-}
-
-pub(crate) fn check_bounds(low: &[f32], high: &[f32], act_dim: usize, path: &Path) -> Result<(), LearnError> {
-    if low.len() != act_dim || high.len() != act_dim {
-        return Err(LearnError::Parse {
-            path: path.to_path_buf(),
-            line: 1,
-            message: format!(
-                "action bounds have {} and {} values; the env has {act_dim} actions",
-                low.len(),
-                high.len()
-            ),
-        });
-    }
-    Ok(())
-}
-
-pub(crate) fn write_deep_run(
-    out_dir: &Path,
-    info: &CheckpointInfo,
-    tensors: &BTreeMap<String, Tensor>,
-    curve: &LearningCurve,
-) -> Result<(), LearnError> {
-    std::fs::create_dir_all(out_dir).map_err(io_error(out_dir))?;
-    let metadata = BTreeMap::from([
-        ("env".to_string(), info.request.env.clone()),
-        ("algo".to_string(), info.request.algo.clone()),
-    ]);
-    write_file(&out_dir.join("checkpoint.safetensors"), &to_safetensors(tensors, &metadata))?;
-    let json = serde_json::to_string_pretty(info)
-        .map_err(|e| LearnError::Parameter { name: "checkpoint", message: e.to_string() })?;
-    write_file(&out_dir.join("checkpoint.json"), json.as_bytes())?;
-    curve.write_csv(&out_dir.join("curve.csv"))?;
-    curve.write_png(&out_dir.join("curve.png"), 640, 360)
-}
-
-pub(crate) fn summary(
+fn summary(
     info: &CheckpointInfo,
     returns: &[f64],
     started: Instant,
@@ -482,7 +293,7 @@ pub(crate) fn summary(
     let (mean, std) = mean_std(returns);
     RunSummary {
         env: info.request.env.clone(),
-        algo: info.request.algo.clone(),
+        algo: info.request.algorithm.name().to_string(),
         steps: info.request.steps,
         eval_mean_return: mean,
         eval_std_return: std,
@@ -494,21 +305,19 @@ pub(crate) fn summary(
 
 fn train_deep(
     request: &TrainRequest,
+    fresh: &DqnConfig,
     options: &TrainOptions,
     out_dir: &Path,
     progress: &dyn Progress,
     started: Instant,
 ) -> Result<RunSummary, LearnError> {
     let mut env = deep_env(&request.env)?;
-    let fresh = DqnConfig { double: request.algo == "double-dqn", seed: request.seed, ..DqnConfig::default() };
-    let config = run_config(options, request, "dqn", |info| info.dqn.as_ref(), fresh, |c| &mut c.lr_schedule)?;
-    // A resumed run keeps its seed.
-    let request = TrainRequest { seed: config.seed, ..request.clone() };
+    let saved = |a: &Algorithm| if let Algorithm::Dqn(c) = a { Some(c.clone()) } else { None };
+    let config = run_config(options, request, "dqn", saved, fresh.clone(), |c| &mut c.lr_schedule)?;
     let trainer = DqnTrainer::new(&mut env, &config, request.steps)?;
-    let info = CheckpointInfo {
-        dqn: Some(config),
-        ..CheckpointInfo::for_request(request.clone(), CartPole::MAX_EPISODE_STEPS)
-    };
+    // A resumed run keeps its seed.
+    let request = TrainRequest { seed: config.seed, algorithm: Algorithm::Dqn(config), ..request.clone() };
+    let info = CheckpointInfo { request: request.clone(), max_episode_steps: CartPole::MAX_EPISODE_STEPS };
     let mut run = EnvRun { trainer, env };
     let driven = drive(&mut run, &info, options, out_dir, progress, 20)?;
     let agent = run.trainer.agent();
@@ -548,9 +357,9 @@ fn evaluate_deep(
 
 /// A continuous-control env by name, with its time limit.
 enum ContinuousEnv {
-    Pendulum(crate::wrappers::TimeLimit<Pendulum>),
-    MountainCar(crate::wrappers::TimeLimit<MountainCarContinuous>),
-    Reach(Box<crate::wrappers::TimeLimit<TwoLinkReach>>),
+    Pendulum(ferrobot_env::TimeLimit<Pendulum>),
+    MountainCar(ferrobot_env::TimeLimit<MountainCarContinuous>),
+    Reach(Box<ferrobot_env::TimeLimit<TwoLinkReach>>),
 }
 
 impl ContinuousEnv {
@@ -586,38 +395,9 @@ impl ContinuousEnv {
     }
 }
 
-/// The RL-Zoo's settings per env: Pendulum-v1 with Gaussian noise σ = 0.1 after 10 k random
-/// steps; MountainCarContinuous-v0 as the zoo's td3.yml and ddpg.yml give it (Ornstein–Uhlenbeck
-/// noise σ = 0.5, the exploration that finds the goal; learning rate 1e-3, batch 256, net
-/// [400, 300], one gradient step per env step) with SB3's defaults for the rest (buffer 1 M,
-/// learning starts 100, γ = 0.99, τ = 0.005; TD3's delay 2 and smoothing 0.2 clipped at 0.5).
-fn continuous_config(env: &str, algo: &str, seed: u64) -> Td3Config {
-    let base = match env {
-        "MountainCarContinuous-v0" => Td3Config {
-            learning_rate: 1e-3,
-            batch_size: 256,
-            hidden: vec![400, 300],
-            gamma: 0.99,
-            tau: 0.005,
-            learning_starts: 100,
-            buffer_size: 1_000_000,
-            action_noise: ActionNoise::ornstein_uhlenbeck(0.5),
-            ..Td3Config::default()
-        },
-        _ => Td3Config::default(),
-    };
-    let mut config = Td3Config { seed, ..base };
-    if algo == "ddpg" {
-        // As Td3Config::ddpg: one critic, no delay, no target smoothing.
-        config.twin_critics = false;
-        config.policy_delay = 1;
-        config.target_policy_noise = 0.0;
-    }
-    config
-}
-
 fn train_continuous(
     request: &TrainRequest,
+    fresh: &Td3Config,
     options: &TrainOptions,
     out_dir: &Path,
     progress: &dyn Progress,
@@ -626,11 +406,14 @@ fn train_continuous(
     let env = ContinuousEnv::new(&request.env)?;
     let max_episode_steps = env.max_episode_steps();
     let mut env = env.boxed();
-    let fresh = continuous_config(&request.env, &request.algo, request.seed);
-    let config = run_config(options, request, "td3", |info| info.td3.as_ref(), fresh, |c| &mut c.lr_schedule)?;
-    let request = TrainRequest { seed: config.seed, ..request.clone() };
+    let saved = |a: &Algorithm| if let Algorithm::Td3(c) | Algorithm::Ddpg(c) = a { Some(c.clone()) } else { None };
+    let config = run_config(options, request, "td3", saved, fresh.clone(), |c| &mut c.lr_schedule)?;
     let trainer = Td3Trainer::new(&mut env, &config, request.steps)?;
-    let info = CheckpointInfo { td3: Some(config), ..CheckpointInfo::for_request(request, max_episode_steps) };
+    let seed = config.seed;
+    let algorithm =
+        if matches!(request.algorithm, Algorithm::Ddpg(_)) { Algorithm::Ddpg(config) } else { Algorithm::Td3(config) };
+    let request = TrainRequest { seed, algorithm, ..request.clone() };
+    let info = CheckpointInfo { request, max_episode_steps };
     let run = EnvRun { trainer, env };
     finish_continuous(run, &info, options, out_dir, progress, started, Td3Trainer::agent, Td3Agent::act)
 }
@@ -671,7 +454,7 @@ fn evaluate_continuous(
     episodes: usize,
     started: Instant,
 ) -> Result<RunSummary, LearnError> {
-    let sac = info.sac.is_some();
+    let sac = matches!(info.request.algorithm, Algorithm::Sac(_));
     let (prefix, outputs_per_action) = if sac { ("actor.net", 2) } else { ("actor.mu", 1) };
     let actor = read_network(tensors, prefix, path)?;
     let bound = |name: &str| match tensors.get(name).map(|t| &t.data) {
@@ -697,20 +480,18 @@ fn evaluate_continuous(
 
 fn train_policy_gradient(
     request: &TrainRequest,
+    fresh: &PpoConfig,
     options: &TrainOptions,
     out_dir: &Path,
     progress: &dyn Progress,
     started: Instant,
 ) -> Result<RunSummary, LearnError> {
     deep_env(&request.env)?;
-    let fresh = PpoConfig { seed: request.seed, ..PpoConfig::default() };
-    let config = run_config(options, request, "ppo", |info| info.ppo.as_ref(), fresh, |c| &mut c.lr_schedule)?;
-    let request = TrainRequest { seed: config.seed, ..request.clone() };
+    let saved = |a: &Algorithm| if let Algorithm::Ppo(c) = a { Some(c.clone()) } else { None };
+    let config = run_config(options, request, "ppo", saved, fresh.clone(), |c| &mut c.lr_schedule)?;
     let mut trainer = PpoTrainer::new(CartPole::make, &config, request.steps)?;
-    let info = CheckpointInfo {
-        ppo: Some(config),
-        ..CheckpointInfo::for_request(request.clone(), CartPole::MAX_EPISODE_STEPS)
-    };
+    let request = TrainRequest { seed: config.seed, algorithm: Algorithm::Ppo(config), ..request.clone() };
+    let info = CheckpointInfo { request: request.clone(), max_episode_steps: CartPole::MAX_EPISODE_STEPS };
     let driven = drive(&mut trainer, &info, options, out_dir, progress, 20)?;
     let agent = trainer.agent();
     let returns =
@@ -737,6 +518,7 @@ fn evaluate_policy_gradient(
 
 fn train_soft_actor_critic(
     request: &TrainRequest,
+    fresh: &SacConfig,
     options: &TrainOptions,
     out_dir: &Path,
     progress: &dyn Progress,
@@ -745,11 +527,11 @@ fn train_soft_actor_critic(
     let env = ContinuousEnv::new(&request.env)?;
     let max_episode_steps = env.max_episode_steps();
     let mut env = env.boxed();
-    let fresh = SacConfig { seed: request.seed, ..SacConfig::default() };
-    let config = run_config(options, request, "sac", |info| info.sac.as_ref(), fresh, |c| &mut c.lr_schedule)?;
-    let request = TrainRequest { seed: config.seed, ..request.clone() };
+    let saved = |a: &Algorithm| if let Algorithm::Sac(c) = a { Some(c.clone()) } else { None };
+    let config = run_config(options, request, "sac", saved, fresh.clone(), |c| &mut c.lr_schedule)?;
     let trainer = SacTrainer::new(&mut env, &config, request.steps)?;
-    let info = CheckpointInfo { sac: Some(config), ..CheckpointInfo::for_request(request, max_episode_steps) };
+    let request = TrainRequest { seed: config.seed, algorithm: Algorithm::Sac(config), ..request.clone() };
+    let info = CheckpointInfo { request, max_episode_steps };
     let run = EnvRun { trainer, env };
     finish_continuous(run, &info, options, out_dir, progress, started, SacTrainer::agent, SacAgent::act)
 }
@@ -760,12 +542,12 @@ fn run_config<C: Clone>(
     options: &TrainOptions,
     request: &TrainRequest,
     name: &str,
-    saved: impl FnOnce(&CheckpointInfo) -> Option<&C>,
+    saved: impl FnOnce(&Algorithm) -> Option<C>,
     mut fresh: C,
     schedule: impl FnOnce(&mut C) -> &mut LrSchedule,
 ) -> Result<C, LearnError> {
     match resumed_info(options, request)? {
-        Some(info) => saved_config(options, saved(&info), name),
+        Some(info) => saved_config(options, saved(&info.request.algorithm).as_ref(), name),
         None => {
             if let Some(chosen) = options.lr_schedule {
                 *schedule(&mut fresh) = chosen;
@@ -784,4 +566,185 @@ fn reach_extra(
     seed: u64,
 ) -> BTreeMap<String, serde_json::Value> {
     if env == TwoLinkReach::ID { reach_figures_with(act, episodes, seed).1 } else { BTreeMap::new() }
+}
+
+/// Deterministic evaluation on the arm, with the final distance to the target of each episode
+/// and what the inverse-kinematics solution would leave.
+fn reach_figures(
+    agent: &ReinforceAgent,
+    episodes: usize,
+    seed: u64,
+) -> (Vec<f64>, BTreeMap<String, serde_json::Value>) {
+    reach_figures_with(|obs| agent.act::<Vec<f32>>(obs), episodes, seed)
+}
+
+/// [`reach_figures`] for any deterministic policy `act`.
+fn reach_figures_with(
+    act: impl Fn(&[f32]) -> Vec<f32>,
+    episodes: usize,
+    seed: u64,
+) -> (Vec<f64>, BTreeMap<String, serde_json::Value>) {
+    let mut env = TwoLinkReach::make();
+    let (mut returns, mut finals, mut ik) = (Vec::new(), Vec::new(), Vec::new());
+    for episode in 0..episodes {
+        let (mut obs, _) = env.reset(Some(seed.wrapping_add(episode as u64)));
+        ik.push(TwoLinkReach::ik_distance(env.inner().target()));
+        let mut total = 0.0;
+        loop {
+            let step = env.step(&act(&obs));
+            total += step.reward;
+            if step.done() {
+                finals.push(env.inner().distance());
+                break;
+            }
+            obs = step.obs;
+        }
+        returns.push(total);
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    let within = finals.iter().filter(|d| **d < 0.02).count() as f64 / finals.len().max(1) as f64;
+    let extra = BTreeMap::from([
+        ("final_distance_mean_m".to_string(), serde_json::json!(mean(&finals))),
+        ("ik_distance_mean_m".to_string(), serde_json::json!(mean(&ik))),
+        ("final_within_2cm".to_string(), serde_json::json!(within)),
+    ]);
+    (returns, extra)
+}
+
+/// Trains (or resumes) REINFORCE on `env` to the request's budget, checkpointing as `options` say,
+/// then evaluates it.
+#[allow(clippy::too_many_arguments)]
+fn reinforce_run<E>(
+    env: &mut E,
+    request: &TrainRequest,
+    fresh: &ReinforceConfig,
+    options: &TrainOptions,
+    out_dir: &Path,
+    progress: &dyn Progress,
+    started: Instant,
+    max_episode_steps: usize,
+) -> Result<RunSummary, LearnError>
+where
+    E: Env<Observation = Vec<f32>>,
+    E::Action: PolicyAction,
+{
+    let (mut trainer, mut curve) = match &options.resume {
+        Some(dir) => load_reinforce(dir, request, env)?,
+        None => {
+            let mut config = fresh.clone();
+            if let Some(schedule) = options.lr_schedule {
+                config.lr_schedule = schedule;
+            }
+            (ReinforceTrainer::new(env, &config)?, LearningCurve::default())
+        }
+    };
+    let resumed_at = options.resume.as_ref().map(|_| trainer.steps());
+    // The effective request: a resumed run keeps its seed.
+    let config = trainer.config().clone();
+    let request = TrainRequest { seed: config.seed, algorithm: Algorithm::Reinforce(config), ..request.clone() };
+    let info = CheckpointInfo { request: request.clone(), max_episode_steps };
+    let every = options.checkpoint_every.filter(|e| *e > 0);
+    let stop = options.stop_after.unwrap_or(usize::MAX).min(request.steps);
+    progress.start(request.steps, trainer.steps());
+    while trainer.steps() < stop {
+        let before = trainer.steps();
+        trainer.update(env, request.steps, |step, episode_return| {
+            curve.push(step, episode_return);
+            progress.advance(step);
+            progress.message(format!("return (last 20) {:.2}", curve.recent_mean(20)));
+        })?;
+        if every.is_some_and(|e| trainer.steps() / e > before / e) && trainer.steps() < stop {
+            save_reinforce(out_dir, &info, &trainer, &curve)?;
+        }
+    }
+    progress.finish();
+    save_reinforce(out_dir, &info, &trainer, &curve)?;
+    let agent = trainer.agent();
+    let eval_seed = request.seed.wrapping_add(1_000_000);
+    let (returns, mut extra) = if request.env == TwoLinkReach::ID {
+        reach_figures(&agent, request.eval_episodes, eval_seed)
+    } else {
+        (evaluate_reinforce(env, &agent, request.eval_episodes, eval_seed), BTreeMap::new())
+    };
+    extra.insert("train_episodes".into(), serde_json::json!(curve.points.len()));
+    extra.insert("trained_steps".into(), serde_json::json!(trainer.steps()));
+    if let Some(step) = resumed_at {
+        extra.insert("resumed_at_step".into(), serde_json::json!(step));
+    }
+    Ok(summary(&info, &returns, started, extra))
+}
+
+/// Trains (or resumes) a REINFORCE run on CartPole-v1 or the two-link arm.
+fn train_reinforce_run(
+    request: &TrainRequest,
+    config: &ReinforceConfig,
+    options: &TrainOptions,
+    out_dir: &Path,
+    progress: &dyn Progress,
+    started: Instant,
+) -> Result<RunSummary, LearnError> {
+    match request.env.as_str() {
+        "CartPole-v1" => reinforce_run(
+            &mut ferrobot_env::CartPole::make(),
+            request,
+            config,
+            options,
+            out_dir,
+            progress,
+            started,
+            ferrobot_env::CartPole::MAX_EPISODE_STEPS,
+        ),
+        TwoLinkReach::ID => reinforce_run(
+            &mut TwoLinkReach::make(),
+            request,
+            config,
+            options,
+            out_dir,
+            progress,
+            started,
+            TwoLinkReach::MAX_EPISODE_STEPS,
+        ),
+        other => Err(LearnError::Parameter {
+            name: "env",
+            message: format!("`{other}` has no REINFORCE setup; use CartPole-v1 or two-link-reach"),
+        }),
+    }
+}
+
+/// Evaluates a REINFORCE checkpoint folder.
+fn evaluate_reinforce_run(
+    info: &CheckpointInfo,
+    tensors: &BTreeMap<String, Tensor>,
+    path: &Path,
+    episodes: usize,
+    started: Instant,
+) -> Result<RunSummary, LearnError> {
+    let actor = read_network(tensors, "actor", path)?.with_tanh_hidden();
+    let seed = info.request.seed.wrapping_add(2_000_000);
+    let episodes = episodes.max(1);
+    match info.request.env.as_str() {
+        "CartPole-v1" => {
+            check_network(&actor, 4, 2, "actor", path)?;
+            let agent =
+                ReinforceAgent { actor, baseline: None, log_std: Vec::new(), head: PolicyHead::Categorical { n: 2 } };
+            let returns = evaluate_reinforce(&mut ferrobot_env::CartPole::make(), &agent, episodes, seed);
+            Ok(summary(info, &returns, started, BTreeMap::new()))
+        }
+        TwoLinkReach::ID => {
+            check_network(&actor, 10, 2, "actor", path)?;
+            let squash = matches!(&info.request.algorithm, Algorithm::Reinforce(config) if config.squash_mean);
+            let actor = if squash { actor.with_tanh_output() } else { actor };
+            let low = f32_tensor(tensors, "action_low", path)?;
+            let high = f32_tensor(tensors, "action_high", path)?;
+            check_bounds(&low, &high, 2, path)?;
+            let log_std = f32_tensor(tensors, "log_std", path)?;
+            let agent = ReinforceAgent { actor, baseline: None, log_std, head: PolicyHead::Gaussian { low, high } };
+            let (returns, extra) = reach_figures(&agent, episodes, seed);
+            Ok(summary(info, &returns, started, extra))
+        }
+        other => Err(LearnError::Parameter {
+            name: "env",
+            message: format!("`{other}` has no REINFORCE setup; use CartPole-v1 or two-link-reach"),
+        }),
+    }
 }
