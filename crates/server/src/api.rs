@@ -2,17 +2,18 @@
 
 use std::borrow::Cow;
 use std::collections::HashMap;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
 
 use axum::Router;
 use axum::body::Bytes;
 use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
 use axum::extract::{DefaultBodyLimit, FromRequest, MatchedPath, Path, Query, Request, State};
+use axum::handler::Handler;
 use axum::http::{HeaderValue, Method, StatusCode, header};
 use axum::middleware::{self, Next};
 use axum::response::{IntoResponse, Response};
-use axum::routing::{get, post};
+use axum::routing::{self, MethodRouter};
 use ferrobot_task::TaskSpec;
 use serde::Deserialize;
 use serde::de::DeserializeOwned;
@@ -23,6 +24,8 @@ use tower_http::cors::{AllowOrigin, CorsLayer};
 use crate::db::TaskStatus;
 use crate::error::{ApiError, error_body};
 use crate::executor::Parsed;
+use crate::openapi::{id_parameter, schema_ref};
+use crate::route::{Access, Reply, Route, Verb};
 use crate::state::{ReadAccess, Shared};
 
 /// Longest accepted command (characters): a sentence or three, not a document.
@@ -38,32 +41,150 @@ mod assets {
     pub(super) const STYLE_CSS: &str = include_str!("../assets/style.css");
 }
 
-/// Every route, behind the middleware. `extra` routes (tests, extensions) get the same middleware.
+/// The API's route, its handler an axum `MethodRouter`.
+type ApiRoute = Route<MethodRouter<AppState>>;
+
+/// A read: [`Access::Open`] or [`Access::Read`].
+fn get<H: Handler<T, AppState>, T: 'static>(
+    path: &'static str,
+    access: Access,
+    summary: &'static str,
+    handler: H,
+) -> ApiRoute {
+    Route::new(Verb::Get, path, access, summary, routing::get(handler))
+}
+
+/// A change: every POST needs the token ([`Access::Write`]), as [`authenticate`] enforces.
+fn post<H: Handler<T, AppState>, T: 'static>(path: &'static str, summary: &'static str, handler: H) -> ApiRoute {
+    Route::new(Verb::Post, path, Access::Write, summary, routing::post(handler))
+}
+
+/// Every route the server answers, each written once: [`router`] serves them, the
+/// authentication middleware reads their [`Access`], and the OpenAPI document describes them.
+pub(crate) fn routes() -> Vec<ApiRoute> {
+    let task_ref = || schema_ref("Task");
+    vec![
+        get("/", Access::Open, "The dashboard (HTML)", index).reply(200, Reply::Media("HTML page", "text/html")),
+        get("/assets/app.js", Access::Open, "Dashboard script", app_js)
+            .reply(200, Reply::Media("JavaScript", "text/javascript")),
+        get("/assets/style.css", Access::Open, "Dashboard style sheet", style_css)
+            .reply(200, Reply::Media("CSS", "text/css")),
+        get("/api/v1/health", Access::Open, "Liveness", health).reply(
+            200,
+            Reply::Json(
+                "alive",
+                json!({"type": "object", "properties": {"status": {"const": "ok"}, "version": {"type": "string"}}}),
+            ),
+        ),
+        get("/api/v1/ready", Access::Open, "Readiness (database reachable)", ready)
+            .reply(
+                200,
+                Reply::Json(
+                    "ready",
+                    json!({"type": "object", "properties": {"ready": {"type": "boolean"}, "database": {"enum": ["sqlite", "postgres"]}}}),
+                ),
+            )
+            .reply(503, Reply::Json("database unreachable", json!({"type": "object"}))),
+        get("/api/v1/openapi.json", Access::Open, "This document", openapi)
+            .reply(200, Reply::Json("OpenAPI 3.1", json!({"type": "object"}))),
+        post("/api/v1/parse", "Parse a command against the current world; nothing is stored", parse)
+            .body(schema_ref("Command"))
+            .reply(200, Reply::Json("what it means", json!({"type": "object", "properties": {"spec": schema_ref("TaskSpec")}})))
+            .reply(422, Reply::CLARIFICATION),
+        get(
+            "/api/v1/tasks",
+            Access::Read,
+            "List tasks, newest first; page with limit and offset, filter by status",
+            list_tasks,
+        )
+        .parameters(vec![
+            json!({"name": "status", "in": "query", "schema": schema_ref("TaskStatus")}),
+            json!({"name": "limit", "in": "query", "schema": {"type": "integer", "minimum": 0, "maximum": 500, "default": 50}}),
+            json!({"name": "offset", "in": "query", "schema": {"type": "integer", "minimum": 0, "default": 0}}),
+        ])
+        .reply(
+            200,
+            Reply::Json(
+                "a page",
+                json!({"type": "object", "properties": {"tasks": {"type": "array", "items": task_ref()}, "total": {"type": "integer"}}}),
+            ),
+        )
+        .reply(400, Reply::BAD_REQUEST),
+        post("/api/v1/tasks", "Submit a task (stored before the answer: it survives a crash)", submit)
+            .body(schema_ref("Submit"))
+            .reply(201, Reply::Json("queued", task_ref()))
+            .reply(422, Reply::CLARIFICATION),
+        get("/api/v1/tasks/{id}", Access::Read, "One task, with its report once finished", get_task)
+            .parameters(vec![id_parameter()])
+            .reply(200, Reply::Json("the task", task_ref()))
+            .reply(400, Reply::BAD_REQUEST)
+            .reply(404, Reply::NO_SUCH_TASK),
+        post("/api/v1/tasks/{id}/cancel", "Cancel: queued at once, running when the worker halts it", cancel)
+            .parameters(vec![id_parameter()])
+            .reply(200, Reply::Json("the task", task_ref()))
+            .reply(404, Reply::NO_SUCH_TASK)
+            .reply(409, Reply::Error("already finished")),
+        post("/api/v1/tasks/{id}/rerun", "Queue a new task with the same command and spec", rerun)
+            .parameters(vec![id_parameter()])
+            .reply(201, Reply::Json("the new task", task_ref()))
+            .reply(404, Reply::NO_SUCH_TASK),
+        get("/api/v1/robots", Access::Read, "Robots and their state", robots).reply(
+            200,
+            Reply::Json(
+                "robots",
+                json!({"type": "object", "properties": {"robots": {"type": "array", "items": schema_ref("Robot")}}}),
+            ),
+        ),
+        get("/api/v1/world", Access::Read, "The world: bounds, obstacles, bins, objects, floor lines, places", world)
+            .reply(200, Reply::Json("the world", schema_ref("World"))),
+        get("/api/v1/metrics/summary", Access::Read, "Task counts, completion rate, task times", summary)
+            .reply(200, Reply::Json("summary", schema_ref("Summary"))),
+        post("/api/v1/estop", "Latch (true) or reset (false) the emergency stop", estop)
+            .body(json!({"type": "object", "additionalProperties": false, "required": ["engaged"], "properties": {"engaged": {"type": "boolean"}}}))
+            .reply(
+                200,
+                Reply::Json("the latch now", json!({"type": "object", "properties": {"engaged": {"type": "boolean"}}})),
+            ),
+        get(
+            WEBSOCKET_PATH,
+            Access::Read,
+            "WebSocket: text frames {type: state|task|event}; state ≈10 Hz with poses, LiDAR, paths, objects, estop",
+            websocket,
+        )
+        .parameters(vec![
+            json!({"name": "token", "in": "query", "schema": {"type": "string"}, "description": "the token, for browsers (which cannot set headers on a WebSocket)"}),
+        ])
+        .reply(101, Reply::Empty("switching protocols")),
+        get(
+            "/metrics",
+            Access::Read,
+            "Prometheus metrics (off loopback, scrape with `authorization: {credentials: TOKEN}`)",
+            prometheus,
+        )
+        .reply(200, Reply::Media("text exposition 0.0.4", "text/plain")),
+    ]
+}
+
+/// The paths anyone may read, whatever [`ReadAccess`] says (the [`Access::Open`] routes).
+type OpenPaths = Arc<[&'static str]>;
+
+/// Every route of [`routes`], behind the middleware. `extra` routes (tests, extensions) get the
+/// same middleware, and are never open.
 pub(crate) fn router(shared: AppState, extra: Router<AppState>) -> Router {
     let body_limit = shared.body_limit;
     let cors = shared.cors_origin.clone();
-    let mut app = Router::new()
-        .route("/", get(index))
-        .route("/assets/app.js", get(app_js))
-        .route("/assets/style.css", get(style_css))
-        .route("/api/v1/health", get(health))
-        .route("/api/v1/ready", get(ready))
-        .route("/api/v1/openapi.json", get(openapi))
-        .route("/api/v1/parse", post(parse))
-        .route("/api/v1/tasks", get(list_tasks).post(submit))
-        .route("/api/v1/tasks/{id}", get(get_task))
-        .route("/api/v1/tasks/{id}/cancel", post(cancel))
-        .route("/api/v1/tasks/{id}/rerun", post(rerun))
-        .route("/api/v1/robots", get(robots))
-        .route("/api/v1/world", get(world))
-        .route("/api/v1/metrics/summary", get(summary))
-        .route("/api/v1/estop", post(estop))
-        .route("/api/v1/ws", get(websocket))
-        .route("/metrics", get(prometheus))
+    let routes = routes();
+    let open: OpenPaths = routes.iter().filter(|r| r.access == Access::Open).map(|r| r.path).collect();
+    let mut app = Router::new();
+    for route in routes {
+        // Two methods on one path merge into one method router (axum panics on a repeated one).
+        app = app.route(route.path, route.handler);
+    }
+    let mut app = app
         .merge(extra)
         .fallback(not_found)
         .method_not_allowed_fallback(method_not_allowed)
-        .layer(middleware::from_fn_with_state(shared.clone(), authenticate))
+        .layer(middleware::from_fn_with_state((shared.clone(), open), authenticate))
         .layer(DefaultBodyLimit::max(body_limit))
         .layer(CatchPanicLayer::custom(panic_response))
         .layer(middleware::from_fn_with_state(shared.clone(), track_latency));
@@ -146,20 +267,14 @@ fn percent_decoded(raw: &str) -> Option<Cow<'_, str>> {
 /// The WebSocket's route (it alone also takes the token as `?token=`).
 const WEBSOCKET_PATH: &str = "/api/v1/ws";
 
-/// Reads that show nothing of the robot or its history, open even when reads need the token:
-/// the dashboard page itself (it asks for the token), probes and the API description.
-fn always_open(path: &str) -> bool {
-    matches!(
-        path,
-        "/" | "/assets/app.js" | "/assets/style.css" | "/api/v1/health" | "/api/v1/ready" | "/api/v1/openapi.json"
-    )
-}
-
-async fn authenticate(State(shared): State<AppState>, request: Request, next: Next) -> Response {
+/// The token check, by method (so it answers before routing: an unknown path or method is a 401
+/// to a caller without the token): reads need it when [`ReadAccess::Token`] unless the path is
+/// an [`Access::Open`] route's; every other method needs it.
+async fn authenticate(State((shared, open)): State<(AppState, OpenPaths)>, request: Request, next: Next) -> Response {
     let needs_token = match *request.method() {
         // A CORS preflight carries no credentials by design.
         Method::OPTIONS => false,
-        Method::GET | Method::HEAD => shared.read_access == ReadAccess::Token && !always_open(request.uri().path()),
+        Method::GET | Method::HEAD => shared.read_access == ReadAccess::Token && !open.contains(&request.uri().path()),
         _ => true,
     };
     if needs_token
@@ -322,7 +437,9 @@ async fn ready(State(shared): State<AppState>) -> Response {
 }
 
 async fn openapi() -> Response {
-    json_response(StatusCode::OK, &crate::openapi::document())
+    // Built once: it depends on nothing but the route table and the crate's version.
+    static DOCUMENT: OnceLock<Value> = OnceLock::new();
+    json_response(StatusCode::OK, DOCUMENT.get_or_init(|| crate::openapi::document(&routes())))
 }
 
 /// `{"command": "…"}`.
@@ -639,7 +756,50 @@ async fn prometheus(State(shared): State<AppState>) -> ApiResult {
 
 #[cfg(test)]
 mod tests {
-    use super::plain_serde_message;
+    use std::collections::BTreeSet;
+
+    use super::{plain_serde_message, routes};
+    use crate::route::{Access, Verb};
+
+    #[test]
+    fn the_openapi_paths_are_the_route_table() {
+        let routes = routes();
+        let document = crate::openapi::document(&routes);
+        let table: BTreeSet<(&str, &str)> = routes.iter().map(|r| (r.path, r.verb.key())).collect();
+        assert_eq!(table.len(), routes.len(), "a method and path is listed twice in the table");
+        let paths = document["paths"].as_object().expect("paths is an object");
+        let documented: BTreeSet<(&str, &str)> = paths
+            .iter()
+            .flat_map(|(path, methods)| {
+                methods.as_object().expect("a path item is an object").keys().map(move |m| (path.as_str(), m.as_str()))
+            })
+            .collect();
+        assert_eq!(documented, table);
+        for route in &routes {
+            let operation = &paths[route.path][route.verb.key()];
+            assert_eq!(operation["summary"], route.summary, "{} {}", route.verb.key(), route.path);
+            // What the document says of who may call a route is the rule the middleware applies.
+            let (security, unauthorized) = (operation.get("security"), operation["responses"].get("401"));
+            match route.access {
+                Access::Open => assert!(security.is_none() && unauthorized.is_none(), "{}", route.path),
+                Access::Read => {
+                    assert_eq!(security, Some(&serde_json::json!([{"bearer": []}, {}])), "{}", route.path);
+                    assert!(unauthorized.is_some(), "{}", route.path);
+                }
+                Access::Write => {
+                    assert_eq!(security, Some(&serde_json::json!([{"bearer": []}])), "{}", route.path);
+                    assert!(unauthorized.is_some(), "{}", route.path);
+                }
+            }
+            // The middleware asks for the token on every method but GET/HEAD, so a POST is never
+            // documented as a read, nor a GET as a change.
+            assert_eq!(route.access == Access::Write, route.verb == Verb::Post, "{}", route.path);
+            assert_eq!(route.body.is_some(), operation.get("requestBody").is_some(), "{}", route.path);
+            for (status, _) in &route.replies {
+                assert!(operation["responses"].get(status.to_string()).is_some(), "{} {status}", route.path);
+            }
+        }
+    }
 
     #[test]
     fn serde_messages_lose_rust_type_names_and_keep_the_rest() {

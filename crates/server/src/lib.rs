@@ -74,6 +74,7 @@ mod executor;
 mod launch;
 mod metrics;
 mod openapi;
+mod route;
 mod session_exec;
 mod state;
 mod telemetry;

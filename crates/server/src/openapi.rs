@@ -1,35 +1,18 @@
-//! The OpenAPI 3.1 description of every route, written out by hand (a derive framework would
-//! cost more compile time than this whole file).
+//! The OpenAPI 3.1 document: the schemas written out by hand (a derive framework would cost more
+//! compile time than this whole file), the `paths` built from the API's route table.
 
-use serde_json::{Value, json};
+use serde_json::{Map, Value, json};
 
-fn error_response(description: &str) -> Value {
-    json!({"description": description, "content": {"application/json": {"schema": {"$ref": "#/components/schemas/Error"}}}})
+use crate::route::{Access, Reply, Route};
+
+/// A reference to one of the document's schemas.
+pub(crate) fn schema_ref(name: &str) -> Value {
+    json!({"$ref": format!("#/components/schemas/{name}")})
 }
 
-fn json_body(schema: Value) -> Value {
-    json!({"required": true, "content": {"application/json": {"schema": schema}}})
-}
-
-fn ok(description: &str, schema: Value) -> Value {
-    json!({"description": description, "content": {"application/json": {"schema": schema}}})
-}
-
-fn task_ref() -> Value {
-    json!({"$ref": "#/components/schemas/Task"})
-}
-
-fn id_parameter() -> Value {
+/// The `{id}` path parameter of the routes that name a task.
+pub(crate) fn id_parameter() -> Value {
     json!({"name": "id", "in": "path", "required": true, "schema": {"type": "integer", "minimum": 1}})
-}
-
-fn secured() -> Value {
-    json!([{"bearer": []}])
-}
-
-/// Reads: the token, or none where reads are public (loopback, `--public-read`).
-fn read_secured() -> Value {
-    json!([{"bearer": []}, {}])
 }
 
 /// The task crate's TaskSpec schema (a JSON Schema 2020-12 document), re-rooted under
@@ -47,8 +30,8 @@ fn task_spec_schemas() -> serde_json::Map<String, Value> {
     schemas
 }
 
-/// The document served at `/api/v1/openapi.json`.
-pub(crate) fn document() -> Value {
+/// The document served at `/api/v1/openapi.json`, describing `routes`.
+pub(crate) fn document<H>(routes: &[Route<H>]) -> Value {
     let nullable_string = json!({"type": ["string", "null"]});
     let mut schemas = json!({
         "Error": {
@@ -157,12 +140,6 @@ pub(crate) fn document() -> Value {
     if let Some(map) = schemas.as_object_mut() {
         map.extend(task_spec_schemas());
     }
-    let unauthorized = error_response("missing or wrong bearer token");
-    let bad_request = error_response("malformed body, unknown field, empty or too long command");
-    let too_large = error_response("body over the limit");
-    let not_json = error_response("the body was sent with a Content-Type other than application/json");
-    let clarification = error_response("the command was not understood: a question back, with suggestions");
-    let not_found = error_response("no such task");
     json!({
         "openapi": "3.1.0",
         "info": {
@@ -174,83 +151,70 @@ pub(crate) fn document() -> Value {
             "securitySchemes": {"bearer": {"type": "http", "scheme": "bearer", "description": "the server's token (`--token`, FERROBOT_TOKEN, or generated on first start and printed); the scheme word is case-insensitive"}},
             "schemas": schemas
         },
-        "paths": {
-            "/": {"get": {"summary": "The dashboard (HTML)", "responses": {"200": {"description": "HTML page", "content": {"text/html": {}}}}}},
-            "/assets/app.js": {"get": {"summary": "Dashboard script", "responses": {"200": {"description": "JavaScript", "content": {"text/javascript": {}}}}}},
-            "/assets/style.css": {"get": {"summary": "Dashboard style sheet", "responses": {"200": {"description": "CSS", "content": {"text/css": {}}}}}},
-            "/api/v1/health": {"get": {"summary": "Liveness", "responses": {"200": ok("alive", json!({"type": "object", "properties": {"status": {"const": "ok"}, "version": {"type": "string"}}}))}}},
-            "/api/v1/ready": {"get": {"summary": "Readiness (database reachable)", "responses": {
-                "200": ok("ready", json!({"type": "object", "properties": {"ready": {"type": "boolean"}, "database": {"enum": ["sqlite", "postgres"]}}})),
-                "503": ok("database unreachable", json!({"type": "object"}))
-            }}},
-            "/api/v1/openapi.json": {"get": {"summary": "This document", "responses": {"200": ok("OpenAPI 3.1", json!({"type": "object"}))}}},
-            "/api/v1/parse": {"post": {
-                "summary": "Parse a command against the current world; nothing is stored",
-                "security": secured(),
-                "requestBody": json_body(json!({"$ref": "#/components/schemas/Command"})),
-                "responses": {
-                    "200": ok("what it means", json!({"type": "object", "properties": {"spec": {"$ref": "#/components/schemas/TaskSpec"}}})),
-                    "400": bad_request.clone(), "401": unauthorized.clone(), "413": too_large.clone(), "415": not_json.clone(), "422": clarification.clone()
-                }
-            }},
-            "/api/v1/tasks": {
-                "get": {
-                    "summary": "List tasks, newest first; page with limit and offset, filter by status",
-                    "security": read_secured(),
-                    "parameters": [
-                        {"name": "status", "in": "query", "schema": {"$ref": "#/components/schemas/TaskStatus"}},
-                        {"name": "limit", "in": "query", "schema": {"type": "integer", "minimum": 0, "maximum": 500, "default": 50}},
-                        {"name": "offset", "in": "query", "schema": {"type": "integer", "minimum": 0, "default": 0}}
-                    ],
-                    "responses": {
-                        "200": ok("a page", json!({"type": "object", "properties": {"tasks": {"type": "array", "items": task_ref()}, "total": {"type": "integer"}}})),
-                        "400": bad_request.clone(), "401": unauthorized.clone()
-                    }
-                },
-                "post": {
-                    "summary": "Submit a task (stored before the answer: it survives a crash)",
-                    "security": secured(),
-                    "requestBody": json_body(json!({"$ref": "#/components/schemas/Submit"})),
-                    "responses": {
-                        "201": ok("queued", task_ref()),
-                        "400": bad_request.clone(), "401": unauthorized.clone(), "413": too_large.clone(), "415": not_json.clone(), "422": clarification.clone()
-                    }
-                }
-            },
-            "/api/v1/tasks/{id}": {"get": {
-                "summary": "One task, with its report once finished",
-                "security": read_secured(),
-                "parameters": [id_parameter()],
-                "responses": {"200": ok("the task", task_ref()), "400": bad_request.clone(), "401": unauthorized.clone(), "404": not_found.clone()}
-            }},
-            "/api/v1/tasks/{id}/cancel": {"post": {
-                "summary": "Cancel: queued at once, running when the worker halts it",
-                "security": secured(),
-                "parameters": [id_parameter()],
-                "responses": {"200": ok("the task", task_ref()), "401": unauthorized.clone(), "404": not_found.clone(), "409": error_response("already finished")}
-            }},
-            "/api/v1/tasks/{id}/rerun": {"post": {
-                "summary": "Queue a new task with the same command and spec",
-                "security": secured(),
-                "parameters": [id_parameter()],
-                "responses": {"201": ok("the new task", task_ref()), "401": unauthorized.clone(), "404": not_found.clone()}
-            }},
-            "/api/v1/robots": {"get": {"summary": "Robots and their state", "security": read_secured(), "responses": {"401": unauthorized.clone(), "200": ok("robots", json!({"type": "object", "properties": {"robots": {"type": "array", "items": {"$ref": "#/components/schemas/Robot"}}}}))}}},
-            "/api/v1/world": {"get": {"summary": "The world: bounds, obstacles, bins, objects, floor lines, places", "security": read_secured(), "responses": {"401": unauthorized.clone(), "200": ok("the world", json!({"$ref": "#/components/schemas/World"}))}}},
-            "/api/v1/metrics/summary": {"get": {"summary": "Task counts, completion rate, task times", "security": read_secured(), "responses": {"401": unauthorized.clone(), "200": ok("summary", json!({"$ref": "#/components/schemas/Summary"}))}}},
-            "/api/v1/estop": {"post": {
-                "summary": "Latch (true) or reset (false) the emergency stop",
-                "security": secured(),
-                "requestBody": json_body(json!({"type": "object", "additionalProperties": false, "required": ["engaged"], "properties": {"engaged": {"type": "boolean"}}})),
-                "responses": {"200": ok("the latch now", json!({"type": "object", "properties": {"engaged": {"type": "boolean"}}})), "400": bad_request.clone(), "401": unauthorized.clone(), "413": too_large, "415": not_json}
-            }},
-            "/api/v1/ws": {"get": {
-                "summary": "WebSocket: text frames {type: state|task|event}; state ≈10 Hz with poses, LiDAR, paths, objects, estop",
-                "security": read_secured(),
-                "parameters": [{"name": "token", "in": "query", "schema": {"type": "string"}, "description": "the token, for browsers (which cannot set headers on a WebSocket)"}],
-                "responses": {"101": {"description": "switching protocols"}, "401": unauthorized.clone()}
-            }},
-            "/metrics": {"get": {"summary": "Prometheus metrics (off loopback, scrape with `authorization: {credentials: TOKEN}`)", "security": read_secured(), "responses": {"200": {"description": "text exposition 0.0.4", "content": {"text/plain": {}}}, "401": unauthorized}}}
-        }
+        "paths": paths(routes)
     })
+}
+
+/// The `paths` object: every route of the table, under its path and method.
+fn paths<H>(routes: &[Route<H>]) -> Value {
+    let mut paths = Map::new();
+    for route in routes {
+        if let Value::Object(methods) = paths.entry(route.path).or_insert_with(|| Value::Object(Map::new())) {
+            methods.insert(route.verb.key().to_owned(), operation(route));
+        }
+    }
+    Value::Object(paths)
+}
+
+/// One operation object. Its security and the answers it shares with its kind follow from the
+/// route's access rule (401 on every guarded route) and body (400, 413 and 415 on every route
+/// that takes one); its own answers come after and may override them.
+fn operation<H>(route: &Route<H>) -> Value {
+    let mut operation = Map::new();
+    operation.insert("summary".to_owned(), json!(route.summary));
+    match route.access {
+        Access::Open => {}
+        // Reads: the token, or none where reads are public (loopback, `--public-read`).
+        Access::Read => {
+            operation.insert("security".to_owned(), json!([{"bearer": []}, {}]));
+        }
+        Access::Write => {
+            operation.insert("security".to_owned(), json!([{"bearer": []}]));
+        }
+    }
+    if !route.parameters.is_empty() {
+        operation.insert("parameters".to_owned(), Value::Array(route.parameters.clone()));
+    }
+    let mut responses = Map::new();
+    if route.access != Access::Open {
+        responses.insert("401".to_owned(), reply(&Reply::UNAUTHORIZED));
+    }
+    if let Some(schema) = &route.body {
+        operation.insert(
+            "requestBody".to_owned(),
+            json!({"required": true, "content": {"application/json": {"schema": schema}}}),
+        );
+        for (status, shared) in [(400, Reply::BAD_REQUEST), (413, Reply::TOO_LARGE), (415, Reply::NOT_JSON)] {
+            responses.insert(status.to_string(), reply(&shared));
+        }
+    }
+    for (status, own) in &route.replies {
+        responses.insert(status.to_string(), reply(own));
+    }
+    operation.insert("responses".to_owned(), Value::Object(responses));
+    Value::Object(operation)
+}
+
+/// A response object.
+fn reply(reply: &Reply) -> Value {
+    match reply {
+        Reply::Json(description, schema) => {
+            json!({"description": description, "content": {"application/json": {"schema": schema}}})
+        }
+        Reply::Media(description, media_type) => json!({"description": description, "content": {(*media_type): {}}}),
+        Reply::Error(description) => {
+            json!({"description": description, "content": {"application/json": {"schema": schema_ref("Error")}}})
+        }
+        Reply::Empty(description) => json!({"description": description}),
+    }
 }

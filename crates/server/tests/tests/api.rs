@@ -21,30 +21,31 @@ async fn health_ready_and_the_openapi_document_cover_every_route() {
     let (status, doc) = get(&app, "/api/v1/openapi.json").await;
     assert_eq!(status, StatusCode::OK);
     assert_eq!(doc["openapi"], "3.1.0");
-    let routes = [
-        ("/", "get"),
-        ("/assets/app.js", "get"),
-        ("/assets/style.css", "get"),
-        ("/api/v1/health", "get"),
-        ("/api/v1/ready", "get"),
-        ("/api/v1/openapi.json", "get"),
-        ("/api/v1/parse", "post"),
-        ("/api/v1/tasks", "get"),
-        ("/api/v1/tasks", "post"),
-        ("/api/v1/tasks/{id}", "get"),
-        ("/api/v1/tasks/{id}/cancel", "post"),
-        ("/api/v1/tasks/{id}/rerun", "post"),
-        ("/api/v1/robots", "get"),
-        ("/api/v1/world", "get"),
-        ("/api/v1/metrics/summary", "get"),
-        ("/api/v1/estop", "post"),
-        ("/api/v1/ws", "get"),
-        ("/metrics", "get"),
-    ];
-    for (path, method) in routes {
-        assert!(doc["paths"][path][method].is_object(), "{method} {path} is missing from the OpenAPI document");
+    // The router and the document are built from one route table (whose unit test checks the
+    // document against it); here every documented operation must be served: answered by its
+    // handler, not by the router's 404 for an unknown path or its 405 for an unknown method.
+    let mut operations = Vec::new();
+    for (path, item) in doc["paths"].as_object().unwrap() {
+        for method in item.as_object().unwrap().keys() {
+            operations.push((path.clone(), method.to_uppercase()));
+        }
     }
-    assert_eq!(doc["paths"].as_object().unwrap().len(), 17, "no undocumented extras");
+    assert!(operations.contains(&("/api/v1/tasks".to_owned(), "POST".to_owned())), "{operations:?}");
+    for (path, method) in &operations {
+        // Task 999 does not exist and `{}` lacks every required field: nothing is changed.
+        let uri = path.replace("{id}", "999");
+        let body = (method == "POST").then_some("{}");
+        let (status, answer) = call(&app, method, &uri, Some(TOKEN), body).await;
+        assert_ne!(status, StatusCode::METHOD_NOT_ALLOWED, "{method} {path}: {answer}");
+        let message = answer["error"]["message"].as_str().unwrap_or_default();
+        assert!(!message.starts_with("no route for"), "{method} {path}: {answer}");
+    }
+    // What the loop would have seen for an operation nobody serves.
+    let (status, answer) = call(&app, "GET", "/api/v1/nowhere", Some(TOKEN), None).await;
+    assert_error(status, &answer, 404, "not_found");
+    assert_eq!(answer["error"]["message"], "no route for GET /api/v1/nowhere");
+    let (status, answer) = call(&app, "DELETE", "/api/v1/tasks", Some(TOKEN), None).await;
+    assert_error(status, &answer, 405, "method_not_allowed");
     // Every $ref resolves.
     let text = doc.to_string();
     for reference in text.split("\"$ref\":\"#/components/schemas/").skip(1) {
