@@ -4,9 +4,10 @@
 use std::net::SocketAddr;
 use std::sync::Arc;
 
+use crate::config::{ReadAccess, ServerConfig};
 use crate::error::ServerError;
+use crate::server::{Server, serve};
 use crate::session_exec::{RobotFactory, SessionExecutor, SessionParser};
-use crate::state::{ReadAccess, Server, ServerConfig, serve};
 
 /// Everything `ferrobot serve` takes.
 #[derive(Clone, Debug)]

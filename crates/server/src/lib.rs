@@ -63,11 +63,23 @@
 //! (64 KiB by default) get 413 JSON; malformed ones, arrays and other non-objects get 400 JSON
 //! naming the problem in JSON terms; unknown fields are errors; commands are 1–1000
 //! characters. CORS is off unless an origin is configured; a panicking handler answers 500 JSON.
+//!
+//! ## Modules, bottom up
+//! Each module names only modules above it in this list, so each reads knowing only those
+//! (`tests/tests/layers.rs` fails on an import circle): `clock`, `error`, `metrics`,
+//! `telemetry` (the world as JSON), `route` (what one route is), `executor` (the traits the
+//! server runs tasks and parses commands through); `db` (the queue); `config`; `session_exec`
+//! (those traits on a `ferrobot_task::Session`); `state` (what handlers and the worker share);
+//! `body` (the JSON body extractor); `openapi`; `worker` (the task thread); `api` (the route
+//! table and its handlers); `server` (start, router, shutdown); `launch` (`ferrobot serve`);
+//! `client` (`ferrobot client`).
 #![deny(missing_docs)]
 
 mod api;
+mod body;
 mod client;
 mod clock;
+mod config;
 mod db;
 mod error;
 mod executor;
@@ -75,15 +87,17 @@ mod launch;
 mod metrics;
 mod openapi;
 mod route;
+mod server;
 mod session_exec;
 mod state;
 mod telemetry;
 mod worker;
 
 pub use client::{BenchConfig, BenchReport, SubmitRequest, bench, submit};
+pub use config::{ReadAccess, ServerConfig};
 pub use db::{Backend, Db, FinishedTask, InterruptPolicy, Outcome, Task, TaskStatus};
 pub use error::ServerError;
 pub use executor::{CommandParser, Executor, ExecutorFactory, Parsed};
 pub use launch::{ServeOptions, serve_blocking};
+pub use server::{Server, Stopped, serve};
 pub use session_exec::{RobotFactory, SESSION_TTL, SessionExecutor, SessionParser};
-pub use state::{ReadAccess, Server, ServerConfig, Stopped, serve};

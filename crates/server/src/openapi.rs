@@ -3,6 +3,7 @@
 
 use serde_json::{Map, Value, json};
 
+use crate::body::MAX_COMMAND_CHARS;
 use crate::route::{Access, Reply, Route};
 
 /// A reference to one of the document's schemas.
@@ -72,7 +73,7 @@ pub(crate) fn document<H>(routes: &[Route<H>]) -> Value {
             "additionalProperties": false,
             "description": "exactly one of command and spec; a spec gets the same checks as a command (422 when it does not fit the world) and its task's command is the spec in words",
             "properties": {
-                "command": {"type": "string", "minLength": 1, "maxLength": crate::api::MAX_COMMAND_CHARS},
+                "command": {"type": "string", "minLength": 1, "maxLength": MAX_COMMAND_CHARS},
                 "spec": {"$ref": "#/components/schemas/TaskSpec"},
                 "session": {"$ref": "#/components/schemas/Session"}
             }
@@ -82,7 +83,7 @@ pub(crate) fn document<H>(routes: &[Route<H>]) -> Value {
             "additionalProperties": false,
             "required": ["command"],
             "properties": {
-                "command": {"type": "string", "minLength": 1, "maxLength": crate::api::MAX_COMMAND_CHARS},
+                "command": {"type": "string", "minLength": 1, "maxLength": MAX_COMMAND_CHARS},
                 "session": {"$ref": "#/components/schemas/Session"}
             }
         },

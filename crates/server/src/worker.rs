@@ -13,7 +13,7 @@ use serde_json::json;
 
 use crate::db::{Outcome, Task, TaskStatus};
 use crate::executor::{Executor, ExecutorFactory};
-use crate::state::{Shared, Snapshot};
+use crate::state::Shared;
 use crate::telemetry;
 
 /// Wall time between state frames (≈10 Hz).
@@ -258,12 +258,5 @@ fn run_task(
                 std::thread::sleep(Duration::from_millis(200));
             }
         }
-    }
-}
-
-impl Snapshot {
-    /// Empty until the worker publishes.
-    pub(crate) fn empty() -> Snapshot {
-        Snapshot { world: "{}".into(), robots: "{\"robots\":[]}".into(), state_frame: "{}".into() }
     }
 }

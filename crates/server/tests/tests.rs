@@ -6,6 +6,8 @@
 mod api;
 #[path = "tests/common.rs"]
 mod common;
+#[path = "tests/layers.rs"]
+mod layers;
 #[path = "tests/socket.rs"]
 mod socket;
 #[path = "tests/startup.rs"]

@@ -1,0 +1,225 @@
+//! The running server: start (database, token, recovery, the worker thread), the router, and
+//! graceful shutdown.
+
+use std::sync::atomic::{AtomicBool, AtomicI64, AtomicU64, Ordering};
+use std::sync::mpsc::channel;
+use std::sync::{Arc, Mutex, OnceLock, RwLock};
+
+use rand::RngCore as _;
+use tokio::sync::broadcast;
+
+use crate::config::{ReadAccess, ServerConfig};
+use crate::db::{Backend, Db};
+use crate::error::ServerError;
+use crate::executor::{CommandParser, ExecutorFactory};
+use crate::metrics::Metrics;
+use crate::state::{Shared, Snapshot};
+
+/// What a graceful [`Server::shutdown`] did with the task that was running.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Stopped {
+    /// The task that was running, now `interrupted` (empty when none ran).
+    pub interrupted: Vec<i64>,
+    /// Its queued copy (policy `requeue`), which the next start runs.
+    pub requeued: Vec<i64>,
+}
+
+/// A started server: the database is migrated, the worker runs, [`Server::router`] serves.
+pub struct Server {
+    shared: Arc<Shared>,
+    worker: Option<std::thread::JoinHandle<()>>,
+    token_generated: bool,
+    interrupted: Vec<i64>,
+    requeued: Vec<i64>,
+}
+
+const TOKEN_KEY: &str = "api_token";
+
+impl Server {
+    /// Connects to the database, applies migrations, recovers interrupted tasks, settles the
+    /// token and starts the worker (which builds its executor with `executor`).
+    pub async fn start(
+        config: ServerConfig,
+        executor: ExecutorFactory,
+        parser: Arc<dyn CommandParser>,
+    ) -> Result<Server, ServerError> {
+        if !(config.speed.is_finite() && config.speed > 0.0) {
+            return Err(ServerError::Config {
+                field: "--speed",
+                message: format!("{} is not a positive number", config.speed),
+            });
+        }
+        let db = Db::connect(&config.database_url).await?;
+        match Server::start_on(db.clone(), config, executor, parser).await {
+            Ok(server) => Ok(server),
+            Err(error) => {
+                // A failed start leaves no database file behind that it created.
+                db.close_and_remove_created().await;
+                Err(error)
+            }
+        }
+    }
+
+    async fn start_on(
+        db: Db,
+        config: ServerConfig,
+        executor: ExecutorFactory,
+        parser: Arc<dyn CommandParser>,
+    ) -> Result<Server, ServerError> {
+        let (token, token_generated) = match config.token {
+            Some(token) if token.trim().is_empty() => {
+                return Err(ServerError::Config { field: "--token", message: "the token is empty".to_owned() });
+            }
+            Some(token) => (token, false),
+            None => match db.setting(TOKEN_KEY).await? {
+                Some(token) => (token, false),
+                None => {
+                    let mut bytes = [0u8; 24];
+                    rand::rng().fill_bytes(&mut bytes);
+                    let fresh: String = bytes.iter().map(|b| format!("{b:02x}")).collect();
+                    let stored = db.setting_or_insert(TOKEN_KEY, &fresh).await?;
+                    let generated = stored == fresh;
+                    (stored, generated)
+                }
+            },
+        };
+        let (interrupted, requeued) = db.recover_interrupted(config.on_interrupt).await?;
+        let (wake_tx, wake_rx) = channel();
+        let (frames, _) = broadcast::channel(256);
+        let shared = Arc::new(Shared {
+            db,
+            token,
+            speed: config.speed,
+            body_limit: config.body_limit,
+            cors_origin: config.cors_origin,
+            read_access: config.read_access,
+            on_interrupt: config.on_interrupt,
+            running_task: AtomicI64::new(0),
+            parser,
+            metrics: Metrics::default(),
+            frames,
+            snapshot: RwLock::new(Snapshot::empty()),
+            estop_slot: OnceLock::new(),
+            cancel_requested: AtomicI64::new(0),
+            shutdown: AtomicBool::new(false),
+            wake: Mutex::new(wake_tx),
+            queue_gate: tokio::sync::RwLock::new(()),
+            generation: AtomicU64::new(0),
+            summary_cache: Mutex::new(None),
+        });
+        let (ready_tx, ready_rx) = tokio::sync::oneshot::channel();
+        let worker = crate::worker::spawn(shared.clone(), executor, wake_rx, ready_tx)
+            .map_err(|e| ServerError::Worker(format!("the OS refused to start its thread: {e}")))?;
+        match ready_rx.await {
+            Ok(Ok(())) => {}
+            Ok(Err(message)) => return Err(ServerError::World(message)),
+            Err(_) => return Err(ServerError::Worker("it ended before the world was built".to_owned())),
+        }
+        Ok(Server {
+            shared,
+            worker: Some(worker),
+            token_generated,
+            interrupted,
+            requeued: requeued.iter().map(|t| t.id).collect(),
+        })
+    }
+
+    /// The HTTP application (every route, middleware included).
+    pub fn router(&self) -> axum::Router {
+        crate::api::router(self.shared.clone(), axum::Router::new())
+    }
+
+    /// The application with `extra` routes mounted under the same middleware (authentication,
+    /// latency metrics, panic guard): for extensions, and tests of the middleware itself.
+    pub fn router_with(&self, extra: axum::Router<()>) -> axum::Router {
+        crate::api::router(self.shared.clone(), extra.with_state(()))
+    }
+
+    /// The bearer token POSTs need.
+    pub fn token(&self) -> &str {
+        &self.shared.token
+    }
+
+    /// Whether this start generated (and stored) the token.
+    pub fn token_generated(&self) -> bool {
+        self.token_generated
+    }
+
+    /// Tasks this start found left `running` and marked `interrupted`.
+    pub fn interrupted(&self) -> &[i64] {
+        &self.interrupted
+    }
+
+    /// The queued copies made of them (policy `requeue`).
+    pub fn requeued(&self) -> &[i64] {
+        &self.requeued
+    }
+
+    /// `sqlite` or `postgres`.
+    pub fn backend(&self) -> Backend {
+        self.shared.db.backend()
+    }
+
+    /// The SQLite file this start created (it did not exist before).
+    pub fn database_created(&self) -> Option<&std::path::Path> {
+        self.shared.db.created_file()
+    }
+
+    /// Who may read without the token.
+    pub fn read_access(&self) -> ReadAccess {
+        self.shared.read_access
+    }
+
+    /// Stops the worker and waits for it; then the task it was running (halted mid-way) is
+    /// marked `interrupted` and, by the restart policy, re-queued for the next start, as a
+    /// start after a crash would. Should that write fail, the row stays `running` and the next
+    /// start recovers it (the failure is logged on stderr).
+    pub async fn shutdown(mut self) -> Stopped {
+        self.signal_stop();
+        if let Some(worker) = self.worker.take() {
+            let _ = tokio::task::spawn_blocking(move || worker.join()).await;
+        }
+        // The worker has returned, so no `running` frame can follow: this id is final.
+        let running = self.shared.running_task.swap(0, Ordering::SeqCst);
+        if running == 0 {
+            return Stopped::default();
+        }
+        match self.shared.db.interrupt_on_shutdown(running, self.shared.on_interrupt).await {
+            Ok((interrupted, copies)) => {
+                for copy in &copies {
+                    self.shared.task_changed(copy);
+                }
+                Stopped { interrupted, requeued: copies.iter().map(|t| t.id).collect() }
+            }
+            Err(error) => {
+                eprintln!("ferrobot-server: shutdown: marking task {running} interrupted: {error}");
+                Stopped::default()
+            }
+        }
+    }
+
+    fn signal_stop(&self) {
+        self.shared.shutdown.store(true, Ordering::SeqCst);
+        self.shared.wake_worker();
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        // Signal only: joining here could block the runtime the worker needs to finish.
+        self.signal_stop();
+    }
+}
+
+/// Serves `router` on `listener` until `shutdown` resolves.
+pub async fn serve(
+    listener: tokio::net::TcpListener,
+    router: axum::Router,
+    shutdown: impl std::future::Future<Output = ()> + Send + 'static,
+) -> Result<(), ServerError> {
+    let address = listener.local_addr().map(|a| a.to_string()).unwrap_or_default();
+    axum::serve(listener, router)
+        .with_graceful_shutdown(shutdown)
+        .await
+        .map_err(|e| ServerError::Io { address, message: e.to_string() })
+}
