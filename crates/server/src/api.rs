@@ -24,9 +24,9 @@ use crate::body::{BodyShape, JsonBody, MAX_COMMAND_CHARS, json_kind, plain_serde
 use crate::config::ReadAccess;
 use crate::db::{Task, TaskStatus};
 use crate::error::{ApiError, error_body};
-use crate::executor::Parsed;
 use crate::openapi::{id_parameter, schema_ref};
 use crate::route::{Access, Reply, Route, Verb};
+use crate::runner::Parsed;
 use crate::state::{AppState, Shared};
 
 type ApiResult = Result<Response, ApiError>;

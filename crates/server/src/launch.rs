@@ -7,7 +7,7 @@ use std::sync::Arc;
 use crate::config::{ReadAccess, ServerConfig};
 use crate::error::ServerError;
 use crate::server::{Server, serve};
-use crate::session_exec::{RobotFactory, SessionExecutor, SessionParser};
+use crate::session_runner::{RobotFactory, SessionExecutor, SessionParser};
 
 /// Everything `ferrobot serve` takes.
 #[derive(Clone, Debug)]

@@ -67,12 +67,13 @@
 //! ## Modules, bottom up
 //! Each module names only modules above it in this list, so each reads knowing only those
 //! (`tests/tests/layers.rs` fails on an import circle): `clock`, `error`, `metrics`,
-//! `telemetry` (the world as JSON), `route` (what one route is), `executor` (the traits the
-//! server runs tasks and parses commands through); `db` (the queue); `config`; `session_exec`
-//! (those traits on a `ferrobot_task::Session`); `state` (what handlers and the worker share);
-//! `body` (the JSON body extractor); `openapi`; `worker` (the task thread); `api` (the route
-//! table and its handlers); `server` (start, router, shutdown); `launch` (`ferrobot serve`);
-//! `client` (`ferrobot client`).
+//! `telemetry` (the world as JSON), `route` (what one route is), `runner` (the traits the
+//! server runs tasks and parses commands through: [`Executor`], [`CommandParser`]); `db` (the
+//! queue); `config`; `session_runner` (those traits on a `ferrobot_task::Session`:
+//! [`SessionExecutor`], [`SessionParser`]); `state` (what handlers and the worker share); `body`
+//! (the JSON body extractor); `openapi`; `task_worker` (the thread that owns the robot and runs
+//! the queue); `api` (the route table and its handlers); `server` (start, router, shutdown);
+//! `launch` (`ferrobot serve`); `client` (`ferrobot client`).
 #![deny(missing_docs)]
 
 mod api;
@@ -82,22 +83,22 @@ mod clock;
 mod config;
 mod db;
 mod error;
-mod executor;
 mod launch;
 mod metrics;
 mod openapi;
 mod route;
+mod runner;
 mod server;
-mod session_exec;
+mod session_runner;
 mod state;
+mod task_worker;
 mod telemetry;
-mod worker;
 
 pub use client::{BenchConfig, BenchReport, SubmitRequest, bench, submit};
 pub use config::{ReadAccess, ServerConfig};
 pub use db::{Backend, Db, FinishedTask, InterruptPolicy, Outcome, Task, TaskStatus};
 pub use error::ServerError;
-pub use executor::{CommandParser, Executor, ExecutorFactory, Parsed};
 pub use launch::{ServeOptions, serve_blocking};
+pub use runner::{CommandParser, Executor, ExecutorFactory, Parsed};
 pub use server::{Server, Stopped, serve};
-pub use session_exec::{RobotFactory, SESSION_TTL, SessionExecutor, SessionParser};
+pub use session_runner::{RobotFactory, SESSION_TTL, SessionExecutor, SessionParser};

@@ -11,8 +11,8 @@ use tokio::sync::broadcast;
 use crate::config::{ReadAccess, ServerConfig};
 use crate::db::{Backend, Db};
 use crate::error::ServerError;
-use crate::executor::{CommandParser, ExecutorFactory};
 use crate::metrics::Metrics;
+use crate::runner::{CommandParser, ExecutorFactory};
 use crate::state::{Shared, Snapshot};
 
 /// What a graceful [`Server::shutdown`] did with the task that was running.
@@ -108,7 +108,7 @@ impl Server {
             summary_cache: Mutex::new(None),
         });
         let (ready_tx, ready_rx) = tokio::sync::oneshot::channel();
-        let worker = crate::worker::spawn(shared.clone(), executor, wake_rx, ready_tx)
+        let worker = crate::task_worker::spawn(shared.clone(), executor, wake_rx, ready_tx)
             .map_err(|e| ServerError::Worker(format!("the OS refused to start its thread: {e}")))?;
         match ready_rx.await {
             Ok(Ok(())) => {}

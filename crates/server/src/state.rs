@@ -10,8 +10,8 @@ use tokio::sync::broadcast;
 
 use crate::config::ReadAccess;
 use crate::db::{Db, InterruptPolicy, Task, TaskStatus};
-use crate::executor::CommandParser;
 use crate::metrics::Metrics;
+use crate::runner::CommandParser;
 
 /// The state axum hands every handler and middleware.
 pub(crate) type AppState = Arc<Shared>;

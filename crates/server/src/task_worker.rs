@@ -12,7 +12,7 @@ use ferrobot_task::{Observer, TaskEvent, TaskSpec};
 use serde_json::json;
 
 use crate::db::{Outcome, Task, TaskStatus};
-use crate::executor::{Executor, ExecutorFactory};
+use crate::runner::{Executor, ExecutorFactory};
 use crate::state::Shared;
 use crate::telemetry;
 

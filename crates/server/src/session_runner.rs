@@ -1,4 +1,6 @@
-//! The production executor and parser: `ferrobot_task::Session`, `parse_command` and `resolve`.
+//! The production implementations of `runner.rs`'s traits: [`SessionExecutor`], a
+//! `ferrobot_task::Session` on a robot, and [`SessionParser`], `parse_command` then `resolve`
+//! against the worker's latest world model, with one conversation per session id.
 
 use std::collections::HashMap;
 use std::sync::{Mutex, RwLock};
@@ -7,7 +9,7 @@ use std::time::{Duration, Instant};
 use ferrobot_core::robot::Robot;
 use ferrobot_task::{Clarification, EStop, Observer, RunOptions, Session, TaskReport, TaskSpec, WorldModel};
 
-use crate::executor::{CommandParser, Executor, ExecutorFactory, Parsed};
+use crate::runner::{CommandParser, Executor, ExecutorFactory, Parsed};
 
 /// The production executor: a [`ferrobot_task::Session`] on a robot.
 pub struct SessionExecutor {

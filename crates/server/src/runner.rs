@@ -1,7 +1,9 @@
-//! What the server runs tasks with. The worker thread owns an [`Executor`] (the robot is driven
-//! from one thread only); request handlers understand commands through a
-//! [`CommandParser`], which must answer while a task is running, so it reads a snapshot of the
-//! world model the worker publishes instead of waiting for the executor.
+//! The two traits the server runs tasks and parses commands through, so it needs no particular
+//! robot or parser (`session_runner.rs` implements both on a `ferrobot_task::Session`). The task
+//! worker thread owns an [`Executor`] (the robot is driven from one thread only); request
+//! handlers understand commands through a [`CommandParser`], which must answer while a task is
+//! running, so it reads a snapshot of the world model the worker publishes instead of waiting
+//! for the executor.
 
 use ferrobot_core::robot::Robot;
 use ferrobot_task::{Clarification, EStop, Observer, TaskReport, TaskSpec, WorldModel};
