@@ -14,6 +14,7 @@ macro_rules! outln {
 
 mod bench;
 mod bt;
+#[cfg(feature = "server")]
 mod client;
 mod demo;
 mod kin;
@@ -23,6 +24,7 @@ mod output;
 mod perceive;
 mod plan;
 mod rl;
+#[cfg(feature = "server")]
 mod serve;
 mod sim;
 mod suggest;
@@ -83,8 +85,10 @@ enum Command {
     #[command(subcommand)]
     Ml(ml::MlCommand),
     /// Serve the dashboard and the task API, running tasks in the simulator (SQLite or PostgreSQL).
+    #[cfg(feature = "server")]
     Serve(serve::ServeCommand),
     /// Talk to a running `ferrobot serve`: submit tasks, load it (`bench server`).
+    #[cfg(feature = "server")]
     #[command(subcommand)]
     Client(client::ClientCommand),
     // (command list: add variants above this line)
@@ -92,7 +96,7 @@ enum Command {
 
 /// Benchmarks owned by an area are reachable both as `ferrobot <area> bench` and, for the
 /// contract names the issues use, as `ferrobot bench <name>`.
-const BENCH_ALIASES: [(&str, &str); 9] = [
+const BENCH_ALIASES: &[(&str, &str)] = &[
     ("bt", "bt"),
     ("sim", "sim"),
     ("orca", "swarm"),
@@ -101,6 +105,7 @@ const BENCH_ALIASES: [(&str, &str); 9] = [
     ("arm", "kin"),
     ("sample", "plan"),
     ("tasks", "task"),
+    #[cfg(feature = "server")]
     ("server", "client"),
 ];
 
@@ -127,7 +132,9 @@ fn main() {
         Command::Perceive(command) => perceive::run(command),
         Command::Task(command) => task::run(command),
         Command::Ml(command) => ml::run(command),
+        #[cfg(feature = "server")]
         Command::Serve(command) => serve::run(command),
+        #[cfg(feature = "server")]
         Command::Client(command) => client::run(command),
         // (dispatch: add arms above this line)
     };
