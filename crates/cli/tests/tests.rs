@@ -198,6 +198,7 @@ mod docs;
 mod exit_codes;
 mod ml;
 mod ompl_log;
+#[cfg(feature = "server")]
 mod server;
 mod task;
 
