@@ -12,9 +12,9 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, TaskError};
-use crate::exec::{Detector, RunOptions};
 use crate::metrics::{TaskMetrics, aggregate};
 use crate::report::NoObserver;
+use crate::run_state::{Detector, RunOptions};
 use crate::session::Session;
 
 /// Builds the robot of bench world `seed` in its starting state: called once per world to check

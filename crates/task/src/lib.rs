@@ -42,41 +42,44 @@ mod bench;
 mod error;
 mod exec;
 mod faults;
+mod grounded_plan;
 mod guarded;
 mod lang;
 mod llm;
 mod metrics;
-mod model;
+mod navigate;
 mod order;
 mod perceive;
-mod plan;
+mod planning_map;
 mod recovery;
 mod report;
 mod resolve;
+mod run_state;
 mod safety;
 mod session;
 mod skills;
 mod spec;
 mod tree;
-mod world;
+mod world_model;
 // (module list: add `mod <name>;` above this line)
 
 pub use bench::{BenchReport, RobotFactory, read_instructions, run_bench};
 pub use error::{Result, TaskError};
-pub use exec::{Detector, RunOptions, run_plan};
+pub use exec::run_plan;
 pub use faults::Faults;
+pub use grounded_plan::{Action, Delivery, Destination, Plan};
 pub use guarded::{GuardedRobot, SendOutcome};
 pub use lang::{Context, parse_command, vocabulary};
 pub use llm::{LlmPlanner, spec_from_json, spec_schema};
 pub use metrics::{Aggregate, TaskMetrics, aggregate, percentile};
-pub use model::{BinInfo, ModelSource, ObjectInfo, PlaceInfo, PlaceKind, RobotInfo, SolidInfo, WorldModel};
 pub use order::{DISCOUNT, EXACT_MAX, OrderProblem, object_value};
-pub use plan::{Action, Delivery, Destination, Plan};
 pub use report::{EStop, NoObserver, Observer, TaskEvent, TaskReport};
 pub use resolve::{NEAR_MAX_M, NEAR_SLACK_M, NEXT_TO_OFFSET_M, resolve};
+pub use run_state::{Detector, RunOptions};
 pub use safety::{
     ESTOP_DECEL_MPS2, Intervention, RobotState, SafetyLimits, SafetyMonitor, check_command, check_grip_force,
 };
 pub use session::Session;
 pub use spec::{Clarification, ClarificationKind, Location, ObjectQuery, Selector, Size, Step, TaskSpec};
+pub use world_model::{BinInfo, ModelSource, ObjectInfo, PlaceInfo, PlaceKind, RobotInfo, SolidInfo, WorldModel};
 // (re-exports: add `pub use <name>::…;` above this line)

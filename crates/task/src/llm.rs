@@ -16,8 +16,8 @@ use serde_json::{Value, json};
 
 use crate::error::TaskError;
 use crate::lang::{COLOURS, same_kind};
-use crate::model::WorldModel;
 use crate::spec::{Location, ObjectQuery, Selector, Step, TaskSpec};
+use crate::world_model::WorldModel;
 
 /// How long to wait for the TCP connection.
 const CONNECT_TIMEOUT: Duration = Duration::from_secs(10);

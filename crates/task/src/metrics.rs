@@ -34,7 +34,7 @@ pub struct TaskMetrics {
     /// Simulated time executing (s).
     pub execution_s: f64,
     /// Where the world model came from.
-    pub model_source: crate::model::ModelSource,
+    pub model_source: crate::world_model::ModelSource,
 }
 
 impl TaskMetrics {

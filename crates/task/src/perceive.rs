@@ -10,10 +10,10 @@
 use ferrobot_core::hardware::{CameraKind, CameraSpec};
 use ferrobot_core::{Command, Vec2};
 
-use crate::exec::{Cause, Exec};
-use crate::model::ObjectInfo;
-use crate::skills::{Navigator, Poll};
+use crate::navigate::{Navigator, Poll};
+use crate::run_state::{Cause, Exec};
 use crate::spec::ObjectQuery;
+use crate::world_model::ObjectInfo;
 
 /// Side of the top-down search window (m).
 pub(crate) const SEARCH_VIEW_M: f64 = 3.0;

@@ -5,9 +5,10 @@
 
 use ferrobot_core::Vec2;
 
-use crate::exec::{Cause, Exec, SkillSpec};
+use crate::navigate::{Navigator, approach_point};
 use crate::report::TaskEvent;
-use crate::skills::{Navigator, Run, approach_point};
+use crate::run_state::{Cause, Exec, SkillSpec};
+use crate::skills::Run;
 
 /// Whether recovery `kind` addresses failure `cause`.
 pub(crate) fn handles(kind: &str, cause: Cause) -> bool {

@@ -79,7 +79,7 @@ pub struct TaskReport {
     /// Simulated time spent executing skills (s).
     pub execution_s: f64,
     /// Where the world model came from (`ground_truth` / `perception`).
-    pub model_source: crate::model::ModelSource,
+    pub model_source: crate::world_model::ModelSource,
     /// Every event, in order.
     pub events: Vec<TaskEvent>,
     /// The behavior tree that ran, as BT.CPP v4 XML.
@@ -103,7 +103,7 @@ impl TaskReport {
             detection_s: 0.0,
             planning_s: 0.0,
             execution_s: 0.0,
-            model_source: crate::model::ModelSource::GroundTruth,
+            model_source: crate::world_model::ModelSource::GroundTruth,
             events: Vec::new(),
             tree_xml: String::new(),
         }

@@ -13,10 +13,10 @@
 //! - Ambiguous answers describe each candidate by the closest landmark (place or bin) that singles
 //!   it out, and suggest phrases the parser reads back ("the red ball near n2").
 
+use crate::grounded_plan::{Action, Delivery, Destination, Plan};
 use crate::lang::{Context, DEFAULT_WAIT_S, describe, edit_distance, i_can, same_kind};
-use crate::model::{ObjectInfo, PlaceKind, WorldModel};
-use crate::plan::{Action, Delivery, Destination, Plan};
 use crate::spec::{Clarification, ClarificationKind, Location, ObjectQuery, Selector, Size, Step, TaskSpec};
+use crate::world_model::{ObjectInfo, PlaceKind, WorldModel};
 
 /// "near X" keeps objects at most this much farther from X than the closest one (m; less when
 /// the closest is nearer than twice this).
@@ -495,7 +495,7 @@ impl<'a> Resolver<'a> {
             }
             // Ground truth is complete: what it lacks does not exist. Perception may simply not
             // have seen it yet, so the robot goes looking.
-            if self.model.source == crate::model::ModelSource::GroundTruth {
+            if self.model.source == crate::world_model::ModelSource::GroundTruth {
                 return Err(self.not_found(q));
             }
         }
@@ -852,7 +852,7 @@ impl<'a> Resolver<'a> {
         ))
     }
 
-    fn bin_destination(&self, b: &crate::model::BinInfo) -> (Destination, Location) {
+    fn bin_destination(&self, b: &crate::world_model::BinInfo) -> (Destination, Location) {
         (
             Destination { label: b.name.clone(), point: b.position, bin: Some(b.name.clone()) },
             Location::Bin { name: Some(b.name.clone()), colour: None },
@@ -903,7 +903,7 @@ fn closest_name<'n>(name: &str, names: impl Iterator<Item = &'n str>) -> Option<
         .map(|(_, k)| k)
 }
 
-fn bin_words(b: &crate::model::BinInfo) -> String {
+fn bin_words(b: &crate::world_model::BinInfo) -> String {
     match &b.colour {
         Some(c) => format!("{} ({c})", b.name),
         None => b.name.clone(),

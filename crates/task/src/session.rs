@@ -3,12 +3,13 @@
 
 use ferrobot_core::robot::Robot;
 
-use crate::exec::{Detector, RunOptions, run_plan_perceiving};
+use crate::exec::run_plan_perceiving;
 use crate::lang::{Context, parse_command};
-use crate::model::{ObjectInfo, WorldModel};
 use crate::report::{EStop, Observer, TaskReport};
 use crate::resolve::resolve;
+use crate::run_state::{Detector, RunOptions};
 use crate::spec::{Clarification, TaskSpec};
+use crate::world_model::{ObjectInfo, WorldModel};
 
 /// A robot taking commands one after another. The robot is anything behind ferrobot-core's
 /// [`Robot`] seam: the simulator's [`SimulatedRobot`](https://docs.rs/ferrobot-sim), a ROS 2

@@ -12,11 +12,12 @@ use ferrobot_bt::{
 };
 use ferrobot_core::Vec2;
 
-use crate::exec::{Cause, Exec, Progress, Shared, SkillSpec, TransitionBuffer, lock};
+use crate::grounded_plan::{Action, Delivery, Plan};
+use crate::navigate::{Poll, path_length};
 use crate::order::{OrderProblem, object_value};
-use crate::plan::{Action, Delivery, Plan};
 use crate::recovery::{kinds_for, start_recovery};
-use crate::skills::{Poll, Run, path_length, start_skill, update_skill};
+use crate::run_state::{Cause, Exec, Progress, Shared, SkillSpec, TransitionBuffer, lock};
+use crate::skills::{Run, start_skill, update_skill};
 
 /// The ids of the skill leaves.
 pub(crate) const LEAVES: [&str; 10] =
@@ -74,7 +75,7 @@ impl Builder<'_> {
     }
 
     fn object(&self, name: &str) -> Result<usize, String> {
-        if self.ex.detector == crate::exec::Detector::Perception {
+        if self.ex.detector == crate::run_state::Detector::Perception {
             // The perception model names what it saw; the actuator acts on the simulated object
             // nearest the detection.
             return crate::perceive::actuated_object(self.ex, name)
@@ -142,7 +143,7 @@ impl Builder<'_> {
                 };
                 self.leaf(id, &label, spec, depth);
             }
-            Action::Find { query, candidates } if self.ex.detector == crate::exec::Detector::Perception => {
+            Action::Find { query, candidates } if self.ex.detector == crate::run_state::Detector::Perception => {
                 let hints = candidates
                     .iter()
                     .filter_map(|c| self.ex.perceived.iter().find(|o| &o.name == c).map(|o| o.position))

@@ -4,6 +4,7 @@ mod bench;
 mod estop;
 mod exec;
 mod lang;
+mod layering;
 mod llm;
 mod metrics;
 mod order;

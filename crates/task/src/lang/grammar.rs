@@ -3,7 +3,7 @@
 //! with its object phrase(s) and location. Backtracking is by saved positions, so every
 //! alternative is tried in the order written here and the first that fits wins.
 
-use super::Context;
+use super::context::Context;
 use super::lexicon::{self, VOCABULARY};
 use super::tokenizer::{Tok, tokenize};
 use crate::spec::{Clarification, ClarificationKind, Location, ObjectQuery, Selector, Size, Step, TaskSpec};

@@ -5,9 +5,12 @@
 //! `kitchen`, `shelf_a`) are accepted where a name fits and checked by [`crate::resolve`].
 //! [`Context`] carries "it", "them" and "there" from one clause and one command to the next.
 
+mod context;
 mod grammar;
 mod lexicon;
 mod tokenizer;
+
+pub use context::Context;
 
 pub(crate) use grammar::{DEFAULT_WAIT_S, describe, i_can};
 pub(crate) use lexicon::{COLOURS, edit_distance, same_kind};
@@ -17,52 +20,7 @@ pub(crate) fn is_kind_word(word: &str) -> bool {
     lexicon::kind(word).is_some()
 }
 
-use crate::spec::{Clarification, Location, ObjectQuery, TaskSpec};
-
-/// What earlier clauses and commands referred to, so "it", "them", "that one" and "there" can be
-/// understood. The parser reads it; [`crate::resolve`] writes it with the grounded names, so keep
-/// one `Context` per conversation (the REPL and the server do).
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Context {
-    /// The objects referred to last, as queries: by name once [`crate::resolve`] has grounded
-    /// them, as said ("the red ball") within a command that is still being parsed. "it" needs
-    /// exactly one; "them" takes all.
-    pub objects: Vec<ObjectQuery>,
-    /// The place referred to last, in a form that needs no context (never
-    /// [`Location::There`]): what "there" means.
-    pub place: Option<Location>,
-    /// A command waiting for the answer to "which one?": the spec and the query that matched
-    /// more than one object. Set by [`crate::resolve`]; a reply that is only an object phrase
-    /// ("the one near n2", "the red ball near red_bin") is read as that answer.
-    pub pending: Option<(TaskSpec, ObjectQuery)>,
-}
-
-impl Context {
-    /// An empty context: "it" and "there" mean nothing yet.
-    pub fn new() -> Context {
-        Context::default()
-    }
-
-    /// Remembers grounded objects by name: what "it"/"them" mean from now on.
-    pub fn remember_objects<S: AsRef<str>>(&mut self, names: &[S]) {
-        self.objects = names
-            .iter()
-            .map(|n| ObjectQuery { name: Some(n.as_ref().to_string()), ..ObjectQuery::default() })
-            .collect();
-    }
-
-    /// Remembers a place: what "there" means from now on. `There` itself is ignored.
-    pub fn remember_place(&mut self, place: Location) {
-        if place != Location::There {
-            self.place = Some(place);
-        }
-    }
-
-    /// Forgets everything.
-    pub fn clear(&mut self) {
-        *self = Context::default();
-    }
-}
+use crate::spec::{Clarification, TaskSpec};
 
 /// Parses an English command into a [`TaskSpec`], or explains why it can't.
 ///
