@@ -5,15 +5,21 @@
 //! `kitchen`, `shelf_a`) are accepted where a name fits and checked by [`crate::resolve`].
 //! [`Context`] carries "it", "them" and "there" from one clause and one command to the next.
 
+mod clause;
 mod context;
 mod grammar;
 mod lexicon;
+mod location;
+mod object;
+mod parser;
 mod tokenizer;
 
 pub use context::Context;
 
-pub(crate) use grammar::{DEFAULT_WAIT_S, describe, i_can};
+pub(crate) use clause::DEFAULT_WAIT_S;
 pub(crate) use lexicon::{COLOURS, edit_distance, same_kind};
+pub(crate) use object::describe;
+pub(crate) use parser::i_can;
 
 /// Whether `word` is a type word the language knows ("ball", "cubes").
 pub(crate) fn is_kind_word(word: &str) -> bool {
