@@ -270,3 +270,42 @@ fn the_cycle_finder_finds_cycles_and_resolves_use_trees() {
         ]
     );
 }
+
+/// The grammar's levels are `impl Parser` blocks in several files, and a method call
+/// (`self.location()`) is no path the scan above sees: here each level may call only methods
+/// of its own file and of the levels below it.
+#[test]
+fn grammar_levels_call_only_down() {
+    const LEVELS: [&str; 5] = ["parser", "object", "location", "clause", "grammar"];
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/lang");
+    let texts: Vec<String> = LEVELS
+        .iter()
+        .map(|l| code(&std::fs::read_to_string(dir.join(format!("{l}.rs"))).expect("a grammar level")))
+        .collect();
+    let defined: Vec<Vec<String>> = texts
+        .iter()
+        .map(|t| {
+            t.split("fn ")
+                .skip(1)
+                .filter_map(|rest| rest.split(['(', '<']).next())
+                .filter(|name| name.chars().all(is_ident))
+                .map(String::from)
+                .collect()
+        })
+        .collect();
+    assert!(defined.iter().all(|d| d.len() >= 2), "the scan found no methods: {defined:?}");
+    for (i, text) in texts.iter().enumerate() {
+        for (j, names) in defined.iter().enumerate().skip(i + 1) {
+            for name in names {
+                for call in [format!(".{name}("), format!("Parser::{name}")] {
+                    assert!(
+                        !text.contains(&call) || defined[..=i].iter().any(|d| d.contains(name)),
+                        "lang/{}.rs calls `{name}` of lang/{}.rs, a level above it",
+                        LEVELS[i],
+                        LEVELS[j]
+                    );
+                }
+            }
+        }
+    }
+}
