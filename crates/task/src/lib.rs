@@ -70,7 +70,7 @@ pub use faults::Faults;
 pub use grounded_plan::{Action, Delivery, Destination, Plan};
 pub use guarded::{GuardedRobot, SendOutcome};
 pub use lang::{Context, parse_command, vocabulary};
-pub use llm::{LlmPlanner, spec_from_json, spec_schema};
+pub use llm::LlmPlanner;
 pub use metrics::{Aggregate, TaskMetrics, aggregate, percentile};
 pub use order::{DISCOUNT, EXACT_MAX, OrderProblem, object_value};
 pub use report::{EStop, NoObserver, Observer, TaskEvent, TaskReport};
@@ -80,6 +80,7 @@ pub use safety::{
     ESTOP_DECEL_MPS2, Intervention, RobotState, SafetyLimits, SafetyMonitor, check_command, check_grip_force,
 };
 pub use session::Session;
+pub use spec::schema::{spec_from_json, spec_schema};
 pub use spec::{Clarification, ClarificationKind, Location, ObjectQuery, Selector, Size, Step, TaskSpec};
 pub use world_model::{BinInfo, ModelSource, ObjectInfo, PlaceInfo, PlaceKind, RobotInfo, SolidInfo, WorldModel};
 // (re-exports: add `pub use <name>::…;` above this line)

@@ -1,6 +1,9 @@
 //! The language-model planner against a stub OpenAI-compatible server started in the test, and
 //! the hand-written JSON Schema checked against what serde actually writes.
 
+// Without the `llm-http` feature only the schema tests and the no-client answer run.
+#![cfg_attr(not(feature = "llm-http"), allow(dead_code, unused_imports))]
+
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpListener;
 use std::sync::mpsc;
@@ -117,6 +120,7 @@ fn llm_error(r: Result<TaskSpec, TaskError>) -> String {
     }
 }
 
+#[cfg(feature = "llm-http")]
 #[test]
 fn a_valid_completion_becomes_the_spec_and_the_request_is_openai_shaped() {
     let (url, seen) = stub(completion(VALID));
@@ -137,6 +141,7 @@ fn a_valid_completion_becomes_the_spec_and_the_request_is_openai_shaped() {
     }
 }
 
+#[cfg(feature = "llm-http")]
 #[test]
 fn fenced_and_chunked_completions_are_accepted() {
     let (url, _seen) = stub(completion(&format!("```json\n{VALID}\n```")));
@@ -153,6 +158,7 @@ fn fenced_and_chunked_completions_are_accepted() {
     assert_eq!(planner(&format!("{url}/")).plan("x", &world()).ok(), Some(expected()));
 }
 
+#[cfg(feature = "llm-http")]
 #[test]
 fn bad_answers_are_refused_with_the_reason() {
     let cases = [
@@ -186,14 +192,28 @@ fn bad_answers_are_refused_with_the_reason() {
     }
 }
 
+#[cfg(feature = "llm-http")]
 #[test]
-fn unreachable_and_https_urls_are_clear_errors() {
+fn unreachable_http_and_https_urls_are_clear_errors() {
     // A port nobody listens on: bind, read the port, close.
     let port = TcpListener::bind("127.0.0.1:0").and_then(|l| l.local_addr()).map(|a| a.port()).unwrap_or(9);
     let m = llm_error(planner(&format!("http://127.0.0.1:{port}")).plan("x", &world()));
     assert!(m.contains("cannot connect"), "{m}");
-    let m = llm_error(planner("https://api.openai.com/v1").plan("x", &world()));
-    assert!(m.contains("https is not supported") && m.contains("local proxy"), "{m}");
+    assert!(m.starts_with(&format!("http://127.0.0.1:{port}/v1/chat/completions: cannot connect")), "{m}");
+    // https is spoken too: the same closed port over https fails to connect, not as unsupported.
+    let m = llm_error(planner(&format!("https://127.0.0.1:{port}/v1")).plan("x", &world()));
+    assert!(m.starts_with(&format!("https://127.0.0.1:{port}/v1/chat/completions: cannot connect")), "{m}");
+}
+
+/// Without the HTTP client the planner answers so, naming the feature, and sends nothing.
+#[cfg(not(feature = "llm-http"))]
+#[test]
+fn without_the_http_feature_the_planner_says_it_has_no_client() {
+    let m = llm_error(planner("http://127.0.0.1:9").plan("x", &world()));
+    assert_eq!(
+        m,
+        "http://127.0.0.1:9/v1/chat/completions: this build of ferrobot-task has no HTTP client (built without its `llm-http` feature)"
+    );
 }
 
 // ----- the schema matches serde -----

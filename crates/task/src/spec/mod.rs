@@ -2,6 +2,9 @@
 //! and of the world it will run in. Serializes to JSON; the LLM planner's output is validated by
 //! deserializing into these types and then [`TaskSpec::validate`].
 
+pub(crate) mod schema;
+mod validate;
+
 use serde::{Deserialize, Serialize};
 
 /// A parsed command: one or more steps, run in order.
