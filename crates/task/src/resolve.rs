@@ -13,8 +13,10 @@
 //! - Ambiguous answers describe each candidate by the closest landmark (place or bin) that singles
 //!   it out, and suggest phrases the parser reads back ("the red ball near n2").
 
+use ferrobot_core::suggest::closest;
+
 use crate::grounded_plan::{Action, Delivery, Destination, Plan};
-use crate::lang::{Context, DEFAULT_WAIT_S, describe, edit_distance, i_can, same_kind};
+use crate::lang::{Context, DEFAULT_WAIT_S, describe, i_can, same_kind};
 use crate::spec::{Clarification, ClarificationKind, Location, ObjectQuery, Selector, Size, Step, TaskSpec};
 use crate::world_model::{ObjectInfo, PlaceKind, WorldModel};
 
@@ -896,11 +898,11 @@ impl<'a> Resolver<'a> {
 /// (a third of the name's length, at least 1).
 fn closest_name<'n>(name: &str, names: impl Iterator<Item = &'n str>) -> Option<&'n str> {
     let limit = (name.chars().count() / 3).max(1);
-    names
-        .map(|k| (edit_distance(name, &norm(k)), k))
-        .filter(|(d, _)| *d <= limit)
-        .min_by_key(|(d, _)| *d)
-        .map(|(_, k)| k)
+    let names: Vec<&'n str> = names.collect();
+    let normed: Vec<String> = names.iter().map(|k| norm(k)).collect();
+    let best = closest(name, normed.iter().map(String::as_str), limit)?;
+    // The first name of that spelling: `closest` keeps the first of equally near candidates.
+    normed.iter().position(|n| n == best).map(|i| names[i])
 }
 
 fn bin_words(b: &crate::world_model::BinInfo) -> String {

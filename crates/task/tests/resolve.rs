@@ -572,3 +572,19 @@ fn a_bare_reply_answers_which_one() {
     assert_eq!(p.actions.len(), 1);
     assert_eq!(ctx.pending, None);
 }
+
+/// Did-you-mean uses ferrobot-core's exact edit distance: a long unknown name is no longer
+/// offered a name whose length is merely within the limit (the task layer's old copy returned
+/// the length difference as the distance when lengths differed by more than 2, and suggested
+/// 'blue_bin' for 'garage_door' and 'yellow_dumbbell' for 'the_green_cylinder').
+#[test]
+fn long_unknown_names_get_no_far_fetched_suggestion() {
+    let mut session = crate::session(crate::default_world(7).unwrap_or_else(|e| panic!("{e}")));
+    let c = session.parse("go to garage_door").err().unwrap_or_else(|| panic!("garage_door is no place"));
+    assert!(c.error.starts_with("I don't know a place called 'garage_door'; places I know: n0,"), "{}", c.error);
+    let c = session.parse("pick up the_green_cylinder").err().unwrap_or_else(|| panic!("no such object"));
+    assert!(c.error.starts_with("I can't see anything called 'the_green_cylinder'; I can see:"), "{}", c.error);
+    // Typos are still caught.
+    let c = session.parse("go to kitchn").err().unwrap_or_else(|| panic!("kitchn is a typo"));
+    assert!(c.error.contains("did you mean 'kitchen'?"), "{}", c.error);
+}

@@ -1,6 +1,8 @@
 //! The words the command language knows: verbs, colours, object types, sizes, selectors,
 //! fixtures, filler, number words. Everything is lowercase ASCII; the tokenizer lowercases input.
 
+use ferrobot_core::suggest::closest;
+
 /// The verbs for "I can: …", in the order people usually learn them.
 pub(crate) const VOCABULARY: [&str; 11] =
     ["pick up", "put", "bring", "go", "find", "sort", "follow the line", "stop", "wait", "come back", "charge"];
@@ -279,7 +281,7 @@ pub(crate) fn is_known(word: &str) -> bool {
         || matches!(word, "dock" | "charger" | "shelf" | "shelves" | "point" | "look" | "search")
 }
 
-/// The known word closest to `word` by optimal-string-alignment edit distance, when it is close
+/// The known word closest to `word` by [`edit_distance`](ferrobot_core::suggest::edit_distance), when it is close
 /// enough to be a typo: 1 edit for words up to 4 letters, 2 for longer ones. Content words
 /// (verbs first) win ties, so "pik" suggests "pick", not "pink".
 pub(crate) fn nearest_known(word: &str) -> Option<&'static str> {
@@ -291,56 +293,12 @@ pub(crate) fn nearest_known(word: &str) -> Option<&'static str> {
         .chain(KINDS.iter().flat_map(|(s, p)| [*s, *p]))
         .chain(["object", "objects", "thing", "things", "everything", "bin", "bins", "up", "line", "home"])
         .chain(["seconds", "nearest", "closest", "farthest", "leftmost", "rightmost", "small", "big", "large"]);
-    let mut best: Option<(usize, &'static str)> = None;
-    for candidate in candidates {
-        let d = edit_distance(word, candidate);
-        if d <= limit && best.is_none_or(|(bd, _)| d < bd) {
-            best = Some((d, candidate));
-        }
-    }
-    best.map(|(_, w)| w)
-}
-
-/// Optimal-string-alignment distance (Levenshtein plus adjacent transpositions), over chars.
-pub(crate) fn edit_distance(a: &str, b: &str) -> usize {
-    let a: Vec<char> = a.chars().collect();
-    let b: Vec<char> = b.chars().collect();
-    // Long inputs cannot be typos of short words; skip the quadratic table.
-    if a.len().abs_diff(b.len()) > 2 {
-        return a.len().abs_diff(b.len());
-    }
-    let w = b.len() + 1;
-    let mut d = vec![0usize; (a.len() + 1) * w];
-    for i in 0..=a.len() {
-        d[i * w] = i;
-    }
-    for (j, cell) in d.iter_mut().enumerate().take(w) {
-        *cell = j;
-    }
-    for i in 1..=a.len() {
-        for j in 1..=b.len() {
-            let cost = usize::from(a[i - 1] != b[j - 1]);
-            let mut v = (d[(i - 1) * w + j] + 1).min(d[i * w + j - 1] + 1).min(d[(i - 1) * w + j - 1] + cost);
-            if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
-                v = v.min(d[(i - 2) * w + j - 2] + 1);
-            }
-            d[i * w + j] = v;
-        }
-    }
-    d[a.len() * w + b.len()]
+    closest(word, candidates, limit)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn edit_distance_counts_transpositions_once() {
-        assert_eq!(edit_distance("pcik", "pick"), 1);
-        assert_eq!(edit_distance("pik", "pick"), 1);
-        assert_eq!(edit_distance("ball", "ball"), 0);
-        assert_eq!(edit_distance("", "abc"), 3);
-    }
 
     #[test]
     fn typos_suggest_verbs_first() {

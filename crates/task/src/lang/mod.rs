@@ -17,7 +17,7 @@ mod tokenizer;
 pub use context::Context;
 
 pub(crate) use clause::DEFAULT_WAIT_S;
-pub(crate) use lexicon::{COLOURS, edit_distance, same_kind};
+pub(crate) use lexicon::{COLOURS, same_kind};
 pub(crate) use object::describe;
 pub(crate) use parser::i_can;
 
