@@ -1,5 +1,6 @@
 //! The language-model planner against a stub OpenAI-compatible server started in the test, and
-//! the hand-written JSON Schema checked against what serde actually writes.
+//! the JSON Schema derived from the spec's types checked against what serde actually writes and
+//! against the hand-written schema it replaced.
 
 // Without the `llm-http` feature only the schema tests and the no-client answer run.
 #![cfg_attr(not(feature = "llm-http"), allow(dead_code, unused_imports))]
@@ -301,4 +302,179 @@ fn every_parsed_spec_fits_the_schema_and_foreign_shapes_do_not() {
     ] {
         assert!(!valid(&schema, &schema, &bad), "{bad} should not fit");
     }
+}
+
+// ----- the derived schema means what the hand-written one did -----
+
+/// The schema `spec_schema` returned before it was derived from the types, kept as the
+/// reference for what the derived one must mean.
+fn hand_written_schema() -> Value {
+    const COLOURS: [&str; 13] = [
+        "red", "green", "blue", "yellow", "orange", "purple", "cyan", "magenta", "black", "white", "grey", "brown",
+        "pink",
+    ];
+    let selector = json!({"enum": ["the", "any", "nearest", "farthest", "left_most", "right_most", "all"],
+        "description": "the = exactly one must match; any = the nearest of them; left_most = largest world y; all = every match", "default": "the"});
+    let step = |action: &str, props: Value, required: &[&str], description: &str| {
+        let mut properties = serde_json::Map::new();
+        properties.insert("action".into(), json!({"const": action}));
+        if let Value::Object(p) = props {
+            properties.extend(p);
+        }
+        let mut req = vec![json!("action")];
+        req.extend(required.iter().map(|r| json!(r)));
+        json!({"type": "object", "description": description, "additionalProperties": false,
+            "required": req, "properties": properties})
+    };
+    let location = |kind: &str, props: Value, required: &[&str], description: &str| {
+        let mut properties = serde_json::Map::new();
+        properties.insert("kind".into(), json!({"const": kind}));
+        if let Value::Object(p) = props {
+            properties.extend(p);
+        }
+        let mut req = vec![json!("kind")];
+        req.extend(required.iter().map(|r| json!(r)));
+        json!({"type": "object", "description": description, "additionalProperties": false,
+            "required": req, "properties": properties})
+    };
+    let obj = json!({"$ref": "#/$defs/ObjectQuery"});
+    let loc = json!({"$ref": "#/$defs/Location"});
+    json!({
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": "TaskSpec",
+        "description": "A robot command: steps run in order.",
+        "type": "object",
+        "additionalProperties": false,
+        "required": ["steps"],
+        "properties": {"steps": {"type": "array", "minItems": 1, "items": {"$ref": "#/$defs/Step"}}},
+        "$defs": {
+            "Step": {"oneOf": [
+                step("pick", json!({"object": obj}), &["object"], "pick an object up and keep it"),
+                step("place", json!({"object": {"oneOf": [obj, {"type": "null"}]}, "target": loc}), &["target"],
+                    "put an object (null or absent: what the robot holds) at the target"),
+                step("bring", json!({"object": obj, "target": loc}), &["object", "target"],
+                    "fetch an object to the target (home = to the person)"),
+                step("navigate", json!({"target": loc}), &["target"], "drive to the target"),
+                step("find", json!({"object": obj}), &["object"], "look for an object"),
+                step("sort", json!({"objects": obj}), &["objects"], "put every matching object into the bin of its colour"),
+                step("follow_line", json!({"target": loc}), &["target"], "follow the floor line to a node"),
+                step("stop", json!({}), &[], "stop all motion"),
+                step("wait", json!({"seconds": {"type": "number", "minimum": 0}}), &["seconds"], "stay still"),
+                step("return", json!({}), &[], "drive back to where the robot started"),
+                step("charge", json!({}), &[], "drive to the dock and dock"),
+            ]},
+            "ObjectQuery": {
+                "type": "object",
+                "additionalProperties": false,
+                "properties": {
+                    "name": {"type": "string", "description": "exact object name from the world"},
+                    "colour": {"type": "string", "enum": COLOURS},
+                    "kind": {"type": "string", "description": "singular type word: ball, cube, book, …; absent = any type"},
+                    "size": {"enum": ["small", "large"]},
+                    "selector": selector,
+                    "near": loc,
+                },
+            },
+            "Location": {"oneOf": [
+                location("bin", json!({"name": {"type": "string"}, "colour": {"type": "string", "enum": COLOURS}}), &[],
+                    "a bin by name or colour; neither = the bin matching the object's colour"),
+                location("place", json!({"name": {"type": "string"}}), &["name"], "a named place or floor-line node"),
+                location("point", json!({"x": {"type": "number"}, "y": {"type": "number"}}), &["x", "y"], "a point in metres"),
+                location("next_to", json!({"object": obj}), &["object"], "beside an object"),
+                location("home", json!({}), &[], "where the robot started; the person ('me', 'here')"),
+                location("dock", json!({}), &[], "the charging dock"),
+            ]},
+        },
+    })
+}
+
+/// What a schema says, without its wording: objects as (closed?, required, properties), tagged
+/// alternatives by their tag, enumerations as value sets, numbers with their minimum, arrays
+/// with their minimum length. Descriptions, titles, defaults, formats and `null` alternatives
+/// (serde reads a missing optional field and `null` alike) are left out; `$ref`s to `Step`,
+/// `ObjectQuery` and `Location` stay names (they are recursive), others are followed.
+fn meaning(schema: &Value, root: &Value) -> Value {
+    if let Some(r) = schema.get("$ref").and_then(Value::as_str) {
+        let name = r.trim_start_matches("#/$defs/");
+        if ["Step", "ObjectQuery", "Location"].contains(&name) {
+            return json!({ "ref": name });
+        }
+        return meaning(root.pointer(r.trim_start_matches('#')).unwrap_or(&Value::Null), root);
+    }
+    if let Some(c) = schema.get("const") {
+        return json!({ "const": c });
+    }
+    let alternatives = schema.get("oneOf").or_else(|| schema.get("anyOf")).and_then(Value::as_array);
+    if let Some(options) = alternatives {
+        let mut kept: Vec<Value> =
+            options.iter().filter(|o| o.get("type") != Some(&json!("null"))).map(|o| meaning(o, root)).collect();
+        if kept.iter().all(|k| k.get("const").is_some()) {
+            let mut values: Vec<String> = kept.iter().map(|k| k["const"].to_string()).collect();
+            values.sort();
+            return json!({ "enum": values });
+        }
+        if kept.len() == 1 {
+            return kept.remove(0);
+        }
+        kept.sort_by_key(|k| k.to_string());
+        return json!({ "one_of": kept });
+    }
+    if let Some(e) = schema.get("enum").and_then(Value::as_array) {
+        let mut values: Vec<String> = e.iter().filter(|v| !v.is_null()).map(Value::to_string).collect();
+        values.sort();
+        return json!({ "enum": values });
+    }
+    let types: Vec<&str> = match schema.get("type") {
+        Some(Value::String(t)) => vec![t.as_str()],
+        Some(Value::Array(ts)) => ts.iter().filter_map(Value::as_str).filter(|t| *t != "null").collect(),
+        _ => Vec::new(),
+    };
+    match types.as_slice() {
+        ["object"] => {
+            let mut required: Vec<String> = schema["required"]
+                .as_array()
+                .into_iter()
+                .flatten()
+                .filter_map(|r| r.as_str().map(String::from))
+                .collect();
+            required.sort();
+            let properties: serde_json::Map<String, Value> = schema["properties"]
+                .as_object()
+                .into_iter()
+                .flatten()
+                .map(|(k, v)| (k.clone(), meaning(v, root)))
+                .collect();
+            json!({
+                "closed": schema.get("additionalProperties") == Some(&Value::Bool(false)),
+                "required": required,
+                "properties": properties,
+            })
+        }
+        ["array"] => json!({
+            "array_of": meaning(&schema["items"], root),
+            "min_items": schema.get("minItems").and_then(Value::as_u64).unwrap_or(0),
+        }),
+        ["number"] => json!({ "number_min": schema.get("minimum").and_then(Value::as_f64) }),
+        [t] => json!({ "type": t }),
+        _ => json!("any"),
+    }
+}
+
+#[test]
+fn the_derived_schema_means_what_the_hand_written_one_did() {
+    let (derived, hand) = (spec_schema(), hand_written_schema());
+    assert_eq!(derived["$schema"], "https://json-schema.org/draft/2020-12/schema");
+    assert_eq!(meaning(&derived, &derived), meaning(&hand, &hand), "TaskSpec");
+    for name in ["Step", "ObjectQuery", "Location"] {
+        let (d, h) = (&derived["$defs"][name], &hand["$defs"][name]);
+        assert!(d.is_object(), "no $defs/{name}");
+        assert_eq!(meaning(d, &derived), meaning(h, &hand), "{name}");
+    }
+    // The comparison sees what matters: a spot check of a few of the constraints it compared.
+    let step = meaning(&hand["$defs"]["Step"], &hand);
+    let text = step.to_string();
+    for needle in [r#""number_min":0.0"#, r#""required":["action","object","target"]"#, r#""closed":true"#] {
+        assert!(text.contains(needle), "{needle} not in {text}");
+    }
+    assert!(!derived.to_string().contains("\"there\""), "`there` is no finished step's location");
 }

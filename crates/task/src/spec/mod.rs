@@ -5,18 +5,20 @@
 pub(crate) mod schema;
 mod validate;
 
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// A parsed command: one or more steps, run in order.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TaskSpec {
     /// The steps, in the order they were said ("…, then …").
+    #[schemars(length(min = 1))]
     pub steps: Vec<Step>,
 }
 
 /// One thing to do.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(tag = "action", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Step {
     /// Pick up an object (pick up / grab / take / lift).
@@ -63,6 +65,7 @@ pub enum Step {
     /// Wait.
     Wait {
         /// For how long (s).
+        #[schemars(range(min = 0.0))]
         seconds: f64,
     },
     /// Come back / return to where the robot started.
@@ -72,7 +75,7 @@ pub enum Step {
 }
 
 /// Which objects a phrase refers to.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectQuery {
     /// Exact object name, when the command named one (`red_ball`).
@@ -96,7 +99,7 @@ pub struct ObjectQuery {
 }
 
 /// Size words.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Size {
     /// small / little / tiny
@@ -106,7 +109,7 @@ pub enum Size {
 }
 
 /// Quantifiers and superlatives.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Selector {
     /// "the …": exactly one must match, otherwise ask.
@@ -127,7 +130,7 @@ pub enum Selector {
 }
 
 /// Where something should go.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Location {
     /// A bin: by name, or by colour ("the red bin"); `colour: None, name: None` = the bin that
@@ -162,7 +165,8 @@ pub enum Location {
     /// The charging dock.
     Dock,
     /// "there": resolved by the parser's context to the last place mentioned; never left in a
-    /// finished spec.
+    /// finished spec, so not in the schema either.
+    #[schemars(skip)]
     There,
 }
 
