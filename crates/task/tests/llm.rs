@@ -204,6 +204,8 @@ fn unreachable_http_and_https_urls_are_clear_errors() {
     // https is spoken too: the same closed port over https fails to connect, not as unsupported.
     let m = llm_error(planner(&format!("https://127.0.0.1:{port}/v1")).plan("x", &world()));
     assert!(m.starts_with(&format!("https://127.0.0.1:{port}/v1/chat/completions: cannot connect")), "{m}");
+    assert_eq!(m.matches("127.0.0.1").count(), 1, "the URL is named once: {m}");
+    assert!(m.contains("Connection refused") || m.contains("connection refused"), "the cause is named: {m}");
 }
 
 /// Without the HTTP client the planner answers so, naming the feature, and sends nothing.

@@ -99,6 +99,8 @@ impl Endpoint {
             request = request.bearer_auth(key);
         }
         let reply = request.send().map_err(|e| {
+            // The message starts with the URL already.
+            let e = e.without_url();
             if e.is_connect() {
                 fail("cannot connect", &e)
             } else if e.is_timeout() {
