@@ -13,10 +13,12 @@
 //! - Ambiguous answers describe each candidate by the closest landmark (place or bin) that singles
 //!   it out, and suggest phrases the parser reads back ("the red ball near n2").
 
-use crate::lang::{Context, DEFAULT_WAIT_S, describe, edit_distance, i_can, same_kind};
-use crate::model::{ObjectInfo, PlaceKind, WorldModel};
-use crate::plan::{Action, Delivery, Destination, Plan};
+use ferrobot_core::suggest::closest;
+
+use crate::grounded_plan::{Action, Delivery, Destination, Plan};
+use crate::lang::{Context, DEFAULT_WAIT_S, describe, i_can, same_kind};
 use crate::spec::{Clarification, ClarificationKind, Location, ObjectQuery, Selector, Size, Step, TaskSpec};
+use crate::world_model::{ObjectInfo, PlaceKind, WorldModel};
 
 /// "near X" keeps objects at most this much farther from X than the closest one (m; less when
 /// the closest is nearer than twice this).
@@ -495,7 +497,7 @@ impl<'a> Resolver<'a> {
             }
             // Ground truth is complete: what it lacks does not exist. Perception may simply not
             // have seen it yet, so the robot goes looking.
-            if self.model.source == crate::model::ModelSource::GroundTruth {
+            if self.model.source == crate::world_model::ModelSource::GroundTruth {
                 return Err(self.not_found(q));
             }
         }
@@ -852,7 +854,7 @@ impl<'a> Resolver<'a> {
         ))
     }
 
-    fn bin_destination(&self, b: &crate::model::BinInfo) -> (Destination, Location) {
+    fn bin_destination(&self, b: &crate::world_model::BinInfo) -> (Destination, Location) {
         (
             Destination { label: b.name.clone(), point: b.position, bin: Some(b.name.clone()) },
             Location::Bin { name: Some(b.name.clone()), colour: None },
@@ -896,14 +898,14 @@ impl<'a> Resolver<'a> {
 /// (a third of the name's length, at least 1).
 fn closest_name<'n>(name: &str, names: impl Iterator<Item = &'n str>) -> Option<&'n str> {
     let limit = (name.chars().count() / 3).max(1);
-    names
-        .map(|k| (edit_distance(name, &norm(k)), k))
-        .filter(|(d, _)| *d <= limit)
-        .min_by_key(|(d, _)| *d)
-        .map(|(_, k)| k)
+    let names: Vec<&'n str> = names.collect();
+    let normed: Vec<String> = names.iter().map(|k| norm(k)).collect();
+    let best = closest(name, normed.iter().map(String::as_str), limit)?;
+    // The first name of that spelling: `closest` keeps the first of equally near candidates.
+    normed.iter().position(|n| n == best).map(|i| names[i])
 }
 
-fn bin_words(b: &crate::model::BinInfo) -> String {
+fn bin_words(b: &crate::world_model::BinInfo) -> String {
     match &b.colour {
         Some(c) => format!("{} ({c})", b.name),
         None => b.name.clone(),

@@ -1,5 +1,9 @@
 //! The language-model planner against a stub OpenAI-compatible server started in the test, and
-//! the hand-written JSON Schema checked against what serde actually writes.
+//! the JSON Schema derived from the spec's types checked against what serde actually writes and
+//! against the hand-written schema it replaced.
+
+// Without the `llm-http` feature only the schema tests and the no-client answer run.
+#![cfg_attr(not(feature = "llm-http"), allow(dead_code, unused_imports))]
 
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpListener;
@@ -117,6 +121,7 @@ fn llm_error(r: Result<TaskSpec, TaskError>) -> String {
     }
 }
 
+#[cfg(feature = "llm-http")]
 #[test]
 fn a_valid_completion_becomes_the_spec_and_the_request_is_openai_shaped() {
     let (url, seen) = stub(completion(VALID));
@@ -137,6 +142,7 @@ fn a_valid_completion_becomes_the_spec_and_the_request_is_openai_shaped() {
     }
 }
 
+#[cfg(feature = "llm-http")]
 #[test]
 fn fenced_and_chunked_completions_are_accepted() {
     let (url, _seen) = stub(completion(&format!("```json\n{VALID}\n```")));
@@ -153,6 +159,7 @@ fn fenced_and_chunked_completions_are_accepted() {
     assert_eq!(planner(&format!("{url}/")).plan("x", &world()).ok(), Some(expected()));
 }
 
+#[cfg(feature = "llm-http")]
 #[test]
 fn bad_answers_are_refused_with_the_reason() {
     let cases = [
@@ -186,14 +193,30 @@ fn bad_answers_are_refused_with_the_reason() {
     }
 }
 
+#[cfg(feature = "llm-http")]
 #[test]
-fn unreachable_and_https_urls_are_clear_errors() {
+fn unreachable_http_and_https_urls_are_clear_errors() {
     // A port nobody listens on: bind, read the port, close.
     let port = TcpListener::bind("127.0.0.1:0").and_then(|l| l.local_addr()).map(|a| a.port()).unwrap_or(9);
     let m = llm_error(planner(&format!("http://127.0.0.1:{port}")).plan("x", &world()));
     assert!(m.contains("cannot connect"), "{m}");
-    let m = llm_error(planner("https://api.openai.com/v1").plan("x", &world()));
-    assert!(m.contains("https is not supported") && m.contains("local proxy"), "{m}");
+    assert!(m.starts_with(&format!("http://127.0.0.1:{port}/v1/chat/completions: cannot connect")), "{m}");
+    // https is spoken too: the same closed port over https fails to connect, not as unsupported.
+    let m = llm_error(planner(&format!("https://127.0.0.1:{port}/v1")).plan("x", &world()));
+    assert!(m.starts_with(&format!("https://127.0.0.1:{port}/v1/chat/completions: cannot connect")), "{m}");
+    assert_eq!(m.matches("127.0.0.1").count(), 1, "the URL is named once: {m}");
+    assert!(m.contains("Connection refused") || m.contains("connection refused"), "the cause is named: {m}");
+}
+
+/// Without the HTTP client the planner answers so, naming the feature, and sends nothing.
+#[cfg(not(feature = "llm-http"))]
+#[test]
+fn without_the_http_feature_the_planner_says_it_has_no_client() {
+    let m = llm_error(planner("http://127.0.0.1:9").plan("x", &world()));
+    assert_eq!(
+        m,
+        "http://127.0.0.1:9/v1/chat/completions: this build of ferrobot-task has no HTTP client (built without its `llm-http` feature)"
+    );
 }
 
 // ----- the schema matches serde -----
@@ -281,4 +304,179 @@ fn every_parsed_spec_fits_the_schema_and_foreign_shapes_do_not() {
     ] {
         assert!(!valid(&schema, &schema, &bad), "{bad} should not fit");
     }
+}
+
+// ----- the derived schema means what the hand-written one did -----
+
+/// The schema `spec_schema` returned before it was derived from the types, kept as the
+/// reference for what the derived one must mean.
+fn hand_written_schema() -> Value {
+    const COLOURS: [&str; 13] = [
+        "red", "green", "blue", "yellow", "orange", "purple", "cyan", "magenta", "black", "white", "grey", "brown",
+        "pink",
+    ];
+    let selector = json!({"enum": ["the", "any", "nearest", "farthest", "left_most", "right_most", "all"],
+        "description": "the = exactly one must match; any = the nearest of them; left_most = largest world y; all = every match", "default": "the"});
+    let step = |action: &str, props: Value, required: &[&str], description: &str| {
+        let mut properties = serde_json::Map::new();
+        properties.insert("action".into(), json!({"const": action}));
+        if let Value::Object(p) = props {
+            properties.extend(p);
+        }
+        let mut req = vec![json!("action")];
+        req.extend(required.iter().map(|r| json!(r)));
+        json!({"type": "object", "description": description, "additionalProperties": false,
+            "required": req, "properties": properties})
+    };
+    let location = |kind: &str, props: Value, required: &[&str], description: &str| {
+        let mut properties = serde_json::Map::new();
+        properties.insert("kind".into(), json!({"const": kind}));
+        if let Value::Object(p) = props {
+            properties.extend(p);
+        }
+        let mut req = vec![json!("kind")];
+        req.extend(required.iter().map(|r| json!(r)));
+        json!({"type": "object", "description": description, "additionalProperties": false,
+            "required": req, "properties": properties})
+    };
+    let obj = json!({"$ref": "#/$defs/ObjectQuery"});
+    let loc = json!({"$ref": "#/$defs/Location"});
+    json!({
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": "TaskSpec",
+        "description": "A robot command: steps run in order.",
+        "type": "object",
+        "additionalProperties": false,
+        "required": ["steps"],
+        "properties": {"steps": {"type": "array", "minItems": 1, "items": {"$ref": "#/$defs/Step"}}},
+        "$defs": {
+            "Step": {"oneOf": [
+                step("pick", json!({"object": obj}), &["object"], "pick an object up and keep it"),
+                step("place", json!({"object": {"oneOf": [obj, {"type": "null"}]}, "target": loc}), &["target"],
+                    "put an object (null or absent: what the robot holds) at the target"),
+                step("bring", json!({"object": obj, "target": loc}), &["object", "target"],
+                    "fetch an object to the target (home = to the person)"),
+                step("navigate", json!({"target": loc}), &["target"], "drive to the target"),
+                step("find", json!({"object": obj}), &["object"], "look for an object"),
+                step("sort", json!({"objects": obj}), &["objects"], "put every matching object into the bin of its colour"),
+                step("follow_line", json!({"target": loc}), &["target"], "follow the floor line to a node"),
+                step("stop", json!({}), &[], "stop all motion"),
+                step("wait", json!({"seconds": {"type": "number", "minimum": 0}}), &["seconds"], "stay still"),
+                step("return", json!({}), &[], "drive back to where the robot started"),
+                step("charge", json!({}), &[], "drive to the dock and dock"),
+            ]},
+            "ObjectQuery": {
+                "type": "object",
+                "additionalProperties": false,
+                "properties": {
+                    "name": {"type": "string", "description": "exact object name from the world"},
+                    "colour": {"type": "string", "enum": COLOURS},
+                    "kind": {"type": "string", "description": "singular type word: ball, cube, book, …; absent = any type"},
+                    "size": {"enum": ["small", "large"]},
+                    "selector": selector,
+                    "near": loc,
+                },
+            },
+            "Location": {"oneOf": [
+                location("bin", json!({"name": {"type": "string"}, "colour": {"type": "string", "enum": COLOURS}}), &[],
+                    "a bin by name or colour; neither = the bin matching the object's colour"),
+                location("place", json!({"name": {"type": "string"}}), &["name"], "a named place or floor-line node"),
+                location("point", json!({"x": {"type": "number"}, "y": {"type": "number"}}), &["x", "y"], "a point in metres"),
+                location("next_to", json!({"object": obj}), &["object"], "beside an object"),
+                location("home", json!({}), &[], "where the robot started; the person ('me', 'here')"),
+                location("dock", json!({}), &[], "the charging dock"),
+            ]},
+        },
+    })
+}
+
+/// What a schema says, without its wording: objects as (closed?, required, properties), tagged
+/// alternatives by their tag, enumerations as value sets, numbers with their minimum, arrays
+/// with their minimum length. Descriptions, titles, defaults, formats and `null` alternatives
+/// (serde reads a missing optional field and `null` alike) are left out; `$ref`s to `Step`,
+/// `ObjectQuery` and `Location` stay names (they are recursive), others are followed.
+fn meaning(schema: &Value, root: &Value) -> Value {
+    if let Some(r) = schema.get("$ref").and_then(Value::as_str) {
+        let name = r.trim_start_matches("#/$defs/");
+        if ["Step", "ObjectQuery", "Location"].contains(&name) {
+            return json!({ "ref": name });
+        }
+        return meaning(root.pointer(r.trim_start_matches('#')).unwrap_or(&Value::Null), root);
+    }
+    if let Some(c) = schema.get("const") {
+        return json!({ "const": c });
+    }
+    let alternatives = schema.get("oneOf").or_else(|| schema.get("anyOf")).and_then(Value::as_array);
+    if let Some(options) = alternatives {
+        let mut kept: Vec<Value> =
+            options.iter().filter(|o| o.get("type") != Some(&json!("null"))).map(|o| meaning(o, root)).collect();
+        if kept.iter().all(|k| k.get("const").is_some()) {
+            let mut values: Vec<String> = kept.iter().map(|k| k["const"].to_string()).collect();
+            values.sort();
+            return json!({ "enum": values });
+        }
+        if kept.len() == 1 {
+            return kept.remove(0);
+        }
+        kept.sort_by_key(|k| k.to_string());
+        return json!({ "one_of": kept });
+    }
+    if let Some(e) = schema.get("enum").and_then(Value::as_array) {
+        let mut values: Vec<String> = e.iter().filter(|v| !v.is_null()).map(Value::to_string).collect();
+        values.sort();
+        return json!({ "enum": values });
+    }
+    let types: Vec<&str> = match schema.get("type") {
+        Some(Value::String(t)) => vec![t.as_str()],
+        Some(Value::Array(ts)) => ts.iter().filter_map(Value::as_str).filter(|t| *t != "null").collect(),
+        _ => Vec::new(),
+    };
+    match types.as_slice() {
+        ["object"] => {
+            let mut required: Vec<String> = schema["required"]
+                .as_array()
+                .into_iter()
+                .flatten()
+                .filter_map(|r| r.as_str().map(String::from))
+                .collect();
+            required.sort();
+            let properties: serde_json::Map<String, Value> = schema["properties"]
+                .as_object()
+                .into_iter()
+                .flatten()
+                .map(|(k, v)| (k.clone(), meaning(v, root)))
+                .collect();
+            json!({
+                "closed": schema.get("additionalProperties") == Some(&Value::Bool(false)),
+                "required": required,
+                "properties": properties,
+            })
+        }
+        ["array"] => json!({
+            "array_of": meaning(&schema["items"], root),
+            "min_items": schema.get("minItems").and_then(Value::as_u64).unwrap_or(0),
+        }),
+        ["number"] => json!({ "number_min": schema.get("minimum").and_then(Value::as_f64) }),
+        [t] => json!({ "type": t }),
+        _ => json!("any"),
+    }
+}
+
+#[test]
+fn the_derived_schema_means_what_the_hand_written_one_did() {
+    let (derived, hand) = (spec_schema(), hand_written_schema());
+    assert_eq!(derived["$schema"], "https://json-schema.org/draft/2020-12/schema");
+    assert_eq!(meaning(&derived, &derived), meaning(&hand, &hand), "TaskSpec");
+    for name in ["Step", "ObjectQuery", "Location"] {
+        let (d, h) = (&derived["$defs"][name], &hand["$defs"][name]);
+        assert!(d.is_object(), "no $defs/{name}");
+        assert_eq!(meaning(d, &derived), meaning(h, &hand), "{name}");
+    }
+    // The comparison sees what matters: a spot check of a few of the constraints it compared.
+    let step = meaning(&hand["$defs"]["Step"], &hand);
+    let text = step.to_string();
+    for needle in [r#""number_min":0.0"#, r#""required":["action","object","target"]"#, r#""closed":true"#] {
+        assert!(text.contains(needle), "{needle} not in {text}");
+    }
+    assert!(!derived.to_string().contains("\"there\""), "`there` is no finished step's location");
 }
