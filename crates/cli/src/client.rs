@@ -91,6 +91,13 @@ pub fn run(command: ClientCommand) -> anyhow::Result<()> {
                 let reason = task["failure_reason"].as_str().map(|r| format!(" ({r})")).unwrap_or_default();
                 outln!("task {} {}{reason}", task["id"], task["status"].as_str().unwrap_or("?"));
             }
+            // As `task run`: a task that ran and did not succeed is an error (exit 2), after the
+            // stored task is printed.
+            let status = task["status"].as_str().unwrap_or("?");
+            if wait && status != "succeeded" {
+                let reason = task["failure_reason"].as_str().unwrap_or("no reason given");
+                anyhow::bail!("task {} {status}: {reason}", task["id"]);
+            }
             Ok(())
         }
         ClientCommand::Bench { url, token: t, duration, concurrency, write_fraction, command, json } => {

@@ -188,6 +188,17 @@ fn client_submit_prints_the_stored_task_and_bad_tokens_exit_2() {
     assert_eq!(keys, ["command", "created_at", "failure_reason", "finished_at", "id", "started_at", "status"]);
     assert_eq!(task["status"], "succeeded");
     assert_eq!(task["command"], "wait 1 second");
+    // A task that runs and fails prints the stored task, then exits 2 with one line (as `task run`).
+    let failed = Command::new(env!("CARGO_BIN_EXE_ferrobot"))
+        .args(["client", "submit", "go to (2, 0.45)", "--url", &url, "--token", TOKEN, "--wait", "--json"])
+        .output()
+        .unwrap();
+    assert_eq!(failed.status.code(), Some(2), "{}", String::from_utf8_lossy(&failed.stderr));
+    let task: Value = serde_json::from_slice(&failed.stdout).unwrap();
+    assert_eq!(task["status"], "failed", "{task}");
+    let stderr = String::from_utf8_lossy(&failed.stderr);
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("failed: (2, 0.45) is not reachable"), "{stderr}");
     let refused = run("wrong");
     assert_eq!(refused.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&refused.stderr);
