@@ -9,11 +9,11 @@ use crate::tabular::{Schedule, TabularConfig};
 use crate::td3::{ActionNoise, Td3Config};
 use ferrobot_env::TwoLinkReach;
 
-/// Environments [`train_run`] knows, by the names the CLI accepts.
+/// Environments [`train_run`](crate::train_run) knows, by the names the CLI accepts.
 pub const RUN_ENVS: &[&str] =
     &["gridworld", "pick-and-sort", "CartPole-v1", "Pendulum-v1", "MountainCarContinuous-v0", "two-link-reach"];
 
-/// Algorithms [`train_run`] knows.
+/// Algorithms [`train_run`](crate::train_run) knows.
 pub const RUN_ALGOS: &[&str] = &["q-learning", "sarsa", "dqn", "double-dqn", "ppo", "td3", "ddpg", "sac", "reinforce"];
 
 /// An algorithm of a training run, with its hyperparameters.
