@@ -97,7 +97,7 @@ pub enum CoreError {
         /// The robot's reason, as it says it.
         message: String,
     },
-    /// A robot lacks what a request needs (see [`crate::robot::Capability`]).
+    /// A robot lacks what a request needs (a `Capability` of the robot seam).
     #[error("robot `{robot}` has no {capability}")]
     Unsupported {
         /// The robot's name.

@@ -183,7 +183,7 @@ pub struct ManipulatorSpec {
 /// An arm with a gripper commanded by task: pick this object, put it down there. Its driver
 /// plans the arm's motion (inverse kinematics, a grasp, force control) itself; joint-level
 /// control is [`Arm`] and [`Gripper`]. Object indices are those of the robot's
-/// [`Scene`](crate::scene::Scene).
+/// scene (`ferrobot_core::scene::Scene`).
 pub trait Manipulator: Send {
     /// What the arm can take.
     fn spec(&self) -> ManipulatorSpec;

@@ -18,6 +18,7 @@ mod graph;
 mod grid;
 pub mod hardware;
 pub mod machine;
+mod map_file;
 pub mod movingai;
 mod raster;
 mod rng;

@@ -212,3 +212,49 @@ fn crc32(data: &[u8]) -> u32 {
     }
     !crc
 }
+
+/// Each module of the crate reads only modules below it: the `crate::…` paths between the files
+/// of `src/` form no circle (the map readers build a `GridMap` through `grid`; `map_file`, above
+/// them all, picks the reader).
+#[test]
+fn the_modules_import_no_circle() {
+    use std::collections::{BTreeMap, BTreeSet};
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut edges: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    let names: BTreeSet<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok()?.file_name().to_str()?.strip_suffix(".rs").map(str::to_string))
+        .filter(|n| n != "lib")
+        .collect();
+    for name in &names {
+        let text = std::fs::read_to_string(dir.join(format!("{name}.rs"))).unwrap();
+        let used = text
+            .match_indices("crate::")
+            .map(|(i, _)| {
+                text[i + 7..].chars().take_while(|c| c.is_ascii_alphanumeric() || *c == '_').collect::<String>()
+            })
+            .filter(|m| m != name && names.contains(m))
+            .collect();
+        edges.insert(name.clone(), used);
+    }
+    // Depth-first search for a back edge.
+    fn visit(n: &str, edges: &BTreeMap<String, BTreeSet<String>>, path: &mut Vec<String>, done: &mut BTreeSet<String>) {
+        if done.contains(n) {
+            return;
+        }
+        if let Some(i) = path.iter().position(|p| p == n) {
+            panic!("an import circle: {} -> {n}", path[i..].join(" -> "));
+        }
+        path.push(n.to_string());
+        for m in &edges[n] {
+            visit(m, edges, path, done);
+        }
+        path.pop();
+        done.insert(n.to_string());
+    }
+    let mut done = BTreeSet::new();
+    for n in edges.keys() {
+        visit(n, &edges, &mut Vec::new(), &mut done);
+    }
+    assert!(edges["map_file"].contains("grid") && !edges["grid"].contains("movingai"), "{edges:?}");
+}
