@@ -2,8 +2,9 @@
 //! the floor-line graph, a reactive wanderer, and constant commands.
 
 use crate::geometry::Vec2;
-use crate::robot::{Command, LidarSpec};
-use crate::world::LineGraph;
+use crate::sensor::LidarSpec;
+use ferrobot_core::Command;
+use ferrobot_core::scene::LineGraph;
 use ferrobot_core::{Pose2, angle_difference};
 use serde::{Deserialize, Serialize};
 

@@ -45,6 +45,7 @@ mod render;
 mod robot;
 mod scenario;
 mod seam;
+mod sensor;
 mod world;
 
 pub use arm::{ArmSpec, ArmState, GraspFailure};
