@@ -17,7 +17,7 @@ fn named_paths(text: &str) -> BTreeSet<String> {
         }
         let path: String = text[i..].chars().take_while(|c| c.is_ascii_alphanumeric() || "/._-".contains(*c)).collect();
         let path = path.trim_end_matches(['.', '/']).to_string();
-        // Globs and placeholders ("crates/<name>", "crates/*") are not paths.
+        // Globs and name patterns ("crates/<name>", "crates/*") name no file.
         if path != "crates" && !path.contains('*') {
             found.insert(path);
         }

@@ -267,13 +267,13 @@ impl SceneData {
         }
     }
 
-    fn wall_segments(&self) -> Vec<crate::shape::Primitive> {
-        if !self.walls {
-            return Vec::new();
-        }
+    /// The boundary walls as segments (none when the bounds are not walls); built on the stack,
+    /// as the scan of a robot on this scene asks for them once per beam.
+    fn wall_segments(&self) -> impl Iterator<Item = crate::shape::Primitive> {
         let (lo, hi) = (self.bounds.min, self.bounds.max);
         let corners = [lo, Vec2::new(hi.x, lo.y), hi, Vec2::new(lo.x, hi.y)];
-        (0..4).map(|i| crate::shape::Primitive::Segment { a: corners[i], b: corners[(i + 1) % 4] }).collect()
+        let count = if self.walls { 4 } else { 0 };
+        (0..count).map(move |i| crate::shape::Primitive::Segment { a: corners[i], b: corners[(i + 1) % 4] })
     }
 
     fn in_map_wall(&self, p: Vec2) -> bool {
@@ -313,7 +313,7 @@ impl Scene for SceneData {
             && self.objects.iter().filter(|o| o.held_by.is_none()).all(|o| o.shape.distance_to(&o.pose, p) >= radius_m)
     }
     fn is_free_of_statics(&self, p: Vec2, radius_m: f64) -> bool {
-        self.wall_segments().iter().all(|s| s.distance_to(p) >= radius_m)
+        self.wall_segments().all(|s| s.distance_to(p) >= radius_m)
             && self.obstacles.iter().all(|o| o.shape.distance_to(&o.pose, p) >= radius_m)
             && !self.in_map_wall(p)
     }

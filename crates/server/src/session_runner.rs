@@ -74,14 +74,18 @@ impl SessionParser {
     /// The context of `session` (a fresh one for none or an unknown id).
     fn context(&self, session: Option<&str>) -> ferrobot_task::Context {
         let Some(id) = session else { return ferrobot_task::Context::default() };
-        let mut sessions = self.sessions.lock().unwrap_or_else(|e| e.into_inner());
-        sessions.retain(|_, (_, seen)| seen.elapsed() < SESSION_TTL);
-        sessions.get(id).map(|(c, _)| c.clone()).unwrap_or_default()
+        let sessions = self.sessions.lock().unwrap_or_else(|e| e.into_inner());
+        // An expired session reads as a new one; expired entries are swept only when the map is
+        // full (in `store`), so a request never walks every session.
+        sessions.get(id).filter(|(_, seen)| seen.elapsed() < SESSION_TTL).map(|(c, _)| c.clone()).unwrap_or_default()
     }
 
     fn store(&self, session: Option<&str>, context: ferrobot_task::Context) {
         let Some(id) = session else { return };
         let mut sessions = self.sessions.lock().unwrap_or_else(|e| e.into_inner());
+        if sessions.len() >= MAX_SESSIONS && !sessions.contains_key(id) {
+            sessions.retain(|_, (_, seen)| seen.elapsed() < SESSION_TTL);
+        }
         if sessions.len() >= MAX_SESSIONS && !sessions.contains_key(id) {
             let oldest = sessions.iter().min_by_key(|(_, (_, seen))| *seen).map(|(k, _)| k.clone());
             if let Some(k) = oldest {

@@ -2,8 +2,8 @@
 //! has no other handle on the robot, so every motion command passes the monitor and the
 //! independent check ([`check_command`]); reads (pose, scene, scan) are open.
 
-use ferrobot_core::hardware::{CameraSpec, ColorImage, LaserScan};
-use ferrobot_core::robot::Robot;
+use ferrobot_core::hardware::{CameraSpec, ColorImage, LaserScan, Manipulator};
+use ferrobot_core::robot::{Capability, Robot};
 use ferrobot_core::scene::{Object, Scene};
 use ferrobot_core::{Command, Pose2, Vec2};
 
@@ -126,22 +126,23 @@ impl GuardedRobot {
         self.robot.step()
     }
 
+    /// The arm, or "robot `x` has no arm with a gripper".
+    fn arm(&mut self) -> ferrobot_core::Result<&mut dyn Manipulator> {
+        let missing = ferrobot_core::CoreError::Unsupported {
+            robot: self.robot.name().to_string(),
+            capability: Capability::Manipulator.describe().to_string(),
+        };
+        self.robot.manipulator().ok_or(missing)
+    }
+
     /// Picks object `object` (an index of the scene's objects) with the arm.
     pub fn pick(&mut self, object: usize) -> ferrobot_core::Result<()> {
-        let name = self.robot.name().to_string();
-        match self.robot.manipulator() {
-            Some(arm) => arm.pick(object),
-            None => Err(ferrobot_core::CoreError::Unsupported { robot: name, capability: "arm with a gripper".into() }),
-        }
+        self.arm()?.pick(object)
     }
 
     /// Puts what the arm holds down at `at`; returns the bin it landed in.
     pub fn place(&mut self, at: Vec2) -> ferrobot_core::Result<Option<usize>> {
-        let name = self.robot.name().to_string();
-        match self.robot.manipulator() {
-            Some(arm) => arm.place(at),
-            None => Err(ferrobot_core::CoreError::Unsupported { robot: name, capability: "arm with a gripper".into() }),
-        }
+        self.arm()?.place(at)
     }
 
     /// The object the arm holds.
