@@ -93,7 +93,7 @@ pub struct Benchmark {
 
 /// Every benchmark of the CLI. `ferrobot bench <name> …` for one with an area runs
 /// `ferrobot <area> bench …` with the same flags.
-pub const BENCHMARKS: [Benchmark; 11] = [
+pub const BENCHMARKS: [Benchmark; 12] = [
     Benchmark {
         name: "grid",
         area: None,
@@ -148,6 +148,11 @@ pub const BENCHMARKS: [Benchmark; 11] = [
         name: "server",
         area: Some("client"),
         description: "closed-loop load of reads and task submissions on a running `ferrobot serve`",
+    },
+    Benchmark {
+        name: "ros",
+        area: Some("ros"),
+        description: "ROS 2 over Zenoh: 10 robots' scans, odometry and tf (loss, latency), Twist throughput against raw Zenoh",
     },
 ];
 

@@ -24,6 +24,10 @@ mod output;
 mod perceive;
 mod plan;
 mod rl;
+#[cfg(feature = "ros")]
+mod ros;
+#[cfg(feature = "ros")]
+mod ros_bench;
 #[cfg(feature = "server")]
 mod serve;
 mod sim;
@@ -87,6 +91,10 @@ enum Command {
     #[cfg(feature = "server")]
     #[command(subcommand)]
     Client(client::ClientCommand),
+    /// ROS 2 over Zenoh, as rmw_zenoh puts it on the wire: a router, the graph, the benchmark.
+    #[cfg(feature = "ros")]
+    #[command(subcommand)]
+    Ros(ros::RosCommand),
     // (command list: add variants above this line)
 }
 
@@ -126,6 +134,8 @@ fn main() {
         Command::Serve(command) => serve::run(command),
         #[cfg(feature = "server")]
         Command::Client(command) => client::run(command),
+        #[cfg(feature = "ros")]
+        Command::Ros(command) => ros::run(command),
         // (dispatch: add arms above this line)
     };
     if let Err(error) = result {

@@ -41,6 +41,15 @@ pub struct ServeCommand {
     /// (on a loopback address reads are open anyway).
     #[arg(long)]
     public_read: bool,
+    /// The robot tasks run on: `sim` (the simulator, in this process) or `ros2:NAMESPACE`, a
+    /// robot reached over ROS 2 through Zenoh whose topics (`cmd_vel`, `odom`, `tf`, `scan`,
+    /// `map`) live under NAMESPACE (`ros2:/` for a lone TurtleBot3, `ros2:burger` for
+    /// `/burger/…`). With ros2, --world names the places and things the robot knows of.
+    #[arg(long, default_value = "sim", value_name = "ROBOT")]
+    robot: String,
+    #[cfg(feature = "ros")]
+    #[command(flatten)]
+    zenoh: crate::ros::ZenohArgs,
 }
 
 /// Runs `ferrobot serve` until Ctrl-C.
@@ -59,6 +68,20 @@ pub fn run(command: ServeCommand) -> anyhow::Result<()> {
         },
     };
     let (world, seed) = (command.world, command.seed);
+    if let Some(namespace) = command.robot.strip_prefix("ros2:") {
+        #[cfg(feature = "ros")]
+        {
+            let robot = crate::ros::ros_robot_factory(namespace, &command.zenoh, world, seed)?;
+            return serve_blocking(options, robot).context("ferrobot serve");
+        }
+        #[cfg(not(feature = "ros"))]
+        anyhow::bail!("--robot ros2:{namespace}: this ferrobot was built without the `ros` feature");
+    }
+    anyhow::ensure!(
+        command.robot == "sim",
+        "--robot `{}`: expected `sim` or `ros2:NAMESPACE` (e.g. `ros2:/` or `ros2:burger`)",
+        command.robot
+    );
     // The server drives whatever robot it is handed; `ferrobot serve` hands it the simulator's.
     let robot: ferrobot_server::RobotFactory = Box::new(move || {
         let world = match world {

@@ -38,6 +38,11 @@ pub enum SimCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Every robot of a world as a ROS 2 node over Zenoh (rmw_zenoh's wire): `scan`, `odom`,
+    /// `tf`, `camera/image_raw`, `joint_states`, a latched `map`; obeys `cmd_vel` through the
+    /// safety monitor.
+    #[cfg(feature = "ros")]
+    Ros(crate::ros::SimRosArgs),
     /// Throughput: R wandering robots with B-beam LiDARs in a cluttered 10 m room, one core.
     Bench {
         /// Robots.
@@ -130,6 +135,8 @@ pub fn run(command: SimCommand) -> anyhow::Result<()> {
                 },
             )
         }
+        #[cfg(feature = "ros")]
+        SimCommand::Ros(args) => crate::ros::sim_ros(args),
         SimCommand::Bench { robots, beams, steps, seed, json } => {
             anyhow::ensure!(robots >= 1, "--robots must be at least 1");
             anyhow::ensure!(beams >= 1, "--beams must be at least 1");

@@ -1,0 +1,40 @@
+//! ROS 2 on the wire through Zenoh, byte-compatible with `rmw_zenoh_cpp`, the Zenoh middleware
+//! ROS 2 ships: an unmodified ROS 2 node running rmw_zenoh sees ferrobot's nodes and topics, and
+//! ferrobot reads theirs.
+//!
+//! - [`msgs`]: the messages ferrobot speaks (geometry, navigation, sensors, tf), with CDR
+//!   encoding and REP 2011 type hashes computed from their descriptions.
+//! - [`wire`]: rmw_zenoh's key expressions, liveliness tokens, QoS strings and attachments.
+//! - [`Node`]: a ROS 2 node on a Zenoh session, with publishers and subscriptions that count and
+//!   drop what they cannot decode; [`Router`]: a Zenoh router as rmw_zenoh expects one.
+//! - [`RobotNode`]: any robot's sensors and `cmd_vel` as a TurtleBot3-style ROS 2 node;
+//!   [`RosRobot`]: a robot reached over ROS 2, behind the same robot seam as the simulator.
+//!
+//! ```
+//! use ferrobot_ros::msgs::std_msgs::StringMessage;
+//! use ferrobot_ros::Message;
+//! // The hash ROS 2's own generated std_msgs/msg/String.json publishes.
+//! assert_eq!(
+//!     StringMessage::type_hash(),
+//!     "RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18"
+//! );
+//! ```
+#![deny(missing_docs)]
+
+pub mod bridge;
+pub mod cdr;
+mod error;
+pub mod message;
+pub mod msgs;
+mod node;
+mod robot;
+pub mod wire;
+
+pub use bridge::{Frames, RobotNode, RobotState};
+pub use error::{Result, RosError};
+pub use message::{Field, Message};
+pub use node::{
+    Context, ContextOptions, DEFAULT_MAX_PAYLOAD, Node, Publisher, Received, Router, Subscription, SubscriptionStats,
+    load_config_file, session_config,
+};
+pub use robot::{RosRobot, RosRobotOptions};
