@@ -66,7 +66,7 @@ pub enum RosCommand {
     Graph {
         #[command(flatten)]
         zenoh: ZenohArgs,
-        /// How long to wait for answers (s).
+        /// Give up waiting for answers after this many seconds.
         #[arg(long, default_value_t = 1.0)]
         timeout: f64,
         /// Print one JSON object.

@@ -46,7 +46,7 @@ pub struct RosBenchArgs {
     /// Twist messages in the throughput part.
     #[arg(long, default_value_t = 200_000)]
     messages: usize,
-    /// Throughput rounds (the median rate is reported).
+    /// Timed rounds of the throughput part (the median rate is reported).
     #[arg(long, default_value_t = 3)]
     rounds: usize,
     /// Print one JSON object.

@@ -199,6 +199,8 @@ mod exit_codes;
 mod flags;
 mod ml;
 mod ompl_log;
+#[cfg(all(feature = "ros", feature = "server"))]
+mod ros;
 #[cfg(feature = "server")]
 mod server;
 mod task;

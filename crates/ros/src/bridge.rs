@@ -12,17 +12,11 @@ use ferrobot_core::scene::Scene;
 use ferrobot_core::shape::Vec2;
 use ferrobot_core::{Cell, GridMap, Pose2};
 
-use crate::error::Result;
 use crate::msgs::builtin_interfaces::Time;
-use crate::msgs::geometry_msgs::{
-    Pose, PoseWithCovariance, Quaternion, Transform, TransformStamped, Twist, TwistWithCovariance, Vector3,
-};
-use crate::msgs::nav_msgs::{MapMetaData, OccupancyGrid, Odometry};
-use crate::msgs::sensor_msgs::{Image, JointState, LaserScan};
+use crate::msgs::geometry_msgs::{Pose, Twist, Vector3};
+use crate::msgs::nav_msgs::{MapMetaData, OccupancyGrid};
+use crate::msgs::sensor_msgs::{Image, LaserScan};
 use crate::msgs::std_msgs::Header;
-use crate::msgs::tf2_msgs::TfMessage;
-use crate::node::{Context, Node, Publisher, Subscription};
-use crate::wire::Qos;
 
 /// The frame names one robot uses.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -190,133 +184,4 @@ pub fn command_of(twist: &Twist) -> Command {
 /// A ferrobot command as `cmd_vel`.
 pub fn twist_of(command: Command) -> Twist {
     Twist { linear: Vector3 { x: command.vx, y: 0.0, z: 0.0 }, angular: Vector3 { x: 0.0, y: 0.0, z: command.omega } }
-}
-
-fn transform(stamp_s: f64, parent: &str, child: &str, pose: Pose2) -> TransformStamped {
-    TransformStamped {
-        header: Header::at(stamp_s, parent),
-        child_frame_id: child.to_string(),
-        transform: Transform {
-            translation: Vector3 { x: pose.x, y: pose.y, z: 0.0 },
-            rotation: Quaternion::from_yaw(pose.theta),
-        },
-    }
-}
-
-/// What one robot looks like at one instant, for [`RobotNode::publish_state`].
-#[derive(Clone, Copy, Debug)]
-pub struct RobotState {
-    /// Time (s since the start of the run).
-    pub time_s: f64,
-    /// Where it is in the map frame (m, rad).
-    pub pose: Pose2,
-    /// Where its odometry says it is, in the odom frame (m, rad).
-    pub odometry: Pose2,
-    /// Its body-frame velocity.
-    pub velocity: Command,
-}
-
-/// One robot's ROS 2 node: publishers of its sensors and a subscription to its `cmd_vel`.
-pub struct RobotNode {
-    node: Node,
-    frames: Frames,
-    scan: Publisher<LaserScan>,
-    odom: Publisher<Odometry>,
-    tf: Publisher<TfMessage>,
-    tf_static: Publisher<TfMessage>,
-    image: Publisher<Image>,
-    joints: Publisher<JointState>,
-    map: Publisher<OccupancyGrid>,
-    cmd_vel: Subscription<Twist>,
-}
-
-impl RobotNode {
-    /// A node `/name` whose topics live under `topic_namespace` (`/` for TurtleBot3's own
-    /// layout, `/name` when several robots share the network), with these frames.
-    pub fn new(context: &Context, name: &str, topic_namespace: &str, frames: Frames) -> Result<RobotNode> {
-        let node = context.node("/", name)?;
-        let ns = crate::wire::normalize_namespace(topic_namespace)?;
-        let topic = |t: &str| if ns == "/" { format!("/{t}") } else { format!("{ns}/{t}") };
-        let robot = RobotNode {
-            scan: node.publisher(&topic("scan"), Qos::sensor_data())?,
-            odom: node.publisher(&topic("odom"), Qos::reliable(10))?,
-            tf: node.publisher(&topic("tf"), Qos::reliable(100))?,
-            tf_static: node.publisher(&topic("tf_static"), Qos::latched(1))?,
-            image: node.publisher(&topic("camera/image_raw"), Qos::sensor_data())?,
-            joints: node.publisher(&topic("joint_states"), Qos::reliable(10))?,
-            map: node.publisher(&topic("map"), Qos::latched(1))?,
-            cmd_vel: node.subscription(&topic("cmd_vel"), Qos::reliable(10))?,
-            node,
-            frames,
-        };
-        let laser = transform(0.0, &robot.frames.base, &robot.frames.laser, Pose2::new(0.0, 0.0, 0.0));
-        robot.tf_static.publish(&TfMessage { transforms: vec![laser] })?;
-        Ok(robot)
-    }
-
-    /// The node.
-    pub fn node(&self) -> &Node {
-        &self.node
-    }
-
-    /// Its frames.
-    pub fn frames(&self) -> &Frames {
-        &self.frames
-    }
-
-    /// Publishes the latched map.
-    pub fn publish_map(&self, grid: &OccupancyGrid) -> Result<()> {
-        self.map.publish(grid)
-    }
-
-    /// Publishes odometry and the `map → odom → base_link` transforms.
-    pub fn publish_state(&self, state: &RobotState) -> Result<()> {
-        let f = &self.frames;
-        let odometry = Odometry {
-            header: Header::at(state.time_s, &f.odom),
-            child_frame_id: f.base.clone(),
-            pose: PoseWithCovariance { pose: pose_of(state.odometry), covariance: [0.0; 36] },
-            twist: TwistWithCovariance { twist: twist_of(state.velocity), covariance: [0.0; 36] },
-        };
-        self.odom.publish(&odometry)?;
-        // map → odom is the drift: truth ∘ odometry⁻¹.
-        let map_to_odom = state.pose.compose(&state.odometry.inverse());
-        self.tf.publish(&TfMessage {
-            transforms: vec![
-                transform(state.time_s, &f.map, &f.odom, map_to_odom),
-                transform(state.time_s, &f.odom, &f.base, state.odometry),
-            ],
-        })
-    }
-
-    /// Publishes a scan taken over `scan_time_s`.
-    pub fn publish_scan(&self, scan: &CoreScan, scan_time_s: f64) -> Result<()> {
-        self.scan.publish(&scan_message(scan, &self.frames.laser, scan_time_s))
-    }
-
-    /// Publishes a camera image.
-    pub fn publish_image(&self, image: &ColorImage) -> Result<()> {
-        self.image.publish(&image_message(image, &self.frames.camera))
-    }
-
-    /// Publishes joint positions (rad or m) by name.
-    pub fn publish_joints(&self, time_s: f64, names: &[String], positions: &[f64]) -> Result<()> {
-        self.joints.publish(&JointState {
-            header: Header::at(time_s, &self.frames.base),
-            name: names.to_vec(),
-            position: positions.to_vec(),
-            velocity: Vec::new(),
-            effort: Vec::new(),
-        })
-    }
-
-    /// The newest `cmd_vel` since the last call, with when it was published (ns, system clock).
-    pub fn take_cmd_vel(&self) -> Option<(Command, i64)> {
-        self.cmd_vel.latest().map(|r| (command_of(&r.message), r.attachment.source_timestamp_ns))
-    }
-
-    /// What the `cmd_vel` subscription received and dropped.
-    pub fn cmd_vel_stats(&self) -> crate::node::SubscriptionStats {
-        self.cmd_vel.stats()
-    }
 }

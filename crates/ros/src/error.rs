@@ -47,6 +47,7 @@ pub enum RosError {
 
 impl RosError {
     /// Wraps a Zenoh error.
+    #[cfg(feature = "zenoh")]
     pub(crate) fn zenoh(error: impl std::fmt::Display) -> RosError {
         RosError::Zenoh { message: error.to_string() }
     }

@@ -26,15 +26,23 @@ pub mod cdr;
 mod error;
 pub mod message;
 pub mod msgs;
+#[cfg(feature = "zenoh")]
 mod node;
+#[cfg(feature = "zenoh")]
 mod robot;
+#[cfg(feature = "zenoh")]
+mod robot_node;
 pub mod wire;
 
-pub use bridge::{Frames, RobotNode, RobotState};
+pub use bridge::Frames;
 pub use error::{Result, RosError};
 pub use message::{Field, Message};
+#[cfg(feature = "zenoh")]
 pub use node::{
     Context, ContextOptions, DEFAULT_MAX_PAYLOAD, Node, Publisher, Received, Router, Subscription, SubscriptionStats,
     load_config_file, session_config,
 };
+#[cfg(feature = "zenoh")]
 pub use robot::{RosRobot, RosRobotOptions};
+#[cfg(feature = "zenoh")]
+pub use robot_node::{RobotNode, RobotState};

@@ -175,3 +175,71 @@ fn quaternion_yaw_round_trips() {
     }
     assert_eq!(Quaternion::default().w, 1.0);
 }
+
+fn rosbags(name: &str) -> Vec<u8> {
+    std::fs::read(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/cdr").join(format!("{name}.cdr")))
+        .unwrap()
+}
+
+/// Decodes `name`.cdr (written by rosbags), checks it re-encodes to the same bytes (rosbags pads
+/// the payload to a multiple of 4, rmw_zenoh does not: only that padding may differ).
+fn decode_rosbags<M: Message>(name: &str) -> M {
+    let bytes = rosbags(name);
+    let message = M::from_cdr(&bytes).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let ours = message.to_cdr();
+    assert!(
+        bytes.len() >= ours.len() && bytes.len() - ours.len() < 4,
+        "{name}: {} vs {} bytes",
+        bytes.len(),
+        ours.len()
+    );
+    assert_eq!(&bytes[..ours.len()], &ours[..], "{name}: re-encoded bytes differ");
+    assert!(bytes[ours.len()..].iter().all(|&b| b == 0), "{name}: padding is zeros");
+    message
+}
+
+#[test]
+fn rosbags_payloads_decode_field_for_field() {
+    let scan: LaserScan = decode_rosbags("laser_scan");
+    assert_eq!(scan.header, Header { stamp: Time { sec: 12, nanosec: 500_000_000 }, frame_id: "base_scan".into() });
+    assert_eq!((scan.angle_min, scan.angle_increment, scan.range_max), (-3.1415927, 0.017453292, 3.5));
+    assert_eq!(scan.ranges[..2], [1.0, 2.5]);
+    assert!(scan.ranges[2].is_infinite() && scan.intensities.is_empty());
+
+    let odom: Odometry = decode_rosbags("odometry");
+    assert_eq!(odom.child_frame_id, "base_footprint");
+    assert_eq!((odom.pose.pose.position.x, odom.pose.pose.position.y), (1.5, -2.0));
+    assert!((odom.pose.pose.orientation.yaw() - std::f64::consts::FRAC_PI_4).abs() < 1e-9);
+    assert_eq!(odom.pose.covariance[35], 35.0);
+    assert_eq!(odom.twist.covariance[35], 70.0);
+    assert_eq!((odom.twist.twist.linear.x, odom.twist.twist.angular.z), (0.2, -0.5));
+
+    let tf: TfMessage = decode_rosbags("tf_message");
+    let frames: Vec<(&str, &str)> =
+        tf.transforms.iter().map(|t| (t.header.frame_id.as_str(), t.child_frame_id.as_str())).collect();
+    assert_eq!(frames, [("map", "odom"), ("odom", "base_link")]);
+    assert_eq!(tf.transforms[1].transform.rotation.z, 1.0);
+
+    let image: Image = decode_rosbags("image");
+    assert_eq!((image.width, image.height, image.step, image.encoding.as_str()), (3, 2, 9, "rgb8"));
+    assert_eq!(image.data, (0..18).collect::<Vec<u8>>());
+
+    let grid: OccupancyGrid = decode_rosbags("occupancy_grid");
+    assert_eq!((grid.info.width, grid.info.height, grid.info.resolution), (3, 2, 0.05));
+    assert_eq!(grid.data, [0, 100, -1, 0, 0, 100]);
+    assert_eq!(grid.info.origin.position.x, -1.0);
+
+    let joints: JointState = decode_rosbags("joint_state");
+    assert_eq!(joints.name, ["shoulder_pan_joint", "elbow_joint"]);
+    assert_eq!(joints.position, [0.5, -1.25]);
+    assert_eq!(joints.header.frame_id, "");
+
+    let twist: Twist = decode_rosbags("twist");
+    assert_eq!((twist.linear.x, twist.angular.z), (0.15, 0.3));
+
+    let wrench: WrenchStamped = decode_rosbags("wrench_stamped");
+    assert_eq!((wrench.wrench.force.z, wrench.wrench.torque.x), (-9.81, 0.01));
+
+    let path: Path = decode_rosbags("path");
+    assert_eq!(path.poses.iter().map(|p| p.pose.position.x).collect::<Vec<_>>(), [0.0, 1.0, 2.0]);
+}

@@ -37,6 +37,7 @@ pub const TARGETS: &[Target] = &[
     ("swarm_points", swarm_points),
     ("task_command", task_command),
     ("task_instructions", task_instructions),
+    ("ros_message", ros_message),
 ];
 
 /// The small robot mesh the omplapp targets pair with the fuzzed file (omplapp's car2).
@@ -221,5 +222,33 @@ fn home_model() -> Option<&'static ferrobot_task::WorldModel> {
 pub fn task_instructions(data: &[u8]) {
     if let Some(text) = text(data) {
         let _ = ferrobot_task::parse_instructions(text, Path::new("instructions.txt"));
+    }
+}
+
+/// A ROS 2 CDR payload, decoded as every message type ferrobot speaks (what a subscription does
+/// with a peer's bytes), and an rmw_zenoh attachment and liveliness token read from the same
+/// bytes: errors are fine, panics and huge allocations are not.
+pub fn ros_message(data: &[u8]) {
+    use ferrobot_ros::Message;
+    use ferrobot_ros::msgs::{geometry_msgs, nav_msgs, sensor_msgs, std_msgs, tf2_msgs};
+    let _ = sensor_msgs::LaserScan::from_cdr(data);
+    let _ = sensor_msgs::Image::from_cdr(data);
+    let _ = sensor_msgs::JointState::from_cdr(data);
+    let _ = nav_msgs::Odometry::from_cdr(data);
+    let _ = nav_msgs::OccupancyGrid::from_cdr(data);
+    let _ = nav_msgs::Path::from_cdr(data);
+    let _ = tf2_msgs::TfMessage::from_cdr(data);
+    let _ = geometry_msgs::Twist::from_cdr(data);
+    let _ = geometry_msgs::WrenchStamped::from_cdr(data);
+    let _ = std_msgs::StringMessage::from_cdr(data);
+    let _ = ferrobot_ros::wire::Attachment::decode(data);
+    if let Some(text) = text(data) {
+        let _ = ferrobot_ros::wire::parse_liveliness_token(text);
+    }
+    if let Ok(image) = sensor_msgs::Image::from_cdr(data) {
+        let _ = ferrobot_ros::bridge::core_image(&image);
+    }
+    if let Ok(grid) = nav_msgs::OccupancyGrid::from_cdr(data) {
+        let _ = ferrobot_ros::bridge::grid_map(&grid);
     }
 }

@@ -201,6 +201,15 @@ fn seeds(target: &str) -> Vec<Vec<u8>> {
         "swarm_points" => &["crates/swarm/tests/data/star.txt"],
         "task_command" => &["crates/task/instructions/bench.txt", "crates/task/instructions/paraphrases.txt"],
         "task_instructions" => &["crates/task/instructions/paraphrases.txt"],
+        "ros_message" => &[
+            "crates/ros/tests/data/cdr/laser_scan.cdr",
+            "crates/ros/tests/data/cdr/odometry.cdr",
+            "crates/ros/tests/data/cdr/tf_message.cdr",
+            "crates/ros/tests/data/cdr/image.cdr",
+            "crates/ros/tests/data/cdr/occupancy_grid.cdr",
+            "crates/ros/tests/data/cdr/joint_state.cdr",
+            "crates/ros/tests/data/cdr/path.cdr",
+        ],
         other => panic!("no seeds for target `{other}`"),
     };
     let mut seeds: Vec<Vec<u8>> = files.iter().map(|f| read(f)).collect();
