@@ -226,6 +226,64 @@ struct SimRosRobot {
     published_odometry: u64,
 }
 
+/// Carries out one manipulator command in the world with robot `robot`'s arm.
+fn manipulate(
+    world: &mut ferrobot_sim::World,
+    robot: usize,
+    command: Result<ferrobot_ros::manipulator::ManipulatorCommand, String>,
+) -> ferrobot_ros::manipulator::ManipulatorResult {
+    use ferrobot_ros::manipulator::{ManipulatorAction, ManipulatorResult};
+    let command = match command {
+        Ok(c) => c,
+        Err(reason) => {
+            return ManipulatorResult { id: 0, ok: false, error: Some(reason), ..ManipulatorResult::default() };
+        }
+    };
+    let outcome = match &command.action {
+        ManipulatorAction::Pick { object } => {
+            world.object_index(object).and_then(|o| world.pick(robot, o)).map(|()| None)
+        }
+        ManipulatorAction::Place { at } => world.place(robot, ferrobot_sim::Vec2::new(at[0], at[1])),
+    };
+    let holding = world.robots[robot].arm.and_then(|a| a.held).map(|o| world.objects[o].name.clone());
+    match outcome {
+        Ok(bin) => ManipulatorResult {
+            id: command.id,
+            ok: true,
+            holding,
+            placed_in: bin.map(|b| world.bins[b].name.clone()),
+            error: None,
+            out_of_reach_m: None,
+        },
+        Err(e) => ManipulatorResult {
+            id: command.id,
+            ok: false,
+            holding,
+            placed_in: None,
+            out_of_reach_m: match &e {
+                ferrobot_sim::SimError::Grasp(ferrobot_sim::GraspFailure::OutOfReach { distance_m, .. }) => {
+                    Some(*distance_m)
+                }
+                _ => None,
+            },
+            error: Some(e.to_string()),
+        },
+    }
+}
+
+/// The objects as robot `robot` sees them.
+fn object_states(world: &ferrobot_sim::World, robot: usize) -> Vec<ferrobot_ros::manipulator::ObjectState> {
+    world
+        .objects
+        .iter()
+        .map(|o| ferrobot_ros::manipulator::ObjectState {
+            name: o.name.clone(),
+            pose: [o.pose.x, o.pose.y, o.pose.theta],
+            held: o.held_by == Some(robot),
+        })
+        .collect()
+}
+
 /// Runs the world with every robot on ROS 2.
 pub fn sim_ros(args: SimRosArgs) -> anyhow::Result<()> {
     anyhow::ensure!(args.speed.is_finite() && args.speed > 0.0, "--speed must be positive, got {}", args.speed);
@@ -344,6 +402,16 @@ pub fn sim_ros(args: SimRosArgs) -> anyhow::Result<()> {
                 let joints = ["shoulder_joint".to_string(), "elbow_joint".to_string(), "gripper_joint".to_string()];
                 node.publish_joints(t, &joints, &[arm.joints[0], arm.joints[1], arm.gripper_width_m])?;
             }
+            let mut manipulated = false;
+            for command in node.take_manipulator_commands() {
+                let result = manipulate(&mut world, i, command);
+                node.publish_manipulator_result(&result)?;
+                manipulated = true;
+            }
+            if manipulated || step % image_every == 0 {
+                node.publish_objects(&object_states(&world, i))?;
+            }
+            let robot = &world.robots[i];
             if step % image_every == 0
                 && robot.spec.camera.is_some()
                 && let Some(image) = ferrobot_sim::capture_camera(&world, i)
@@ -449,6 +517,14 @@ pub fn ros_robot_factory(
         robots: Vec::new(),
     };
     let radius = prior.robots.first().map_or(0.105, |r| r.spec.radius_m);
+    // The arm the robot has, from its description in the world file (its driver answers
+    // `manipulator/command`).
+    let manipulator = if prior.robots.first().is_some_and(|r| r.spec.arm.is_some()) {
+        let mut robot = ferrobot_sim::SimulatedRobot::new(prior.clone(), 0)?;
+        ferrobot_core::robot::Robot::manipulator(&mut robot).map(|m| m.spec())
+    } else {
+        None
+    };
     let step_s = prior.step_s;
     let zenoh = zenoh.clone();
     eprintln!(
@@ -460,6 +536,7 @@ pub fn ros_robot_factory(
         let mut options = ferrobot_ros::RosRobotOptions::new(&name, &namespace);
         options.radius_m = radius;
         options.step_s = step_s;
+        options.manipulator = manipulator;
         let robot = ferrobot_ros::RosRobot::connect(&context, options, scene).map_err(|e| e.to_string())?;
         Ok(Box::new(robot) as Box<dyn ferrobot_core::robot::Robot>)
     }))

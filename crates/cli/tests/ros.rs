@@ -116,7 +116,7 @@ fn serve_drives_a_ros2_robot_in_another_process_and_fails_the_task_when_the_robo
     children.0.push(spawn(&["ros", "router", "--listen", &endpoint]));
     std::thread::sleep(Duration::from_millis(300));
     // The robot: the simulator's home world, only reachable over ROS 2.
-    children.0.push(spawn(&["sim", "ros", "--connect", &endpoint]));
+    children.0.push(spawn(&["sim", "ros", "--connect", &endpoint, "--speed", "2"]));
     let mut server = Command::new(env!("CARGO_BIN_EXE_ferrobot"))
         .args(["serve", "--robot", "ros2:/", "--connect", &endpoint, "--addr", "127.0.0.1:0"])
         .args(["--db", "sqlite::memory:", "--token", TOKEN])
@@ -145,6 +145,31 @@ fn serve_drives_a_ros2_robot_in_another_process_and_fails_the_task_when_the_robo
         !matches!(t["status"].as_str(), Some("queued") | Some("running"))
     });
     assert_eq!(task["status"], "succeeded", "{task}");
+
+    // Pick and place over the wire: the arm answers `manipulator/command`, and the robot's own
+    // `objects` topic then shows the ball in the bin.
+    let id = submit(addr, "put the red ball in the red bin");
+    let task = wait_for(addr, id, Duration::from_secs(180), |t| {
+        !matches!(t["status"].as_str(), Some("queued") | Some("running"))
+    });
+    assert_eq!(task["status"], "succeeded", "{task}");
+    let context = ferrobot_ros::Context::open(&ferrobot_ros::ContextOptions {
+        connect: vec![endpoint.clone()],
+        ..ferrobot_ros::ContextOptions::default()
+    })
+    .unwrap();
+    let node = context.node("/", "checker").unwrap();
+    let objects = node
+        .subscription::<ferrobot_ros::msgs::std_msgs::StringMessage>("/objects", ferrobot_ros::wire::Qos::reliable(1))
+        .unwrap();
+    let seen = objects.recv_timeout(Duration::from_secs(10)).expect("the robot publishes its objects");
+    let states: Vec<ferrobot_ros::manipulator::ObjectState> = serde_json::from_str(&seen.message.data).unwrap();
+    let ball = states.iter().find(|o| o.name == "red_ball").unwrap();
+    // red_bin: centre (0.45, 0.35), 0.5 m × 0.4 m (crates/sim/worlds/home.yaml).
+    assert!(
+        (ball.pose[0] - 0.45).abs() <= 0.25 && (ball.pose[1] - 0.35).abs() <= 0.2 && !ball.held,
+        "the red ball is in the red bin in the robot's own world: {ball:?}"
+    );
 
     // The robot's process dies in the middle of the next task: the task fails, saying why.
     let id = submit(addr, "go to the dock");

@@ -24,6 +24,8 @@
 pub mod bridge;
 pub mod cdr;
 mod error;
+#[cfg(feature = "zenoh")]
+pub mod manipulator;
 pub mod message;
 pub mod msgs;
 #[cfg(feature = "zenoh")]

@@ -19,9 +19,11 @@ use ferrobot_core::{CoreError, Pose2, Twist2};
 
 use crate::bridge::{self, Frames};
 use crate::error::{Result, RosError};
+use crate::manipulator::{self, ManipulatorAction, ManipulatorCommand, ManipulatorResult, ObjectState};
 use crate::msgs::geometry_msgs::Twist;
 use crate::msgs::nav_msgs::{OccupancyGrid, Odometry};
 use crate::msgs::sensor_msgs::{Image, LaserScan};
+use crate::msgs::std_msgs::StringMessage;
 use crate::msgs::tf2_msgs::TfMessage;
 use crate::node::{Context, Node, Publisher, Subscription};
 use crate::wire::Qos;
@@ -43,6 +45,10 @@ pub struct RosRobotOptions {
     pub stale_after: Duration,
     /// How long [`RosRobot::connect`] waits for the first odometry.
     pub connect_timeout: Duration,
+    /// The arm, when the robot has one behind `manipulator/command` (see [`manipulator`]).
+    pub manipulator: Option<ManipulatorSpec>,
+    /// How long a manipulator command may take before it counts as lost.
+    pub manipulator_timeout: Duration,
 }
 
 impl RosRobotOptions {
@@ -57,6 +63,8 @@ impl RosRobotOptions {
             radius_m: 0.105,
             stale_after: Duration::from_millis(1000),
             connect_timeout: Duration::from_secs(10),
+            manipulator: None,
+            manipulator_timeout: Duration::from_secs(10),
         }
     }
 }
@@ -71,6 +79,11 @@ pub struct RosRobot {
     scan: Subscription<LaserScan>,
     image: Subscription<Image>,
     map: Subscription<OccupancyGrid>,
+    manipulator_commands: Publisher<StringMessage>,
+    manipulator_results: Subscription<StringMessage>,
+    objects: Subscription<StringMessage>,
+    next_command: u64,
+    holding: Option<usize>,
     scene: SceneData,
     start: Instant,
     ticks: u64,
@@ -105,6 +118,9 @@ impl RosRobot {
         let scan = node.subscription(&topic("scan"), Qos::sensor_data())?;
         let image = node.subscription(&topic("camera/image_raw"), Qos::sensor_data())?;
         let map = node.subscription(&topic("map"), Qos::latched(1))?;
+        let manipulator_commands = node.publisher(&topic(manipulator::COMMAND_TOPIC), Qos::reliable(10))?;
+        let manipulator_results = node.subscription(&topic(manipulator::RESULT_TOPIC), Qos::reliable(10))?;
+        let objects = node.subscription(&topic(manipulator::OBJECTS_TOPIC), Qos::reliable(1))?;
         let Some(first) = odom.recv_timeout(options.connect_timeout) else {
             return Err(RosError::Timeout {
                 what: format!(
@@ -132,6 +148,11 @@ impl RosRobot {
             scan,
             image,
             map,
+            manipulator_commands,
+            manipulator_results,
+            objects,
+            next_command: 0,
+            holding: None,
             scene,
             start: Instant::now(),
             ticks: 0,
@@ -182,11 +203,68 @@ impl RosRobot {
         if let Some(grid) = self.map.latest() {
             self.take_map(&grid.message);
         }
+        if let Some(objects) = self.objects.latest() {
+            self.take_objects(&objects.message.data);
+        }
         let pose = self.pose();
         if let Some(view) = self.scene.robots.first_mut() {
             view.pose = pose;
             view.velocity = self.velocity;
             view.scan = self.last_scan.clone();
+        }
+    }
+
+    /// Takes the robot's view of the objects: poses by name, and which one it holds.
+    fn take_objects(&mut self, json: &str) {
+        let Ok(states) = serde_json::from_str::<Vec<ObjectState>>(json) else { return };
+        for state in states {
+            if let Some((i, object)) = self.scene.objects.iter_mut().enumerate().find(|(_, o)| o.name == state.name) {
+                object.pose = Pose2::new(state.pose[0], state.pose[1], state.pose[2]);
+                object.held_by = state.held.then_some(0);
+                if state.held {
+                    self.holding = Some(i);
+                } else if self.holding == Some(i) {
+                    self.holding = None;
+                }
+            }
+        }
+    }
+
+    /// Sends one manipulator command and waits for its result.
+    fn manipulate(&mut self, action: ManipulatorAction) -> ferrobot_core::Result<ManipulatorResult> {
+        self.next_command += 1;
+        let id = self.next_command;
+        let data = serde_json::to_string(&ManipulatorCommand { id, action }).unwrap_or_default();
+        let fail = |message: String| CoreError::Manipulation { out_of_reach_m: None, message };
+        self.manipulator_commands
+            .publish(&StringMessage { data })
+            .map_err(|e| fail(format!("manipulator/command: {e}")))?;
+        let deadline = Instant::now() + self.options.manipulator_timeout;
+        loop {
+            let left = deadline.checked_duration_since(Instant::now()).ok_or_else(|| {
+                fail(format!(
+                    "robot `{}` over ROS 2: no answer on {} within {:.0} s",
+                    self.options.name,
+                    self.manipulator_results.topic(),
+                    self.options.manipulator_timeout.as_secs_f64()
+                ))
+            })?;
+            let Some(reply) = self.manipulator_results.recv_timeout(left) else { continue };
+            let Ok(result) = serde_json::from_str::<ManipulatorResult>(&reply.message.data) else { continue };
+            if result.id != id {
+                continue; // an answer to someone else's (or an earlier, timed-out) command
+            }
+            // The objects' new poses follow on their own topic; take the newest now.
+            if let Some(objects) = self.objects.latest() {
+                self.take_objects(&objects.message.data);
+            }
+            if result.ok {
+                return Ok(result);
+            }
+            return Err(CoreError::Manipulation {
+                out_of_reach_m: result.out_of_reach_m,
+                message: result.error.unwrap_or_else(|| "the manipulator refused".to_string()),
+            });
         }
     }
 
@@ -211,6 +289,9 @@ impl Robot for RosRobot {
     }
     fn capabilities(&self) -> Capabilities {
         let mut caps = vec![Capability::Drive];
+        if self.options.manipulator.is_some() {
+            caps.push(Capability::Manipulator);
+        }
         if self.last_scan.is_some() {
             caps.push(Capability::Laser);
         }
@@ -282,10 +363,10 @@ impl Robot for RosRobot {
         None
     }
     fn manipulator(&mut self) -> Option<&mut dyn Manipulator> {
-        None
+        if self.options.manipulator.is_some() { Some(self) } else { None }
     }
     fn manipulator_state(&self) -> Option<(ManipulatorSpec, Option<usize>)> {
-        None
+        self.options.manipulator.map(|spec| (spec, self.holding))
     }
 }
 
@@ -311,6 +392,41 @@ impl DriveBase for RosRobot {
     fn release_brake(&mut self) -> ferrobot_core::Result<()> {
         self.braking = false;
         Ok(())
+    }
+}
+
+impl Manipulator for RosRobot {
+    fn spec(&self) -> ManipulatorSpec {
+        self.options.manipulator.unwrap_or(ManipulatorSpec {
+            gripper_max_width_m: 0.0,
+            payload_kg: 0.0,
+            reach_m: (0.0, 0.0),
+        })
+    }
+    fn holding(&self) -> Option<usize> {
+        self.holding
+    }
+    fn pick(&mut self, object: usize) -> ferrobot_core::Result<()> {
+        let name = self.scene.objects.get(object).map(|o| o.name.clone()).ok_or_else(|| CoreError::Manipulation {
+            out_of_reach_m: None,
+            message: format!("no object {object} in the scene"),
+        })?;
+        self.manipulate(ManipulatorAction::Pick { object: name })?;
+        self.holding = Some(object);
+        if let Some(o) = self.scene.objects.get_mut(object) {
+            o.held_by = Some(0);
+        }
+        Ok(())
+    }
+    fn place(&mut self, at: ferrobot_core::shape::Vec2) -> ferrobot_core::Result<Option<usize>> {
+        let result = self.manipulate(ManipulatorAction::Place { at: [at.x, at.y] })?;
+        if let Some(held) = self.holding.take()
+            && let Some(o) = self.scene.objects.get_mut(held)
+        {
+            o.held_by = None;
+            o.pose = Pose2::new(at.x, at.y, o.pose.theta);
+        }
+        Ok(result.placed_in.and_then(|name| self.scene.bins.iter().position(|b| b.name == name)))
     }
 }
 

@@ -5,12 +5,13 @@ use ferrobot_core::hardware::{ColorImage, Command, LaserScan as CoreScan};
 
 use crate::bridge::{Frames, image_message, pose_of, scan_message, twist_of};
 use crate::error::Result;
+use crate::manipulator::{self, ManipulatorCommand, ManipulatorResult, ObjectState};
 use crate::msgs::geometry_msgs::{
     PoseWithCovariance, Quaternion, Transform, TransformStamped, Twist, TwistWithCovariance, Vector3,
 };
 use crate::msgs::nav_msgs::{OccupancyGrid, Odometry};
 use crate::msgs::sensor_msgs::{Image, JointState, LaserScan};
-use crate::msgs::std_msgs::Header;
+use crate::msgs::std_msgs::{Header, StringMessage};
 use crate::msgs::tf2_msgs::TfMessage;
 use crate::node::{Context, Node, Publisher, Subscription};
 use crate::wire::Qos;
@@ -51,6 +52,9 @@ pub struct RobotNode {
     joints: Publisher<JointState>,
     map: Publisher<OccupancyGrid>,
     cmd_vel: Subscription<Twist>,
+    manipulator_commands: Subscription<StringMessage>,
+    manipulator_results: Publisher<StringMessage>,
+    objects: Publisher<StringMessage>,
 }
 
 impl RobotNode {
@@ -69,6 +73,9 @@ impl RobotNode {
             joints: node.publisher(&topic("joint_states"), Qos::reliable(10))?,
             map: node.publisher(&topic("map"), Qos::latched(1))?,
             cmd_vel: node.subscription(&topic("cmd_vel"), Qos::reliable(10))?,
+            manipulator_commands: node.subscription(&topic(manipulator::COMMAND_TOPIC), Qos::reliable(10))?,
+            manipulator_results: node.publisher(&topic(manipulator::RESULT_TOPIC), Qos::reliable(10))?,
+            objects: node.publisher(&topic(manipulator::OBJECTS_TOPIC), Qos::reliable(1))?,
             node,
             frames,
         };
@@ -141,5 +148,30 @@ impl RobotNode {
     /// What the `cmd_vel` subscription received and dropped.
     pub fn cmd_vel_stats(&self) -> crate::node::SubscriptionStats {
         self.cmd_vel.stats()
+    }
+
+    /// Manipulator commands received since the last call, oldest first; a payload that is not
+    /// a command is an `Err` with the parser's reason (answer it with `ok: false`).
+    pub fn take_manipulator_commands(&self) -> Vec<std::result::Result<ManipulatorCommand, String>> {
+        self.manipulator_commands
+            .drain()
+            .into_iter()
+            .map(|r| {
+                serde_json::from_str(&r.message.data)
+                    .map_err(|e| format!("not a manipulator command ({e}): {}", r.message.data))
+            })
+            .collect()
+    }
+
+    /// Answers a manipulator command.
+    pub fn publish_manipulator_result(&self, result: &ManipulatorResult) -> Result<()> {
+        let data = serde_json::to_string(result).unwrap_or_default();
+        self.manipulator_results.publish(&StringMessage { data })
+    }
+
+    /// Publishes the objects the robot knows of.
+    pub fn publish_objects(&self, objects: &[ObjectState]) -> Result<()> {
+        let data = serde_json::to_string(objects).unwrap_or_default();
+        self.objects.publish(&StringMessage { data })
     }
 }

@@ -202,7 +202,7 @@ fn decode_rosbags<M: Message>(name: &str) -> M {
 fn rosbags_payloads_decode_field_for_field() {
     let scan: LaserScan = decode_rosbags("laser_scan");
     assert_eq!(scan.header, Header { stamp: Time { sec: 12, nanosec: 500_000_000 }, frame_id: "base_scan".into() });
-    assert_eq!((scan.angle_min, scan.angle_increment, scan.range_max), (-3.1415927, 0.017453292, 3.5));
+    assert_eq!((scan.angle_min, scan.angle_increment, scan.range_max), (-std::f32::consts::PI, 1.0f32.to_radians(), 3.5));
     assert_eq!(scan.ranges[..2], [1.0, 2.5]);
     assert!(scan.ranges[2].is_infinite() && scan.intensities.is_empty());
 

@@ -155,3 +155,80 @@ fn a_latched_map_reaches_a_subscriber_that_joins_later() {
     assert_eq!(got.message, map, "only the newest map is kept (depth 1)");
     assert_eq!(got.attachment.sequence, 2);
 }
+
+#[test]
+fn a_robot_that_never_answers_is_a_clear_timeout() {
+    let (_router, options) = router_and_options();
+    let context = Context::open(&options).unwrap();
+    let mut robot_options = ferrobot_ros::RosRobotOptions::new("ghost", "/ghost");
+    robot_options.connect_timeout = Duration::from_millis(300);
+    let err = ferrobot_ros::RosRobot::connect(
+        &context,
+        robot_options,
+        ferrobot_core::scene::SceneData::empty(
+            ferrobot_core::shape::Vec2::new(0.0, 0.0),
+            ferrobot_core::shape::Vec2::new(1.0, 1.0),
+        ),
+    )
+    .unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "timed out after 0.3 s waiting for odometry on /ghost/odom (is the robot running, and connected to the same Zenoh router?)"
+    );
+}
+
+#[test]
+fn a_robot_node_and_a_ros_robot_drive_each_other_and_the_lost_robot_is_an_error() {
+    use ferrobot_core::robot::Robot as _;
+    let (_router, options) = router_and_options();
+    let sim_side = Context::open(&options).unwrap();
+    let robot_node =
+        ferrobot_ros::RobotNode::new(&sim_side, "burger", "/burger", ferrobot_ros::Frames::with_prefix("burger"))
+            .unwrap();
+    let state = ferrobot_ros::RobotState {
+        time_s: 0.0,
+        pose: ferrobot_core::Pose2::new(1.0, 2.0, 0.5),
+        odometry: ferrobot_core::Pose2::new(0.0, 0.0, 0.0),
+        velocity: ferrobot_core::Command::STOP,
+    };
+    // Publish odometry until the task side has connected.
+    let publishing = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(true));
+    let flag = publishing.clone();
+    let node = std::sync::Arc::new(robot_node);
+    let publisher = node.clone();
+    let feeder = std::thread::spawn(move || {
+        while flag.load(std::sync::atomic::Ordering::Relaxed) {
+            publisher.publish_state(&state).unwrap();
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    });
+    let task_side = Context::open(&options).unwrap();
+    let mut robot = ferrobot_ros::RosRobot::connect(
+        &task_side,
+        ferrobot_ros::RosRobotOptions::new("burger", "/burger"),
+        ferrobot_core::scene::SceneData::empty(
+            ferrobot_core::shape::Vec2::new(0.0, 0.0),
+            ferrobot_core::shape::Vec2::new(4.0, 4.0),
+        ),
+    )
+    .unwrap();
+    robot.step().unwrap();
+    // map → odom (the drift) composed with the odometry gives the true pose.
+    let pose = robot.pose();
+    assert!((pose.x - 1.0).abs() < 1e-9 && (pose.y - 2.0).abs() < 1e-9 && (pose.theta - 0.5).abs() < 1e-9, "{pose:?}");
+    robot.drive().unwrap().send_command(&ferrobot_core::Command::new(0.1, 0.2)).unwrap();
+    robot.step().unwrap();
+    assert!(eventually(|| node.take_cmd_vel().is_some_and(|(c, _)| (c.vx, c.omega) == (0.1, 0.2))));
+    publishing.store(false, std::sync::atomic::Ordering::Relaxed);
+    feeder.join().unwrap();
+    let mut error = None;
+    let start = std::time::Instant::now();
+    while start.elapsed() < Duration::from_secs(3) {
+        if let Err(e) = robot.step() {
+            error = Some(e.to_string());
+            break;
+        }
+    }
+    let error = error.expect("a silent robot is an error within 3 s");
+    assert!(error.contains("robot `burger` over ROS 2: no odometry on /burger/odom for 1."), "{error}");
+}
