@@ -117,6 +117,16 @@ pub trait Message: Field + Clone + std::fmt::Debug + PartialEq + Default + Send 
     /// Its REP 2011 type hash, `RIHS01_<sha256 hex>`.
     fn type_hash() -> &'static str;
 
+    /// The full message definition as ROS 2 tools carry it (rosbag2's MCAP `ros2msg` schemas,
+    /// Foxglove's channels): this type's fields in `.msg` syntax, then each referenced type after
+    /// a line of 80 `=` and `MSG: package/Name`.
+    fn definition() -> String {
+        let mut referenced = BTreeMap::new();
+        Self::referenced(&mut referenced);
+        referenced.remove(Self::TYPE_NAME);
+        message_definition(&Self::fields(), &referenced)
+    }
+
     /// The DDS type name rmw_zenoh puts in key expressions: `package::msg::dds_::Name_`.
     fn dds_type_name() -> String {
         dds_type_name(Self::TYPE_NAME)
@@ -140,6 +150,50 @@ pub trait Message: Field + Clone + std::fmt::Debug + PartialEq + Default + Send 
         }
         Ok(message)
     }
+}
+
+fn msg_field_lines(out: &mut String, fields: &[FieldDescription]) {
+    for field in fields {
+        let t = &field.field_type;
+        let element = match t.id {
+            TypeId::Nested => t.nested.map(|n| n.replace("/msg/", "/")).unwrap_or_default(),
+            TypeId::Int8 => "int8".into(),
+            TypeId::Uint8 => "uint8".into(),
+            TypeId::Int16 => "int16".into(),
+            TypeId::Uint16 => "uint16".into(),
+            TypeId::Int32 => "int32".into(),
+            TypeId::Uint32 => "uint32".into(),
+            TypeId::Int64 => "int64".into(),
+            TypeId::Uint64 => "uint64".into(),
+            TypeId::Float => "float32".into(),
+            TypeId::Double => "float64".into(),
+            TypeId::Char => "char".into(),
+            TypeId::Boolean => "bool".into(),
+            TypeId::Byte => "byte".into(),
+            TypeId::String => "string".into(),
+        };
+        let suffix = match t.multiplicity {
+            Multiplicity::Single => String::new(),
+            Multiplicity::Array(n) => format!("[{n}]"),
+            Multiplicity::Sequence => "[]".into(),
+        };
+        let _ = writeln!(out, "{element}{suffix} {}", field.name);
+    }
+}
+
+/// A message definition in the concatenated `.msg` form (see [`Message::definition`]).
+pub fn message_definition(
+    fields: &[FieldDescription],
+    referenced: &BTreeMap<&'static str, Vec<FieldDescription>>,
+) -> String {
+    let mut out = String::new();
+    msg_field_lines(&mut out, fields);
+    for (name, fields) in referenced {
+        out.push_str(&"=".repeat(80));
+        let _ = writeln!(out, "\nMSG: {}", name.replace("/msg/", "/"));
+        msg_field_lines(&mut out, fields);
+    }
+    out
 }
 
 /// `geometry_msgs/msg/Twist` → `geometry_msgs::msg::dds_::Twist_`.

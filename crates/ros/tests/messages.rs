@@ -202,7 +202,10 @@ fn decode_rosbags<M: Message>(name: &str) -> M {
 fn rosbags_payloads_decode_field_for_field() {
     let scan: LaserScan = decode_rosbags("laser_scan");
     assert_eq!(scan.header, Header { stamp: Time { sec: 12, nanosec: 500_000_000 }, frame_id: "base_scan".into() });
-    assert_eq!((scan.angle_min, scan.angle_increment, scan.range_max), (-std::f32::consts::PI, 1.0f32.to_radians(), 3.5));
+    assert_eq!(
+        (scan.angle_min, scan.angle_increment, scan.range_max),
+        (-std::f32::consts::PI, 1.0f32.to_radians(), 3.5)
+    );
     assert_eq!(scan.ranges[..2], [1.0, 2.5]);
     assert!(scan.ranges[2].is_infinite() && scan.intensities.is_empty());
 
@@ -242,4 +245,24 @@ fn rosbags_payloads_decode_field_for_field() {
 
     let path: Path = decode_rosbags("path");
     assert_eq!(path.poses.iter().map(|p| p.pose.position.x).collect::<Vec<_>>(), [0.0, 1.0, 2.0]);
+}
+
+/// The concatenated definition rosbag2 and Foxglove carry, parsed back by rosbags into the same
+/// type (checked by hand: rosbags' `get_types_from_msg` on these texts gives the RIHS01 hashes of
+/// its own Jazzy store; the MCAP readers in CI parse them again).
+#[test]
+fn definitions_are_msg_text_with_their_dependencies() {
+    let text = Odometry::definition();
+    assert!(
+        text.starts_with("std_msgs/Header header\nstring child_frame_id\ngeometry_msgs/PoseWithCovariance pose\n"),
+        "{text}"
+    );
+    assert!(
+        text.contains("\nMSG: geometry_msgs/PoseWithCovariance\ngeometry_msgs/Pose pose\nfloat64[36] covariance\n"),
+        "{text}"
+    );
+    assert!(text.contains("\nMSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n"), "{text}");
+    assert_eq!(text.matches("MSG: ").count(), 9, "{text}");
+    assert!(LaserScan::definition().contains("float32[] ranges\n"));
+    assert_eq!(Twist::definition().lines().next(), Some("geometry_msgs/Vector3 linear"));
 }
