@@ -193,6 +193,10 @@ pub struct SimRosArgs {
     cmd_timeout: f64,
     #[command(flatten)]
     zenoh: ZenohArgs,
+    /// Also stream every robot's topics live over the Foxglove WebSocket protocol on this
+    /// address (e.g. 127.0.0.1:8765; open it in Foxglove or Lichtblick).
+    #[arg(long, value_name = "ADDR")]
+    foxglove: Option<std::net::SocketAddr>,
     /// At the end (with --duration), print one JSON object: poses, odometry and the last scan
     /// published, counts.
     #[arg(long)]
@@ -224,6 +228,78 @@ struct SimRosRobot {
     safety_interventions: u64,
     published_scans: u64,
     published_odometry: u64,
+}
+
+/// Streams robot `i`'s state at this step to Foxglove under its topic namespace (messages are
+/// built only for channels someone subscribes to).
+#[allow(clippy::too_many_arguments)]
+fn live(
+    fox: &ferrobot_ros::FoxgloveServer,
+    namespace: &str,
+    world: &ferrobot_sim::World,
+    i: usize,
+    step: u64,
+    scan_every: u64,
+    step_s: f64,
+    grid: &ferrobot_ros::msgs::nav_msgs::OccupancyGrid,
+) -> anyhow::Result<()> {
+    use ferrobot_ros::msgs::geometry_msgs::{
+        PoseWithCovariance, Quaternion, Transform, TransformStamped, TwistWithCovariance, Vector3,
+    };
+    use ferrobot_ros::msgs::nav_msgs::Odometry;
+    use ferrobot_ros::msgs::std_msgs::Header;
+    use ferrobot_ros::msgs::tf2_msgs::TfMessage;
+    let topic = |t: &str| if namespace == "/" { format!("/{t}") } else { format!("{namespace}/{t}") };
+    let now = ferrobot_ros::wire::system_time_ns().max(0) as u64;
+    let robot = &world.robots[i];
+    let t = world.time_s();
+    let prefix = namespace.trim_matches('/');
+    let frames = Frames::with_prefix(prefix);
+    let (odom_topic, tf_topic, scan_topic, map_topic) = (topic("odom"), topic("tf"), topic("scan"), topic("map"));
+    fox.log(
+        &odom_topic,
+        &Odometry {
+            header: Header::at(t, &frames.odom),
+            child_frame_id: frames.base.clone(),
+            pose: PoseWithCovariance { pose: ferrobot_ros::bridge::pose_of(robot.odometry), covariance: [0.0; 36] },
+            twist: TwistWithCovariance { twist: ferrobot_ros::bridge::twist_of(robot.velocity), covariance: [0.0; 36] },
+        },
+        now,
+    )?;
+    let drift = robot.pose.compose(&robot.odometry.inverse());
+    let transform = |parent: &str, child: &str, p: ferrobot_core::Pose2| TransformStamped {
+        header: Header::at(t, parent),
+        child_frame_id: child.to_string(),
+        transform: Transform {
+            translation: Vector3 { x: p.x, y: p.y, z: 0.0 },
+            rotation: Quaternion::from_yaw(p.theta),
+        },
+    };
+    fox.log(
+        &tf_topic,
+        &TfMessage {
+            transforms: vec![
+                transform(&frames.map, &frames.odom, drift),
+                transform(&frames.odom, &frames.base, robot.odometry),
+                transform(&frames.base, &frames.laser, ferrobot_core::Pose2::default()),
+            ],
+        },
+        now,
+    )?;
+    if step % scan_every == 0
+        && let Some(scan) = world.laser_scan(i)
+    {
+        fox.log(
+            &scan_topic,
+            &ferrobot_ros::bridge::scan_message(&scan, &frames.laser, scan_every as f64 * step_s),
+            now,
+        )?;
+    }
+    // Foxglove has no latched topics: the map again every 2 s (and at once for a new client).
+    if step == 1 || step % ((2.0 / step_s).round() as u64).max(1) == 0 {
+        fox.log(&map_topic, grid, now)?;
+    }
+    Ok(())
 }
 
 /// Carries out one manipulator command in the world with robot `robot`'s arm.
@@ -318,6 +394,14 @@ pub fn sim_ros(args: SimRosArgs) -> anyhow::Result<()> {
     for (node, _) in &nodes {
         node.publish_map(&grid)?;
     }
+    let foxglove = match args.foxglove {
+        Some(addr) => {
+            let server = ferrobot_ros::FoxgloveServer::start(addr, "ferrobot sim ros")?;
+            eprintln!("ferrobot sim ros: Foxglove WebSocket on ws://{}:{}", addr.ip(), server.port());
+            Some(server)
+        }
+        None => None,
+    };
     let bounds = world.bounds;
     let mut monitors: Vec<SafetyMonitor> = world
         .robots
@@ -401,6 +485,9 @@ pub fn sim_ros(args: SimRosArgs) -> anyhow::Result<()> {
             if let Some(arm) = &robot.arm {
                 let joints = ["shoulder_joint".to_string(), "elbow_joint".to_string(), "gripper_joint".to_string()];
                 node.publish_joints(t, &joints, &[arm.joints[0], arm.joints[1], arm.gripper_width_m])?;
+            }
+            if let Some(fox) = &foxglove {
+                live(fox, &nodes[i].1, &world, i, step, scan_every, step_s, &grid)?;
             }
             let mut manipulated = false;
             for command in node.take_manipulator_commands() {

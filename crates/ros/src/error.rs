@@ -24,6 +24,12 @@ pub enum RosError {
         /// Zenoh's own message.
         message: String,
     },
+    /// The Foxglove WebSocket server failed.
+    #[error("foxglove: {message}")]
+    Foxglove {
+        /// What happened.
+        message: String,
+    },
     /// A Zenoh configuration file could not be read.
     #[error("zenoh config {path}: {message}")]
     Config {

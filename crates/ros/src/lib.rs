@@ -24,6 +24,8 @@
 pub mod bridge;
 pub mod cdr;
 mod error;
+#[cfg(feature = "foxglove")]
+mod foxglove;
 #[cfg(feature = "zenoh")]
 pub mod manipulator;
 pub mod message;
@@ -38,6 +40,8 @@ pub mod wire;
 
 pub use bridge::Frames;
 pub use error::{Result, RosError};
+#[cfg(feature = "foxglove")]
+pub use foxglove::FoxgloveServer;
 pub use message::{Field, Message};
 #[cfg(feature = "zenoh")]
 pub use node::{

@@ -107,16 +107,17 @@ pub struct SubscriptionStats {
     pub bad_attachment: u64,
     /// Dropped: the payload is not this type's CDR.
     pub malformed: u64,
-    /// Dropped: published with another type hash (another version of the message).
+    /// Publishers seen on the topic with another type hash (another version of the message):
+    /// their samples cannot match ours, as under rmw_zenoh; counted once each, not per sample.
     pub wrong_type_hash: u64,
     /// Dropped: larger than the subscription's limit.
     pub oversized: u64,
 }
 
 impl SubscriptionStats {
-    /// Everything dropped.
+    /// Samples dropped.
     pub fn dropped(&self) -> u64 {
-        self.missing_attachment + self.bad_attachment + self.malformed + self.wrong_type_hash + self.oversized
+        self.missing_attachment + self.bad_attachment + self.malformed + self.oversized
     }
 }
 
@@ -352,6 +353,7 @@ impl Node {
         let queue = Arc::new(Queue {
             items: Mutex::new(VecDeque::new()),
             ready: Condvar::new(),
+            waiting: std::sync::atomic::AtomicUsize::new(0),
             depth: qos.depth(),
             newest: (qos.durability == Durability::TransientLocal).then(Mutex::default),
         });
@@ -363,16 +365,48 @@ impl Node {
             max_payload,
             _message: PhantomData,
         };
-        // Subscribe to every type hash on the topic, so a publisher of another version of the
-        // message is seen, counted and refused rather than silently never matched.
-        let any_hash = match key.rsplit_once('/') {
-            Some((prefix, _)) => format!("{prefix}/*"),
-            None => key.clone(),
-        };
+        // The exact key, as rmw_zenoh subscribes: a wildcard over the hash would make Zenoh
+        // match routes per sample (40 % of the throughput, measured in examples/wire_overhead).
         let live = handler.clone();
         let subscriber = session
-            .declare_subscriber(any_hash)
+            .declare_subscriber(key.clone())
             .callback(move |sample: Sample| live.handle(&sample))
+            .wait()
+            .map_err(RosError::zenoh)?;
+        // A publisher of another version of the message (another type hash) never matches that
+        // key; its liveliness token says it exists, so it is counted and logged once instead of
+        // being silently unheard.
+        let publishers = format!(
+            "{}/{}/*/*/*/MP/*/*/*/{}/{}/*/*",
+            wire::LIVELINESS_PREFIX,
+            self.context.inner.domain,
+            wire::mangle(&topic),
+            M::dds_type_name()
+        );
+        let watch = handler.clone();
+        let other_versions = session
+            .liveliness()
+            .declare_subscriber(publishers)
+            .history(true)
+            .callback(move |token: Sample| {
+                if token.kind() != zenoh::sample::SampleKind::Put {
+                    return;
+                }
+                if let Some(entity) = wire::parse_liveliness_token(token.key_expr().as_str())
+                    && let Some((_, _, hash, _)) = &entity.topic
+                    && hash != M::type_hash()
+                {
+                    let c = &watch.counters;
+                    c.drop_sample(&c.wrong_type_hash, 1, &watch.topic, || {
+                        format!(
+                            "{} publishes {} with type hash {hash}, ours is {}: its samples cannot match",
+                            entity.node_fqn(),
+                            M::TYPE_NAME,
+                            M::type_hash()
+                        )
+                    });
+                }
+            })
             .wait()
             .map_err(RosError::zenoh)?;
         let liveliness = session.liveliness().declare_token(token).wait().map_err(RosError::zenoh)?;
@@ -409,6 +443,7 @@ impl Node {
             topic,
             _subscriber: subscriber,
             _late_publishers: late_publishers,
+            _other_versions: other_versions,
             _token: liveliness,
         })
     }
@@ -510,11 +545,15 @@ impl<M: Message> Publisher<M> {
 
     /// Publishes one message.
     pub fn publish(&self, message: &M) -> Result<()> {
-        self.publish_payload(&message.to_cdr())
+        self.put(message.to_cdr())
     }
 
     /// Publishes an already encoded CDR payload of `M` (a recording's, a benchmark's).
     pub fn publish_payload(&self, payload: &[u8]) -> Result<()> {
+        self.put(payload.to_vec())
+    }
+
+    fn put(&self, payload: Vec<u8>) -> Result<()> {
         let attachment = Attachment {
             sequence: self.sequence.fetch_add(1, Ordering::Relaxed) + 1,
             source_timestamp_ns: wire::system_time_ns(),
@@ -522,9 +561,10 @@ impl<M: Message> Publisher<M> {
         }
         .encode();
         if let Some(cache) = &self.latched {
-            cache.keep(payload, attachment);
+            cache.keep(&payload, attachment);
         }
-        self.publisher.put(payload.to_vec()).attachment(attachment.to_vec()).wait().map_err(RosError::zenoh)
+        // The payload moves into Zenoh's buffer without a copy.
+        self.publisher.put(payload).attachment(attachment.to_vec()).wait().map_err(RosError::zenoh)
     }
 
     /// How many messages it has published.
@@ -547,6 +587,9 @@ pub struct Received<M> {
 struct Queue<M> {
     items: Mutex<VecDeque<Received<M>>>,
     ready: Condvar,
+    /// Threads in `recv_timeout`: `Condvar::notify_all` is a futex syscall even with no waiter,
+    /// which at 10⁵ samples/s was a tenth of the receive path.
+    waiting: std::sync::atomic::AtomicUsize,
     depth: usize,
     /// The newest sequence number seen per publisher GID, for subscriptions that also ask
     /// caches for history (a sample may come both live and from a cache): `None` otherwise.
@@ -577,14 +620,6 @@ impl<M: Message> SampleHandler<M> {
     fn handle(&self, sample: &Sample) {
         let c = &self.counters;
         c.received.fetch_add(1, Ordering::Relaxed);
-        let key = sample.key_expr().as_str();
-        let hash = key.rsplit('/').next().unwrap_or("");
-        if hash != M::type_hash() {
-            c.drop_sample(&c.wrong_type_hash, 1, &self.topic, || {
-                format!("type hash {hash}, expected {} for {}", M::type_hash(), M::TYPE_NAME)
-            });
-            return;
-        }
         let Some(attachment) = sample.attachment() else {
             c.drop_sample(&c.missing_attachment, 2, &self.topic, || "no attachment".to_string());
             return;
@@ -627,7 +662,9 @@ impl<M: Message> SampleHandler<M> {
             c.overwritten.fetch_add(1, Ordering::Relaxed);
         }
         drop(items);
-        self.queue.ready.notify_all();
+        if self.queue.waiting.load(Ordering::SeqCst) > 0 {
+            self.queue.ready.notify_all();
+        }
     }
 }
 
@@ -638,6 +675,7 @@ pub struct Subscription<M> {
     topic: String,
     _subscriber: Subscriber<()>,
     _late_publishers: Option<Subscriber<()>>,
+    _other_versions: Subscriber<()>,
     _token: LivelinessToken,
 }
 
@@ -671,7 +709,11 @@ impl<M: Message> Subscription<M> {
                 return Some(item);
             }
             let left = deadline.checked_duration_since(Instant::now())?;
-            items = self.queue.ready.wait_timeout(items, left).ok()?.0;
+            // Registered while holding the lock, so a push after this sees the waiter.
+            self.queue.waiting.fetch_add(1, Ordering::SeqCst);
+            let woken = self.queue.ready.wait_timeout(items, left);
+            self.queue.waiting.fetch_sub(1, Ordering::SeqCst);
+            items = woken.ok()?.0;
         }
     }
 

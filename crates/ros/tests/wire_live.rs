@@ -122,10 +122,28 @@ fn bad_samples_are_dropped_and_counted_by_kind() {
     put(&key, good.clone(), Some(attachment[..20].to_vec()));
     put(&key, vec![0, 1, 0, 0, 200, 0, 0, 0, b'x'], Some(attachment.to_vec()));
     put(&key, StringMessage { data: "x".repeat(100) }.to_cdr(), Some(attachment.to_vec()));
-    let other_hash = wire::data_key(7, "/chatter", &StringMessage::dds_type_name(), "RIHS01_00");
-    put(&other_hash, good.clone(), Some(attachment.to_vec()));
     put(&key, good.clone(), Some(attachment.to_vec()));
-    assert!(eventually(|| sub.stats().received >= before.received + 6));
+    // A publisher of another version of std_msgs/String announces itself: counted once.
+    let other = raw.node("/", "old_talker").unwrap();
+    let other_token = wire::liveliness_token(&wire::TokenParts {
+        domain: 7,
+        zid: raw.zid(),
+        node_id: 0,
+        entity_id: 99,
+        kind: EntityKind::Publisher,
+        enclave: "/",
+        namespace: "/",
+        node: "old_talker",
+        topic: Some(wire::TopicParts {
+            name: "/chatter",
+            type_name: &StringMessage::dds_type_name(),
+            type_hash: "RIHS01_0000000000000000000000000000000000000000000000000000000000000000",
+            qos: Qos::reliable(10),
+        }),
+    });
+    let _token = session.liveliness().declare_token(other_token).wait().unwrap();
+    assert!(eventually(|| sub.stats().received >= before.received + 5 && sub.stats().wrong_type_hash == 1));
+    drop(other);
     let stats = sub.stats();
     assert_eq!(stats.missing_attachment, 1);
     assert_eq!(stats.bad_attachment, 1);
