@@ -3,6 +3,8 @@
 use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
 
+use crate::error::{CalibError, Result};
+
 /// A checkerboard with `cols × rows` inner corners and square side `square_m`, surrounded by a
 /// white margin. Board frame: origin at inner corner (0, 0), x along the columns, y along the
 /// rows, z into the board (away from a camera that sees its front). The square diagonally
@@ -30,6 +32,22 @@ impl Default for Checkerboard {
 }
 
 impl Checkerboard {
+    /// Refuses a board no solver can use: fewer than 2 × 2 inner corners, a square that is not
+    /// a positive finite length, a negative margin.
+    pub fn validate(&self) -> Result<()> {
+        let invalid = |field: &str, reason: String| Err(CalibError::InvalidParameter { field: field.into(), reason });
+        if self.cols < 2 || self.rows < 2 {
+            return invalid("board", format!("needs at least 2 × 2 inner corners, got {} × {}", self.cols, self.rows));
+        }
+        if !(self.square_m.is_finite() && self.square_m > 0.0) {
+            return invalid("board.square_m", format!("must be a finite length > 0 m, got {}", self.square_m));
+        }
+        if !(self.margin_m.is_finite() && self.margin_m >= 0.0) {
+            return invalid("board.margin_m", format!("must be a finite length ≥ 0 m, got {}", self.margin_m));
+        }
+        Ok(())
+    }
+
     /// The inner corners in the board frame (m), row by row: index `row * cols + col`.
     pub fn object_points(&self) -> Vec<Point3<f64>> {
         let mut points = Vec::with_capacity(self.cols * self.rows);

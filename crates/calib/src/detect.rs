@@ -100,6 +100,7 @@ pub fn detect_corners(
     board: &Checkerboard,
     settings: &DetectorSettings,
 ) -> Result<Vec<Point2<f64>>> {
+    board.validate()?;
     let not_found = |reason: String| CalibError::BoardNotFound { view, reason };
     if image.width < 16 || image.height < 16 || image.pixels.len() != image.width * image.height {
         return Err(not_found(format!(

@@ -69,6 +69,7 @@ pub struct BoardRenderer {
 impl BoardRenderer {
     /// Prepares a renderer; refuses settings that cannot draw an image.
     pub fn new(intrinsics: Intrinsics, board: Checkerboard, settings: RenderSettings) -> Result<BoardRenderer> {
+        board.validate()?;
         if settings.supersampling == 0 || settings.supersampling > 16 {
             return Err(CalibError::InvalidParameter {
                 field: "supersampling".into(),

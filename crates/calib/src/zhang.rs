@@ -185,6 +185,7 @@ pub fn calibrate_camera(
     width_px: u32,
     height_px: u32,
 ) -> Result<CameraCalibration> {
+    board.validate()?;
     if views.len() < 3 {
         return Err(CalibError::TooFewViews { what: WHAT, needed: 3, got: views.len(), unit: "views" });
     }

@@ -186,3 +186,14 @@ fn rendering_is_deterministic_and_noise_follows_the_seed() {
     .unwrap_err();
     assert_eq!(error.to_string(), "noise_px: must be a finite standard deviation ≥ 0 (grey levels), got -1");
 }
+
+#[test]
+fn a_board_without_corners_is_refused_not_a_panic() {
+    let board = Checkerboard { cols: 0, rows: 6, ..Checkerboard::default() };
+    let image = GrayImage { width: 64, height: 64, pixels: vec![0; 64 * 64] };
+    let error = detect_corners(0, &image, &board, &DetectorSettings::default()).unwrap_err();
+    assert_eq!(error.to_string(), "board: needs at least 2 × 2 inner corners, got 0 × 6");
+    let board = Checkerboard { square_m: 0.0, ..Checkerboard::default() };
+    let error = calibrate_camera(&board, &[], 640, 480).unwrap_err();
+    assert_eq!(error.to_string(), "board.square_m: must be a finite length > 0 m, got 0");
+}
