@@ -12,6 +12,7 @@ macro_rules! outln {
     };
 }
 
+mod arm;
 mod bench;
 mod bt;
 #[cfg(feature = "server")]
@@ -95,6 +96,9 @@ enum Command {
     #[cfg(feature = "ros")]
     #[command(subcommand)]
     Ros(ros::RosCommand),
+    /// The arm's sensors: calibrate the wrist camera, its hand-eye transform and the F/T sensor.
+    #[command(subcommand)]
+    Arm(arm::ArmCommand),
     // (command list: add variants above this line)
 }
 
@@ -136,6 +140,7 @@ fn main() {
         Command::Client(command) => client::run(command),
         #[cfg(feature = "ros")]
         Command::Ros(command) => ros::run(command),
+        Command::Arm(command) => arm::run(command),
         // (dispatch: add arms above this line)
     };
     if let Err(error) = result {

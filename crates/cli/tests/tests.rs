@@ -194,6 +194,7 @@ fn a_closed_stdout_pipe_ends_the_program_quietly() {
     assert_eq!(output.status.code(), Some(0), "{stderr}");
 }
 
+mod arm;
 mod docs;
 mod exit_codes;
 mod flags;
