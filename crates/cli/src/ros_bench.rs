@@ -331,10 +331,11 @@ fn throughput(options: &ContextOptions, messages: usize, rounds: usize) -> anyho
         for _ in 0..messages {
             publisher.publish(&twist)?;
         }
+        // Both sides wait the same way: poll a counter, sleep 0.2 ms (draining our queue while
+        // it fills would put lock contention in our figure that raw Zenoh's count does not pay).
         while subscription.stats().delivered < before + messages as u64 {
-            subscription.drain();
             anyhow::ensure!(start.elapsed() < Duration::from_secs(120), "ROS 2 throughput round lost messages");
-            std::thread::yield_now();
+            std::thread::sleep(Duration::from_micros(200));
         }
         ours.push(messages as f64 / start.elapsed().as_secs_f64());
         subscription.drain();
@@ -345,7 +346,7 @@ fn throughput(options: &ContextOptions, messages: usize, rounds: usize) -> anyho
         }
         while raw_count.load(Ordering::Relaxed) < before + messages as u64 {
             anyhow::ensure!(start.elapsed() < Duration::from_secs(120), "raw Zenoh throughput round lost messages");
-            std::thread::yield_now();
+            std::thread::sleep(Duration::from_micros(200));
         }
         raw.push(messages as f64 / start.elapsed().as_secs_f64());
     }
