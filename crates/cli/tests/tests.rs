@@ -145,7 +145,7 @@ fn bench_aliases_reach_the_area_benchmarks() {
 /// Issue 16: `ferrobot bench` lists every benchmark, each reachable as `ferrobot bench <name>`.
 #[test]
 fn bench_lists_every_benchmark_and_each_name_runs() {
-    let names = ["grid", "replan", "sample", "arm", "bt", "sim", "orca", "rl", "perception", "tasks", "server"];
+    let names = ["grid", "replan", "sample", "arm", "bt", "sim", "orca", "rl", "perception", "tasks", "server", "ros"];
     let listing = json(&ferrobot(&["bench", "list", "--json"]));
     let listed: Vec<&str> =
         listing["benchmarks"].as_array().unwrap().iter().map(|b| b["name"].as_str().unwrap()).collect();
