@@ -1,0 +1,512 @@
+//! The recorder: a task's steps and events as MCAP messages.
+
+use std::collections::BTreeMap;
+use std::io::{Seek, Write};
+
+use ferrobot_core::hardware::LaserScan as CoreScan;
+use ferrobot_core::robot::Robot;
+use ferrobot_core::scene::Scene;
+use ferrobot_core::{Command, Pose2};
+use ferrobot_ros::Message;
+use ferrobot_ros::bridge::{Frames, pose_of, scan_message, scene_occupancy, twist_of};
+use ferrobot_ros::msgs::geometry_msgs::{
+    PoseStamped, PoseWithCovariance, Quaternion, Transform, TransformStamped, TwistWithCovariance, Vector3,
+};
+use ferrobot_ros::msgs::nav_msgs::{Odometry, Path};
+use ferrobot_ros::msgs::std_msgs::Header;
+use ferrobot_ros::msgs::tf2_msgs::TfMessage;
+use ferrobot_task::{Observer, TaskEvent, TaskReport};
+use serde::{Deserialize, Serialize};
+use serde_json::{Value, json};
+
+use crate::error::{RecordError, Result};
+
+/// The topics a recording has, in channel order.
+pub mod topics {
+    /// `tf2_msgs/msg/TFMessage`: `map → odom → base_link` every step.
+    pub const TF: &str = "/tf";
+    /// `nav_msgs/msg/Odometry` every step.
+    pub const ODOM: &str = "/odom";
+    /// `sensor_msgs/msg/LaserScan`, each new scan.
+    pub const SCAN: &str = "/scan";
+    /// `nav_msgs/msg/OccupancyGrid` of the scene's static geometry, once at the start.
+    pub const MAP: &str = "/map";
+    /// `nav_msgs/msg/Path`, each path a skill plans.
+    pub const PLAN: &str = "/plan";
+    /// JSON: the task's status (`running` at the start, the outcome at the end).
+    pub const STATUS: &str = "/task/status";
+    /// JSON: behavior-tree node transitions.
+    pub const TRANSITIONS: &str = "/bt/transitions";
+    /// JSON: the safety monitor's interventions.
+    pub const INTERVENTIONS: &str = "/safety/interventions";
+    /// JSON: recoveries and progress lines.
+    pub const EVENTS: &str = "/task/events";
+    /// JSON: the scene's movable objects, whenever one moves or is picked up.
+    pub const OBJECTS: &str = "/objects";
+}
+
+/// Map resolution of the `/map` channel (m per cell), as `sim ros` publishes it.
+const MAP_RESOLUTION_M: f64 = 0.05;
+
+/// What a recording was made from: the `ferrobot` metadata record, all a re-run needs.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RunInfo {
+    /// Who recorded: `task run` (a fresh world, re-runnable) or `serve` (a task of a server's
+    /// session, on the world earlier tasks left).
+    pub source: String,
+    /// The scenario file as given, or empty for the built-in world.
+    pub world: String,
+    /// The scenario file's text, so a re-run does not depend on the file still being there.
+    pub world_yaml: Option<String>,
+    /// Seed of the world's noise.
+    pub seed: u64,
+    /// The command as typed.
+    pub command: String,
+    /// The task spec it was understood as (JSON), when known.
+    pub spec: Option<Value>,
+    /// Simulated time limit (s).
+    pub time_limit_s: f64,
+    /// How Detect saw (`ground_truth`, `camera`, `perception`).
+    pub detector: String,
+    /// Injected faults, as `--fault` spells them.
+    pub faults: Vec<String>,
+    /// The server's task id, for `serve` recordings.
+    pub task_id: Option<i64>,
+}
+
+impl RunInfo {
+    /// The metadata record's map (MCAP metadata values are strings; lists and the spec as JSON).
+    fn metadata(&self, start_time_s: f64) -> BTreeMap<String, String> {
+        let mut map = BTreeMap::new();
+        map.insert("ferrobot_version".into(), env!("CARGO_PKG_VERSION").into());
+        map.insert("source".into(), self.source.clone());
+        map.insert("world".into(), self.world.clone());
+        if let Some(yaml) = &self.world_yaml {
+            map.insert("world_yaml".into(), yaml.clone());
+        }
+        map.insert("seed".into(), self.seed.to_string());
+        map.insert("command".into(), self.command.clone());
+        if let Some(spec) = &self.spec {
+            map.insert("spec".into(), spec.to_string());
+        }
+        map.insert("time_limit_s".into(), json!(self.time_limit_s).to_string());
+        map.insert("detector".into(), self.detector.clone());
+        map.insert("faults".into(), json!(self.faults).to_string());
+        if let Some(id) = self.task_id {
+            map.insert("task_id".into(), id.to_string());
+        }
+        // Log times count from here: simulated time when the task started (s).
+        map.insert("start_time_s".into(), json!(start_time_s).to_string());
+        map
+    }
+
+    /// The run info back from a recording's `ferrobot` metadata record.
+    pub fn from_metadata(map: &BTreeMap<String, String>) -> Result<RunInfo> {
+        let field = |name: &str| {
+            map.get(name).cloned().ok_or_else(|| RecordError::Read {
+                reason: format!("the `ferrobot` metadata record has no `{name}`"),
+                record: 0,
+            })
+        };
+        let parse = |name: &str, text: String| -> Result<Value> {
+            serde_json::from_str(&text).map_err(|e| RecordError::Read {
+                reason: format!("the `ferrobot` metadata's `{name}` is not JSON ({e}): {text}"),
+                record: 0,
+            })
+        };
+        let seed = field("seed")?;
+        Ok(RunInfo {
+            source: field("source")?,
+            world: field("world")?,
+            world_yaml: map.get("world_yaml").cloned(),
+            seed: seed.parse().map_err(|_| RecordError::Read {
+                reason: format!("the `ferrobot` metadata's seed is not a number: {seed}"),
+                record: 0,
+            })?,
+            command: field("command")?,
+            spec: map.get("spec").map(|s| parse("spec", s.clone())).transpose()?,
+            time_limit_s: parse("time_limit_s", field("time_limit_s")?)?.as_f64().unwrap_or(300.0),
+            detector: field("detector")?,
+            faults: serde_json::from_value(parse("faults", field("faults")?)?).unwrap_or_default(),
+            task_id: map.get("task_id").and_then(|s| s.parse().ok()),
+        })
+    }
+}
+
+/// How a recorded task ended: the last `/task/status` message and the `ferrobot.outcome`
+/// metadata. Simulated quantities only (a report's wall-clock planning time would break
+/// byte-identity).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Outcome {
+    /// `succeeded`, `failed` or `cancelled`.
+    pub status: String,
+    /// Whether every step succeeded.
+    pub success: bool,
+    /// Why not.
+    pub failure_reason: Option<String>,
+    /// Simulated time the task took (s).
+    pub sim_time_s: f64,
+    /// Recoveries and retries that ran.
+    pub retries: u32,
+    /// Times the safety monitor clamped or vetoed.
+    pub safety_interventions: u32,
+    /// Commands over a limit that reached the robot (must be 0).
+    pub safety_violations: u32,
+    /// Distance driven (m).
+    pub distance_m: f64,
+}
+
+impl Outcome {
+    /// A report's outcome; `status` as the server words it.
+    pub fn of(report: &TaskReport, status: &str) -> Outcome {
+        Outcome {
+            status: status.to_string(),
+            success: report.success,
+            failure_reason: report.failure_reason.clone(),
+            sim_time_s: report.sim_time_s,
+            retries: report.retries,
+            safety_interventions: report.safety_interventions,
+            safety_violations: report.safety_violations,
+            distance_m: report.distance_m,
+        }
+    }
+}
+
+/// Channel ids, in [`topics`] order.
+struct Channels {
+    tf: u16,
+    odom: u16,
+    scan: u16,
+    map: u16,
+    plan: u16,
+    status: u16,
+    transitions: u16,
+    interventions: u16,
+    events: u16,
+    objects: u16,
+}
+
+/// Records one task as MCAP. Feed it every step and event (it is an [`Observer`]; [`Tee`]
+/// puts it beside another), then [`Recorder::finish`]. A write error is kept and returned by
+/// `finish`; nothing is written after it.
+pub struct Recorder<W: Write + Seek> {
+    writer: mcap::Writer<W>,
+    channels: Channels,
+    sequences: BTreeMap<u16, u32>,
+    frames: Frames,
+    /// Simulated time the task started (s): log time 0.
+    start_time_s: f64,
+    last_time_s: f64,
+    last_scan_stamp_s: Option<f64>,
+    last_objects: Option<String>,
+    error: Option<RecordError>,
+}
+
+fn ros_schema<M: Message>(writer: &mut mcap::Writer<impl Write + Seek>) -> mcap::McapResult<u16> {
+    writer.add_schema(M::TYPE_NAME, "ros2msg", M::definition().as_bytes())
+}
+
+fn json_schema(writer: &mut mcap::Writer<impl Write + Seek>, name: &str, schema: Value) -> mcap::McapResult<u16> {
+    writer.add_schema(name, "jsonschema", schema.to_string().as_bytes())
+}
+
+fn event_schema(required: &[&str], properties: Value) -> Value {
+    json!({"type": "object", "required": required, "properties": properties})
+}
+
+impl<W: Write + Seek> Recorder<W> {
+    /// Starts a recording of a task about to run on `robot`: the header, schemas, channels, the
+    /// `ferrobot` metadata, the map and a `running` status at log time 0.
+    pub fn new(writer: W, info: &RunInfo, robot: &dyn Robot) -> Result<Recorder<W>> {
+        let options = mcap::WriteOptions::new()
+            .compression(None)
+            .profile("ros2")
+            .library(concat!("ferrobot-record ", env!("CARGO_PKG_VERSION")));
+        let mut w = options.create(writer).map_err(RecordError::write)?;
+        let channels = Self::declare(&mut w).map_err(RecordError::write)?;
+        let start_time_s = robot.time_s();
+        w.write_metadata(&mcap::records::Metadata { name: "ferrobot".into(), metadata: info.metadata(start_time_s) })
+            .map_err(RecordError::write)?;
+        let mut recorder = Recorder {
+            writer: w,
+            channels,
+            sequences: BTreeMap::new(),
+            frames: Frames::with_prefix(""),
+            start_time_s,
+            last_time_s: start_time_s,
+            last_scan_stamp_s: None,
+            last_objects: None,
+            error: None,
+        };
+        let status =
+            json!({"t_s": start_time_s, "status": "running", "command": info.command, "task_id": info.task_id});
+        recorder.write_json(recorder.channels.status, start_time_s, &status);
+        let grid = scene_occupancy(robot.scene(), MAP_RESOLUTION_M, start_time_s);
+        recorder.write(recorder.channels.map, start_time_s, &grid.to_cdr());
+        recorder.objects(robot.scene(), start_time_s);
+        match recorder.error.take() {
+            Some(error) => Err(error),
+            None => Ok(recorder),
+        }
+    }
+
+    fn declare(w: &mut mcap::Writer<W>) -> mcap::McapResult<Channels> {
+        use ferrobot_ros::msgs::{nav_msgs, sensor_msgs, tf2_msgs};
+        let none = BTreeMap::new();
+        let tf = ros_schema::<tf2_msgs::TfMessage>(w)?;
+        let odom = ros_schema::<nav_msgs::Odometry>(w)?;
+        let scan = ros_schema::<sensor_msgs::LaserScan>(w)?;
+        let map = ros_schema::<nav_msgs::OccupancyGrid>(w)?;
+        let plan = ros_schema::<nav_msgs::Path>(w)?;
+        let t = json!({"type": "number", "description": "simulated time (s)"});
+        let text = json!({"type": "string"});
+        let status = json_schema(
+            w,
+            "ferrobot.TaskStatus",
+            event_schema(&["t_s", "status"], json!({"t_s": t, "status": text, "command": text})),
+        )?;
+        let transition = json_schema(
+            w,
+            "ferrobot.Transition",
+            event_schema(&["t_s", "node", "from", "to"], json!({"t_s": t, "node": text, "from": text, "to": text})),
+        )?;
+        let intervention = json_schema(
+            w,
+            "ferrobot.Intervention",
+            event_schema(&["t_s", "action", "reason"], json!({"t_s": t, "action": text, "reason": text})),
+        )?;
+        let event = json_schema(
+            w,
+            "ferrobot.TaskEvent",
+            event_schema(
+                &["t_s", "event"],
+                json!({"t_s": t, "event": text, "kind": text, "cause": text, "message": text}),
+            ),
+        )?;
+        let objects = json_schema(
+            w,
+            "ferrobot.Objects",
+            event_schema(
+                &["t_s", "objects"],
+                json!({"t_s": t, "objects": {"type": "array", "items": {"type": "object"}}}),
+            ),
+        )?;
+        Ok(Channels {
+            tf: w.add_channel(tf, topics::TF, "cdr", &none)?,
+            odom: w.add_channel(odom, topics::ODOM, "cdr", &none)?,
+            scan: w.add_channel(scan, topics::SCAN, "cdr", &none)?,
+            map: w.add_channel(map, topics::MAP, "cdr", &none)?,
+            plan: w.add_channel(plan, topics::PLAN, "cdr", &none)?,
+            status: w.add_channel(status, topics::STATUS, "json", &none)?,
+            transitions: w.add_channel(transition, topics::TRANSITIONS, "json", &none)?,
+            interventions: w.add_channel(intervention, topics::INTERVENTIONS, "json", &none)?,
+            events: w.add_channel(event, topics::EVENTS, "json", &none)?,
+            objects: w.add_channel(objects, topics::OBJECTS, "json", &none)?,
+        })
+    }
+
+    /// Log time of simulated time `t_s`: ns since the task started (never before it).
+    fn log_time(&self, t_s: f64) -> u64 {
+        ((t_s - self.start_time_s).max(0.0) * 1e9).round() as u64
+    }
+
+    fn write(&mut self, channel: u16, t_s: f64, data: &[u8]) {
+        if self.error.is_some() {
+            return;
+        }
+        let log_time = self.log_time(t_s);
+        let sequence = self.sequences.entry(channel).or_insert(0);
+        *sequence += 1;
+        let header =
+            mcap::records::MessageHeader { channel_id: channel, sequence: *sequence, log_time, publish_time: log_time };
+        if let Err(error) = self.writer.write_to_known_channel(&header, data) {
+            self.error = Some(RecordError::write(error));
+        }
+    }
+
+    fn write_json(&mut self, channel: u16, t_s: f64, value: &Value) {
+        self.write(channel, t_s, value.to_string().as_bytes());
+    }
+
+    /// Records the robot after a step: tf and odometry always, the scan when there is a new
+    /// one, the objects when they changed.
+    pub fn step(&mut self, robot: &dyn Robot) {
+        let t = robot.time_s();
+        self.last_time_s = t;
+        let pose = robot.pose();
+        let (odom, tf) = self.state_messages(t, pose, robot.velocity());
+        self.write(self.channels.tf, t, &tf.to_cdr());
+        self.write(self.channels.odom, t, &odom.to_cdr());
+        if let Some(scan) = robot.last_scan()
+            && self.last_scan_stamp_s != Some(scan.stamp_s)
+        {
+            self.last_scan_stamp_s = Some(scan.stamp_s);
+            self.scan(&scan, robot.step_s());
+        }
+        self.objects(robot.scene(), t);
+    }
+
+    /// Odometry and tf as `sim ros` publishes them. The robot seam gives the true pose only,
+    /// so odometry is the truth and `map → odom` is the identity.
+    fn state_messages(&self, t: f64, pose: Pose2, velocity: Command) -> (Odometry, TfMessage) {
+        let f = &self.frames;
+        let odom = Odometry {
+            header: Header::at(t, &f.odom),
+            child_frame_id: f.base.clone(),
+            pose: PoseWithCovariance { pose: pose_of(pose), covariance: [0.0; 36] },
+            twist: TwistWithCovariance { twist: twist_of(velocity), covariance: [0.0; 36] },
+        };
+        let transform = |parent: &str, child: &str, p: Pose2| TransformStamped {
+            header: Header::at(t, parent),
+            child_frame_id: child.to_string(),
+            transform: Transform {
+                translation: Vector3 { x: p.x, y: p.y, z: 0.0 },
+                rotation: Quaternion::from_yaw(p.theta),
+            },
+        };
+        let tf = TfMessage {
+            transforms: vec![transform(&f.map, &f.odom, Pose2::default()), transform(&f.odom, &f.base, pose)],
+        };
+        (odom, tf)
+    }
+
+    fn scan(&mut self, scan: &CoreScan, step_s: f64) {
+        let message = scan_message(scan, &self.frames.laser, step_s);
+        self.write(self.channels.scan, scan.stamp_s.max(self.start_time_s), &message.to_cdr());
+    }
+
+    fn objects(&mut self, scene: &dyn Scene, t: f64) {
+        let robots = scene.robots();
+        let objects: Vec<Value> = scene
+            .objects()
+            .iter()
+            .enumerate()
+            .map(|(i, o)| {
+                json!({
+                    "name": o.name,
+                    "kind": o.kind,
+                    "colour": o.colour_name,
+                    "x": o.pose.x,
+                    "y": o.pose.y,
+                    "theta": o.pose.theta,
+                    "held_by": o.held_by.map(|r| robots.get(r).map_or_else(|| r.to_string(), |v| v.name.clone())),
+                    "bin": scene.bin_of(i).map(|b| scene.bins()[b].name.clone()),
+                })
+            })
+            .collect();
+        let text = Value::Array(objects).to_string();
+        if self.last_objects.as_deref() != Some(text.as_str()) {
+            let value = format!("{{\"t_s\":{},\"objects\":{text}}}", json!(t));
+            self.write(self.channels.objects, t, value.as_bytes());
+            self.last_objects = Some(text);
+        }
+    }
+
+    /// Records a task event on its channel.
+    pub fn event(&mut self, event: &TaskEvent) {
+        let (channel, t) = match event {
+            TaskEvent::Transition { t_s, .. } => (self.channels.transitions, *t_s),
+            TaskEvent::Intervention { t_s, .. } => (self.channels.interventions, *t_s),
+            TaskEvent::Recovery { t_s, .. } | TaskEvent::Log { t_s, .. } => (self.channels.events, *t_s),
+        };
+        match serde_json::to_value(event) {
+            Ok(value) => self.write_json(channel, t, &value),
+            Err(e) => self.error = Some(RecordError::Write { reason: format!("an event as JSON: {e}") }),
+        }
+    }
+
+    /// Records a planned path (world frame, m), stamped with the last step's time.
+    pub fn path(&mut self, path: &[[f64; 2]]) {
+        let t = self.last_time_s;
+        let header = Header::at(t, &self.frames.map);
+        let poses = path
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                // Each pose faces the next point, as nav2's planners orient theirs.
+                let yaw = match (path.get(i + 1), i.checked_sub(1).map(|j| path[j])) {
+                    (Some(q), _) => (q[1] - p[1]).atan2(q[0] - p[0]),
+                    (None, Some(q)) => (p[1] - q[1]).atan2(p[0] - q[0]),
+                    (None, None) => 0.0,
+                };
+                PoseStamped {
+                    header: header.clone(),
+                    pose: ferrobot_ros::msgs::geometry_msgs::Pose::planar(p[0], p[1], yaw),
+                }
+            })
+            .collect();
+        let message = Path { header, poses };
+        self.write(self.channels.plan, t, &message.to_cdr());
+    }
+
+    /// Ends the recording: the final status, the `ferrobot.outcome` metadata, the summary.
+    /// Returns the writer, or the first error met while recording.
+    pub fn finish(mut self, outcome: &Outcome) -> Result<W> {
+        let t = self.last_time_s;
+        let mut status = serde_json::to_value(outcome).unwrap_or(Value::Null);
+        if let Value::Object(map) = &mut status {
+            map.insert("t_s".into(), json!(t));
+        }
+        self.write_json(self.channels.status, t, &status);
+        if let Some(error) = self.error.take() {
+            return Err(error);
+        }
+        let mut metadata = BTreeMap::new();
+        if let Value::Object(map) = serde_json::to_value(outcome).unwrap_or(Value::Null) {
+            for (key, value) in map {
+                let text = match value {
+                    Value::String(s) => s,
+                    other => other.to_string(),
+                };
+                metadata.insert(key, text);
+            }
+        }
+        self.writer
+            .write_metadata(&mcap::records::Metadata { name: "ferrobot.outcome".into(), metadata })
+            .map_err(RecordError::write)?;
+        self.writer.finish().map_err(RecordError::write)?;
+        Ok(self.writer.into_inner())
+    }
+
+    /// The first write error, if one happened (recording stopped there).
+    pub fn error(&self) -> Option<&RecordError> {
+        self.error.as_ref()
+    }
+}
+
+impl<W: Write + Seek> Observer for Recorder<W> {
+    fn on_step(&mut self, robot: &dyn Robot) {
+        self.step(robot);
+    }
+    fn on_event(&mut self, event: &TaskEvent) {
+        self.event(event);
+    }
+    fn on_path(&mut self, path: &[[f64; 2]]) {
+        self.path(path);
+    }
+}
+
+/// Two observers as one: both see every step, event and path; the run is cancelled when
+/// either says so.
+pub struct Tee<'a>(pub &'a mut dyn Observer, pub &'a mut dyn Observer);
+
+impl Observer for Tee<'_> {
+    fn on_step(&mut self, robot: &dyn Robot) {
+        self.0.on_step(robot);
+        self.1.on_step(robot);
+    }
+    fn on_event(&mut self, event: &TaskEvent) {
+        self.0.on_event(event);
+        self.1.on_event(event);
+    }
+    fn on_path(&mut self, path: &[[f64; 2]]) {
+        self.0.on_path(path);
+        self.1.on_path(path);
+    }
+    fn cancelled(&mut self) -> bool {
+        // Both are asked (an observer may count polls), then either cancels.
+        let a = self.0.cancelled();
+        let b = self.1.cancelled();
+        a || b
+    }
+}

@@ -1,0 +1,3 @@
+//! ferrobot-record's integration tests: one binary (see STYLE.md).
+
+mod recording;
