@@ -27,7 +27,7 @@ pub mod topics {
     pub const TF: &str = "/tf";
     /// `nav_msgs/msg/Odometry` every step.
     pub const ODOM: &str = "/odom";
-    /// `sensor_msgs/msg/LaserScan`, each new scan.
+    /// `sensor_msgs/msg/LaserScan` at 10 Hz.
     pub const SCAN: &str = "/scan";
     /// `nav_msgs/msg/OccupancyGrid` of the scene's static geometry, once at the start.
     pub const MAP: &str = "/map";
@@ -47,6 +47,9 @@ pub mod topics {
 
 /// Map resolution of the `/map` channel (m per cell), as `sim ros` publishes it.
 const MAP_RESOLUTION_M: f64 = 0.05;
+/// Scans are recorded at 10 Hz, as `sim ros` publishes them (TurtleBot3's LDS-01 rate), though
+/// the simulator scans every step: they are most of a recording's bytes.
+const SCAN_PERIOD_S: f64 = 0.1;
 
 /// What a recording was made from: the `ferrobot` metadata record, all a re-run needs.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -337,11 +340,13 @@ impl<W: Write + Seek> Recorder<W> {
         let (odom, tf) = self.state_messages(t, pose, robot.velocity());
         self.write(self.channels.tf, t, &tf.to_cdr());
         self.write(self.channels.odom, t, &odom.to_cdr());
+        // Half a step of slack: stamps are sums of steps, not exact multiples of the period.
+        let due = |last: f64, stamp: f64| stamp - last >= SCAN_PERIOD_S - 0.5 * robot.step_s();
         if let Some(scan) = robot.last_scan()
-            && self.last_scan_stamp_s != Some(scan.stamp_s)
+            && self.last_scan_stamp_s.is_none_or(|last| due(last, scan.stamp_s))
         {
             self.last_scan_stamp_s = Some(scan.stamp_s);
-            self.scan(&scan, robot.step_s());
+            self.scan(&scan, SCAN_PERIOD_S.max(robot.step_s()));
         }
         self.objects(robot.scene(), t);
     }
@@ -370,8 +375,8 @@ impl<W: Write + Seek> Recorder<W> {
         (odom, tf)
     }
 
-    fn scan(&mut self, scan: &CoreScan, step_s: f64) {
-        let message = scan_message(scan, &self.frames.laser, step_s);
+    fn scan(&mut self, scan: &CoreScan, scan_time_s: f64) {
+        let message = scan_message(scan, &self.frames.laser, scan_time_s);
         self.write(self.channels.scan, scan.stamp_s.max(self.start_time_s), &message.to_cdr());
     }
 
@@ -455,6 +460,8 @@ impl<W: Write + Seek> Recorder<W> {
         if let Value::Object(map) = serde_json::to_value(outcome).unwrap_or(Value::Null) {
             for (key, value) in map {
                 let text = match value {
+                    // No failure reason: no entry (MCAP metadata has no null).
+                    Value::Null => continue,
                     Value::String(s) => s,
                     other => other.to_string(),
                 };
