@@ -47,6 +47,14 @@ pub struct ServeCommand {
     /// `/burger/…`). With ros2, --world names the places and things the robot knows of.
     #[arg(long, default_value = "sim", value_name = "ROBOT")]
     robot: String,
+    /// Record each task the server runs as an MCAP file (`DIR/task-<id>.mcap`, ROS 2 channels;
+    /// GET /api/v1/tasks/{id}/recording downloads it). Default: `recordings/` beside the SQLite
+    /// file (none for `sqlite::memory:`; `recordings/` here for PostgreSQL). `off` records nothing.
+    #[arg(long, value_name = "DIR|off")]
+    record: Option<PathBuf>,
+    /// Recordings kept; the oldest tasks' are deleted first.
+    #[arg(long, default_value_t = ferrobot_server::RecordingConfig::DEFAULT_KEEP, value_name = "N")]
+    record_keep: usize,
     #[cfg(feature = "ros")]
     #[command(flatten)]
     zenoh: crate::ros::ZenohArgs,
@@ -54,6 +62,23 @@ pub struct ServeCommand {
 
 /// Runs `ferrobot serve` until Ctrl-C.
 pub fn run(command: ServeCommand) -> anyhow::Result<()> {
+    anyhow::ensure!(command.record_keep >= 1, "--record-keep must be at least 1 (use --record off to record nothing)");
+    let recordings = match &command.record {
+        Some(dir) if dir.as_os_str() == "off" => None,
+        Some(dir) => Some(dir.clone()),
+        None => ferrobot_server::RecordingConfig::default_dir(&command.db),
+    };
+    let world_yaml = match &command.world {
+        Some(path) => Some(std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?),
+        None => None,
+    };
+    let recordings = recordings.map(|dir| ferrobot_server::RecordingConfig {
+        dir,
+        keep: command.record_keep,
+        world: command.world.as_ref().map(|p| p.display().to_string()).unwrap_or_default(),
+        world_yaml,
+        seed: command.seed,
+    });
     let token = command.token.or_else(|| std::env::var("FERROBOT_TOKEN").ok().filter(|t| !t.is_empty()));
     let options = ServeOptions {
         addr: command.addr,
@@ -65,6 +90,7 @@ pub fn run(command: ServeCommand) -> anyhow::Result<()> {
             on_interrupt: if command.on_interrupt == "fail" { InterruptPolicy::Fail } else { InterruptPolicy::Requeue },
             body_limit: command.body_limit,
             read_access: ReadAccess::for_address(command.addr, command.public_read),
+            recordings,
         },
     };
     let (world, seed) = (command.world, command.seed);

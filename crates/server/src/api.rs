@@ -116,6 +116,16 @@ pub(crate) fn routes() -> Vec<ApiRoute> {
             .reply(200, Reply::Json("the task", task_ref()))
             .reply(400, Reply::BAD_REQUEST)
             .reply(404, Reply::NO_SUCH_TASK),
+        get(
+            "/api/v1/tasks/{id}/recording",
+            Access::Read,
+            "The task's MCAP recording: ROS 2 channels (tf, odom, scan, map, plan) and its events as JSON; opens in Foxglove, Lichtblick, ros2 bag",
+            get_recording,
+        )
+        .parameters(vec![id_parameter()])
+        .reply(200, Reply::Media("MCAP file", RECORDING_MEDIA_TYPE))
+        .reply(400, Reply::BAD_REQUEST)
+        .reply(404, Reply::Error("no such task, or it has no recording (recording off, still running, or removed by the retention limit)")),
         post("/api/v1/tasks/{id}/cancel", "Cancel: queued at once, running when the worker halts it", cancel)
             .parameters(vec![id_parameter()])
             .reply(200, Reply::Json("the task", task_ref()))
@@ -510,7 +520,52 @@ async fn find_task(shared: &Shared, id: i64, with_report: bool) -> Result<Task, 
 
 async fn get_task(State(shared): State<AppState>, Path(raw): Path<String>) -> ApiResult {
     let task = find_task(&shared, task_id(&raw)?, true).await?;
-    Ok(json_response(StatusCode::OK, &task))
+    let mut value = serde_json::to_value(&task).map_err(|e| ApiError::Internal(e.to_string()))?;
+    let recorded = shared.recordings.as_ref().is_some_and(|r| r.file(task.id).is_file());
+    if let (true, Value::Object(map)) = (recorded, &mut value) {
+        map.insert("recording".into(), json!(format!("/api/v1/tasks/{}/recording", task.id)));
+    }
+    Ok(json_response(StatusCode::OK, &value))
+}
+
+/// The media type of MCAP files (as Foxglove's docs register it).
+const RECORDING_MEDIA_TYPE: &str = "application/x-mcap";
+
+async fn get_recording(State(shared): State<AppState>, Path(raw): Path<String>) -> ApiResult {
+    let id = task_id(&raw)?;
+    let task = find_task(&shared, id, false).await?;
+    let Some(config) = shared.recordings.as_ref() else {
+        return Err(ApiError::NotFound(format!(
+            "task {id} has no recording: this server records nothing (started with --record off or an in-memory database)"
+        )));
+    };
+    let file = config.file(id);
+    let read = tokio::task::spawn_blocking(move || std::fs::read(file))
+        .await
+        .map_err(|e| ApiError::Internal(format!("reading the recording: {e}")))?;
+    match read {
+        Ok(bytes) => Ok((
+            [
+                (header::CONTENT_TYPE, RECORDING_MEDIA_TYPE.to_owned()),
+                (header::CONTENT_DISPOSITION, format!("attachment; filename=\"task-{id}.mcap\"")),
+            ],
+            bytes,
+        )
+            .into_response()),
+        Err(error) if error.kind() == std::io::ErrorKind::NotFound => Err(ApiError::NotFound(match task.status {
+            TaskStatus::Queued | TaskStatus::Running => {
+                format!(
+                    "task {id} has no recording yet: it is {} (the recording appears when it finishes)",
+                    task.status.as_str()
+                )
+            }
+            _ => format!(
+                "task {id} has no recording: it ran before recording was on, or the retention limit (--record-keep {}) removed it",
+                config.keep
+            ),
+        })),
+        Err(error) => Err(ApiError::Internal(format!("reading task {id}'s recording: {error}"))),
+    }
 }
 
 async fn cancel(State(shared): State<AppState>, Path(raw): Path<String>) -> ApiResult {

@@ -19,6 +19,8 @@ pub struct ServerConfig {
     pub body_limit: usize,
     /// Whether reads (tasks, world, robots, summary, metrics, the WebSocket) need the token.
     pub read_access: ReadAccess,
+    /// Where each task's MCAP recording goes; `None` records nothing.
+    pub recordings: Option<crate::recording::RecordingConfig>,
 }
 
 /// Who may read the server's state: its world, its robots and its task history.
@@ -51,6 +53,7 @@ impl Default for ServerConfig {
             on_interrupt: InterruptPolicy::Requeue,
             body_limit: 64 * 1024,
             read_access: ReadAccess::Token,
+            recordings: None,
         }
     }
 }

@@ -65,7 +65,8 @@ pub(crate) fn document<H>(routes: &[Route<H>]) -> Value {
                 "sim_time_s": {"type": ["number", "null"]},
                 "retries": {"type": ["integer", "null"]},
                 "rerun_of": {"type": ["integer", "null"], "description": "the task this one re-runs (rerun, or a restart's re-queue of an interrupted task)"},
-                "report": {"type": "object", "description": "TaskReport (events, tree_xml, metrics); GET one task only, once finished"}
+                "report": {"type": "object", "description": "TaskReport (events, tree_xml, metrics); GET one task only, once finished"},
+                "recording": {"type": "string", "description": "URL of the task's MCAP recording; GET one task only, once finished and when the server records"}
             }
         },
         "Submit": {

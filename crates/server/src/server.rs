@@ -94,6 +94,7 @@ impl Server {
             cors_origin: config.cors_origin,
             read_access: config.read_access,
             on_interrupt: config.on_interrupt,
+            recordings: config.recordings,
             running_task: AtomicI64::new(0),
             parser,
             metrics: Metrics::default(),

@@ -42,6 +42,8 @@ pub(crate) struct Shared {
     pub(crate) cors_origin: Option<String>,
     pub(crate) read_access: ReadAccess,
     pub(crate) on_interrupt: InterruptPolicy,
+    /// Where task recordings go (`None`: off).
+    pub(crate) recordings: Option<crate::recording::RecordingConfig>,
     /// The task the worker is running (0 = none), followed through [`Shared::task_changed`]: a
     /// graceful shutdown marks it interrupted.
     pub(crate) running_task: AtomicI64,

@@ -12,6 +12,7 @@ use ferrobot_task::{Observer, TaskEvent, TaskSpec};
 use serde_json::json;
 
 use crate::db::{Outcome, Task, TaskStatus};
+use crate::recording::{self, TaskRecorder};
 use crate::runner::{Executor, ExecutorFactory};
 use crate::state::Shared;
 use crate::telemetry;
@@ -81,10 +82,15 @@ struct Watch<'a> {
     task_id: i64,
     speed: f64,
     start: Option<(Instant, f64)>,
+    /// The task's MCAP recording, when the server records.
+    recorder: Option<&'a mut TaskRecorder>,
 }
 
 impl Observer for Watch<'_> {
     fn on_step(&mut self, robot: &dyn Robot) {
+        if let Some(recorder) = self.recorder.as_deref_mut() {
+            recorder.step(robot);
+        }
         self.publisher.count_step();
         let (wall_start, sim_start) = *self.start.get_or_insert((Instant::now(), robot.time_s()));
         // Sleep until wall time catches up with simulated time / speed; never sleep off a debt
@@ -98,6 +104,9 @@ impl Observer for Watch<'_> {
     }
 
     fn on_event(&mut self, event: &TaskEvent) {
+        if let Some(recorder) = self.recorder.as_deref_mut() {
+            recorder.event(event);
+        }
         let shared = &self.publisher.shared;
         if shared.frames.receiver_count() > 0 {
             let frame = json!({"type": "event", "task_id": self.task_id, "event": event}).to_string();
@@ -106,6 +115,9 @@ impl Observer for Watch<'_> {
     }
 
     fn on_path(&mut self, path: &[[f64; 2]]) {
+        if let Some(recorder) = self.recorder.as_deref_mut() {
+            recorder.path(path);
+        }
         self.publisher.path = path.to_vec();
     }
 
@@ -202,11 +214,23 @@ fn run_task(
     };
     let outcome = match spec {
         Ok(spec) => {
-            let mut watch = Watch { publisher: &mut *publisher, task_id: task.id, speed: shared.speed, start: None };
+            let config = shared.recordings.as_ref();
+            let mut recorder =
+                config.and_then(|c| recording::start(c, task.id, &task.command, &spec, executor.robot()));
+            let mut watch = Watch {
+                publisher: &mut *publisher,
+                task_id: task.id,
+                speed: shared.speed,
+                start: None,
+                recorder: recorder.as_mut(),
+            };
             let report = executor.run(&task.command, &spec, &mut watch);
             // The path belonged to this task; the live view stops drawing it.
             publisher.path.clear();
             if shared.shutdown.load(Ordering::SeqCst) {
+                if let (Some(config), Some(recorder)) = (config, recorder) {
+                    recording::abandon(config, task.id, recorder);
+                }
                 // Leave the row `running`: the next start marks it interrupted (and re-queues it),
                 // exactly as after a crash.
                 return;
@@ -219,6 +243,9 @@ fn run_task(
             } else {
                 TaskStatus::Failed
             };
+            if let (Some(config), Some(recorder)) = (config, recorder) {
+                recording::finish(config, task.id, recorder, &ferrobot_record::Outcome::of(&report, status.as_str()));
+            }
             let failure_reason = if report.success { None } else { report.failure_reason.clone() };
             Outcome {
                 status,

@@ -76,6 +76,7 @@ pub fn config(url: &str, speed: f64) -> ServerConfig {
         body_limit: 64 * 1024,
         // As on loopback; the read-protection tests switch it.
         read_access: ReadAccess::Public,
+        recordings: None,
     }
 }
 
