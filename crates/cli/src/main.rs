@@ -23,6 +23,7 @@ mod ml;
 mod output;
 mod perceive;
 mod plan;
+mod replay;
 mod rl;
 #[cfg(feature = "ros")]
 mod ros;
@@ -95,6 +96,9 @@ enum Command {
     #[cfg(feature = "ros")]
     #[command(subcommand)]
     Ros(ros::RosCommand),
+    /// Task recordings (MCAP): summarize one, play it back at N×, or re-run its task and check
+    /// that it records the same bytes (`--check`).
+    Replay(replay::ReplayCommand),
     // (command list: add variants above this line)
 }
 
@@ -136,6 +140,7 @@ fn main() {
         Command::Client(command) => client::run(command),
         #[cfg(feature = "ros")]
         Command::Ros(command) => ros::run(command),
+        Command::Replay(command) => replay::run(command),
         // (dispatch: add arms above this line)
     };
     if let Err(error) = result {

@@ -41,6 +41,10 @@ pub enum TaskCommand {
         /// Append the run's events and metrics as JSON lines to this file.
         #[arg(long)]
         log: Option<PathBuf>,
+        /// Record the run as MCAP (ROS 2 channels and the task's events; `ferrobot replay`
+        /// reads it, `ferrobot replay --check` re-runs it).
+        #[arg(long, value_name = "FILE.mcap")]
+        record: Option<PathBuf>,
         /// Simulated time limit (s).
         #[arg(long, default_value_t = 300.0)]
         time_limit: f64,
@@ -151,6 +155,7 @@ pub fn run(command: TaskCommand) -> anyhow::Result<()> {
             gif_every,
             fault,
             log,
+            record,
             time_limit,
             planner,
             llm_url,
@@ -190,7 +195,16 @@ pub fn run(command: TaskCommand) -> anyhow::Result<()> {
                 None => None,
             };
             let mut observer = Watch { recorder: recorder.as_mut(), every: gif_every.max(1), steps: 0 };
-            let report = session.run(&command, &spec, &options, &mut observer);
+            let report = match &record {
+                Some(path) => {
+                    let info = crate::replay::run_info(world.as_deref(), seed, &command, &spec, &options, &fault)?;
+                    let (report, bytes) =
+                        crate::replay::record_run(&mut session, &spec, &options, &info, &mut observer)?;
+                    std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))?;
+                    report
+                }
+                None => session.run(&command, &spec, &options, &mut observer),
+            };
             if let (Some(path), Some(r)) = (&gif, recorder.as_mut()) {
                 r.capture(sim_world(&session)?);
                 r.write_gif(path).with_context(|| format!("writing {}", path.display()))?;

@@ -51,6 +51,7 @@ const MEANINGS: &[(&str, &str)] = &[
     ("save", "write"),
     ("scen", "scen"),
     ("seconds", "Seconds"),
+    ("record", "Record"),
     ("seed", "Seed"),
     ("speed", "Simulated seconds per wall-clock second"),
     ("steps", "steps"),

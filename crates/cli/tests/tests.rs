@@ -199,6 +199,7 @@ mod exit_codes;
 mod flags;
 mod ml;
 mod ompl_log;
+mod replay;
 #[cfg(all(feature = "ros", feature = "server"))]
 mod ros;
 #[cfg(feature = "server")]
