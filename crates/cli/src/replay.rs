@@ -215,6 +215,6 @@ pub fn record_run(
     let mut recorder = Recorder::new(Cursor::new(Vec::new()), info, session.robot())?;
     let report = session.run(&info.command, spec, options, &mut Tee(&mut recorder, observer));
     let status = if report.success { "succeeded" } else { "failed" };
-    let bytes = recorder.finish(&Outcome::of(&report, status))?.into_inner();
+    let bytes = recorder.finish(session.robot(), &Outcome::of(&report, status))?.into_inner();
     Ok((report, bytes))
 }

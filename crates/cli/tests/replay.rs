@@ -49,7 +49,7 @@ fn a_check_that_differs_says_where_and_exits_2() {
     let options = RunOptions { seed: 5, ..RunOptions::default() };
     let mut recorder = Recorder::new(Cursor::new(Vec::new()), &info, session.robot()).unwrap();
     let report = session.run(&info.command, &spec, &options, &mut recorder);
-    let bytes = recorder.finish(&Outcome::of(&report, "succeeded")).unwrap().into_inner();
+    let bytes = recorder.finish(session.robot(), &Outcome::of(&report, "succeeded")).unwrap().into_inner();
     let file = scratch("mislabelled.mcap", "");
     std::fs::write(&file, bytes).unwrap();
     let out = ferrobot(&["replay", file.to_str().unwrap(), "--check"]);
@@ -82,7 +82,7 @@ fn replay_says_why_it_cannot_read_or_re_run_a_recording() {
     let info = RunInfo { source: "serve".into(), command: "stop".into(), task_id: Some(7), ..RunInfo::default() };
     let recorder = Recorder::new(Cursor::new(Vec::new()), &info, &robot).unwrap();
     let served = scratch("task-7.mcap", "");
-    std::fs::write(&served, recorder.finish(&Outcome::default()).unwrap().into_inner()).unwrap();
+    std::fs::write(&served, recorder.finish(&robot, &Outcome::default()).unwrap().into_inner()).unwrap();
     assert_one_error_line(
         &ferrobot(&["replay", served.to_str().unwrap(), "--check"]),
         "recorded by `ferrobot serve` (task 7), on a world that earlier tasks and idle steps had already changed",

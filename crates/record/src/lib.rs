@@ -16,7 +16,7 @@
 //! let info = RunInfo { command: "stay".into(), ..RunInfo::default() };
 //! let mut recorder = Recorder::new(std::io::Cursor::new(Vec::new()), &info, &robot)?;
 //! recorder.step(&robot);
-//! let bytes = recorder.finish(&ferrobot_record::Outcome::default())?.into_inner();
+//! let bytes = recorder.finish(&robot, &ferrobot_record::Outcome::default())?.into_inner();
 //! let recording = read_recording(&bytes)?;
 //! assert_eq!(recording.metadata["ferrobot"]["command"], "stay");
 //! assert_eq!(recording.count("/odom"), 1);

@@ -41,7 +41,7 @@ pub mod topics {
     pub const INTERVENTIONS: &str = "/safety/interventions";
     /// JSON: recoveries and progress lines.
     pub const EVENTS: &str = "/task/events";
-    /// JSON: the scene's movable objects, whenever one moves or is picked up.
+    /// JSON: the scene's movable objects when one moves or is picked up (at most 10 Hz).
     pub const OBJECTS: &str = "/objects";
 }
 
@@ -50,6 +50,31 @@ const MAP_RESOLUTION_M: f64 = 0.05;
 /// Scans are recorded at 10 Hz, as `sim ros` publishes them (TurtleBot3's LDS-01 rate), though
 /// the simulator scans every step: they are most of a recording's bytes.
 const SCAN_PERIOD_S: f64 = 0.1;
+/// `/objects` at most at 10 Hz too: while the robot carries something every step moves it.
+const OBJECTS_PERIOD_S: f64 = 0.1;
+
+/// The `/objects` message: every movable object's pose, holder and bin.
+fn objects_json(scene: &dyn Scene, t: f64) -> String {
+    let robots = scene.robots();
+    let objects: Vec<Value> = scene
+        .objects()
+        .iter()
+        .enumerate()
+        .map(|(i, o)| {
+            json!({
+                "name": o.name,
+                "kind": o.kind,
+                "colour": o.colour_name,
+                "x": o.pose.x,
+                "y": o.pose.y,
+                "theta": o.pose.theta,
+                "held_by": o.held_by.map(|r| robots.get(r).map_or_else(|| r.to_string(), |v| v.name.clone())),
+                "bin": scene.bin_of(i).map(|b| scene.bins()[b].name.clone()),
+            })
+        })
+        .collect();
+    json!({"t_s": t, "objects": objects}).to_string()
+}
 
 /// What a recording was made from: the `ferrobot` metadata record, all a re-run needs.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -201,7 +226,11 @@ pub struct Recorder<W: Write + Seek> {
     start_time_s: f64,
     last_time_s: f64,
     last_scan_stamp_s: Option<f64>,
-    last_objects: Option<String>,
+    /// The objects' poses and holders as last seen (what `/objects` changes on).
+    object_state: Vec<(Pose2, Option<usize>)>,
+    /// Whether that state changed since `/objects` last was written, and when that was.
+    objects_changed: bool,
+    last_objects_s: Option<f64>,
     error: Option<RecordError>,
 }
 
@@ -238,7 +267,9 @@ impl<W: Write + Seek> Recorder<W> {
             start_time_s,
             last_time_s: start_time_s,
             last_scan_stamp_s: None,
-            last_objects: None,
+            object_state: Vec::new(),
+            objects_changed: false,
+            last_objects_s: None,
             error: None,
         };
         let status =
@@ -380,30 +411,22 @@ impl<W: Write + Seek> Recorder<W> {
         self.write(self.channels.scan, scan.stamp_s.max(self.start_time_s), &message.to_cdr());
     }
 
+    /// Records the objects when one moved or changed hands, at most at 10 Hz: a change waits for
+    /// its turn (and [`Recorder::finish`] writes one still waiting). Comparing poses first keeps
+    /// the JSON, which asks the scene for each object's bin, off the steps where nothing moved.
     fn objects(&mut self, scene: &dyn Scene, t: f64) {
-        let robots = scene.robots();
-        let objects: Vec<Value> = scene
-            .objects()
-            .iter()
-            .enumerate()
-            .map(|(i, o)| {
-                json!({
-                    "name": o.name,
-                    "kind": o.kind,
-                    "colour": o.colour_name,
-                    "x": o.pose.x,
-                    "y": o.pose.y,
-                    "theta": o.pose.theta,
-                    "held_by": o.held_by.map(|r| robots.get(r).map_or_else(|| r.to_string(), |v| v.name.clone())),
-                    "bin": scene.bin_of(i).map(|b| scene.bins()[b].name.clone()),
-                })
-            })
-            .collect();
-        let text = Value::Array(objects).to_string();
-        if self.last_objects.as_deref() != Some(text.as_str()) {
-            let value = format!("{{\"t_s\":{},\"objects\":{text}}}", json!(t));
-            self.write(self.channels.objects, t, value.as_bytes());
-            self.last_objects = Some(text);
+        let objects = scene.objects();
+        let unchanged = objects.len() == self.object_state.len()
+            && objects.iter().zip(&self.object_state).all(|(o, (pose, held))| o.pose == *pose && o.held_by == *held);
+        if !unchanged {
+            self.object_state = objects.iter().map(|o| (o.pose, o.held_by)).collect();
+            self.objects_changed = true;
+        }
+        let due = self.last_objects_s.is_none_or(|last| t - last >= OBJECTS_PERIOD_S - 1e-9);
+        if self.objects_changed && due {
+            self.write(self.channels.objects, t, objects_json(scene, t).as_bytes());
+            self.objects_changed = false;
+            self.last_objects_s = Some(t);
         }
     }
 
@@ -444,10 +467,14 @@ impl<W: Write + Seek> Recorder<W> {
         self.write(self.channels.plan, t, &message.to_cdr());
     }
 
-    /// Ends the recording: the final status, the `ferrobot.outcome` metadata, the summary.
+    /// Ends the recording of a task that ran on `robot`: the objects as they ended (when a
+    /// change is still waiting), the final status, the `ferrobot.outcome` metadata, the summary.
     /// Returns the writer, or the first error met while recording.
-    pub fn finish(mut self, outcome: &Outcome) -> Result<W> {
+    pub fn finish(mut self, robot: &dyn Robot, outcome: &Outcome) -> Result<W> {
         let t = self.last_time_s;
+        if self.objects_changed {
+            self.write(self.channels.objects, t, objects_json(robot.scene(), t).as_bytes());
+        }
         let mut status = serde_json::to_value(outcome).unwrap_or(Value::Null);
         if let Value::Object(map) = &mut status {
             map.insert("t_s".into(), json!(t));

@@ -35,7 +35,8 @@ fn recorded_run(command: &str, seed: u64) -> (Vec<u8>, TaskReport, ferrobot_core
     let mut recorder = Recorder::new(Cursor::new(Vec::new()), &info, session.robot()).expect("recording starts");
     let report = session.run(command, &spec, &options, &mut recorder);
     let status = if report.success { "succeeded" } else { "failed" };
-    let bytes = recorder.finish(&Outcome::of(&report, status)).expect("recording finishes").into_inner();
+    let bytes =
+        recorder.finish(session.robot(), &Outcome::of(&report, status)).expect("recording finishes").into_inner();
     (bytes, report, session.robot().pose())
 }
 

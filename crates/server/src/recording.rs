@@ -101,9 +101,9 @@ pub(crate) fn start(
 }
 
 /// Finishes task `id`'s recording, renames it into place and deletes the oldest beyond the limit.
-pub(crate) fn finish(config: &RecordingConfig, id: i64, recorder: TaskRecorder, outcome: &Outcome) {
+pub(crate) fn finish(config: &RecordingConfig, id: i64, recorder: TaskRecorder, robot: &dyn Robot, outcome: &Outcome) {
     let part = part_file(config, id);
-    let done = recorder.finish(outcome).map_err(|e| e.to_string()).and_then(|mut writer| {
+    let done = recorder.finish(robot, outcome).map_err(|e| e.to_string()).and_then(|mut writer| {
         writer.flush().map_err(|e| e.to_string())?;
         drop(writer);
         std::fs::rename(&part, config.file(id)).map_err(|e| e.to_string())

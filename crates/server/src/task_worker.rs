@@ -244,7 +244,8 @@ fn run_task(
                 TaskStatus::Failed
             };
             if let (Some(config), Some(recorder)) = (config, recorder) {
-                recording::finish(config, task.id, recorder, &ferrobot_record::Outcome::of(&report, status.as_str()));
+                let outcome = ferrobot_record::Outcome::of(&report, status.as_str());
+                recording::finish(config, task.id, recorder, executor.robot(), &outcome);
             }
             let failure_reason = if report.success { None } else { report.failure_reason.clone() };
             Outcome {
