@@ -6,7 +6,7 @@
 //! (one per task, `--record DIR`); [`record_run`] is the one way both the first run and the
 //! check's re-run are recorded, so they cannot drift apart.
 
-use std::io::{Cursor, Write as _};
+use std::io::Cursor;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -84,7 +84,6 @@ fn summary(path: &Path, size: usize, recording: &Recording) -> Value {
 /// Prints every message at its log time / `speed`.
 fn play(recording: &Recording, speed: f64) -> anyhow::Result<()> {
     let start = Instant::now();
-    let mut out = std::io::stdout().lock();
     for m in &recording.messages {
         let due = Duration::from_secs_f64(m.log_time_ns as f64 * 1e-9 / speed);
         if let Some(wait) = due.checked_sub(start.elapsed()) {
@@ -95,7 +94,8 @@ fn play(recording: &Recording, speed: f64) -> anyhow::Result<()> {
             Ok(text) if m.data.first() == Some(&b'{') => text.to_string(),
             _ => format!("{} bytes of CDR", m.data.len()),
         };
-        writeln!(out, "{t:9.3} {} #{} {body}", m.topic, m.sequence)?;
+        // As every printing command: a closed pipe (`| head`) ends the program quietly.
+        outln!("{t:9.3} {} #{} {body}", m.topic, m.sequence);
     }
     Ok(())
 }

@@ -25,6 +25,12 @@ fn a_recorded_task_is_summarized_and_its_check_re_runs_it_to_the_same_bytes() {
     let duration = summary["duration_s"].as_f64().unwrap();
     assert!((duration - report["sim_time_s"].as_f64().unwrap()).abs() < 0.051, "{summary}");
     assert_eq!(summary["bytes"], std::fs::metadata(&file).unwrap().len());
+    // Played back (far faster than real time): one line a message, in order.
+    let played = ferrobot(&["replay", path, "--speed", "1000000"]);
+    assert!(played.status.success(), "{}", String::from_utf8_lossy(&played.stderr));
+    let lines = String::from_utf8(played.stdout).unwrap();
+    assert_eq!(lines.lines().count() as u64, summary["messages"].as_u64().unwrap());
+    assert!(lines.lines().next().unwrap().contains("/task/status #1 {"), "{lines}");
     let check = json(&ferrobot(&["replay", path, "--check"]));
     assert_eq!(check["identical"], true, "{check}");
     assert!(check["first_difference"].is_null());
