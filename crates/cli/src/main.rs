@@ -24,6 +24,7 @@ mod ml;
 mod output;
 mod perceive;
 mod plan;
+mod replay;
 mod rl;
 #[cfg(feature = "ros")]
 mod ros;
@@ -99,6 +100,9 @@ enum Command {
     /// The arm's sensors: calibrate the wrist camera, its hand-eye transform and the F/T sensor.
     #[command(subcommand)]
     Arm(arm::ArmCommand),
+    /// Task recordings (MCAP): summarize one, play it back at N×, or re-run its task and check
+    /// that it records the same bytes (`--check`).
+    Replay(replay::ReplayCommand),
     // (command list: add variants above this line)
 }
 
@@ -141,6 +145,7 @@ fn main() {
         #[cfg(feature = "ros")]
         Command::Ros(command) => ros::run(command),
         Command::Arm(command) => arm::run(command),
+        Command::Replay(command) => replay::run(command),
         // (dispatch: add arms above this line)
     };
     if let Err(error) = result {
