@@ -87,8 +87,13 @@ struct ThroughputFigures {
     payload_bytes: usize,
     ours_msgs_per_s: f64,
     raw_zenoh_msgs_per_s: f64,
+    /// Raw Zenoh put with rmw_zenoh's 33-byte attachment on every sample (what any
+    /// rmw_zenoh-compatible peer must send), same subscriber.
+    raw_zenoh_with_attachment_msgs_per_s: f64,
     /// raw rate / our rate: how much slower the ROS 2 layer is than bare Zenoh.
     overhead_ratio: f64,
+    /// raw-with-attachment rate / our rate: the cost of our layer beyond the wire format.
+    overhead_ratio_vs_attachment: f64,
 }
 
 #[derive(Serialize)]
@@ -324,6 +329,8 @@ fn throughput(options: &ContextOptions, messages: usize, rounds: usize) -> anyho
     subscription.drain();
     let mut ours = Vec::new();
     let mut raw = Vec::new();
+    let mut attached = Vec::new();
+    let attachment = vec![0x5au8; ferrobot_ros::wire::ATTACHMENT_LEN];
     for _ in 0..rounds {
         // Ours: encode, attach, put; receive, check hash and attachment, decode, queue.
         let before = subscription.stats().delivered;
@@ -349,7 +356,19 @@ fn throughput(options: &ContextOptions, messages: usize, rounds: usize) -> anyho
             std::thread::sleep(Duration::from_micros(200));
         }
         raw.push(messages as f64 / start.elapsed().as_secs_f64());
+        let before = raw_count.load(Ordering::Relaxed);
+        let start = Instant::now();
+        for _ in 0..messages {
+            raw_pub.put(payload.clone()).attachment(attachment.clone()).wait().map_err(|e| anyhow::anyhow!("{e}"))?;
+        }
+        while raw_count.load(Ordering::Relaxed) < before + messages as u64 {
+            anyhow::ensure!(start.elapsed() < Duration::from_secs(120), "raw Zenoh throughput round lost messages");
+            std::thread::sleep(Duration::from_micros(200));
+        }
+        attached.push(messages as f64 / start.elapsed().as_secs_f64());
     }
+    attached.sort_by(f64::total_cmp);
+    let a = attached[attached.len() / 2];
     ours.sort_by(f64::total_cmp);
     raw.sort_by(f64::total_cmp);
     let (o, r) = (ours[ours.len() / 2], raw[raw.len() / 2]);
@@ -359,7 +378,9 @@ fn throughput(options: &ContextOptions, messages: usize, rounds: usize) -> anyho
         payload_bytes: payload.len(),
         ours_msgs_per_s: o,
         raw_zenoh_msgs_per_s: r,
+        raw_zenoh_with_attachment_msgs_per_s: a,
         overhead_ratio: r / o,
+        overhead_ratio_vs_attachment: a / o,
     })
 }
 

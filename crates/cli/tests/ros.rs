@@ -2,15 +2,15 @@
 //! ours) checks `ferrobot sim ros`, and `ferrobot serve --robot ros2:/` drives a robot that lives
 //! in another process, failing the task cleanly when that process dies.
 
-use std::io::{BufRead as _, BufReader, Read as _, Write as _};
-use std::net::{SocketAddr, TcpStream};
+use std::io::{BufRead as _, BufReader};
+use std::net::SocketAddr;
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
 
-const TOKEN: &str = "ros-test-token";
+use super::server::{TOKEN, http};
 
 fn free_endpoint() -> String {
     let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
@@ -70,23 +70,6 @@ fn an_outside_ros2_peer_lists_decodes_and_drives_sim_ros() {
     assert_eq!(report["nodes"], serde_json::json!(["/burger"]));
     assert!(report["scans_decoded"].as_u64().unwrap() > 10, "{report}");
     assert!(report["moved_m"].as_f64().unwrap() > 0.1, "{report}");
-}
-
-fn http(addr: SocketAddr, method: &str, path: &str, body: Option<&str>) -> std::io::Result<(u16, Value)> {
-    let mut stream = TcpStream::connect(addr)?;
-    stream.set_read_timeout(Some(Duration::from_secs(30)))?;
-    let body = body.unwrap_or("");
-    write!(
-        stream,
-        "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nAuthorization: Bearer {TOKEN}\r\nContent-Type: application/json\r\n\
-         Content-Length: {}\r\nConnection: close\r\n\r\n{body}",
-        body.len()
-    )?;
-    let mut response = String::new();
-    stream.read_to_string(&mut response)?;
-    let (head, payload) = response.split_once("\r\n\r\n").unwrap_or((&response, ""));
-    let status = head.split_whitespace().nth(1).and_then(|s| s.parse().ok()).unwrap_or(0);
-    Ok((status, serde_json::from_str(payload).unwrap_or(Value::Null)))
 }
 
 fn submit(addr: SocketAddr, command: &str) -> i64 {

@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 
 use serde_json::Value;
 
-const TOKEN: &str = "durability-test-token";
+pub(super) const TOKEN: &str = "durability-test-token";
 
 /// Starts `ferrobot serve` on a free port; returns the child and the address it printed.
 fn start_server(db: &str, speed: &str) -> (Child, SocketAddr) {
@@ -49,8 +49,8 @@ fn start_server_logged(db: &str, speed: &str) -> (Child, SocketAddr, Arc<Mutex<V
     (child, addr.parse().expect("a socket address"), log)
 }
 
-/// One HTTP/1.1 request on a fresh connection.
-fn http(addr: SocketAddr, method: &str, path: &str, body: Option<&str>) -> std::io::Result<(u16, Value)> {
+/// One HTTP/1.1 request on a fresh connection (with [`TOKEN`]).
+pub(super) fn http(addr: SocketAddr, method: &str, path: &str, body: Option<&str>) -> std::io::Result<(u16, Value)> {
     let mut stream = TcpStream::connect(addr)?;
     stream.set_read_timeout(Some(Duration::from_secs(30)))?;
     let body = body.unwrap_or("");
