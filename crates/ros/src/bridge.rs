@@ -109,7 +109,12 @@ pub fn image_message(image: &ColorImage, frame: &str) -> Image {
 /// or a data length that does not match.
 pub fn core_image(image: &Image) -> Option<ColorImage> {
     let (w, h, step) = (image.width as usize, image.height as usize, image.step as usize);
-    if step < w * 3 || image.data.len() < step * h {
+    if w == 0 || h == 0 {
+        return Some(ColorImage { width: 0, height: 0, rgb: Vec::new(), stamp_s: image.header.stamp.as_secs_f64() });
+    }
+    // A zero or short row stride, or rows the data does not hold, is not an image (the fuzzer's
+    // `step: 0` once reached `chunks(0)`).
+    if step == 0 || step < w.saturating_mul(3) || image.data.len() < step.saturating_mul(h) {
         return None;
     }
     let mut rgb = Vec::with_capacity(w * h * 3);

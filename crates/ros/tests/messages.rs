@@ -266,3 +266,15 @@ fn definitions_are_msg_text_with_their_dependencies() {
     assert!(LaserScan::definition().contains("float32[] ranges\n"));
     assert_eq!(Twist::definition().lines().next(), Some("geometry_msgs/Vector3 linear"));
 }
+
+/// The mutation test's find: an image with a zero row stride is not an image (it panicked in
+/// `chunks(0)`); an empty one is an empty image.
+#[test]
+fn an_image_with_a_zero_stride_is_refused_not_a_panic() {
+    let image = Image { width: 2, height: 2, step: 0, encoding: "rgb8".into(), data: vec![0; 12], ..Image::default() };
+    assert_eq!(ferrobot_ros::bridge::core_image(&image), None);
+    let empty = Image { width: 0, height: 0, step: 0, encoding: "rgb8".into(), ..Image::default() };
+    assert_eq!(ferrobot_ros::bridge::core_image(&empty).map(|i| i.rgb.len()), Some(0));
+    let fine = Image { width: 1, height: 1, step: 3, encoding: "bgr8".into(), data: vec![1, 2, 3], ..Image::default() };
+    assert_eq!(ferrobot_ros::bridge::core_image(&fine).unwrap().rgb, [3, 2, 1]);
+}
