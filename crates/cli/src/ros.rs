@@ -236,6 +236,7 @@ struct SimRosRobot {
 fn live(
     fox: &ferrobot_ros::FoxgloveServer,
     namespace: &str,
+    frames: &Frames,
     world: &ferrobot_sim::World,
     i: usize,
     step: u64,
@@ -243,49 +244,22 @@ fn live(
     step_s: f64,
     grid: &ferrobot_ros::msgs::nav_msgs::OccupancyGrid,
 ) -> anyhow::Result<()> {
-    use ferrobot_ros::msgs::geometry_msgs::{
-        PoseWithCovariance, Quaternion, Transform, TransformStamped, TwistWithCovariance, Vector3,
-    };
-    use ferrobot_ros::msgs::nav_msgs::Odometry;
-    use ferrobot_ros::msgs::std_msgs::Header;
-    use ferrobot_ros::msgs::tf2_msgs::TfMessage;
     let topic = |t: &str| if namespace == "/" { format!("/{t}") } else { format!("{namespace}/{t}") };
     let now = ferrobot_ros::wire::system_time_ns().max(0) as u64;
     let robot = &world.robots[i];
-    let t = world.time_s();
-    let prefix = namespace.trim_matches('/');
-    let frames = Frames::with_prefix(prefix);
+    let state =
+        RobotState { time_s: world.time_s(), pose: robot.pose, odometry: robot.odometry, velocity: robot.velocity };
     let (odom_topic, tf_topic, scan_topic, map_topic) = (topic("odom"), topic("tf"), topic("scan"), topic("map"));
-    fox.log(
-        &odom_topic,
-        &Odometry {
-            header: Header::at(t, &frames.odom),
-            child_frame_id: frames.base.clone(),
-            pose: PoseWithCovariance { pose: ferrobot_ros::bridge::pose_of(robot.odometry), covariance: [0.0; 36] },
-            twist: TwistWithCovariance { twist: ferrobot_ros::bridge::twist_of(robot.velocity), covariance: [0.0; 36] },
-        },
-        now,
-    )?;
-    let drift = robot.pose.compose(&robot.odometry.inverse());
-    let transform = |parent: &str, child: &str, p: ferrobot_core::Pose2| TransformStamped {
-        header: Header::at(t, parent),
-        child_frame_id: child.to_string(),
-        transform: Transform {
-            translation: Vector3 { x: p.x, y: p.y, z: 0.0 },
-            rotation: Quaternion::from_yaw(p.theta),
-        },
-    };
-    fox.log(
-        &tf_topic,
-        &TfMessage {
-            transforms: vec![
-                transform(&frames.map, &frames.odom, drift),
-                transform(&frames.odom, &frames.base, robot.odometry),
-                transform(&frames.base, &frames.laser, ferrobot_core::Pose2::default()),
-            ],
-        },
-        now,
-    )?;
+    fox.log(&odom_topic, &ferrobot_ros::bridge::odometry_message(&state, frames), now)?;
+    // Foxglove has no tf_static: the LiDAR's mount rides along on tf.
+    let mut tf = ferrobot_ros::bridge::tf_message(&state, frames);
+    tf.transforms.push(ferrobot_ros::bridge::transform_stamped(
+        state.time_s,
+        &frames.base,
+        &frames.laser,
+        ferrobot_core::Pose2::default(),
+    ));
+    fox.log(&tf_topic, &tf, now)?;
     if step % scan_every == 0
         && let Some(scan) = world.laser_scan(i)
     {
@@ -487,7 +461,7 @@ pub fn sim_ros(args: SimRosArgs) -> anyhow::Result<()> {
                 node.publish_joints(t, &joints, &[arm.joints[0], arm.joints[1], arm.gripper_width_m])?;
             }
             if let Some(fox) = &foxglove {
-                live(fox, &nodes[i].1, &world, i, step, scan_every, step_s, &grid)?;
+                live(fox, &nodes[i].1, nodes[i].0.frames(), &world, i, step, scan_every, step_s, &grid)?;
             }
             let mut manipulated = false;
             for command in node.take_manipulator_commands() {

@@ -8,10 +8,8 @@ use ferrobot_core::robot::Robot;
 use ferrobot_core::scene::Scene;
 use ferrobot_core::{Command, Pose2};
 use ferrobot_ros::Message;
-use ferrobot_ros::bridge::{Frames, pose_of, scan_message, scene_occupancy, twist_of};
-use ferrobot_ros::msgs::geometry_msgs::{
-    PoseStamped, PoseWithCovariance, Quaternion, Transform, TransformStamped, TwistWithCovariance, Vector3,
-};
+use ferrobot_ros::bridge::{Frames, RobotState, odometry_message, scan_message, scene_occupancy, tf_message};
+use ferrobot_ros::msgs::geometry_msgs::PoseStamped;
 use ferrobot_ros::msgs::nav_msgs::{Odometry, Path};
 use ferrobot_ros::msgs::std_msgs::Header;
 use ferrobot_ros::msgs::tf2_msgs::TfMessage;
@@ -385,25 +383,8 @@ impl<W: Write + Seek> Recorder<W> {
     /// Odometry and tf as `sim ros` publishes them. The robot seam gives the true pose only,
     /// so odometry is the truth and `map → odom` is the identity.
     fn state_messages(&self, t: f64, pose: Pose2, velocity: Command) -> (Odometry, TfMessage) {
-        let f = &self.frames;
-        let odom = Odometry {
-            header: Header::at(t, &f.odom),
-            child_frame_id: f.base.clone(),
-            pose: PoseWithCovariance { pose: pose_of(pose), covariance: [0.0; 36] },
-            twist: TwistWithCovariance { twist: twist_of(velocity), covariance: [0.0; 36] },
-        };
-        let transform = |parent: &str, child: &str, p: Pose2| TransformStamped {
-            header: Header::at(t, parent),
-            child_frame_id: child.to_string(),
-            transform: Transform {
-                translation: Vector3 { x: p.x, y: p.y, z: 0.0 },
-                rotation: Quaternion::from_yaw(p.theta),
-            },
-        };
-        let tf = TfMessage {
-            transforms: vec![transform(&f.map, &f.odom, Pose2::default()), transform(&f.odom, &f.base, pose)],
-        };
-        (odom, tf)
+        let state = RobotState { time_s: t, pose, odometry: pose, velocity };
+        (odometry_message(&state, &self.frames), tf_message(&state, &self.frames))
     }
 
     fn scan(&mut self, scan: &CoreScan, scan_time_s: f64) {

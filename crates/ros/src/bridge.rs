@@ -13,10 +13,13 @@ use ferrobot_core::shape::Vec2;
 use ferrobot_core::{Cell, GridMap, Pose2};
 
 use crate::msgs::builtin_interfaces::Time;
-use crate::msgs::geometry_msgs::{Pose, Twist, Vector3};
-use crate::msgs::nav_msgs::{MapMetaData, OccupancyGrid};
+use crate::msgs::geometry_msgs::{
+    Pose, PoseWithCovariance, Quaternion, Transform, TransformStamped, Twist, TwistWithCovariance, Vector3,
+};
+use crate::msgs::nav_msgs::{MapMetaData, OccupancyGrid, Odometry};
 use crate::msgs::sensor_msgs::{Image, LaserScan};
 use crate::msgs::std_msgs::Header;
+use crate::msgs::tf2_msgs::TfMessage;
 
 /// The frame names one robot uses.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -189,4 +192,52 @@ pub fn command_of(twist: &Twist) -> Command {
 /// A ferrobot command as `cmd_vel`.
 pub fn twist_of(command: Command) -> Twist {
     Twist { linear: Vector3 { x: command.vx, y: 0.0, z: 0.0 }, angular: Vector3 { x: 0.0, y: 0.0, z: command.omega } }
+}
+
+/// What one robot looks like at one instant: what odometry and tf are built from.
+#[derive(Clone, Copy, Debug)]
+pub struct RobotState {
+    /// Time (s since the start of the run).
+    pub time_s: f64,
+    /// Where it is in the map frame (m, rad).
+    pub pose: Pose2,
+    /// Where its odometry says it is, in the odom frame (m, rad).
+    pub odometry: Pose2,
+    /// Its body-frame velocity.
+    pub velocity: Command,
+}
+
+/// The transform from `parent` to `child` at `stamp_s`: a planar pose.
+pub fn transform_stamped(stamp_s: f64, parent: &str, child: &str, pose: Pose2) -> TransformStamped {
+    TransformStamped {
+        header: Header::at(stamp_s, parent),
+        child_frame_id: child.to_string(),
+        transform: Transform {
+            translation: Vector3 { x: pose.x, y: pose.y, z: 0.0 },
+            rotation: Quaternion::from_yaw(pose.theta),
+        },
+    }
+}
+
+/// The robot's odometry (odom frame → base frame, with its velocity).
+pub fn odometry_message(state: &RobotState, frames: &Frames) -> Odometry {
+    Odometry {
+        header: Header::at(state.time_s, &frames.odom),
+        child_frame_id: frames.base.clone(),
+        pose: PoseWithCovariance { pose: pose_of(state.odometry), covariance: [0.0; 36] },
+        twist: TwistWithCovariance { twist: twist_of(state.velocity), covariance: [0.0; 36] },
+    }
+}
+
+/// `map → odom` (the drift: truth ∘ odometry⁻¹, exactly the identity when odometry is the
+/// truth) and `odom → base`.
+pub fn tf_message(state: &RobotState, frames: &Frames) -> TfMessage {
+    let map_to_odom =
+        if state.pose == state.odometry { Pose2::default() } else { state.pose.compose(&state.odometry.inverse()) };
+    TfMessage {
+        transforms: vec![
+            transform_stamped(state.time_s, &frames.map, &frames.odom, map_to_odom),
+            transform_stamped(state.time_s, &frames.odom, &frames.base, state.odometry),
+        ],
+    }
 }

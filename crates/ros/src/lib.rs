@@ -38,7 +38,7 @@ mod robot;
 mod robot_node;
 pub mod wire;
 
-pub use bridge::Frames;
+pub use bridge::{Frames, RobotState};
 pub use error::{Result, RosError};
 #[cfg(feature = "foxglove")]
 pub use foxglove::FoxgloveServer;
@@ -51,4 +51,4 @@ pub use node::{
 #[cfg(feature = "zenoh")]
 pub use robot::{RosRobot, RosRobotOptions};
 #[cfg(feature = "zenoh")]
-pub use robot_node::{RobotNode, RobotState};
+pub use robot_node::RobotNode;

@@ -3,42 +3,16 @@
 use ferrobot_core::Pose2;
 use ferrobot_core::hardware::{ColorImage, Command, LaserScan as CoreScan};
 
-use crate::bridge::{Frames, image_message, pose_of, scan_message, twist_of};
+use crate::bridge::{Frames, RobotState, image_message, odometry_message, scan_message, tf_message, transform_stamped};
 use crate::error::Result;
 use crate::manipulator::{self, ManipulatorCommand, ManipulatorResult, ObjectState};
-use crate::msgs::geometry_msgs::{
-    PoseWithCovariance, Quaternion, Transform, TransformStamped, Twist, TwistWithCovariance, Vector3,
-};
+use crate::msgs::geometry_msgs::Twist;
 use crate::msgs::nav_msgs::{OccupancyGrid, Odometry};
 use crate::msgs::sensor_msgs::{Image, JointState, LaserScan};
 use crate::msgs::std_msgs::{Header, StringMessage};
 use crate::msgs::tf2_msgs::TfMessage;
 use crate::node::{Context, Node, Publisher, Subscription};
 use crate::wire::Qos;
-
-fn transform(stamp_s: f64, parent: &str, child: &str, pose: Pose2) -> TransformStamped {
-    TransformStamped {
-        header: Header::at(stamp_s, parent),
-        child_frame_id: child.to_string(),
-        transform: Transform {
-            translation: Vector3 { x: pose.x, y: pose.y, z: 0.0 },
-            rotation: Quaternion::from_yaw(pose.theta),
-        },
-    }
-}
-
-/// What one robot looks like at one instant, for [`RobotNode::publish_state`].
-#[derive(Clone, Copy, Debug)]
-pub struct RobotState {
-    /// Time (s since the start of the run).
-    pub time_s: f64,
-    /// Where it is in the map frame (m, rad).
-    pub pose: Pose2,
-    /// Where its odometry says it is, in the odom frame (m, rad).
-    pub odometry: Pose2,
-    /// Its body-frame velocity.
-    pub velocity: Command,
-}
 
 /// One robot's ROS 2 node: publishers of its sensors and a subscription to its `cmd_vel`.
 pub struct RobotNode {
@@ -79,7 +53,7 @@ impl RobotNode {
             node,
             frames,
         };
-        let laser = transform(0.0, &robot.frames.base, &robot.frames.laser, Pose2::new(0.0, 0.0, 0.0));
+        let laser = transform_stamped(0.0, &robot.frames.base, &robot.frames.laser, Pose2::new(0.0, 0.0, 0.0));
         robot.tf_static.publish(&TfMessage { transforms: vec![laser] })?;
         Ok(robot)
     }
@@ -101,22 +75,8 @@ impl RobotNode {
 
     /// Publishes odometry and the `map → odom → base_link` transforms.
     pub fn publish_state(&self, state: &RobotState) -> Result<()> {
-        let f = &self.frames;
-        let odometry = Odometry {
-            header: Header::at(state.time_s, &f.odom),
-            child_frame_id: f.base.clone(),
-            pose: PoseWithCovariance { pose: pose_of(state.odometry), covariance: [0.0; 36] },
-            twist: TwistWithCovariance { twist: twist_of(state.velocity), covariance: [0.0; 36] },
-        };
-        self.odom.publish(&odometry)?;
-        // map → odom is the drift: truth ∘ odometry⁻¹.
-        let map_to_odom = state.pose.compose(&state.odometry.inverse());
-        self.tf.publish(&TfMessage {
-            transforms: vec![
-                transform(state.time_s, &f.map, &f.odom, map_to_odom),
-                transform(state.time_s, &f.odom, &f.base, state.odometry),
-            ],
-        })
+        self.odom.publish(&odometry_message(state, &self.frames))?;
+        self.tf.publish(&tf_message(state, &self.frames))
     }
 
     /// Publishes a scan taken over `scan_time_s`.
