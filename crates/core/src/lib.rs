@@ -13,6 +13,7 @@
 #![deny(missing_docs)]
 
 pub mod animated_gif;
+pub mod colour;
 mod error;
 mod geometry;
 mod graph;
@@ -29,6 +30,7 @@ pub mod scene;
 pub mod shape;
 pub mod stats;
 pub mod suggest;
+pub mod yaml;
 
 pub use error::{CoreError, Result};
 pub use geometry::{Pose2, Twist2, angle_difference, normalize_angle};

@@ -127,6 +127,18 @@ impl ArmPlanner {
         obstacles: &[Aabb],
         settings: ArmPlannerSettings,
     ) -> Result<ArmPlanner, KinError> {
+        ArmPlanner::with_radii(chain, &[radius_m], obstacles, settings)
+    }
+
+    /// As [`ArmPlanner::new`] with one radius per capsule of
+    /// [`ArmCollisionModel::capsule_links`] (or a single one for all): a gripper and what it
+    /// holds are fatter than the wrist.
+    pub fn with_radii(
+        chain: &Chain,
+        radii_m: &[f64],
+        obstacles: &[Aabb],
+        settings: ArmPlannerSettings,
+    ) -> Result<ArmPlanner, KinError> {
         let positive = |name: &str, value: f64| {
             if value.is_finite() && value > 0.0 {
                 Ok(())
@@ -143,7 +155,7 @@ impl ArmPlanner {
         }
         let ur = UrKinematics::from_chain(chain)?;
         let margin = ArmCollisionModel::motion_margin(chain, settings.resolution_rad);
-        let model = ArmCollisionModel::new(chain, &[radius_m], obstacles, margin)?;
+        let model = ArmCollisionModel::new(chain, radii_m, obstacles, margin)?;
         let exact = model.with_margin(0.0)?;
         let (lower, upper): (Vec<f64>, Vec<f64>) = chain.limits().iter().map(|l| l.sampling_interval()).unzip();
         let space = RealVectorSpace::new(lower, upper)

@@ -1,0 +1,177 @@
+//! Arm skills on the physics: pick an object lying on the table, place what the gripper holds
+//! on a shelf board, each with its recovery (a regrasp with more force after a slip).
+
+use nalgebra::{Isometry3, Vector3};
+use serde::Serialize;
+
+use crate::control::{Arm, top_down};
+use crate::error::{Result, Sim3dError};
+use crate::spec::ObjectKind;
+
+/// Clearance above an object for the approach (m).
+const APPROACH_M: f64 = 0.12;
+/// Lift after a grasp (m).
+const LIFT_M: f64 = 0.15;
+/// Cartesian speed of approaches and lifts (m/s).
+const LINEAR_MPS: f64 = 0.15;
+
+/// What a pick did.
+#[derive(Clone, Debug, Serialize)]
+pub struct PickReport {
+    /// The object.
+    pub object: String,
+    /// Grip force used per pad in the end (N).
+    pub grip_force_n: f64,
+    /// Opening at the grasp (m).
+    pub opening_m: f64,
+    /// Attempts (1 = no regrasp).
+    pub attempts: usize,
+    /// Why each earlier attempt was retried.
+    pub recoveries: Vec<String>,
+}
+
+/// The horizontal axis the pads should close along for object `index` (world yaw, rad) and the
+/// width across it (m).
+fn grasp_axis(arm: &Arm, index: usize) -> (f64, f64) {
+    let o = &arm.world.objects()[index];
+    let pose = arm.world.object_pose(index);
+    let [hx, hy, _] = o.half_extents;
+    if o.spec.kind == ObjectKind::Cylinder {
+        return (0.0, 2.0 * hx);
+    }
+    // Across the narrower horizontal side.
+    let (axis, width) = if hx <= hy { (Vector3::x(), 2.0 * hx) } else { (Vector3::y(), 2.0 * hy) };
+    let world_axis = pose.rotation * axis;
+    let mut yaw = world_axis.y.atan2(world_axis.x);
+    // The pads are symmetric: keep the wrist near its zero turn.
+    if yaw > std::f64::consts::FRAC_PI_2 {
+        yaw -= std::f64::consts::PI;
+    } else if yaw < -std::f64::consts::FRAC_PI_2 {
+        yaw += std::f64::consts::PI;
+    }
+    (yaw, width)
+}
+
+/// The grip force that holds `mass_kg` with a friction safety factor of 2 at μ = 0.5 (N per pad).
+fn grip_force_for(mass_kg: f64, max_n: f64) -> f64 {
+    (2.0 * mass_kg * 9.81).clamp(10.0, max_n)
+}
+
+/// Picks object `index` lying on the table: approach from above, down to the grasp height, close
+/// to the grip force its declared mass needs (the world file's, not the truth), lift. A slip during the lift (the object no longer
+/// between both pads, or left behind) is recovered by putting it down and regrasping with 2×
+/// the force, up to the gripper's limit.
+pub fn pick(arm: &mut Arm, index: usize) -> Result<PickReport> {
+    let name = arm.world.objects()[index].spec.name.clone();
+    let max_force = arm.world.spec().gripper.max_force_n;
+    let mut force = grip_force_for(arm.world.objects()[index].declared_mass_kg, max_force);
+    let mut recoveries = Vec::new();
+    for attempt in 1..=3 {
+        let pose = arm.world.object_pose(index);
+        let (yaw, width) = grasp_axis(arm, index);
+        let stroke = arm.world.spec().gripper.stroke_m;
+        if width > stroke - 0.01 {
+            return Err(Sim3dError::Refused {
+                what: format!("pick `{name}`"),
+                reason: format!("it is {:.0} mm across, the gripper opens {:.0} mm", width * 1000.0, stroke * 1000.0),
+            });
+        }
+        let half_h = arm.world.objects()[index].half_extents[2];
+        let table = arm.world.spec().table.height_m;
+        let pad = arm.world.spec().gripper.pad_length_m;
+        // Pad centres at the object's centre, but the pad tips 6 mm above the table.
+        let grasp_z = pose.translation.z.max(table + pad / 2.0 + 0.006);
+        if grasp_z - pad / 2.0 > pose.translation.z + half_h - 0.005 {
+            return Err(Sim3dError::Refused {
+                what: format!("pick `{name}`"),
+                reason: "it is too low for the pads to reach over the table".into(),
+            });
+        }
+        let (x, y) = (pose.translation.x, pose.translation.y);
+        // Above it by the planner's clearance (capsule + padding), with the object itself an
+        // obstacle on the way there; the last stretch down is a straight line between the pads.
+        let top = pose.translation.z + half_h;
+        let above = top_down(x, y, (grasp_z + APPROACH_M).max(top + 0.13), yaw);
+        let at = top_down(x, y, grasp_z, yaw);
+        arm.open((width + 0.03).min(stroke))?;
+        arm.move_planned(&above, None, None, attempt as u64)?;
+        arm.move_linear(&at, LINEAR_MPS)?;
+        let opening = arm.grasp(force)?;
+        // Grasp check by the fingers' width: much wider than the object means the pads pinch
+        // its corners (it turned as they closed), and it would slip out on the lift.
+        if opening > width + 0.004 {
+            recoveries.push(format!(
+                "attempt {attempt}: pinched a corner (pads {:.1} mm apart for {:.1} mm across)",
+                opening * 1000.0,
+                width * 1000.0
+            ));
+            arm.open((width + 0.03).min(stroke))?;
+            arm.move_linear(&above, LINEAR_MPS)?;
+            continue;
+        }
+        let lifted = top_down(x, y, grasp_z + LIFT_M, yaw);
+        arm.move_linear(&lifted, LINEAR_MPS)?;
+        arm.hold(100)?;
+        let rise = arm.world.object_pose(index).translation.z - pose.translation.z;
+        let held = arm.world.held_object() == Some(index);
+        if held && rise > LIFT_M - 0.03 {
+            return Ok(PickReport {
+                object: name,
+                grip_force_n: force,
+                opening_m: opening,
+                attempts: attempt,
+                recoveries,
+            });
+        }
+        let why = format!(
+            "attempt {attempt}: slipped at {force:.1} N per pad (rose {:.0} mm of {:.0}, {})",
+            rise * 1000.0,
+            LIFT_M * 1000.0,
+            if held { "still between the pads" } else { "not between the pads" }
+        );
+        recoveries.push(why);
+        // Put it back down (until the table pushes back) and regrasp harder.
+        arm.guarded_down(0.05, 5.0, LIFT_M + 0.02)?;
+        arm.open((width + 0.03).min(stroke))?;
+        arm.move_linear(&above, LINEAR_MPS)?;
+        if force >= max_force {
+            break;
+        }
+        force = (force * 2.0).min(max_force);
+    }
+    Err(Sim3dError::SkillFailed { skill: format!("pick `{name}`"), reason: recoveries.join("; ") })
+}
+
+/// Places what the gripper holds lying on shelf board `level` at world x `x`: above the spot,
+/// a guarded move down until the board pushes back 5 N, open, retreat.
+pub fn place_on_shelf(arm: &mut Arm, level: usize, x: f64) -> Result<()> {
+    let Some(index) = arm.world.held_object() else {
+        return Err(Sim3dError::Refused { what: "place".into(), reason: "the gripper holds nothing".into() });
+    };
+    let s = arm.world.spec().shelf.clone();
+    let Some(&board) = s.levels_m.get(level) else {
+        return Err(Sim3dError::Refused {
+            what: "place".into(),
+            reason: format!("the shelf has boards 0–{}", s.levels_m.len().saturating_sub(1)),
+        });
+    };
+    // Near the front edge: the book's far edge stays well inside the board.
+    let y = s.center_xy[1] - s.depth_m / 2.0 + 0.08;
+    let tcp = arm.world.tcp_pose();
+    let obj = arm.world.object_pose(index);
+    // How far the object's bottom hangs below the TCP.
+    let below = tcp.translation.z - (obj.translation.z - arm.world.objects()[index].half_extents[2]);
+    let yaw = {
+        let axis = tcp.rotation * Vector3::y();
+        axis.y.atan2(axis.x)
+    };
+    // Above the spot, clear of the board by the planner's load capsule, then the drop.
+    let above = top_down(x, y, board + below + 0.14, yaw);
+    arm.move_planned(&above, Some(index), None, 1)?;
+    arm.guarded_down(0.05, 5.0, 0.2)?;
+    let width = arm.world.finger_opening_m() + 0.03;
+    arm.open(width.min(arm.world.spec().gripper.stroke_m))?;
+    let retreat: Isometry3<f64> = top_down(x, y, board + below + 0.15, yaw);
+    arm.move_linear(&retreat, LINEAR_MPS)?;
+    Ok(())
+}

@@ -1,0 +1,198 @@
+//! The arm world's tests: physics against closed form, determinism, the world format, control,
+//! safety and skills.
+
+use std::path::Path;
+
+use ferrobot_sim3d::control::{Arm, top_down};
+use ferrobot_sim3d::{ArmWorld, GripCommand, Sim3dError, checks, parse_world_spec, skills, spec};
+
+#[test]
+fn a_block_at_rest_reads_m_g_within_one_percent() {
+    let c = checks::resting_contact(1).unwrap();
+    assert!(c.pass, "{c:?}");
+}
+
+#[test]
+fn a_block_slides_at_atan_mu() {
+    for mu in [0.3, 0.6] {
+        let c = checks::slip_angle(mu);
+        assert!(c.pass, "{c:?}");
+    }
+}
+
+#[test]
+fn a_pendulum_keeps_its_period() {
+    let c = checks::pendulum(0.5);
+    assert!(c.pass, "{c:?}");
+}
+
+#[test]
+fn a_grip_below_the_friction_limit_slips_and_above_holds() {
+    for c in checks::grip_limit(0.8, 0.5, 1).unwrap() {
+        assert!(c.pass, "{c:?}");
+    }
+}
+
+#[test]
+fn the_same_seed_gives_the_same_trajectory_and_randomization_changes_it() {
+    let run = |seed, randomize: bool| {
+        let mut s = spec::bookshelf();
+        if randomize {
+            s.randomize.position_m = 0.01;
+            s.randomize.mass = 0.1;
+        }
+        let mut w = ArmWorld::new(s, seed, None).unwrap();
+        w.run(300);
+        w.trajectory_hash()
+    };
+    assert_eq!(run(3, false), run(3, false));
+    assert_eq!(run(3, true), run(3, true));
+    assert_ne!(run(3, true), run(4, true));
+    // Without randomization the seed has nothing to change.
+    assert_eq!(run(3, false), run(4, false));
+}
+
+#[test]
+fn the_arm_holds_home_under_gravity_and_the_wrist_reads_the_gripper() {
+    let mut w = ArmWorld::bookshelf(1).unwrap();
+    let home = w.spec().arm.home;
+    w.run(1000);
+    let q = w.joint_positions();
+    let err = q.iter().zip(&home).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert!(err < 1e-4, "joint error {err} rad at {q:?}");
+    // The tool axis (flange x) points down at home: the palm and pads (0.99 kg) hang on it.
+    let f = w.wrist_wrench().force_n;
+    let weight = 0.99 * 9.81;
+    assert!((f[0] - weight).abs() < 0.02 * weight && f[1].abs() < 0.1 && f[2].abs() < 0.1, "{f:?}");
+    assert!((w.finger_opening_m() - 0.16).abs() < 1e-3);
+}
+
+#[test]
+fn the_e_stop_holds_the_arm_within_a_step_and_ignores_commands() {
+    let mut w = ArmWorld::bookshelf(1).unwrap();
+    let home = w.spec().arm.home;
+    // The shoulder turning at 0.5 rad/s; the brake at 0.2 s; the commands go on.
+    let mut at = [0.0; 6];
+    for k in 1..=600 {
+        let mut q = home;
+        q[0] += 0.5 * k as f64 * w.dt_s();
+        let mut v = [0.0; 6];
+        v[0] = 0.5;
+        w.command_joints(ferrobot_sim3d::JointCommand { position: q, velocity: v });
+        w.step();
+        if k == 100 {
+            w.brake();
+            at = w.joint_positions();
+        }
+    }
+    let after = w.joint_positions();
+    assert!(w.braked());
+    assert!((at[0] - home[0] - 0.1).abs() < 0.01, "{at:?}");
+    // Braked at 0.5 rad/s: it stops within a few millimetres of travel, and stays.
+    assert!((after[0] - at[0]).abs() < 0.01, "moved {} rad after the brake", after[0] - at[0]);
+    w.release_brake();
+    let mut q = after;
+    q[0] += 0.1;
+    w.command_joints(ferrobot_sim3d::JointCommand { position: q, velocity: [0.0; 6] });
+    w.run(500);
+    assert!((w.joint_positions()[0] - q[0]).abs() < 1e-3);
+}
+
+#[test]
+fn a_guarded_move_stops_at_five_newtons_on_the_table() {
+    let mut bare = spec::bookshelf();
+    bare.objects.clear();
+    let mut w = ArmWorld::new(bare, 2, None).unwrap();
+    let mut arm = Arm::new(&mut w);
+    // Pads closed, 5 cm above a bare spot of the table.
+    arm.world.command_gripper(GripCommand::Open { width_m: 0.02 });
+    let table = arm.world.spec().table.height_m;
+    let pad = arm.world.spec().gripper.pad_length_m;
+    let above = top_down(0.32, -0.45, table + pad / 2.0 + 0.12, 0.0);
+    arm.move_planned(&above, None, None, 1).unwrap();
+    let travelled = arm.guarded_down(0.02, 5.0, 0.2).unwrap();
+    assert!((travelled - 0.12).abs() < 0.005, "travelled {travelled} m");
+    let push = arm.world.pad_forces_n()[0] + arm.world.pad_forces_n()[1];
+    assert!(push < 40.0, "the pads press {push} N into the table");
+    assert_eq!(arm.audit.total(), 0, "{:?}", arm.monitor.violations);
+}
+
+#[test]
+fn grasping_closes_to_the_target_force() {
+    let mut w = ArmWorld::bookshelf(1).unwrap();
+    let i = w.object_index("green book").unwrap();
+    let mut arm = Arm::new(&mut w);
+    let report = skills::pick(&mut arm, i).unwrap();
+    let [a, b] = arm.world.pad_forces_n();
+    let f = report.grip_force_n;
+    assert!((a - f).abs() < 0.1 * f && (b - f).abs() < 0.1 * f, "pads {a} N and {b} N for {f} N");
+    // The book is 12 cm wide: the pads stopped there.
+    assert!((report.opening_m - 0.12).abs() < 0.01, "opening {}", report.opening_m);
+}
+
+#[test]
+fn pick_the_red_book_and_put_it_on_the_top_shelf() {
+    let mut w = ArmWorld::bookshelf(1).unwrap();
+    let i = w.object_index("red book").unwrap();
+    let mut arm = Arm::new(&mut w);
+    let r = skills::pick(&mut arm, i).unwrap();
+    assert_eq!(r.attempts, 1, "{r:?}");
+    skills::place_on_shelf(&mut arm, 2, 0.25).unwrap();
+    arm.hold(250).unwrap();
+    let p = arm.world.object_pose(i);
+    assert!((p.translation.z - (1.04 + 0.0075)).abs() < 0.005, "{p:?}");
+    assert!((p.translation.x - 0.25).abs() < 0.02, "{p:?}");
+    assert_eq!(arm.world.held_object(), None);
+    assert_eq!(arm.audit.total(), 0, "{:?}", arm.monitor.violations);
+    assert!(arm.world.time_s() < 20.0, "{} s", arm.world.time_s());
+}
+
+#[test]
+fn a_slipping_grasp_is_regrasped_harder() {
+    let mut w = ArmWorld::bookshelf(1).unwrap();
+    let i = w.object_index("green book").unwrap();
+    // Worn pads: μ 0.2, so the 11 N the book's 0.56 kg asks for (a safety factor of 2 at μ 0.5)
+    // holds 4.4 N of its 5.5 N weight.
+    w.set_pad_friction(0.2);
+    let mut arm = Arm::new(&mut w);
+    let r = skills::pick(&mut arm, i).unwrap();
+    assert!(r.attempts >= 2, "{r:?}");
+    assert!(r.recoveries[0].contains("slipped"), "{r:?}");
+    let weight = arm.world.objects()[i].mass_kg * 9.81;
+    assert!(2.0 * 0.2 * r.grip_force_n > weight, "{r:?}");
+    assert_eq!(arm.world.held_object(), Some(i));
+    assert_eq!(arm.audit.total(), 0, "{:?}", arm.monitor.violations);
+}
+
+#[test]
+fn the_planner_sees_the_shelf_and_home_is_free() {
+    let w = ArmWorld::bookshelf(1).unwrap();
+    let p = ferrobot_sim3d::plan::planner(&w, None, None).unwrap();
+    assert!(p.model().first_contact(&w.joint_command().position).unwrap().is_none());
+    // Fixtures and the ten objects, each a box.
+    assert_eq!(p.model().obstacles().len(), 8 + 10);
+    // Straight into the top board is refused.
+    let inside = top_down(0.3, 0.5, 1.03, 0.0);
+    assert!(ferrobot_sim3d::plan::plan_to(&w, &inside, None, None, 1).is_err());
+}
+
+#[test]
+fn world_errors_name_the_file_line_and_field() {
+    let text = spec::BOOKSHELF_YAML.replace("stroke_m: 0.16", "stroke_m: -1");
+    let e = parse_world_spec(&text, Path::new("w.yaml")).unwrap_err().to_string();
+    assert_eq!(e, "w.yaml:12:3: gripper.stroke_m: must be between 0.01 and 0.5, found -1");
+    let text = spec::BOOKSHELF_YAML.replace("stroke_m: 0.16", "strok_m: 0.16");
+    let e = parse_world_spec(&text, Path::new("w.yaml")).unwrap_err().to_string();
+    assert!(e.starts_with("w.yaml:12:3: gripper: unknown field `strok_m`"), "{e}");
+    let text = spec::BOOKSHELF_YAML.replace("xy: [0.42, -0.12]", "xy: [2.0, -0.12]");
+    let e = parse_world_spec(&text, Path::new("w.yaml")).unwrap_err().to_string();
+    assert!(e.starts_with("w.yaml:28:") && e.contains("objects[0].on.table.xy: (2, -0.12) is not on the table"), "{e}");
+    let text = spec::BOOKSHELF_YAML.replace("level: 2, x: 0.55", "level: 3, x: 0.55");
+    let e = parse_world_spec(&text, Path::new("w.yaml")).unwrap_err().to_string();
+    assert!(e.contains("objects[9].on.shelf.level: the shelf has 3 boards (0–2)"), "{e}");
+    let w = ArmWorld::bookshelf(1).unwrap();
+    match w.object_index("red bok") {
+        Err(Sim3dError::UnknownObject { hint, .. }) => assert_eq!(hint, ", did you mean `red book`?"),
+        other => panic!("{other:?}"),
+    }
+}
