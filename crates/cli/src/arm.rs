@@ -1,6 +1,9 @@
-//! `ferrobot arm …`: the arm's sensors, calibrated before they are trusted.
+//! `ferrobot arm …`: the 3-D arm world and the arm's sensors.
 //!
-//! `arm calibrate` runs the three calibrations of `ferrobot-calib` on synthetic data with known
+//! `arm run "…"` parses a command with the task layer's parser and runs its pick and place
+//! steps with the arm world's skills; `arm bench` is the capstone's table (`ferrobot bench
+//! arm-tasks`); `arm check` prints the physics against closed form; `arm world` steps a world
+//! and prints its trajectory hash. `arm calibrate` runs the three calibrations of `ferrobot-calib` on synthetic data with known
 //! truth, the stations reached by a UR5: each station's flange pose goes through the arm's
 //! closed-form IK and back through FK, as a robot reports it.
 
@@ -46,6 +49,62 @@ pub enum ArmCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Run a typed command in the 3-D arm world ("pick up the red book, then put it on the top
+    /// shelf"): the task layer's parser, then the arm's skills on the physics, under the arm's
+    /// safety monitor. Prints each step's outcome, the simulated time and the audit.
+    Run {
+        /// The command, in English.
+        command: String,
+        /// Scenario YAML of the arm world (default: the bundled bookshelf).
+        #[arg(long)]
+        world: Option<PathBuf>,
+        /// Seed of the world's randomization.
+        #[arg(long, default_value_t = 7)]
+        seed: u64,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// The capstone's table on the physics: grasp success per object category, motion-planning
+    /// success on random valid poses, single-book pick-and-place time, recovery from faults,
+    /// safety violations, physics speed with 40 books.
+    Bench {
+        /// A small run (4 grasps per category, 20 poses, 3 pick-and-places, 2 runs per fault).
+        #[arg(long)]
+        quick: bool,
+        /// Seed every random draw comes from.
+        #[arg(long, default_value_t = 7)]
+        seed: u64,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// The arm world's physics against closed form: a block's contact force at rest, the slip
+    /// angle on a tilted plane, a pendulum's period, the grip's friction limit.
+    Check {
+        /// Seed of the worlds used.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Step an arm world with the arm holding still and print its trajectory hash (the same
+    /// seed gives the same hash), bodies and speed.
+    World {
+        /// Scenario YAML of the arm world (default: the bundled bookshelf).
+        #[arg(long)]
+        world: Option<PathBuf>,
+        /// Seed of the world's randomization.
+        #[arg(long, default_value_t = 7)]
+        seed: u64,
+        /// Seconds of simulated time.
+        #[arg(long, default_value_t = 2.0)]
+        seconds: f64,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 /// Runs an arm command.
@@ -53,6 +112,14 @@ pub fn run(command: ArmCommand) -> anyhow::Result<()> {
     match command {
         ArmCommand::Calibrate { seed, noise_px, views, out, dump, json } => {
             calibrate(seed, noise_px, views, out.as_deref(), dump.as_deref(), json)
+        }
+        ArmCommand::Run { command, world, seed, json } => {
+            crate::arm_world::run_command(&command, world.as_deref(), seed, json)
+        }
+        ArmCommand::Bench { quick, seed, json } => crate::arm_world::bench(quick, seed, json),
+        ArmCommand::Check { seed, json } => crate::arm_world::check(seed, json),
+        ArmCommand::World { world, seed, seconds, json } => {
+            crate::arm_world::world(world.as_deref(), seed, seconds, json)
         }
     }
 }

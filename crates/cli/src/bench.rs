@@ -93,7 +93,7 @@ pub struct Benchmark {
 
 /// Every benchmark of the CLI. `ferrobot bench <name> …` for one with an area runs
 /// `ferrobot <area> bench …` with the same flags.
-pub const BENCHMARKS: [Benchmark; 12] = [
+pub const BENCHMARKS: [Benchmark; 13] = [
     Benchmark {
         name: "grid",
         area: None,
@@ -113,6 +113,11 @@ pub const BENCHMARKS: [Benchmark; 12] = [
         name: "arm",
         area: Some("kin"),
         description: "arm planning among work-cell boxes: closed-form IK, RRT-Connect, timing, checked trajectories",
+    },
+    Benchmark {
+        name: "arm-tasks",
+        area: Some("arm"),
+        description: "the capstone's table on the 3-D physics: grasp success per category, planning success, pick-and-place time, faults, safety",
     },
     Benchmark {
         name: "bt",

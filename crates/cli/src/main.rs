@@ -13,6 +13,7 @@ macro_rules! outln {
 }
 
 mod arm;
+mod arm_world;
 mod bench;
 mod bt;
 #[cfg(feature = "server")]

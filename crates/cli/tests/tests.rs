@@ -145,7 +145,21 @@ fn bench_aliases_reach_the_area_benchmarks() {
 /// Issue 16: `ferrobot bench` lists every benchmark, each reachable as `ferrobot bench <name>`.
 #[test]
 fn bench_lists_every_benchmark_and_each_name_runs() {
-    let names = ["grid", "replan", "sample", "arm", "bt", "sim", "orca", "rl", "perception", "tasks", "server", "ros"];
+    let names = [
+        "grid",
+        "replan",
+        "sample",
+        "arm",
+        "arm-tasks",
+        "bt",
+        "sim",
+        "orca",
+        "rl",
+        "perception",
+        "tasks",
+        "server",
+        "ros",
+    ];
     let listing = json(&ferrobot(&["bench", "list", "--json"]));
     let listed: Vec<&str> =
         listing["benchmarks"].as_array().unwrap().iter().map(|b| b["name"].as_str().unwrap()).collect();
@@ -163,7 +177,7 @@ fn bench_lists_every_benchmark_and_each_name_runs() {
         };
         assert!(String::from_utf8_lossy(&help.stdout).contains(&usage), "bench {name} --help lacks `{usage}`");
     }
-    assert_eq!(listing["benchmarks"][6]["area_command"], "ferrobot swarm bench");
+    assert_eq!(listing["benchmarks"][7]["area_command"], "ferrobot swarm bench");
     // `ferrobot bench` alone and `ferrobot bench --help` show the same catalogue for people.
     let bare = ferrobot(&["bench"]);
     assert!(bare.status.success());

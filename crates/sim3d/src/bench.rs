@@ -336,8 +336,10 @@ pub fn run_arm_bench(settings: &ArmBenchSettings, mut progress: impl FnMut(&str)
 
 fn planning_row(settings: &ArmBenchSettings) -> Result<PlanningRow> {
     let world = ArmWorld::bookshelf(settings.seed)?;
-    let planner = crate::plan::planner(&world, None, None)?;
-    let ur = ferrobot_kin::UrKinematics::from_chain(&crate::plan::planning_chain(world.spec().gripper.pad_length_m)?)?;
+    let (planner, _) = crate::plan::planner(&world, None, None)?;
+    let ur = ferrobot_kin::UrKinematics::from_chain(
+        &crate::plan::planning_chain(world.spec().gripper.pad_length_m, None)?.0,
+    )?;
     let base = world.world_from_base();
     let mut rng = ferrobot_core::seeded_stream(settings.seed, 0x91A);
     let mut row = PlanningRow { targets: 0, successes: 0, rate: 0.0, median_planning_ms: 0.0, failures: Vec::new() };

@@ -144,14 +144,15 @@ impl<'w> Arm<'w> {
     }
 
     /// Follows a joint-space polyline, timed under the joint limits and slowed where needed so
-    /// the TCP stays under 80 % of the monitor's speed limit, at the control rate.
+    /// the planned TCP speed stays under 60 % of the monitor's limit (the tracking adds to it),
+    /// at the control rate.
     pub fn follow_path(&mut self, waypoints: &[Vec<f64>]) -> Result<()> {
         let time = |scale: f64| {
             time_parameterize_path(waypoints, &self.limits(scale))
                 .map_err(|e| Sim3dError::Refused { what: "joint motion".into(), reason: e.to_string() })
         };
         let mut trajectory = time(1.0)?;
-        let allowed = 0.8 * self.monitor.limits.tcp_speed_mps;
+        let allowed = 0.6 * self.monitor.limits.tcp_speed_mps;
         let peak = self.peak_tcp_speed(&trajectory);
         if peak > allowed {
             trajectory = time(allowed / peak)?;

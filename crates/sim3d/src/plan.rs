@@ -9,16 +9,34 @@ use crate::error::Result;
 use crate::world::{ArmWorld, PALM_DEPTH_M, Part, UR5_LINK_RADII_M, UR5_URDF};
 
 /// The UR5 with one more fixed link, `tcp` (between the pads), so the planner's last capsule
-/// covers the gripper and what it holds.
-pub fn planning_chain(pad_length_m: f64) -> Result<Chain> {
+/// covers the gripper; holding something, two more (`load_a`, `load_b`) run along the held
+/// object's long axis through the TCP (the flange's z axis: the pads close along y), so it is a
+/// capsule of its own. Returns the chain and the tip's pose in the TCP frame.
+pub fn planning_chain(pad_length_m: f64, load_half_length_m: Option<f64>) -> Result<(Chain, Isometry3<f64>)> {
     let tcp = PALM_DEPTH_M + pad_length_m / 2.0;
-    let extra = format!(
+    let mut extra = format!(
         r#"  <joint name="tcp_joint" type="fixed"><parent link="ee_link"/><child link="tcp"/><origin xyz="{tcp} 0 0" rpy="0 0 0"/></joint>
   <link name="tcp"/>
-</robot>"#
+"#
     );
+    let (tip, offset) = match load_half_length_m {
+        Some(l) => {
+            extra.push_str(&format!(
+                r#"  <joint name="load_a_joint" type="fixed"><parent link="tcp"/><child link="load_a"/><origin xyz="0 0 {}" rpy="0 0 0"/></joint>
+  <link name="load_a"/>
+  <joint name="load_b_joint" type="fixed"><parent link="load_a"/><child link="load_b"/><origin xyz="0 0 {}" rpy="0 0 0"/></joint>
+  <link name="load_b"/>
+"#,
+                -l,
+                2.0 * l
+            ));
+            ("load_b", Isometry3::translation(0.0, 0.0, l))
+        }
+        None => ("tcp", Isometry3::identity()),
+    };
+    extra.push_str("</robot>");
     let text = UR5_URDF.replace("</robot>", &extra);
-    Ok(Chain::from_urdf_str(&text, "ur5.urdf + gripper", Some("tcp"))?.clone())
+    Ok((Chain::from_urdf_str(&text, "ur5.urdf + gripper", Some(tip))?, offset))
 }
 
 /// How much further than the palm's capsule the open pads reach across it (m): every obstacle
@@ -64,21 +82,29 @@ pub fn obstacles(world: &ArmWorld, skip: Option<usize>) -> Vec<Aabb> {
 }
 
 /// A planner for the world as it is now, the gripper holding `holding` (or nothing); `ignore`
-/// is an object the motion may come close to (the one about to be grasped).
-pub fn planner(world: &ArmWorld, holding: Option<usize>, ignore: Option<usize>) -> Result<ArmPlanner> {
-    let chain = planning_chain(world.spec().gripper.pad_length_m)?;
+/// is an object the motion may come close to (the one about to be grasped). Returns it with the
+/// tip's pose in the TCP frame.
+pub fn planner(
+    world: &ArmWorld,
+    holding: Option<usize>,
+    ignore: Option<usize>,
+) -> Result<(ArmPlanner, Isometry3<f64>)> {
+    // A held object lies across the pads: its long horizontal side along the flange's z.
+    let load = holding.map(|i| {
+        let h = world.objects()[i].half_extents;
+        (h[0].max(h[1]), h[2].min(h[0]).min(h[1]))
+    });
+    let (chain, offset) = planning_chain(world.spec().gripper.pad_length_m, load.map(|(l, _)| l))?;
     let links = ArmCollisionModel::capsule_links(&chain);
-    let stroke = world.spec().gripper.stroke_m;
     let radii: Vec<f64> = links
         .iter()
         .map(|(from, to)| match (from.as_str(), to.as_str()) {
-            // The palm and pads (and what they hold) around the approach axis. A capsule as wide
-            // as the open pads would overlap the forearm in every top-down pose, so this is the
-            // palm's thickness; the pads' span is the safety monitor's to watch.
-            ("ee_link", "tcp") => {
-                let load = holding.map_or(0.0, |i| world.objects()[i].half_extents[2] + 0.02);
-                0.06f64.max(load).min(stroke)
-            }
+            // The palm and pads around the approach axis. A capsule as wide as the open pads
+            // would overlap the forearm in every top-down pose, so this is the palm's
+            // thickness; the pads' span is padded onto the obstacles instead.
+            ("ee_link", "tcp") => 0.06,
+            // The held object: its thickness around its long axis.
+            ("tcp", "load_a") | ("load_a", "load_b") => load.map_or(0.02, |(_, t)| t + 0.01),
             (_, to) => {
                 let k = world.link_names().iter().position(|n| n == to).unwrap_or(0);
                 UR5_LINK_RADII_M[k.saturating_sub(1).min(5)]
@@ -86,7 +112,7 @@ pub fn planner(world: &ArmWorld, holding: Option<usize>, ignore: Option<usize>) 
         })
         .collect();
     let settings = ArmPlannerSettings { max_iterations: 5000, time_limit_s: 5.0, ..ArmPlannerSettings::default() };
-    Ok(ArmPlanner::with_radii(&chain, &radii, &obstacles(world, holding.or(ignore)), settings)?)
+    Ok((ArmPlanner::with_radii(&chain, &radii, &obstacles(world, holding.or(ignore)), settings)?, offset))
 }
 
 /// Plans from the arm's current command to the TCP pose `tcp` (world).
@@ -97,7 +123,7 @@ pub fn plan_to(
     ignore: Option<usize>,
     seed: u64,
 ) -> Result<ArmPlan> {
-    let planner = planner(world, holding, ignore)?;
-    let target = world.world_from_base().inverse() * tcp;
+    let (planner, offset) = planner(world, holding, ignore)?;
+    let target = world.world_from_base().inverse() * tcp * offset;
     Ok(planner.plan_to_pose(&world.joint_command().position, &target, seed)?)
 }

@@ -66,7 +66,7 @@ pub fn pick(arm: &mut Arm, index: usize) -> Result<PickReport> {
     let max_force = arm.world.spec().gripper.max_force_n;
     let mut force = grip_force_for(arm.world.objects()[index].declared_mass_kg, max_force);
     let mut recoveries = Vec::new();
-    for attempt in 1..=3 {
+    for attempt in 1..=5 {
         let pose = arm.world.object_pose(index);
         let (yaw, width) = grasp_axis(arm, index);
         let stroke = arm.world.spec().gripper.stroke_m;
@@ -80,7 +80,9 @@ pub fn pick(arm: &mut Arm, index: usize) -> Result<PickReport> {
         let table = arm.world.spec().table.height_m;
         let pad = arm.world.spec().gripper.pad_length_m;
         // Pad centres at the object's centre, but the pad tips 6 mm above the table.
-        let grasp_z = pose.translation.z.max(table + pad / 2.0 + 0.006);
+        // and the palm 1 cm above a tall object's top.
+        let top = pose.translation.z + half_h;
+        let grasp_z = pose.translation.z.max(table + pad / 2.0 + 0.006).max(top + 0.01 - pad / 2.0);
         if grasp_z - pad / 2.0 > pose.translation.z + half_h - 0.005 {
             return Err(Sim3dError::Refused {
                 what: format!("pick `{name}`"),
@@ -90,7 +92,6 @@ pub fn pick(arm: &mut Arm, index: usize) -> Result<PickReport> {
         let (x, y) = (pose.translation.x, pose.translation.y);
         // Above it by the planner's clearance (capsule + padding), with the object itself an
         // obstacle on the way there; the last stretch down is a straight line between the pads.
-        let top = pose.translation.z + half_h;
         let above = top_down(x, y, (grasp_z + APPROACH_M).max(top + 0.13), yaw);
         let at = top_down(x, y, grasp_z, yaw);
         arm.open((width + 0.03).min(stroke))?;
@@ -142,12 +143,9 @@ pub fn pick(arm: &mut Arm, index: usize) -> Result<PickReport> {
     Err(Sim3dError::SkillFailed { skill: format!("pick `{name}`"), reason: recoveries.join("; ") })
 }
 
-/// Places what the gripper holds lying on shelf board `level` at world x `x`: above the spot,
-/// a guarded move down until the board pushes back 5 N, open, retreat.
+/// Places what the gripper holds lying on shelf board `level` at world x `x`, near the board's
+/// front edge.
 pub fn place_on_shelf(arm: &mut Arm, level: usize, x: f64) -> Result<()> {
-    let Some(index) = arm.world.held_object() else {
-        return Err(Sim3dError::Refused { what: "place".into(), reason: "the gripper holds nothing".into() });
-    };
     let s = arm.world.spec().shelf.clone();
     let Some(&board) = s.levels_m.get(level) else {
         return Err(Sim3dError::Refused {
@@ -155,8 +153,95 @@ pub fn place_on_shelf(arm: &mut Arm, level: usize, x: f64) -> Result<()> {
             reason: format!("the shelf has boards 0–{}", s.levels_m.len().saturating_sub(1)),
         });
     };
+    if level + 1 < s.levels_m.len() {
+        return Err(Sim3dError::Refused {
+            what: format!("place on board {level}"),
+            reason: "the gripper reaches boards from above, and only the top board is open above".into(),
+        });
+    }
     // Near the front edge: the book's far edge stays well inside the board.
     let y = s.center_xy[1] - s.depth_m / 2.0 + 0.08;
+    place_at(arm, board, x, y)
+}
+
+/// Places what the gripper holds lying on the table at (x, y).
+pub fn place_on_table(arm: &mut Arm, x: f64, y: f64) -> Result<()> {
+    let table = arm.world.spec().table.height_m;
+    place_at(arm, table, x, y)
+}
+
+/// The first free spot (world x) along the top board for object `index` lying there: clear of
+/// everything on the board by 3 cm, within the arm's comfortable reach (x ≤ 0.45 m).
+pub fn free_spot_on_top_board(world: &crate::ArmWorld, index: usize) -> Option<f64> {
+    let s = &world.spec().shelf;
+    let board = *s.levels_m.last()?;
+    let half = world.objects()[index].half_extents[0].max(world.objects()[index].half_extents[1]);
+    let taken: Vec<(f64, f64)> = (0..world.objects().len())
+        .filter(|&i| i != index)
+        .filter_map(|i| {
+            let p = world.object_pose(i);
+            let h = world.objects()[i].half_extents;
+            let bottom = p.translation.z - h[2].min(h[0].max(h[1]));
+            ((bottom - board).abs() < 0.03)
+                .then(|| (p.translation.x - h[0].max(h[1]), p.translation.x + h[0].max(h[1])))
+        })
+        .collect();
+    let left = s.center_xy[0] - s.width_m / 2.0 + s.board_m + half + 0.02;
+    let mut x = left.max(0.0);
+    while x <= 0.45 {
+        if taken.iter().all(|&(a, b)| x + half + 0.03 < a || x - half - 0.03 > b) {
+            return Some(x);
+        }
+        x += 0.01;
+    }
+    None
+}
+
+/// A free spot on the table for object `index` (world x, y): every other object's footprint
+/// (as a disc) clear by 3 cm, within the arm's comfortable reach; the one nearest the table's
+/// centre.
+pub fn free_spot_on_table(world: &crate::ArmWorld, index: usize) -> Option<(f64, f64)> {
+    let t = &world.spec().table;
+    let radius = |i: usize| {
+        let h = world.objects()[i].half_extents;
+        (h[0] * h[0] + h[1] * h[1]).sqrt()
+    };
+    let r = radius(index);
+    let table_top = t.height_m;
+    let others: Vec<(f64, f64, f64)> = (0..world.objects().len())
+        .filter(|&i| i != index)
+        .filter_map(|i| {
+            let p = world.object_pose(i);
+            // Only what is on the table.
+            (p.translation.z < table_top + 0.3).then(|| (p.translation.x, p.translation.y, radius(i)))
+        })
+        .collect();
+    let mut best: Option<((f64, f64), f64)> = None;
+    let (mut x, x_max) = (t.center_xy[0] - t.size_m[0] / 2.0 + r, t.center_xy[0] + t.size_m[0] / 2.0 - r);
+    while x <= x_max {
+        let (mut y, y_max) = (t.center_xy[1] - t.size_m[1] / 2.0 + r, t.center_xy[1] + t.size_m[1] / 2.0 - r);
+        while y <= y_max {
+            let reach = (x * x + y * y).sqrt();
+            let clear = others.iter().all(|&(ox, oy, or)| ((x - ox).powi(2) + (y - oy).powi(2)).sqrt() > r + or + 0.03);
+            if clear && (0.35..=0.65).contains(&reach) {
+                let d = (x - t.center_xy[0]).hypot(y - t.center_xy[1]);
+                if best.is_none_or(|(_, bd)| d < bd) {
+                    best = Some(((x, y), d));
+                }
+            }
+            y += 0.01;
+        }
+        x += 0.01;
+    }
+    best.map(|(p, _)| p)
+}
+
+/// Places what the gripper holds lying on a surface at height `surface_z` at (x, y): above the
+/// spot, a guarded move down until the surface pushes back 5 N, open, retreat.
+pub fn place_at(arm: &mut Arm, surface_z: f64, x: f64, y: f64) -> Result<()> {
+    let Some(index) = arm.world.held_object() else {
+        return Err(Sim3dError::Refused { what: "place".into(), reason: "the gripper holds nothing".into() });
+    };
     let tcp = arm.world.tcp_pose();
     let obj = arm.world.object_pose(index);
     // How far the object's bottom hangs below the TCP.
@@ -165,13 +250,13 @@ pub fn place_on_shelf(arm: &mut Arm, level: usize, x: f64) -> Result<()> {
         let axis = tcp.rotation * Vector3::y();
         axis.y.atan2(axis.x)
     };
-    // Above the spot, clear of the board by the planner's load capsule, then the drop.
-    let above = top_down(x, y, board + below + 0.14, yaw);
+    // Above the spot, clear of the surface by the planner's load capsule, then the drop.
+    let above = top_down(x, y, surface_z + below + 0.14, yaw);
     arm.move_planned(&above, Some(index), None, 1)?;
     arm.guarded_down(0.05, 5.0, 0.2)?;
     let width = arm.world.finger_opening_m() + 0.03;
     arm.open(width.min(arm.world.spec().gripper.stroke_m))?;
-    let retreat: Isometry3<f64> = top_down(x, y, board + below + 0.15, yaw);
+    let retreat: Isometry3<f64> = top_down(x, y, surface_z + below + 0.15, yaw);
     arm.move_linear(&retreat, LINEAR_MPS)?;
     Ok(())
 }

@@ -182,6 +182,9 @@ impl ArmWorld {
         // Stiffer contacts than rapier's game-tuned default (30 Hz, ζ = 10, which lets a squeezed
         // book creep into the pads by millimetres a second): 100 Hz, ζ = 2.
         phys.integration_parameters.contact_softness = SpringCoefficients::new(100.0, 2.0);
+        // One Coulomb cone per contact point (rapier's default solves one per four points plus
+        // a twist): a book held by friction between two pads is what this world is for.
+        phys.integration_parameters.friction_model = FrictionModel::Coulomb;
         let mut parts = Vec::new();
         let fixed = phys.insert_body(RigidBodyBuilder::fixed());
         let static_groups = InteractionGroups::new(
@@ -608,9 +611,15 @@ impl ArmWorld {
     pub fn step(&mut self) {
         let dt = self.spec.physics.dt_s;
         let q = self.joint_positions();
-        for ((integral, target), now) in self.integral.iter_mut().zip(self.command.position).zip(q) {
-            // Anti-windup: the integral never asks for more than 0.3 rad of offset.
-            *integral = (*integral + (target - now) * dt).clamp(-0.3 / JOINT_KI, 0.3 / JOINT_KI);
+        for (((integral, target), now), speed) in
+            self.integral.iter_mut().zip(self.command.position).zip(q).zip(self.command.velocity)
+        {
+            // The integral is for the static sag under gravity and load: it integrates only
+            // while the joint is told to stand (a lag in motion would wind it up and overshoot
+            // the stop), and never asks for more than 0.1 rad of offset.
+            if speed.abs() < 0.02 {
+                *integral = (*integral + (target - now) * dt).clamp(-0.1 / JOINT_KI, 0.1 / JOINT_KI);
+            }
         }
         self.apply_joint_command();
         self.phys.step();
@@ -808,7 +817,14 @@ impl ArmWorld {
                 for p in &m.points {
                     // The impulse on the first collider's body: pushed away from the second
                     // (against the normal, which points from the first to the second).
-                    let on_first = -n * p.data.impulse as f64 + from_vec(p.data.warmstart_tangent_world);
+                    // Friction: the solver keeps its world-space vector for the last substep
+                    // only; over the step it scales as the normal impulse does.
+                    let scale = if p.data.warmstart_impulse > 1e-12 {
+                        (p.data.impulse / p.data.warmstart_impulse) as f64
+                    } else {
+                        self.spec.physics.solver_iterations as f64
+                    };
+                    let on_first = -n * p.data.impulse as f64 + from_vec(p.data.warmstart_tangent_world) * scale;
                     let f = if first { on_first } else { -on_first } / dt;
                     out.push((com1 + from_vec(p.data.solver_dp1), f));
                 }

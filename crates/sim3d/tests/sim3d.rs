@@ -167,7 +167,7 @@ fn a_slipping_grasp_is_regrasped_harder() {
 #[test]
 fn the_planner_sees_the_shelf_and_home_is_free() {
     let w = ArmWorld::bookshelf(1).unwrap();
-    let p = ferrobot_sim3d::plan::planner(&w, None, None).unwrap();
+    let (p, _) = ferrobot_sim3d::plan::planner(&w, None, None).unwrap();
     assert!(p.model().first_contact(&w.joint_command().position).unwrap().is_none());
     // Fixtures and the ten objects, each a box.
     assert_eq!(p.model().obstacles().len(), 8 + 10);

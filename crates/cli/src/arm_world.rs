@@ -1,0 +1,381 @@
+//! The 3-D arm world behind `ferrobot arm run|bench|check|world`.
+
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::{Context, bail};
+use ferrobot_sim3d::control::Arm;
+use ferrobot_sim3d::spec::ObjectKind;
+use ferrobot_sim3d::{ArmWorld, bench, checks, load_world_spec, skills};
+use ferrobot_task::{Location, ObjectQuery, Selector, Step};
+use serde::Serialize;
+
+use crate::output::{MachineInfo, emit};
+
+fn load(world: Option<&Path>, seed: u64) -> anyhow::Result<ArmWorld> {
+    match world {
+        None => Ok(ArmWorld::bookshelf(seed)?),
+        Some(path) => {
+            let spec = load_world_spec(path)?;
+            Ok(ArmWorld::new(spec, seed, path.parent())?)
+        }
+    }
+}
+
+fn kind_word(kind: ObjectKind) -> &'static str {
+    match kind {
+        ObjectKind::Book => "book",
+        ObjectKind::Box => "box",
+        ObjectKind::Cylinder => "cylinder",
+    }
+}
+
+/// The object a query names, or a sentence saying why there is not exactly one.
+fn resolve(world: &ArmWorld, query: &ObjectQuery) -> anyhow::Result<usize> {
+    let matches: Vec<usize> = (0..world.objects().len())
+        .filter(|&i| {
+            let o = &world.objects()[i].spec;
+            let name_ok = query.name.as_ref().is_none_or(|n| o.name.eq_ignore_ascii_case(&n.replace('_', " ")));
+            let kind_ok = query
+                .kind
+                .as_deref()
+                .is_none_or(|k| matches!(k, "object" | "thing" | "item") || k == kind_word(o.kind));
+            let colour_ok = query.colour.as_ref().is_none_or(|c| o.colour.eq_ignore_ascii_case(c));
+            name_ok && kind_ok && colour_ok
+        })
+        .collect();
+    let said = [query.colour.as_deref(), Some(query.kind.as_deref().unwrap_or("object"))]
+        .into_iter()
+        .flatten()
+        .collect::<Vec<_>>()
+        .join(" ");
+    match (matches.len(), query.selector) {
+        (0, _) => {
+            let have: Vec<&str> = world.objects().iter().map(|o| o.spec.name.as_str()).collect();
+            bail!("there is no {said} here (the arm world has: {})", have.join(", "))
+        }
+        (1, _) => Ok(matches[0]),
+        (_, Selector::The) => {
+            let names: Vec<&str> = matches.iter().map(|&i| world.objects()[i].spec.name.as_str()).collect();
+            bail!("which {said}? There are {}: {}", names.len(), names.join(", "))
+        }
+        // Any other selector: the nearest to the arm's base.
+        _ => Ok(*matches
+            .iter()
+            .min_by(|&&a, &&b| {
+                let d = |i: usize| world.object_pose(i).translation.vector.xy().norm();
+                d(a).total_cmp(&d(b))
+            })
+            .unwrap_or(&matches[0])),
+    }
+}
+
+#[derive(Serialize)]
+struct StepOutcome {
+    step: String,
+    ok: bool,
+    detail: String,
+    sim_time_s: f64,
+}
+
+#[derive(Serialize)]
+struct RunOutput {
+    command: String,
+    task: serde_json::Value,
+    done: bool,
+    steps: Vec<StepOutcome>,
+    sim_time_s: f64,
+    safety_violations: u64,
+    safety_stops: Vec<String>,
+    trajectory_hash: String,
+}
+
+/// Where a place step puts things: (x, y, surface) resolved against the world.
+fn place(arm: &mut Arm, target: &Location, held: usize) -> anyhow::Result<String> {
+    match target {
+        Location::Place { name } => {
+            let name = name.replace('_', " ");
+            if name.contains("shelf") || name.contains("bookcase") || name.contains("bookshelf") {
+                if name.contains("bottom") || name.contains("middle") || name.contains("lower") {
+                    bail!(
+                        "the gripper reaches boards from above, and only the top board is open above: try \"the top shelf\""
+                    );
+                }
+                let x = skills::free_spot_on_top_board(arm.world, held)
+                    .context("there is no free spot on the top board within reach")?;
+                skills::place_on_shelf(arm, arm.world.spec().shelf.levels_m.len() - 1, x)?;
+                Ok(format!("on the top shelf at x = {x:.2} m"))
+            } else if name.contains("table") {
+                let (x, y) = skills::free_spot_on_table(arm.world, held)
+                    .context("there is no free spot on the table within reach")?;
+                skills::place_on_table(arm, x, y)?;
+                Ok(format!("on the table at ({x:.2}, {y:.2}) m"))
+            } else {
+                bail!("the arm world has a table and a shelf, no `{name}`")
+            }
+        }
+        Location::Point { x, y } => {
+            let table = arm.world.spec().table.clone();
+            let on_table = (x - table.center_xy[0]).abs() <= table.size_m[0] / 2.0
+                && (y - table.center_xy[1]).abs() <= table.size_m[1] / 2.0;
+            if !on_table {
+                bail!("({x}, {y}) is not on the table");
+            }
+            skills::place_on_table(arm, *x, *y)?;
+            Ok(format!("on the table at ({x:.2}, {y:.2}) m"))
+        }
+        other => bail!("the arm world places on the table or the top shelf, not {}", serde_json::to_string(other)?),
+    }
+}
+
+fn run_step(arm: &mut Arm, step: &Step) -> anyhow::Result<String> {
+    match step {
+        Step::Pick { object } => {
+            let i = resolve(arm.world, object)?;
+            if arm.world.held_object() == Some(i) {
+                return Ok(format!("already holding the {}", arm.world.objects()[i].spec.name));
+            }
+            if arm.world.held_object().is_some() {
+                bail!("the gripper is already holding something");
+            }
+            let r = skills::pick(arm, i)?;
+            Ok(format!(
+                "picked the {} with {:.1} N per pad after {} grasp(s){}",
+                r.object,
+                r.grip_force_n,
+                r.attempts,
+                if r.recoveries.is_empty() { String::new() } else { format!(" ({})", r.recoveries.join("; ")) }
+            ))
+        }
+        Step::Place { object, target } => {
+            let mut picked = String::new();
+            if let Some(q) = object {
+                let i = resolve(arm.world, q)?;
+                if arm.world.held_object() != Some(i) {
+                    picked = format!("{}; ", run_step(arm, &Step::Pick { object: q.clone() })?);
+                }
+            }
+            let Some(held) = arm.world.held_object() else { bail!("the gripper holds nothing to put down") };
+            let name = arm.world.objects()[held].spec.name.clone();
+            let at = place(arm, target, held)?;
+            Ok(format!("{picked}put the {name} {at}"))
+        }
+        Step::Bring { object, target } => {
+            run_step(arm, &Step::Place { object: Some(object.clone()), target: target.clone() })
+        }
+        other => bail!(
+            "the arm world runs pick and place steps; `{}` needs a mobile robot",
+            serde_json::to_value(other)?.get("action").and_then(|a| a.as_str()).unwrap_or("this step")
+        ),
+    }
+}
+
+/// `ferrobot arm run "…"`.
+pub fn run_command(command: &str, world: Option<&Path>, seed: u64, json: bool) -> anyhow::Result<()> {
+    let spec = ferrobot_task::parse_command(command, &ferrobot_task::Context::default())
+        .map_err(|c| anyhow::anyhow!("{}", c.error))?;
+    let mut world = load(world, seed)?;
+    let mut arm = Arm::new(&mut world);
+    let mut steps = Vec::new();
+    let mut done = true;
+    for step in &spec.steps {
+        let name = serde_json::to_value(step)?.get("action").and_then(|a| a.as_str()).unwrap_or("step").to_string();
+        match run_step(&mut arm, step) {
+            Ok(detail) => steps.push(StepOutcome { step: name, ok: true, detail, sim_time_s: arm.world.time_s() }),
+            Err(e) => {
+                steps.push(StepOutcome {
+                    step: name,
+                    ok: false,
+                    detail: format!("{e:#}"),
+                    sim_time_s: arm.world.time_s(),
+                });
+                done = false;
+                break;
+            }
+        }
+    }
+    let out = RunOutput {
+        command: command.to_string(),
+        task: serde_json::to_value(&spec)?,
+        done,
+        sim_time_s: arm.world.time_s(),
+        safety_violations: arm.audit.total(),
+        safety_stops: arm
+            .monitor
+            .violations
+            .iter()
+            .map(|v| format!("{} at {:.3} s: {}", v.rule, v.time_s, v.detail))
+            .collect(),
+        trajectory_hash: arm.world.trajectory_hash(),
+        steps,
+    };
+    if json {
+        emit(true, &out)?;
+    } else {
+        for s in &out.steps {
+            outln!("{:>7.2} s  {:5}  {}: {}", s.sim_time_s, if s.ok { "ok" } else { "FAIL" }, s.step, s.detail);
+        }
+        outln!(
+            "{} in {:.2} simulated s; {} safety violations",
+            if out.done { "done" } else { "not done" },
+            out.sim_time_s,
+            out.safety_violations
+        );
+    }
+    if !out.done {
+        std::process::exit(1);
+    }
+    Ok(())
+}
+
+#[derive(Serialize)]
+struct BenchOutput {
+    benchmark: &'static str,
+    machine: MachineInfo,
+    wall_s: f64,
+    #[serde(flatten)]
+    report: bench::ArmBenchReport,
+    aims: serde_json::Value,
+}
+
+/// `ferrobot arm bench` (= `ferrobot bench arm-tasks`).
+pub fn bench(quick: bool, seed: u64, json: bool) -> anyhow::Result<()> {
+    let mut settings = bench::ArmBenchSettings { seed, ..Default::default() };
+    if quick {
+        settings.grasp_attempts = 4;
+        settings.planning_targets = 20;
+        settings.pick_place_runs = 3;
+        settings.fault_runs = 2;
+        settings.physics_seconds = 2.0;
+    }
+    let start = Instant::now();
+    let report = bench::run_arm_bench(&settings, |stage| eprintln!("arm bench: {stage}"))?;
+    let out = BenchOutput {
+        benchmark: "arm-tasks",
+        machine: MachineInfo::read(),
+        wall_s: start.elapsed().as_secs_f64(),
+        aims: serde_json::json!({
+            "grasp_rate": ">= 0.97 (seed: > 0.85)",
+            "planning_rate": ">= 0.99 (seed: > 0.95)",
+            "pick_place_mean_sim_s": "<= 20 (seed: < 60)",
+            "safety_violations": 0,
+            "physics_real_time_factor": ">= 20 with 40 books on one core",
+        }),
+        report,
+    };
+    if json {
+        return emit(true, &out);
+    }
+    for g in &out.report.grasp {
+        outln!(
+            "grasp {:12} {}/{} ({:.0} %), {:.2} grasps per success",
+            g.category,
+            g.successes,
+            g.attempts,
+            100.0 * g.rate,
+            g.mean_tries
+        );
+    }
+    let p = &out.report.planning;
+    outln!(
+        "planning      {}/{} ({:.0} %), median {:.1} ms",
+        p.successes,
+        p.targets,
+        100.0 * p.rate,
+        p.median_planning_ms
+    );
+    let pp = &out.report.pick_place;
+    outln!(
+        "pick & place  {}/{}, mean {:.1} simulated s (max {:.1})",
+        pp.successes,
+        pp.runs,
+        pp.mean_sim_s,
+        pp.max_sim_s
+    );
+    for f in &out.report.faults {
+        outln!("fault         {}: recovered {}/{}", f.fault, f.recovered, f.runs);
+    }
+    outln!(
+        "safety        {} violating steps of {} audited, {} stops",
+        out.report.safety_violations,
+        out.report.audited_steps,
+        out.report.safety_stops
+    );
+    outln!(
+        "physics       {:.1}× real time with {} objects",
+        out.report.physics_real_time_factor,
+        out.report.physics_bodies
+    );
+    Ok(())
+}
+
+#[derive(Serialize)]
+struct CheckOutput {
+    checks: Vec<checks::Check>,
+    all_pass: bool,
+}
+
+/// `ferrobot arm check`.
+pub fn check(seed: u64, json: bool) -> anyhow::Result<()> {
+    let mut list =
+        vec![checks::resting_contact(seed)?, checks::slip_angle(0.3), checks::slip_angle(0.6), checks::pendulum(0.5)];
+    list.extend(checks::grip_limit(0.8, 0.5, seed)?);
+    let all_pass = list.iter().all(|c| c.pass);
+    let out = CheckOutput { checks: list, all_pass };
+    if json {
+        emit(true, &out)?;
+    } else {
+        for c in &out.checks {
+            outln!(
+                "{:5} {}: measured {:.4}, closed form {:.4}, error {:.3} {} (≤ {})",
+                if c.pass { "ok" } else { "FAIL" },
+                c.name,
+                c.measured,
+                c.expected,
+                c.error,
+                c.unit,
+                c.tolerance
+            );
+        }
+    }
+    if !all_pass {
+        std::process::exit(1);
+    }
+    Ok(())
+}
+
+#[derive(Serialize)]
+struct WorldOutput {
+    world: String,
+    seed: u64,
+    steps: u64,
+    sim_time_s: f64,
+    objects: usize,
+    trajectory_hash: String,
+    real_time_factor: f64,
+}
+
+/// `ferrobot arm world`.
+pub fn world(path: Option<&Path>, seed: u64, seconds: f64, json: bool) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        seconds.is_finite() && seconds > 0.0 && seconds <= 3600.0,
+        "--seconds: must be in (0, 3600], got {seconds}"
+    );
+    let mut w = load(path, seed)?;
+    let steps = (seconds / w.dt_s()).round() as u64;
+    let start = Instant::now();
+    w.run(steps);
+    let wall = start.elapsed().as_secs_f64();
+    emit(
+        json,
+        &WorldOutput {
+            world: w.spec().name.clone(),
+            seed,
+            steps,
+            sim_time_s: w.time_s(),
+            objects: w.objects().len(),
+            trajectory_hash: w.trajectory_hash(),
+            real_time_factor: w.time_s() / wall.max(1e-9),
+        },
+    )
+}
