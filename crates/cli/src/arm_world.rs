@@ -293,7 +293,7 @@ pub fn bench(quick: bool, seed: u64, json: bool) -> anyhow::Result<()> {
         pp.max_sim_s
     );
     for f in &out.report.faults {
-        outln!("fault         {}: recovered {}/{}", f.fault, f.recovered, f.runs);
+        outln!("fault         {}: held {}/{} ({} after a regrasp)", f.fault, f.held, f.runs, f.recovered);
     }
     outln!(
         "safety        {} violating steps of {} audited, {} stops",

@@ -6,7 +6,7 @@
 //! - motion-planning success: random TCP poses with a collision-free IK solution in the shelf
 //!   world, planned from home and checked along the whole timed trajectory;
 //! - single-book pick-and-place, table → top board, in simulated seconds;
-//! - faults: a slipping grasp (worn pads) and a book heavier than declared, recovered or not,
+//! - faults: a slipping grasp (worn pads) and a book 3.5× heavier than declared, recovered or not,
 //!   with the reasons;
 //! - safety violations over everything, counted by the independent audit;
 //! - physics speed with 40 books.
@@ -107,7 +107,9 @@ pub struct FaultRow {
     pub fault: &'static str,
     /// Runs.
     pub runs: usize,
-    /// Runs that ended holding the object after at least one recovery.
+    /// Runs that ended holding the object.
+    pub held: usize,
+    /// Of those, runs that needed a recovery (a regrasp) to get there.
     pub recovered: usize,
     /// Every recovery's reason and every failure's, per run.
     pub reasons: Vec<String>,
@@ -282,8 +284,9 @@ pub fn run_arm_bench(settings: &ArmBenchSettings, mut progress: impl FnMut(&str)
     // Faults.
     progress("faults");
     let mut faults = Vec::new();
-    for (fault, index) in [("slipping grasp (pads worn to mu 0.2)", 1usize), ("book twice as heavy as declared", 2)] {
-        let mut row = FaultRow { fault, runs: 0, recovered: 0, reasons: Vec::new() };
+    for (fault, index) in [("slipping grasp (pads worn to mu 0.2)", 1usize), ("book 3.5 times as heavy as declared", 2)]
+    {
+        let mut row = FaultRow { fault, runs: 0, held: 0, recovered: 0, reasons: Vec::new() };
         for run in 0..settings.fault_runs {
             let (kind, size) = (CATEGORIES[index].1, CATEGORIES[index].2);
             let mut world = single_object_world(kind, size, settings.seed.wrapping_add(500 + run as u64))?;
@@ -291,13 +294,14 @@ pub fn run_arm_bench(settings: &ArmBenchSettings, mut progress: impl FnMut(&str)
                 world.set_pad_friction(0.2);
             } else {
                 let m = world.objects()[0].mass_kg;
-                world.set_object_mass(0, 2.0 * m);
+                world.set_object_mass(0, 3.5 * m);
             }
             let mut arm = Arm::new(&mut world);
             row.runs += 1;
             match skills::pick(&mut arm, 0) {
                 Ok(r) => {
                     let held = arm.hold(500).is_ok() && arm.world.held_object() == Some(0);
+                    row.held += usize::from(held);
                     if held && r.attempts > 1 {
                         row.recovered += 1;
                     }

@@ -157,7 +157,7 @@ pub fn pendulum(length_m: f64) -> Check {
 }
 
 /// The gripper holds a book (mass `mass_kg`, friction with the pads `mu`) in free air with grip
-/// force `force_n` per pad for 1 s: how far it slid down the pads (m).
+/// force `force_n` per pad for 1 s: how far it slid along the pads (m, in the TCP frame).
 pub fn grip_slip_m(force_n: f64, mass_kg: f64, mu: f64, seed: u64) -> Result<f64> {
     let mut spec = crate::spec::bookshelf();
     spec.objects.retain(|o| o.name == "red book");
@@ -190,10 +190,11 @@ pub fn grip_slip_m(force_n: f64, mass_kg: f64, mu: f64, seed: u64) -> Result<f64
         world.place_object(0, &book_pose);
         world.step();
     }
-    let start = world.object_pose(0).translation.vector;
+    // Slip is motion relative to the pads: the book in the TCP frame.
+    let in_tcp = |w: &ArmWorld| (w.tcp_pose().inverse() * w.object_pose(0)).translation.vector;
+    let start = in_tcp(&world);
     world.run(500);
-    let end = world.object_pose(0).translation.vector;
-    Ok((start - end).norm())
+    Ok((in_tcp(&world) - start).norm())
 }
 
 /// The friction limit of a grasp: the grip force per pad below which a book of `mass_kg` slips

@@ -110,12 +110,29 @@ pub fn pick(arm: &mut Arm, index: usize) -> Result<PickReport> {
             arm.move_linear(&above, LINEAR_MPS)?;
             continue;
         }
-        let lifted = top_down(x, y, grasp_z + LIFT_M, yaw);
+        // Up by LIFT_M at least, and until what it holds clears everything else on the table
+        // by the planner's padding, so the next planned motion starts free.
+        let tallest = (0..arm.world.objects().len())
+            .filter(|&i| i != index)
+            .map(|i| {
+                let p = arm.world.object_pose(i);
+                let h = arm.world.objects()[i].half_extents;
+                p.translation.z + h[2].max(h[0].min(h[1]).min(h[2]))
+            })
+            .filter(|&top| top < table + 0.4)
+            .fold(table, f64::max);
+        let bottom_below_tcp = grasp_z - (pose.translation.z - half_h);
+        let lift_z = (grasp_z + LIFT_M).max(tallest + crate::plan::PALM_SPAN_PAD_M + 0.04 + bottom_below_tcp);
+        let lifted = top_down(x, y, lift_z, yaw);
         arm.move_linear(&lifted, LINEAR_MPS)?;
         arm.hold(100)?;
         let rise = arm.world.object_pose(index).translation.z - pose.translation.z;
+        let wanted = lift_z - grasp_z;
+        // A grip just below its friction limit creeps: watch it for another 0.2 s.
+        arm.hold(100)?;
+        let creep = rise - (arm.world.object_pose(index).translation.z - pose.translation.z);
         let held = arm.world.held_object() == Some(index);
-        if held && rise > LIFT_M - 0.03 {
+        if held && rise > wanted - 0.03 && creep < 0.002 {
             return Ok(PickReport {
                 object: name,
                 grip_force_n: force,
@@ -125,14 +142,15 @@ pub fn pick(arm: &mut Arm, index: usize) -> Result<PickReport> {
             });
         }
         let why = format!(
-            "attempt {attempt}: slipped at {force:.1} N per pad (rose {:.0} mm of {:.0}, {})",
+            "attempt {attempt}: slipped at {force:.1} N per pad (rose {:.0} mm of {:.0}, then slid {:.1} mm in 0.2 s, {})",
             rise * 1000.0,
-            LIFT_M * 1000.0,
+            wanted * 1000.0,
+            creep * 1000.0,
             if held { "still between the pads" } else { "not between the pads" }
         );
         recoveries.push(why);
         // Put it back down (until the table pushes back) and regrasp harder.
-        arm.guarded_down(0.05, 5.0, LIFT_M + 0.02)?;
+        arm.guarded_down(0.05, 5.0, wanted + 0.02)?;
         arm.open((width + 0.03).min(stroke))?;
         arm.move_linear(&above, LINEAR_MPS)?;
         if force >= max_force {

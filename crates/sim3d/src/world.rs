@@ -33,6 +33,9 @@ pub const UR5_EFFORT_NM: [f64; 6] = [150.0, 150.0, 150.0, 28.0, 28.0, 28.0];
 /// Palm depth along the approach axis (m): from the flange to where the pads begin.
 pub const PALM_DEPTH_M: f64 = 0.06;
 
+/// Each finger's share of the gripper's mass (a finger with its slide and pad).
+pub const FINGER_MASS_FRACTION: f64 = 0.05;
+
 /// Pad thickness across the closing axis (m).
 pub const PAD_THICKNESS_M: f64 = 0.012;
 
@@ -375,7 +378,7 @@ impl ArmWorld {
                 side * (PAD_THICKNESS_M / 2.0) as f32,
                 0.0,
             ))
-            .mass((g.mass_kg * 0.05) as f32)
+            .mass((g.mass_kg * FINGER_MASS_FRACTION) as f32)
             .friction(g.pad_friction as f32)
             .friction_combine_rule(CoefficientCombineRule::Min)
             .collision_groups(grip_groups);
