@@ -14,6 +14,7 @@
 
 use nalgebra::{Matrix3, Point3, Vector3};
 
+use crate::camera::MAX_IMAGE_SIDE;
 use crate::image::RgbdImage;
 use crate::scene::{Rgb, Surface, Texture};
 use crate::{Camera, RenderError, Scene};
@@ -317,6 +318,12 @@ impl Target<'_> {
         let (ax, ay, aw) = snap(a);
         let (bx, by, _) = snap(b);
         let (cx, cy, _) = snap(c);
+        // After clipping every vertex is inside the guard band; one that is not came from
+        // coordinates too large for f32 (an item 1e30 m away): drawn as nothing, never overflowing.
+        let limit = ((i64::from(MAX_IMAGE_SIDE) + 2 * GUARD_PX as i64) << SUB_BITS) * 2;
+        if [ax, ay, bx, by, cx, cy].iter().any(|v| v.abs() > limit) || !(aw.is_finite() && aw > 0.0) {
+            return;
+        }
         let area = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
         // Front faces wind negatively in the y-down image (see the culling above): swapping b and
         // c makes the area positive; a zero or positive one is edge-on or turned away after snapping.

@@ -589,3 +589,26 @@ fn bad_input_is_refused_with_a_message_that_names_it() {
         "intrinsics: image size 0×240 must be between 1×1 and 8192×8192"
     );
 }
+
+#[test]
+fn extreme_but_finite_input_renders_without_panicking() {
+    // Vertices near f32's limit, an item 1e30 m away and a sliver triangle: nothing overflows.
+    let mut scene = Scene::new();
+    let huge = scene.add_mesh(
+        Mesh::new(vec![[-3e38, -3e38, 1.0], [3e38, -3e38, 1.0], [0.0, 3e38, 1.0]], vec![[0, 2, 1], [0, 1, 2]]).unwrap(),
+    );
+    scene.add_item(huge, facing_origin(0.0, 0.0, 2.0), Material::colour([1, 1, 1]), 1).unwrap();
+    // Turned, its vertices overflow f32 in the camera frame (to ±inf, and NaN after).
+    let turned =
+        Isometry3::from_parts(Translation3::new(0.0, 0.0, 2.0), UnitQuaternion::from_euler_angles(2.5, 0.7, 0.6));
+    scene.add_item(huge, turned, Material::colour([1, 1, 1]), 1).unwrap();
+    let cube = scene.add_mesh(Mesh::cuboid([1.0; 3]).unwrap());
+    scene.add_item(cube, Isometry3::translation(1e30, 0.0, 1e30), Material::colour([1, 1, 1]), 2).unwrap();
+    let sliver = scene.add_mesh(
+        Mesh::new(vec![[0.0, 0.0, 0.0], [1.0, 1e-7, 0.0], [2.0, 0.0, 0.0]], vec![[0, 1, 2], [0, 2, 1]]).unwrap(),
+    );
+    scene.add_item(sliver, facing_origin(0.0, 0.0, 1.0), Material::colour([1, 1, 1]), 3).unwrap();
+    let (image, _) = render(&scene, &camera_at_origin(intrinsics()));
+    assert!(image.depth_m.iter().all(|d| d.is_finite() && *d >= 0.0));
+    assert!(!image.object_id.contains(&2));
+}
