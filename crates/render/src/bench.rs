@@ -150,12 +150,58 @@ impl Mix {
     }
 }
 
+/// The shelf's titles (public-domain books), one per spine with the `text` feature.
+#[cfg(feature = "text")]
+const TITLES: [&str; 40] = [
+    "Moby-Dick",
+    "Emma",
+    "Dracula",
+    "Ulysses",
+    "Walden",
+    "Middlemarch",
+    "Persuasion",
+    "Frankenstein",
+    "Beowulf",
+    "The Odyssey",
+    "Candide",
+    "Ivanhoe",
+    "Jane Eyre",
+    "Bleak House",
+    "Little Women",
+    "Kidnapped",
+    "The Time Machine",
+    "Treasure Island",
+    "Great Expectations",
+    "Wuthering Heights",
+    "Don Quixote",
+    "The Iliad",
+    "Heart of Darkness",
+    "Anna Karenina",
+    "War and Peace",
+    "Robinson Crusoe",
+    "Hamlet",
+    "Macbeth",
+    "Paradise Lost",
+    "The Republic",
+    "Leviathan",
+    "Origin of Species",
+    "Gulliver's Travels",
+    "Vanity Fair",
+    "North and South",
+    "The Jungle",
+    "Silas Marner",
+    "Cranford",
+    "Kim",
+    "Dubliners",
+];
+
 fn at(x: f64, y: f64, z: f64) -> Isometry3<f64> {
     Isometry3::translation(x, y, z)
 }
 
 /// The arm world of issue 21 (world z up, metres): a table (top at 0.75 m), a bookcase with three
-/// shelves beside it, 40 books standing spine-out (per-face colours: spine, covers, page edges),
+/// shelves beside it, 40 books standing spine-out (per-face colours: spine, covers, page edges;
+/// with the `text` feature each spine carries its title, a texture in DejaVu Sans),
 /// two books, two boxes, two cylinders and a ball on the table, and an arm of 8 cylinder links;
 /// seen by an overhead camera (above the table's front edge, looking down at the table and
 /// the shelves' front) and a wrist-like camera at the arm's last link, close to the shelf. Object ids: table 1,
@@ -198,6 +244,8 @@ pub fn shelf_scene(width: u32, height: u32) -> Result<BenchScene, RenderError> {
     // 40 books: 14 + 13 + 13, standing on the shelves, spines (the −Y face) out.
     let mut mix = Mix(21);
     let mut id = 100;
+    #[cfg(feature = "text")]
+    let font = crate::Font::dejavu_sans()?;
     for (shelf, count) in shelf_tops.iter().zip([14, 13, 13]) {
         let mut x = bx - bw / 2.0 + 0.01;
         for _ in 0..count {
@@ -205,8 +253,21 @@ pub fn shelf_scene(width: u32, height: u32) -> Result<BenchScene, RenderError> {
             let spine: Rgb = [mix.range(30.0, 230.0) as u8, mix.range(30.0, 230.0) as u8, mix.range(30.0, 230.0) as u8];
             let cover = spine.map(|c| (f64::from(c) * 0.8) as u8);
             let pages: Rgb = [235, 228, 205];
+            #[cfg(feature = "text")]
+            let spine_surface = {
+                // The title down the spine, about 600 texels per metre, in ink that stands out from the spine.
+                let (tw, th) = (((t * 600.0) as u32).max(8), (h * 600.0) as u32);
+                let light = u32::from(spine[0]) * 3 + u32::from(spine[1]) * 6 + u32::from(spine[2]) > 1280;
+                let ink = if light { [25, 25, 30] } else { [240, 232, 200] };
+                let style = crate::TextStyle::new(tw as f32 * 0.8, ink, spine)
+                    .with_direction(crate::TextDirection::TopToBottom);
+                let title = TITLES[(id - 100) as usize % TITLES.len()];
+                Surface::Texture(scene.add_texture(crate::Texture::text_with_font(&font, title, &style, tw, th)?))
+            };
+            #[cfg(not(feature = "text"))]
+            let spine_surface = Surface::Colour(spine);
             let material = Material::colour(pages)
-                .with_face(CuboidFace::NegY.tag(), Surface::Colour(spine))
+                .with_face(CuboidFace::NegY.tag(), spine_surface)
                 .with_face(CuboidFace::PosX.tag(), Surface::Colour(cover))
                 .with_face(CuboidFace::NegX.tag(), Surface::Colour(cover));
             boxed(

@@ -125,6 +125,9 @@ pub enum RenderError {
         /// The value given.
         value: f64,
     },
+    /// Font bytes that are not a TrueType/OpenType font.
+    #[error("font: {0}")]
+    BadFont(String),
     /// The PNG encoder failed (it does not on an in-memory buffer; kept so no call panics).
     #[error("png: {0}")]
     Png(String),

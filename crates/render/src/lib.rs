@@ -13,6 +13,8 @@
 //! - **Frames** ([`RgbdImage`]): RGB8, depth in metres along the optical axis (`f32`, 0 = no
 //!   return, [`NO_RETURN`]), object ids (0 = background); PNGs (`rgb8`, `16UC1` millimetres),
 //!   back-projection and point clouds.
+//! - **Text** (feature `text`, on by default): [`Texture::text`] draws a title in a real font
+//!   (DejaVu Sans, shipped in the crate) for a book's spine or cover.
 //!
 //! The rasterizer ([`Renderer`]) culls back faces, clips at the near plane in the camera frame
 //! (a triangle through the camera plane is cut, not projected through infinity), interpolates
@@ -54,6 +56,8 @@ mod image;
 mod mesh;
 mod raster;
 mod scene;
+#[cfg(feature = "text")]
+mod text;
 
 pub use bench::{BenchConfig, BenchReport, BenchScene, ViewReport, run_bench, shelf_scene};
 pub use camera::{Camera, Intrinsics, MAX_IMAGE_SIDE, look_at_pose};
@@ -62,3 +66,5 @@ pub use image::{NO_RETURN, RgbdImage};
 pub use mesh::{CuboidFace, Mesh, cylinder_face};
 pub use raster::{RenderStats, Renderer};
 pub use scene::{Item, ItemId, Lighting, Material, MeshId, Rgb, Scene, Surface, Texture, TextureId};
+#[cfg(feature = "text")]
+pub use text::{Font, TextDirection, TextStyle};

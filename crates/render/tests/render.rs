@@ -150,6 +150,34 @@ fn the_nearer_surface_wins_whatever_the_drawing_order() {
     assert_eq!(a.id(240, 120), Some(2));
     assert!((a.depth(240, 120).unwrap() - 2.0).abs() < 1e-5);
     assert!(a.object_id.contains(&1) && a.object_id.contains(&2));
+
+    // Inside one mesh (one item, so no sorting of items can help): two overlapping squares, the
+    // near one tagged 0 (red), the far one tagged 1 (blue), their triangles in either order.
+    let square = Mesh::quad(0.5, 0.5).unwrap();
+    let placed = |pose: Isometry3<f64>| -> Vec<[f32; 3]> {
+        square
+            .positions()
+            .iter()
+            .map(|p| (pose * Point3::from(Vector3::from(*p).cast::<f64>())).cast::<f32>().coords.into())
+            .collect()
+    };
+    let build = |near_first: bool| {
+        let (near, far) = (placed(facing_origin(-0.2, 0.0, 1.0)), placed(facing_origin(0.2, 0.0, 2.0)));
+        let positions = if near_first { [near, far].concat() } else { [far, near].concat() };
+        let t = square.triangles();
+        let triangles = [t.to_vec(), t.iter().map(|tri| tri.map(|i| i + 4)).collect()].concat();
+        let tags = if near_first { vec![0, 0, 1, 1] } else { vec![1, 1, 0, 0] };
+        let mut scene = Scene::new();
+        flat_light(&mut scene);
+        let mesh = scene.add_mesh(Mesh::with_attributes(positions, None, None, triangles, tags).unwrap());
+        let material = Material::colour([255, 0, 0]).with_face(1, Surface::Colour([0, 0, 255]));
+        scene.add_item(mesh, Isometry3::identity(), material, 1).unwrap();
+        render(&scene, &camera_at_origin(intrinsics())).0
+    };
+    let (a, b) = (build(true), build(false));
+    assert_eq!(a.content_hash(), b.content_hash());
+    assert_eq!(a.colour(160, 120), Some([255, 0, 0]));
+    assert_eq!(a.colour(240, 120), Some([0, 0, 255]));
 }
 
 /// A grid of `n × n` quads in the plane z = 0 of its frame (facing +z), two triangles each,
@@ -611,4 +639,105 @@ fn extreme_but_finite_input_renders_without_panicking() {
     let (image, _) = render(&scene, &camera_at_origin(intrinsics()));
     assert!(image.depth_m.iter().all(|d| d.is_finite() && *d >= 0.0));
     assert!(!image.object_id.contains(&2));
+}
+
+/// Text textures: a real font's letters, where the style puts them.
+#[cfg(feature = "text")]
+mod text {
+    use super::*;
+    use ferrobot_render::{Font, TextDirection, TextStyle};
+
+    const INK: [u8; 3] = [0, 0, 0];
+    const PAPER: [u8; 3] = [255, 255, 255];
+
+    /// Texels more ink than paper, as (u, v).
+    fn ink(t: &Texture) -> Vec<(u32, u32)> {
+        let mut out = Vec::new();
+        for v in 0..t.height() {
+            for u in 0..t.width() {
+                if t.rgb()[3 * (v * t.width() + u) as usize] < 128 {
+                    out.push((u, v));
+                }
+            }
+        }
+        out
+    }
+
+    fn extent(points: &[(u32, u32)]) -> ((u32, u32), (u32, u32)) {
+        let us = points.iter().map(|p| p.0);
+        let vs = points.iter().map(|p| p.1);
+        ((us.clone().min().unwrap(), us.max().unwrap()), (vs.clone().min().unwrap(), vs.max().unwrap()))
+    }
+
+    #[test]
+    fn a_title_is_drawn_centred_in_ink_and_two_titles_differ() {
+        let style = TextStyle::new(24.0, INK, PAPER);
+        let dune = Texture::text("Dune", &style, 200, 40).unwrap();
+        let emma = Texture::text("Emma", &style, 200, 40).unwrap();
+        let marks = ink(&dune);
+        // Four 24-px letters: a few hundred texels of ink, and far more paper.
+        assert!(marks.len() > 200 && marks.len() < 2000, "{} ink texels", marks.len());
+        let ((u0, u1), (v0, v1)) = extent(&marks);
+        // Centred: the ink's box is within a few texels of symmetric; letters about 17 px tall (cap height).
+        assert!((i64::from(u0) - (199 - i64::from(u1))).abs() <= 4, "columns {u0}…{u1}");
+        assert!((12..=22).contains(&(v1 - v0)), "rows {v0}…{v1}");
+        assert_ne!(dune.rgb(), emma.rgb());
+        assert_eq!(Texture::text("Dune", &style, 200, 40).unwrap(), dune, "not deterministic");
+        // Anti-aliased: some texels are between ink and paper.
+        assert!(dune.rgb().iter().any(|&c| c > 40 && c < 215));
+        // No title, no ink.
+        assert!(ink(&Texture::text("", &style, 200, 40).unwrap()).is_empty());
+    }
+
+    #[test]
+    fn a_long_title_shrinks_to_fit_and_a_spine_title_runs_down() {
+        let style = TextStyle::new(30.0, INK, PAPER);
+        let long = Texture::text("The Origin of Species by Means of Natural Selection", &style, 160, 40).unwrap();
+        let ((u0, u1), _) = extent(&ink(&long));
+        assert!(u0 >= 2 && u1 <= 157, "ink in the margin: columns {u0}…{u1}");
+        assert!(u1 - u0 > 140, "not the whole line: {u0}…{u1}");
+        // Down a spine: the line runs along v, the letters' tops towards u = 1.
+        let spine = Texture::text("Dune", &style.with_direction(TextDirection::TopToBottom), 40, 200).unwrap();
+        let ((u0, u1), (v0, v1)) = extent(&ink(&spine));
+        assert!(v1 - v0 > 3 * (u1 - u0), "columns {u0}…{u1}, rows {v0}…{v1}");
+        // It is the horizontal texture turned clockwise, texel for texel.
+        let flat = Texture::text("Dune", &style, 200, 40).unwrap();
+        for (u, v) in ink(&flat) {
+            let turned = 3 * (u * 40 + (39 - v)) as usize;
+            assert!(spine.rgb()[turned] < 128, "({u}, {v})");
+        }
+    }
+
+    #[test]
+    fn a_titled_spine_shows_in_the_rendered_image() {
+        let mut scene = Scene::new();
+        flat_light(&mut scene);
+        let style = TextStyle::new(20.0, [250, 250, 250], [120, 20, 20]).with_direction(TextDirection::TopToBottom);
+        let title = scene.add_texture(Texture::text("Kidnapped", &style, 24, 150).unwrap());
+        // A book 4 cm thick, 25 cm tall, standing, its spine (−Y) towards a camera 40 cm away.
+        let book = scene.add_mesh(Mesh::cuboid([0.02, 0.1, 0.125]).unwrap());
+        let material = Material::colour([200, 200, 180]).with_face(CuboidFace::NegY.tag(), Surface::Texture(title));
+        scene.add_item(book, Isometry3::identity(), material, 1).unwrap();
+        let camera =
+            Camera::look_at(intrinsics(), 0.05, 5.0, Point3::new(0.0, -0.5, 0.0), Point3::origin(), Vector3::z())
+                .unwrap();
+        let (image, _) = render(&scene, &camera);
+        let letters = image.rgb.chunks(3).filter(|c| c[0] > 200 && c[1] > 200 && c[2] > 200).count();
+        let spine = image.rgb.chunks(3).filter(|c| *c == [120, 20, 20]).count();
+        assert!(letters > 150 && spine > 1000, "{letters} letter pixels, {spine} spine pixels");
+    }
+
+    #[test]
+    fn bad_text_input_is_refused() {
+        let msg = |e: RenderError| e.to_string();
+        assert_eq!(
+            msg(Texture::text("x", &TextStyle::new(0.0, INK, PAPER), 10, 10).unwrap_err()),
+            "text: font_px must be finite and positive, got 0"
+        );
+        assert_eq!(
+            msg(Texture::text("x", &TextStyle::new(10.0, INK, PAPER), 0, 10).unwrap_err()),
+            "texture: 0×10 RGB needs 0 bytes and non-zero sides, got 0 bytes"
+        );
+        assert!(msg(Font::from_ttf(b"not a font".to_vec()).unwrap_err()).starts_with("font: "));
+    }
 }
