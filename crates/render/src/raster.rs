@@ -1,6 +1,8 @@
 //! The rasterizer: per item, vertices into the camera frame and lit; per triangle, back-face
 //! culling, clipping in the camera frame (the near plane and a guard band around the image), then
-//! a bounding-box walk with incremental integer edge functions.
+//! a walk of the bounding box's rows with incremental integer edge functions, each row's covered
+//! span solved from them exactly (no test of the pixels outside it). Items are drawn nearest first,
+//! so hidden surfaces mostly fail the depth test before they are shaded.
 //!
 //! Why integers: vertices are snapped to 1/256 px and edge functions are evaluated exactly in
 //! `i64`, so two triangles that share an edge compute the same value there with opposite signs,
@@ -52,6 +54,8 @@ pub struct RenderStats {
 pub struct Renderer {
     cam_verts: Vec<[f32; 3]>,
     vert_light: Vec<f32>,
+    /// Drawing order of the items that survive culling: (nearest depth of the bounding sphere, index).
+    order: Vec<(f64, usize)>,
     stats: RenderStats,
 }
 
@@ -177,18 +181,28 @@ impl Renderer {
         let camera_from_world = camera.world_from_camera.inverse();
         let light_world = scene.lighting().towards_light.normalize();
         let (ambient, diffuse) = (scene.lighting().ambient as f32, scene.lighting().diffuse as f32);
-        for item in scene.items.iter().filter(|i| i.visible) {
+        // Cull whole items by their bounding spheres, then draw the rest nearest first: hidden
+        // surfaces then fail the depth test instead of being shaded and overwritten. Ties in
+        // distance keep the scene's order, so the order (and every byte) is deterministic.
+        self.order.clear();
+        for (index, item) in scene.items.iter().enumerate().filter(|(_, i)| i.visible) {
             let mesh = &scene.meshes[item.mesh.0];
-            let camera_from_item = camera_from_world * item.world_from_item;
             let (centre, radius) = mesh.bounds();
-            let c = camera_from_item * Point3::from(Vector3::from(centre).cast::<f64>());
+            let c = camera_from_world * item.world_from_item * Point3::from(Vector3::from(centre).cast::<f64>());
             let r = f64::from(radius);
             let outside =
                 c.z + r < camera.near_m || c.z - r > camera.far_m || sides.iter().any(|n| n.dot(&c.coords) < -r);
             if outside || mesh.triangles().is_empty() {
                 target.stats.items_culled += 1;
-                continue;
+            } else {
+                self.order.push((c.z - r, index));
             }
+        }
+        self.order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        for &(_, index) in &self.order {
+            let item = &scene.items[index];
+            let mesh = &scene.meshes[item.mesh.0];
+            let camera_from_item = camera_from_world * item.world_from_item;
             target.stats.items_drawn += 1;
             target.stats.triangles_in += mesh.triangles().len() as u64;
             let rot: Matrix3<f32> = camera_from_item.rotation.to_rotation_matrix().into_inner().cast();
@@ -368,21 +382,41 @@ impl Target<'_> {
         let (ua, ub, uc) = (a.uv[0] * aw, vb.uv[0] * bw, vc.uv[0] * cw);
         let (va, vbv, vcv) = (a.uv[1] * aw, vb.uv[1] * bw, vc.uv[1] * cw);
         let (mut covered, mut written) = (0u64, 0u64);
+        let edges = [(e0_dx, t0), (e1_dx, t1), (e2_dx, t2)];
         for y in y0..=y1 {
-            let (mut e0, mut e1, mut e2) = (r0, r1, r2);
-            let row = y as usize * width;
-            for x in x0..=x1 {
-                if ((e0 - t0) | (e1 - t1) | (e2 - t2)) >= 0 {
-                    covered += 1;
+            // The row's covered span, solved exactly from the three edge functions (each linear in
+            // x): the same pixels a test of every pixel would find, without walking the others.
+            let (mut xs, mut xe) = (x0, x1);
+            for (&(step, t), e) in edges.iter().zip([r0, r1, r2]) {
+                if step > 0 {
+                    // e + step·k ≥ t  ⇔  k ≥ ⌈(t − e) / step⌉.
+                    xs = xs.max(x0 - (e - t).div_euclid(step));
+                } else if step < 0 {
+                    // e + step·k ≥ t  ⇔  k ≤ ⌊(e − t) / −step⌋.
+                    xe = xe.min(x0 + (e - t).div_euclid(-step));
+                } else if e < t {
+                    xe = xs - 1;
+                }
+            }
+            if xs <= xe {
+                let k = xs - x0;
+                let (mut e0, mut e1) = (r0 + e0_dx * k, r1 + e1_dx * k);
+                let (first, last) = (y as usize * width + xs as usize, y as usize * width + xe as usize);
+                covered += (last - first + 1) as u64;
+                let depth = &mut self.winv[first..=last];
+                let ids = &mut self.ids[first..=last];
+                let rgb = &mut self.rgb[3 * first..3 * last + 3];
+                for ((d, id_out), rgb_out) in depth.iter_mut().zip(ids.iter_mut()).zip(rgb.chunks_exact_mut(3)) {
                     let (l0, l1) = (e0 as f32 * inv_area, e1 as f32 * inv_area);
+                    e0 += e0_dx;
+                    e1 += e1_dx;
                     let l2 = 1.0 - l0 - l1;
                     let w = l0 * aw + l1 * bw + l2 * cw;
-                    let i = row + x as usize;
-                    if w > self.winv[i] && w >= w_far {
+                    if w > *d && w >= w_far {
                         written += 1;
-                        self.winv[i] = w;
-                        self.ids[i] = id;
-                        let rgb = match paint {
+                        *d = w;
+                        *id_out = id;
+                        let colour = match paint {
                             Paint::Flat(rgb) => rgb,
                             Paint::Lit(rgb) => shade_rgb(rgb, (l0 * la + l1 * lb + l2 * lc) / w),
                             Paint::Textured(tex) => {
@@ -392,12 +426,9 @@ impl Target<'_> {
                                 shade_rgb(tex.sample(u, v), (l0 * la + l1 * lb + l2 * lc) * z)
                             }
                         };
-                        self.rgb[3 * i..3 * i + 3].copy_from_slice(&rgb);
+                        rgb_out.copy_from_slice(&colour);
                     }
                 }
-                e0 += e0_dx;
-                e1 += e1_dx;
-                e2 += e2_dx;
             }
             r0 += e0_dy;
             r1 += e1_dy;
