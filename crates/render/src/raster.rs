@@ -259,6 +259,41 @@ impl Renderer {
     }
 }
 
+/// Sutherland–Hodgman: the triangle cut by each plane whose bit is set in `planes_hit`; the
+/// polygon (up to 3 + 5 vertices, one more per plane) and its vertex count (< 3: nothing left).
+fn clip_polygon(verts: &[ClipVertex; 3], planes_hit: u8, clip: &[Plane; 5]) -> ([ClipVertex; 9], usize) {
+    let mut poly = [ClipVertex::default(); 9];
+    let mut next = [ClipVertex::default(); 9];
+    poly[..3].copy_from_slice(verts);
+    let mut n = 3;
+    for (k, plane) in clip.iter().enumerate() {
+        if planes_hit & (1 << k) == 0 {
+            continue;
+        }
+        let mut m = 0;
+        for i in 0..n {
+            let (a, b) = (&poly[i], &poly[(i + 1) % n]);
+            let (da, db) = (plane.dist(&a.p), plane.dist(&b.p));
+            if da >= 0.0 {
+                next[m] = *a;
+                m += 1;
+            }
+            if (da >= 0.0) != (db >= 0.0) {
+                // From the inside vertex, so a neighbour sharing this edge cuts it at the same point.
+                let (inside, outside, di, dout) = if da >= 0.0 { (a, b, da, db) } else { (b, a, db, da) };
+                next[m] = ClipVertex::lerp(inside, outside, di / (di - dout));
+                m += 1;
+            }
+        }
+        std::mem::swap(&mut poly, &mut next);
+        n = m;
+        if n < 3 {
+            return (poly, 0);
+        }
+    }
+    (poly, n)
+}
+
 fn shade_rgb(rgb: Rgb, light: f32) -> Rgb {
     // `as u8` saturates, so over-bright light clamps at 255.
     rgb.map(|c| (f32::from(c) * light + 0.5) as u8)
@@ -287,37 +322,8 @@ impl Target<'_> {
             return;
         }
         self.stats.triangles_clipped += 1;
-        let mut poly = [ClipVertex::default(); 9];
-        let mut next = [ClipVertex::default(); 9];
-        poly[..3].copy_from_slice(verts);
-        let mut n = 3;
-        for k in 0..5 {
-            if (codes[0] | codes[1] | codes[2]) & (1 << k) == 0 {
-                continue;
-            }
-            let plane = self.clip[k];
-            let mut m = 0;
-            for i in 0..n {
-                let (a, b) = (&poly[i], &poly[(i + 1) % n]);
-                let (da, db) = (plane.dist(&a.p), plane.dist(&b.p));
-                if da >= 0.0 {
-                    next[m] = *a;
-                    m += 1;
-                }
-                if (da >= 0.0) != (db >= 0.0) {
-                    // From the inside vertex, so a neighbour sharing this edge cuts it at the same point.
-                    let (inside, outside, di, dout) = if da >= 0.0 { (a, b, da, db) } else { (b, a, db, da) };
-                    next[m] = ClipVertex::lerp(inside, outside, di / (di - dout));
-                    m += 1;
-                }
-            }
-            std::mem::swap(&mut poly, &mut next);
-            n = m;
-            if n < 3 {
-                return;
-            }
-        }
-        for i in 1..n - 1 {
+        let (poly, n) = clip_polygon(verts, codes[0] | codes[1] | codes[2], &self.clip);
+        for i in 1..n.saturating_sub(1) {
             self.raster(&poly[0], &poly[i], &poly[i + 1], paint, id);
         }
     }
@@ -436,5 +442,44 @@ impl Target<'_> {
         }
         self.stats.fragments_covered += covered;
         self.stats.fragments_written += written;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn vertex(p: [f32; 3]) -> ClipVertex {
+        ClipVertex { p, light: 1.0, uv: [p[0], p[1]] }
+    }
+
+    /// Two triangles sharing an edge that crosses the near plane, the edge walked in opposite
+    /// directions (as neighbours in a mesh do): the vertex that cutting makes on it is the same
+    /// to the bit in both, so their rasterized edges meet without a crack.
+    #[test]
+    fn neighbours_cut_a_shared_edge_at_the_same_point() {
+        let near = [
+            Plane { n: [0.0, 0.0, 1.0], d: -0.1 },
+            Plane { n: [0.0; 3], d: 1.0 },
+            Plane { n: [0.0; 3], d: 1.0 },
+            Plane { n: [0.0; 3], d: 1.0 },
+            Plane { n: [0.0; 3], d: 1.0 },
+        ];
+        for k in 0..200 {
+            let f = k as f32 * 0.0137;
+            // The shared edge: p (in front, z > near) to q (behind the near plane).
+            let p = [0.3 + f, -0.2 + 0.5 * f, 1.7 + 0.31 * f];
+            let q = [-0.4 - 0.2 * f, 0.6 - f, -0.9 - 0.05 * f];
+            let (left, right) = ([-1.0, 0.3 * f, 2.0], [1.5, -0.7, 1.3 + f]);
+            let first = clip_polygon(&[vertex(p), vertex(q), vertex(left)], 1, &near);
+            let second = clip_polygon(&[vertex(q), vertex(p), vertex(right)], 1, &near);
+            // The vertices the cut made (on the near plane), as bits.
+            let made = |(poly, n): ([ClipVertex; 9], usize)| -> Vec<[u32; 3]> {
+                poly[..n].iter().filter(|v| (v.p[2] - 0.1).abs() < 1e-6).map(|v| v.p.map(f32::to_bits)).collect()
+            };
+            let (a, b) = (made(first), made(second));
+            // Each polygon has two vertices on the near plane; exactly one is on the shared edge, and both polygons have it.
+            assert!(a.iter().any(|v| b.contains(v)), "case {k}: {a:?} vs {b:?}");
+        }
     }
 }
