@@ -13,7 +13,7 @@
 //! - **Frames** ([`RgbdImage`]): RGB8, depth in metres along the optical axis (`f32`, 0 = no
 //!   return, [`NO_RETURN`]), object ids (0 = background); PNGs (`rgb8`, `16UC1` millimetres),
 //!   back-projection and point clouds.
-//! - **Text** (feature `text`, on by default): [`Texture::text`] draws a title in a real font
+//! - **Text** (feature `text`, on by default): `Texture::text` draws a title in a real font
 //!   (DejaVu Sans, shipped in the crate) for a book's spine or cover.
 //!
 //! The rasterizer ([`Renderer`]) culls back faces, clips at the near plane in the camera frame
