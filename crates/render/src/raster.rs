@@ -54,7 +54,7 @@ pub struct RenderStats {
 pub struct Renderer {
     cam_verts: Vec<[f32; 3]>,
     vert_light: Vec<f32>,
-    /// Drawing order of the items that survive culling: (nearest depth of the bounding sphere, index).
+    /// Drawing order of the items that survive culling: (depth of the bounding sphere's centre, index).
     order: Vec<(f64, usize)>,
     stats: RenderStats,
 }
@@ -181,7 +181,8 @@ impl Renderer {
         let camera_from_world = camera.world_from_camera.inverse();
         let light_world = scene.lighting().towards_light.normalize();
         let (ambient, diffuse) = (scene.lighting().ambient as f32, scene.lighting().diffuse as f32);
-        // Cull whole items by their bounding spheres, then draw the rest nearest first: hidden
+        // Cull whole items by their bounding spheres, then draw the rest nearest centre first (a
+        // large board behind small books has its near side close but its centre far): hidden
         // surfaces then fail the depth test instead of being shaded and overwritten. Ties in
         // distance keep the scene's order, so the order (and every byte) is deterministic.
         self.order.clear();
@@ -195,7 +196,7 @@ impl Renderer {
             if outside || mesh.triangles().is_empty() {
                 target.stats.items_culled += 1;
             } else {
-                self.order.push((c.z - r, index));
+                self.order.push((c.z, index));
             }
         }
         self.order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
