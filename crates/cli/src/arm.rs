@@ -90,7 +90,7 @@ pub enum ArmCommand {
         json: bool,
     },
     /// Step an arm world with the arm holding still and print its trajectory hash (the same
-    /// seed gives the same hash), bodies and speed.
+    /// seed gives the same hash), bodies and speed; optionally its cameras' images.
     World {
         /// Scenario YAML of the arm world (default: the bundled bookshelf).
         #[arg(long)]
@@ -101,6 +101,10 @@ pub enum ArmCommand {
         /// Seconds of simulated time.
         #[arg(long, default_value_t = 2.0)]
         seconds: f64,
+        /// Write the overhead and the wrist camera's last frame, each as a PNG (RGB, and depth in
+        /// 16-bit millimetres), into this folder.
+        #[arg(long)]
+        png: Option<PathBuf>,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
@@ -118,8 +122,8 @@ pub fn run(command: ArmCommand) -> anyhow::Result<()> {
         }
         ArmCommand::Bench { quick, seed, json } => crate::arm_world::bench(quick, seed, json),
         ArmCommand::Check { seed, json } => crate::arm_world::check(seed, json),
-        ArmCommand::World { world, seed, seconds, json } => {
-            crate::arm_world::world(world.as_deref(), seed, seconds, json)
+        ArmCommand::World { world, seed, seconds, png, json } => {
+            crate::arm_world::world(world.as_deref(), seed, seconds, png.as_deref(), json)
         }
     }
 }

@@ -260,6 +260,7 @@ pub fn bench(quick: bool, seed: u64, json: bool) -> anyhow::Result<()> {
             "pick_place_mean_sim_s": "<= 20 (seed: < 60)",
             "safety_violations": 0,
             "physics_real_time_factor": ">= 20 with 40 books on one core",
+            "render_median_ms": "<= 5 per 320x240 RGB-D frame",
         }),
         report,
     };
@@ -346,6 +347,7 @@ pub fn check(seed: u64, json: bool) -> anyhow::Result<()> {
 
 #[derive(Serialize)]
 struct WorldOutput {
+    images: Vec<String>,
     world: String,
     seed: u64,
     steps: u64,
@@ -356,7 +358,7 @@ struct WorldOutput {
 }
 
 /// `ferrobot arm world`.
-pub fn world(path: Option<&Path>, seed: u64, seconds: f64, json: bool) -> anyhow::Result<()> {
+pub fn world(path: Option<&Path>, seed: u64, seconds: f64, png: Option<&Path>, json: bool) -> anyhow::Result<()> {
     anyhow::ensure!(
         seconds.is_finite() && seconds > 0.0 && seconds <= 3600.0,
         "--seconds: must be in (0, 3600], got {seconds}"
@@ -366,9 +368,25 @@ pub fn world(path: Option<&Path>, seed: u64, seconds: f64, json: bool) -> anyhow
     let start = Instant::now();
     w.run(steps);
     let wall = start.elapsed().as_secs_f64();
+    let mut images = Vec::new();
+    if let Some(dir) = png {
+        use ferrobot_sim3d::camera::{CameraName, Cameras};
+        std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create the folder", dir.display()))?;
+        let mut cameras = Cameras::new(&w, 320, 240)?;
+        for (name, camera) in [("overhead", CameraName::Overhead), ("wrist", CameraName::Wrist)] {
+            let frame = cameras.render(&w, camera)?;
+            for (kind, bytes) in [("rgb", frame.rgb_png()), ("depth", frame.depth_png_mm16())] {
+                let bytes = bytes.map_err(|e| anyhow::anyhow!("{e}"))?;
+                let file = dir.join(format!("{name}_{kind}.png"));
+                std::fs::write(&file, bytes).with_context(|| format!("{}: cannot write", file.display()))?;
+                images.push(file.display().to_string());
+            }
+        }
+    }
     emit(
         json,
         &WorldOutput {
+            images,
             world: w.spec().name.clone(),
             seed,
             steps,

@@ -46,6 +46,16 @@ pub enum BenchCommand {
         json: bool,
     },
     /// Incremental D* Lite against fresh A* while cells on the path close.
+    /// The CPU rasterizer on the shelf scene (a table, a 3-shelf bookcase, 40 titled books, an
+    /// 8-link arm): ms per RGB-D frame from an overhead and a wrist camera.
+    Render {
+        /// Frames timed per camera.
+        #[arg(long, default_value_t = 200)]
+        frames: usize,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
     Replan {
         /// The map (a MovingAI .map file).
         #[arg(long)]
@@ -73,6 +83,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     match args.command.unwrap_or(BenchCommand::List { json: false }) {
         BenchCommand::List { json } => list(json),
         BenchCommand::Grid { map, scen, rounds, json } => bench_grid(map, scen, rounds, json),
+        BenchCommand::Render { frames, json } => bench_render(frames, json),
         BenchCommand::Replan { map, seed, pairs, replans, rounds, json } => {
             bench_replan(map, seed, pairs, replans, rounds, json)
         }
@@ -93,7 +104,7 @@ pub struct Benchmark {
 
 /// Every benchmark of the CLI. `ferrobot bench <name> …` for one with an area runs
 /// `ferrobot <area> bench …` with the same flags.
-pub const BENCHMARKS: [Benchmark; 13] = [
+pub const BENCHMARKS: [Benchmark; 14] = [
     Benchmark {
         name: "grid",
         area: None,
@@ -103,6 +114,11 @@ pub const BENCHMARKS: [Benchmark; 13] = [
         name: "replan",
         area: None,
         description: "incremental D* Lite against fresh A* while cells on the path close",
+    },
+    Benchmark {
+        name: "render",
+        area: None,
+        description: "the CPU RGB-D rasterizer on the shelf scene: ms per 320×240 frame from an overhead and a wrist camera",
     },
     Benchmark {
         name: "sample",
@@ -545,4 +561,20 @@ fn bench_replan(
             machine: MachineInfo::read(),
         },
     )
+}
+
+#[derive(Serialize)]
+struct RenderBenchOutput {
+    benchmark: &'static str,
+    machine: MachineInfo,
+    #[serde(flatten)]
+    report: ferrobot_render::BenchReport,
+}
+
+/// `ferrobot bench render`.
+fn bench_render(frames: usize, json: bool) -> anyhow::Result<()> {
+    anyhow::ensure!((1..=100_000).contains(&frames), "--frames: must be 1–100000, got {frames}");
+    let config = ferrobot_render::BenchConfig { frames, ..Default::default() };
+    let report = ferrobot_render::run_bench(&config).map_err(|e| anyhow::anyhow!("{e}"))?;
+    emit(json, &RenderBenchOutput { benchmark: "render", machine: MachineInfo::read(), report })
 }

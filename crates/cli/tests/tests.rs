@@ -177,7 +177,7 @@ fn bench_lists_every_benchmark_and_each_name_runs() {
         };
         assert!(String::from_utf8_lossy(&help.stdout).contains(&usage), "bench {name} --help lacks `{usage}`");
     }
-    assert_eq!(listing["benchmarks"][7]["area_command"], "ferrobot swarm bench");
+    assert_eq!(listing["benchmarks"][8]["area_command"], "ferrobot swarm bench");
     // `ferrobot bench` alone and `ferrobot bench --help` show the same catalogue for people.
     let bare = ferrobot(&["bench"]);
     assert!(bare.status.success());

@@ -140,6 +140,8 @@ pub struct ArmBenchReport {
     pub physics_real_time_factor: f64,
     /// Bodies in that world.
     pub physics_bodies: usize,
+    /// A 320 × 240 RGB-D frame of that world, median over the run (ms): overhead, wrist.
+    pub render_median_ms: [f64; 2],
 }
 
 /// The categories: (name, kind, size).
@@ -321,7 +323,7 @@ pub fn run_arm_bench(settings: &ArmBenchSettings, mut progress: impl FnMut(&str)
 
     // Physics speed with 40 books.
     progress("physics speed");
-    let (physics_real_time_factor, physics_bodies) = physics_speed(settings)?;
+    let (physics_real_time_factor, physics_bodies, render_median_ms) = physics_speed(settings)?;
 
     Ok(ArmBenchReport {
         settings: settings.clone(),
@@ -335,6 +337,7 @@ pub fn run_arm_bench(settings: &ArmBenchSettings, mut progress: impl FnMut(&str)
         audited_steps: tally.steps,
         physics_real_time_factor,
         physics_bodies,
+        render_median_ms,
     })
 }
 
@@ -388,8 +391,9 @@ fn planning_row(settings: &ArmBenchSettings) -> Result<PlanningRow> {
 }
 
 /// The bookshelf with 40 books (30 more standing on the boards), stepped with the arm moving:
-/// simulated seconds per wall second.
-fn physics_speed(settings: &ArmBenchSettings) -> Result<(f64, usize)> {
+/// simulated seconds per wall second; then both cameras rendered every 0.1 s of a second run
+/// (median ms per 320 × 240 RGB-D frame).
+fn physics_speed(settings: &ArmBenchSettings) -> Result<(f64, usize, [f64; 2])> {
     let mut s = spec::bookshelf();
     let mut rng = ferrobot_core::seeded_stream(settings.seed, 0x40);
     // Free stretches of each board (x from, x to), clear of the bundled world's books.
@@ -431,5 +435,27 @@ fn physics_speed(settings: &ArmBenchSettings) -> Result<(f64, usize)> {
         world.step();
     }
     let wall = start.elapsed().as_secs_f64();
-    Ok((settings.physics_seconds / wall.max(1e-9), bodies))
+    let mut cameras = crate::camera::Cameras::new(&world, 320, 240)?;
+    let mut times = [Vec::new(), Vec::new()];
+    for k in 0..steps {
+        let mut q = home;
+        q[0] += 0.3 * (k as f64 * world.dt_s()).sin();
+        world.command_joints(crate::JointCommand { position: q, velocity: [0.0; 6] });
+        world.step();
+        if k % 50 == 0 {
+            for (c, name) in
+                [crate::camera::CameraName::Overhead, crate::camera::CameraName::Wrist].into_iter().enumerate()
+            {
+                let t = Instant::now();
+                cameras.render(&world, name)?;
+                times[c].push(t.elapsed().as_secs_f64() * 1000.0);
+            }
+        }
+    }
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(0.0)
+    };
+    let render = [median(&mut times[0]), median(&mut times[1])];
+    Ok((settings.physics_seconds / wall.max(1e-9), bodies, render))
 }

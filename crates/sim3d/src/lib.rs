@@ -11,6 +11,7 @@
 //! ```
 
 pub mod bench;
+pub mod camera;
 pub mod checks;
 pub mod control;
 mod convert;

@@ -908,6 +908,11 @@ impl ArmWorld {
             .collect()
     }
 
+    /// Every collider's handle and what it belongs to.
+    pub(crate) fn part_handles(&self) -> Vec<(ColliderHandle, Part)> {
+        self.parts.clone()
+    }
+
     /// Every collider and what it belongs to.
     pub fn parts(&self) -> impl Iterator<Item = (&Part, &Collider)> {
         self.parts.iter().filter_map(|(h, p)| self.phys.colliders.get(*h).map(|c| (p, c)))

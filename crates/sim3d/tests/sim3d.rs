@@ -196,3 +196,39 @@ fn world_errors_name_the_file_line_and_field() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn the_cameras_see_the_world_where_the_physics_has_it() {
+    use ferrobot_sim3d::camera::{CameraName, Cameras};
+    let mut w = ArmWorld::bookshelf(1).unwrap();
+    w.run(50);
+    let mut cams = Cameras::new(&w, 320, 240).unwrap();
+    let frame = cams.render(&w, CameraName::Overhead).unwrap();
+    let camera = cams.camera(&w, CameraName::Overhead).unwrap();
+    // Each table object shows at the pixel its top centre projects to, at that depth.
+    for name in ["red book", "green book", "yellow box"] {
+        let i = w.object_index(name).unwrap();
+        let p = w.object_pose(i).translation.vector;
+        let top = nalgebra::Point3::new(p.x, p.y, p.z + w.objects()[i].half_extents[2]);
+        let (u, v) = camera.project_world(&top).unwrap();
+        let (u, v) = (u.round() as u32, v.round() as u32);
+        assert_eq!(frame.id(u, v), Some(i as u32 + 1), "{name} at ({u}, {v})");
+        let seen = frame.back_project(u, v).map(|q| camera.world_from_camera * q).unwrap();
+        assert!((seen.z - top.z).abs() < 0.005, "{name}: depth puts its top at {} m, not {}", seen.z, top.z);
+    }
+    // Same world, same bytes.
+    let again = cams.render(&w, CameraName::Overhead).unwrap();
+    assert_eq!(frame.content_hash(), again.content_hash());
+    // The wrist camera, with the arm over the red book, sees it ahead.
+    let i = w.object_index("red book").unwrap();
+    let p = w.object_pose(i).translation.vector;
+    let q = ferrobot_sim3d::control::solve_ik(&w, &top_down(p.x, p.y, p.z + 0.25, 0.0), &w.joint_positions()).unwrap();
+    w.set_joint_positions(&q);
+    w.run(20);
+    let wrist = cams.render(&w, CameraName::Wrist).unwrap();
+    let seen = (0..240)
+        .flat_map(|v| (0..320).map(move |u| (u, v)))
+        .filter(|&(u, v)| wrist.id(u, v) == Some(i as u32 + 1))
+        .count();
+    assert!(seen > 2000, "the wrist camera sees {seen} pixels of the red book");
+}

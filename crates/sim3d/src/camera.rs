@@ -1,0 +1,180 @@
+//! The arm world's cameras: a fixed overhead RGB-D camera over the table and shelf, and a wrist
+//! camera on the flange looking along the tool, rendered on the CPU by `ferrobot-render` from
+//! the physics' own shapes and poses. Books carry their colour on the covers and their title down
+//! the spine (DejaVu Sans); every pixel knows which object it shows (object index + 1; fixtures
+//! from 1000, the arm from 2000).
+
+use ::nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use ferrobot_render::{
+    Camera, CuboidFace, Intrinsics, ItemId, Material, Mesh, Renderer, RgbdImage, Scene, Surface, TextDirection,
+    TextStyle, Texture,
+};
+use rapier3d::prelude::*;
+
+use crate::convert::from_pose;
+use crate::error::{Result, Sim3dError};
+use crate::spec::ObjectKind;
+use crate::world::{ArmWorld, Part};
+
+/// Object ids of fixtures start here.
+pub const FIXTURE_ID: u32 = 1000;
+/// Object ids of the arm's links, palm and pads start here.
+pub const ARM_ID: u32 = 2000;
+
+/// Which camera.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CameraName {
+    /// Fixed, 1.6 m above the table, looking down over the table and the shelf.
+    Overhead,
+    /// On the flange beside the palm, looking along the tool axis.
+    Wrist,
+}
+
+fn render_err(e: ferrobot_render::RenderError) -> Sim3dError {
+    Sim3dError::Refused { what: "render".into(), reason: e.to_string() }
+}
+
+/// The two cameras and the scene they render, kept in step with a world.
+pub struct Cameras {
+    scene: Scene,
+    /// (collider handle, item, the mesh's pose in the collider's frame).
+    items: Vec<(ColliderHandle, ItemId, Isometry3<f64>)>,
+    renderer: Renderer,
+    intrinsics: Intrinsics,
+    overhead: Camera,
+    /// The wrist camera's pose in the flange frame.
+    flange_from_wrist: Isometry3<f64>,
+}
+
+fn material_for(part: &Part, world: &ArmWorld, scene: &mut Scene) -> Result<(Material, u32)> {
+    Ok(match part {
+        Part::Fixture(name) => {
+            let colour = match name.as_str() {
+                "floor" => [110, 110, 115],
+                "table" => [160, 120, 80],
+                "pedestal" => [60, 60, 65],
+                _ => [125, 90, 60],
+            };
+            (Material::colour(colour), FIXTURE_ID)
+        }
+        Part::Link(_) => (Material::colour([185, 195, 205]), ARM_ID),
+        Part::Palm => (Material::colour([50, 50, 55]), ARM_ID + 10),
+        Part::Pad(i) => (Material::colour([25, 25, 25]), ARM_ID + 11 + *i as u32),
+        Part::Object(i) => {
+            let o = &world.objects()[*i];
+            let id = *i as u32 + 1;
+            if o.spec.kind != ObjectKind::Book {
+                return Ok((Material::colour(o.colour), id));
+            }
+            let cover = o.colour;
+            let pages = [235, 228, 205];
+            // The spine: the −y face standing on a shelf, the −x face lying on the table.
+            let (spine_face, side_faces) = if o.half_extents[2] > o.half_extents[0] {
+                (CuboidFace::NegY, [CuboidFace::PosX, CuboidFace::NegX])
+            } else {
+                (CuboidFace::NegX, [CuboidFace::PosZ, CuboidFace::NegZ])
+            };
+            let spine = match &o.spec.title {
+                Some(title) => {
+                    let thickness = o.spec.size_m[0];
+                    let height = o.spec.size_m[2];
+                    let (tw, th) = (((thickness * 600.0) as u32).max(8), ((height * 600.0) as u32).max(8));
+                    let light = u32::from(cover[0]) * 3 + u32::from(cover[1]) * 6 + u32::from(cover[2]) > 1280;
+                    let ink = if light { [25, 25, 30] } else { [240, 232, 200] };
+                    let style = TextStyle::new(tw as f32 * 0.8, ink, cover).with_direction(TextDirection::TopToBottom);
+                    Surface::Texture(scene.add_texture(Texture::text(title, &style, tw, th).map_err(render_err)?))
+                }
+                None => Surface::Colour(cover),
+            };
+            let mut m = Material::colour(pages).with_face(spine_face.tag(), spine);
+            for f in side_faces {
+                m = m.with_face(f.tag(), Surface::Colour(cover));
+            }
+            (m, id)
+        }
+    })
+}
+
+/// A render mesh for a collider's shape and the mesh's pose in the collider's frame.
+fn mesh_for(shape: &dyn rapier3d::parry::shape::Shape) -> Option<(Mesh, Isometry3<f64>)> {
+    if let Some(c) = shape.as_cuboid() {
+        let h = c.half_extents;
+        return Mesh::cuboid([h.x as f64, h.y as f64, h.z as f64]).ok().map(|m| (m, Isometry3::identity()));
+    }
+    if let Some(c) = shape.as_cylinder() {
+        // rapier's cylinders stand on y, the renderer's on z.
+        let to_y = Isometry3::rotation(Vector3::x() * -std::f64::consts::FRAC_PI_2);
+        return Mesh::cylinder(c.radius as f64, c.half_height as f64, 24).ok().map(|m| (m, to_y));
+    }
+    if let Some(c) = shape.as_capsule() {
+        let (a, b) = (c.segment.a, c.segment.b);
+        let (a, b) = (Point3::new(a.x as f64, a.y as f64, a.z as f64), Point3::new(b.x as f64, b.y as f64, b.z as f64));
+        let axis = b - a;
+        let length = axis.norm();
+        let rot = UnitQuaternion::rotation_between(&Vector3::z(), &axis).unwrap_or_else(UnitQuaternion::identity);
+        let mid = Translation3::from(::nalgebra::center(&a, &b).coords);
+        // The capsule's body; its rounded ends are left flat (a few pixels at 320×240).
+        return Mesh::cylinder(c.radius as f64, (length / 2.0 + c.radius as f64 * 0.5).max(0.005), 16)
+            .ok()
+            .map(|m| (m, Isometry3::from_parts(mid, rot)));
+    }
+    None
+}
+
+impl Cameras {
+    /// The cameras of `world` at `width` × `height` pixels (the 320 × 240 by default).
+    pub fn new(world: &ArmWorld, width: u32, height: u32) -> Result<Cameras> {
+        let intrinsics = Intrinsics::from_hfov(width, height, 70.0).map_err(render_err)?;
+        let t = &world.spec().table;
+        let s = &world.spec().shelf;
+        let look =
+            Point3::new(0.5 * (t.center_xy[0] + s.center_xy[0]), 0.5 * (t.center_xy[1] + s.center_xy[1]), t.height_m);
+        let eye = Point3::new(look.x, look.y - 0.3, t.height_m + 1.6);
+        let overhead = Camera::look_at(intrinsics, 0.05, 6.0, eye, look, Vector3::x()).map_err(render_err)?;
+        // Beside the palm (6 cm off the tool axis along the flange's z), looking along the tool:
+        // optical z = flange x, optical x = flange −y, optical y = z × x.
+        let z = Vector3::x();
+        let x = -Vector3::y();
+        let y = z.cross(&x);
+        let r = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, z]));
+        let flange_from_wrist =
+            Isometry3::from_parts(Translation3::new(0.02, 0.0, -0.06), UnitQuaternion::from_rotation_matrix(&r));
+        let mut scene = Scene::new();
+        let mut items = Vec::new();
+        let handles: Vec<(ColliderHandle, Part)> = world.part_handles();
+        for (h, part) in handles {
+            let Some(collider) = world.phys.colliders.get(h) else { continue };
+            if matches!(&part, Part::Fixture(n) if n == "floor") {
+                continue;
+            }
+            let Some((mesh, local)) = mesh_for(collider.shape()) else { continue };
+            let (material, id) = material_for(&part, world, &mut scene)?;
+            let mesh = scene.add_mesh(mesh);
+            let pose = from_pose(collider.position()) * local;
+            let item = scene.add_item(mesh, pose, material, id).map_err(render_err)?;
+            items.push((h, item, local));
+        }
+        Ok(Cameras { scene, items, renderer: Renderer::new(), intrinsics, overhead, flange_from_wrist })
+    }
+
+    /// The camera `name` as it is now (the wrist camera moves with the flange).
+    pub fn camera(&self, world: &ArmWorld, name: CameraName) -> Result<Camera> {
+        Ok(match name {
+            CameraName::Overhead => self.overhead.clone(),
+            CameraName::Wrist => Camera::new(self.intrinsics, 0.02, 4.0, world.flange_pose() * self.flange_from_wrist)
+                .map_err(render_err)?,
+        })
+    }
+
+    /// Renders camera `name` of `world` now.
+    pub fn render(&mut self, world: &ArmWorld, name: CameraName) -> Result<RgbdImage> {
+        for (h, item, local) in &self.items {
+            if let Some(c) = world.phys.colliders.get(*h) {
+                self.scene.set_pose(*item, from_pose(c.position()) * local).map_err(render_err)?;
+            }
+        }
+        let camera = self.camera(world, name)?;
+        self.renderer.render(&self.scene, &camera).map_err(render_err)
+    }
+}
