@@ -91,6 +91,7 @@ pub fn run(command: ServeCommand) -> anyhow::Result<()> {
             body_limit: command.body_limit,
             read_access: ReadAccess::for_address(command.addr, command.public_read),
             recordings,
+            alerts: ferrobot_server::AlertThresholds::default(),
         },
     };
     let (world, seed) = (command.world, command.seed);

@@ -23,7 +23,7 @@
 
   const $ = (id) => document.getElementById(id);
   const el = {
-    canvas: $('world-canvas'), wsStatus: $('ws-status'), simTime: $('sim-time'), banner: $('banner'),
+    canvas: $('world-canvas'), wsStatus: $('ws-status'), simTime: $('sim-time'), banner: $('banner'), alerts: $('alerts'),
     tokenForm: $('token-form'), tokenInput: $('token-input'),
     estopState: $('estop-state'), estopButton: $('estop-button'), estopReset: $('estop-reset'),
     worldName: $('world-name'), fit: $('fit-button'), cursorPos: $('cursor-pos'), robotInfo: $('robot-info'),
@@ -53,6 +53,7 @@
   const app = {
     session: sessionId(),
     token: '',
+    alerts: [],
     world: null,
     state: null,
     tasks: new Map(),
@@ -805,6 +806,7 @@
       loadWorld();
       refreshTasks();
       refreshMetrics();
+      refreshAlerts();
     };
     socket.onmessage = (ev) => handleFrame(ev.data);
     socket.onclose = () => {
@@ -834,6 +836,7 @@
         case 'state': onState(frame); break;
         case 'task': if (frame.task && typeof frame.task === 'object') onTaskFrame(frame.task); break;
         case 'event': onEventFrame(frame); break;
+        case 'alerts': renderAlerts(frame.active); break;
         default: app.ws.unknown += 1;
       }
     } catch (e) {
@@ -1256,6 +1259,22 @@
 
   let metricsTimer = null;
   let metricsInFlight = false;
+  // The monitor's alerts: the server evaluates them and sends the firing set when it changes
+  // (and on connect); the page also asks once per connection.
+  async function refreshAlerts() {
+    const r = await api('GET', '/alerts');
+    if (r.ok && r.data && Array.isArray(r.data.alerts)) renderAlerts(r.data.alerts);
+  }
+
+  function renderAlerts(active) {
+    const list = Array.isArray(active) ? active.filter((a) => a && typeof a === 'object') : [];
+    app.alerts = list;
+    el.alerts.replaceChildren(...list.map((a) => h('li', {
+      'data-testid': 'alert', 'data-name': str(a.name), 'data-robot': str(a.robot),
+    }, h('b', {}, str(a.name)), ' ', str(a.summary))));
+    el.alerts.hidden = list.length === 0;
+  }
+
   async function refreshMetrics() {
     if (metricsInFlight) return;
     metricsInFlight = true;

@@ -146,6 +146,17 @@ pub(crate) fn routes() -> Vec<ApiRoute> {
             .reply(200, Reply::Json("the world", schema_ref("World"))),
         get("/api/v1/metrics/summary", Access::Read, "Task counts, completion rate, task times", summary)
             .reply(200, Reply::Json("summary", schema_ref("Summary"))),
+        get("/api/v1/alerts", Access::Read, "The monitor's alerts firing now, and their thresholds", alerts).reply(
+            200,
+            Reply::Json(
+                "alerts",
+                json!({"type": "object", "properties": {
+                    "alerts": {"type": "array", "items": {"type": "object", "properties": {
+                        "name": {"type": "string"}, "robot": {"type": ["string", "null"]},
+                        "value": {"type": "number"}, "threshold": {"type": "number"}, "summary": {"type": "string"}}}},
+                    "thresholds": {"type": "object"}}}),
+            ),
+        ),
         post("/api/v1/estop", "Latch (true) or reset (false) the emergency stop", estop)
             .body(json!({"type": "object", "additionalProperties": false, "required": ["engaged"], "properties": {"engaged": {"type": "boolean"}}}))
             .reply(
@@ -155,7 +166,7 @@ pub(crate) fn routes() -> Vec<ApiRoute> {
         get(
             WEBSOCKET_PATH,
             Access::Read,
-            "WebSocket: text frames {type: state|task|event}; state ≈10 Hz with poses, LiDAR, paths, objects, estop",
+            "WebSocket: text frames {type: state|task|event|alerts}; state ≈10 Hz with poses, LiDAR, paths, objects, estop; alerts when the firing set changes (and first, when any fire)",
             websocket,
         )
         .parameters(vec![
@@ -669,6 +680,14 @@ async fn estop(State(shared): State<AppState>, JsonBody(body): JsonBody<EStopBod
     Ok(json_response(StatusCode::OK, &json!({"engaged": latch.is_pressed()})))
 }
 
+async fn alerts(State(shared): State<AppState>) -> ApiResult {
+    // Evaluated now, so that the answer reflects what was just measured (a change is also sent
+    // to the WebSocket, as the once-a-second evaluation would).
+    shared.evaluate_alerts();
+    let body = json!({"alerts": shared.metrics.active_alerts(), "thresholds": shared.alert_thresholds});
+    Ok(json_response(StatusCode::OK, &body))
+}
+
 async fn websocket(State(shared): State<AppState>, upgrade: WebSocketUpgrade) -> Response {
     upgrade.on_upgrade(move |socket| stream_frames(shared, socket))
 }
@@ -677,6 +696,11 @@ async fn stream_frames(shared: AppState, mut socket: WebSocket) {
     let mut frames = shared.frames.subscribe();
     let first = shared.snapshot.read().unwrap_or_else(|e| e.into_inner()).state_frame.clone();
     if socket.send(Message::Text(first.as_ref().into())).await.is_err() {
+        return;
+    }
+    if let Some(alerts) = shared.alerts_frame()
+        && socket.send(Message::Text(alerts.as_ref().into())).await.is_err()
+    {
         return;
     }
     loop {

@@ -21,6 +21,8 @@ pub struct ServerConfig {
     pub read_access: ReadAccess,
     /// Where each task's MCAP recording goes; `None` records nothing.
     pub recordings: Option<crate::recording::RecordingConfig>,
+    /// Where the server's own alerts fire (the dashboard's and the WebSocket's `alerts` frames).
+    pub alerts: crate::alerts::AlertThresholds,
 }
 
 /// Who may read the server's state: its world, its robots and its task history.
@@ -54,6 +56,7 @@ impl Default for ServerConfig {
             body_limit: 64 * 1024,
             read_access: ReadAccess::Token,
             recordings: None,
+            alerts: crate::alerts::AlertThresholds::default(),
         }
     }
 }

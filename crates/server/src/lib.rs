@@ -4,7 +4,8 @@
 //! of live state, a durable queue in SQLite or PostgreSQL (`sqlx`, runtime queries, embedded
 //! migrations), one worker thread that runs tasks through `ferrobot-task` on any robot behind ferrobot-core's
 //! robot seam (the simulator by default),
-//! Prometheus metrics at `/metrics`, and the dashboard at `/`.
+//! Prometheus metrics at `/metrics` (with the robot-level signals and alerts of a production
+//! monitor: `deploy/prometheus/alerts.yml`, also evaluated live), and the dashboard at `/`.
 //!
 //! ```
 //! use std::sync::Arc;
@@ -66,7 +67,8 @@
 //!
 //! ## Modules, bottom up
 //! Each module names only modules above it in this list, so each reads knowing only those
-//! (`tests/tests/layers.rs` fails on an import circle): `clock`, `error`, `metrics`,
+//! (`tests/tests/layers.rs` fails on an import circle): `clock`, `error`, `alerts` (the
+//! production monitor's rules and thresholds), `metrics` (the exposition and the monitor's state),
 //! `telemetry` (the world as JSON), `route` (what one route is), `runner` (the traits the
 //! server runs tasks and parses commands through: [`Executor`], [`CommandParser`]); `db` (the
 //! queue); `config`; `session_runner` (those traits on a `ferrobot_task::Session`:
@@ -76,6 +78,7 @@
 //! `launch` (`ferrobot serve`); `client` (`ferrobot client`).
 #![deny(missing_docs)]
 
+mod alerts;
 mod api;
 mod body;
 mod client;
@@ -95,6 +98,7 @@ mod state;
 mod task_worker;
 mod telemetry;
 
+pub use alerts::{AlertThresholds, SUCCESS_WINDOW};
 pub use client::{BenchConfig, BenchReport, SubmitRequest, bench, submit};
 pub use config::{ReadAccess, ServerConfig};
 pub use db::{Backend, Db, FinishedTask, InterruptPolicy, Outcome, Task, TaskStatus};

@@ -95,6 +95,7 @@ impl Server {
             read_access: config.read_access,
             on_interrupt: config.on_interrupt,
             recordings: config.recordings,
+            alert_thresholds: config.alerts,
             running_task: AtomicI64::new(0),
             parser,
             metrics: Metrics::default(),
@@ -116,6 +117,7 @@ impl Server {
             Ok(Err(message)) => return Err(ServerError::World(message)),
             Err(_) => return Err(ServerError::Worker("it ended before the world was built".to_owned())),
         }
+        spawn_monitor(Arc::downgrade(&shared));
         Ok(Server {
             shared,
             worker: Some(worker),
@@ -210,6 +212,25 @@ impl Drop for Server {
         // Signal only: joining here could block the runtime the worker needs to finish.
         self.signal_stop();
     }
+}
+
+/// Samples the process and evaluates the alerts once a second until shutdown, on the runtime
+/// rather than the worker: a worker stuck in a long plan must not stop the monitor. It holds
+/// the state weakly, so that it keeps no database open after the server is gone.
+fn spawn_monitor(shared: std::sync::Weak<Shared>) {
+    tokio::spawn(async move {
+        let mut tick = tokio::time::interval(std::time::Duration::from_secs(1));
+        tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+        loop {
+            tick.tick().await;
+            let Some(shared) = shared.upgrade() else { return };
+            if shared.shutdown.load(Ordering::SeqCst) {
+                return;
+            }
+            shared.metrics.sample_process();
+            shared.evaluate_alerts();
+        }
+    });
 }
 
 /// Serves `router` on `listener` until `shutdown` resolves.

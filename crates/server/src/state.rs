@@ -44,6 +44,8 @@ pub(crate) struct Shared {
     pub(crate) on_interrupt: InterruptPolicy,
     /// Where task recordings go (`None`: off).
     pub(crate) recordings: Option<crate::recording::RecordingConfig>,
+    /// Where the server's own alerts fire.
+    pub(crate) alert_thresholds: crate::alerts::AlertThresholds,
     /// The task the worker is running (0 = none), followed through [`Shared::task_changed`]: a
     /// graceful shutdown marks it interrupted.
     pub(crate) running_task: AtomicI64,
@@ -84,6 +86,32 @@ impl Shared {
             let frame = serde_json::json!({"type": "task", "task": task}).to_string();
             let _ = self.frames.send(frame.into());
         }
+    }
+
+    /// Evaluates the monitor's alerts and, when the active set changed, tells WebSocket
+    /// clients: `{"type": "alerts", "active": […], "raised": […], "cleared": […]}`.
+    pub(crate) fn evaluate_alerts(&self) {
+        let Some(change) = self.metrics.evaluate(&self.alert_thresholds) else { return };
+        for alert in &change.raised {
+            eprintln!("ferrobot-server: alert {}: {}", alert.name, alert.summary);
+        }
+        if self.frames.receiver_count() > 0 {
+            let frame = serde_json::json!({
+                "type": "alerts",
+                "active": change.active,
+                "raised": change.raised,
+                "cleared": change.cleared,
+            });
+            let _ = self.frames.send(frame.to_string().into());
+        }
+    }
+
+    /// The frame a new WebSocket client gets for the alerts active now (`None`: none are).
+    pub(crate) fn alerts_frame(&self) -> Option<Arc<str>> {
+        let active = self.metrics.active_alerts();
+        (!active.is_empty()).then(|| {
+            serde_json::json!({"type": "alerts", "active": active, "raised": [], "cleared": []}).to_string().into()
+        })
     }
 
     pub(crate) fn wake_worker(&self) {

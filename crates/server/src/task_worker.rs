@@ -31,11 +31,16 @@ struct Publisher {
     last_objects: Option<serde_json::Value>,
     /// The running skill's planned path (world frame, m), drawn by the dashboard.
     path: Vec<[f64; 2]>,
+    /// The robot's name: the `robot` label of its metrics.
+    robot_name: String,
 }
 
 impl Publisher {
-    fn count_step(&mut self) {
-        let total = self.shared.metrics.sim_steps_total.fetch_add(1, Ordering::Relaxed) + 1;
+    fn count_step(&mut self, robot: &dyn Robot) {
+        if let Some(scan) = robot.last_scan() {
+            self.shared.metrics.sensor_frame(&self.robot_name, scan.stamp_s);
+        }
+        let total = self.shared.metrics.count_step();
         let elapsed = self.rate_window.0.elapsed();
         if elapsed >= Duration::from_secs(1) {
             let rate = (total - self.rate_window.1) as f64 / elapsed.as_secs_f64();
@@ -91,7 +96,7 @@ impl Observer for Watch<'_> {
         if let Some(recorder) = self.recorder.as_deref_mut() {
             recorder.step(robot);
         }
-        self.publisher.count_step();
+        self.publisher.count_step(robot);
         let (wall_start, sim_start) = *self.start.get_or_insert((Instant::now(), robot.time_s()));
         // Sleep until wall time catches up with simulated time / speed; never sleep off a debt
         // larger than one frame (a slow step must not make the next ones burst).
@@ -108,6 +113,9 @@ impl Observer for Watch<'_> {
             recorder.event(event);
         }
         let shared = &self.publisher.shared;
+        if let TaskEvent::Intervention { action, .. } = event {
+            shared.metrics.intervention(&self.publisher.robot_name, action);
+        }
         if shared.frames.receiver_count() > 0 {
             let frame = json!({"type": "event", "task_id": self.task_id, "event": event}).to_string();
             let _ = shared.frames.send(frame.into());
@@ -119,6 +127,10 @@ impl Observer for Watch<'_> {
             recorder.path(path);
         }
         self.publisher.path = path.to_vec();
+    }
+
+    fn on_planned(&mut self, seconds: f64) {
+        self.publisher.shared.metrics.planned(&self.publisher.robot_name, seconds);
     }
 
     fn cancelled(&mut self) -> bool {
@@ -153,6 +165,7 @@ pub(crate) fn spawn(
             rate_window: (Instant::now(), 0),
             last_objects: None,
             path: Vec::new(),
+            robot_name: executor.robot().name().to_owned(),
         };
         // The e-stop latch is the session's: the API presses it through this clone.
         let _ = shared.estop_slot.set(estop);
@@ -183,7 +196,7 @@ fn run_loop(
                 if let Err(error) = executor.step_idle() {
                     eprintln!("ferrobot-server: worker: idle step: {error}");
                 }
-                publisher.count_step();
+                publisher.count_step(executor.robot());
                 publisher.publish(executor.robot(), false);
                 match wake.recv_timeout(IDLE_INTERVAL) {
                     Ok(()) | Err(RecvTimeoutError::Timeout) => {}
@@ -274,7 +287,10 @@ fn run_task(
     for attempt in 0.. {
         match runtime.block_on(shared.db.finish(task.id, &outcome)) {
             Ok(Some(done)) => {
+                shared.metrics.task_finished(&publisher.robot_name, done.status.as_str());
                 shared.task_changed(&done);
+                // The success rate just changed: its alert need not wait for the next tick.
+                shared.evaluate_alerts();
                 break;
             }
             Ok(None) => break,

@@ -8,6 +8,8 @@ mod api;
 mod common;
 #[path = "tests/layers.rs"]
 mod layers;
+#[path = "tests/monitoring.rs"]
+mod monitoring;
 #[path = "tests/recording.rs"]
 mod recording;
 #[path = "tests/socket.rs"]

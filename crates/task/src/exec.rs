@@ -125,6 +125,9 @@ fn flush_events(ex: &mut Exec, delivered: &mut usize, observer: &mut dyn Observe
         observer.on_event(e);
     }
     *delivered = ex.events.len();
+    for seconds in ex.new_plans_s.drain(..) {
+        observer.on_planned(seconds);
+    }
     if let Some(path) = ex.new_path.take() {
         let points: Vec<[f64; 2]> = path.iter().map(|p| [p.x, p.y]).collect();
         observer.on_path(&points);

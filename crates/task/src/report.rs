@@ -118,6 +118,9 @@ pub trait Observer {
     fn on_event(&mut self, _event: &TaskEvent) {}
     /// Called when a skill plans a new path for the robot (world frame, m), for live views.
     fn on_path(&mut self, _path: &[[f64; 2]]) {}
+    /// Called after each planning computation with its wall-clock time (s), when the run
+    /// measures wall-clock time ([`crate::RunOptions::measure_wall_clock`]): for monitors.
+    fn on_planned(&mut self, _seconds: f64) {}
     /// Polled every step; `true` halts the tree and ends the run as cancelled.
     fn cancelled(&mut self) -> bool {
         false

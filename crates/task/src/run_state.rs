@@ -160,6 +160,8 @@ pub(crate) struct Exec {
     pub perceived: Vec<crate::world_model::ObjectInfo>,
     /// A path planned since the observer last heard of one.
     pub new_path: Option<Vec<Vec2>>,
+    /// Wall-clock times of the planning computations the observer has not heard of yet (s).
+    pub new_plans_s: Vec<f64>,
 }
 
 /// The default gripper force (N).
@@ -195,6 +197,7 @@ impl Exec {
             detector: options.detector,
             perceived: Vec::new(),
             new_path: None,
+            new_plans_s: Vec::new(),
         }
     }
 
@@ -248,7 +251,9 @@ impl Exec {
 
     pub fn add_planning(&mut self, started: Option<Instant>) {
         if let Some(t) = started {
-            self.planning_s += t.elapsed().as_secs_f64();
+            let seconds = t.elapsed().as_secs_f64();
+            self.planning_s += seconds;
+            self.new_plans_s.push(seconds);
         }
     }
 

@@ -255,3 +255,37 @@ fn the_camera_detector_sees_objects_by_colour_segmentation() {
         assert!(logs(&report).iter().any(|l| l.contains("camera:")), "{object}");
     }
 }
+
+/// Collects the planning times an observer hears of.
+#[derive(Default)]
+struct Plans(Vec<f64>);
+
+impl ferrobot_task::Observer for Plans {
+    fn on_planned(&mut self, seconds: f64) {
+        self.0.push(seconds);
+    }
+}
+
+#[test]
+fn the_observer_hears_each_planning_time_and_they_add_up_to_the_reports() {
+    let (mut world, plan) = deliver(&[("red_ball", "red_bin")]);
+    let mut plans = Plans::default();
+    let report = crate::run_plan(
+        &mut world,
+        0,
+        "",
+        &TaskSpec { steps: vec![] },
+        &plan,
+        &RunOptions::default(),
+        &EStop::new(),
+        &mut plans,
+    );
+    assert!(report.success, "{:?}", report.failure_reason);
+    assert!(plans.0.len() >= 2, "to the ball and to the bin: {:?}", plans.0);
+    assert_eq!(plans.0.iter().sum::<f64>(), report.planning_s, "the same times, added in the same order");
+    let (mut world, plan) = deliver(&[("red_ball", "red_bin")]);
+    let mut unmeasured = Plans::default();
+    let options = RunOptions { measure_wall_clock: false, ..RunOptions::default() };
+    crate::run_plan(&mut world, 0, "", &TaskSpec { steps: vec![] }, &plan, &options, &EStop::new(), &mut unmeasured);
+    assert_eq!(unmeasured.0, Vec::<f64>::new(), "no wall clock, no times");
+}

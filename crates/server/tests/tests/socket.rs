@@ -7,14 +7,14 @@ use tokio::io::{AsyncReadExt as _, AsyncWriteExt as _};
 
 use crate::common::{TOKEN, config, session_server, sqlite_url};
 
-struct Live {
-    base: String,
-    addr: std::net::SocketAddr,
+pub(crate) struct Live {
+    pub(crate) base: String,
+    pub(crate) addr: std::net::SocketAddr,
     stop: Option<tokio::sync::oneshot::Sender<()>>,
     serving: tokio::task::JoinHandle<()>,
 }
 
-async fn listen(server: &ferrobot_server::Server) -> Live {
+pub(crate) async fn listen(server: &ferrobot_server::Server) -> Live {
     let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
     let addr = listener.local_addr().unwrap();
     let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
@@ -30,7 +30,7 @@ async fn listen(server: &ferrobot_server::Server) -> Live {
 }
 
 impl Live {
-    async fn close(mut self) {
+    pub(crate) async fn close(mut self) {
         let _ = self.stop.take().unwrap().send(());
         let _ = tokio::time::timeout(Duration::from_secs(10), self.serving).await;
     }
@@ -110,13 +110,13 @@ async fn every_endpoint_answers_over_a_real_socket() {
 }
 
 /// A minimal WebSocket client: the RFC 6455 handshake, then unmasked server text frames.
-struct WsClient {
+pub(crate) struct WsClient {
     stream: tokio::net::TcpStream,
     buffer: Vec<u8>,
 }
 
 impl WsClient {
-    async fn connect(addr: std::net::SocketAddr, path: &str) -> WsClient {
+    pub(crate) async fn connect(addr: std::net::SocketAddr, path: &str) -> WsClient {
         let mut stream = tokio::net::TcpStream::connect(addr).await.unwrap();
         let request = format!(
             "GET {path} HTTP/1.1\r\nHost: {addr}\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n\
@@ -151,7 +151,7 @@ impl WsClient {
     }
 
     /// The next text frame as JSON.
-    async fn next_json(&mut self) -> Value {
+    pub(crate) async fn next_json(&mut self) -> Value {
         loop {
             self.fill(2).await;
             let opcode = self.buffer[0] & 0x0f;
@@ -177,7 +177,7 @@ impl WsClient {
     }
 
     /// Frames until one satisfies `wanted` (at most `limit` frames).
-    async fn until(&mut self, limit: usize, wanted: impl Fn(&Value) -> bool) -> Value {
+    pub(crate) async fn until(&mut self, limit: usize, wanted: impl Fn(&Value) -> bool) -> Value {
         for _ in 0..limit {
             let frame = tokio::time::timeout(Duration::from_secs(30), self.next_json()).await.expect("a frame");
             if wanted(&frame) {
