@@ -4,7 +4,8 @@
 //! times; the best wall time of each. Also the recordings' size per simulated minute.
 //!
 //! `cargo run --release -p ferrobot-record --example overhead -- crates/task/instructions/bench.txt 2 1 3`
-//! (instructions, worlds, first seed, repeats). Prints one JSON object.
+//! (instructions, worlds, first seed, repeats; a fifth argument, a folder, keeps the last
+//! repeat's recordings there, to compare their bytes across versions). Prints one JSON object.
 
 use std::fs::File;
 use std::io::BufWriter;
@@ -30,7 +31,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let seed: u64 = args.get(2).map_or(Ok(1), |s| s.parse())?;
     let repeat: usize = args.get(3).map_or(Ok(3), |s| s.parse())?;
     let built: Vec<_> = (0..worlds).map(|k| ferrobot_sim::random_home_world(seed + k)).collect::<Result<_, _>>()?;
-    let dir = std::env::temp_dir().join(format!("ferrobot-record-overhead-{}", std::process::id()));
+    let keep = args.get(4).map(std::path::PathBuf::from);
+    let dir = keep
+        .clone()
+        .unwrap_or_else(|| std::env::temp_dir().join(format!("ferrobot-record-overhead-{}", std::process::id())));
     std::fs::create_dir_all(&dir)?;
     let options = RunOptions { measure_wall_clock: false, seed, ..RunOptions::default() };
     let (mut plain_s, mut recorded_s) = (f64::INFINITY, f64::INFINITY);
@@ -54,7 +58,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let info =
                     RunInfo { source: "bench".into(), seed, command: instruction.text.clone(), ..RunInfo::default() };
                 let path = dir.join(format!("task-{files}.mcap"));
-                let mut recorder = Recorder::new(BufWriter::new(File::create(&path)?), &info, session.robot())?;
+                let mut recorder = Recorder::new(
+                    BufWriter::with_capacity(ferrobot_record::WRITE_BUFFER_BYTES, File::create(&path)?),
+                    &info,
+                    session.robot(),
+                )?;
                 let report = session.execute(&instruction.text, &options, &mut recorder);
                 let outcome = match &report {
                     Ok(r) => Outcome::of(r, if r.success { "succeeded" } else { "failed" }),
@@ -69,7 +77,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         recorded_s = recorded_s.min(start.elapsed().as_secs_f64());
         recorded_cpu_s = recorded_cpu_s.min(cpu_s().zip(cpu).map_or(f64::NAN, |(b, a)| b - a));
     }
-    std::fs::remove_dir_all(&dir)?;
+    if keep.is_none() {
+        std::fs::remove_dir_all(&dir)?;
+    }
     println!(
         "{}",
         serde_json::json!({

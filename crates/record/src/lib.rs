@@ -31,3 +31,8 @@ mod write;
 pub use error::{RecordError, Result};
 pub use read::{ChannelSummary, RecordedMessage, Recording, first_difference, read_recording};
 pub use write::{Outcome, Recorder, RunInfo, Tee, topics};
+
+/// A good `BufWriter` capacity for a recording's file (1 MiB): the writer streams each chunk
+/// straight into it, so with `BufWriter::new`'s 8 KiB a recording is a `write` system call
+/// every 8 KiB (≈ 2.5 MB per simulated minute).
+pub const WRITE_BUFFER_BYTES: usize = 1 << 20;

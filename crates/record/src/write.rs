@@ -10,7 +10,7 @@ use ferrobot_core::{Command, Pose2};
 use ferrobot_ros::Message;
 use ferrobot_ros::bridge::{Frames, RobotState, odometry_message, scan_message, scene_occupancy, tf_message};
 use ferrobot_ros::msgs::geometry_msgs::PoseStamped;
-use ferrobot_ros::msgs::nav_msgs::{Odometry, Path};
+use ferrobot_ros::msgs::nav_msgs::{OccupancyGrid, Odometry, Path};
 use ferrobot_ros::msgs::std_msgs::Header;
 use ferrobot_ros::msgs::tf2_msgs::TfMessage;
 use ferrobot_task::{Observer, TaskEvent, TaskReport};
@@ -52,26 +52,114 @@ const SCAN_PERIOD_S: f64 = 0.1;
 const OBJECTS_PERIOD_S: f64 = 0.1;
 
 /// The `/objects` message: every movable object's pose, holder and bin.
-fn objects_json(scene: &dyn Scene, t: f64) -> String {
-    let robots = scene.robots();
-    let objects: Vec<Value> = scene
-        .objects()
-        .iter()
-        .enumerate()
-        .map(|(i, o)| {
-            json!({
-                "name": o.name,
-                "kind": o.kind,
-                "colour": o.colour_name,
-                "x": o.pose.x,
-                "y": o.pose.y,
-                "theta": o.pose.theta,
-                "held_by": o.held_by.map(|r| robots.get(r).map_or_else(|| r.to_string(), |v| v.name.clone())),
-                "bin": scene.bin_of(i).map(|b| scene.bins()[b].name.clone()),
-            })
-        })
-        .collect();
-    json!({"t_s": t, "objects": objects}).to_string()
+/// One object as the `/objects` channel has it (keys sorted, as `serde_json` writes a map).
+fn object_json(scene: &dyn Scene, robots: &[ferrobot_core::scene::RobotView], i: usize) -> String {
+    let o = &scene.objects()[i];
+    json!({
+        "name": o.name,
+        "kind": o.kind,
+        "colour": o.colour_name,
+        "x": o.pose.x,
+        "y": o.pose.y,
+        "theta": o.pose.theta,
+        "held_by": o.held_by.map(|r| robots.get(r).map_or_else(|| r.to_string(), |v| v.name.clone())),
+        "bin": scene.bin_of(i).map(|b| scene.bins()[b].name.clone()),
+    })
+    .to_string()
+}
+
+/// Each object's JSON as last written, with what it was written from (its name, pose and
+/// holder; kind, colour and the bins do not change during a run).
+type ObjectCache = Vec<(String, Pose2, Option<usize>, String)>;
+
+/// The `/objects` message: `{"objects":[…],"t_s":…}`, byte for byte what `serde_json` writes
+/// for that object, with each object's part written again only when it moved or changed
+/// hands (JSON for every object at 10 Hz, and each one's bin looked up, was most of what a
+/// recording cost per step while the robot carried something).
+fn objects_json(scene: &dyn Scene, t: f64, cache: &mut ObjectCache) -> String {
+    let objects = scene.objects();
+    cache.truncate(objects.len());
+    let mut robots = None;
+    let mut out = String::from("{\"objects\":[");
+    for (i, o) in objects.iter().enumerate() {
+        let fresh =
+            cache.get(i).is_some_and(|(name, pose, held, _)| *name == o.name && *pose == o.pose && *held == o.held_by);
+        if !fresh {
+            let robots = robots.get_or_insert_with(|| scene.robots());
+            let entry = (o.name.clone(), o.pose, o.held_by, object_json(scene, robots, i));
+            if i < cache.len() {
+                cache[i] = entry;
+            } else {
+                cache.push(entry);
+            }
+        }
+        if i > 0 {
+            out.push(',');
+        }
+        out.push_str(&cache[i].3);
+    }
+    out.push_str("],\"t_s\":");
+    out.push_str(&json!(t).to_string());
+    out.push('}');
+    out
+}
+
+/// What the `/map` rasterization reads of a scene: the statics the [`Scene`] shows.
+#[derive(Clone, PartialEq)]
+struct MapKey {
+    name: String,
+    bounds: ferrobot_core::shape::Aabb,
+    obstacles: Vec<ferrobot_core::scene::Obstacle>,
+    static_map: Option<ferrobot_core::GridMap>,
+}
+
+/// The last `/map` drawn and what it was drawn from: a bench or a server records task after
+/// task in one world, and drawing the map (a clearance query per 5 cm cell) cost more than
+/// everything else a recording does per task.
+static LAST_MAP: std::sync::Mutex<Option<(MapKey, OccupancyGrid)>> = std::sync::Mutex::new(None);
+
+/// The occupancy grid of `scene`'s statics (as [`scene_occupancy`] draws it), drawn once per
+/// world. Walls along the bounds are the one static the scene does not list; they can only
+/// touch the outermost ring of cells, so that ring is drawn afresh and must agree before the
+/// rest is reused. Only the stamps differ from a drawing of the cached world.
+fn occupancy(scene: &dyn Scene, stamp_s: f64) -> OccupancyGrid {
+    let key = MapKey {
+        name: scene.name().to_owned(),
+        bounds: scene.bounds(),
+        obstacles: scene.obstacles().to_vec(),
+        static_map: scene.static_map().cloned(),
+    };
+    let mut last = LAST_MAP.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((cached_key, cached)) = last.as_ref()
+        && *cached_key == key
+        && ring_agrees(scene, &cached.info, &cached.data)
+    {
+        let mut grid = cached.clone();
+        grid.header = Header::at(stamp_s, "map");
+        grid.info.map_load_time = ferrobot_ros::msgs::builtin_interfaces::Time::from_secs_f64(stamp_s);
+        return grid;
+    }
+    let grid = scene_occupancy(scene, MAP_RESOLUTION_M, stamp_s);
+    *last = Some((key, grid.clone()));
+    grid
+}
+
+/// Whether the outermost ring of cells in `data` is what `scene` shows now.
+fn ring_agrees(scene: &dyn Scene, info: &ferrobot_ros::msgs::nav_msgs::MapMetaData, data: &[i8]) -> bool {
+    let (w, h) = (info.width as usize, info.height as usize);
+    if w == 0 || h == 0 || data.len() != w * h {
+        return false;
+    }
+    let bounds = scene.bounds();
+    let cell = |col: usize, row: usize| {
+        let centre = ferrobot_core::Vec2::new(
+            bounds.min.x + (col as f64 + 0.5) * MAP_RESOLUTION_M,
+            bounds.min.y + (row as f64 + 0.5) * MAP_RESOLUTION_M,
+        );
+        let drawn = if scene.is_free_of_statics(centre, 0.5 * MAP_RESOLUTION_M) { 0 } else { 100 };
+        data[row * w + col] == drawn
+    };
+    (0..w).all(|c| cell(c, 0) && cell(c, h - 1)) && (0..h).all(|r| cell(0, r) && cell(w - 1, r))
 }
 
 /// What a recording was made from: the `ferrobot` metadata record, all a re-run needs.
@@ -229,6 +317,8 @@ pub struct Recorder<W: Write + Seek> {
     /// Whether that state changed since `/objects` last was written, and when that was.
     objects_changed: bool,
     last_objects_s: Option<f64>,
+    /// Each object's JSON as last written.
+    object_json: ObjectCache,
     error: Option<RecordError>,
 }
 
@@ -268,12 +358,13 @@ impl<W: Write + Seek> Recorder<W> {
             object_state: Vec::new(),
             objects_changed: false,
             last_objects_s: None,
+            object_json: Vec::new(),
             error: None,
         };
         let status =
             json!({"t_s": start_time_s, "status": "running", "command": info.command, "task_id": info.task_id});
         recorder.write_json(recorder.channels.status, start_time_s, &status);
-        let grid = scene_occupancy(robot.scene(), MAP_RESOLUTION_M, start_time_s);
+        let grid = occupancy(robot.scene(), start_time_s);
         recorder.write(recorder.channels.map, start_time_s, &grid.to_cdr());
         recorder.objects(robot.scene(), start_time_s);
         match recorder.error.take() {
@@ -371,7 +462,10 @@ impl<W: Write + Seek> Recorder<W> {
         self.write(self.channels.odom, t, &odom.to_cdr());
         // Half a step of slack: stamps are sums of steps, not exact multiples of the period.
         let due = |last: f64, stamp: f64| stamp - last >= SCAN_PERIOD_S - 0.5 * robot.step_s();
-        if let Some(scan) = robot.last_scan()
+        // A scan is never stamped after the robot's clock: when the clock is not due, no scan
+        // is, and the scan (a copy of every range) need not be asked for.
+        if self.last_scan_stamp_s.is_none_or(|last| due(last, t))
+            && let Some(scan) = robot.last_scan()
             && self.last_scan_stamp_s.is_none_or(|last| due(last, scan.stamp_s))
         {
             self.last_scan_stamp_s = Some(scan.stamp_s);
@@ -405,7 +499,8 @@ impl<W: Write + Seek> Recorder<W> {
         }
         let due = self.last_objects_s.is_none_or(|last| t - last >= OBJECTS_PERIOD_S - 1e-9);
         if self.objects_changed && due {
-            self.write(self.channels.objects, t, objects_json(scene, t).as_bytes());
+            let text = objects_json(scene, t, &mut self.object_json);
+            self.write(self.channels.objects, t, text.as_bytes());
             self.objects_changed = false;
             self.last_objects_s = Some(t);
         }
@@ -454,7 +549,8 @@ impl<W: Write + Seek> Recorder<W> {
     pub fn finish(mut self, robot: &dyn Robot, outcome: &Outcome) -> Result<W> {
         let t = self.last_time_s;
         if self.objects_changed {
-            self.write(self.channels.objects, t, objects_json(robot.scene(), t).as_bytes());
+            let text = objects_json(robot.scene(), t, &mut self.object_json);
+            self.write(self.channels.objects, t, text.as_bytes());
         }
         let mut status = serde_json::to_value(outcome).unwrap_or(Value::Null);
         if let Value::Object(map) = &mut status {
@@ -523,5 +619,74 @@ impl Observer for Tee<'_> {
         let a = self.0.cancelled();
         let b = self.1.cancelled();
         a || b
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use ferrobot_core::scene::Scene;
+    use ferrobot_ros::Message as _;
+    use serde_json::{Value, json};
+
+    /// The `/objects` message as the first version of the recorder built it: one `Value` for
+    /// everything, serialized at once.
+    fn whole(scene: &dyn Scene, t: f64) -> String {
+        let robots = scene.robots();
+        let objects: Vec<Value> = scene
+            .objects()
+            .iter()
+            .enumerate()
+            .map(|(i, o)| {
+                json!({
+                    "name": o.name, "kind": o.kind, "colour": o.colour_name,
+                    "x": o.pose.x, "y": o.pose.y, "theta": o.pose.theta,
+                    "held_by": o.held_by.map(|r| robots.get(r).map_or_else(|| r.to_string(), |v| v.name.clone())),
+                    "bin": scene.bin_of(i).map(|b| scene.bins()[b].name.clone()),
+                })
+            })
+            .collect();
+        json!({"t_s": t, "objects": objects}).to_string()
+    }
+
+    #[test]
+    fn the_map_is_drawn_once_per_world_and_a_wall_or_obstacle_changed_draws_it_again() {
+        use ferrobot_core::Vec2;
+        // Worlds of their own name: no other test shares this cache entry.
+        let world = |walls: bool, obstacle: bool| {
+            let mut s = ferrobot_sim::Scenario::empty(Vec2::new(0.0, 0.0), Vec2::new(2.0, 1.5));
+            s.name = "map-cache-test".into();
+            s.walls = walls;
+            if !obstacle {
+                s.obstacles.clear();
+            } else {
+                let mut other = ferrobot_sim::home_world(0).unwrap();
+                s.obstacles = vec![other.obstacles.remove(0)];
+            }
+            ferrobot_sim::World::new(s, 0).unwrap()
+        };
+        let fresh = |w: &ferrobot_sim::World, t: f64| {
+            ferrobot_ros::bridge::scene_occupancy(w, super::MAP_RESOLUTION_M, t).to_cdr()
+        };
+        for (walls, obstacle) in [(true, false), (true, false), (false, false), (false, true), (true, true)] {
+            let w = world(walls, obstacle);
+            assert_eq!(super::occupancy(&w, 1.5).to_cdr(), fresh(&w, 1.5), "walls {walls}, obstacle {obstacle}");
+        }
+        let (a, b) = (fresh(&world(true, false), 0.0), fresh(&world(false, false), 0.0));
+        assert_ne!(a, b, "the walls show in the outer ring");
+    }
+
+    #[test]
+    fn the_objects_message_is_byte_for_byte_the_whole_values_as_objects_move_and_change_hands() {
+        let mut world = ferrobot_sim::home_world(0).unwrap();
+        let mut cache = Vec::new();
+        assert!(world.objects.len() >= 3);
+        assert_eq!(super::objects_json(&world, 0.0, &mut cache), whole(&world, 0.0));
+        world.objects[1].pose.x += 0.123;
+        world.objects[2].held_by = Some(0);
+        assert_eq!(super::objects_json(&world, 0.05, &mut cache), whole(&world, 0.05));
+        assert_eq!(cache[1].1, world.objects[1].pose, "the moved object's part was written again");
+        world.objects.pop();
+        assert_eq!(super::objects_json(&world, 1.0 / 3.0, &mut cache), whole(&world, 1.0 / 3.0));
+        assert_eq!(cache.len(), world.objects.len());
     }
 }

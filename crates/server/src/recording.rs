@@ -90,7 +90,7 @@ pub(crate) fn start(
         faults: Vec::new(),
         task_id: Some(id),
     };
-    match Recorder::new(BufWriter::new(file), &info, robot) {
+    match Recorder::new(BufWriter::with_capacity(ferrobot_record::WRITE_BUFFER_BYTES, file), &info, robot) {
         Ok(recorder) => Some(recorder),
         Err(error) => {
             eprintln!("ferrobot-server: recording task {id}: {error}");
