@@ -272,6 +272,13 @@ async function main() {
       }, null, { timeout: 20000, polling: 250 });
     });
 
+    await step('the monitor alert shows: the simulated LiDAR (20 Hz) is under the 25 Hz threshold', async () => {
+      const alert = '[data-testid="alerts"]:not([hidden]) [data-testid="alert"][data-name="PerceptionRateLow"]';
+      await page.waitForSelector(alert, { timeout: 20000 });
+      const text = await page.textContent(alert);
+      if (!/20 Hz, below 25 Hz/.test(text)) fail(`the alert does not give the rate: ${text}`);
+    });
+
     await step(`screenshot ${path.relative(repoRoot, screenshot)}`, async () => {
       fs.mkdirSync(path.dirname(screenshot), { recursive: true });
       await page.screenshot({ path: screenshot, fullPage: true });
