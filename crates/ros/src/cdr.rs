@@ -90,6 +90,28 @@ impl CdrWriter {
         self.align(8);
         self.buffer.extend_from_slice(&value.to_le_bytes());
     }
+    /// Writes `f32`s back to back: the bytes of [`CdrWriter::f32`] on each, aligned once.
+    pub fn f32s(&mut self, values: &[f32]) {
+        if values.is_empty() {
+            return;
+        }
+        self.align(4);
+        self.buffer.reserve(4 * values.len());
+        for value in values {
+            self.buffer.extend_from_slice(&value.to_le_bytes());
+        }
+    }
+    /// Writes `f64`s back to back: the bytes of [`CdrWriter::f64`] on each, aligned once.
+    pub fn f64s(&mut self, values: &[f64]) {
+        if values.is_empty() {
+            return;
+        }
+        self.align(8);
+        self.buffer.reserve(8 * values.len());
+        for value in values {
+            self.buffer.extend_from_slice(&value.to_le_bytes());
+        }
+    }
     /// Writes a string: length with the NUL, bytes, NUL.
     pub fn string(&mut self, value: &str) {
         self.u32(value.len() as u32 + 1);
@@ -244,6 +266,28 @@ impl<'a> CdrReader<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn slices_of_floats_are_the_bytes_of_one_write_per_element() {
+        for lead in 0..3u8 {
+            let (mut one, mut each) = (CdrWriter::new(), CdrWriter::new());
+            for w in [&mut one, &mut each] {
+                for k in 0..lead {
+                    w.u8(k);
+                }
+            }
+            let floats = [1.5f32, -0.25, f32::INFINITY];
+            let doubles = [0.1f64, 2.0];
+            one.f32s(&floats);
+            one.f64s(&doubles);
+            one.f32s(&[]);
+            one.u8(9);
+            floats.iter().for_each(|&v| each.f32(v));
+            doubles.iter().for_each(|&v| each.f64(v));
+            each.u8(9);
+            assert_eq!(one.finish(), each.finish(), "after {lead} bytes");
+        }
+    }
 
     #[test]
     fn alignment_counts_from_the_end_of_the_header() {

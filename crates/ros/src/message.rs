@@ -335,6 +335,16 @@ impl<T: Field + 'static> Field for Vec<T> {
             w.bytes(bytes);
             return;
         }
+        // So do a scan's ranges and intensities (the same bytes: after the first element
+        // every one is aligned already).
+        if let Some(values) = (self as &dyn std::any::Any).downcast_ref::<Vec<f32>>() {
+            w.f32s(values);
+            return;
+        }
+        if let Some(values) = (self as &dyn std::any::Any).downcast_ref::<Vec<f64>>() {
+            w.f64s(values);
+            return;
+        }
         for element in self {
             element.write(w);
         }
