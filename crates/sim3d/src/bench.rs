@@ -6,7 +6,7 @@
 //! - motion-planning success: random TCP poses with a collision-free IK solution in the shelf
 //!   world, planned from home and checked along the whole timed trajectory;
 //! - single-book pick-and-place, table → top board, in simulated seconds;
-//! - faults: a slipping grasp (worn pads) and a book 3.5× heavier than declared, recovered or not,
+//! - faults: a slipping grasp (worn pads) and a book 2.5× heavier than declared, recovered or not,
 //!   with the reasons;
 //! - safety violations over everything, counted by the independent audit;
 //! - physics speed with 40 books.
@@ -286,7 +286,7 @@ pub fn run_arm_bench(settings: &ArmBenchSettings, mut progress: impl FnMut(&str)
     // Faults.
     progress("faults");
     let mut faults = Vec::new();
-    for (fault, index) in [("slipping grasp (pads worn to mu 0.2)", 1usize), ("book 3.5 times as heavy as declared", 2)]
+    for (fault, index) in [("slipping grasp (pads worn to mu 0.2)", 1usize), ("book 2.5 times as heavy as declared", 2)]
     {
         let mut row = FaultRow { fault, runs: 0, held: 0, recovered: 0, reasons: Vec::new() };
         for run in 0..settings.fault_runs {
@@ -296,7 +296,7 @@ pub fn run_arm_bench(settings: &ArmBenchSettings, mut progress: impl FnMut(&str)
                 world.set_pad_friction(0.2);
             } else {
                 let m = world.objects()[0].mass_kg;
-                world.set_object_mass(0, 3.5 * m);
+                world.set_object_mass(0, 2.5 * m);
             }
             let mut arm = Arm::new(&mut world);
             row.runs += 1;

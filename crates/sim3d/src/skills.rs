@@ -153,10 +153,13 @@ pub fn pick(arm: &mut Arm, index: usize) -> Result<PickReport> {
         arm.guarded_down(0.05, 5.0, wanted + 0.02)?;
         arm.open((width + 0.03).min(stroke))?;
         arm.move_linear(&above, LINEAR_MPS)?;
-        if force >= max_force {
+        // Regrasps go up to 60 % of the gripper's force: above it a slipping heavy book between
+        // squeezing pads shakes the wrist past its speed limit in this solver (seen at 90 N).
+        let cap = 0.6 * max_force;
+        if force >= cap {
             break;
         }
-        force = (force * 2.0).min(max_force);
+        force = (force * 2.0).min(cap);
     }
     Err(Sim3dError::SkillFailed { skill: format!("pick `{name}`"), reason: recoveries.join("; ") })
 }
@@ -271,7 +274,8 @@ pub fn place_at(arm: &mut Arm, surface_z: f64, x: f64, y: f64) -> Result<()> {
     // Above the spot, clear of the surface by the planner's load capsule, then the drop.
     let above = top_down(x, y, surface_z + below + 0.14, yaw);
     arm.move_planned(&above, Some(index), None, 1)?;
-    arm.guarded_down(0.05, 5.0, 0.2)?;
+    // Slowly and lightly: a thin book lands on a strip of pad a centimetre high.
+    arm.guarded_down(0.03, 3.0, 0.2)?;
     let width = arm.world.finger_opening_m() + 0.03;
     arm.open(width.min(arm.world.spec().gripper.stroke_m))?;
     let retreat: Isometry3<f64> = top_down(x, y, surface_z + below + 0.15, yaw);

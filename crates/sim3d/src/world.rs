@@ -256,7 +256,7 @@ impl ArmWorld {
             let joint = &chain.joints()[ji];
             let world_from_link = world_from_base * link_poses[ji + 1];
             let body = phys.insert_body(
-                RigidBodyBuilder::dynamic().pose(to_pose(&world_from_link)).additional_solver_iterations(4),
+                RigidBodyBuilder::dynamic().pose(to_pose(&world_from_link)).additional_solver_iterations(2),
             );
             // The capsule runs from this link's origin to the next joint's origin.
             let next = chain.joints().get(ji + 1).map(|j| j.origin.translation.vector).unwrap_or_else(Vector3::zeros);
@@ -439,7 +439,9 @@ impl ArmWorld {
             .mass(o.mass() as f32)
             .friction(o.friction as f32)
             .collision_groups(InteractionGroups::all());
-            let body = self.phys.insert_body(RigidBodyBuilder::dynamic().pose(to_pose(&pose)).can_sleep(false));
+            // Objects at rest fall asleep (a shelf of 40 books costs nothing until touched); a
+            // contact, a joint motor or `place_object` wakes them.
+            let body = self.phys.insert_body(RigidBodyBuilder::dynamic().pose(to_pose(&pose)));
             let h = self.phys.insert_collider(collider, Some(body));
             self.parts.push((h, Part::Object(index)));
             let colour = ferrobot_core::colour::parse(&o.colour).unwrap_or([128, 128, 128]);
