@@ -148,6 +148,7 @@ fn bench_lists_every_benchmark_and_each_name_runs() {
     let names = [
         "grid",
         "replan",
+        "render",
         "sample",
         "arm",
         "arm-tasks",

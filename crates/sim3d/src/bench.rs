@@ -286,14 +286,14 @@ pub fn run_arm_bench(settings: &ArmBenchSettings, mut progress: impl FnMut(&str)
     // Faults.
     progress("faults");
     let mut faults = Vec::new();
-    for (fault, index) in [("slipping grasp (pads worn to mu 0.2)", 1usize), ("book 2.5 times as heavy as declared", 2)]
+    for (fault, index) in [("slipping grasp (pads worn to mu 0.1)", 1usize), ("book 2.5 times as heavy as declared", 2)]
     {
         let mut row = FaultRow { fault, runs: 0, held: 0, recovered: 0, reasons: Vec::new() };
         for run in 0..settings.fault_runs {
             let (kind, size) = (CATEGORIES[index].1, CATEGORIES[index].2);
             let mut world = single_object_world(kind, size, settings.seed.wrapping_add(500 + run as u64))?;
             if index == 1 {
-                world.set_pad_friction(0.2);
+                world.set_pad_friction(0.1);
             } else {
                 let m = world.objects()[0].mass_kg;
                 world.set_object_mass(0, 2.5 * m);

@@ -52,9 +52,11 @@ fn grasp_axis(arm: &Arm, index: usize) -> (f64, f64) {
     (yaw, width)
 }
 
-/// The grip force that holds `mass_kg` with a friction safety factor of 2 at μ = 0.5 (N per pad).
+/// The grip force that holds `mass_kg` with a friction safety factor of 2 at μ = 0.5 (N per pad),
+/// and at least the seed's 20 N: a light thin book pinched on a narrow strip of pad needs the
+/// squeeze to keep from turning about the pads when the arm accelerates.
 fn grip_force_for(mass_kg: f64, max_n: f64) -> f64 {
-    (2.0 * mass_kg * 9.81).clamp(10.0, max_n)
+    (2.0 * mass_kg * 9.81).clamp(20.0, max_n)
 }
 
 /// Picks object `index` lying on the table: approach from above, down to the grasp height, close
@@ -97,7 +99,18 @@ pub fn pick(arm: &mut Arm, index: usize) -> Result<PickReport> {
         arm.open((width + 0.03).min(stroke))?;
         arm.move_planned(&above, None, None, attempt as u64)?;
         arm.move_linear(&at, LINEAR_MPS)?;
-        let opening = arm.grasp(force)?;
+        let opening = match arm.grasp(force) {
+            Ok(opening) => opening,
+            // The pads stalled short of the force (on a corner, pushing the object along):
+            // let go and try again from its new pose.
+            Err(Sim3dError::SkillFailed { reason, .. }) => {
+                recoveries.push(format!("attempt {attempt}: {reason}"));
+                arm.open((width + 0.03).min(stroke))?;
+                arm.move_linear(&above, LINEAR_MPS)?;
+                continue;
+            }
+            Err(e) => return Err(e),
+        };
         // Grasp check by the fingers' width: much wider than the object means the pads pinch
         // its corners (it turned as they closed), and it would slip out on the lift.
         if opening > width + 0.004 {

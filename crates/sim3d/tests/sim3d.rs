@@ -151,15 +151,15 @@ fn pick_the_red_book_and_put_it_on_the_top_shelf() {
 fn a_slipping_grasp_is_regrasped_harder() {
     let mut w = ArmWorld::bookshelf(1).unwrap();
     let i = w.object_index("green book").unwrap();
-    // Worn pads: μ 0.2, so the 11 N the book's 0.56 kg asks for (a safety factor of 2 at μ 0.5)
-    // holds 4.4 N of its 5.5 N weight.
-    w.set_pad_friction(0.2);
+    // Worn pads: μ 0.1, so the 20 N the book's 0.56 kg asks for (at least 20 N) holds 4 N of its
+    // 5.5 N weight.
+    w.set_pad_friction(0.1);
     let mut arm = Arm::new(&mut w);
     let r = skills::pick(&mut arm, i).unwrap();
     assert!(r.attempts >= 2, "{r:?}");
     assert!(r.recoveries[0].contains("slipped"), "{r:?}");
     let weight = arm.world.objects()[i].mass_kg * 9.81;
-    assert!(2.0 * 0.2 * r.grip_force_n > weight, "{r:?}");
+    assert!(2.0 * 0.1 * r.grip_force_n > weight, "{r:?}");
     assert_eq!(arm.world.held_object(), Some(i));
     assert_eq!(arm.audit.total(), 0, "{:?}", arm.monitor.violations);
 }
