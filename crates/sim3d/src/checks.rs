@@ -204,13 +204,15 @@ pub fn grip_limit(mass_kg: f64, mu: f64, seed: u64) -> Result<Vec<Check>> {
     let below = grip_slip_m(0.75 * limit, mass_kg, mu, seed)?;
     let above = grip_slip_m(1.25 * limit, mass_kg, mu, seed)?;
     Ok(vec![
+        // Below the limit it must slide at least 20 mm in the second: `expected` is that floor
+        // and `error` how far short of it the slide fell.
         check(
-            format!("grip {:.2} N < limit {limit:.2} N: slid (mm)", 0.75 * limit),
+            format!("grip {:.2} N < limit {limit:.2} N: slid (mm, at least)", 0.75 * limit),
             below * 1000.0,
-            f64::INFINITY,
-            if below > 0.02 { 0.0 } else { 1.0 },
+            20.0,
+            (20.0 - below * 1000.0).max(0.0),
             0.0,
-            "slips",
+            "mm",
         ),
         check(
             format!("grip {:.2} N > limit {limit:.2} N: slid (mm)", 1.25 * limit),

@@ -12,7 +12,7 @@ use ::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use ferrobot_kin::Chain;
 use rand::Rng;
 use rapier3d::prelude::*;
-use sha2::{Digest, Sha256};
+use xxhash_rust::xxh3::Xxh3;
 
 use crate::convert::{from_pose, from_vec, to_pose, to_vec};
 use crate::error::{Result, Sim3dError};
@@ -137,7 +137,7 @@ pub struct ArmWorld {
     command: JointCommand,
     grip: GripCommand,
     steps: u64,
-    hasher: Sha256,
+    hasher: Xxh3,
     braked: bool,
     /// Integral of the joint position error (rad·s): the outer loop that removes the gravity sag.
     integral: [f64; 6],
@@ -309,7 +309,7 @@ impl ArmWorld {
             parts,
             objects: Vec::new(),
             steps: 0,
-            hasher: Sha256::new(),
+            hasher: Xxh3::new(),
             braked: false,
             integral: [0.0; 6],
             last_vel: [Vector3::zeros(); 8],
@@ -634,11 +634,12 @@ impl ArmWorld {
             self.acc[k] = (v - self.last_vel[k]) / dt;
             self.last_vel[k] = v;
         }
-        // The trajectory hash: every body's pose, every step, in a fixed order.
-        let mut bytes = Vec::with_capacity(self.phys.bodies.len() * 28);
+        // The trajectory hash: every body's pose, every step, in a fixed order (XXH3-128: a
+        // SHA-256 of the same bytes cost 3 % of a step of the 40-book world).
         for (_, body) in self.phys.bodies.iter() {
             let p = body.position();
-            for v in [
+            let mut bytes = [0u8; 28];
+            for (chunk, v) in bytes.chunks_exact_mut(4).zip([
                 p.translation.x,
                 p.translation.y,
                 p.translation.z,
@@ -646,11 +647,11 @@ impl ArmWorld {
                 p.rotation.y,
                 p.rotation.z,
                 p.rotation.w,
-            ] {
-                bytes.extend_from_slice(&v.to_le_bytes());
+            ]) {
+                chunk.copy_from_slice(&v.to_le_bytes());
             }
+            self.hasher.update(&bytes);
         }
-        self.hasher.update(&bytes);
     }
 
     /// Advances `n` steps.
@@ -660,10 +661,10 @@ impl ArmWorld {
         }
     }
 
-    /// The trajectory hash so far: SHA-256 of every body's pose at every step, as 16 hex digits.
+    /// The trajectory hash so far: XXH3-128 of every body's pose at every step (f32, little
+    /// endian), its first 64 bits as 16 hex digits.
     pub fn trajectory_hash(&self) -> String {
-        let digest = self.hasher.clone().finalize();
-        digest.iter().take(8).map(|b| format!("{b:02x}")).collect()
+        format!("{:016x}", (self.hasher.digest128() >> 64) as u64)
     }
 
     /// Joint positions (rad), measured.
