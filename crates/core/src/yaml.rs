@@ -20,7 +20,7 @@ pub struct LocatedError {
     pub message: String,
 }
 
-/// Splits serde_norway's "robots[0].pose: invalid length 2, … at line 3 column 11" into its
+/// Splits serde_norway's `robots[0].pose: invalid length 2, … at line 3 column 11` into its
 /// parts; `root` names the field when the message carries no path.
 pub fn split_error(e: &serde_norway::Error, root: &str) -> LocatedError {
     let (line, column) = e.location().map_or((0, 0), |l| (l.line(), l.column()));
