@@ -18,10 +18,12 @@ mod convert;
 mod error;
 pub mod plan;
 pub mod safety;
+mod seam;
 pub mod skills;
 pub mod spec;
 mod world;
 
 pub use error::{Result, Sim3dError};
+pub use seam::ArmRobot;
 pub use spec::{WorldSpec, load_world_spec, parse_world_spec};
 pub use world::{ArmWorld, GripCommand, JointCommand, Part, UR5_EFFORT_NM, UR5_LINK_MASSES_KG, WorldObject};

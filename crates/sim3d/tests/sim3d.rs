@@ -232,3 +232,39 @@ fn the_cameras_see_the_world_where_the_physics_has_it() {
         .count();
     assert!(seen > 2000, "the wrist camera sees {seen} pixels of the red book");
 }
+
+#[test]
+fn the_arm_world_is_a_robot_behind_the_seam() {
+    use ferrobot_core::robot::{Capability, Robot};
+    let mut robot = ferrobot_sim3d::ArmRobot::bookshelf(1).unwrap();
+    let robot: &mut dyn Robot = &mut robot;
+    let caps = robot.capabilities();
+    assert!(caps.has(Capability::Manipulator) && caps.has(Capability::ForceTorque) && caps.has(Capability::Camera));
+    assert!(robot.drive().is_none());
+    assert_eq!(caps.require(robot.name(), Capability::Drive).unwrap_err().to_string(), "robot `ur5` has no drive base");
+    // The scene seen from above: the table and the shelf, ten objects, two drop zones.
+    let red = robot.scene().objects().iter().position(|o| o.name == "red book").unwrap();
+    assert_eq!(robot.scene().objects().len(), 10);
+    assert_eq!(robot.scene().objects()[red].kind, "book");
+    assert_eq!(robot.scene().bins().iter().map(|b| b.name.as_str()).collect::<Vec<_>>(), ["table", "top shelf"]);
+    // The wrist sensor reads the gripper's weight.
+    let f = robot.force_torque().unwrap().wrench().unwrap().force_n;
+    assert!((f[0] - 0.99 * 9.81).abs() < 0.3, "{f:?}");
+    // Pick and place through the seam.
+    robot.manipulator().unwrap().pick(red).unwrap();
+    assert_eq!(robot.manipulator_state().unwrap().1, Some(red));
+    assert_eq!(robot.scene().objects()[red].held_by, Some(0));
+    let zone = robot.manipulator().unwrap().place(ferrobot_core::Vec2::new(0.1, 0.45)).unwrap();
+    assert_eq!(zone, Some(1));
+    assert_eq!(robot.manipulator_state().unwrap().1, None);
+    let on_shelf = robot.scene().objects()[red].pose;
+    assert!((on_shelf.x - 0.1).abs() < 0.02 && on_shelf.y > 0.37, "{on_shelf:?}");
+    // Nowhere to put it: a sentence.
+    let green = robot.scene().objects().iter().position(|o| o.name == "green book").unwrap();
+    robot.manipulator().unwrap().pick(green).unwrap();
+    let err = robot.manipulator().unwrap().place(ferrobot_core::Vec2::new(-0.8, -0.8)).unwrap_err();
+    assert_eq!(err.to_string(), "(-0.80, -0.80) is neither on the table nor over the shelf");
+    // The wrist camera captures an image.
+    let image = robot.camera().unwrap().capture().unwrap();
+    assert_eq!((image.width, image.height, image.rgb.len()), (320, 240, 320 * 240 * 3));
+}
