@@ -5,7 +5,6 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 use ferrobot_sim3d::control::Arm;
-use ferrobot_sim3d::spec::ObjectKind;
 use ferrobot_sim3d::{ArmWorld, bench, checks, load_world_spec, skills};
 use ferrobot_task::{Location, ObjectQuery, Selector, Step};
 use serde::Serialize;
@@ -22,24 +21,14 @@ fn load(world: Option<&Path>, seed: u64) -> anyhow::Result<ArmWorld> {
     }
 }
 
-fn kind_word(kind: ObjectKind) -> &'static str {
-    match kind {
-        ObjectKind::Book => "book",
-        ObjectKind::Box => "box",
-        ObjectKind::Cylinder => "cylinder",
-    }
-}
-
 /// The object a query names, or a sentence saying why there is not exactly one.
 fn resolve(world: &ArmWorld, query: &ObjectQuery) -> anyhow::Result<usize> {
     let matches: Vec<usize> = (0..world.objects().len())
         .filter(|&i| {
             let o = &world.objects()[i].spec;
             let name_ok = query.name.as_ref().is_none_or(|n| o.name.eq_ignore_ascii_case(&n.replace('_', " ")));
-            let kind_ok = query
-                .kind
-                .as_deref()
-                .is_none_or(|k| matches!(k, "object" | "thing" | "item") || k == kind_word(o.kind));
+            let kind_ok =
+                query.kind.as_deref().is_none_or(|k| matches!(k, "object" | "thing" | "item") || k == o.kind.word());
             let colour_ok = query.colour.as_ref().is_none_or(|c| o.colour.eq_ignore_ascii_case(c));
             name_ok && kind_ok && colour_ok
         })

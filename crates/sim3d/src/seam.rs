@@ -56,14 +56,6 @@ fn core_err(e: Sim3dError) -> CoreError {
     }
 }
 
-fn kind_word(kind: ObjectKind) -> &'static str {
-    match kind {
-        ObjectKind::Book => "book",
-        ObjectKind::Box => "box",
-        ObjectKind::Cylinder => "cylinder",
-    }
-}
-
 impl ArmRobot {
     /// The bundled bookshelf world as a robot.
     pub fn bookshelf(seed: u64) -> Result<ArmRobot> {
@@ -140,7 +132,7 @@ impl ArmRobot {
                 };
                 Object {
                     name: o.spec.name.clone(),
-                    kind: kind_word(o.spec.kind).into(),
+                    kind: o.spec.kind.word().into(),
                     colour: o.colour,
                     colour_name: Some(o.spec.colour.clone()),
                     shape,

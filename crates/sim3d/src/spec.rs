@@ -156,6 +156,17 @@ pub enum ObjectKind {
     Cylinder,
 }
 
+impl ObjectKind {
+    /// The type word people use for it (`book`, `box`, `cylinder`).
+    pub fn word(self) -> &'static str {
+        match self {
+            ObjectKind::Book => "book",
+            ObjectKind::Box => "box",
+            ObjectKind::Cylinder => "cylinder",
+        }
+    }
+}
+
 /// Where an object starts.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "RawPlacement", into = "RawPlacement")]

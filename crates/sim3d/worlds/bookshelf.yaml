@@ -29,7 +29,7 @@ objects:
   - { name: green book, kind: book, size_m: [0.035, 0.12, 0.19], colour: green, title: "Probabilistic Robotics", on: { table: { xy: [0.60, -0.10], yaw: 0.2 } } }
   - { name: blue book, kind: book, size_m: [0.06, 0.13, 0.21], colour: blue, title: "Planning Algorithms", on: { table: { xy: [0.52, -0.34], yaw: -0.3 } } }
   - { name: yellow box, kind: box, size_m: [0.06, 0.08, 0.10], colour: yellow, on: { table: { xy: [0.32, -0.36] } } }
-  - { name: orange cylinder, kind: cylinder, size_m: [0.07, 0.07, 0.12], colour: orange, on: { table: { xy: [0.70, -0.30] } } }
+  - { name: orange cylinder, kind: cylinder, size_m: [0.07, 0.07, 0.12], colour: orange, on: { table: { xy: [0.30, -0.25] } } }
   # Standing spine-out on the shelves, with gaps between them.
   - { name: purple book, kind: book, size_m: [0.04, 0.16, 0.24], colour: purple, title: "Modern Robotics", on: { shelf: { level: 0, x: 0.10 } } }
   - { name: cyan book, kind: book, size_m: [0.03, 0.15, 0.22], colour: cyan, title: "Reinforcement Learning", on: { shelf: { level: 0, x: 0.20 } } }
