@@ -385,8 +385,7 @@ fn planning_row(settings: &ArmBenchSettings) -> Result<PlanningRow> {
         }
     }
     row.rate = row.successes as f64 / row.targets.max(1) as f64;
-    times.sort_by(f64::total_cmp);
-    row.median_planning_ms = times.get(times.len() / 2).copied().unwrap_or(0.0);
+    row.median_planning_ms = ferrobot_core::stats::median(&times).unwrap_or(0.0);
     Ok(row)
 }
 
@@ -426,22 +425,22 @@ fn physics_speed(settings: &ArmBenchSettings) -> Result<(f64, usize, [f64; 2])> 
     let bodies = world.objects().len();
     let steps = (settings.physics_seconds / world.dt_s()).round() as u64;
     let home = world.spec().arm.home;
-    let start = Instant::now();
-    for k in 0..steps {
-        // The shoulder sweeping ±0.3 rad: the arm moves, the books stand.
+    // The shoulder sweeping ±0.3 rad: the arm moves, the books stand.
+    let sweep = |world: &mut ArmWorld, k: u64| {
         let mut q = home;
         q[0] += 0.3 * (k as f64 * world.dt_s()).sin();
         world.command_joints(crate::JointCommand { position: q, velocity: [0.0; 6] });
         world.step();
+    };
+    let start = Instant::now();
+    for k in 0..steps {
+        sweep(&mut world, k);
     }
     let wall = start.elapsed().as_secs_f64();
     let mut cameras = crate::camera::Cameras::new(&world, 320, 240)?;
     let mut times = [Vec::new(), Vec::new()];
     for k in 0..steps {
-        let mut q = home;
-        q[0] += 0.3 * (k as f64 * world.dt_s()).sin();
-        world.command_joints(crate::JointCommand { position: q, velocity: [0.0; 6] });
-        world.step();
+        sweep(&mut world, k);
         if k % 50 == 0 {
             for (c, name) in
                 [crate::camera::CameraName::Overhead, crate::camera::CameraName::Wrist].into_iter().enumerate()
@@ -452,10 +451,7 @@ fn physics_speed(settings: &ArmBenchSettings) -> Result<(f64, usize, [f64; 2])> 
             }
         }
     }
-    let median = |v: &mut Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        v.get(v.len() / 2).copied().unwrap_or(0.0)
-    };
-    let render = [median(&mut times[0]), median(&mut times[1])];
+    let median = |v: &[f64]| ferrobot_core::stats::median(v).unwrap_or(0.0);
+    let render = [median(&times[0]), median(&times[1])];
     Ok((settings.physics_seconds / wall.max(1e-9), bodies, render))
 }

@@ -1,7 +1,6 @@
 //! Arm control at the physics rate (500 Hz): inverse kinematics, joint trajectories, Cartesian
 //! and guarded moves, and grasping to a target finger force.
 
-use ferrobot_kin::UrKinematics;
 use nalgebra::{Isometry3, Matrix3, Rotation3, UnitQuaternion, Vector3};
 
 use ferrobot_plan::trajectory::{Limits, time_parameterize_path};
@@ -42,7 +41,7 @@ pub fn solve_ik_branch(
     branch: Option<u8>,
 ) -> Result<([f64; 6], u8)> {
     let flange = world.world_from_base().inverse() * tcp * world.tcp_offset().inverse();
-    let ur = UrKinematics::from_chain(world.chain())?;
+    let ur = world.ur();
     let limits = world.chain().limits();
     let mut best: Option<([f64; 6], u8, f64)> = None;
     for solution in ur.solve(&flange) {

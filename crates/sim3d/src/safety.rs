@@ -43,6 +43,7 @@ pub struct Violation {
 fn violations(
     world: &ArmWorld,
     limits: &SafetyLimits,
+    contacts: &[(Part, Part, f64)],
     tcp_window: &[nalgebra::Vector3<f64>],
     pad_window: &[f64],
     q_window: &[[f64; 6]],
@@ -106,9 +107,9 @@ fn violations(
             });
         }
     }
-    for (a, b, f) in world.contacts() {
+    for (a, b, f) in contacts {
         let arm = |p: &Part| matches!(p, Part::Link(_) | Part::Palm);
-        if arm(&a) || arm(&b) {
+        if arm(a) || arm(b) {
             out.push(Violation { time_s: t, rule: "collision", detail: format!("{a:?} touched {b:?} with {f:.1} N") });
         }
     }
@@ -126,12 +127,12 @@ fn violations(
 }
 
 /// The larger of the two pads' total contact force this step (N).
-fn pad_contact_n(world: &ArmWorld) -> f64 {
+fn pad_contact_n(contacts: &[(Part, Part, f64)]) -> f64 {
     let mut per = [0.0f64; 2];
-    for (a, b, f) in world.contacts() {
+    for (a, b, f) in contacts {
         for p in [a, b] {
             if let Part::Pad(i) = p {
-                per[i] += f;
+                per[*i] += f;
             }
         }
     }
@@ -177,14 +178,16 @@ impl SafetyMonitor {
         if self.q_window.len() > 11 {
             self.q_window.pop_front();
         }
-        self.pad_window.push_back(pad_contact_n(world));
+        // One contact list for every rule of this step.
+        let contacts = world.contacts();
+        self.pad_window.push_back(pad_contact_n(&contacts));
         if self.pad_window.len() > 10 {
             self.pad_window.pop_front();
         }
         let window: Vec<_> = self.tcp_window.iter().copied().collect();
         let pads: Vec<_> = self.pad_window.iter().copied().collect();
         let qs: Vec<_> = self.q_window.iter().copied().collect();
-        let found = violations(world, &self.limits, &window, &pads, &qs);
+        let found = violations(world, &self.limits, &contacts, &window, &pads, &qs);
         if let Some(first) = found.first() {
             world.brake();
             self.violations.extend(found.iter().cloned());

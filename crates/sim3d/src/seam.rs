@@ -47,13 +47,9 @@ pub struct ArmRobot {
     held: Option<usize>,
 }
 
+/// A skill's error as the seam's: the arm's own sentence.
 fn core_err(e: Sim3dError) -> CoreError {
-    match e {
-        Sim3dError::Refused { what, reason } if reason.contains("out of reach") => {
-            CoreError::Manipulation { out_of_reach_m: None, message: format!("{what}: {reason}") }
-        }
-        other => CoreError::Manipulation { out_of_reach_m: None, message: other.to_string() },
-    }
+    CoreError::Manipulation { out_of_reach_m: None, message: e.to_string() }
 }
 
 impl ArmRobot {

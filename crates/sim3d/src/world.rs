@@ -9,7 +9,7 @@ use std::f32::consts::FRAC_PI_2;
 use std::path::Path;
 
 use ::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
-use ferrobot_kin::Chain;
+use ferrobot_kin::{Chain, UrKinematics};
 use rand::Rng;
 use rapier3d::prelude::*;
 use xxhash_rust::xxh3::Xxh3;
@@ -124,6 +124,8 @@ pub struct ArmWorld {
     seed: u64,
     pub(crate) phys: PhysicsWorld,
     chain: Chain,
+    /// The chain's closed-form IK, derived once (its derivation checks the geometry by FK).
+    ur: UrKinematics,
     world_from_base: Isometry3<f64>,
     flange_offset: Isometry3<f64>,
     links: Vec<RigidBodyHandle>,
@@ -133,6 +135,8 @@ pub struct ArmWorld {
     fingers: [RigidBodyHandle; 2],
     finger_joints: [MultibodyJointHandle; 2],
     parts: Vec<(ColliderHandle, Part)>,
+    /// Index into `parts` of each collider, for the contact lists built every step.
+    part_index: std::collections::HashMap<ColliderHandle, usize>,
     pub(crate) objects: Vec<WorldObject>,
     command: JointCommand,
     grip: GripCommand,
@@ -172,6 +176,7 @@ impl ArmWorld {
                 format!("the arm must have 6 movable joints, `{}` has {}", chain.source_name(), chain.dof()),
             ));
         }
+        let ur = UrKinematics::from_chain(&chain)?;
         if !chain.within_limits(&spec.arm.home) {
             return Err(err("arm.home", "is outside the URDF's joint limits"));
         }
@@ -298,6 +303,7 @@ impl ArmWorld {
             seed,
             phys,
             chain,
+            ur,
             world_from_base,
             flange_offset,
             links,
@@ -307,6 +313,7 @@ impl ArmWorld {
             fingers: [RigidBodyHandle::invalid(); 2],
             finger_joints: [MultibodyJointHandle::invalid(); 2],
             parts,
+            part_index: Default::default(),
             objects: Vec::new(),
             steps: 0,
             hasher: Xxh3::new(),
@@ -319,6 +326,7 @@ impl ArmWorld {
         world.set_joint_positions(&home);
         world.build_gripper();
         world.build_objects()?;
+        world.part_index = world.parts.iter().enumerate().map(|(i, (h, _))| (*h, i)).collect();
         for (o, m) in world.objects.iter_mut().zip(declared) {
             o.declared_mass_kg = m;
         }
@@ -470,6 +478,11 @@ impl ArmWorld {
     /// The arm's kinematic chain (base_link → ee_link).
     pub fn chain(&self) -> &Chain {
         &self.chain
+    }
+
+    /// The arm's closed-form inverse kinematics (base_link → ee_link).
+    pub fn ur(&self) -> &UrKinematics {
+        &self.ur
     }
 
     /// The arm base's pose in the world.
@@ -858,7 +871,7 @@ impl ArmWorld {
     /// Contacts this step with a normal force above zero: (part, part, force N).
     pub fn contacts(&self) -> Vec<(Part, Part, f64)> {
         let dt = self.spec.physics.dt_s;
-        let part_of = |h: ColliderHandle| self.parts.iter().find(|(c, _)| *c == h).map(|(_, p)| p.clone());
+        let part_of = |h: ColliderHandle| self.part_index.get(&h).map(|&i| self.parts[i].1.clone());
         let mut out = Vec::new();
         for pair in self.phys.narrow_phase.contact_pairs() {
             let imp = pair.total_impulse_magnitude() as f64;
@@ -882,17 +895,13 @@ impl ArmWorld {
 
     /// The object held between the pads (touching both), if any.
     pub fn held_object(&self) -> Option<usize> {
-        let touching = |pad: usize| -> Vec<usize> {
-            self.contacts()
-                .into_iter()
-                .filter_map(|(a, b, _)| match (a, b) {
-                    (Part::Pad(p), Part::Object(o)) | (Part::Object(o), Part::Pad(p)) if p == pad => Some(o),
-                    _ => None,
-                })
-                .collect()
-        };
-        let left = touching(0);
-        touching(1).into_iter().find(|o| left.contains(o))
+        let mut touching: [Vec<usize>; 2] = [Vec::new(), Vec::new()];
+        for (a, b, _) in self.contacts() {
+            if let (Part::Pad(p), Part::Object(o)) | (Part::Object(o), Part::Pad(p)) = (a, b) {
+                touching[p].push(o);
+            }
+        }
+        touching[1].iter().copied().find(|o| touching[0].contains(o))
     }
 
     /// The arm links' names, shoulder to wrist 3.
