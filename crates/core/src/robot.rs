@@ -136,21 +136,36 @@ pub trait Robot: Send + std::any::Any {
     fn scene(&self) -> &dyn Scene;
     /// This robot's index among [`Scene::robots`].
     fn scene_index(&self) -> usize;
-    /// Whether the body was blocked by something during the last step.
-    fn in_contact(&self) -> bool;
+    /// Whether the body was blocked by something during the last step (never, by default: a
+    /// robot without a bumper).
+    fn in_contact(&self) -> bool {
+        false
+    }
     /// What was touched during the last step (empty without a bumper).
-    fn contacts(&self) -> Vec<Thing>;
+    fn contacts(&self) -> Vec<Thing> {
+        Vec::new()
+    }
 
-    /// The drive base, if it has one.
-    fn drive(&mut self) -> Option<&mut dyn DriveBase>;
+    /// The drive base, if it has one (none by default; so for every device below).
+    fn drive(&mut self) -> Option<&mut dyn DriveBase> {
+        None
+    }
     /// The laser scanner, if it has one.
-    fn laser(&mut self) -> Option<&mut dyn LaserScanner>;
+    fn laser(&mut self) -> Option<&mut dyn LaserScanner> {
+        None
+    }
     /// Its last laser scan without asking the device again (`None` without a scanner).
-    fn last_scan(&self) -> Option<LaserScan>;
+    fn last_scan(&self) -> Option<LaserScan> {
+        None
+    }
     /// Its own camera, if it has one.
-    fn camera(&mut self) -> Option<&mut dyn Camera>;
+    fn camera(&mut self) -> Option<&mut dyn Camera> {
+        None
+    }
     /// Its own camera's settings.
-    fn camera_spec(&self) -> Option<CameraSpec>;
+    fn camera_spec(&self) -> Option<CameraSpec> {
+        None
+    }
     /// An image from above the robot with `spec` (a top-down camera's settings).
     fn overhead_view(&mut self, spec: CameraSpec) -> Result<ColorImage> {
         let _ = spec;
@@ -160,9 +175,13 @@ pub trait Robot: Send + std::any::Any {
         })
     }
     /// The arm with its gripper, if it has one.
-    fn manipulator(&mut self) -> Option<&mut dyn Manipulator>;
+    fn manipulator(&mut self) -> Option<&mut dyn Manipulator> {
+        None
+    }
     /// The arm's limits and what it holds, without asking for `&mut`.
-    fn manipulator_state(&self) -> Option<(crate::hardware::ManipulatorSpec, Option<usize>)>;
+    fn manipulator_state(&self) -> Option<(crate::hardware::ManipulatorSpec, Option<usize>)> {
+        None
+    }
     /// The wrist's force/torque sensor, if it has one.
     fn force_torque(&mut self) -> Option<&mut dyn ForceTorqueSensor> {
         None
@@ -220,32 +239,8 @@ pub fn doc_robot() -> impl Robot {
         fn scene_index(&self) -> usize {
             0
         }
-        fn in_contact(&self) -> bool {
-            false
-        }
-        fn contacts(&self) -> Vec<Thing> {
-            Vec::new()
-        }
         fn drive(&mut self) -> Option<&mut dyn DriveBase> {
             Some(&mut self.base)
-        }
-        fn laser(&mut self) -> Option<&mut dyn LaserScanner> {
-            None
-        }
-        fn last_scan(&self) -> Option<LaserScan> {
-            None
-        }
-        fn camera(&mut self) -> Option<&mut dyn Camera> {
-            None
-        }
-        fn camera_spec(&self) -> Option<CameraSpec> {
-            None
-        }
-        fn manipulator(&mut self) -> Option<&mut dyn Manipulator> {
-            None
-        }
-        fn manipulator_state(&self) -> Option<(crate::hardware::ManipulatorSpec, Option<usize>)> {
-            None
         }
     }
     DocRobot { base: DummyDriveBase::new(0.05), scene: SceneData::empty(Vec2::new(0.0, 0.0), Vec2::new(4.0, 3.0)) }

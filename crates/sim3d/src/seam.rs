@@ -18,11 +18,11 @@
 use ferrobot_core::CoreError;
 use ferrobot_core::Pose2;
 use ferrobot_core::hardware::{
-    Camera as CameraDevice, CameraKind, CameraSpec, ColorImage, Command, DriveBase, ForceTorqueSensor, LaserScan,
-    LaserScanner, Manipulator, ManipulatorSpec, Wrench,
+    Camera as CameraDevice, CameraKind, CameraSpec, ColorImage, Command, ForceTorqueSensor, Manipulator,
+    ManipulatorSpec, Wrench,
 };
 use ferrobot_core::robot::{Capabilities, Capability, Robot};
-use ferrobot_core::scene::{Bin, Object, Obstacle, RobotView, Scene, SceneData, Thing};
+use ferrobot_core::scene::{Bin, Object, Obstacle, RobotView, Scene, SceneData};
 use ferrobot_core::shape::{Shape, Vec2};
 use nalgebra::Vector3;
 
@@ -202,21 +202,6 @@ impl Robot for ArmRobot {
     }
     fn scene_index(&self) -> usize {
         0
-    }
-    fn in_contact(&self) -> bool {
-        false
-    }
-    fn contacts(&self) -> Vec<Thing> {
-        Vec::new()
-    }
-    fn drive(&mut self) -> Option<&mut dyn DriveBase> {
-        None
-    }
-    fn laser(&mut self) -> Option<&mut dyn LaserScanner> {
-        None
-    }
-    fn last_scan(&self) -> Option<LaserScan> {
-        None
     }
     fn camera(&mut self) -> Option<&mut dyn CameraDevice> {
         Some(self)
