@@ -104,7 +104,7 @@ pub struct Benchmark {
 
 /// Every benchmark of the CLI. `ferrobot bench <name> …` for one with an area runs
 /// `ferrobot <area> bench …` with the same flags.
-pub const BENCHMARKS: [Benchmark; 14] = [
+pub const BENCHMARKS: [Benchmark; 15] = [
     Benchmark {
         name: "grid",
         area: None,
@@ -174,6 +174,11 @@ pub const BENCHMARKS: [Benchmark; 14] = [
         name: "ros",
         area: Some("ros"),
         description: "ROS 2 over Zenoh: 10 robots' scans, odometry and tf (loss, latency), Twist throughput against raw Zenoh",
+    },
+    Benchmark {
+        name: "fleet",
+        area: Some("fleet"),
+        description: "a fleet of robot processes over ROS 2: 8 robots and 40 tasks by dispatch policy, failover after SIGKILL, scale",
     },
 ];
 

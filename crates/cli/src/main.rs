@@ -19,6 +19,8 @@ mod bt;
 #[cfg(feature = "server")]
 mod client;
 mod demo;
+#[cfg(feature = "ros")]
+mod fleet;
 mod kin;
 mod map;
 mod ml;
@@ -98,6 +100,11 @@ enum Command {
     #[cfg(feature = "ros")]
     #[command(subcommand)]
     Ros(ros::RosCommand),
+    /// A fleet across processes on ROS 2 / Zenoh: one process per robot agent, tasks dispatched
+    /// by cost, a robot that dies noticed and its task handed on.
+    #[cfg(feature = "ros")]
+    #[command(subcommand)]
+    Fleet(fleet::FleetCommand),
     /// The arm's sensors: calibrate the wrist camera, its hand-eye transform and the F/T sensor.
     #[command(subcommand)]
     Arm(arm::ArmCommand),
@@ -145,6 +152,8 @@ fn main() {
         Command::Client(command) => client::run(command),
         #[cfg(feature = "ros")]
         Command::Ros(command) => ros::run(command),
+        #[cfg(feature = "ros")]
+        Command::Fleet(command) => fleet::run(command),
         Command::Arm(command) => arm::run(command),
         Command::Replay(command) => replay::run(command),
         // (dispatch: add arms above this line)

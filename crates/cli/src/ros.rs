@@ -38,6 +38,7 @@ impl ZenohArgs {
             connect: self.connect.clone(),
             listen: defaults.listen,
             config_file: self.zenoh_config.clone(),
+            client: false,
         }
     }
 
@@ -175,6 +176,10 @@ pub struct SimRosArgs {
     /// Seed of the world.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Exactly this many robots, named robot_0 …: the world's own first, then copies of its
+    /// first robot on free floor (seeded), as `ferrobot fleet run` starts its world.
+    #[arg(long)]
+    robots: Option<usize>,
     /// Simulated seconds per wall-clock second.
     #[arg(long, default_value_t = 1.0)]
     speed: f64,
@@ -340,9 +345,20 @@ pub fn sim_ros(args: SimRosArgs) -> anyhow::Result<()> {
     if let Some(d) = args.duration {
         anyhow::ensure!(d.is_finite() && d >= 0.0, "--duration must be a number of seconds ≥ 0, got {d}");
     }
-    let mut world = match &args.world {
-        Some(path) => ferrobot_sim::load_world(path, args.seed)?,
-        None => ferrobot_sim::home_world(args.seed)?,
+    let mut world = match (&args.world, args.robots) {
+        (Some(path), None) => ferrobot_sim::load_world(path, args.seed)?,
+        (None, None) => ferrobot_sim::home_world(args.seed)?,
+        (path, Some(count)) => {
+            let scenario = match path {
+                Some(path) => ferrobot_sim::load_scenario(path)?,
+                None => ferrobot_sim::parse_scenario(
+                    ferrobot_sim::HOME_WORLD_YAML,
+                    std::path::Path::new("worlds/home.yaml"),
+                )?,
+            };
+            let scenario = ferrobot_fleet::world::with_robots(scenario, count, args.seed)?;
+            ferrobot_sim::World::new(scenario, args.seed)?
+        }
     };
     let _router = if args.with_router {
         let endpoint = args.zenoh.connect.first().cloned().unwrap_or_default();

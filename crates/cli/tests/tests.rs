@@ -160,6 +160,7 @@ fn bench_lists_every_benchmark_and_each_name_runs() {
         "tasks",
         "server",
         "ros",
+        "fleet",
     ];
     let listing = json(&ferrobot(&["bench", "list", "--json"]));
     let listed: Vec<&str> =

@@ -73,6 +73,14 @@ impl Capability {
     }
 }
 
+/// What a fleet's traffic layer says of its robot now (see [`Robot::traffic`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct TrafficState {
+    /// The layer is holding the robot back for another robot (a narrow passage the other one
+    /// has claimed): skills must not count the wait as a lack of progress.
+    pub holding: bool,
+}
+
 /// What a robot has.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(transparent)]
@@ -184,6 +192,13 @@ pub trait Robot: Send + std::any::Any {
     }
     /// The wrist's force/torque sensor, if it has one.
     fn force_torque(&mut self) -> Option<&mut dyn ForceTorqueSensor> {
+        None
+    }
+    /// The fleet's traffic layer between the robot's skills and its drive, when it has one
+    /// (none by default: a robot on its own). With one, the other robots of
+    /// [`Scene::robots`] are that layer's to avoid (skills do not treat them as unknown
+    /// obstacles), and while it holds the robot back, skills wait instead of giving up.
+    fn traffic(&self) -> Option<TrafficState> {
         None
     }
     /// Adds a static-for-now obstacle to the world (a simulator's fault injection).

@@ -45,8 +45,8 @@ pub use foxglove::FoxgloveServer;
 pub use message::{Field, Message};
 #[cfg(feature = "zenoh")]
 pub use node::{
-    Context, ContextOptions, DEFAULT_MAX_PAYLOAD, Node, Publisher, Received, Router, Subscription, SubscriptionStats,
-    load_config_file, session_config,
+    Context, ContextOptions, DEFAULT_MAX_PAYLOAD, Node, NodeEvent, NodeWatch, Publisher, Received, Router,
+    Subscription, SubscriptionStats, load_config_file, session_config,
 };
 #[cfg(feature = "zenoh")]
 pub use robot::{RosRobot, RosRobotOptions};

@@ -44,6 +44,10 @@ pub struct ContextOptions {
     /// when given, `connect`, `listen` and the defaults below are applied only where the file
     /// leaves them unset.
     pub config_file: Option<std::path::PathBuf>,
+    /// Client mode: every message goes through the router and the session keeps no direct
+    /// links to other peers, so n processes hold n links instead of the n² a peer mesh grows
+    /// (a fleet of many robot processes). Peer mode, rmw_zenoh's default, when `false`.
+    pub client: bool,
 }
 
 impl Default for ContextOptions {
@@ -53,6 +57,7 @@ impl Default for ContextOptions {
             connect: vec![wire::DEFAULT_ROUTER_ENDPOINT.to_string()],
             listen: vec!["tcp/127.0.0.1:0".to_string()],
             config_file: None,
+            client: false,
         }
     }
 }
@@ -79,7 +84,10 @@ pub fn session_config(options: &ContextOptions, mode: &str) -> Result<zenoh::Con
     if !from_file {
         set("mode", format!("\"{mode}\""))?;
         set("connect/endpoints", json_list(&options.connect))?;
-        set("listen/endpoints", json_list(&options.listen))?;
+        // A client listens for nobody: it reaches the network through its router only.
+        if mode != "client" {
+            set("listen/endpoints", json_list(&options.listen))?;
+        }
         set("scouting/multicast/enabled", "false".into())?;
         set("timestamping/enabled", "true".into())?;
     }
@@ -180,7 +188,7 @@ impl std::fmt::Debug for Context {
 impl Context {
     /// Opens a session in peer mode, as rmw_zenoh's default config does.
     pub fn open(options: &ContextOptions) -> Result<Context> {
-        let config = session_config(options, "peer")?;
+        let config = session_config(options, if options.client { "client" } else { "peer" })?;
         let session = zenoh::open(config).wait().map_err(RosError::zenoh)?;
         let zid = session.zid().to_string();
         Ok(Context {
@@ -251,9 +259,66 @@ impl Context {
         Ok(out)
     }
 
+    /// Watches the graph's nodes come and go: every node's liveliness token in this domain,
+    /// those alive now first (Zenoh's liveliness history), then each appearance and
+    /// disappearance as the router reports it. A process that dies takes its session's tokens
+    /// with it: the router drops them when the link closes (at once after a crash or SIGKILL,
+    /// which closes the process's sockets) or when the session's lease runs out (a lost
+    /// network), so this is how a fleet notices a robot's process is gone.
+    pub fn watch_nodes(&self) -> Result<NodeWatch> {
+        let events = Arc::new(Mutex::new(VecDeque::new()));
+        let sink = events.clone();
+        let subscriber = self
+            .inner
+            .session
+            .liveliness()
+            .declare_subscriber(format!("{}/{}/*/*/*/NN/**", wire::LIVELINESS_PREFIX, self.inner.domain))
+            .history(true)
+            .callback(move |token: Sample| {
+                let Some(entity) = wire::parse_liveliness_token(token.key_expr().as_str()) else { return };
+                let alive = token.kind() == zenoh::sample::SampleKind::Put;
+                if let Ok(mut queue) = sink.lock() {
+                    queue.push_back(NodeEvent { alive, node: entity, at: Instant::now() });
+                }
+            })
+            .wait()
+            .map_err(RosError::zenoh)?;
+        Ok(NodeWatch { events, _subscriber: subscriber })
+    }
+
     /// Closes the session: its tokens disappear from the graph at once.
     pub fn close(&self) -> Result<()> {
         self.inner.session.close().wait().map_err(RosError::zenoh)
+    }
+}
+
+/// A node appearing in or leaving the graph (see [`Context::watch_nodes`]).
+#[derive(Clone, Debug)]
+pub struct NodeEvent {
+    /// `true`: the node appeared (or was alive when the watch began); `false`: it is gone.
+    pub alive: bool,
+    /// The node's liveliness token, read.
+    pub node: GraphEntity,
+    /// When this process heard of it.
+    pub at: Instant,
+}
+
+/// The node events a [`Context::watch_nodes`] has heard and nobody has taken yet.
+pub struct NodeWatch {
+    events: Arc<Mutex<VecDeque<NodeEvent>>>,
+    _subscriber: Subscriber<()>,
+}
+
+impl std::fmt::Debug for NodeWatch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("NodeWatch").finish_non_exhaustive()
+    }
+}
+
+impl NodeWatch {
+    /// Every event heard since the last call, oldest first.
+    pub fn drain(&self) -> Vec<NodeEvent> {
+        self.events.lock().map(|mut q| q.drain(..).collect()).unwrap_or_default()
     }
 }
 
@@ -737,6 +802,7 @@ impl Router {
             connect: Vec::new(),
             listen: listen.to_vec(),
             config_file: config_file.map(Path::to_path_buf),
+            client: false,
         };
         let config = session_config(&options, "router")?;
         let session = zenoh::open(config).wait().map_err(RosError::zenoh)?;

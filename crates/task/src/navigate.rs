@@ -291,6 +291,14 @@ impl Navigator {
                 format!("{}: too slow, {} still {:.2} m away", self.label, fmt_p(here), here.distance(self.goal)),
             ));
         }
+        let traffic = ex.robot.robot().traffic();
+        if traffic.is_some_and(|t| t.holding) {
+            // Waiting for another robot to clear a passage is not being stuck: the progress
+            // window and the deadline start again when the fleet lets the robot go.
+            self.window_start_s = now;
+            self.window_pose = pose;
+            self.deadline_s += ex.robot.robot().step_s();
+        }
         if now - self.window_start_s >= 6.0 {
             let moved = pose.distance(&self.window_pose);
             let turned = normalize_angle(pose.theta - self.window_pose.theta).abs();
@@ -339,6 +347,20 @@ impl Navigator {
         // Unknown obstacles ahead (walls and known obstacles are in the map already).
         let radius = ex.radius_m();
         let mut blocked: Option<f64> = None;
+        // With a fleet's traffic layer, the other robots are its to avoid, not obstacles.
+        let fleet: Vec<(Vec2, f64)> = if traffic.is_some() {
+            let me = ex.robot.robot().scene_index();
+            ex.scene()
+                .robots()
+                .iter()
+                .enumerate()
+                .filter(|&(i, _)| i != me)
+                // Their poses arrive a message late: a few centimetres of slack.
+                .map(|(_, r)| (Vec2::new(r.pose.x, r.pose.y), r.radius_m + 0.04))
+                .collect()
+        } else {
+            Vec::new()
+        };
         if let Some(scan) = ex.robot.robot().last_scan() {
             let (a0, inc) = (scan.angle_min_rad, scan.angle_increment_rad);
             for (k, &range) in scan.ranges_m.iter().enumerate() {
@@ -349,7 +371,7 @@ impl Navigator {
                 let a = pose.theta + bearing;
                 let p = Vec2::new(pose.x + range * a.cos(), pose.y + range * a.sin());
                 let is_target = self.target.is_some_and(|(c, r)| c.distance(p) <= r + 0.03);
-                let is_known = self.known.iter().any(|&(c, r)| c.distance(p) <= r + 0.03);
+                let is_known = self.known.iter().chain(&fleet).any(|&(c, r)| c.distance(p) <= r + 0.03);
                 if !is_target && !is_known && !crate::planning_map::near_static(ex.scene(), p) {
                     blocked = Some(blocked.map_or(range, |b: f64| b.min(range)));
                 }

@@ -1,0 +1,201 @@
+//! Sharing the floor: between a robot's skills and its drive, ORCA against the other robots
+//! (from the poses and velocities they publish), and narrow passages taken in turn.
+//!
+//! ORCA alone deadlocks where two robots meet in a passage one robot wide: each waits for the
+//! other to make room that does not exist. So a robot claims the passage its path is about to
+//! enter (or is in); a robot whose path needs a passage someone else claimed first waits
+//! outside it, still under ORCA (so it steps aside for the one coming out), and goes when the
+//! claim is released. The earlier claim wins, ties go to the smaller name; a robot already in a
+//! passage keeps it. Every robot decides alone from the same published claims: no negotiation
+//! rounds, no central traffic server.
+
+use std::sync::Arc;
+
+use ferrobot_core::hardware::Command;
+use ferrobot_core::{Pose2, Vec2};
+use ferrobot_swarm::{DiffDriveLimits, Orca, OrcaParams, diff_drive_command};
+
+use crate::floor::Floor;
+use crate::protocol::LaneClaim;
+
+/// How far ahead along its path a robot claims a passage (m): at 0.22 m/s, 2.7 s before it
+/// enters, far more than a status message takes to reach the others.
+pub const CLAIM_AHEAD_M: f64 = 0.6;
+/// Robots farther than this are not avoided (m).
+pub const NEIGHBOUR_DIST_M: f64 = 1.2;
+
+/// Another robot, as its status says.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Neighbour {
+    /// Its name.
+    pub name: String,
+    /// Where it is (m, map frame).
+    pub position: Vec2,
+    /// Its velocity (m/s, map frame).
+    pub velocity: Vec2,
+    /// Its footprint radius (m).
+    pub radius_m: f64,
+    /// The passage it claims.
+    pub claim: Option<LaneClaim>,
+}
+
+/// What the traffic layer does with one control step's command.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Decision {
+    /// The command to send to the drive.
+    pub command: Command,
+    /// The robot is held back for another at a passage.
+    pub holding: bool,
+    /// The passage this robot claims now.
+    pub claim: Option<LaneClaim>,
+    /// ORCA changed the command.
+    pub avoiding: bool,
+}
+
+/// One robot's traffic layer.
+#[derive(Clone, Debug)]
+pub struct Traffic {
+    name: String,
+    floor: Arc<Floor>,
+    radius_m: f64,
+    step_s: f64,
+    limits: DiffDriveLimits,
+    claim: Option<LaneClaim>,
+}
+
+impl Traffic {
+    /// The layer of robot `name` (footprint `radius_m`, control period `step_s`) on `floor`.
+    pub fn new(name: &str, floor: Arc<Floor>, radius_m: f64, step_s: f64) -> Traffic {
+        let limits = DiffDriveLimits {
+            max_linear_mps: 0.22,
+            max_angular_radps: 1.4,
+            heading_gain: 3.0,
+            ..DiffDriveLimits::default()
+        };
+        Traffic { name: name.to_string(), floor, radius_m, step_s, limits, claim: None }
+    }
+
+    /// The passage claimed now.
+    pub fn claim(&self) -> Option<LaneClaim> {
+        self.claim
+    }
+
+    /// The first passage along `path` within [`CLAIM_AHEAD_M`] of the path point nearest
+    /// `here` (or straight ahead when there is no path and the robot drives forward).
+    fn lane_ahead(&self, pose: Pose2, desired: Command, path: &[Vec2]) -> Option<u32> {
+        let here = Vec2::new(pose.x, pose.y);
+        if path.len() >= 2 {
+            let nearest =
+                (0..path.len()).min_by(|&a, &b| path[a].distance(here).total_cmp(&path[b].distance(here))).unwrap_or(0);
+            let mut travelled = 0.0;
+            let mut from = path[nearest];
+            for &to in &path[nearest + 1..] {
+                let length = from.distance(to);
+                let mut s = 0.0;
+                while s < length {
+                    let t = s / length;
+                    let p = Vec2::new(from.x + (to.x - from.x) * t, from.y + (to.y - from.y) * t);
+                    if let Some(lane) = self.floor.lane_at(p, self.radius_m) {
+                        return Some(lane);
+                    }
+                    s += 0.05;
+                    if travelled + s > CLAIM_AHEAD_M {
+                        return None;
+                    }
+                }
+                travelled += length;
+                from = to;
+            }
+            return None;
+        }
+        if desired.vx > 0.0 {
+            let heading = Vec2::new(pose.theta.cos(), pose.theta.sin());
+            let mut d = 0.05;
+            while d <= CLAIM_AHEAD_M {
+                if let Some(lane) =
+                    self.floor.lane_at(Vec2::new(here.x + heading.x * d, here.y + heading.y * d), self.radius_m)
+                {
+                    return Some(lane);
+                }
+                d += 0.05;
+            }
+        }
+        None
+    }
+
+    /// Decides this step's command: `desired` is what the skill asked for, `velocity` the
+    /// robot's own (map frame), `path` the path its skill follows, `neighbours` the other
+    /// robots heard from lately, `now_s` the time (s, any clock shared with the neighbours').
+    pub fn decide(
+        &mut self,
+        now_s: f64,
+        pose: Pose2,
+        velocity: Vec2,
+        desired: Command,
+        path: &[Vec2],
+        neighbours: &[Neighbour],
+    ) -> Decision {
+        let here = Vec2::new(pose.x, pose.y);
+        let inside = self.floor.lane_at(here, self.radius_m);
+        let wanted = inside.or_else(|| self.lane_ahead(pose, desired, path));
+        let mut holding = false;
+        self.claim = match wanted {
+            None => None,
+            Some(lane) => {
+                let mine = self.claim.filter(|c| c.lane == lane).unwrap_or(LaneClaim { lane, since_s: now_s });
+                let first_other = neighbours
+                    .iter()
+                    .filter_map(|n| n.claim.filter(|c| c.lane == lane).map(|c| (c.since_s, n.name.as_str())))
+                    .min_by(|a, b| a.0.total_cmp(&b.0).then_with(|| a.1.cmp(b.1)));
+                let beaten = first_other.is_some_and(|(since, name)| {
+                    since.total_cmp(&mine.since_s).then_with(|| name.cmp(self.name.as_str())).is_lt()
+                });
+                if beaten && inside != Some(lane) {
+                    holding = true;
+                    None
+                } else {
+                    Some(mine)
+                }
+            }
+        };
+        let heading = Vec2::new(pose.theta.cos(), pose.theta.sin());
+        let wish = if holding { Command::STOP } else { desired };
+        let preferred = Vec2::new(heading.x * wish.vx, heading.y * wish.vx);
+        let near: Vec<&Neighbour> =
+            neighbours.iter().filter(|n| n.position.distance(here) < NEIGHBOUR_DIST_M).collect();
+        if near.is_empty() {
+            return Decision { command: wish, holding, claim: self.claim, avoiding: false };
+        }
+        let params = OrcaParams {
+            time_step_s: self.step_s,
+            neighbor_dist_m: NEIGHBOUR_DIST_M,
+            max_neighbors: 8,
+            time_horizon_s: 1.5,
+            time_horizon_obstacles_s: 1.0,
+            radius_m: near.iter().map(|n| n.radius_m).fold(self.radius_m, f64::max) + 0.03,
+            max_speed_mps: self.limits.max_linear_mps,
+            safety_margin: 0.0,
+        };
+        let Ok(mut orca) = Orca::new(params) else {
+            return Decision { command: wish, holding, claim: self.claim, avoiding: false };
+        };
+        let me = orca.add_agent(here.x, here.y);
+        orca.set_state(me, here.x, here.y, velocity.x, velocity.y);
+        orca.set_preferred_velocity(me, preferred.x, preferred.y);
+        for n in &near {
+            let i = orca.add_agent(n.position.x, n.position.y);
+            orca.set_state(i, n.position.x, n.position.y, n.velocity.x, n.velocity.y);
+            orca.set_preferred_velocity(i, n.velocity.x, n.velocity.y);
+        }
+        orca.compute_velocities();
+        let (ux, uy) = orca.new_velocity(me);
+        if (ux - preferred.x).hypot(uy - preferred.y) < 0.01 {
+            return Decision { command: wish, holding, claim: self.claim, avoiding: false };
+        }
+        if ux.hypot(uy) < 0.02 {
+            return Decision { command: Command::STOP, holding, claim: self.claim, avoiding: true };
+        }
+        let twist = diff_drive_command(ux, uy, pose.theta, &self.limits);
+        Decision { command: Command::new(twist.linear, twist.angular), holding, claim: self.claim, avoiding: true }
+    }
+}
