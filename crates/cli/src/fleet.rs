@@ -77,6 +77,10 @@ pub struct FleetRunArgs {
     /// How free robots and queued tasks are matched: `hungarian` or `greedy`.
     #[arg(long, default_value = "hungarian")]
     policy: Policy,
+    /// Release the tasks to the dispatcher this many at a time (a client submitting work as
+    /// it comes), instead of queueing them all at the start.
+    #[arg(long, value_name = "K")]
+    open_tasks: Option<usize>,
     /// Kill robot ROBOT's agent with SIGKILL at SECONDS after the start (repeatable), e.g.
     /// `robot_1@20`.
     #[arg(long = "kill", value_name = "ROBOT@SECONDS")]
@@ -175,7 +179,7 @@ fn agent(args: &FleetAgentArgs) -> anyhow::Result<()> {
 }
 
 /// The tasks of a run: the --task commands parsed against the world, then generated ones.
-fn tasks_of(args: &FleetRunArgs, world: &World) -> anyhow::Result<Vec<(String, TaskSpec, Vec<Vec2>)>> {
+fn tasks_of(args: &FleetRunArgs, world: &World) -> anyhow::Result<Vec<QueuedTask>> {
     let mut out = Vec::new();
     if !args.task.is_empty() {
         let mut session = Session::new(Box::new(SimulatedRobot::new(world.clone(), 0)?));
@@ -200,6 +204,9 @@ fn tasks_of(args: &FleetRunArgs, world: &World) -> anyhow::Result<Vec<(String, T
     }
     Ok(out)
 }
+
+/// A task as the run submits it: its words, its spec, the places it drives through.
+type QueuedTask = (String, TaskSpec, Vec<Vec2>);
 
 /// A kill the run carries out.
 #[derive(Clone, Debug)]
@@ -320,16 +327,32 @@ pub fn run_fleet(args: &FleetRunArgs) -> anyhow::Result<FleetReport> {
         tasks.len(),
         if args.external_agents { " (waiting for external agents)" } else { "" }
     );
-    for (text, spec, waypoints) in tasks {
-        coordinator.submit(&text, Some(spec), waypoints);
+    if let Some(k) = args.open_tasks {
+        anyhow::ensure!(k > 0, "--open-tasks must be at least 1");
     }
+    let mut held_back: std::collections::VecDeque<QueuedTask> = tasks.into();
+    let release = |coordinator: &mut Coordinator, held_back: &mut std::collections::VecDeque<QueuedTask>| {
+        let open = coordinator
+            .dispatcher()
+            .tasks()
+            .iter()
+            .filter(|t| !matches!(t.state, ferrobot_fleet::TaskState::Succeeded | ferrobot_fleet::TaskState::Failed))
+            .count();
+        let room = args.open_tasks.map_or(usize::MAX, |k| k.saturating_sub(open));
+        for _ in 0..room {
+            let Some((text, spec, waypoints)) = held_back.pop_front() else { break };
+            coordinator.submit(&text, Some(spec), waypoints);
+        }
+    };
+    release(&mut coordinator, &mut held_back);
     let mut pending_kills = kills;
     let mut restarts: Vec<(String, f64)> = Vec::new();
     let mut world_killed = false;
     let start = Instant::now();
     loop {
         coordinator.step()?;
-        if coordinator.finished() {
+        release(&mut coordinator, &mut held_back);
+        if coordinator.finished() && held_back.is_empty() {
             break;
         }
         let t = start.elapsed().as_secs_f64();
@@ -462,6 +485,7 @@ fn bench(args: &FleetBenchArgs) -> anyhow::Result<()> {
         world: FleetWorldArgs { world: None, robots, seed: 0 },
         tasks: Some(tasks),
         task: Vec::new(),
+        open_tasks: None,
         policy,
         kill: Vec::new(),
         restart_after: None,
@@ -484,6 +508,9 @@ fn bench(args: &FleetBenchArgs) -> anyhow::Result<()> {
     eprintln!("fleet bench: failover, {kills} kills");
     let mut failover_args = base(robots, tasks, Policy::Hungarian);
     failover_args.restart_after = Some(2.0);
+    // Half the fleet's worth of work open at a time: a robot is free when another dies, so
+    // the figure is the failover's own latency, not the wait for a robot to finish.
+    failover_args.open_tasks = Some(robots / 2);
     failover_args.kill = (0..kills).map(|k| format!("robot_{}@{}", k % robots, 8.0 + 4.0 * k as f64)).collect();
     let failed_over = run_fleet(&failover_args)?;
     let latency: Vec<f64> = failed_over.failovers.iter().filter_map(|f| f.latency_s).collect();

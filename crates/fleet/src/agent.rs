@@ -160,8 +160,11 @@ impl FleetRobot {
         self.last_status = Some(Instant::now());
         let pose = self.inner.pose();
         let v = self.world_velocity();
-        let (running, finished, done) =
-            self.shared.lock().map(|s| (s.running, s.finished, s.done)).unwrap_or((None, None, 0));
+        let (running, finished, done, goal) = self
+            .shared
+            .lock()
+            .map(|s| (s.running, s.finished, s.done, s.path.last().map(|p| [p.x, p.y])))
+            .unwrap_or((None, None, 0, None));
         let state = match (running, self.holding) {
             (None, _) => AgentState::Idle,
             (Some(_), true) => AgentState::Holding,
@@ -177,6 +180,7 @@ impl FleetRobot {
             running,
             finished,
             claim: self.traffic.claim(),
+            goal: if running.is_some() { goal } else { None },
             done,
         };
         if let Ok(data) = serde_json::to_string(&status) {
@@ -215,11 +219,19 @@ impl Robot for FleetRobot {
                 claim: s.claim,
             })
             .collect();
-        let path = self.shared.lock().map(|s| s.path.clone()).unwrap_or_default();
-        let path = if self.shared.lock().is_ok_and(|s| s.running.is_some()) { path } else { Vec::new() };
+        let (path, running) =
+            self.shared.lock().map(|s| (s.path.clone(), s.running.is_some())).unwrap_or_default();
+        let path = if running { path } else { Vec::new() };
         let velocity = self.world_velocity();
-        let decision =
-            self.traffic.decide(now_s(), self.inner.pose(), velocity, self.drive.desired, &path, &neighbours);
+        let pose = self.inner.pose();
+        let desired = if running || self.drive.brake.is_some() {
+            self.drive.desired
+        } else {
+            let goals: Vec<Vec2> =
+                self.neighbours.values().filter_map(|(s, _)| s.goal.map(|g| Vec2::new(g[0], g[1]))).collect();
+            self.traffic.make_way(pose, &goals).unwrap_or(self.drive.desired)
+        };
+        let decision = self.traffic.decide(now_s(), pose, velocity, desired, &path, &neighbours);
         self.holding = decision.holding;
         if let Some(drive) = self.inner.drive() {
             match self.drive.brake {

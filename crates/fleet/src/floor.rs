@@ -184,6 +184,11 @@ impl Floor {
         best.map(|(_, c)| c)
     }
 
+    /// Whether a robot's centre may be at `p`.
+    pub fn is_free(&self, p: Vec2) -> bool {
+        self.cell_of(p).is_some_and(|c| self.free[c])
+    }
+
     /// The narrow passage a disc of radius `radius_m` at `p` overlaps, if any.
     pub fn lane_at(&self, p: Vec2, radius_m: f64) -> Option<u32> {
         let reach = (radius_m / RESOLUTION_M).ceil() as i64;

@@ -23,7 +23,7 @@
 //! let mut dispatcher = Dispatcher::new(Arc::new(Floor::new(&room, 0.105)), Policy::Hungarian);
 //! let status = |robot: &str, x: f64| AgentStatus {
 //!     robot: robot.into(), stamp_s: 0.0, pose: [x, 2.0, 0.0], velocity: [0.0, 0.0], radius_m: 0.105,
-//!     state: AgentState::Idle, running: None, finished: None, claim: None, done: 0,
+//!     state: AgentState::Idle, running: None, finished: None, claim: None, goal: None, done: 0,
 //! };
 //! dispatcher.on_status(0.0, status("west", 0.5));
 //! dispatcher.on_status(0.0, status("east", 5.5));

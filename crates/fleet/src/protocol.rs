@@ -82,6 +82,9 @@ pub struct AgentStatus {
     pub finished: Option<AttemptId>,
     /// The passage it claims.
     pub claim: Option<LaneClaim>,
+    /// Where its path ends, while it runs a task (m): an idle robot standing there makes way.
+    #[serde(default)]
+    pub goal: Option<[f64; 2]>,
     /// Attempts it has finished since it started.
     pub done: u32,
 }

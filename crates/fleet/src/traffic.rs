@@ -123,6 +123,45 @@ impl Traffic {
         None
     }
 
+    /// What an idle robot does when it stands on or next to the end of another robot's path
+    /// (`goals`): drive to the nearest free spot at least two footprints and 15 cm from every
+    /// such goal, off any narrow passage (`None`: nothing to make way for). Without it an idle
+    /// robot parked where a task ends blocks that task for ever: ORCA stops the arriving robot
+    /// short of the goal, and nothing moves the one standing on it.
+    pub fn make_way(&self, pose: Pose2, goals: &[Vec2]) -> Option<Command> {
+        let here = Vec2::new(pose.x, pose.y);
+        let clear = 2.0 * self.radius_m + 0.15;
+        let blocking: Vec<Vec2> = goals.iter().copied().filter(|g| g.distance(here) < clear).collect();
+        if blocking.is_empty() {
+            return None;
+        }
+        let mut best: Option<(f64, Vec2)> = None;
+        for ring in 1..=8 {
+            let r = 0.1 * ring as f64;
+            for k in 0..24 {
+                let a = std::f64::consts::TAU * k as f64 / 24.0;
+                let p = Vec2::new(here.x + r * a.cos(), here.y + r * a.sin());
+                let away = goals.iter().all(|g| g.distance(p) >= clear + 0.05);
+                if away && self.floor.is_free(p) && self.floor.lane_at(p, self.radius_m).is_none() {
+                    let d = p.distance(here);
+                    if best.is_none_or(|(b, _)| d < b) {
+                        best = Some((d, p));
+                    }
+                }
+            }
+            if best.is_some() {
+                break;
+            }
+        }
+        let (_, spot) = best?;
+        let error = ferrobot_core::normalize_angle((spot.y - here.y).atan2(spot.x - here.x) - pose.theta);
+        Some(if error.abs() > 0.5 {
+            Command::new(0.0, 1.2 * error.signum())
+        } else {
+            Command::new(0.15, (2.0 * error).clamp(-1.2, 1.2))
+        })
+    }
+
     /// Decides this step's command: `desired` is what the skill asked for, `velocity` the
     /// robot's own (map frame), `path` the path its skill follows, `neighbours` the other
     /// robots heard from lately, `now_s` the time (s, any clock shared with the neighbours').

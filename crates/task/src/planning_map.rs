@@ -94,8 +94,16 @@ impl PlanningMap {
         }
     }
 
-    /// Marks the returns of `scan`, taken at `pose`, within `range_m` as obstacles.
-    pub fn mark_scan(&mut self, world: &dyn Scene, scan: Option<&LaserScan>, pose: Pose2, range_m: f64) -> usize {
+    /// Marks the returns of `scan`, taken at `pose`, within `range_m` as obstacles, except
+    /// those on the discs of `movers` (centre, radius: robots that will move on).
+    pub fn mark_scan(
+        &mut self,
+        world: &dyn Scene,
+        scan: Option<&LaserScan>,
+        pose: Pose2,
+        range_m: f64,
+        movers: &[(Vec2, f64)],
+    ) -> usize {
         let Some(scan) = scan else { return 0 };
         let mut added = 0;
         for (k, &r) in scan.ranges_m.iter().enumerate() {
@@ -104,6 +112,9 @@ impl PlanningMap {
             }
             let a = pose.theta + scan.angle_min_rad + scan.angle_increment_rad * k as f64;
             let p = Vec2::new(pose.x + r * a.cos(), pose.y + r * a.sin());
+            if movers.iter().any(|&(c, radius)| c.distance(p) <= radius) {
+                continue;
+            }
             // Walls and known obstacles are in the statics already; marks are for new things.
             let cell = self.statics.world_to_cell(p.x, p.y);
             let known = cell.and_then(|(x, y)| self.statics.get(x, y)) == Some(Cell::Lethal) && near_static(world, p);

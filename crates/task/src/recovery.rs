@@ -98,7 +98,21 @@ pub(crate) fn start_recovery(ex: &mut Exec, kind: &str, index: usize) -> Result<
                 let scan = ex.robot.scan();
                 let pose = ex.pose();
                 let scene = ex.robot.scene();
-                ex.map.mark_scan(scene, scan.as_ref(), pose, range)
+                // With a fleet's traffic layer the other robots move on: they are not obstacles
+                // to keep on the map.
+                let fleet: Vec<(Vec2, f64)> = if ex.robot.robot().traffic().is_some() {
+                    let me = ex.robot.robot().scene_index();
+                    scene
+                        .robots()
+                        .iter()
+                        .enumerate()
+                        .filter(|&(i, _)| i != me)
+                        .map(|(_, r)| (Vec2::new(r.pose.x, r.pose.y), r.radius_m + 0.06))
+                        .collect()
+                } else {
+                    Vec::new()
+                };
+                ex.map.mark_scan(scene, scan.as_ref(), pose, range, &fleet)
             };
             ex.progress[index].via = None;
             ex.log(format!("recovery: backing away; marked {marked} new obstacle points within {range} m on the map"));
