@@ -74,6 +74,9 @@ pub struct FleetRunArgs {
     /// A plain-language task for the fleet (repeatable), e.g. "go to the kitchen".
     #[arg(long = "task", value_name = "TEXT")]
     task: Vec<String>,
+    /// A plain-language task for one robot (repeatable), e.g. `robot_0=go to the kitchen`.
+    #[arg(long = "task-for", value_name = "ROBOT=TEXT")]
+    task_for: Vec<String>,
     /// How free robots and queued tasks are matched: `hungarian` or `greedy`.
     #[arg(long, default_value = "hungarian")]
     policy: Policy,
@@ -181,15 +184,31 @@ fn agent(args: &FleetAgentArgs) -> anyhow::Result<()> {
 /// The tasks of a run: the --task commands parsed against the world, then generated ones.
 fn tasks_of(args: &FleetRunArgs, world: &World) -> anyhow::Result<Vec<QueuedTask>> {
     let mut out = Vec::new();
-    if !args.task.is_empty() {
+    if !args.task.is_empty() || !args.task_for.is_empty() {
         let mut session = Session::new(Box::new(SimulatedRobot::new(world.clone(), 0)?));
         for (i, text) in args.task.iter().enumerate() {
             let spec = session.parse(text).map_err(|c| anyhow::anyhow!("--task {} ({text:?}): {}", i + 1, c.error))?;
             let waypoints = ferrobot_fleet::waypoints_of(&spec, world);
-            out.push((text.clone(), spec, waypoints));
+            out.push((text.clone(), spec, waypoints, None));
+        }
+        for (i, given) in args.task_for.iter().enumerate() {
+            let (robot, text) = given
+                .split_once('=')
+                .with_context(|| format!("--task-for {} ({given:?}): expected ROBOT=TEXT", i + 1))?;
+            anyhow::ensure!(
+                world.robots.iter().any(|r| r.spec.name == robot),
+                "--task-for {} ({given:?}): no robot `{robot}` (robots are robot_0 … robot_{})",
+                i + 1,
+                world.robots.len() - 1
+            );
+            let spec =
+                session.parse(text).map_err(|c| anyhow::anyhow!("--task-for {} ({given:?}): {}", i + 1, c.error))?;
+            let waypoints = ferrobot_fleet::waypoints_of(&spec, world);
+            out.push((text.to_string(), spec, waypoints, Some(robot.to_string())));
         }
     }
-    let generated = args.tasks.unwrap_or(if args.task.is_empty() { 2 * args.world.robots } else { 0 });
+    let given = args.task.len() + args.task_for.len();
+    let generated = args.tasks.unwrap_or(if given == 0 { 2 * args.world.robots } else { 0 });
     let radius = world.robots.first().map_or(0.105, |r| r.spec.radius_m);
     let points = ferrobot_fleet::world::point_tasks(world, generated, radius, args.world.seed);
     anyhow::ensure!(
@@ -200,13 +219,14 @@ fn tasks_of(args: &FleetRunArgs, world: &World) -> anyhow::Result<Vec<QueuedTask
     );
     for (text, p) in points {
         let spec = TaskSpec { steps: vec![Step::Navigate { target: Location::Point { x: p.x, y: p.y } }] };
-        out.push((text, spec, vec![p]));
+        out.push((text, spec, vec![p], None));
     }
     Ok(out)
 }
 
-/// A task as the run submits it: its words, its spec, the places it drives through.
-type QueuedTask = (String, TaskSpec, Vec<Vec2>);
+/// A task as the run submits it: its words, its spec, the places it drives through, and the
+/// robot it was asked of.
+type QueuedTask = (String, TaskSpec, Vec<Vec2>, Option<String>);
 
 /// A kill the run carries out.
 #[derive(Clone, Debug)]
@@ -340,8 +360,11 @@ pub fn run_fleet(args: &FleetRunArgs) -> anyhow::Result<FleetReport> {
             .count();
         let room = args.open_tasks.map_or(usize::MAX, |k| k.saturating_sub(open));
         for _ in 0..room {
-            let Some((text, spec, waypoints)) = held_back.pop_front() else { break };
-            coordinator.submit(&text, Some(spec), waypoints);
+            let Some((text, spec, waypoints, robot)) = held_back.pop_front() else { break };
+            match robot {
+                Some(robot) => coordinator.submit_for(&text, Some(spec), waypoints, &robot),
+                None => coordinator.submit(&text, Some(spec), waypoints),
+            };
         }
     };
     release(&mut coordinator, &mut held_back);
@@ -485,6 +508,7 @@ fn bench(args: &FleetBenchArgs) -> anyhow::Result<()> {
         world: FleetWorldArgs { world: None, robots, seed: 0 },
         tasks: Some(tasks),
         task: Vec::new(),
+        task_for: Vec::new(),
         open_tasks: None,
         policy,
         kill: Vec::new(),

@@ -93,6 +93,7 @@ pub struct FleetRobot {
     shared: Arc<Mutex<Shared>>,
     last_status: Option<Instant>,
     holding: bool,
+    last_claim: Option<u32>,
 }
 
 impl std::fmt::Debug for FleetRobot {
@@ -133,6 +134,7 @@ impl FleetRobot {
             shared,
             last_status: None,
             holding: false,
+            last_claim: None,
             inner,
         })
     }
@@ -219,8 +221,7 @@ impl Robot for FleetRobot {
                 claim: s.claim,
             })
             .collect();
-        let (path, running) =
-            self.shared.lock().map(|s| (s.path.clone(), s.running.is_some())).unwrap_or_default();
+        let (path, running) = self.shared.lock().map(|s| (s.path.clone(), s.running.is_some())).unwrap_or_default();
         let path = if running { path } else { Vec::new() };
         let velocity = self.world_velocity();
         let pose = self.inner.pose();
@@ -232,6 +233,26 @@ impl Robot for FleetRobot {
             self.traffic.make_way(pose, &goals).unwrap_or(self.drive.desired)
         };
         let decision = self.traffic.decide(now_s(), pose, velocity, desired, &path, &neighbours);
+        if decision.holding != self.holding || decision.claim.map(|c| c.lane) != self.last_claim {
+            // The agent's log: every change of passage claim or hold.
+            let others: Vec<String> = neighbours
+                .iter()
+                .filter_map(|n| n.claim.map(|c| format!("{} claims passage {}", n.name, c.lane)))
+                .collect();
+            eprintln!(
+                "{} at ({:.2}, {:.2}): {}{}",
+                self.name,
+                pose.x,
+                pose.y,
+                match (decision.claim, decision.holding) {
+                    (_, true) => "waits for a narrow passage".to_string(),
+                    (Some(c), false) => format!("claims narrow passage {}", c.lane),
+                    (None, false) => "claims no passage".to_string(),
+                },
+                if others.is_empty() { String::new() } else { format!(" ({})", others.join(", ")) }
+            );
+            self.last_claim = decision.claim.map(|c| c.lane);
+        }
         self.holding = decision.holding;
         if let Some(drive) = self.inner.drive() {
             match self.drive.brake {

@@ -138,6 +138,12 @@ impl Coordinator {
         self.dispatcher.submit(now, command, spec, waypoints)
     }
 
+    /// Queues a task for robot `robot` alone (see [`Dispatcher::submit_for`]).
+    pub fn submit_for(&mut self, command: &str, spec: Option<TaskSpec>, waypoints: Vec<Vec2>, robot: &str) -> u32 {
+        let now = self.elapsed_s();
+        self.dispatcher.submit_for(now, command, spec, waypoints, Some(robot))
+    }
+
     /// Notes that this process killed `robot`'s agent now (for the failover figures).
     pub fn note_kill(&mut self, robot: &str) {
         let now = self.elapsed_s();

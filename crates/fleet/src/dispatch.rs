@@ -108,6 +108,8 @@ pub struct TaskEntry {
     pub spec: Option<TaskSpec>,
     /// The places it drives through, in order (m).
     pub waypoints: Vec<[f64; 2]>,
+    /// The robot it must run on, when it was asked of one robot (a direct request).
+    pub robot: Option<String>,
     /// Where it stands.
     pub state: TaskState,
     /// When it was queued (s since the fleet started).
@@ -226,12 +228,25 @@ impl Dispatcher {
 
     /// Queues a task; returns its number (the acknowledgement: from here on it is never lost).
     pub fn submit(&mut self, now_s: f64, command: &str, spec: Option<TaskSpec>, waypoints: Vec<Vec2>) -> u32 {
+        self.submit_for(now_s, command, spec, waypoints, None)
+    }
+
+    /// Queues a task for one robot (`None`: whichever the matching picks); returns its number.
+    pub fn submit_for(
+        &mut self,
+        now_s: f64,
+        command: &str,
+        spec: Option<TaskSpec>,
+        waypoints: Vec<Vec2>,
+        robot: Option<&str>,
+    ) -> u32 {
         let id = self.tasks.len() as u32;
         self.tasks.push(TaskEntry {
             id,
             command: command.to_string(),
             spec,
             waypoints: waypoints.iter().map(|p| [p.x, p.y]).collect(),
+            robot: robot.map(str::to_string),
             state: TaskState::Queued,
             queued_s: now_s,
             attempts: Vec::new(),
@@ -473,12 +488,34 @@ impl Dispatcher {
                     .then(|| (n.clone(), Vec2::new(s.pose[0], s.pose[1])))
             })
             .collect();
-        let window = self.robots.values().filter(|r| r.alive).count().max(1);
-        let queued: Vec<u32> =
-            self.tasks.iter().filter(|t| t.state == TaskState::Queued).map(|t| t.id).take(window).collect();
-        if free.is_empty() || queued.is_empty() {
-            return out;
+        let mut pairs: Vec<(usize, u32)> = Vec::new();
+        // Direct requests first: the oldest one for each free robot named.
+        let mut free_left: Vec<bool> = vec![true; free.len()];
+        for t in self.tasks.iter().filter(|t| t.state == TaskState::Queued) {
+            if let Some(robot) = &t.robot
+                && let Some(r) = free.iter().position(|(n, _)| n == robot)
+                && free_left[r]
+            {
+                free_left[r] = false;
+                pairs.push((r, t.id));
+            }
         }
+        let window = self.robots.values().filter(|r| r.alive).count().max(1);
+        let queued: Vec<u32> = self
+            .tasks
+            .iter()
+            .filter(|t| t.state == TaskState::Queued && t.robot.is_none())
+            .map(|t| t.id)
+            .take(window)
+            .collect();
+        let matched: Vec<usize> = (0..free.len()).filter(|&r| free_left[r]).collect();
+        let free_all = free.clone();
+        let free: Vec<(String, Vec2)> = matched.iter().map(|&r| free_all[r].clone()).collect();
+        let mut matched_pairs: Vec<(usize, u32)> = Vec::new();
+        if free.is_empty() || queued.is_empty() {
+            return self.hand_out(now_s, clock_s, &free_all, pairs, out);
+        }
+        let pairs_direct = pairs;
         let mut pairs: Vec<(usize, u32)> = Vec::new();
         match self.policy {
             Policy::Greedy => {
@@ -527,6 +564,21 @@ impl Dispatcher {
                 }
             }
         }
+        matched_pairs.extend(pairs.into_iter().map(|(r, t)| (matched[r], t)));
+        let mut all = pairs_direct;
+        all.extend(matched_pairs);
+        self.hand_out(now_s, clock_s, &free_all, all, out)
+    }
+
+    /// Hands out `pairs` (index into `free`, task) as new attempts, after `out`.
+    fn hand_out(
+        &mut self,
+        now_s: f64,
+        clock_s: f64,
+        free: &[(String, Vec2)],
+        pairs: Vec<(usize, u32)>,
+        mut out: Vec<Assignment>,
+    ) -> Vec<Assignment> {
         for (r, t) in pairs {
             let robot = free[r].0.clone();
             let task = &mut self.tasks[t as usize];

@@ -93,13 +93,16 @@ impl Floor {
                 if !free[y * width + x] {
                     continue;
                 }
-                let across = [(1, 0), (0, 1), (1, 1), (1, -1)]
-                    .iter()
-                    .map(|&(dx, dy)| {
-                        run(x, y, dx, dy) + run(x, y, -dx, -dy) + RESOLUTION_M * ((dx * dx + dy * dy) as f64).sqrt()
-                    })
-                    .fold(f64::INFINITY, f64::min);
-                narrow[y * width + x] = across < narrow_under;
+                let width_along = |dx: i64, dy: i64| {
+                    run(x, y, dx, dy) + run(x, y, -dx, -dy) + RESOLUTION_M * ((dx * dx + dy * dy) as f64).sqrt()
+                };
+                let axes = width_along(1, 0).min(width_along(0, 1));
+                let diagonals = width_along(1, 1).min(width_along(1, -1));
+                // A corner of a room is narrow along its diagonal only; a passage along an axis
+                // is narrow across it, a diagonal passage along a diagonal with its axis widths
+                // √2 times that.
+                narrow[y * width + x] =
+                    axes < narrow_under || (diagonals < narrow_under && axes < narrow_under * std::f64::consts::SQRT_2);
             }
         }
         // Narrow cells joined side to side are one passage, numbered in row-major order of
@@ -191,6 +194,11 @@ impl Floor {
 
     /// The narrow passage a disc of radius `radius_m` at `p` overlaps, if any.
     pub fn lane_at(&self, p: Vec2, radius_m: f64) -> Option<u32> {
+        if let Some(c) = self.cell_of(p)
+            && let Some(l) = self.lane[c]
+        {
+            return Some(l);
+        }
         let reach = (radius_m / RESOLUTION_M).ceil() as i64;
         let (cx, cy) = (
             ((p.x - self.origin.x) / RESOLUTION_M).floor() as i64,

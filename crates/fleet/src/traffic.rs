@@ -85,26 +85,41 @@ impl Traffic {
     fn lane_ahead(&self, pose: Pose2, desired: Command, path: &[Vec2]) -> Option<u32> {
         let here = Vec2::new(pose.x, pose.y);
         if path.len() >= 2 {
-            let nearest =
-                (0..path.len()).min_by(|&a, &b| path[a].distance(here).total_cmp(&path[b].distance(here))).unwrap_or(0);
-            let mut travelled = 0.0;
-            let mut from = path[nearest];
-            for &to in &path[nearest + 1..] {
-                let length = from.distance(to);
-                let mut s = 0.0;
-                while s < length {
-                    let t = s / length;
-                    let p = Vec2::new(from.x + (to.x - from.x) * t, from.y + (to.y - from.y) * t);
-                    if let Some(lane) = self.floor.lane_at(p, self.radius_m) {
-                        return Some(lane);
-                    }
-                    s += 0.05;
-                    if travelled + s > CLAIM_AHEAD_M {
-                        return None;
-                    }
+            // Where the robot is along its path: the nearest point on any segment.
+            let mut at = (0usize, 0.0f64, f64::INFINITY);
+            for k in 0..path.len() - 1 {
+                let (a, b) = (path[k], path[k + 1]);
+                let ab = Vec2::new(b.x - a.x, b.y - a.y);
+                let length2 = ab.x * ab.x + ab.y * ab.y;
+                let t = if length2 > 0.0 {
+                    (((here.x - a.x) * ab.x + (here.y - a.y) * ab.y) / length2).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                let p = Vec2::new(a.x + ab.x * t, a.y + ab.y * t);
+                let d = p.distance(here);
+                if d < at.2 {
+                    at = (k, t, d);
                 }
-                travelled += length;
-                from = to;
+            }
+            let (mut k, mut t, _) = at;
+            let mut travelled = 0.0;
+            while k + 1 < path.len() && travelled <= CLAIM_AHEAD_M {
+                let (a, b) = (path[k], path[k + 1]);
+                let length = a.distance(b);
+                let p = Vec2::new(a.x + (b.x - a.x) * t, a.y + (b.y - a.y) * t);
+                if let Some(lane) = self.floor.lane_at(p, self.radius_m) {
+                    return Some(lane);
+                }
+                // 5 cm steps along the segment, then on to the next one.
+                if length <= 1e-9 || t >= 1.0 {
+                    k += 1;
+                    t = 0.0;
+                    continue;
+                }
+                let dt = (0.05 / length).min(1.0 - t);
+                t += dt;
+                travelled += dt * length;
             }
             return None;
         }
@@ -175,7 +190,9 @@ impl Traffic {
         neighbours: &[Neighbour],
     ) -> Decision {
         let here = Vec2::new(pose.x, pose.y);
-        let inside = self.floor.lane_at(here, self.radius_m);
+        // In a passage: its centre within half a footprint of it (a robot touching the mouth
+        // with its bumper can still wait where it is).
+        let inside = self.floor.lane_at(here, 0.5 * self.radius_m);
         let wanted = inside.or_else(|| self.lane_ahead(pose, desired, path));
         let mut holding = false;
         self.claim = match wanted {

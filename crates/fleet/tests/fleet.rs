@@ -1,3 +1,16 @@
-//! The fleet crate's tests: the dispatcher's book-keeping, the floor plan and the traffic rule.
+//! The fleet crate's tests: the floor plan, the traffic rule and the dispatcher's book-keeping.
 
 mod dispatch;
+mod floor;
+mod traffic;
+
+use std::path::Path;
+
+use ferrobot_core::scene::SceneData;
+
+/// The corridor world's scene (two rooms, one 0.40 m corridor).
+pub fn corridor() -> SceneData {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("worlds/corridor.yaml");
+    let world = ferrobot_sim::load_world(&path, 0).expect("the corridor world loads");
+    ferrobot_fleet::world::prior_scene(&world)
+}
