@@ -85,7 +85,7 @@ pub struct FleetRunArgs {
     #[arg(long, value_name = "K")]
     open_tasks: Option<usize>,
     /// Kill robot ROBOT's agent with SIGKILL at SECONDS after the start (repeatable), e.g.
-    /// `robot_1@20`.
+    /// `robot_1@20`; ROBOT `busy` kills a robot that is running a task then.
     #[arg(long = "kill", value_name = "ROBOT@SECONDS")]
     kill: Vec<String>,
     /// Start a killed agent again this many seconds after its kill (it rejoins the fleet).
@@ -94,10 +94,11 @@ pub struct FleetRunArgs {
     /// Kill the world process at this many seconds (its robots' tasks end as failed).
     #[arg(long, value_name = "SECONDS")]
     kill_world_at: Option<f64>,
-    /// Give up after this many seconds (tasks not done fail with the reason).
+    /// Give up waiting for the tasks after this many seconds (those not done fail with the
+    /// reason).
     #[arg(long, default_value_t = 900.0)]
     timeout: f64,
-    /// The router's endpoint (default: loopback, a free port).
+    /// The endpoint for the fleet's router to listen on (default: loopback, a free port).
     #[arg(long, value_name = "ENDPOINT")]
     listen: Option<String>,
     /// Do not start agents: wait for RO agents started elsewhere (other machines or network
@@ -130,7 +131,7 @@ pub struct FleetAgentArgs {
 /// `ferrobot fleet bench`.
 #[derive(Args, Debug, Clone)]
 pub struct FleetBenchArgs {
-    /// A shorter run: 4 robots and 12 tasks, 4 kills, scale up to 16 agents.
+    /// A small run: 4 robots and 12 tasks, 4 kills, scale up to 16 agents.
     #[arg(long)]
     quick: bool,
     /// Write each process's log into this directory.
@@ -305,8 +306,8 @@ pub fn run_fleet(args: &FleetRunArgs) -> anyhow::Result<FleetReport> {
     let kills = args.kill.iter().map(|k| parse_kill(k)).collect::<anyhow::Result<Vec<_>>>()?;
     for k in &kills {
         anyhow::ensure!(
-            names.contains(&k.robot),
-            "--kill {}@{}: no robot `{}` (robots are {})",
+            names.contains(&k.robot) || k.robot == "busy",
+            "--kill {}@{}: no robot `{}` (robots are {}, or `busy`)",
             k.robot,
             k.at_s,
             k.robot,
@@ -385,7 +386,17 @@ pub fn run_fleet(args: &FleetRunArgs) -> anyhow::Result<FleetReport> {
         }
         let due: Vec<Kill> = pending_kills.iter().filter(|k| k.at_s <= t).cloned().collect();
         pending_kills.retain(|k| k.at_s > t);
-        for k in due {
+        for mut k in due {
+            if k.robot == "busy" {
+                match coordinator.busy_robot() {
+                    Some(robot) => k.robot = robot,
+                    None => {
+                        // Nobody runs anything this instant: try again in a moment.
+                        pending_kills.push(Kill { robot: "busy".into(), at_s: t + 0.2 });
+                        continue;
+                    }
+                }
+            }
             if let Some((_, child)) = children.0.iter_mut().find(|(n, _)| *n == k.robot) {
                 // Child::kill is SIGKILL on Unix: no goodbye, the token goes with the socket.
                 let _ = child.kill();
@@ -535,7 +546,7 @@ fn bench(args: &FleetBenchArgs) -> anyhow::Result<()> {
     // Half the fleet's worth of work open at a time: a robot is free when another dies, so
     // the figure is the failover's own latency, not the wait for a robot to finish.
     failover_args.open_tasks = Some(robots / 2);
-    failover_args.kill = (0..kills).map(|k| format!("robot_{}@{}", k % robots, 8.0 + 4.0 * k as f64)).collect();
+    failover_args.kill = (0..kills).map(|k| format!("busy@{}", 8.0 + 4.0 * k as f64)).collect();
     let failed_over = run_fleet(&failover_args)?;
     let latency: Vec<f64> = failed_over.failovers.iter().filter_map(|f| f.latency_s).collect();
     let failover = FailoverFigures {

@@ -17,7 +17,8 @@ use crate::dispatch::{Dispatcher, FleetEvent, Policy, TaskEntry, TaskState};
 use crate::error::Result;
 use crate::floor::Floor;
 use crate::protocol::{
-    AGENT_NODE_PREFIX, ASSIGNMENT_TOPIC, AgentStatus, AttemptResult, DISPATCHER_NODE, RESULT_TOPIC, STATUS_TOPIC, now_s,
+    AGENT_NODE_PREFIX, ASSIGNMENT_TOPIC, AgentState, AgentStatus, AttemptResult, DISPATCHER_NODE, RESULT_TOPIC,
+    STATUS_TOPIC, now_s,
 };
 
 /// A robot lost and its task handed on.
@@ -62,6 +63,8 @@ pub struct FleetReport {
     pub min_clearance_m: f64,
     /// Robots lost and their tasks' re-dispatch.
     pub failovers: Vec<Failover>,
+    /// Times a robot waited outside a narrow passage for another.
+    pub holds: u32,
     /// Why the run ended early, if it did.
     pub aborted: Option<String>,
     /// Every task with its attempts.
@@ -89,6 +92,7 @@ pub struct Coordinator {
     failovers: Vec<Failover>,
     aborted: Option<String>,
     first_assignment_s: Option<f64>,
+    holds: u32,
 }
 
 impl std::fmt::Debug for Coordinator {
@@ -124,6 +128,7 @@ impl Coordinator {
             failovers: Vec::new(),
             aborted: None,
             first_assignment_s: None,
+            holds: 0,
         })
     }
 
@@ -158,6 +163,17 @@ impl Coordinator {
     /// Whether every task has ended, or the run was aborted.
     pub fn finished(&self) -> bool {
         self.aborted.is_some() || (self.dispatcher.settled() && !self.dispatcher.tasks().is_empty())
+    }
+
+    /// The robot running a task now with the smallest name, if any (a kill that must hit a
+    /// robot holding a task).
+    pub fn busy_robot(&self) -> Option<String> {
+        self.dispatcher
+            .tasks()
+            .iter()
+            .filter(|t| t.state == TaskState::Running)
+            .filter_map(|t| t.attempts.last().map(|a| a.robot.clone()))
+            .min()
     }
 
     /// Robots alive now.
@@ -207,6 +223,10 @@ impl Coordinator {
         }
         for received in self.statuses.drain() {
             if let Ok(status) = serde_json::from_str::<AgentStatus>(&received.message.data) {
+                let was = self.latest.get(&status.robot).map(|s| s.state);
+                if status.state == AgentState::Holding && was != Some(AgentState::Holding) {
+                    self.holds += 1;
+                }
                 self.latest.insert(status.robot.clone(), status.clone());
                 self.dispatcher.on_status(now, status);
             }
@@ -289,6 +309,7 @@ impl Coordinator {
             collisions: self.collisions,
             min_clearance_m: if self.min_clearance_m.is_finite() { self.min_clearance_m } else { f64::NAN },
             failovers: self.failovers.clone(),
+            holds: self.holds,
             aborted: self.aborted.clone(),
             task_history: tasks.to_vec(),
             events: self.dispatcher.events().to_vec(),
