@@ -165,7 +165,16 @@ fn agent(args: &FleetAgentArgs) -> anyhow::Result<()> {
         format!("--robot {}: the fleet's world has robots robot_0 … robot_{}", args.robot, world.robots.len() - 1)
     })?;
     let spec = &world.robots[index].spec;
+    // The arm the robot has, from the world file (the world process answers its
+    // `manipulator/command`).
+    let manipulator = if spec.arm.is_some() {
+        let mut robot = SimulatedRobot::new(world.clone(), index)?;
+        ferrobot_core::robot::Robot::manipulator(&mut robot).map(|m| m.spec())
+    } else {
+        None
+    };
     let options = ferrobot_fleet::AgentOptions {
+        manipulator,
         robot: args.robot.clone(),
         prior: ferrobot_fleet::world::prior_scene(&world),
         radius_m: spec.radius_m,
@@ -480,7 +489,22 @@ struct FleetBench {
     makespan_vs_one_robot: f64,
     makespan_vs_greedy: f64,
     failover: FailoverFigures,
+    passages: Vec<PassageRun>,
     scale: Vec<ScalePoint>,
+}
+
+/// Robots sent through a passage one robot wide from both sides.
+#[derive(Serialize)]
+struct PassageRun {
+    world: &'static str,
+    robots: usize,
+    succeeded: usize,
+    collisions: u32,
+    /// Times a robot waited for the passage.
+    holds: u32,
+    /// From the first hand-out to the last robot through (s).
+    makespan_s: f64,
+    min_clearance_m: f64,
 }
 
 #[derive(Serialize)]
@@ -559,6 +583,39 @@ fn bench(args: &FleetBenchArgs) -> anyhow::Result<()> {
         succeeded: failed_over.succeeded,
         tasks: failed_over.tasks,
     };
+    // Narrow passages: two robots swapping ends of a one-robot corridor, four robots crossing
+    // one door both ways.
+    let mut passages = Vec::new();
+    let fleet_world = |name: &str| Path::new(env!("CARGO_MANIFEST_DIR")).join("../fleet/worlds").join(name);
+    for (world, robots, tasks) in [
+        ("corridor", 2, vec!["robot_0=go to (4.5, 1.5)", "robot_1=go to (0.5, 1.5)"]),
+        (
+            "doorway",
+            4,
+            vec![
+                "robot_0=go to (4.2, 2.7)",
+                "robot_1=go to (4.2, 1.3)",
+                "robot_2=go to (0.8, 2.7)",
+                "robot_3=go to (0.8, 1.3)",
+            ],
+        ),
+    ] {
+        eprintln!("fleet bench: {world}");
+        let mut run = base(robots, 0, Policy::Hungarian);
+        run.world.world = Some(fleet_world(&format!("{world}.yaml")));
+        run.tasks = Some(0);
+        run.task_for = tasks.iter().map(|t| t.to_string()).collect();
+        let r = run_fleet(&run)?;
+        passages.push(PassageRun {
+            world,
+            robots,
+            succeeded: r.succeeded,
+            collisions: r.collisions,
+            holds: r.holds,
+            makespan_s: r.makespan_s,
+            min_clearance_m: r.min_clearance_m,
+        });
+    }
     let mut scale = Vec::new();
     for agents in scales {
         eprintln!("fleet bench: scale, {agents} agents");
@@ -573,6 +630,7 @@ fn bench(args: &FleetBenchArgs) -> anyhow::Result<()> {
         greedy,
         one_robot,
         failover,
+        passages,
         scale,
     };
     if args.json {
@@ -596,6 +654,17 @@ fn bench(args: &FleetBenchArgs) -> anyhow::Result<()> {
         report.failover.max_s,
         report.failover.duplicates
     );
+    for p in &report.passages {
+        outln!(
+            "{}: {} robots, {} done, {} collisions, {} waits, {:.1} s",
+            p.world,
+            p.robots,
+            p.succeeded,
+            p.collisions,
+            p.holds,
+            p.makespan_s
+        );
+    }
     for s in &report.scale {
         outln!(
             "scale: {} agents, {} joined, {:.0} statuses/s heard, {:.0} % fresh",

@@ -393,6 +393,8 @@ pub struct AgentOptions {
     pub radius_m: f64,
     /// Control period (s).
     pub step_s: f64,
+    /// The arm, when the robot has one behind `manipulator/command` (picks and places).
+    pub manipulator: Option<ManipulatorSpec>,
     /// Stop after this many tasks (`None`: run until killed).
     pub max_tasks: Option<u32>,
 }
@@ -407,6 +409,7 @@ pub fn run_agent(context: &Context, options: AgentOptions) -> Result<()> {
     let mut ros_options = RosRobotOptions::new(&options.robot, &format!("/{}", options.robot));
     ros_options.radius_m = options.radius_m;
     ros_options.step_s = options.step_s;
+    ros_options.manipulator = options.manipulator;
     let robot = RosRobot::connect(context, ros_options, options.prior.clone())?;
     let floor = Arc::new(Floor::new(&options.prior, options.radius_m));
     let shared = Arc::new(Mutex::new(Shared::default()));
