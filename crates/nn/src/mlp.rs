@@ -32,7 +32,9 @@ pub trait Network: Clone {
     fn soft_update_from(&mut self, other: &Self, tau: f32);
 }
 
-/// Adam (Kingma & Ba 2015) as PyTorch implements it, without weight decay.
+/// Adam (Kingma & Ba 2015) as PyTorch implements it, with PyTorch's optional L2 penalty
+/// (`weight_decay`: `decay · θ` added to each gradient before the moments, as
+/// `torch.optim.Adam(weight_decay=…)`, not AdamW's decoupled decay).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Adam {
     /// Learning rate.
@@ -43,13 +45,27 @@ pub struct Adam {
     pub beta2: f32,
     /// Denominator epsilon: 1e-8 as PyTorch and Stable-Baselines3 use.
     pub epsilon: f32,
+    /// L2 penalty coefficient (0: none, PyTorch's default). Absent from files saved before it
+    /// existed, which had none.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub weight_decay: f32,
     step: i32,
+}
+
+fn is_zero(value: &f32) -> bool {
+    *value == 0.0
 }
 
 impl Adam {
     /// Adam with PyTorch's defaults (β = 0.9, 0.999; ε = 1e-8) and the given learning rate.
     pub fn new(learning_rate: f32) -> Self {
-        Self { learning_rate, beta1: 0.9, beta2: 0.999, epsilon: 1e-8, step: 0 }
+        Self { learning_rate, beta1: 0.9, beta2: 0.999, epsilon: 1e-8, weight_decay: 0.0, step: 0 }
+    }
+
+    /// The same optimizer with an L2 penalty of `weight_decay` on every parameter.
+    pub fn with_weight_decay(mut self, weight_decay: f32) -> Self {
+        self.weight_decay = weight_decay;
+        self
     }
 }
 
@@ -94,7 +110,9 @@ fn adam_update(
     step_size: f32,
     correction2_sqrt: f32,
 ) {
-    for (((p, g), m), v) in param.iter_mut().zip(grad).zip(m.iter_mut()).zip(v.iter_mut()) {
+    for (((p, &g), m), v) in param.iter_mut().zip(grad).zip(m.iter_mut()).zip(v.iter_mut()) {
+        // Only with a penalty, so an optimizer without one computes exactly what it did before.
+        let g = if adam.weight_decay != 0.0 { g + adam.weight_decay * *p } else { g };
         *m = adam.beta1 * *m + (1.0 - adam.beta1) * g;
         *v = adam.beta2 * *v + (1.0 - adam.beta2) * g * g;
         let denominator = v.sqrt() / correction2_sqrt + adam.epsilon;
@@ -546,5 +564,43 @@ mod tests {
         let net = Mlp::new(&[4, 5, 2], &mut rng);
         let back = Mlp::from_parameters(&net.parameters()).unwrap();
         assert_eq!(back.predict(&[0.1, 0.2, -0.3, 0.4]), net.predict(&[0.1, 0.2, -0.3, 0.4]));
+    }
+
+    #[test]
+    fn weight_decay_pulls_parameters_towards_zero_and_none_leaves_them() {
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let start = Mlp::new(&[3, 4, 2], &mut rng);
+        let input = DMatrix::from_fn(3, 8, |_, _| rng.random_range(-1.0f32..1.0));
+        // A zero loss gradient: only the penalty moves anything.
+        let step = |adam: &mut Adam| {
+            let mut net = start.clone();
+            net.forward(&input);
+            net.backward(&DMatrix::zeros(2, 8));
+            net.adam_step(adam);
+            net
+        };
+        let plain = step(&mut Adam::new(1e-2));
+        assert_eq!(plain.parameters(), start.parameters());
+        // Adam's first step moves each parameter by the rate against its gradient's sign; the
+        // penalty's gradient is decay · θ, so every parameter ends 0.01 nearer zero.
+        let decayed = step(&mut Adam::new(1e-2).with_weight_decay(0.5));
+        for ((_, w0, b0), (_, w1, b1)) in start.parameters().iter().zip(&decayed.parameters()) {
+            for (before, after) in w0.iter().chain(b0).zip(w1.iter().chain(b1)) {
+                assert!((after - (before - 1e-2 * before.signum())).abs() < 1e-5, "{before} -> {after}");
+            }
+        }
+    }
+
+    #[test]
+    fn an_adam_without_decay_serializes_as_before() {
+        let json = serde_json::to_string(&Adam::new(1e-3)).unwrap();
+        assert!(!json.contains("weight_decay"), "{json}");
+        let old: Adam =
+            serde_json::from_str(r#"{"learning_rate":0.001,"beta1":0.9,"beta2":0.999,"epsilon":1e-8,"step":7}"#)
+                .unwrap();
+        assert_eq!(old.weight_decay, 0.0);
+        let decayed = Adam::new(1e-3).with_weight_decay(0.01);
+        let back: Adam = serde_json::from_str(&serde_json::to_string(&decayed).unwrap()).unwrap();
+        assert_eq!(back, decayed);
     }
 }
