@@ -18,9 +18,18 @@ use rand_distr::{Distribution, Normal};
 /// TD3 hyperparameters; the defaults are the RL-Zoo's for Pendulum-v1.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Td3Config {
-    /// Adam learning rate of actor and critics.
+    /// Adam learning rate of the critics, and of the actor unless `actor_learning_rate` is set.
     pub learning_rate: f32,
-    /// How the learning rate changes over the budget.
+    /// Adam learning rate of the actor when it differs from the critics' (DDPG's paper uses a
+    /// tenth of the critic's rate: the actor follows the critic's gradient, so it should move
+    /// slower than the critic can correct itself). `None`: `learning_rate`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub actor_learning_rate: Option<f32>,
+    /// L2 penalty on the critics' parameters (PyTorch's Adam `weight_decay`; DDPG's paper uses
+    /// 1e-2 on its critic). 0: none.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub critic_weight_decay: f32,
+    /// How the learning rates change over the budget.
     #[serde(default)]
     pub lr_schedule: LrSchedule,
     /// Replay capacity (transitions).
@@ -57,6 +66,8 @@ impl Default for Td3Config {
         // gradient steps as env steps is, on average, one gradient step per env step).
         Self {
             learning_rate: 1e-3,
+            actor_learning_rate: None,
+            critic_weight_decay: 0.0,
             lr_schedule: LrSchedule::Constant,
             buffer_size: 200_000,
             learning_starts: 10_000,
@@ -82,11 +93,20 @@ fn default_twin() -> bool {
     true
 }
 
+fn is_zero(value: &f32) -> bool {
+    *value == 0.0
+}
+
 impl Td3Config {
     /// DDPG: one critic, actor and targets updated every step, no target smoothing; `noise` as
     /// given (the zoo uses Ornstein–Uhlenbeck with σ = 0.5 on MountainCarContinuous).
     pub fn ddpg(noise: ActionNoise) -> Self {
         Self { twin_critics: false, policy_delay: 1, target_policy_noise: 0.0, action_noise: noise, ..Self::default() }
+    }
+
+    /// The actor's base learning rate: `actor_learning_rate`, else `learning_rate`.
+    pub fn actor_rate(&self) -> f32 {
+        self.actor_learning_rate.unwrap_or(self.learning_rate)
     }
 }
 
@@ -295,13 +315,14 @@ impl Learner {
         let critics =
             [Mlp::new(&layer_sizes(obs_dim + act_dim, 1), rng), Mlp::new(&layer_sizes(obs_dim + act_dim, 1), rng)];
         let b = config.batch_size.max(1);
+        let critic_adam = || Adam::new(config.learning_rate).with_weight_decay(config.critic_weight_decay);
         Learner {
             actor_target: actor.clone(),
             actor,
             critic_targets: critics.clone(),
             critics,
-            actor_adam: Adam::new(config.learning_rate),
-            critic_adams: [Adam::new(config.learning_rate), Adam::new(config.learning_rate)],
+            actor_adam: Adam::new(config.actor_rate()),
+            critic_adams: [critic_adam(), critic_adam()],
             obs: DMatrix::zeros(obs_dim, b),
             next_obs: DMatrix::zeros(obs_dim, b),
             critic_input: DMatrix::zeros(obs_dim + act_dim, b),
@@ -476,7 +497,8 @@ impl Td3Trainer {
             }
             if step > config.learning_starts {
                 let rate = config.lr_schedule.rate(config.learning_rate, step - 1, self.total_steps);
-                self.learner.actor_adam.learning_rate = rate;
+                self.learner.actor_adam.learning_rate =
+                    config.lr_schedule.rate(config.actor_rate(), step - 1, self.total_steps);
                 self.learner.critic_adams.iter_mut().for_each(|adam| adam.learning_rate = rate);
                 self.learner.gradient_step(&self.replay, config, &mut self.rng, &self.smoothing);
             }

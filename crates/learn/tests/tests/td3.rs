@@ -59,3 +59,43 @@ fn ddpg_with_ornstein_uhlenbeck_noise_improves_on_pendulum() {
     eprintln!("tiny DDPG eval mean {mean}");
     assert!(mean > -950.0, "eval mean {mean}");
 }
+
+#[test]
+fn the_actor_learns_at_its_own_rate() {
+    use ferrobot_learn::ActionNoise;
+    use ferrobot_nn::Mlp;
+    use rand::SeedableRng;
+    let base = Td3Config {
+        hidden: vec![16],
+        batch_size: 16,
+        learning_starts: 100,
+        seed: 5,
+        ..Td3Config::ddpg(ActionNoise::Gaussian { std: 0.1 })
+    };
+    let train =
+        |config: &Td3Config| train_td3(&mut Pendulum::make(), config, 400, |_, _| {}).unwrap().actor.parameters();
+    // The actor is the first network drawn from the seed.
+    let initial = Mlp::new(&[3, 16, 1], &mut rand_chacha::ChaCha8Rng::seed_from_u64(5)).parameters();
+    let shared = train(&base);
+    assert_ne!(shared, initial, "the actor must have moved at the shared rate");
+    // Its own rate equal to the shared one changes nothing, bit for bit.
+    assert_eq!(train(&Td3Config { actor_learning_rate: Some(base.learning_rate), ..base.clone() }), shared);
+    // Rate 0 for the actor while the critic learns: the actor stays as drawn.
+    assert_eq!(train(&Td3Config { actor_learning_rate: Some(0.0), ..base.clone() }), initial);
+    assert_ne!(train(&Td3Config { actor_learning_rate: Some(1e-4), ..base.clone() }), shared);
+}
+
+#[test]
+fn the_critic_penalty_changes_training_and_defaults_serialize_as_before() {
+    let base = Td3Config { hidden: vec![16], batch_size: 16, learning_starts: 100, seed: 5, ..Td3Config::default() };
+    let train =
+        |config: &Td3Config| train_td3(&mut Pendulum::make(), config, 400, |_, _| {}).unwrap().actor.parameters();
+    assert_ne!(train(&Td3Config { critic_weight_decay: 1e-2, ..base.clone() }), train(&base));
+    // Configs saved before these fields existed read back as they were run, and a config that
+    // does not use them writes the same JSON as then.
+    let json = serde_json::to_string(&base).unwrap();
+    assert!(!json.contains("actor_learning_rate") && !json.contains("critic_weight_decay"), "{json}");
+    let back: Td3Config = serde_json::from_str(&json).unwrap();
+    assert_eq!((back.actor_learning_rate, back.critic_weight_decay), (None, 0.0));
+    assert_eq!(back, base);
+}
