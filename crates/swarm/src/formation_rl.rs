@@ -17,7 +17,8 @@ use serde::Serialize;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum FormationAlgorithm {
-    /// DDPG (the thesis's): one critic, Ornstein–Uhlenbeck exploration.
+    /// DDPG (the thesis's): one critic, Ornstein–Uhlenbeck exploration, the actor at a tenth of
+    /// the critic's rate and an L2 penalty on the critic (Lillicrap et al. 2016).
     Ddpg,
     /// TD3: twin critics, delayed actor, target smoothing, Gaussian exploration.
     Td3,
@@ -62,7 +63,8 @@ pub struct FormationTrainConfig {
     pub hidden: Vec<usize>,
     /// Minibatch size (the thesis's 128).
     pub batch_size: usize,
-    /// Adam learning rate of all networks.
+    /// Adam learning rate of the critics, and of the actor for TD3 and SAC (DDPG's actor has
+    /// [`DdpgSettings::actor_learning_rate`]).
     pub learning_rate: f32,
     /// How the learning rate changes over the budget.
     pub lr_schedule: LrSchedule,
@@ -78,11 +80,28 @@ pub struct FormationTrainConfig {
     pub episode_steps: usize,
     /// The environment (its `curriculum_steps` is set from `curriculum_fraction`).
     pub env: FormationEnvConfig,
+    /// DDPG's own settings (TD3 and SAC ignore them).
+    pub ddpg: DdpgSettings,
+}
+
+/// What DDPG sets apart from TD3 here (one critic, actor and targets updated every step, no
+/// target smoothing are DDPG itself). See [`train_formation_policy`] for the measurements.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DdpgSettings {
+    /// Exploration noise on the actor's scaled action.
+    pub noise: ActionNoise,
+    /// Polyak coefficient of the target networks.
+    pub tau: f32,
+    /// The actor's Adam rate (the critic's is [`FormationTrainConfig::learning_rate`]).
+    pub actor_learning_rate: f32,
+    /// L2 penalty on the critic's parameters (Adam's `weight_decay`).
+    pub critic_weight_decay: f32,
 }
 
 impl FormationTrainConfig {
     /// The tuned set-up for `algorithm` (arrival bonus 100, progress weight 3, reward scale
-    /// 0.01, hidden layers 64-64): see [`train_formation_policy`] for the why of each choice.
+    /// 0.01, hidden layers 64-64; DDPG's actor rate 1e-4 and critic penalty 1e-4): see
+    /// [`train_formation_policy`] for the why of each choice.
     pub fn new(algorithm: FormationAlgorithm, steps: usize, seed: u64) -> Self {
         Self {
             algorithm,
@@ -98,6 +117,18 @@ impl FormationTrainConfig {
             curriculum_fraction: 0.4,
             episode_steps: FORMATION_EPISODE_STEPS,
             env: FormationEnvConfig { arrival_bonus: 100.0, progress_weight: 3.0, ..FormationEnvConfig::default() },
+            // Lillicrap et al. (2016): the actor at a tenth of the critic's rate (the thesis's
+            // rates keep the same ratio) and an L2 penalty of 1e-2 on the critic, here times
+            // `reward_scale` (0.01), since the penalty's pull must be weighed against a loss
+            // gradient that shrinks with the rewards. σ = 0.2 (stationary spread ≈ 0.37 of the
+            // half range): the zoo's 0.5 spreads ≈ 0.9, saturating ω most of the time, and the
+            // robot spins into walls.
+            ddpg: DdpgSettings {
+                noise: ActionNoise::ornstein_uhlenbeck(0.2),
+                tau: 0.005,
+                actor_learning_rate: 1e-4,
+                critic_weight_decay: 1e-4,
+            },
         }
     }
 
@@ -222,7 +253,7 @@ impl Env for Training {
 /// reached 3 %, with the arrival bonus 4 %, with bonus and progress weight 1 34 %, with bonus
 /// and progress weight 3 88 %, progress 3 without the bonus 50 %. With everything below, 100,000
 /// TD3 steps (about 2 minutes on one core) reach 100 %, 98 % and 93 % of 200 such goals for
-/// seeds 0, 1 and 2 (SAC: 99 %, 100 %, 100 %, two to three times slower; DDPG 50 %).
+/// seeds 0, 1 and 2 (SAC: 99 %, 100 %, 100 %, two to three times slower; DDPG: see below).
 /// * `env.progress_weight` rewards the speed of approach each step. The thesis's `−distance`
 ///   says how far the robot is, but one step changes it by at most 0.05 m while the crash costs
 ///   500: the critic cannot resolve which action helped. The approach speed is the thesis's
@@ -230,9 +261,26 @@ impl Env for Training {
 /// * the episode ends on arrival with `env.arrival_bonus` (the thesis resets only when the
 ///   whole team has formed), so reaching the goal beats circling just outside the tolerance;
 /// * rewards are scaled by `reward_scale` and observations centred (see the module docs);
-/// * TD3 by default: the thesis's DDPG crashed in over half its training episodes at 30,000
-///   steps with the same reward (one critic overestimates the value of risky turns) and
-///   reached half the goals at 100,000; SAC is as good but slower per step;
+/// * TD3 by default; SAC is as good but slower per step; DDPG (the thesis's) learns with the
+///   DDPG paper's actor rate and critic penalty ([`DdpgSettings`]), less reliably than TD3.
+///
+/// Why DDPG did not learn, and what fixed it (`examples/ddpg_ablation.rs`; goals reached in 100
+/// such episodes after 100,000 steps, seeds 0 / 1 / 2 / 3). With the actor at the critic's
+/// rate (1e-3) and no penalty: 54 / 71 / 37 / 23 %. Its one critic overestimates: at 30,000
+/// steps the mean Q(s, π(s)) of its replay batches climbs to 3–5 (TD3's stays between −0.3
+/// and 0; an approach from the arena's farthest corner earns at most about 4.4 undiscounted),
+/// and a temporary twin-critic switch alone lifted 1 % to 36 % there. Changing only the noise
+/// did not help (30,000 steps, seed 0: OU 1 %, Gaussian σ 0.2 7 %, OU with the paper's per-step
+/// θ (dt = 1) 0 %; 100,000 steps with the slow actor: Gaussian 78 / 18 / 87 %), nor did the
+/// target rate (τ 0.001, the paper's, 0 % at 100,000 steps: too slow for the budget; τ 0.01,
+/// the thesis's, 76 / 94 / 31 %) or a larger batch (256: 5 % on seed 1). The thesis's rates
+/// (critic 1e-2, actor 1e-3, τ 0.01) reach 0 %. What the paper prescribes against a critic
+/// that the actor exploits:
+///   * the actor at a tenth of the critic's rate (1e-4; the thesis keeps the same ratio):
+///     99 / 57 / 99 / 16 % (seed 4: 64 %); 3e-4: 13 / 75 / 90 %;
+///   * with it, the paper's L2 penalty on the critic, 1e-2 times the reward scale (1e-4): 85 /
+///     97 / 77 / 98 %. The paper's 1e-2 itself, on rewards scaled by 0.01, flattens the critic
+///     (0 %; 7 % with the slow actor).
 /// * two small hidden layers (64, 64) instead of the 400-300-128-128 actor with dropout and
 ///   batch normalization: the task is a steering law plus obstacle reflexes, and the smaller
 ///   network trains several times more steps in the same minutes.
@@ -254,9 +302,13 @@ pub fn train_formation_policy(config: &FormationTrainConfig) -> Result<(Formatio
             let base = if config.algorithm == FormationAlgorithm::Td3 {
                 Td3Config { action_noise: ActionNoise::Gaussian { std: 0.2 }, ..Td3Config::default() }
             } else {
-                // σ = 0.2 (stationary spread ≈ 0.37 of the half range): the zoo's 0.5 spreads
-                // ≈ 0.9, saturating ω most of the time, and the robot spins into walls.
-                Td3Config::ddpg(ActionNoise::ornstein_uhlenbeck(0.2))
+                let d = &config.ddpg;
+                Td3Config {
+                    tau: d.tau,
+                    actor_learning_rate: Some(d.actor_learning_rate),
+                    critic_weight_decay: d.critic_weight_decay,
+                    ..Td3Config::ddpg(d.noise)
+                }
             };
             let td3 = Td3Config {
                 learning_rate: config.learning_rate,
@@ -265,7 +317,6 @@ pub fn train_formation_policy(config: &FormationTrainConfig) -> Result<(Formatio
                 learning_starts: config.learning_starts,
                 batch_size: config.batch_size,
                 gamma: config.gamma,
-                tau: 0.005,
                 hidden: config.hidden.clone(),
                 seed: config.seed,
                 ..base

@@ -42,8 +42,8 @@ pub use formation_env::{
     analytic_formation_report, heading_policy, run_formation_with_policy,
 };
 pub use formation_rl::{
-    FORMATION_EPISODE_STEPS, FormationAlgorithm, FormationEnvEvaluation, FormationPolicy, FormationTrainConfig,
-    FormationTrainingReport, evaluate_formation_env, train_formation_policy,
+    DdpgSettings, FORMATION_EPISODE_STEPS, FormationAlgorithm, FormationEnvEvaluation, FormationPolicy,
+    FormationTrainConfig, FormationTrainingReport, evaluate_formation_env, train_formation_policy,
 };
 pub use mapf::{
     CbsResult, Conflict, LacamOptions, LacamResult, MapfGrid, MapfInstance, MapfReport, MapfSolver, MapfSweepRow,

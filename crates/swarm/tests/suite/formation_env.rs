@@ -225,3 +225,32 @@ fn a_short_training_run_is_deterministic() {
     let bad = FormationTrainConfig { hidden: vec![], ..FormationTrainConfig::new(FormationAlgorithm::Td3, 600, 3) };
     assert!(matches!(train_formation_policy(&bad), Err(SwarmError::Parameter { name: "hidden", .. })));
 }
+
+#[test]
+fn ddpg_uses_the_papers_actor_rate_and_critic_penalty_and_td3_ignores_them() {
+    let config = FormationTrainConfig::new(FormationAlgorithm::Ddpg, 100_000, 0);
+    // Lillicrap et al.: the actor at a tenth of the critic's rate, the critic's L2 penalty 1e-2
+    // (here times the reward scale).
+    assert!((config.ddpg.actor_learning_rate - config.learning_rate / 10.0).abs() < 1e-9);
+    assert!((f64::from(config.ddpg.critic_weight_decay) - 1e-2 * config.reward_scale).abs() < 1e-9);
+    let tiny = |algorithm, ddpg: Option<ferrobot_swarm::DdpgSettings>| {
+        let base = FormationTrainConfig::new(algorithm, 600, 3);
+        let config = FormationTrainConfig {
+            hidden: vec![16, 16],
+            batch_size: 16,
+            episode_steps: 100,
+            ddpg: ddpg.unwrap_or(base.ddpg.clone()),
+            ..base
+        };
+        train_formation_policy(&config).unwrap().0.act(&[0.3f32; FORMATION_OBS_DIM])
+    };
+    let before = ferrobot_swarm::DdpgSettings {
+        actor_learning_rate: config.learning_rate,
+        critic_weight_decay: 0.0,
+        ..config.ddpg.clone()
+    };
+    // The settings reach DDPG's learner…
+    assert_ne!(tiny(FormationAlgorithm::Ddpg, None), tiny(FormationAlgorithm::Ddpg, Some(before.clone())));
+    // …and not TD3's.
+    assert_eq!(tiny(FormationAlgorithm::Td3, None), tiny(FormationAlgorithm::Td3, Some(before)));
+}
