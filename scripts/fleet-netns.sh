@@ -25,7 +25,10 @@ cleanup() {
 }
 trap cleanup EXIT
 cleanup
-ip netns add "$W"
+if ! ip netns add "$W" 2>/dev/null; then
+  echo "fleet-netns: SKIPPED — this machine does not let us create network namespaces (needs root and CAP_NET_ADMIN)" >&2
+  exit 0
+fi
 ip netns add "$R"
 ip link add "$BR" type bridge
 ip link set "$BR" up
@@ -41,10 +44,13 @@ ip netns exec "$W" ip addr add 10.77.0.1/24 dev v-world
 ip netns exec "$R" ip addr add 10.77.0.2/24 dev v-robots
 ip netns exec "$W" ip link set v-world up
 ip netns exec "$R" ip link set v-robots up
+loss="5 % of TCP packets into each namespace (nftables)"
 for ns in "$W" "$R"; do
-  ip netns exec "$ns" nft add table inet fbloss
-  ip netns exec "$ns" nft add chain inet fbloss input '{ type filter hook input priority 0; }'
-  ip netns exec "$ns" nft add rule inet fbloss input iifname != lo meta l4proto tcp numgen random mod 100 '<' 5 drop
+  if ! { ip netns exec "$ns" nft add table inet fbloss &&
+         ip netns exec "$ns" nft add chain inet fbloss input '{ type filter hook input priority 0; }' &&
+         ip netns exec "$ns" nft add rule inet fbloss input iifname != lo meta l4proto tcp numgen random mod 100 '<' 5 drop; }; then
+    loss="NONE — nftables could not be set up here, so the run has delay but no loss"
+  fi
 done
 endpoint=tcp/10.77.0.1:7447
 connect=$endpoint
@@ -55,7 +61,7 @@ if ! { ip netns exec "$W" tc qdisc add dev v-world root netem delay 20ms 2>/dev/
   ip netns exec "$W" python3 "$here/delay_relay.py" 10.77.0.1:7448 10.77.0.1:7447 20 &
   connect=tcp/10.77.0.1:7448
 fi
-echo "fleet-netns: $robots agents in $R, router and world in $W; loss 5 % (nftables); delay: $delay" >&2
+echo "fleet-netns: $robots agents in $R, router and world in $W; loss: $loss; delay: $delay" >&2
 logs=$(mktemp -d)
 ip netns exec "$W" "$bin" fleet run --robots "$robots" --tasks "$tasks" --listen "$endpoint" --external-agents \
   --timeout 600 --logs "$logs" --json > "$logs/report.json" &
