@@ -156,6 +156,17 @@ impl Floor {
         )
     }
 
+    /// The cells of the square of half-side `reach_m` around `p` that lie inside the plan.
+    fn cells_around(&self, p: Vec2, reach_m: f64) -> impl Iterator<Item = usize> + '_ {
+        let reach = (reach_m / RESOLUTION_M).ceil() as i64;
+        let cx = ((p.x - self.origin.x) / RESOLUTION_M).floor() as i64;
+        let cy = ((p.y - self.origin.y) / RESOLUTION_M).floor() as i64;
+        (-reach..=reach)
+            .flat_map(move |dy| (-reach..=reach).map(move |dx| (cx + dx, cy + dy)))
+            .filter(move |&(x, y)| x >= 0 && y >= 0 && (x as usize) < self.width && (y as usize) < self.height)
+            .map(move |(x, y)| y as usize * self.width + x as usize)
+    }
+
     /// The free cell nearest `p` (within 0.5 m), where a robot standing at `p` starts from.
     fn free_cell_near(&self, p: Vec2) -> Option<usize> {
         if let Some(c) = self.cell_of(p)
@@ -163,24 +174,12 @@ impl Floor {
         {
             return Some(c);
         }
-        let reach = (0.5 / RESOLUTION_M).ceil() as i64;
-        let (cx, cy) = (
-            ((p.x - self.origin.x) / RESOLUTION_M).floor() as i64,
-            ((p.y - self.origin.y) / RESOLUTION_M).floor() as i64,
-        );
         let mut best: Option<(f64, usize)> = None;
-        for dy in -reach..=reach {
-            for dx in -reach..=reach {
-                let (x, y) = (cx + dx, cy + dy);
-                if x < 0 || y < 0 || x as usize >= self.width || y as usize >= self.height {
-                    continue;
-                }
-                let c = y as usize * self.width + x as usize;
-                if self.free[c] {
-                    let d = self.centre(c).distance(p);
-                    if best.is_none_or(|(b, _)| d < b) {
-                        best = Some((d, c));
-                    }
+        for c in self.cells_around(p, 0.5) {
+            if self.free[c] {
+                let d = self.centre(c).distance(p);
+                if best.is_none_or(|(b, _)| d < b) {
+                    best = Some((d, c));
                 }
             }
         }
@@ -199,24 +198,12 @@ impl Floor {
         {
             return Some(l);
         }
-        let reach = (radius_m / RESOLUTION_M).ceil() as i64;
-        let (cx, cy) = (
-            ((p.x - self.origin.x) / RESOLUTION_M).floor() as i64,
-            ((p.y - self.origin.y) / RESOLUTION_M).floor() as i64,
-        );
         let mut found: Option<(f64, u32)> = None;
-        for dy in -reach..=reach {
-            for dx in -reach..=reach {
-                let (x, y) = (cx + dx, cy + dy);
-                if x < 0 || y < 0 || x as usize >= self.width || y as usize >= self.height {
-                    continue;
-                }
-                let c = y as usize * self.width + x as usize;
-                if let Some(l) = self.lane[c] {
-                    let d = self.centre(c).distance(p);
-                    if d <= radius_m && found.is_none_or(|(b, _)| d < b) {
-                        found = Some((d, l));
-                    }
+        for c in self.cells_around(p, radius_m) {
+            if let Some(l) = self.lane[c] {
+                let d = self.centre(c).distance(p);
+                if d <= radius_m && found.is_none_or(|(b, _)| d < b) {
+                    found = Some((d, l));
                 }
             }
         }

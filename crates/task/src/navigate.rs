@@ -348,19 +348,8 @@ impl Navigator {
         let radius = ex.radius_m();
         let mut blocked: Option<f64> = None;
         // With a fleet's traffic layer, the other robots are its to avoid, not obstacles.
-        let fleet: Vec<(Vec2, f64)> = if traffic.is_some() {
-            let me = ex.robot.robot().scene_index();
-            ex.scene()
-                .robots()
-                .iter()
-                .enumerate()
-                .filter(|&(i, _)| i != me)
-                // Their poses arrive a message late: a few centimetres of slack.
-                .map(|(_, r)| (Vec2::new(r.pose.x, r.pose.y), r.radius_m + 0.04))
-                .collect()
-        } else {
-            Vec::new()
-        };
+        // Their poses arrive a message late: a few centimetres of slack.
+        let fleet = fleet_robots(ex.robot.robot(), 0.04);
         if let Some(scan) = ex.robot.robot().last_scan() {
             let (a0, inc) = (scan.angle_min_rad, scan.angle_increment_rad);
             for (k, &range) in scan.ranges_m.iter().enumerate() {
@@ -398,6 +387,25 @@ impl Navigator {
         ex.command(Command::new(twist.linear, twist.angular));
         Ok(Poll::Running)
     }
+}
+
+/// The discs (centre, radius plus `slack_m`) of the other robots in `robot`'s scene when a
+/// fleet's traffic layer drives it (see [`ferrobot_core::robot::Robot::traffic`]): robots that
+/// layer keeps clear of and that move on, so skills neither stop for them nor map them. Empty
+/// without one.
+pub(crate) fn fleet_robots(robot: &dyn ferrobot_core::robot::Robot, slack_m: f64) -> Vec<(Vec2, f64)> {
+    if robot.traffic().is_none() {
+        return Vec::new();
+    }
+    let me = robot.scene_index();
+    robot
+        .scene()
+        .robots()
+        .iter()
+        .enumerate()
+        .filter(|&(i, _)| i != me)
+        .map(|(_, r)| (Vec2::new(r.pose.x, r.pose.y), r.radius_m + slack_m))
+        .collect()
 }
 
 /// The blocked-corridor fault: a wall segment appears across the first long path, ahead of

@@ -100,18 +100,7 @@ pub(crate) fn start_recovery(ex: &mut Exec, kind: &str, index: usize) -> Result<
                 let scene = ex.robot.scene();
                 // With a fleet's traffic layer the other robots move on: they are not obstacles
                 // to keep on the map.
-                let fleet: Vec<(Vec2, f64)> = if ex.robot.robot().traffic().is_some() {
-                    let me = ex.robot.robot().scene_index();
-                    scene
-                        .robots()
-                        .iter()
-                        .enumerate()
-                        .filter(|&(i, _)| i != me)
-                        .map(|(_, r)| (Vec2::new(r.pose.x, r.pose.y), r.radius_m + 0.06))
-                        .collect()
-                } else {
-                    Vec::new()
-                };
+                let fleet = crate::navigate::fleet_robots(ex.robot.robot(), 0.06);
                 ex.map.mark_scan(scene, scan.as_ref(), pose, range, &fleet)
             };
             ex.progress[index].via = None;
