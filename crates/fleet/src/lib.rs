@@ -40,6 +40,7 @@ mod coordinator;
 pub mod dispatch;
 mod error;
 pub mod floor;
+pub mod formation;
 pub mod protocol;
 pub mod traffic;
 pub mod world;

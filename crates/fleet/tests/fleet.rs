@@ -2,6 +2,7 @@
 
 mod dispatch;
 mod floor;
+mod formation;
 mod traffic;
 
 use std::path::Path;
