@@ -31,6 +31,13 @@ pub enum FleetCommand {
     /// The fleet's benchmark: 8 robots and 40 tasks (Hungarian, greedy, one robot), failover
     /// after SIGKILL, and the largest fleet this machine runs.
     Bench(FleetBenchArgs),
+    /// The thesis's formation across processes: a leader process and one process per follower
+    /// robot over ROS 2, slots reassigned when a follower's process dies.
+    Formation(crate::fleet_formation::FleetFormationArgs),
+    /// The formation's leader process (what `fleet formation` starts; prints its report).
+    FormationLeader(crate::fleet_formation::FormationLeaderArgs),
+    /// One follower robot's formation process (what `fleet formation` starts for each).
+    FormationFollower(crate::fleet_formation::FormationFollowerArgs),
 }
 
 /// The world a fleet runs in.
@@ -155,6 +162,9 @@ pub fn run(command: FleetCommand) -> anyhow::Result<()> {
         }
         FleetCommand::Agent(args) => agent(&args),
         FleetCommand::Bench(args) => bench(&args),
+        FleetCommand::Formation(args) => crate::fleet_formation::formation(&args),
+        FleetCommand::FormationLeader(args) => crate::fleet_formation::leader(&args),
+        FleetCommand::FormationFollower(args) => crate::fleet_formation::follower(&args),
     }
 }
 

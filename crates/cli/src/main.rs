@@ -21,6 +21,8 @@ mod client;
 mod demo;
 #[cfg(feature = "ros")]
 mod fleet;
+#[cfg(feature = "ros")]
+mod fleet_formation;
 mod kin;
 mod map;
 mod ml;
