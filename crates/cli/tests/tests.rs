@@ -214,6 +214,8 @@ mod arm;
 mod docs;
 mod exit_codes;
 mod flags;
+#[cfg(feature = "ros")]
+mod fleet_formation;
 mod ml;
 mod ompl_log;
 mod replay;
