@@ -384,7 +384,7 @@ fn run(args: &FleetFormationArgs) -> anyhow::Result<FleetFormationReport> {
     let probe = context.node("/", "formation_run")?;
     let targets = probe.subscription::<StringMessage>(TARGET_TOPIC, ferrobot_ros::wire::Qos::reliable(100))?;
 
-    let world_flags = vec![
+    let world_flags = [
         "--world".to_string(),
         world_path.display().to_string(),
         "--robots".into(),
