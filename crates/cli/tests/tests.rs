@@ -216,6 +216,8 @@ mod exit_codes;
 mod flags;
 #[cfg(feature = "ros")]
 mod fleet;
+#[cfg(feature = "ros")]
+mod fleet_formation;
 mod ml;
 mod ompl_log;
 mod replay;
