@@ -35,7 +35,9 @@ use crate::protocol::{AgentState, AgentStatus, Assignment, AttemptId, AttemptRes
 pub const PLANNING_SPEED_MPS: f64 = 0.22;
 /// How long a robot has to start an attempt it was handed (s).
 pub const START_WINDOW_S: f64 = 3.0;
-/// How many attempts a task gets before it fails for good.
+/// How many attempts of a task may fail before it fails for good. Attempts cut short because
+/// their robot was lost do not count: a fleet whose robots keep dying still gets its tasks done
+/// as long as some robot lives.
 pub const MAX_ATTEMPTS: u32 = 3;
 /// An assignment not acknowledged is sent again after this long (s).
 const RESEND_S: f64 = 0.5;
@@ -94,6 +96,9 @@ pub struct AttemptRecord {
     pub ended_s: Option<f64>,
     /// `succeeded`, or why not.
     pub outcome: Option<String>,
+    /// It ended because its robot was lost (not the task's doing: it does not count towards
+    /// [`MAX_ATTEMPTS`]).
+    pub robot_lost: bool,
 }
 
 /// A task the fleet was given.
@@ -300,8 +305,8 @@ impl Dispatcher {
     }
 
     /// Ends attempt `id` of its task with `outcome`; requeues the task unless it succeeded
-    /// or has had its attempts.
-    fn end_attempt(&mut self, now_s: f64, id: AttemptId, success: bool, outcome: String) {
+    /// or has had its attempts (`robot_lost`: the attempt ended with its robot).
+    fn end_attempt(&mut self, now_s: f64, id: AttemptId, success: bool, robot_lost: bool, outcome: String) {
         let Some(task) = self.tasks.get_mut(id.task as usize) else { return };
         let Some(record) = task.attempts.iter_mut().find(|a| a.attempt == id.attempt) else { return };
         if record.ended_s.is_some() {
@@ -309,11 +314,13 @@ impl Dispatcher {
         }
         record.ended_s = Some(now_s);
         record.outcome = Some(outcome.clone());
+        record.robot_lost = robot_lost;
         let robot = record.robot.clone();
+        let failed = task.attempts.iter().filter(|a| a.ended_s.is_some() && !a.robot_lost).count() as u32;
         if success {
             task.state = TaskState::Succeeded;
             self.log(now_s, "succeeded", Some(id.task), Some(&robot), format!("task {} done by {robot}", id.task));
-        } else if task.attempts.len() as u32 >= MAX_ATTEMPTS {
+        } else if failed >= MAX_ATTEMPTS {
             task.state = TaskState::Failed;
             self.log(
                 now_s,
@@ -345,7 +352,7 @@ impl Dispatcher {
         let held: Vec<AttemptId> = entry.running.take().into_iter().chain(entry.pending.take().map(|p| p.0)).collect();
         self.log(now_s, "robot_lost", None, Some(name), format!("{name} lost: {reason}"));
         for id in held {
-            self.end_attempt(now_s, id, false, format!("robot {name} lost: {reason}"));
+            self.end_attempt(now_s, id, false, true, format!("robot {name} lost: {reason}"));
         }
     }
 
@@ -387,7 +394,7 @@ impl Dispatcher {
             self.log(now_s, "started", Some(id.task), Some(&name), format!("{name} started task {}", id.task));
         }
         if let Some(id) = lost {
-            self.end_attempt(now_s, id, false, format!("robot {name} reported idle without finishing it"));
+            self.end_attempt(now_s, id, false, true, format!("robot {name} reported idle without finishing it"));
         }
     }
 
@@ -419,7 +426,7 @@ impl Dispatcher {
         } else {
             result.reason.clone().unwrap_or_else(|| "failed".into())
         };
-        self.end_attempt(now_s, result.id, result.success, outcome);
+        self.end_attempt(now_s, result.id, result.success, false, outcome);
     }
 
     /// Travel distance (m) from `p` through `waypoints`.
@@ -452,7 +459,13 @@ impl Dispatcher {
             if let Some(r) = self.robots.get_mut(&name) {
                 r.pending = None;
             }
-            self.end_attempt(now_s, id, false, format!("robot {name} did not start it within {START_WINDOW_S} s"));
+            self.end_attempt(
+                now_s,
+                id,
+                false,
+                false,
+                format!("robot {name} did not start it within {START_WINDOW_S} s"),
+            );
         }
         // Not yet acknowledged: again.
         let resend: Vec<(String, AttemptId, f64)> = self
@@ -591,6 +604,7 @@ impl Dispatcher {
                 started_s: None,
                 ended_s: None,
                 outcome: None,
+                robot_lost: false,
             });
             task.state = TaskState::Assigned;
             let deadline = clock_s + START_WINDOW_S;

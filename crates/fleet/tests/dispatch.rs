@@ -190,3 +190,20 @@ fn a_restarted_agent_that_reports_idle_has_lost_its_attempt() {
     assert_eq!(d.tasks()[0].state, TaskState::Queued);
     assert_eq!(d.tasks()[0].attempts[0].outcome.as_deref(), Some("robot a reported idle without finishing it"));
 }
+
+#[test]
+fn attempts_cut_short_by_lost_robots_do_not_use_up_the_task() {
+    let mut d = Dispatcher::new(room(), Policy::Hungarian);
+    d.submit(0.0, "go", None, vec![Vec2::new(2.0, 2.0)]);
+    for k in 0..5 {
+        let name = format!("r{k}");
+        d.robot_joined(k as f64, &name);
+        d.on_status(k as f64, status(&name, 1.0, 2.0, None));
+        let sent = d.tick(k as f64, k as f64);
+        assert_eq!(sent.len(), 1, "attempt {} goes out", k + 1);
+        d.on_status(k as f64, status(&name, 1.0, 2.0, Some(sent[0].id)));
+        d.robot_lost(k as f64 + 0.5, &name, "gone");
+        assert_eq!(d.tasks()[0].state, TaskState::Queued, "five lost robots, still queued");
+    }
+    assert!(d.tasks()[0].attempts.iter().all(|a| a.robot_lost));
+}
