@@ -29,7 +29,7 @@ const BEAMS: usize = 72;
 /// The world every process of a formation builds.
 #[derive(Args, Debug, Clone)]
 pub struct FormationWorldArgs {
-    /// The formation's world file (written by `fleet formation`).
+    /// Scenario YAML of the formation's world (written by `fleet formation`).
     #[arg(long)]
     world: PathBuf,
     /// Robots in it, the leader included.
@@ -67,7 +67,7 @@ pub struct FleetFormationArgs {
     /// assignment (so the leader has to reassign), e.g. `robot_2@3` (repeatable).
     #[arg(long = "kill", value_name = "ROBOT@SECONDS")]
     kill: Vec<String>,
-    /// Give up after this many seconds.
+    /// Give up waiting for the shape after this many seconds.
     #[arg(long, default_value_t = 300.0)]
     timeout: f64,
     /// Write each process's log (stderr) and the world file into this directory.
@@ -89,7 +89,7 @@ pub struct FormationLeaderArgs {
     /// Distance between neighbouring slots (m).
     #[arg(long, default_value_t = 0.8)]
     spacing: f64,
-    /// Give up after this many seconds.
+    /// Give up waiting for the shape after this many seconds.
     #[arg(long, default_value_t = 300.0)]
     timeout: f64,
     #[command(flatten)]
@@ -101,7 +101,7 @@ pub struct FormationLeaderArgs {
 pub struct FormationFollowerArgs {
     #[command(flatten)]
     world: FormationWorldArgs,
-    /// The follower robot this process drives (its topics live under `/<ROBOT>`).
+    /// The robot this follower process drives (its topics live under `/<ROBOT>`).
     #[arg(long)]
     robot: String,
     #[command(flatten)]
