@@ -13,6 +13,7 @@ use ferrobot_ros::{Context, Node, NodeWatch, Publisher, Subscription};
 use ferrobot_task::TaskSpec;
 use serde::Serialize;
 
+use crate::contacts::Contacts;
 use crate::dispatch::{Dispatcher, FleetEvent, Policy, TaskEntry, TaskState};
 use crate::error::Result;
 use crate::floor::Floor;
@@ -83,9 +84,7 @@ pub struct Coordinator {
     dispatcher: Dispatcher,
     start: Instant,
     latest: BTreeMap<String, AgentStatus>,
-    touching: BTreeSet<(String, String)>,
-    collisions: u32,
-    min_clearance_m: f64,
+    contacts: Contacts,
     world_nodes: BTreeSet<String>,
     world_seen: bool,
     kills: BTreeMap<String, f64>,
@@ -119,9 +118,7 @@ impl Coordinator {
             dispatcher: Dispatcher::new(floor, policy),
             start: Instant::now(),
             latest: BTreeMap::new(),
-            touching: BTreeSet::new(),
-            collisions: 0,
-            min_clearance_m: f64::INFINITY,
+            contacts: Contacts::new(),
             world_nodes: world_nodes.iter().cloned().collect(),
             world_seen: false,
             kills: BTreeMap::new(),
@@ -267,21 +264,7 @@ impl Coordinator {
                 (s.robot.clone(), Vec2::new(s.pose[0] + s.velocity[0] * dt, s.pose[1] + s.velocity[1] * dt), s.radius_m)
             })
             .collect();
-        for i in 0..placed.len() {
-            for j in i + 1..placed.len() {
-                let gap = placed[i].1.distance(placed[j].1) - placed[i].2 - placed[j].2;
-                self.min_clearance_m = self.min_clearance_m.min(gap);
-                let pair = (placed[i].0.clone(), placed[j].0.clone());
-                // 1 cm of slack for the statuses' timing; a contact counts once until they part.
-                if gap < -0.01 {
-                    if self.touching.insert(pair) {
-                        self.collisions += 1;
-                    }
-                } else if gap > 0.01 {
-                    self.touching.remove(&pair);
-                }
-            }
-        }
+        self.contacts.measure(&placed);
     }
 
     /// Ends the run: tasks not done fail with `reason`.
@@ -306,8 +289,12 @@ impl Coordinator {
             duplicates: self.dispatcher.duplicates(),
             attempts: tasks.iter().map(|t| t.attempts.len()).sum(),
             makespan_s: (last_end - self.first_assignment_s.unwrap_or(0.0)).max(0.0),
-            collisions: self.collisions,
-            min_clearance_m: if self.min_clearance_m.is_finite() { self.min_clearance_m } else { f64::NAN },
+            collisions: self.contacts.collisions,
+            min_clearance_m: if self.contacts.min_clearance_m.is_finite() {
+                self.contacts.min_clearance_m
+            } else {
+                f64::NAN
+            },
             failovers: self.failovers.clone(),
             holds: self.holds,
             aborted: self.aborted.clone(),

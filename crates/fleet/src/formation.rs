@@ -22,7 +22,7 @@
 //! [`FormationLeader`] and [`SlotDriver`] are the pure parts (no network); [`run_leader`] and
 //! [`run_follower`] the processes' loops.
 
-use std::collections::{BTreeMap, HashMap, HashSet};
+use std::collections::{BTreeMap, HashMap};
 use std::time::{Duration, Instant};
 
 use ferrobot_core::hardware::{Command, LaserScan};
@@ -35,6 +35,7 @@ use ferrobot_ros::{Context, NodeWatch, RosRobot, RosRobotOptions};
 use ferrobot_swarm::{CostMatrix, DiffDriveLimits, Orca, OrcaParams, Shape, diff_drive_command, hungarian};
 use serde::{Deserialize, Serialize};
 
+use crate::contacts::Contacts;
 use crate::error::{FleetError, Result};
 use crate::protocol::now_s;
 
@@ -782,33 +783,6 @@ pub struct LeaderReport {
     pub aborted: Option<String>,
 }
 
-/// Contact bookkeeping from members' states (the fleet coordinator's rule).
-#[derive(Debug, Default)]
-struct Contacts {
-    touching: HashSet<(String, String)>,
-    collisions: u32,
-    min_clearance_m: f64,
-}
-
-impl Contacts {
-    fn measure(&mut self, placed: &[(String, Vec2, f64)]) {
-        for i in 0..placed.len() {
-            for j in i + 1..placed.len() {
-                let gap = placed[i].1.distance(placed[j].1) - placed[i].2 - placed[j].2;
-                self.min_clearance_m = self.min_clearance_m.min(gap);
-                let pair = (placed[i].0.clone(), placed[j].0.clone());
-                if gap < -0.01 {
-                    if self.touching.insert(pair) {
-                        self.collisions += 1;
-                    }
-                } else if gap > 0.01 {
-                    self.touching.remove(&pair);
-                }
-            }
-        }
-    }
-}
-
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Phase {
     Listening,
@@ -830,7 +804,7 @@ pub fn run_leader(context: &Context, options: LeaderOptions) -> Result<LeaderRep
     let mut leader = FormationLeader::new(options.spec.clone(), &options.followers);
     let mut driver = SlotDriver::new(radius, options.spec.tolerance_m, options.step_s);
     let mut heard = Heard::default();
-    let mut contacts = Contacts { min_clearance_m: f64::INFINITY, ..Contacts::default() };
+    let mut contacts = Contacts::new();
     let mut lost: Vec<LostFollower> = Vec::new();
     let mut phase = Phase::Listening;
     let begun = Instant::now();

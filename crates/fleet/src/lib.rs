@@ -36,6 +36,7 @@
 #![deny(missing_docs)]
 
 mod agent;
+mod contacts;
 mod coordinator;
 pub mod dispatch;
 mod error;
