@@ -108,7 +108,7 @@ pub struct FleetRunArgs {
     /// The endpoint for the fleet's router to listen on (default: loopback, a free port).
     #[arg(long, value_name = "ENDPOINT")]
     listen: Option<String>,
-    /// Do not start agents: wait for RO agents started elsewhere (other machines or network
+    /// Do not start agents: wait for the robots' agents started elsewhere (other machines or network
     /// namespaces) to join, connecting to --listen.
     #[arg(long)]
     external_agents: bool,
