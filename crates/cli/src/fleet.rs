@@ -263,13 +263,15 @@ fn parse_kill(text: &str) -> anyhow::Result<Kill> {
     Ok(Kill { robot: robot.to_string(), at_s })
 }
 
-fn free_port() -> anyhow::Result<u16> {
+/// A free TCP port on loopback for a router.
+pub(crate) fn free_port() -> anyhow::Result<u16> {
     let listener = std::net::TcpListener::bind("127.0.0.1:0").context("finding a free port for the router")?;
     Ok(listener.local_addr()?.port())
 }
 
-/// Starts `ferrobot ARGS…` with its stderr in `logs/NAME.log` (or nowhere).
-fn spawn(args: &[String], logs: Option<&Path>, name: &str) -> anyhow::Result<Child> {
+/// Starts `ferrobot ARGS…` with its stderr in `logs/NAME.log` (or nowhere), its stdout piped
+/// when `pipe_stdout` (a child whose report this process reads).
+pub(crate) fn spawn(args: &[String], logs: Option<&Path>, name: &str, pipe_stdout: bool) -> anyhow::Result<Child> {
     let exe = std::env::current_exe().context("finding the ferrobot executable")?;
     let stderr = match logs {
         Some(dir) => {
@@ -282,7 +284,7 @@ fn spawn(args: &[String], logs: Option<&Path>, name: &str) -> anyhow::Result<Chi
     Process::new(&exe)
         .args(args)
         .stdin(Stdio::null())
-        .stdout(Stdio::null())
+        .stdout(if pipe_stdout { Stdio::piped() } else { Stdio::null() })
         .stderr(stderr)
         .spawn()
         .with_context(|| format!("starting {} {}", exe.display(), args.join(" ")))
@@ -306,7 +308,7 @@ fn agent_args(world: &FleetWorldArgs, robot: &str, endpoint: &str) -> Vec<String
 }
 
 /// Kills every child still running.
-struct Children(Vec<(String, Child)>);
+pub(crate) struct Children(pub(crate) Vec<(String, Child)>);
 
 impl Drop for Children {
     fn drop(&mut self) {
@@ -354,10 +356,10 @@ pub fn run_fleet(args: &FleetRunArgs) -> anyhow::Result<FleetReport> {
     let mut world_args =
         vec!["sim".to_string(), "ros".into(), "--namespaced".into(), "--connect".into(), endpoint.clone()];
     world_args.extend(world_flags(&args.world));
-    children.0.push(("world".into(), spawn(&world_args, logs, "world")?));
+    children.0.push(("world".into(), spawn(&world_args, logs, "world", false)?));
     if !args.external_agents {
         for name in &names {
-            children.0.push((name.clone(), spawn(&agent_args(&args.world, name, &endpoint), logs, name)?));
+            children.0.push((name.clone(), spawn(&agent_args(&args.world, name, &endpoint), logs, name, false)?));
         }
     }
     eprintln!(
@@ -430,7 +432,7 @@ pub fn run_fleet(args: &FleetRunArgs) -> anyhow::Result<FleetReport> {
         let due: Vec<String> = restarts.iter().filter(|r| r.1 <= t).map(|r| r.0.clone()).collect();
         restarts.retain(|r| r.1 > t);
         for robot in due {
-            let child = spawn(&agent_args(&args.world, &robot, &endpoint), logs, &format!("{robot}-restarted"))?;
+            let child = spawn(&agent_args(&args.world, &robot, &endpoint), logs, &format!("{robot}-restarted"), false)?;
             if let Some(slot) = children.0.iter_mut().find(|(n, _)| *n == robot) {
                 slot.1 = child;
             }
@@ -725,11 +727,11 @@ fn scale_point(agents: usize, logs: Option<&Path>) -> anyhow::Result<ScalePoint>
     let mut world_cmd =
         vec!["sim".to_string(), "ros".into(), "--namespaced".into(), "--connect".into(), endpoint.clone()];
     world_cmd.extend(world_flags(&world_args));
-    children.0.push(("world".into(), spawn(&world_cmd, logs, &format!("scale{agents}-world"))?));
+    children.0.push(("world".into(), spawn(&world_cmd, logs, &format!("scale{agents}-world"), false)?));
     for name in &names {
         children.0.push((
             name.clone(),
-            spawn(&agent_args(&world_args, name, &endpoint), logs, &format!("scale{agents}-{name}"))?,
+            spawn(&agent_args(&world_args, name, &endpoint), logs, &format!("scale{agents}-{name}"), false)?,
         ));
     }
     // Wait (up to 60 s) for every agent to be heard.

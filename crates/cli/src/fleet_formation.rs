@@ -4,8 +4,8 @@
 //! (`fleet formation-follower`), each a ROS 2 node; see `ferrobot_fleet::formation`.
 
 use std::io::Read as _;
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command as Process, Stdio};
+use std::path::PathBuf;
+
 use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
@@ -18,6 +18,7 @@ use ferrobot_ros::msgs::std_msgs::StringMessage;
 use ferrobot_swarm::{FormationConfig, FormationReport, Shape, run_formation, run_formation_traced};
 use serde::Serialize;
 
+use crate::fleet::{Children, free_port, spawn};
 use crate::output::emit;
 use crate::ros::ZenohArgs;
 
@@ -260,38 +261,6 @@ fn parse_kill(text: &str, robots: usize) -> anyhow::Result<(String, f64)> {
     Ok((format!("robot_{index}"), at_s))
 }
 
-/// Starts `ferrobot ARGS…` with its stderr in `logs/NAME.log` (or nowhere), stdout piped when
-/// asked.
-fn spawn(args: &[String], logs: Option<&Path>, name: &str, pipe_stdout: bool) -> anyhow::Result<Child> {
-    let exe = std::env::current_exe().context("finding the ferrobot executable")?;
-    let stderr = match logs {
-        Some(dir) => {
-            let path = dir.join(format!("{name}.log"));
-            Stdio::from(std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?)
-        }
-        None => Stdio::null(),
-    };
-    Process::new(&exe)
-        .args(args)
-        .stdin(Stdio::null())
-        .stdout(if pipe_stdout { Stdio::piped() } else { Stdio::null() })
-        .stderr(stderr)
-        .spawn()
-        .with_context(|| format!("starting {} {}", exe.display(), args.join(" ")))
-}
-
-/// Kills every child still running.
-struct Children(Vec<(String, Child)>);
-
-impl Drop for Children {
-    fn drop(&mut self) {
-        for (_, child) in &mut self.0 {
-            let _ = child.kill();
-            let _ = child.wait();
-        }
-    }
-}
-
 /// Runs `fleet formation`.
 pub fn formation(args: &FleetFormationArgs) -> anyhow::Result<()> {
     let json = args.json;
@@ -368,11 +337,7 @@ fn run(args: &FleetFormationArgs) -> anyhow::Result<FleetFormationReport> {
         .with_context(|| format!("writing {}", world_path.display()))?;
     let logs = args.logs.as_deref();
 
-    let port = std::net::TcpListener::bind("127.0.0.1:0")
-        .and_then(|l| l.local_addr())
-        .context("finding a free port for the router")?
-        .port();
-    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port()?);
     let router = ferrobot_ros::Router::start(std::slice::from_ref(&endpoint), None)
         .with_context(|| format!("starting the formation's Zenoh router on {endpoint}"))?;
     let context = ferrobot_ros::Context::open(&ferrobot_ros::ContextOptions {

@@ -222,29 +222,11 @@ impl Traffic {
         if near.is_empty() {
             return Decision { command: wish, holding, claim: self.claim, avoiding: false };
         }
-        let params = OrcaParams {
-            time_step_s: self.step_s,
-            neighbor_dist_m: NEIGHBOUR_DIST_M,
-            max_neighbors: 8,
-            time_horizon_s: 1.5,
-            time_horizon_obstacles_s: 1.0,
-            radius_m: near.iter().map(|n| n.radius_m).fold(self.radius_m, f64::max) + 0.03,
-            max_speed_mps: self.limits.max_linear_mps,
-            safety_margin: 0.0,
-        };
-        let Ok(mut orca) = Orca::new(params) else {
+        let nearby: Vec<(Vec2, Vec2, f64)> = near.iter().map(|n| (n.position, n.velocity, n.radius_m)).collect();
+        let limits = (self.step_s, self.limits.max_linear_mps, NEIGHBOUR_DIST_M);
+        let Some((ux, uy)) = orca_velocity(here, velocity, preferred, self.radius_m, limits, &nearby) else {
             return Decision { command: wish, holding, claim: self.claim, avoiding: false };
         };
-        let me = orca.add_agent(here.x, here.y);
-        orca.set_state(me, here.x, here.y, velocity.x, velocity.y);
-        orca.set_preferred_velocity(me, preferred.x, preferred.y);
-        for n in &near {
-            let i = orca.add_agent(n.position.x, n.position.y);
-            orca.set_state(i, n.position.x, n.position.y, n.velocity.x, n.velocity.y);
-            orca.set_preferred_velocity(i, n.velocity.x, n.velocity.y);
-        }
-        orca.compute_velocities();
-        let (ux, uy) = orca.new_velocity(me);
         if (ux - preferred.x).hypot(uy - preferred.y) < 0.01 {
             return Decision { command: wish, holding, claim: self.claim, avoiding: false };
         }
@@ -254,4 +236,41 @@ impl Traffic {
         let twist = diff_drive_command(ux, uy, pose.theta, &self.limits);
         Decision { command: Command::new(twist.linear, twist.angular), holding, claim: self.claim, avoiding: true }
     }
+}
+
+/// One robot's ORCA velocity (m/s) at `here` moving at `velocity` and wishing for `preferred`,
+/// among `neighbours` (position, velocity, radius) that are taken to keep their velocities:
+/// every disc is the largest footprint plus 3 cm, horizons 1.5 s. `limits` is the control step
+/// (s), the speed limit (m/s) and the distance beyond which neighbours are ignored (m). `None`
+/// when those are not valid ORCA parameters.
+pub(crate) fn orca_velocity(
+    here: Vec2,
+    velocity: Vec2,
+    preferred: Vec2,
+    radius_m: f64,
+    limits: (f64, f64, f64),
+    neighbours: &[(Vec2, Vec2, f64)],
+) -> Option<(f64, f64)> {
+    let (step_s, max_speed_mps, neighbor_dist_m) = limits;
+    let params = OrcaParams {
+        time_step_s: step_s,
+        neighbor_dist_m,
+        max_neighbors: 8,
+        time_horizon_s: 1.5,
+        time_horizon_obstacles_s: 1.0,
+        radius_m: neighbours.iter().map(|n| n.2).fold(radius_m, f64::max) + 0.03,
+        max_speed_mps,
+        safety_margin: 0.0,
+    };
+    let mut orca = Orca::new(params).ok()?;
+    let me = orca.add_agent(here.x, here.y);
+    orca.set_state(me, here.x, here.y, velocity.x, velocity.y);
+    orca.set_preferred_velocity(me, preferred.x, preferred.y);
+    for &(position, v, _) in neighbours {
+        let i = orca.add_agent(position.x, position.y);
+        orca.set_state(i, position.x, position.y, v.x, v.y);
+        orca.set_preferred_velocity(i, v.x, v.y);
+    }
+    orca.compute_velocities();
+    Some(orca.new_velocity(me))
 }
