@@ -268,7 +268,8 @@ impl Robot for FleetRobot {
             self.drive.odometry = drive.odometry()?;
             self.drive.velocity = drive.current_velocity()?;
         }
-        self.scene.objects.clone_from(&self.inner.scene().objects().to_vec());
+        self.scene.objects.clear();
+        self.scene.objects.extend_from_slice(self.inner.scene().objects());
         let mut robots: Vec<RobotView> = self.inner.scene().robots().into_iter().take(1).collect();
         robots.extend(self.neighbours.values().map(|(s, _)| RobotView {
             name: s.robot.clone(),
