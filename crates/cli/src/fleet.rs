@@ -56,6 +56,11 @@ pub struct FleetWorldArgs {
 }
 
 impl FleetWorldArgs {
+    /// The fleet of `robots` robots in `world` (the home world when `None`), seeded by `seed`.
+    pub(crate) fn new(world: Option<PathBuf>, robots: usize, seed: u64) -> FleetWorldArgs {
+        FleetWorldArgs { world, robots, seed }
+    }
+
     fn scenario(&self) -> anyhow::Result<Scenario> {
         let scenario = match &self.world {
             Some(path) => ferrobot_sim::load_scenario(path)?,
@@ -64,7 +69,7 @@ impl FleetWorldArgs {
         Ok(ferrobot_fleet::world::with_robots(scenario, self.robots, self.seed)?)
     }
 
-    fn world(&self) -> anyhow::Result<World> {
+    pub(crate) fn world(&self) -> anyhow::Result<World> {
         Ok(World::new(self.scenario()?, self.seed)?)
     }
 }
@@ -291,7 +296,7 @@ pub(crate) fn spawn(args: &[String], logs: Option<&Path>, name: &str, pipe_stdou
 }
 
 /// The world flags every child process gets, so they build the same fleet.
-fn world_flags(world: &FleetWorldArgs) -> Vec<String> {
+pub(crate) fn world_flags(world: &FleetWorldArgs) -> Vec<String> {
     let mut flags = vec!["--robots".to_string(), world.robots.to_string(), "--seed".into(), world.seed.to_string()];
     if let Some(path) = &world.world {
         flags.push("--world".into());
@@ -300,7 +305,7 @@ fn world_flags(world: &FleetWorldArgs) -> Vec<String> {
     flags
 }
 
-fn agent_args(world: &FleetWorldArgs, robot: &str, endpoint: &str) -> Vec<String> {
+pub(crate) fn agent_args(world: &FleetWorldArgs, robot: &str, endpoint: &str) -> Vec<String> {
     let mut args = vec!["fleet".to_string(), "agent".into(), "--robot".into(), robot.to_string()];
     args.extend(world_flags(world));
     args.extend(["--connect".to_string(), endpoint.to_string()]);
@@ -374,12 +379,7 @@ pub fn run_fleet(args: &FleetRunArgs) -> anyhow::Result<FleetReport> {
     }
     let mut held_back: std::collections::VecDeque<QueuedTask> = tasks.into();
     let release = |coordinator: &mut Coordinator, held_back: &mut std::collections::VecDeque<QueuedTask>| {
-        let open = coordinator
-            .dispatcher()
-            .tasks()
-            .iter()
-            .filter(|t| !matches!(t.state, ferrobot_fleet::TaskState::Succeeded | ferrobot_fleet::TaskState::Failed))
-            .count();
+        let open = coordinator.dispatcher().tasks().iter().filter(|t| !t.state.is_settled()).count();
         let room = args.open_tasks.map_or(usize::MAX, |k| k.saturating_sub(open));
         for _ in 0..room {
             let Some((text, spec, waypoints, robot)) = held_back.pop_front() else { break };

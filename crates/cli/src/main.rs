@@ -37,6 +37,8 @@ mod ros;
 mod ros_bench;
 #[cfg(feature = "server")]
 mod serve;
+#[cfg(all(feature = "server", feature = "ros"))]
+mod serve_fleet;
 mod sim;
 mod suggest;
 mod swarm;

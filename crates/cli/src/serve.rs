@@ -55,6 +55,16 @@ pub struct ServeCommand {
     /// Recordings kept; the oldest tasks' are deleted first.
     #[arg(long, default_value_t = ferrobot_server::RecordingConfig::DEFAULT_KEEP, value_name = "N")]
     record_keep: usize,
+    /// Run the tasks on a fleet of N robots instead of one: a world process and one agent
+    /// process per robot (ROS 2 over Zenoh, as `fleet run` starts them); queued tasks are
+    /// dispatched by cost (Hungarian), several at once, and the dashboard shows every robot
+    /// with its task and its plan. The fleet runs in real time (--speed does not apply) and is
+    /// not recorded (--record does not apply).
+    #[arg(long, value_name = "N")]
+    fleet: Option<usize>,
+    /// With --fleet: write each fleet process's log (stderr) into this directory.
+    #[arg(long, value_name = "DIR")]
+    logs: Option<PathBuf>,
     #[cfg(feature = "ros")]
     #[command(flatten)]
     zenoh: crate::ros::ZenohArgs,
@@ -94,6 +104,33 @@ pub fn run(command: ServeCommand) -> anyhow::Result<()> {
             alerts: ferrobot_server::AlertThresholds::default(),
         },
     };
+    anyhow::ensure!(command.logs.is_none() || command.fleet.is_some(), "--logs goes with --fleet N");
+    if let Some(robots) = command.fleet {
+        anyhow::ensure!(robots >= 1, "--fleet {robots}: a fleet needs at least one robot");
+        anyhow::ensure!(
+            command.robot == "sim",
+            "--fleet and --robot {}: a fleet's robots are its own processes (leave --robot out)",
+            command.robot
+        );
+        #[cfg(feature = "ros")]
+        {
+            let mut options = options;
+            // A fleet's tasks run on robots in other processes: there is no robot here to record.
+            options.config.recordings = None;
+            let args = crate::fleet::FleetWorldArgs::new(command.world, robots, command.seed);
+            let logs = command.logs;
+            // Check the world here, where the error reaches the user as one line.
+            args.world()?;
+            let fleet: ferrobot_server::FleetFactory = Box::new(move || {
+                crate::serve_fleet::ServeFleet::start(args, ferrobot_fleet::Policy::Hungarian, logs)
+                    .map(|f| Box::new(f) as Box<dyn ferrobot_server::Fleet>)
+                    .map_err(|e| format!("{e:#}"))
+            });
+            return ferrobot_server::serve_blocking_fleet(options, fleet).context("ferrobot serve --fleet");
+        }
+        #[cfg(not(feature = "ros"))]
+        anyhow::bail!("--fleet {robots}: this ferrobot was built without the `ros` feature");
+    }
     let (world, seed) = (command.world, command.seed);
     if let Some(namespace) = command.robot.strip_prefix("ros2:") {
         #[cfg(feature = "ros")]

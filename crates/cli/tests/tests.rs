@@ -223,6 +223,8 @@ mod ompl_log;
 mod replay;
 #[cfg(all(feature = "ros", feature = "server"))]
 mod ros;
+#[cfg(all(feature = "ros", feature = "server"))]
+mod serve_fleet;
 #[cfg(feature = "server")]
 mod server;
 mod task;

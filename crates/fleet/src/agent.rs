@@ -21,13 +21,13 @@ use ferrobot_core::{Pose2, Result as CoreResult, Twist2, Vec2};
 use ferrobot_ros::msgs::std_msgs::StringMessage;
 use ferrobot_ros::wire::Qos;
 use ferrobot_ros::{Context, Node, NodeWatch, Publisher, RosRobot, RosRobotOptions, Subscription};
-use ferrobot_task::{Observer, RunOptions, Session};
+use ferrobot_task::{EStop, Observer, RunOptions, Session};
 
 use crate::error::Result;
 use crate::floor::Floor;
 use crate::protocol::{
-    ASSIGNMENT_TOPIC, AgentState, AgentStatus, Assignment, AttemptId, AttemptResult, DISPATCHER_NODE, RESULT_TOPIC,
-    STATUS_TOPIC, agent_node_name, now_s,
+    ASSIGNMENT_TOPIC, AgentState, AgentStatus, Assignment, AttemptId, AttemptResult, CONTROL_TOPIC, Control,
+    DISPATCHER_NODE, RESULT_TOPIC, STATUS_TOPIC, agent_node_name, now_s, thin_path,
 };
 use crate::traffic::{Neighbour, Traffic};
 
@@ -162,11 +162,12 @@ impl FleetRobot {
         self.last_status = Some(Instant::now());
         let pose = self.inner.pose();
         let v = self.world_velocity();
-        let (running, finished, done, goal) = self
+        let (running, finished, done, path) = self
             .shared
             .lock()
-            .map(|s| (s.running, s.finished, s.done, s.path.last().map(|p| [p.x, p.y])))
-            .unwrap_or((None, None, 0, None));
+            .map(|s| (s.running, s.finished, s.done, s.path.iter().map(|p| [p.x, p.y]).collect::<Vec<_>>()))
+            .unwrap_or((None, None, 0, Vec::new()));
+        let goal = path.last().copied();
         let state = match (running, self.holding) {
             (None, _) => AgentState::Idle,
             (Some(_), true) => AgentState::Holding,
@@ -184,6 +185,7 @@ impl FleetRobot {
             claim: self.traffic.claim(),
             goal: if running.is_some() { goal } else { None },
             done,
+            path: if running.is_some() { thin_path(&path) } else { Vec::new() },
         };
         if let Ok(data) = serde_json::to_string(&status) {
             // A status lost is replaced 0.1 s later: not worth failing a step for.
@@ -363,11 +365,42 @@ impl DispatcherWatch {
     }
 }
 
+/// The dispatcher's orders to this agent: attempts called off, and the emergency stop.
+struct Orders {
+    control: Subscription<StringMessage>,
+    robot: String,
+    estop: EStop,
+    cancelled: HashMap<AttemptId, String>,
+}
+
+impl Orders {
+    /// Takes the orders that arrived: a cancel is remembered (an attempt called off before it
+    /// started never starts), the e-stop is pressed or released on the session's latch.
+    fn update(&mut self) {
+        for received in self.control.drain() {
+            let Ok(order) = serde_json::from_str::<Control>(&received.message.data) else { continue };
+            if order.robot.as_ref().is_some_and(|r| r != &self.robot) {
+                continue;
+            }
+            if let Some(id) = order.cancel {
+                self.cancelled.entry(id).or_insert_with(|| order.reason.clone().unwrap_or_else(|| "cancelled".into()));
+            }
+            match order.estop {
+                Some(true) => self.estop.press(),
+                Some(false) if self.estop.is_pressed() => self.estop.reset(),
+                _ => {}
+            }
+        }
+    }
+}
+
 /// What a task's run tells the agent: the path (for the traffic layer's passage claims) and
 /// whether to stop (the dispatcher is gone, so the task may already be someone else's).
 struct AgentObserver<'a> {
     shared: Arc<Mutex<Shared>>,
     dispatcher: &'a mut DispatcherWatch,
+    orders: &'a mut Orders,
+    attempt: AttemptId,
 }
 
 impl Observer for AgentObserver<'_> {
@@ -378,7 +411,8 @@ impl Observer for AgentObserver<'_> {
     }
     fn cancelled(&mut self) -> bool {
         self.dispatcher.update();
-        self.dispatcher.gone(1.0)
+        self.orders.update();
+        self.dispatcher.gone(1.0) || self.orders.cancelled.contains_key(&self.attempt)
     }
 }
 
@@ -416,15 +450,27 @@ pub fn run_agent(context: &Context, options: AgentOptions) -> Result<()> {
     let shared = Arc::new(Mutex::new(Shared::default()));
     let fleet = FleetRobot::new(Box::new(robot), &node, floor, options.prior.clone(), shared.clone())?;
     let mut session = Session::new(Box::new(fleet));
+    let mut orders = Orders {
+        control: node.subscription(CONTROL_TOPIC, Qos::reliable(100))?,
+        robot: options.robot.clone(),
+        estop: session.estop(),
+        cancelled: HashMap::new(),
+    };
     let mut finished: Vec<AttemptId> = Vec::new();
     let mut failing_since: Option<Instant> = None;
     loop {
         dispatcher.update();
+        orders.update();
         let next = assignments
             .drain()
             .into_iter()
             .filter_map(|r| serde_json::from_str::<Assignment>(&r.message.data).ok())
-            .filter(|a| a.robot == options.robot && !finished.contains(&a.id) && a.start_by_s >= now_s())
+            .filter(|a| {
+                a.robot == options.robot
+                    && !finished.contains(&a.id)
+                    && !orders.cancelled.contains_key(&a.id)
+                    && a.start_by_s >= now_s()
+            })
             .min_by_key(|a| a.id);
         let Some(assignment) = next else {
             match session.step_idle() {
@@ -462,18 +508,30 @@ pub fn run_agent(context: &Context, options: AgentOptions) -> Result<()> {
                 duration_s: 0.0,
                 distance_m: 0.0,
                 safety_violations: 0,
+                report: None,
             },
             Ok(spec) => {
-                let mut observer = AgentObserver { shared: shared.clone(), dispatcher: &mut dispatcher };
+                let mut observer = AgentObserver {
+                    shared: shared.clone(),
+                    dispatcher: &mut dispatcher,
+                    orders: &mut orders,
+                    attempt: assignment.id,
+                };
                 let report = session.run(&assignment.command, &spec, &RunOptions::default(), &mut observer);
+                // Called off by the dispatcher: say so rather than the tree's "cancelled".
+                let reason = match orders.cancelled.get(&assignment.id) {
+                    Some(why) if !report.success => Some(format!("cancelled: {why}")),
+                    _ => report.failure_reason.clone(),
+                };
                 AttemptResult {
                     robot: options.robot.clone(),
                     id: assignment.id,
                     success: report.success,
-                    reason: report.failure_reason.clone(),
+                    reason,
                     duration_s: started.elapsed().as_secs_f64(),
                     distance_m: report.distance_m,
                     safety_violations: report.safety_violations,
+                    report: Some(report),
                 }
             }
         };

@@ -18,9 +18,14 @@ use crate::dispatch::{Dispatcher, FleetEvent, Policy, TaskEntry, TaskState};
 use crate::error::Result;
 use crate::floor::Floor;
 use crate::protocol::{
-    AGENT_NODE_PREFIX, ASSIGNMENT_TOPIC, AgentState, AgentStatus, AttemptResult, DISPATCHER_NODE, RESULT_TOPIC,
-    STATUS_TOPIC, now_s,
+    AGENT_NODE_PREFIX, ASSIGNMENT_TOPIC, AgentState, AgentStatus, AttemptId, AttemptResult, CONTROL_TOPIC, Control,
+    DISPATCHER_NODE, RESULT_TOPIC, STATUS_TOPIC, now_s,
 };
+
+/// How often an order not yet carried out (a cancel, the e-stop) is sent again (s).
+const CONTROL_RESEND_S: f64 = 0.5;
+/// How long a cancel is repeated to a robot that still runs the attempt (s).
+const CANCEL_FOR_S: f64 = 10.0;
 
 /// A robot lost and its task handed on.
 #[derive(Clone, Debug, Serialize)]
@@ -78,6 +83,7 @@ pub struct FleetReport {
 pub struct Coordinator {
     _node: Node,
     assignments: Publisher<StringMessage>,
+    control: Publisher<StringMessage>,
     statuses: Subscription<StringMessage>,
     results: Subscription<StringMessage>,
     watch: NodeWatch,
@@ -92,6 +98,13 @@ pub struct Coordinator {
     aborted: Option<String>,
     first_assignment_s: Option<f64>,
     holds: u32,
+    /// Every attempt's result as its agent sent it.
+    results_heard: BTreeMap<AttemptId, AttemptResult>,
+    /// Cancels to repeat while their robot still runs the attempt: robot, attempt, reason,
+    /// first sent, last sent.
+    cancels: Vec<(String, AttemptId, String, f64, f64)>,
+    /// The emergency stop as last set (`None`: never pressed), and when it was last sent.
+    estop: Option<(bool, f64)>,
 }
 
 impl std::fmt::Debug for Coordinator {
@@ -106,12 +119,14 @@ impl Coordinator {
     pub fn new(context: &Context, floor: Arc<Floor>, policy: Policy, world_nodes: &[String]) -> Result<Coordinator> {
         let node = context.node("/", DISPATCHER_NODE)?;
         let assignments = node.publisher(ASSIGNMENT_TOPIC, Qos::reliable(200))?;
+        let control = node.publisher(CONTROL_TOPIC, Qos::reliable(100))?;
         let statuses = node.subscription(STATUS_TOPIC, Qos::reliable(1000))?;
         let results = node.subscription(RESULT_TOPIC, Qos::reliable(200))?;
         let watch = context.watch_nodes()?;
         Ok(Coordinator {
             _node: node,
             assignments,
+            control,
             statuses,
             results,
             watch,
@@ -126,6 +141,9 @@ impl Coordinator {
             aborted: None,
             first_assignment_s: None,
             holds: 0,
+            results_heard: BTreeMap::new(),
+            cancels: Vec::new(),
+            estop: None,
         })
     }
 
@@ -171,6 +189,11 @@ impl Coordinator {
             .filter(|t| t.state == TaskState::Running)
             .filter_map(|t| t.attempts.last().map(|a| a.robot.clone()))
             .min()
+    }
+
+    /// Why the run was aborted (the world process is gone, or it was stopped), if it was.
+    pub fn aborted(&self) -> Option<&str> {
+        self.aborted.as_deref()
     }
 
     /// Robots alive now.
@@ -231,10 +254,13 @@ impl Coordinator {
         for received in self.results.drain() {
             if let Ok(result) = serde_json::from_str::<AttemptResult>(&received.message.data) {
                 self.dispatcher.on_result(now, &result);
+                self.results_heard.insert(result.id, result);
             }
         }
         self.measure_clearance();
-        if self.aborted.is_some() {
+        self.resend_controls(now)?;
+        // While the e-stop is pressed nothing new is handed out (every robot is braked).
+        if self.aborted.is_some() || self.estop_pressed() {
             return Ok(());
         }
         for assignment in self.dispatcher.tick(now, now_s()) {
@@ -248,6 +274,80 @@ impl Coordinator {
             if let Ok(data) = serde_json::to_string(&assignment) {
                 self.assignments.publish(&StringMessage { data })?;
             }
+        }
+        Ok(())
+    }
+
+    /// Calls off task `task` (see [`Dispatcher::cancel`]); the robot running it is told to stop
+    /// (again every 0.5 s while its status still shows the attempt).
+    pub fn cancel(&mut self, task: u32, reason: &str) -> Result<()> {
+        let now = self.elapsed_s();
+        if let Some((robot, id)) = self.dispatcher.cancel(now, task, reason) {
+            self.send_control(Control {
+                robot: Some(robot.clone()),
+                cancel: Some(id),
+                reason: Some(reason.to_string()),
+                estop: None,
+            })?;
+            self.cancels.push((robot, id, reason.to_string(), now, now));
+        }
+        Ok(())
+    }
+
+    /// Presses (`true`) or releases the emergency stop of every robot. While it is pressed no
+    /// task is handed out; the state is sent again every 0.5 s, so an agent that joins later
+    /// (or missed it) is stopped too.
+    pub fn set_estop(&mut self, pressed: bool) -> Result<()> {
+        let now = self.elapsed_s();
+        self.estop = Some((pressed, now));
+        self.send_control(Control { robot: None, cancel: None, reason: None, estop: Some(pressed) })
+    }
+
+    /// Whether the emergency stop is pressed.
+    pub fn estop_pressed(&self) -> bool {
+        self.estop.is_some_and(|(pressed, _)| pressed)
+    }
+
+    /// The result an agent sent for attempt `id`, with its task report.
+    pub fn result_of(&self, id: AttemptId) -> Option<&AttemptResult> {
+        self.results_heard.get(&id)
+    }
+
+    /// The latest status of every robot heard from (and not lost).
+    pub fn statuses(&self) -> &BTreeMap<String, AgentStatus> {
+        &self.latest
+    }
+
+    fn send_control(&mut self, control: Control) -> Result<()> {
+        if let Ok(data) = serde_json::to_string(&control) {
+            self.control.publish(&StringMessage { data })?;
+        }
+        Ok(())
+    }
+
+    /// Cancels whose robot still runs the attempt, and the e-stop's state, sent again.
+    fn resend_controls(&mut self, now: f64) -> Result<()> {
+        let latest = &self.latest;
+        self.cancels.retain(|(robot, id, _, first, _)| {
+            now - first < CANCEL_FOR_S && latest.get(robot).is_none_or(|s| s.running == Some(*id))
+        });
+        let due: Vec<Control> = self
+            .cancels
+            .iter_mut()
+            .filter(|c| now - c.4 >= CONTROL_RESEND_S)
+            .map(|c| {
+                c.4 = now;
+                Control { robot: Some(c.0.clone()), cancel: Some(c.1), reason: Some(c.2.clone()), estop: None }
+            })
+            .collect();
+        for control in due {
+            self.send_control(control)?;
+        }
+        if let Some((pressed, sent)) = self.estop
+            && now - sent >= CONTROL_RESEND_S
+        {
+            self.estop = Some((pressed, now));
+            self.send_control(Control { robot: None, cancel: None, reason: None, estop: Some(pressed) })?;
         }
         Ok(())
     }

@@ -79,6 +79,15 @@ pub enum TaskState {
     Succeeded,
     /// Given up: every attempt failed, or the fleet stopped.
     Failed,
+    /// Called off by whoever submitted it.
+    Cancelled,
+}
+
+impl TaskState {
+    /// Whether the task has ended (succeeded, failed for good or cancelled).
+    pub fn is_settled(self) -> bool {
+        matches!(self, TaskState::Succeeded | TaskState::Failed | TaskState::Cancelled)
+    }
 }
 
 /// One attempt of a task, for the history.
@@ -145,7 +154,7 @@ pub struct FleetEvent {
     /// The robot it concerns.
     pub robot: Option<String>,
     /// Its kind: `assigned`, `started`, `succeeded`, `failed`, `requeued`, `robot_lost`,
-    /// `robot_joined`, `duplicate`.
+    /// `robot_joined`, `duplicate`, `cancelled`.
     pub kind: &'static str,
 }
 
@@ -286,7 +295,7 @@ impl Dispatcher {
 
     /// Whether every task has succeeded or failed for good.
     pub fn settled(&self) -> bool {
-        self.tasks.iter().all(|t| matches!(t.state, TaskState::Succeeded | TaskState::Failed))
+        self.tasks.iter().all(|t| t.state.is_settled())
     }
 
     /// A robot's agent is on the network (its liveliness token appeared).
@@ -627,11 +636,43 @@ impl Dispatcher {
         self.travel(from, &[to])
     }
 
+    /// Calls off task `task` with `reason`: a queued one never starts; a running one's attempt
+    /// ends now (a late result of it changes nothing, and is not counted as a duplicate). Returns
+    /// the robot and attempt to tell to stop, when one was handed it. A task already ended is
+    /// left as it is.
+    pub fn cancel(&mut self, now_s: f64, task: u32, reason: &str) -> Option<(String, AttemptId)> {
+        let entry = self.tasks.get_mut(task as usize)?;
+        if entry.state.is_settled() {
+            return None;
+        }
+        entry.state = TaskState::Cancelled;
+        let mut stop = None;
+        if let Some(a) = entry.attempts.last_mut()
+            && a.ended_s.is_none()
+        {
+            a.ended_s = Some(now_s);
+            a.outcome = Some(format!("cancelled: {reason}"));
+            let id = AttemptId { task, attempt: a.attempt };
+            stop = Some((a.robot.clone(), id));
+            if let Some(robot) = self.robots.get_mut(&a.robot) {
+                if robot.pending.is_some_and(|p| p.0 == id) {
+                    robot.pending = None;
+                }
+                if robot.running == Some(id) {
+                    robot.running = None;
+                }
+            }
+        }
+        let robot = stop.as_ref().map(|(r, _)| r.clone());
+        self.log(now_s, "cancelled", Some(task), robot.as_deref(), format!("task {task} cancelled: {reason}"));
+        stop
+    }
+
     /// Ends every task not yet done as failed with `reason` (the fleet is stopping).
     pub fn fail_all(&mut self, now_s: f64, reason: &str) {
         for t in 0..self.tasks.len() {
             let task = &mut self.tasks[t];
-            if matches!(task.state, TaskState::Succeeded | TaskState::Failed) {
+            if task.state.is_settled() {
                 continue;
             }
             if let Some(a) = task.attempts.last_mut()

@@ -2,7 +2,7 @@
 //! world process (`ferrobot sim ros`), one process per robot agent, one dispatcher.
 //!
 //! - [`protocol`]: what they say to each other (`/fleet/status`, `/fleet/assignments`,
-//!   `/fleet/results`, JSON in `std_msgs/msg/String`), and the liveliness tokens they watch.
+//!   `/fleet/results`, `/fleet/control`, JSON in `std_msgs/msg/String`), and the liveliness tokens they watch.
 //! - [`Floor`]: the shared floor plan (travel distances, narrow passages).
 //! - [`Dispatcher`]: the queue and the matching of free robots to tasks by cost (Hungarian, or
 //!   greedy as the baseline); exactly-once hand-out with start deadlines; re-queue on loss.
@@ -24,6 +24,7 @@
 //! let status = |robot: &str, x: f64| AgentStatus {
 //!     robot: robot.into(), stamp_s: 0.0, pose: [x, 2.0, 0.0], velocity: [0.0, 0.0], radius_m: 0.105,
 //!     state: AgentState::Idle, running: None, finished: None, claim: None, goal: None, done: 0,
+//!     path: vec![],
 //! };
 //! dispatcher.on_status(0.0, status("west", 0.5));
 //! dispatcher.on_status(0.0, status("east", 5.5));

@@ -9,9 +9,12 @@
 //! - [`ASSIGNMENT_TOPIC`]: the dispatcher, to one agent by name: run this attempt of this
 //!   task. Sent again until the agent's status shows it (a lost message costs a repeat, never
 //!   the task); an attempt not started by its deadline is never started.
-//! - [`RESULT_TOPIC`]: an agent, when an attempt ends: success or the failure's reason.
+//! - [`RESULT_TOPIC`]: an agent, when an attempt ends: success or the failure's reason, with
+//!   the task layer's report of the run.
+//! - [`CONTROL_TOPIC`]: the dispatcher, to one agent or all: cancel this attempt, press or
+//!   release the emergency stop. Sent again while it has not taken effect.
 
-use ferrobot_task::TaskSpec;
+use ferrobot_task::{TaskReport, TaskSpec};
 use serde::{Deserialize, Serialize};
 
 /// The agents' states, 10 Hz.
@@ -20,6 +23,8 @@ pub const STATUS_TOPIC: &str = "/fleet/status";
 pub const ASSIGNMENT_TOPIC: &str = "/fleet/assignments";
 /// The agents' results.
 pub const RESULT_TOPIC: &str = "/fleet/results";
+/// The dispatcher's cancellations and emergency stops.
+pub const CONTROL_TOPIC: &str = "/fleet/control";
 /// The dispatcher's node name (agents watch its liveliness token).
 pub const DISPATCHER_NODE: &str = "fleet_dispatcher";
 /// Prefix of an agent's node name: `fleet_agent_<robot>`.
@@ -87,6 +92,23 @@ pub struct AgentStatus {
     pub goal: Option<[f64; 2]>,
     /// Attempts it has finished since it started.
     pub done: u32,
+    /// The path it follows, while it runs a task (m, at most [`STATUS_PATH_POINTS`] points,
+    /// its end exact): for live views.
+    #[serde(default)]
+    pub path: Vec<[f64; 2]>,
+}
+
+/// Most points of a path an agent's status carries (its path thinned evenly).
+pub const STATUS_PATH_POINTS: usize = 32;
+
+/// `path` thinned to at most [`STATUS_PATH_POINTS`] points, keeping its first and last.
+pub fn thin_path(path: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    let n = path.len();
+    if n <= STATUS_PATH_POINTS {
+        return path.to_vec();
+    }
+    let last = STATUS_PATH_POINTS - 1;
+    (0..STATUS_PATH_POINTS).map(|i| path[i * (n - 1) / last]).collect()
 }
 
 /// The dispatcher's order to one agent.
@@ -122,6 +144,25 @@ pub struct AttemptResult {
     pub distance_m: f64,
     /// Safety monitor interventions during it.
     pub safety_violations: u32,
+    /// The task layer's report of the run (its tree, events and figures), when it ran.
+    #[serde(default)]
+    pub report: Option<TaskReport>,
+}
+
+/// The dispatcher's order to stop something.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Control {
+    /// Whom it is for (`None`: every agent).
+    pub robot: Option<String>,
+    /// Stop this attempt (it ends as failed with the reason; one not started yet never starts).
+    #[serde(default)]
+    pub cancel: Option<AttemptId>,
+    /// Why (for the attempt's reason).
+    #[serde(default)]
+    pub reason: Option<String>,
+    /// Press (`true`) or release (`false`) the emergency stop.
+    #[serde(default)]
+    pub estop: Option<bool>,
 }
 
 /// Seconds since the Unix epoch now.

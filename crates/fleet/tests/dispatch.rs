@@ -24,6 +24,7 @@ fn status(robot: &str, x: f64, y: f64, running: Option<AttemptId>) -> AgentStatu
         claim: None,
         goal: None,
         done: 0,
+        path: Vec::new(),
     }
 }
 
@@ -36,6 +37,7 @@ fn result(robot: &str, id: AttemptId, success: bool) -> AttemptResult {
         duration_s: 1.0,
         distance_m: 1.0,
         safety_violations: 0,
+        report: None,
     }
 }
 
@@ -206,4 +208,37 @@ fn attempts_cut_short_by_lost_robots_do_not_use_up_the_task() {
         assert_eq!(d.tasks()[0].state, TaskState::Queued, "five lost robots, still queued");
     }
     assert!(d.tasks()[0].attempts.iter().all(|a| a.robot_lost));
+}
+
+#[test]
+fn a_cancelled_task_never_starts_or_stops_where_it_runs_and_a_late_result_changes_nothing() {
+    let mut d = Dispatcher::new(room(), Policy::Hungarian);
+    d.on_status(0.0, status("a", 1.0, 2.0, None));
+    d.submit(0.0, "running one", None, vec![Vec2::new(1.5, 2.0)]);
+    d.submit(0.0, "queued one", None, vec![Vec2::new(2.5, 2.0)]);
+    let sent = d.tick(0.0, 0.0);
+    assert_eq!((sent.len(), sent[0].id.task), (1, 0), "one robot, one task handed out");
+    let running = sent[0].id;
+    d.on_status(0.2, status("a", 1.0, 2.0, Some(running)));
+    // The queued task: called off before any robot had it; nobody is to be told.
+    assert_eq!(d.cancel(0.3, 1, "by a client"), None);
+    assert_eq!(d.tasks()[1].state, TaskState::Cancelled);
+    assert!(d.tasks()[1].attempts.is_empty());
+    // The running one: its robot is to be told, the attempt ends now with the reason.
+    assert_eq!(d.cancel(0.4, 0, "by a client"), Some(("a".to_string(), running)));
+    assert_eq!(d.tasks()[0].state, TaskState::Cancelled);
+    assert_eq!(d.tasks()[0].attempts[0].outcome.as_deref(), Some("cancelled: by a client"));
+    assert!(d.settled(), "both tasks have ended");
+    // A second cancel, or the robot's late success, changes nothing and is no duplicate.
+    assert_eq!(d.cancel(0.5, 0, "again"), None);
+    d.on_result(1.0, &result("a", running, true));
+    assert_eq!((d.tasks()[0].state, d.duplicates()), (TaskState::Cancelled, 0));
+    // While the robot still reports the attempt it gets nothing new; once idle it does.
+    d.submit(1.1, "next", None, vec![Vec2::new(1.5, 2.0)]);
+    assert!(d.tick(1.2, 1.2).is_empty(), "the robot has not stopped yet");
+    d.on_status(1.3, status("a", 1.0, 2.0, None));
+    let next = d.tick(1.4, 1.4);
+    assert_eq!((next.len(), next[0].id.task), (1, 2));
+    let kinds: Vec<&str> = d.events().iter().filter(|e| e.kind == "cancelled").map(|e| e.what.as_str()).collect();
+    assert_eq!(kinds, ["task 1 cancelled: by a client", "task 0 cancelled: by a client"]);
 }

@@ -874,8 +874,12 @@
       const yaw = isNum(r.pose[2]) ? ((r.pose[2] * 180) / Math.PI).toFixed(0) : '?';
       const held = r.holding ? ` holding ${r.holding}` : '';
       const vel = Array.isArray(r.velocity) && r.velocity.every(isNum)
-        ? ` v ${r.velocity[0].toFixed(2)} m/s ω ${r.velocity[1].toFixed(2)} rad/s` : '';
-      return `${str(r.name)}: x ${r.pose[0].toFixed(2)} y ${r.pose[1].toFixed(2)} θ ${yaw}°${vel}${held}`;
+        ? ` v ${r.velocity[0].toFixed(2)} m/s ω ${r.velocity[1].toFixed(2)} rad/s`
+        : (isNum(r.speed_mps) ? ` v ${r.speed_mps.toFixed(2)} m/s` : '');
+      // A fleet's robots say what they do and which task they run.
+      const state = r.state ? ` ${str(r.state)}` : '';
+      const task = isNum(r.task) ? ` task #${r.task}` : '';
+      return `${str(r.name)}:${state}${task} x ${r.pose[0].toFixed(2)} y ${r.pose[1].toFixed(2)} θ ${yaw}°${vel}${held}`;
     }).join('   ');
     requestDraw();
   }

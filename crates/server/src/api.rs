@@ -584,6 +584,10 @@ async fn cancel(State(shared): State<AppState>, Path(raw): Path<String>) -> ApiR
     let task = find_task(&shared, id, false).await?;
     if task.status == TaskStatus::Queued {
         if let Some(cancelled) = shared.db.cancel_queued(id).await? {
+            // A fleet may already be looking at it (queued tasks are shown to its dispatcher).
+            if let Some(cancels) = &shared.fleet_cancels {
+                cancels.lock().unwrap_or_else(|e| e.into_inner()).push(id);
+            }
             shared.task_changed(&cancelled);
             return Ok(json_response(StatusCode::OK, &cancelled));
         }
@@ -592,7 +596,7 @@ async fn cancel(State(shared): State<AppState>, Path(raw): Path<String>) -> ApiR
     let task = find_task(&shared, id, false).await?;
     match task.status {
         TaskStatus::Running => {
-            shared.cancel_requested.store(id, std::sync::atomic::Ordering::SeqCst);
+            shared.request_cancel(id);
             Ok(json_response(StatusCode::OK, &task))
         }
         status => Err(ApiError::Conflict(format!("task {id} is already {}", status.as_str()))),

@@ -597,6 +597,34 @@ impl Db {
         row.map(|row| task_from_row(&row, false)).transpose()
     }
 
+    /// The oldest queued tasks whose id is above `after`, at most `limit`, oldest first; nothing
+    /// changes (a fleet's dispatcher looks at the head of the queue before it picks).
+    pub async fn queued_after(&self, after: i64, limit: i64) -> Result<Vec<Task>, ServerError> {
+        let sql = format!("SELECT {TASK_COLUMNS} FROM tasks WHERE status = 'queued' AND id > $1 ORDER BY id LIMIT $2");
+        let rows = sqlx::query(&sql)
+            .bind(after)
+            .bind(limit)
+            .fetch_all(&self.pool)
+            .await
+            .map_err(db_error("reading the queue"))?;
+        rows.iter().map(|row| task_from_row(row, false)).collect()
+    }
+
+    /// Claims queued task `id` (it becomes `running`). `None` when it is not queued any more (a
+    /// cancel won); as with [`Db::claim_next`], a task is never both.
+    pub async fn claim(&self, id: i64) -> Result<Option<Task>, ServerError> {
+        let sql = format!(
+            "UPDATE tasks SET status = 'running', started_at = $1 WHERE id = $2 AND status = 'queued' RETURNING {TASK_COLUMNS}"
+        );
+        let row = sqlx::query(&sql)
+            .bind(now_rfc3339())
+            .bind(id)
+            .fetch_optional(&self.pool)
+            .await
+            .map_err(db_error("claiming a task"))?;
+        row.map(|row| task_from_row(&row, false)).transpose()
+    }
+
     /// Writes a finished run back. Only a `running` row is updated.
     pub async fn finish(&self, id: i64, outcome: &Outcome) -> Result<Option<Task>, ServerError> {
         let sql = format!(

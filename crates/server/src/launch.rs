@@ -6,6 +6,7 @@ use std::sync::Arc;
 
 use crate::config::{ReadAccess, ServerConfig};
 use crate::error::ServerError;
+use crate::runner::FleetFactory;
 use crate::server::{Server, serve};
 use crate::session_runner::{RobotFactory, SessionExecutor, SessionParser};
 
@@ -22,13 +23,27 @@ pub struct ServeOptions {
 /// (or SIGTERM). Prints the address and the dashboard URL (with the token) on stderr as soon as
 /// the socket is bound.
 pub fn serve_blocking(options: ServeOptions, robot: RobotFactory) -> Result<(), ServerError> {
+    serve_robots(options, Robots::One(robot))
+}
+
+/// As [`serve_blocking`], with a fleet (built on the fleet worker thread by `fleet`) instead of
+/// one robot: see [`Server::start_fleet`].
+pub fn serve_blocking_fleet(options: ServeOptions, fleet: FleetFactory) -> Result<(), ServerError> {
+    serve_robots(options, Robots::Fleet(fleet))
+}
+
+enum Robots {
+    One(RobotFactory),
+    Fleet(FleetFactory),
+}
+
+fn serve_robots(options: ServeOptions, robots: Robots) -> Result<(), ServerError> {
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .thread_name("ferrobot-server")
         .build()
         .map_err(|e| ServerError::Io { address: options.addr.to_string(), message: e.to_string() })?;
     runtime.block_on(async move {
-        let factory = SessionExecutor::factory(robot);
         // Bind first: a taken port fails the start before the database is touched (and before
         // a new database file is created).
         let listener = tokio::net::TcpListener::bind(options.addr)
@@ -37,7 +52,11 @@ pub fn serve_blocking(options: ServeOptions, robot: RobotFactory) -> Result<(), 
         let bound = listener
             .local_addr()
             .map_err(|e| ServerError::Io { address: options.addr.to_string(), message: e.to_string() })?;
-        let server = Server::start(options.config.clone(), factory, Arc::new(SessionParser::new())).await?;
+        let parser = Arc::new(SessionParser::new());
+        let server = match robots {
+            Robots::One(robot) => Server::start(options.config.clone(), SessionExecutor::factory(robot), parser).await?,
+            Robots::Fleet(fleet) => Server::start_fleet(options.config.clone(), fleet, parser).await?,
+        };
         if let Some(file) = server.database_created() {
             eprintln!("ferrobot serve: created the SQLite database {}", file.display());
         }

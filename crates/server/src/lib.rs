@@ -38,6 +38,16 @@
 //! outcome (`succeeded` / `failed` / `cancelled`, reason, times, report). While the e-stop is
 //! latched nothing new starts. Between tasks the robot is stepped idle at 10 Hz.
 //!
+//! ## A fleet
+//! [`Server::start_fleet`] drives a [`Fleet`] instead of one robot (`ferrobot serve --fleet N`:
+//! one process per robot over ROS 2 / Zenoh, `ferrobot-fleet`'s dispatcher). The fleet worker
+//! claims as many of the oldest queued tasks as the fleet has room for (about one per robot),
+//! so several run at once while the rest wait, cancellable, in the queue; the dispatcher picks
+//! each task's robot. Each task's events show its attempts (which robot, robots lost, back in
+//! the queue); its report is the robot's own run. The e-stop stops every robot and holds the
+//! queue; `/api/v1/robots` and the WebSocket's frames carry every robot with its state, task and
+//! path.
+//!
 //! ## Restarts
 //! A graceful shutdown ([`Server::shutdown`]: Ctrl-C or SIGTERM for `ferrobot serve`) halts the
 //! running task and marks it `interrupted` at once. A start marks every task a previous process
@@ -74,7 +84,8 @@
 //! queue); `config`; `session_runner` (those traits on a `ferrobot_task::Session`:
 //! [`SessionExecutor`], [`SessionParser`]); `state` (what handlers and the worker share); `body`
 //! (the JSON body extractor); `openapi`; `task_worker` (the thread that owns the robot and runs
-//! the queue); `api` (the route table and its handlers); `server` (start, router, shutdown);
+//! the queue); `fleet_worker` (the thread that owns a [`Fleet`] instead and hands it the queue);
+//! `api` (the route table and its handlers); `server` (start, router, shutdown);
 //! `launch` (`ferrobot serve`); `client` (`ferrobot client`).
 #![deny(missing_docs)]
 
@@ -86,6 +97,7 @@ mod clock;
 mod config;
 mod db;
 mod error;
+mod fleet_worker;
 mod launch;
 mod metrics;
 mod openapi;
@@ -103,8 +115,8 @@ pub use client::{BenchConfig, BenchReport, SubmitRequest, bench, submit};
 pub use config::{ReadAccess, ServerConfig};
 pub use db::{Backend, Db, FinishedTask, InterruptPolicy, Outcome, Task, TaskStatus};
 pub use error::ServerError;
-pub use launch::{ServeOptions, serve_blocking};
+pub use launch::{ServeOptions, serve_blocking, serve_blocking_fleet};
 pub use recording::RecordingConfig;
-pub use runner::{CommandParser, Executor, ExecutorFactory, Parsed};
+pub use runner::{CommandParser, Executor, ExecutorFactory, Fleet, FleetFactory, FleetRobotView, FleetUpdate, Parsed};
 pub use server::{Server, Stopped, serve};
 pub use session_runner::{RobotFactory, SESSION_TTL, SessionExecutor, SessionParser};

@@ -1,6 +1,7 @@
 //! The running server: start (database, token, recovery, the worker thread), the router, and
 //! graceful shutdown.
 
+use std::collections::BTreeSet;
 use std::sync::atomic::{AtomicBool, AtomicI64, AtomicU64, Ordering};
 use std::sync::mpsc::channel;
 use std::sync::{Arc, Mutex, OnceLock, RwLock};
@@ -12,15 +13,21 @@ use crate::config::{ReadAccess, ServerConfig};
 use crate::db::{Backend, Db};
 use crate::error::ServerError;
 use crate::metrics::Metrics;
-use crate::runner::{CommandParser, ExecutorFactory};
+use crate::runner::{CommandParser, ExecutorFactory, FleetFactory};
 use crate::state::{Shared, Snapshot};
+
+/// What the worker thread drives: one robot, or a fleet.
+enum Robots {
+    One(ExecutorFactory),
+    Fleet(FleetFactory),
+}
 
 /// What a graceful [`Server::shutdown`] did with the task that was running.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Stopped {
-    /// The task that was running, now `interrupted` (empty when none ran).
+    /// The tasks that were running, now `interrupted` (empty when none ran).
     pub interrupted: Vec<i64>,
-    /// Its queued copy (policy `requeue`), which the next start runs.
+    /// Their queued copies (policy `requeue`), which the next start runs.
     pub requeued: Vec<i64>,
 }
 
@@ -43,6 +50,25 @@ impl Server {
         executor: ExecutorFactory,
         parser: Arc<dyn CommandParser>,
     ) -> Result<Server, ServerError> {
+        Server::start_with(config, Robots::One(executor), parser).await
+    }
+
+    /// As [`Server::start`], with a fleet instead of one robot: the worker hands queued tasks
+    /// to `fleet` as it has room for them, and several run at once, on robots of its choosing.
+    /// `speed` does not apply (a fleet runs in real time).
+    pub async fn start_fleet(
+        config: ServerConfig,
+        fleet: FleetFactory,
+        parser: Arc<dyn CommandParser>,
+    ) -> Result<Server, ServerError> {
+        Server::start_with(config, Robots::Fleet(fleet), parser).await
+    }
+
+    async fn start_with(
+        config: ServerConfig,
+        robots: Robots,
+        parser: Arc<dyn CommandParser>,
+    ) -> Result<Server, ServerError> {
         if !(config.speed.is_finite() && config.speed > 0.0) {
             return Err(ServerError::Config {
                 field: "--speed",
@@ -50,7 +76,7 @@ impl Server {
             });
         }
         let db = Db::connect(&config.database_url).await?;
-        match Server::start_on(db.clone(), config, executor, parser).await {
+        match Server::start_on(db.clone(), config, robots, parser).await {
             Ok(server) => Ok(server),
             Err(error) => {
                 // A failed start leaves no database file behind that it created.
@@ -63,7 +89,7 @@ impl Server {
     async fn start_on(
         db: Db,
         config: ServerConfig,
-        executor: ExecutorFactory,
+        robots: Robots,
         parser: Arc<dyn CommandParser>,
     ) -> Result<Server, ServerError> {
         let (token, token_generated) = match config.token {
@@ -96,13 +122,14 @@ impl Server {
             on_interrupt: config.on_interrupt,
             recordings: config.recordings,
             alert_thresholds: config.alerts,
-            running_task: AtomicI64::new(0),
+            running_tasks: Mutex::new(BTreeSet::new()),
             parser,
             metrics: Metrics::default(),
             frames,
             snapshot: RwLock::new(Snapshot::empty()),
             estop_slot: OnceLock::new(),
             cancel_requested: AtomicI64::new(0),
+            fleet_cancels: matches!(robots, Robots::Fleet(_)).then(|| Mutex::new(Vec::new())),
             shutdown: AtomicBool::new(false),
             wake: Mutex::new(wake_tx),
             queue_gate: tokio::sync::RwLock::new(()),
@@ -110,8 +137,11 @@ impl Server {
             summary_cache: Mutex::new(None),
         });
         let (ready_tx, ready_rx) = tokio::sync::oneshot::channel();
-        let worker = crate::task_worker::spawn(shared.clone(), executor, wake_rx, ready_tx)
-            .map_err(|e| ServerError::Worker(format!("the OS refused to start its thread: {e}")))?;
+        let worker = match robots {
+            Robots::One(executor) => crate::task_worker::spawn(shared.clone(), executor, wake_rx, ready_tx),
+            Robots::Fleet(fleet) => crate::fleet_worker::spawn(shared.clone(), fleet, wake_rx, ready_tx),
+        }
+        .map_err(|e| ServerError::Worker(format!("the OS refused to start its thread: {e}")))?;
         match ready_rx.await {
             Ok(Ok(())) => {}
             Ok(Err(message)) => return Err(ServerError::World(message)),
@@ -173,7 +203,7 @@ impl Server {
         self.shared.read_access
     }
 
-    /// Stops the worker and waits for it; then the task it was running (halted mid-way) is
+    /// Stops the worker and waits for it; then the tasks it was running (halted mid-way) are
     /// marked `interrupted` and, by the restart policy, re-queued for the next start, as a
     /// start after a crash would. Should that write fail, the row stays `running` and the next
     /// start recovers it (the failure is logged on stderr).
@@ -182,23 +212,22 @@ impl Server {
         if let Some(worker) = self.worker.take() {
             let _ = tokio::task::spawn_blocking(move || worker.join()).await;
         }
-        // The worker has returned, so no `running` frame can follow: this id is final.
-        let running = self.shared.running_task.swap(0, Ordering::SeqCst);
-        if running == 0 {
-            return Stopped::default();
-        }
-        match self.shared.db.interrupt_on_shutdown(running, self.shared.on_interrupt).await {
-            Ok((interrupted, copies)) => {
-                for copy in &copies {
-                    self.shared.task_changed(copy);
+        // The worker has returned, so no `running` frame can follow: these ids are final.
+        let running = std::mem::take(&mut *self.shared.running_tasks.lock().unwrap_or_else(|e| e.into_inner()));
+        let mut stopped = Stopped::default();
+        for id in running {
+            match self.shared.db.interrupt_on_shutdown(id, self.shared.on_interrupt).await {
+                Ok((interrupted, copies)) => {
+                    for copy in &copies {
+                        self.shared.task_changed(copy);
+                    }
+                    stopped.interrupted.extend(interrupted);
+                    stopped.requeued.extend(copies.iter().map(|t| t.id));
                 }
-                Stopped { interrupted, requeued: copies.iter().map(|t| t.id).collect() }
-            }
-            Err(error) => {
-                eprintln!("ferrobot-server: shutdown: marking task {running} interrupted: {error}");
-                Stopped::default()
+                Err(error) => eprintln!("ferrobot-server: shutdown: marking task {id} interrupted: {error}"),
             }
         }
+        stopped
     }
 
     fn signal_stop(&self) {

@@ -1,6 +1,7 @@
 //! The state every request handler and the worker thread share, and the world views the worker
 //! publishes for the handlers to serve as they are.
 
+use std::collections::BTreeSet;
 use std::sync::atomic::{AtomicBool, AtomicI64, AtomicU64, Ordering};
 use std::sync::mpsc::Sender;
 use std::sync::{Arc, Mutex, OnceLock, RwLock};
@@ -46,9 +47,9 @@ pub(crate) struct Shared {
     pub(crate) recordings: Option<crate::recording::RecordingConfig>,
     /// Where the server's own alerts fire.
     pub(crate) alert_thresholds: crate::alerts::AlertThresholds,
-    /// The task the worker is running (0 = none), followed through [`Shared::task_changed`]: a
-    /// graceful shutdown marks it interrupted.
-    pub(crate) running_task: AtomicI64,
+    /// The tasks running (one on a lone robot, several in a fleet), followed through
+    /// [`Shared::task_changed`]: a graceful shutdown marks them interrupted.
+    pub(crate) running_tasks: Mutex<BTreeSet<i64>>,
     pub(crate) parser: Arc<dyn CommandParser>,
     pub(crate) metrics: Metrics,
     /// Pre-serialized frames for WebSocket clients.
@@ -58,6 +59,9 @@ pub(crate) struct Shared {
     pub(crate) estop_slot: OnceLock<EStop>,
     /// Id of the running task a client asked to cancel (0 = none).
     pub(crate) cancel_requested: AtomicI64,
+    /// Running tasks clients asked to cancel, for a fleet (several run at once); `None` when
+    /// the server runs one robot.
+    pub(crate) fleet_cancels: Option<Mutex<Vec<i64>>>,
     pub(crate) shutdown: AtomicBool,
     /// Nudges the worker when a task is queued.
     pub(crate) wake: Mutex<Sender<()>>,
@@ -77,10 +81,13 @@ impl Shared {
     /// Tells WebSocket clients (and caches) that a task changed.
     pub(crate) fn task_changed(&self, task: &Task) {
         self.generation.fetch_add(1, Ordering::SeqCst);
-        if task.status == TaskStatus::Running {
-            self.running_task.store(task.id, Ordering::SeqCst);
-        } else if task.status.is_finished() {
-            let _ = self.running_task.compare_exchange(task.id, 0, Ordering::SeqCst, Ordering::SeqCst);
+        {
+            let mut running = self.running_tasks.lock().unwrap_or_else(|e| e.into_inner());
+            if task.status == TaskStatus::Running {
+                running.insert(task.id);
+            } else if task.status.is_finished() {
+                running.remove(&task.id);
+            }
         }
         if self.frames.receiver_count() > 0 {
             let frame = serde_json::json!({"type": "task", "task": task}).to_string();
@@ -112,6 +119,15 @@ impl Shared {
         (!active.is_empty()).then(|| {
             serde_json::json!({"type": "alerts", "active": active, "raised": [], "cleared": []}).to_string().into()
         })
+    }
+
+    /// Asks the worker to halt running task `id`.
+    pub(crate) fn request_cancel(&self, id: i64) {
+        self.cancel_requested.store(id, Ordering::SeqCst);
+        if let Some(cancels) = &self.fleet_cancels {
+            cancels.lock().unwrap_or_else(|e| e.into_inner()).push(id);
+        }
+        self.wake_worker();
     }
 
     pub(crate) fn wake_worker(&self) {

@@ -219,13 +219,7 @@ fn run_task(
     runtime: &tokio::runtime::Handle,
 ) {
     shared.task_changed(&task);
-    let spec: Result<TaskSpec, String> = match &task.spec {
-        Some(value) => {
-            serde_json::from_value(value.clone()).map_err(|e| format!("the stored spec is not a TaskSpec: {e}"))
-        }
-        None => Err("the task has no spec".to_owned()),
-    };
-    let outcome = match spec {
+    let outcome = match stored_spec(&task) {
         Ok(spec) => {
             let config = shared.recordings.as_ref();
             let mut recorder =
@@ -282,20 +276,42 @@ fn run_task(
     // the world it left behind.
     shared.parser.update_model(executor.model());
     publisher.publish(executor.robot(), true);
-    // The result must reach the database: retry through transient errors (a locked file, a
-    // restarting PostgreSQL) rather than lose it.
+    store_outcome(shared, runtime, task.id, &outcome, &publisher.robot_name);
+}
+
+/// The spec a task was stored with.
+pub(crate) fn stored_spec(task: &Task) -> Result<TaskSpec, String> {
+    match &task.spec {
+        Some(value) => {
+            serde_json::from_value(value.clone()).map_err(|e| format!("the stored spec is not a TaskSpec: {e}"))
+        }
+        None => Err("the task has no spec".to_owned()),
+    }
+}
+
+/// Writes task `id`'s outcome, then tells the metrics (robot `robot`), the WebSocket and the
+/// alerts. The result must reach the database: it retries through transient errors (a locked
+/// file, a restarting PostgreSQL) rather than lose it, until the server shuts down (the row
+/// then stays `running`, and the next start marks it interrupted).
+pub(crate) fn store_outcome(
+    shared: &Shared,
+    runtime: &tokio::runtime::Handle,
+    id: i64,
+    outcome: &Outcome,
+    robot: &str,
+) {
     for attempt in 0.. {
-        match runtime.block_on(shared.db.finish(task.id, &outcome)) {
+        match runtime.block_on(shared.db.finish(id, outcome)) {
             Ok(Some(done)) => {
-                shared.metrics.task_finished(&publisher.robot_name, done.status.as_str());
+                shared.metrics.task_finished(robot, done.status.as_str());
                 shared.task_changed(&done);
                 // The success rate just changed: its alert need not wait for the next tick.
                 shared.evaluate_alerts();
-                break;
+                return;
             }
-            Ok(None) => break,
+            Ok(None) => return,
             Err(error) => {
-                eprintln!("ferrobot-server: worker: storing task {}: {error} (attempt {attempt})", task.id);
+                eprintln!("ferrobot-server: worker: storing task {id}: {error} (attempt {attempt})");
                 if shared.shutdown.load(Ordering::SeqCst) {
                     return;
                 }

@@ -6,6 +6,8 @@
 mod api;
 #[path = "tests/common.rs"]
 mod common;
+#[path = "tests/fleet.rs"]
+mod fleet;
 #[path = "tests/layers.rs"]
 mod layers;
 #[path = "tests/monitoring.rs"]
