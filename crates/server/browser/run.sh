@@ -4,7 +4,8 @@
 # Builds nothing: expects target/release/ferrobot or target/debug/ferrobot (or FERROBOT_BIN).
 # Needs node >= 20 and Debian's chromium (/usr/bin/chromium, or CHROMIUM_PATH).
 # Runs `npm ci` here if node_modules is absent, starts the server on a free loopback port with a
-# throwaway SQLite database, runs e2e.mjs, stops the server and exits with the test's status.
+# throwaway SQLite database, runs e2e.mjs, stops the server; then starts `serve --fleet 2` (two
+# robot processes) on the same port, runs fleet.mjs, and exits with the tests' status.
 # The screenshot goes to FERROBOT_SCREENSHOT (default docs/dashboard.png under the repo root).
 set -euo pipefail
 
@@ -69,5 +70,23 @@ FERROBOT_URL="$url" FERROBOT_TOKEN="$token" node "$here/e2e.mjs" || status=$?
 if [[ "$status" -ne 0 ]]; then
   echo "run.sh: browser test failed (exit $status); last lines of the server log:" >&2
   tail -n 60 "$tmp/server.log" >&2
+  exit "$status"
+fi
+
+# The dashboard on a fleet: two robot processes and a world process behind the same page.
+kill "$server_pid" 2>/dev/null || true
+wait "$server_pid" 2>/dev/null || true
+echo "run.sh: starting $bin serve --fleet 2 on $url" >&2
+"$bin" serve --fleet 2 --addr "127.0.0.1:$port" --db "sqlite://$tmp/fleet.db?mode=rwc" --token "$token" \
+  >"$tmp/fleet.log" 2>&1 &
+server_pid=$!
+for _ in $(seq 300); do
+  if node -e 'fetch(process.argv[1]).then(r=>process.exit(r.ok?0:1),()=>process.exit(1))' "$url/api/v1/health"; then break; fi
+  sleep 0.2
+done
+FERROBOT_URL="$url" FERROBOT_TOKEN="$token" node "$here/fleet.mjs" || status=$?
+if [[ "$status" -ne 0 ]]; then
+  echo "run.sh: fleet browser test failed (exit $status); last lines of the server log:" >&2
+  tail -n 60 "$tmp/fleet.log" >&2
 fi
 exit "$status"
