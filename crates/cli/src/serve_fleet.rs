@@ -100,6 +100,10 @@ impl ServeFleet {
     /// fleet); the world is not (its death ends the fleet's tasks, as the issue of a lost
     /// world demands a person).
     fn supervise(&mut self) {
+        if self.coordinator.aborted().is_some() {
+            // The world is gone: agents have nothing to drive.
+            return;
+        }
         for (name, child) in &mut self.children.0 {
             if name != "world"
                 && !self.exited.contains_key(name)

@@ -149,3 +149,60 @@ fn serve_fleet_refuses_a_robot_flag_and_logs_without_a_fleet() {
         assert!(stderr.contains(line), "{args:?}: {stderr}");
     }
 }
+
+/// The processes `parent` started whose command line contains `needle`.
+fn children_matching(parent: u32, needle: &str) -> Vec<u32> {
+    let mut out = Vec::new();
+    for entry in std::fs::read_dir("/proc").unwrap().flatten() {
+        let Some(pid) = entry.file_name().to_str().and_then(|s| s.parse::<u32>().ok()) else { continue };
+        let Ok(stat) = std::fs::read_to_string(format!("/proc/{pid}/stat")) else { continue };
+        // `pid (comm) state ppid …`: the command name may hold spaces, so split after the ')'.
+        let ppid = stat.rsplit_once(')').and_then(|(_, rest)| rest.split_whitespace().nth(1)?.parse::<u32>().ok());
+        let cmdline = std::fs::read(format!("/proc/{pid}/cmdline")).unwrap_or_default();
+        let cmdline = String::from_utf8_lossy(&cmdline).replace('\0', " ");
+        if ppid == Some(parent) && cmdline.contains(needle) {
+            out.push(pid);
+        }
+    }
+    out
+}
+
+#[test]
+fn serve_fleet_restarts_a_killed_agent_and_stays_up_when_the_world_dies() {
+    let (server, addr) = start(&["--fleet", "2"]);
+    let robots_alive = || -> Option<usize> {
+        let robots = get(addr, "/api/v1/robots");
+        Some(robots["robots"].as_array()?.iter().filter(|r| r["state"] != "lost").count())
+    };
+    until(Duration::from_secs(90), "two robots", || (robots_alive()? == 2).then_some(()));
+    // SIGKILL robot_1's agent: it is seen lost, then started again and back.
+    let agent = children_matching(server.0.id(), "--robot robot_1");
+    assert_eq!(agent.len(), 1, "one agent process for robot_1");
+    assert!(Command::new("kill").args(["-KILL", &agent[0].to_string()]).status().unwrap().success());
+    until(Duration::from_secs(30), "robot_1 lost", || {
+        get(addr, "/api/v1/robots")["robots"]
+            .as_array()?
+            .iter()
+            .any(|r| r["name"] == "robot_1" && r["state"] == "lost")
+            .then_some(())
+    });
+    until(Duration::from_secs(90), "robot_1 back", || (robots_alive()? == 2).then_some(()));
+    let restarted = children_matching(server.0.id(), "--robot robot_1");
+    assert!(restarted.len() == 1 && restarted != agent, "a new agent process: {restarted:?}");
+    // SIGKILL the world: a task posted now fails with the reason, and the server answers on.
+    let world = children_matching(server.0.id(), "sim ros");
+    assert_eq!(world.len(), 1, "one world process");
+    assert!(Command::new("kill").args(["-KILL", &world[0].to_string()]).status().unwrap().success());
+    let task = until(Duration::from_secs(60), "a task to fail for the world's loss", || {
+        let (status, task) = http(addr, "POST", "/api/v1/tasks", Some(r#"{"command": "go to the kitchen"}"#)).ok()?;
+        assert_eq!(status, 201, "{task}");
+        let id = task["id"].as_i64()?;
+        let task = until(Duration::from_secs(30), "the task to end", || {
+            let task = get(addr, &format!("/api/v1/tasks/{id}"));
+            (!matches!(task["status"].as_str(), Some("queued" | "running"))).then_some(task)
+        });
+        task["failure_reason"].as_str().is_some_and(|r| r.contains("the world process is gone")).then_some(task)
+    });
+    assert_eq!(task["status"], "failed", "{task}");
+    assert_eq!(get(addr, "/api/v1/health")["status"], "ok");
+}
