@@ -11,7 +11,8 @@ use serde::Serialize;
 
 use crate::output::{MachineInfo, emit};
 
-fn load(world: Option<&Path>, seed: u64) -> anyhow::Result<ArmWorld> {
+/// The arm world in `world` (the bundled bookshelf when `None`), seeded.
+pub(crate) fn load(world: Option<&Path>, seed: u64) -> anyhow::Result<ArmWorld> {
     match world {
         None => Ok(ArmWorld::bookshelf(seed)?),
         Some(path) => {

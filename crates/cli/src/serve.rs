@@ -41,7 +41,9 @@ pub struct ServeCommand {
     /// (on a loopback address reads are open anyway).
     #[arg(long)]
     public_read: bool,
-    /// The robot tasks run on: `sim` (the simulator, in this process) or `ros2:NAMESPACE`, a
+    /// The robot tasks run on: `sim` (the simulator, in this process), `arm` (the 3-D arm
+    /// world: a UR5 with a gripper at a table and a bookcase, rapier physics; --world an arm
+    /// world YAML, default the bundled bookshelf) or `ros2:NAMESPACE`, a
     /// robot reached over ROS 2 through Zenoh whose topics (`cmd_vel`, `odom`, `tf`, `scan`,
     /// `map`) live under NAMESPACE (`ros2:/` for a lone TurtleBot3, `ros2:burger` for
     /// `/burger/…`). With ros2, --world names the places and things the robot knows of.
@@ -141,9 +143,19 @@ pub fn run(command: ServeCommand) -> anyhow::Result<()> {
         #[cfg(not(feature = "ros"))]
         anyhow::bail!("--robot ros2:{namespace}: this ferrobot was built without the `ros` feature");
     }
+    if command.robot == "arm" {
+        // Check the world here, where the error reaches the user as one line.
+        crate::arm_world::load(world.as_deref(), seed)?;
+        let robot: ferrobot_server::RobotFactory = Box::new(move || {
+            let world = crate::arm_world::load(world.as_deref(), seed).map_err(|e| format!("{e:#}"))?;
+            let robot = ferrobot_sim3d::ArmRobot::new(world).map_err(|e| e.to_string())?;
+            Ok(Box::new(robot) as Box<dyn ferrobot_core::robot::Robot>)
+        });
+        return serve_blocking(options, robot).context("ferrobot serve --robot arm");
+    }
     anyhow::ensure!(
         command.robot == "sim",
-        "--robot `{}`: expected `sim` or `ros2:NAMESPACE` (e.g. `ros2:/` or `ros2:burger`)",
+        "--robot `{}`: expected `sim`, `arm` or `ros2:NAMESPACE` (e.g. `ros2:/` or `ros2:burger`)",
         command.robot
     );
     // The server drives whatever robot it is handed; `ferrobot serve` hands it the simulator's.

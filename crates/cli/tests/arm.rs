@@ -29,3 +29,35 @@ fn calibrate_refuses_too_few_views_in_one_line() {
         "--views: Zhang's method needs at least 3 views, got 2",
     );
 }
+
+/// `ferrobot serve --robot arm`: the task server and its API on the 3-D arm world — a typed
+/// pick-and-shelve task runs through the same parser, session and behavior tree as on the
+/// mobile robot, the arm's own skills doing the physics; driving is refused with a sentence.
+#[cfg(all(feature = "server", feature = "ros"))]
+#[test]
+fn serve_runs_plain_language_tasks_on_the_arm_world() {
+    use super::serve_fleet::{get, start, until};
+    use super::server::http;
+    use std::time::Duration;
+
+    let (_server, addr) = start(&["--robot", "arm", "--speed", "100"]);
+    let world = get(addr, "/api/v1/world");
+    let zones: Vec<&str> = world["bins"].as_array().unwrap().iter().filter_map(|b| b["name"].as_str()).collect();
+    assert_eq!(zones, ["table", "top shelf"], "{world}");
+    let run = |command: &str| {
+        let (status, task) =
+            http(addr, "POST", "/api/v1/tasks", Some(&format!(r#"{{"command": "{command}"}}"#))).unwrap();
+        assert_eq!(status, 201, "{task}");
+        let id = task["id"].as_i64().unwrap();
+        until(Duration::from_secs(120), "the task to end", || {
+            let task = get(addr, &format!("/api/v1/tasks/{id}"));
+            (!matches!(task["status"].as_str(), Some("queued" | "running"))).then_some(task)
+        })
+    };
+    let task = run("pick up the red book, then put it on the top shelf");
+    assert_eq!(task["status"], "succeeded", "{task}");
+    assert_eq!(task["report"]["safety_violations"], 0, "{task}");
+    let task = run("go to (0.5, 0.2)");
+    assert_eq!(task["status"], "failed", "{task}");
+    assert_eq!(task["failure_reason"], "robot `ur5` has no drive base: it cannot go to (0.5, 0.2)", "{task}");
+}

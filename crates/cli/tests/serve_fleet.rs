@@ -12,7 +12,7 @@ use serde_json::Value;
 
 use super::server::{TOKEN, http};
 
-struct Server(Child);
+pub(super) struct Server(pub(super) Child);
 
 impl Drop for Server {
     fn drop(&mut self) {
@@ -30,7 +30,7 @@ impl Drop for Server {
     }
 }
 
-fn start(args: &[&str]) -> (Server, SocketAddr) {
+pub(super) fn start(args: &[&str]) -> (Server, SocketAddr) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_ferrobot"))
         .args(["serve", "--addr", "127.0.0.1:0", "--db", "sqlite::memory:", "--token", TOKEN])
         .args(args)
@@ -54,7 +54,7 @@ fn start(args: &[&str]) -> (Server, SocketAddr) {
     (Server(child), addr.parse().expect("a socket address"))
 }
 
-fn get(addr: SocketAddr, path: &str) -> Value {
+pub(super) fn get(addr: SocketAddr, path: &str) -> Value {
     let (status, body) = http(addr, "GET", path, None).unwrap();
     assert_eq!(status, 200, "{path}: {body}");
     body
@@ -62,7 +62,7 @@ fn get(addr: SocketAddr, path: &str) -> Value {
 
 /// Polls `probe` every 100 ms until it returns something; panics after `limit` (a hung fleet,
 /// not a timing assertion).
-fn until<T>(limit: Duration, what: &str, mut probe: impl FnMut() -> Option<T>) -> T {
+pub(super) fn until<T>(limit: Duration, what: &str, mut probe: impl FnMut() -> Option<T>) -> T {
     let start = Instant::now();
     loop {
         if let Some(v) = probe() {

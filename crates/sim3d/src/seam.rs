@@ -246,9 +246,14 @@ impl Manipulator for ArmRobot {
         }
         self.with_arm(|arm| skills::pick(arm, object).map(|_| ())).map_err(core_err)
     }
-    /// Puts what the gripper holds down at `at`: on the top board when `at` is over the shelf,
-    /// else on the table (refused elsewhere). Returns the drop zone it landed in.
+    /// Puts what the gripper holds down in the drop zone under `at`: on the top board when `at`
+    /// is over the shelf, else on the table (refused elsewhere), at the free spot the arm finds
+    /// there (it sees what stands on each board in 3-D, which the top-down scene cannot tell
+    /// from the boards below). Returns the drop zone it landed in.
     fn place(&mut self, at: Vec2) -> ferrobot_core::Result<Option<usize>> {
+        let Some(held) = self.held else {
+            return Err(CoreError::Manipulation { out_of_reach_m: None, message: "the gripper holds nothing".into() });
+        };
         let s = self.world.spec().shelf.clone();
         let t = self.world.spec().table.clone();
         let over =
@@ -264,10 +269,17 @@ impl Manipulator for ArmRobot {
             });
         };
         let top = s.levels_m.len().saturating_sub(1);
-        self.with_arm(|arm| {
-            if zone == 1 { skills::place_on_shelf(arm, top, at.x) } else { skills::place_on_table(arm, at.x, at.y) }
-        })
-        .map_err(core_err)?;
+        let full = |what: &str| CoreError::Manipulation {
+            out_of_reach_m: None,
+            message: format!("there is no free spot on the {what} within reach"),
+        };
+        if zone == 1 {
+            let x = skills::free_spot_on_top_board(&self.world, held).ok_or_else(|| full("top board"))?;
+            self.with_arm(|arm| skills::place_on_shelf(arm, top, x)).map_err(core_err)?;
+        } else {
+            let (x, y) = skills::free_spot_on_table(&self.world, held).ok_or_else(|| full("table"))?;
+            self.with_arm(|arm| skills::place_on_table(arm, x, y)).map_err(core_err)?;
+        }
         Ok(Some(zone))
     }
 }

@@ -236,8 +236,12 @@ fn the_cameras_see_the_world_where_the_physics_has_it() {
 #[test]
 fn the_arm_world_is_a_robot_behind_the_seam() {
     use ferrobot_core::robot::{Capability, Robot};
-    let mut robot = ferrobot_sim3d::ArmRobot::bookshelf(1).unwrap();
-    let robot: &mut dyn Robot = &mut robot;
+    let mut arm = ferrobot_sim3d::ArmRobot::bookshelf(1).unwrap();
+    // Where the arm will find room on the top board for the red book (nothing stands there yet
+    // that picking it changes).
+    let red_index = arm.world().objects().iter().position(|o| o.spec.name == "red book").unwrap();
+    let spot = ferrobot_sim3d::skills::free_spot_on_top_board(arm.world(), red_index).unwrap();
+    let robot: &mut dyn Robot = &mut arm;
     let caps = robot.capabilities();
     assert!(caps.has(Capability::Manipulator) && caps.has(Capability::ForceTorque) && caps.has(Capability::Camera));
     assert!(robot.drive().is_none());
@@ -254,11 +258,12 @@ fn the_arm_world_is_a_robot_behind_the_seam() {
     robot.manipulator().unwrap().pick(red).unwrap();
     assert_eq!(robot.manipulator_state().unwrap().1, Some(red));
     assert_eq!(robot.scene().objects()[red].held_by, Some(0));
+    // Over the shelf: the top board, at the free spot the arm finds there (in 3-D).
     let zone = robot.manipulator().unwrap().place(ferrobot_core::Vec2::new(0.1, 0.45)).unwrap();
     assert_eq!(zone, Some(1));
     assert_eq!(robot.manipulator_state().unwrap().1, None);
     let on_shelf = robot.scene().objects()[red].pose;
-    assert!((on_shelf.x - 0.1).abs() < 0.02 && on_shelf.y > 0.37, "{on_shelf:?}");
+    assert!((on_shelf.x - spot).abs() < 0.02 && on_shelf.y > 0.37, "{on_shelf:?} (spot x = {spot})");
     // Nowhere to put it: a sentence.
     let green = robot.scene().objects().iter().position(|o| o.name == "green book").unwrap();
     robot.manipulator().unwrap().pick(green).unwrap();

@@ -10,6 +10,13 @@ use crate::navigate::{END_GAP_M, Navigator, Poll, approach_point, fmt_p, object_
 use crate::planning_map::line_of_sight;
 use crate::run_state::{Cause, Exec, SkillSpec};
 
+/// Whether the robot works where it stands: an arm at a table, with no drive base. Its skills
+/// neither approach nor back away; its arm reaches (or says it cannot), and it sees its
+/// workspace from cameras of its own rather than from a viewpoint it drives to.
+fn stationary(ex: &Exec) -> bool {
+    !ex.robot.robot().capabilities().has(ferrobot_core::robot::Capability::Drive)
+}
+
 /// Time to back off after letting go (s); the retreat also ends after 0.1 m.
 const RETREAT_S: f64 = 0.8;
 /// How far inside a bin's edge an object is put down (m).
@@ -76,6 +83,16 @@ pub(crate) fn start_skill(ex: &mut Exec, index: usize) -> Result<Run, (Cause, St
         return Err((Cause::Fatal, format!("no skill {index}")));
     };
     let via = ex.progress[index].via;
+    if let SkillSpec::Navigate { label, .. } | SkillSpec::FollowLine { label, .. } = &spec
+        && stationary(ex)
+    {
+        let robot = ex.robot.robot().name().to_string();
+        return Err((Cause::Fatal, format!("robot `{robot}` has no drive base: it cannot go to {label}")));
+    }
+    if matches!(spec, SkillSpec::Dock { .. }) && stationary(ex) {
+        let robot = ex.robot.robot().name().to_string();
+        return Err((Cause::Fatal, format!("robot `{robot}` has no drive base: it cannot dock")));
+    }
     match spec {
         SkillSpec::Navigate { goal, label } => {
             let nav = Navigator::plan(ex, v(goal), via, None, None, &format!("go to {label}"))
@@ -89,7 +106,7 @@ pub(crate) fn start_skill(ex: &mut Exec, index: usize) -> Result<Run, (Cause, St
             Ok(Run::Nav { nav, then_log: Some("docked: charging".into()) })
         }
         SkillSpec::Approach { object } => {
-            if ex.scene().objects()[object].held_by.is_some() {
+            if ex.scene().objects()[object].held_by.is_some() || stationary(ex) {
                 return Ok(Run::Done);
             }
             // Look from where the arm can reach: the pick that follows then only has to turn.
@@ -200,7 +217,9 @@ fn start_pick(ex: &mut Exec, index: usize, object: usize) -> Result<Run, (Cause,
     let here = pos(ex);
     let via = ex.progress[index].via;
     let close_enough = (here.distance(target) - standoff).abs() < 0.05 && ex.progress[index].recoveries == 0;
-    let nav = if close_enough {
+    let nav = if stationary(ex) {
+        None
+    } else if close_enough {
         Navigator::plan(ex, here, None, Some(object), Some(target), &format!("face {name}")).ok()
     } else {
         let p = approach_point(ex, target, standoff, k, None)
@@ -217,12 +236,17 @@ fn place_spots(ex: &Exec, to: &crate::grounded_plan::Destination) -> Vec<Vec2> {
     let held = ex.held();
     let clearance = held.map_or(0.05, |h| ex.scene().objects()[h].shape.bounding_radius()) + 0.015;
     let b = ex.scene().bounds();
+    // A mobile robot puts things down on free floor it can drive up to. An arm reaches over
+    // furniture into drop zones (a table top, a board) whose occupancy a top-down scene cannot
+    // tell apart from the boards below: the zone is chosen here, the free spot within it by the
+    // arm, which sees the boards in 3-D.
+    let reaches_over = stationary(ex);
     let ok = |p: Vec2| {
         p.x > b.min.x + 0.1
             && p.x < b.max.x - 0.1
             && p.y > b.min.y + 0.1
             && p.y < b.max.y - 0.1
-            && ex.scene().is_free(p, clearance)
+            && (reaches_over || ex.scene().is_free(p, clearance))
     };
     let mut spots = Vec::new();
     let bin = to.bin.as_ref().and_then(|name| ex.scene().bins().iter().find(|b| &b.name == name));
@@ -286,6 +310,10 @@ fn start_place(ex: &mut Exec, index: usize, to: &crate::grounded_plan::Destinati
 fn approach_spot(ex: &mut Exec, index: usize, run: &mut Run) -> Result<(), (Cause, String)> {
     let Run::Place { spots, current, nav, label, .. } = run else { return Ok(()) };
     let spot = spots[*current];
+    if stationary(ex) {
+        *nav = None;
+        return Ok(());
+    }
     let k = ex.progress[index].angle;
     let p = approach_point(ex, spot, 0.2, k, None)
         .ok_or_else(|| (Cause::NoPath, format!("no free side to reach {label} from")))?;
@@ -361,8 +389,9 @@ pub(crate) fn update_skill(ex: &mut Exec, index: usize, run: &mut Run) -> Result
             if ex.detector == crate::run_state::Detector::Camera {
                 let seen = camera_sees(ex, o)?;
                 ex.log(format!("camera: {seen}"));
-            } else if here.distance(target) > DETECT_RANGE_M
-                || !line_of_sight(ex.scene(), ex.robot.robot().scene_index(), here, o)
+            } else if !stationary(ex)
+                && (here.distance(target) > DETECT_RANGE_M
+                    || !line_of_sight(ex.scene(), ex.robot.robot().scene_index(), here, o))
             {
                 return Err((Cause::NotDetected, format!("`{name}` is not in view from {}", fmt_p(here))));
             }
@@ -483,6 +512,9 @@ fn update_place(ex: &mut Exec, index: usize, run: &mut Run) -> Result<Poll, (Cau
                 ));
             }
             ex.log(format!("placed `{name}` in {where_} at {}", fmt_p(spot)));
+            if stationary(ex) {
+                return Ok(Poll::Done);
+            }
             *retreat = Some((ex.now() + RETREAT_S, pos(ex)));
             Ok(Poll::Running)
         }

@@ -330,3 +330,32 @@ fn a_place_that_drops_short_is_a_failure_not_a_success() {
     assert!(reason.contains("landed outside red_bin"), "{reason}");
     assert_eq!(session.robot().scene().bin_of(0), None);
 }
+
+/// The 3-D arm world (rapier physics, a UR5 with a gripper at a table and a bookcase) behind the
+/// same seam: a robot with no drive base. The session runs a typed pick-and-shelve task on it
+/// with the arm's own skills doing the picking and placing, and refuses driving with the seam's
+/// sentence.
+#[test]
+fn a_stationary_arm_runs_pick_and_shelve_tasks_through_the_session() {
+    let robot = ferrobot_sim3d::ArmRobot::bookshelf(7).expect("the bundled arm world loads");
+    let mut session = Session::new(Box::new(robot));
+    let command = "pick up the red book, then put it on the top shelf";
+    let spec = session.parse(command).expect("the command parses");
+    let report = session.run(command, &spec, &RunOptions::default(), &mut NoObserver);
+    assert!(report.success, "{:?}: {:#?}", report.failure_reason, report.events);
+    assert_eq!(report.safety_violations, 0);
+    let scene = session.robot().scene();
+    let book = scene.objects().iter().position(|o| o.name == "red_book" || o.colour_name.as_deref() == Some("red"));
+    let book = book.expect("a red book");
+    assert_eq!(scene.bin_of(book).map(|b| scene.bins()[b].name.as_str()), Some("top shelf"), "it is on the top board");
+    assert!(report.sim_time_s > 1.0, "the physics ran: {} s", report.sim_time_s);
+    // Driving is refused with the seam's sentence, not attempted.
+    let spec = session.parse("go to (0.5, 0.2)").expect("parses");
+    let report = session.run("go to (0.5, 0.2)", &spec, &RunOptions::default(), &mut NoObserver);
+    assert!(!report.success);
+    assert!(
+        report.failure_reason.as_deref().is_some_and(|r| r.contains("has no drive base")),
+        "{:?}",
+        report.failure_reason
+    );
+}
