@@ -268,6 +268,23 @@ fn parse_kill(text: &str) -> anyhow::Result<Kill> {
     Ok(Kill { robot: robot.to_string(), at_s })
 }
 
+/// A Zenoh router listening on `endpoint` in this process, and this process's session to it
+/// (client mode: through the router only). `what` names the run in errors ("fleet").
+pub(crate) fn router_and_session(
+    endpoint: &str,
+    what: &str,
+) -> anyhow::Result<(ferrobot_ros::Router, ferrobot_ros::Context)> {
+    let router = ferrobot_ros::Router::start(&[endpoint.to_string()], None)
+        .with_context(|| format!("starting the {what}'s Zenoh router on {endpoint}"))?;
+    let context = ferrobot_ros::Context::open(&ferrobot_ros::ContextOptions {
+        connect: vec![endpoint.to_string()],
+        client: true,
+        ..ferrobot_ros::ContextOptions::default()
+    })
+    .with_context(|| format!("opening the {what}'s Zenoh session to its router"))?;
+    Ok((router, context))
+}
+
 /// A free TCP port on loopback for a router.
 pub(crate) fn free_port() -> anyhow::Result<u16> {
     let listener = std::net::TcpListener::bind("127.0.0.1:0").context("finding a free port for the router")?;
@@ -345,14 +362,7 @@ pub fn run_fleet(args: &FleetRunArgs) -> anyhow::Result<FleetReport> {
         Some(e) => e.clone(),
         None => format!("tcp/127.0.0.1:{}", free_port()?),
     };
-    let router = ferrobot_ros::Router::start(std::slice::from_ref(&endpoint), None)
-        .with_context(|| format!("starting the fleet's Zenoh router on {endpoint}"))?;
-    let context = ferrobot_ros::Context::open(&ferrobot_ros::ContextOptions {
-        connect: vec![endpoint.clone()],
-        client: true,
-        ..ferrobot_ros::ContextOptions::default()
-    })
-    .context("opening the dispatcher's Zenoh session")?;
+    let (router, context) = router_and_session(&endpoint, "fleet")?;
     let radius = world.robots.first().map_or(0.105, |r| r.spec.radius_m);
     let floor = Arc::new(Floor::new(&world, radius));
     let mut coordinator = Coordinator::new(&context, floor, args.policy, &names)?;

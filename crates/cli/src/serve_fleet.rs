@@ -10,14 +10,13 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use anyhow::Context as _;
 use ferrobot_fleet::protocol::{AgentState, AttemptId};
 use ferrobot_fleet::{Coordinator, Floor, Policy, TaskState};
 use ferrobot_server::{Fleet, FleetRobotView, FleetUpdate};
 use ferrobot_sim::{SimulatedRobot, World};
 use ferrobot_task::{Session, TaskEvent, TaskReport, TaskSpec, WorldModel};
 
-use crate::fleet::{Children, FleetWorldArgs, agent_args, free_port, spawn, world_flags};
+use crate::fleet::{Children, FleetWorldArgs, agent_args, free_port, router_and_session, spawn, world_flags};
 
 /// How long after an agent process exits it is started again.
 const RESTART_AFTER: Duration = Duration::from_secs(1);
@@ -54,14 +53,7 @@ impl ServeFleet {
         let names: Vec<String> = world.robots.iter().map(|r| r.spec.name.clone()).collect();
         let model = Session::new(Box::new(SimulatedRobot::new(world.clone(), 0)?)).model();
         let endpoint = format!("tcp/127.0.0.1:{}", free_port()?);
-        let router = ferrobot_ros::Router::start(std::slice::from_ref(&endpoint), None)
-            .with_context(|| format!("starting the fleet's Zenoh router on {endpoint}"))?;
-        let context = ferrobot_ros::Context::open(&ferrobot_ros::ContextOptions {
-            connect: vec![endpoint.clone()],
-            client: true,
-            ..ferrobot_ros::ContextOptions::default()
-        })
-        .context("opening the dispatcher's Zenoh session")?;
+        let (router, context) = router_and_session(&endpoint, "fleet")?;
         let radius = world.robots.first().map_or(0.105, |r| r.spec.radius_m);
         let coordinator = Coordinator::new(&context, Arc::new(Floor::new(&world, radius)), policy, &names)?;
         let mut children = Children(Vec::new());

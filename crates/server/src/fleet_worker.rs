@@ -17,7 +17,7 @@ use serde_json::{Value, json};
 use crate::db::{Outcome, TaskStatus};
 use crate::runner::{Fleet, FleetFactory, FleetRobotView, FleetUpdate};
 use crate::state::Shared;
-use crate::task_worker::{store_outcome, stored_spec};
+use crate::task_worker::{Ready, spawn_thread, store_outcome, stored_spec};
 use crate::telemetry;
 
 /// The fleet's round, and the live view's frame period.
@@ -28,17 +28,10 @@ pub(crate) fn spawn(
     shared: Arc<Shared>,
     factory: FleetFactory,
     wake: Receiver<()>,
-    ready: tokio::sync::oneshot::Sender<Result<(), String>>,
+    ready: Ready,
 ) -> std::io::Result<std::thread::JoinHandle<()>> {
     let runtime = tokio::runtime::Handle::current();
-    std::thread::Builder::new().name("ferrobot-fleet-worker".into()).spawn(move || {
-        let mut fleet = match factory() {
-            Ok(fleet) => fleet,
-            Err(message) => {
-                let _ = ready.send(Err(message));
-                return;
-            }
-        };
+    spawn_thread("ferrobot-fleet-worker", factory, ready, move |mut fleet, ready| {
         let model = fleet.model();
         shared.parser.update_model(model.clone());
         let mut world = telemetry::world_static(fleet.scene(), &model);

@@ -139,22 +139,35 @@ impl Observer for Watch<'_> {
     }
 }
 
+/// Tells the server's start whether the worker came up (or why not).
+pub(crate) type Ready = tokio::sync::oneshot::Sender<Result<(), String>>;
+
+/// Starts a worker thread named `name` that builds what it drives with `factory` (so that need
+/// not be `Send`), then hands it to `body` with `ready` (which `body` answers once set up); a
+/// failed build is reported on `ready` and ends the thread.
+pub(crate) fn spawn_thread<T: 'static>(
+    name: &str,
+    factory: Box<dyn FnOnce() -> Result<T, String> + Send>,
+    ready: Ready,
+    body: impl FnOnce(T, Ready) + Send + 'static,
+) -> std::io::Result<std::thread::JoinHandle<()>> {
+    std::thread::Builder::new().name(name.into()).spawn(move || match factory() {
+        Ok(built) => body(built, ready),
+        Err(message) => {
+            let _ = ready.send(Err(message));
+        }
+    })
+}
+
 /// Starts the worker thread. The executor is built on it; `ready` reports success or why not.
 pub(crate) fn spawn(
     shared: Arc<Shared>,
     factory: ExecutorFactory,
     wake: Receiver<()>,
-    ready: tokio::sync::oneshot::Sender<Result<(), String>>,
+    ready: Ready,
 ) -> std::io::Result<std::thread::JoinHandle<()>> {
     let runtime = tokio::runtime::Handle::current();
-    std::thread::Builder::new().name("ferrobot-task-worker".into()).spawn(move || {
-        let mut executor = match factory() {
-            Ok(executor) => executor,
-            Err(message) => {
-                let _ = ready.send(Err(message));
-                return;
-            }
-        };
+    spawn_thread("ferrobot-task-worker", factory, ready, move |mut executor, ready| {
         let estop = executor.estop();
         let model = executor.model();
         shared.parser.update_model(model.clone());
