@@ -1233,7 +1233,11 @@
         h('button', { type: 'button', 'data-testid': 'task-cancel', 'aria-label': `cancel task ${d.id}`, disabled: finished,
           onclick: () => taskAction(d.id, 'cancel') }, 'cancel'),
         h('button', { type: 'button', 'data-testid': 'task-rerun', 'aria-label': `run task ${d.id} again`,
-          onclick: () => taskAction(d.id, 'rerun') }, 're-run')),
+          onclick: () => taskAction(d.id, 'rerun') }, 're-run'),
+        typeof d.recording === 'string' && d.recording.startsWith('/api/v1/')
+          ? h('button', { type: 'button', 'data-testid': 'task-recording', 'aria-label': `download task ${d.id}'s recording`,
+            title: 'MCAP: opens in Foxglove, Lichtblick, ros2 bag', onclick: () => downloadRecording(d.id, d.recording) }, 'recording (MCAP)')
+          : null),
       h('dl', { class: 'kv' }, kv.map(([k, v]) => [h('dt', {}, k), h('dd', {}, v)])),
       h('h3', {}, 'TaskSpec'),
       spec ? h('p', { class: 'muted' }, describeSpec(spec)) : null,
@@ -1245,6 +1249,27 @@
       h('ul', { class: 'event-log', 'data-testid': 'task-events' }, shown.map(eventLine)));
     const log = el.detail.querySelector('.event-log');
     if (log && stick) log.scrollTop = log.scrollHeight;
+  }
+
+  // The recording is fetched with the token (reads may need it) and handed to the browser as a
+  // file, so a protected server works as well as one on loopback.
+  async function downloadRecording(id, path) {
+    const headers = app.token ? { Authorization: `Bearer ${app.token}` } : {};
+    let res;
+    try { res = await fetch(path, { headers, cache: 'no-store' }); } catch (e) {
+      showBanner(`downloading task #${id}'s recording failed: ${e && e.message}`, 'error');
+      return;
+    }
+    if (!res.ok) {
+      showBanner(`downloading task #${id}'s recording failed: HTTP ${res.status}`, 'error');
+      return;
+    }
+    const url = URL.createObjectURL(await res.blob());
+    const a = h('a', { href: url, download: `ferrobot-task-${id}.mcap` });
+    document.body.appendChild(a);
+    a.click();
+    a.remove();
+    setTimeout(() => URL.revokeObjectURL(url), 10000);
   }
 
   async function taskAction(id, action) {

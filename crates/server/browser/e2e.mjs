@@ -15,6 +15,7 @@
 // drawn and the WebSocket to stream state, asks something the parser cannot understand (expects a
 // clarification), submits a real command, sees the robot pose change in the WebSocket frames, waits
 // for the task to turn `succeeded` in the list and its behavior tree to show in the detail panel,
+// downloads its MCAP recording from the detail panel (checked for the MCAP magic at both ends),
 // takes the screenshot, clicks a suggestion chip (it must send its answer), checks that no two map
 // labels overlap (fitted and zoomed out, with an object lying in a bin), pages the task list with
 // newer/older and filters it by status (55 tasks queued behind a latched e-stop), then latches the
@@ -263,6 +264,19 @@ async function main() {
       const events = await page.$$eval('[data-testid="task-events"] [data-testid="task-event"]', (n) => n.length);
       if (events < 1) fail('the event log is empty');
       log(`  ${nodes} tree nodes, ${events} events`);
+    });
+
+    await step('the task\'s recording downloads as an MCAP file', async () => {
+      const button = await page.waitForSelector('[data-testid="task-recording"]', { timeout: 20000 });
+      const [download] = await Promise.all([page.waitForEvent('download', { timeout: 20000 }), button.click()]);
+      const file = await download.path();
+      const bytes = fs.readFileSync(file);
+      const magic = Buffer.from([0x89, 0x4d, 0x43, 0x41, 0x50, 0x30, 0x0d, 0x0a]);
+      if (!bytes.subarray(0, 8).equals(magic) || !bytes.subarray(bytes.length - 8).equals(magic)) {
+        fail(`the download (${bytes.length} bytes, "${download.suggestedFilename()}") is not an MCAP file`);
+      }
+      if (download.suggestedFilename() !== `ferrobot-task-${taskId}.mcap`) fail(`named "${download.suggestedFilename()}"`);
+      log(`  ${download.suggestedFilename()}: ${bytes.length} bytes`);
     });
 
     await step('metrics charts updated', async () => {
