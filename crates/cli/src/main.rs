@@ -22,6 +22,8 @@ mod demo;
 #[cfg(feature = "ros")]
 mod fleet;
 #[cfg(feature = "ros")]
+mod fleet_carry;
+#[cfg(feature = "ros")]
 mod fleet_formation;
 mod kin;
 mod map;
@@ -106,7 +108,7 @@ enum Command {
     /// by cost, a robot that dies noticed and its task handed on.
     #[cfg(feature = "ros")]
     #[command(subcommand)]
-    Fleet(fleet::FleetCommand),
+    Fleet(fleet_carry::FleetCommands),
     /// The arm's sensors: calibrate the wrist camera, its hand-eye transform and the F/T sensor.
     #[command(subcommand)]
     Arm(arm::ArmCommand),
@@ -155,7 +157,7 @@ fn main() {
         #[cfg(feature = "ros")]
         Command::Ros(command) => ros::run(command),
         #[cfg(feature = "ros")]
-        Command::Fleet(command) => fleet::run(command),
+        Command::Fleet(command) => fleet_carry::run(command),
         Command::Arm(command) => arm::run(command),
         Command::Replay(command) => replay::run(command),
         // (dispatch: add arms above this line)

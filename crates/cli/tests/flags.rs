@@ -62,6 +62,7 @@ const MEANINGS: &[(&str, &str)] = &[
     ("spacing", "Distance between neighbouring slots"),
     ("speed", "Simulated seconds per wall-clock second"),
     ("steps", "steps"),
+    ("task", "plain-language task"),
     ("time-limit", "time limit"),
     ("timeout", "Give up waiting"),
     ("tip", "Tip link"),

@@ -217,6 +217,8 @@ mod flags;
 #[cfg(feature = "ros")]
 mod fleet;
 #[cfg(feature = "ros")]
+mod fleet_carry;
+#[cfg(feature = "ros")]
 mod fleet_formation;
 mod ml;
 mod ompl_log;

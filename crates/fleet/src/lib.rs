@@ -36,6 +36,7 @@
 #![deny(missing_docs)]
 
 mod agent;
+pub mod carry;
 mod contacts;
 mod coordinator;
 pub mod dispatch;
