@@ -208,6 +208,9 @@ struct KillDone {
     robot: String,
     /// Seconds after the pair started moving.
     at_s: f64,
+    /// From the kill until this process heard the run end (the other carrier's stop, with its
+    /// reason) (s).
+    stopped_after_s: Option<f64>,
 }
 
 /// A carrier's last word.
@@ -388,13 +391,17 @@ fn run_carry(args: &FleetCarryArgs) -> anyhow::Result<CarryReport> {
                 let _ = child.wait();
                 let at_s = since.elapsed().as_secs_f64();
                 eprintln!("ferrobot fleet carry: killed {robot} (SIGKILL) at {at_s:.1} s");
-                kills.push(KillDone { robot: robot.clone(), at_s });
+                kills.push(KillDone { robot: robot.clone(), at_s, stopped_after_s: None });
             }
             kill = None;
         }
         std::thread::sleep(Duration::from_millis(10));
     }
     let (done, reason, at_end) = ended.unwrap_or((false, String::new(), None));
+    let ended_after = moving.map(|(since, _)| since.elapsed().as_secs_f64());
+    if let Some(k) = kills.first_mut() {
+        k.stopped_after_s = ended_after.map(|t| t - k.at_s);
+    }
     // The other carrier's last word (it stops too), for half a second.
     let linger = Instant::now();
     while linger.elapsed() < Duration::from_millis(500) {
@@ -407,9 +414,8 @@ fn run_carry(args: &FleetCarryArgs) -> anyhow::Result<CarryReport> {
         }
         std::thread::sleep(Duration::from_millis(20));
     }
-    let duration_s = moving.map(|(since, _)| {
-        leader.as_ref().and_then(|l| l.elapsed_s).filter(|_| done).unwrap_or_else(|| since.elapsed().as_secs_f64())
-    });
+    // The leader's own clock for an arrival; this process's for a stop.
+    let duration_s = if done { leader.as_ref().and_then(|l| l.elapsed_s).or(ended_after) } else { ended_after };
     let plan = leader.as_ref().and_then(|l| l.plan);
     let measured = at_end.or(beam);
     drop(children);

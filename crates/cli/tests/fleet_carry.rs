@@ -32,6 +32,7 @@ fn a_carrier_killed_mid_way_stops_both_and_the_task_fails_with_the_liveliness_re
     let report = json(&ferrobot(&["fleet", "carry", "--kill", "robot_1@2", "--json"]));
     assert_eq!(report["done"], false, "{report}");
     assert_eq!(report["kills"][0]["robot"], "robot_1", "{report}");
+    assert!(report["kills"][0]["stopped_after_s"].is_number(), "{report}");
     assert_eq!(report["reason"], "carry: robot_1 lost: its liveliness token vanished", "{report}");
     // The leader stopped and said why.
     let leader = report["carriers"].as_array().unwrap().iter().find(|c| c["robot"] == "robot_0").cloned();

@@ -10,6 +10,8 @@
 //!   in turn (so two robots meeting in a one-robot corridor do not deadlock).
 //! - [`run_agent`]: an agent process — the task layer on a robot reached over ROS 2, behind
 //!   [`FleetRobot`]; [`Coordinator`]: the dispatcher process's loop and the run's figures.
+//! - [`carry`]: two robot processes carrying a 1.5 m beam through a doorway, the beam held
+//!   (and dropped) by the world process, the pair planned as one body.
 //!
 //! The dispatcher's choice, without any network:
 //!

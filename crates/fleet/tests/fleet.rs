@@ -1,5 +1,7 @@
-//! The fleet crate's tests: the floor plan, the traffic rule and the dispatcher's book-keeping.
+//! The fleet crate's tests: the floor plan, the traffic rule, the dispatcher's book-keeping and the
+//! carry world's beam.
 
+mod carry;
 mod dispatch;
 mod floor;
 mod formation;

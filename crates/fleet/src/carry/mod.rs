@@ -70,8 +70,9 @@ pub const BEAM_LENGTH_M: f64 = 1.5;
 /// How far the holding points' distance may stray from the beam's length (m).
 pub const SPACING_TOLERANCE_M: f64 = 0.05;
 /// How far the two robots' headings may differ (rad, 15°). The swivel mounts take any angle
-/// between robot and beam, so what keeps the beam on is the two robots turning together; 15°
-/// is twice what a follower one state period (50 ms) behind a swivel at 1.5 rad/s lags.
+/// between robot and beam, so what keeps the beam on is the two robots turning together: a
+/// follower a control step and a world step (0.1 s) behind a swivel at 1.5 rad/s lags 0.15 rad,
+/// and 15° leaves room over that without letting the two bodies twist the beam far.
 pub const HEADING_TOLERANCE_RAD: f64 = 0.26;
 /// What each turn of the pair costs in [`PairSpace`]'s distance besides its angle (m): a turn
 /// means two swivels of the robots under the beam (1.5 s each, as long as 0.3 m of travel), so
