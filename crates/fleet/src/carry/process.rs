@@ -54,7 +54,8 @@ fn beam_touches_wall(world: &World, a: Vec2, b: Vec2, radius_m: f64) -> bool {
 /// The carry world's loop: every robot of `world` on ROS 2 under `/<name>` (odometry, tf,
 /// scans, the map; `cmd_vel` with a watchdog), as `ferrobot sim ros --namespaced` serves them,
 /// and the beam on the leader's and the follower's robots, checked against their true poses
-/// after every step and published on [`BEAM_TOPIC`]. Paced to the wall clock. Returns the last
+/// after every step and published on [`BEAM_TOPIC`]. Paced to the wall clock (never catching
+/// up in a burst). Returns the last
 /// beam state (with [`WorldOptions::duration_s`]); runs until killed otherwise.
 ///
 /// No LiDAR safety filter stands between `cmd_vel` and the wheels (`sim ros` has one): it would
@@ -107,7 +108,8 @@ pub fn run_carry_world(context: &Context, mut world: World, options: WorldOption
     };
     let mut beam_contacts = 0u64;
     let mut beam_touching = false;
-    let start = Instant::now();
+    let mut start = Instant::now();
+    let mut paced_from_s = 0.0;
     let steps_total = options.duration_s.map(|d| (d / step_s).round() as u64);
     let mut step = 0u64;
     eprintln!(
@@ -172,9 +174,17 @@ pub fn run_carry_world(context: &Context, mut world: World, options: WorldOption
         if let Ok(data) = serde_json::to_string(&state) {
             beam_out.publish(&StringMessage { data })?;
         }
-        let due = Duration::from_secs_f64(t);
-        if let Some(wait) = due.checked_sub(start.elapsed()) {
-            std::thread::sleep(wait);
+        // Paced to the wall clock, but a world that fell behind (a busy machine) does not catch
+        // up in a burst of steps on stale commands: it takes the delay and goes on from now, so
+        // the carriers' control never lags the world by more than a step.
+        let due = Duration::from_secs_f64(t - paced_from_s);
+        match due.checked_sub(start.elapsed()) {
+            Some(wait) => std::thread::sleep(wait),
+            None if start.elapsed() > due + Duration::from_secs_f64(step_s) => {
+                start = Instant::now();
+                paced_from_s = t;
+            }
+            None => {}
         }
     }
     Ok(state)
