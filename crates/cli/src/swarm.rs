@@ -210,6 +210,10 @@ pub enum SwarmCommand {
         /// Seeded evaluation episodes in the training environment (goals anywhere).
         #[arg(long, default_value_t = 200)]
         env_episodes: usize,
+        /// Write the trained policy here (safetensors, about 24 KB for 64-64), for
+        /// `ferrobot fleet formation --controller policy --policy FILE`.
+        #[arg(long, value_name = "FILE")]
+        save: Option<PathBuf>,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
@@ -273,6 +277,8 @@ struct TrainFormationOutput {
     robots: usize,
     eval_seeds: u64,
     tolerance_m: f64,
+    /// Where the policy was written (`--save`).
+    saved: Option<PathBuf>,
     learned: ControllerSummary,
     heading_controller: ControllerSummary,
     assignment_orca: ControllerSummary,
@@ -628,12 +634,17 @@ pub fn run(command: SwarmCommand) -> anyhow::Result<()> {
             robots,
             eval_seeds,
             env_episodes,
+            save,
             json,
         } => {
             let algorithm = ferrobot_swarm::FormationAlgorithm::parse(&algo)?;
             anyhow::ensure!(steps >= 1000, "--steps must be at least 1000, got {steps}");
             anyhow::ensure!(robots >= 2, "--robots must be at least 2 (a leader and a follower), got {robots}");
             anyhow::ensure!(env_episodes >= 1, "--env-episodes must be at least 1");
+            // A typo in the directory must not cost the minutes of training.
+            if let Some(dir) = save.as_deref().and_then(std::path::Path::parent).filter(|d| !d.as_os_str().is_empty()) {
+                anyhow::ensure!(dir.is_dir(), "--save: the directory {} does not exist", dir.display());
+            }
             let mut config = ferrobot_swarm::FormationTrainConfig::new(algorithm, steps, seed);
             if let Some(hidden) = hidden {
                 config.hidden = hidden;
@@ -649,6 +660,10 @@ pub fn run(command: SwarmCommand) -> anyhow::Result<()> {
             let (policy, training) = ferrobot_swarm::train_formation_policy(&config)?;
             let train_seconds = start.elapsed().as_secs_f64();
             eprintln!("trained in {train_seconds:.1} s; evaluating…");
+            if let Some(path) = &save {
+                policy.save(path, &config)?;
+                eprintln!("policy written to {}", path.display());
+            }
             let learned_policy = |obs: &[f32]| policy.act(obs);
             // Seeds far from the training run's, so no evaluation episode repeats a training one.
             let (env_seed, limit) = (1_000_000, ferrobot_swarm::FORMATION_EPISODE_STEPS);
@@ -687,6 +702,7 @@ pub fn run(command: SwarmCommand) -> anyhow::Result<()> {
                     robots,
                     eval_seeds,
                     tolerance_m,
+                    saved: save,
                     learned: summarize(learned),
                     heading_controller: summarize(heading),
                     assignment_orca: summarize(orca),

@@ -45,6 +45,14 @@ pub enum SwarmError {
         /// What is wrong.
         message: String,
     },
+    /// A policy file could be read but does not hold a usable formation policy.
+    #[error("{path}: {message}")]
+    Checkpoint {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        message: String,
+    },
     /// Training a policy failed (ferrobot-learn's reason).
     #[error("training failed: {message}")]
     Learning {

@@ -34,8 +34,10 @@ pub const FORMATION_BEAMS: usize = 20;
 pub const FORMATION_OBS_DIM: usize = 4 + FORMATION_BEAMS;
 /// The LiDAR's range (m), as a TurtleBot3's LDS.
 pub const LIDAR_RANGE_M: f64 = 3.5;
-const V_MIN: f64 = 0.2;
-const V_MAX: f64 = 0.5;
+const V_MIN: f64 = FORMATION_V_RANGE.0;
+const V_MAX: f64 = FORMATION_V_RANGE.1;
+/// The action's linear velocity range (m/s): the thesis's, the robot never stops while it drives.
+pub const FORMATION_V_RANGE: (f64, f64) = (0.2, 0.5);
 const NEAR_M: f64 = 0.6;
 
 /// The training environment's set-up.
@@ -130,33 +132,72 @@ fn cast(x: f64, y: f64, angle: f64, others: &[(f64, f64)], radius: f64, half: f6
     best.max(0.0)
 }
 
-/// The 24-value observation of `body` heading for `goal` among `others` (and the smallest beam).
-fn observe(body: &Body, goal: (f64, f64), others: &[(f64, f64)], radius: f64, half: f64) -> (Vec<f32>, f64) {
-    let (gx, gy) = (goal.0 - body.x, goal.1 - body.y);
+/// Bearing of observation beam `k` (0 … [`FORMATION_BEAMS`] − 1) from the robot's heading (rad):
+/// −85.5° … +85.5°, 9° apart, the front 20 of 40 beams around the robot.
+pub fn formation_beam_angle(k: usize) -> f64 {
+    (-85.5 + 9.0 * k as f64).to_radians()
+}
+
+/// What one follower knows when it builds its observation: the inputs of
+/// [`formation_observation`], in the environment's units.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FollowerView {
+    /// Its position (m).
+    pub position: (f64, f64),
+    /// Its heading (rad).
+    pub yaw: f64,
+    /// Its linear velocity (m/s, in the action's range [0.2, 0.5]).
+    pub v: f64,
+    /// Its angular velocity (rad/s, in [−π, π]).
+    pub w: f64,
+    /// Its slot (m).
+    pub goal: (f64, f64),
+    /// Half the side of the arena the distance is normalised by (m): the training arena's.
+    pub half_side_m: f64,
+}
+
+/// The 24-value observation (see the module docs for each value's normalisation) of a
+/// follower in `view` whose [`formation_beam_angle`] beams read `ranges` (m; capped at
+/// [`LIDAR_RANGE_M`] by the caller). The training environment builds its observation with this
+/// function, and so does a follower process from its own odometry and scan.
+pub fn formation_observation(view: &FollowerView, ranges: &[f64; FORMATION_BEAMS]) -> Vec<f32> {
+    let (gx, gy) = (view.goal.0 - view.position.0, view.goal.1 - view.position.1);
     let distance = (gx * gx + gy * gy).sqrt();
-    let angle = wrap(gy.atan2(gx) - body.yaw);
-    let diagonal = 2.0 * half * std::f64::consts::SQRT_2;
+    let angle = wrap(gy.atan2(gx) - view.yaw);
+    let diagonal = 2.0 * view.half_side_m * std::f64::consts::SQRT_2;
     let mut obs = Vec::with_capacity(FORMATION_OBS_DIM);
     obs.push((distance / diagonal).min(1.0) as f32);
     obs.push(((angle + PI) / (2.0 * PI)) as f32);
-    obs.push(((body.v - V_MIN) / (V_MAX - V_MIN)).clamp(0.0, 1.0) as f32);
-    obs.push(((body.w + PI) / (2.0 * PI)).clamp(0.0, 1.0) as f32);
+    obs.push(((view.v - V_MIN) / (V_MAX - V_MIN)).clamp(0.0, 1.0) as f32);
+    obs.push(((view.w + PI) / (2.0 * PI)).clamp(0.0, 1.0) as f32);
+    obs.extend(ranges.iter().map(|range| (range / LIDAR_RANGE_M) as f32));
+    obs
+}
+
+/// The 24-value observation of `body` heading for `goal` among `others` (and the smallest beam).
+fn observe(body: &Body, goal: (f64, f64), others: &[(f64, f64)], radius: f64, half: f64) -> (Vec<f32>, f64) {
+    let mut ranges = [0.0; FORMATION_BEAMS];
     let mut nearest = LIDAR_RANGE_M;
-    for k in 0..FORMATION_BEAMS {
-        let beam = (-85.5 + 9.0 * k as f64).to_radians();
-        let range = cast(body.x, body.y, body.yaw + beam, others, radius, half);
-        nearest = nearest.min(range);
-        obs.push((range / LIDAR_RANGE_M) as f32);
+    for (k, range) in ranges.iter_mut().enumerate() {
+        *range = cast(body.x, body.y, body.yaw + formation_beam_angle(k), others, radius, half);
+        nearest = nearest.min(*range);
     }
-    (obs, nearest)
+    let view =
+        FollowerView { position: (body.x, body.y), yaw: body.yaw, v: body.v, w: body.w, goal, half_side_m: half };
+    (formation_observation(&view, &ranges), nearest)
+}
+
+/// The action's `[v, ω]` as the environment drives it: clamped to the thesis's ranges
+/// (`v ∈ [0.2, 0.5] m/s`, `ω ∈ [−π, π] rad/s`), a non-finite value read as `v = 0.2`, `ω = 0`.
+pub fn formation_action(action: &[f32]) -> (f64, f64) {
+    let v = f64::from(action.first().copied().unwrap_or(0.0)).clamp(V_MIN, V_MAX);
+    let w = f64::from(action.get(1).copied().unwrap_or(0.0)).clamp(-PI, PI);
+    (if v.is_finite() { v } else { V_MIN }, if w.is_finite() { w } else { 0.0 })
 }
 
 /// Moves a unicycle one step with `action = [v, ω]` clamped to the thesis's ranges.
 fn drive(body: &mut Body, action: &[f32], dt: f64) {
-    let v = f64::from(action.first().copied().unwrap_or(0.0)).clamp(V_MIN, V_MAX);
-    let w = f64::from(action.get(1).copied().unwrap_or(0.0)).clamp(-PI, PI);
-    body.v = if v.is_finite() { v } else { V_MIN };
-    body.w = if w.is_finite() { w } else { 0.0 };
+    (body.v, body.w) = formation_action(action);
     body.yaw = wrap(body.yaw + body.w * dt);
     body.x += body.v * body.yaw.cos() * dt;
     body.y += body.v * body.yaw.sin() * dt;
@@ -233,6 +274,21 @@ impl FormationEnv {
     /// The goal of the current episode (m).
     pub fn goal(&self) -> (f64, f64) {
         self.goal
+    }
+
+    /// What the current observation is built from: the follower's view and its beams' ranges
+    /// (m), so that `formation_observation(&view, &ranges)` is the observation the last
+    /// `reset` or `step` returned. A follower process builds the same from its odometry and
+    /// scan; this lets a test compare the two.
+    pub fn follower_view(&self) -> (FollowerView, [f64; FORMATION_BEAMS]) {
+        let (b, r, half) = (&self.body, self.config.radius_m, self.config.half_side_m);
+        let mut ranges = [0.0; FORMATION_BEAMS];
+        for (k, range) in ranges.iter_mut().enumerate() {
+            *range = cast(b.x, b.y, b.yaw + formation_beam_angle(k), &self.others, r, half);
+        }
+        let view =
+            FollowerView { position: (b.x, b.y), yaw: b.yaw, v: b.v, w: b.w, goal: self.goal, half_side_m: half };
+        (view, ranges)
     }
 
     fn free_point(&mut self, clearance: f64, taken: &[(f64, f64)]) -> (f64, f64) {

@@ -10,7 +10,7 @@
 use crate::error::{Result, SwarmError};
 use crate::formation_env::{FORMATION_OBS_DIM, FormationEnv, FormationEnvConfig};
 use ferrobot_env::{Env, Info, Space, Step, TimeLimit};
-use ferrobot_learn::{ActionNoise, LrSchedule, SacAgent, SacConfig, Td3Agent, Td3Config};
+use ferrobot_learn::{ActionNoise, LrSchedule, SacAgent, SacConfig, Td3Agent, Td3Config, Tensor, TensorData};
 use serde::Serialize;
 
 /// The learner.
@@ -173,6 +173,138 @@ impl FormationPolicy {
             Self::Deterministic(agent) => agent.act(&x),
             Self::Sac(agent) => agent.act(&x),
         }
+    }
+}
+
+/// The `format` a formation policy file's metadata names.
+pub const FORMATION_POLICY_FORMAT: &str = "ferrobot-formation-policy/1";
+
+/// A formation policy read back from its file, with what the file says of its training.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SavedFormationPolicy {
+    /// The policy.
+    pub policy: FormationPolicy,
+    /// The learner that trained it (`ddpg`, `td3` or `sac`).
+    pub algorithm: String,
+    /// Its training steps.
+    pub steps: usize,
+    /// Its training seed.
+    pub seed: u64,
+    /// Half the side of its training arena (m): the observation's distance is a share of that
+    /// arena's diagonal, so a follower running it normalises by the same.
+    pub half_side_m: f64,
+}
+
+impl FormationPolicy {
+    /// Writes the policy to `path` (safetensors: the actor under Stable-Baselines3's names
+    /// `actor.{2i}.weight` / `.bias`, and metadata naming the format, the learner, the action
+    /// bounds and the training arena). A 64-64 actor is about 24 KB.
+    pub fn save(&self, path: &std::path::Path, config: &FormationTrainConfig) -> Result<()> {
+        let (actor, low, high) = match self {
+            Self::Deterministic(a) => (&a.actor, &a.low, &a.high),
+            Self::Sac(a) => (&a.actor, &a.low, &a.high),
+        };
+        let mut tensors = std::collections::BTreeMap::new();
+        for (i, (shape, weight, bias)) in actor.parameters().into_iter().enumerate() {
+            let name = format!("actor.{}", 2 * i);
+            tensors.insert(format!("{name}.bias"), Tensor { shape: vec![shape[0]], data: TensorData::F32(bias) });
+            tensors.insert(format!("{name}.weight"), Tensor { shape, data: TensorData::F32(weight) });
+        }
+        let list = |v: &[f32]| v.iter().map(f32::to_string).collect::<Vec<_>>().join(",");
+        let metadata: std::collections::BTreeMap<String, String> = [
+            ("format", FORMATION_POLICY_FORMAT.to_string()),
+            ("algorithm", config.algorithm.name().to_string()),
+            ("steps", config.steps.to_string()),
+            ("seed", config.seed.to_string()),
+            ("half_side_m", config.env.half_side_m.to_string()),
+            ("action_low", list(low)),
+            ("action_high", list(high)),
+        ]
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v))
+        .collect();
+        std::fs::write(path, ferrobot_learn::to_safetensors(&tensors, &metadata))
+            .map_err(|error| SwarmError::Io { path: path.to_path_buf(), error })
+    }
+
+    /// Reads a policy [`save`](Self::save) wrote. A file that is missing, is not safetensors,
+    /// is not a formation policy, or whose actor does not map the 24-value observation to the
+    /// learner's outputs is an error naming the file and what is wrong.
+    pub fn load(path: &std::path::Path) -> Result<SavedFormationPolicy> {
+        let bytes = std::fs::read(path).map_err(|error| SwarmError::Io { path: path.to_path_buf(), error })?;
+        let bad = |message: String| SwarmError::Checkpoint { path: path.to_path_buf(), message };
+        let (tensors, metadata) = ferrobot_learn::from_safetensors(&bytes, path).map_err(|e| match e {
+            ferrobot_learn::NnError::Parse { message, .. } => bad(format!("not a safetensors file: {message}")),
+            other => bad(other.to_string()),
+        })?;
+        let meta = |key: &str| {
+            metadata.get(key).ok_or_else(|| bad(format!("no `{key}` in its metadata: not a formation policy")))
+        };
+        let format = meta("format")?;
+        if format != FORMATION_POLICY_FORMAT {
+            return Err(bad(format!("format `{format}`, expected `{FORMATION_POLICY_FORMAT}`")));
+        }
+        let number = |key: &str| -> Result<f64> {
+            let text = meta(key)?;
+            text.parse().map_err(|_| bad(format!("metadata `{key}` is `{text}`, not a number")))
+        };
+        let list = |key: &str| -> Result<Vec<f32>> {
+            let text = meta(key)?;
+            text.split(',')
+                .map(|v| v.parse::<f32>())
+                .collect::<std::result::Result<_, _>>()
+                .map_err(|_| bad(format!("metadata `{key}` is `{text}`, not a comma-separated list of numbers")))
+        };
+        let algorithm = FormationAlgorithm::parse(meta("algorithm")?).map_err(|e| bad(e.to_string()))?;
+        let (low, high) = (list("action_low")?, list("action_high")?);
+        if low.len() != 2 || high.len() != 2 {
+            return Err(bad(format!(
+                "action bounds of {} and {} values; the policy acts [v, ω]",
+                low.len(),
+                high.len()
+            )));
+        }
+        let mut parameters = Vec::new();
+        for i in 0.. {
+            let name = format!("actor.{}", 2 * i);
+            let (Some(w), Some(b)) = (tensors.get(&format!("{name}.weight")), tensors.get(&format!("{name}.bias")))
+            else {
+                break;
+            };
+            let (TensorData::F32(wv), TensorData::F32(bv)) = (&w.data, &b.data) else {
+                return Err(bad(format!("tensor `{name}` is not F32")));
+            };
+            parameters.push((w.shape.clone(), wv.clone(), bv.clone()));
+        }
+        if parameters.is_empty() {
+            return Err(bad("no actor tensors (`actor.0.weight`, …)".into()));
+        }
+        let actor = ferrobot_learn::Mlp::from_parameters(&parameters)
+            .ok_or_else(|| bad("the actor tensors do not form a network (layer shapes do not chain)".into()))?;
+        let outputs = if algorithm == FormationAlgorithm::Sac { 4 } else { 2 };
+        let sizes = actor.sizes();
+        if sizes.first() != Some(&FORMATION_OBS_DIM) || sizes.last() != Some(&outputs) {
+            return Err(bad(format!(
+                "the actor has layer sizes {sizes:?}; a {} formation policy maps {FORMATION_OBS_DIM} observations to {outputs} outputs",
+                algorithm.name()
+            )));
+        }
+        let half_side_m = number("half_side_m")?;
+        if !(half_side_m.is_finite() && half_side_m > 0.0) {
+            return Err(bad(format!("metadata `half_side_m` is {half_side_m}, not a positive length")));
+        }
+        let policy = match algorithm {
+            FormationAlgorithm::Sac => Self::Sac(SacAgent { actor, low, high }),
+            // A DDPG/TD3 actor squashes its output with tanh (the file holds the layers only).
+            _ => Self::Deterministic(Td3Agent { actor: actor.with_tanh_output(), low, high }),
+        };
+        Ok(SavedFormationPolicy {
+            policy,
+            algorithm: algorithm.name().to_string(),
+            steps: number("steps")? as usize,
+            seed: number("seed")? as u64,
+            half_side_m,
+        })
     }
 }
 

@@ -38,12 +38,14 @@ pub use formation::{
     run_formation, run_formation_traced, run_formation_with_bus,
 };
 pub use formation_env::{
-    FORMATION_BEAMS, FORMATION_OBS_DIM, FormationEnv, FormationEnvConfig, LIDAR_RANGE_M, PolicyFormationReport,
-    analytic_formation_report, heading_policy, run_formation_with_policy,
+    FORMATION_BEAMS, FORMATION_OBS_DIM, FORMATION_V_RANGE, FollowerView, FormationEnv, FormationEnvConfig,
+    LIDAR_RANGE_M, PolicyFormationReport, analytic_formation_report, formation_action, formation_beam_angle,
+    formation_observation, heading_policy, run_formation_with_policy,
 };
 pub use formation_rl::{
-    DdpgSettings, FORMATION_EPISODE_STEPS, FormationAlgorithm, FormationEnvEvaluation, FormationPolicy,
-    FormationTrainConfig, FormationTrainingReport, evaluate_formation_env, train_formation_policy,
+    DdpgSettings, FORMATION_EPISODE_STEPS, FORMATION_POLICY_FORMAT, FormationAlgorithm, FormationEnvEvaluation,
+    FormationPolicy, FormationTrainConfig, FormationTrainingReport, SavedFormationPolicy, evaluate_formation_env,
+    train_formation_policy,
 };
 pub use mapf::{
     CbsResult, Conflict, LacamOptions, LacamResult, MapfGrid, MapfInstance, MapfReport, MapfSolver, MapfSweepRow,

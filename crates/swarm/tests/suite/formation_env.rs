@@ -254,3 +254,115 @@ fn ddpg_uses_the_papers_actor_rate_and_critic_penalty_and_td3_ignores_them() {
     // …and not TD3's.
     assert_eq!(tiny(FormationAlgorithm::Td3, None), tiny(FormationAlgorithm::Td3, Some(before)));
 }
+
+/// A fresh directory under the system's temp dir for one test.
+fn temp_dir(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("ferrobot-swarm-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn the_env_builds_its_observation_with_the_public_function() {
+    // What a follower process calls gives, from the env's own inputs, the env's vector.
+    let mut env = FormationEnv::new(FormationEnvConfig::default()).unwrap();
+    for seed in 0..20 {
+        let (mut obs, _) = env.reset(Some(seed));
+        for k in 0..30 {
+            let (view, ranges) = env.follower_view();
+            assert_eq!(ferrobot_swarm::formation_observation(&view, &ranges), obs, "seed {seed} step {k}");
+            let step = env.step(&heading_policy(&obs));
+            if step.done() {
+                break;
+            }
+            obs = step.obs;
+        }
+    }
+    // The action's clamp: the thesis's ranges, non-finite values to the slow straight default.
+    let pi = std::f64::consts::PI;
+    assert_eq!(ferrobot_swarm::formation_action(&[0.9, 7.0]), (0.5, pi));
+    assert_eq!(ferrobot_swarm::formation_action(&[0.0, -7.0]), (0.2, -pi));
+    assert_eq!(ferrobot_swarm::formation_action(&[f32::NAN, f32::NAN]), (0.2, 0.0));
+    assert!((ferrobot_swarm::formation_beam_angle(0).to_degrees() + 85.5).abs() < 1e-9);
+    assert!((ferrobot_swarm::formation_beam_angle(19).to_degrees() - 85.5).abs() < 1e-9);
+}
+
+#[test]
+fn a_saved_policy_loads_back_acting_the_same() {
+    let dir = temp_dir("policy-roundtrip");
+    for algorithm in [FormationAlgorithm::Ddpg, FormationAlgorithm::Td3, FormationAlgorithm::Sac] {
+        let config = FormationTrainConfig {
+            hidden: vec![16, 16],
+            batch_size: 16,
+            episode_steps: 100,
+            ..FormationTrainConfig::new(algorithm, 600, 3)
+        };
+        let (policy, _) = train_formation_policy(&config).unwrap();
+        let path = dir.join(format!("{}.safetensors", algorithm.name()));
+        policy.save(&path, &config).unwrap();
+        let saved = ferrobot_swarm::FormationPolicy::load(&path).unwrap();
+        // The same actions (a DDPG/TD3 actor's tanh output included) on varied observations.
+        for k in 0..32u32 {
+            let obs: Vec<f32> =
+                (0..FORMATION_OBS_DIM as u32).map(|i| ((k * 31 + i * 17) % 101) as f32 / 100.0).collect();
+            assert_eq!(saved.policy.act(&obs), policy.act(&obs), "{}", algorithm.name());
+        }
+        assert_eq!(saved.algorithm, algorithm.name());
+        assert_eq!((saved.steps, saved.seed, saved.half_side_m), (600, 3, config.env.half_side_m));
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_bad_policy_file_is_an_error_naming_the_file_and_the_fault() {
+    let dir = temp_dir("policy-errors");
+    let config = FormationTrainConfig {
+        hidden: vec![8],
+        batch_size: 16,
+        episode_steps: 100,
+        ..FormationTrainConfig::new(FormationAlgorithm::Ddpg, 600, 3)
+    };
+    let (policy, _) = train_formation_policy(&config).unwrap();
+    let good = dir.join("good.safetensors");
+    policy.save(&good, &config).unwrap();
+    let load = |path: &std::path::Path| ferrobot_swarm::FormationPolicy::load(path).unwrap_err().to_string();
+
+    let missing = dir.join("missing.safetensors");
+    let message = load(&missing);
+    assert!(message.starts_with(&format!("{}: ", missing.display())) && message.contains("No such file"), "{message}");
+
+    let corrupt = dir.join("corrupt.safetensors");
+    std::fs::write(&corrupt, b"abc").unwrap();
+    assert_eq!(
+        load(&corrupt),
+        format!("{}: not a safetensors file: shorter than the 8-byte header length", corrupt.display())
+    );
+
+    // A DDPG file whose actor takes 24 observations and acts 4 values (a SAC actor's shape).
+    let bytes = std::fs::read(&good).unwrap();
+    let wrong = dir.join("wrong.safetensors");
+    let (mut tensors, metadata) = ferrobot_learn::from_safetensors(&bytes, &good).unwrap();
+    let last = tensors.keys().filter(|k| k.ends_with(".weight")).max().unwrap().clone();
+    let bias = last.replace(".weight", ".bias");
+    let inputs = tensors[&last].shape[1];
+    tensors.insert(
+        last,
+        ferrobot_learn::Tensor { shape: vec![4, inputs], data: ferrobot_learn::TensorData::F32(vec![0.0; 4 * inputs]) },
+    );
+    tensors
+        .insert(bias, ferrobot_learn::Tensor { shape: vec![4], data: ferrobot_learn::TensorData::F32(vec![0.0; 4]) });
+    std::fs::write(&wrong, ferrobot_learn::to_safetensors(&tensors, &metadata)).unwrap();
+    assert_eq!(
+        load(&wrong),
+        format!(
+            "{}: the actor has layer sizes [24, 8, 4]; a ddpg formation policy maps 24 observations to 2 outputs",
+            wrong.display()
+        )
+    );
+
+    // Some other safetensors file: no formation metadata.
+    let other = dir.join("other.safetensors");
+    std::fs::write(&other, ferrobot_learn::to_safetensors(&tensors, &Default::default())).unwrap();
+    assert_eq!(load(&other), format!("{}: no `format` in its metadata: not a formation policy", other.display()));
+    let _ = std::fs::remove_dir_all(&dir);
+}
