@@ -11,8 +11,8 @@ use std::time::{Duration, Instant};
 use anyhow::Context as _;
 use clap::Args;
 use ferrobot_fleet::formation::{
-    FollowerOptions, FormationSpec, FormationTarget, LeaderOptions, LeaderReport, TARGET_TOPIC, run_follower,
-    run_leader,
+    FollowerController, FollowerOptions, FormationSpec, FormationTarget, LeaderOptions, LeaderReport, TARGET_TOPIC,
+    run_follower, run_leader,
 };
 use ferrobot_ros::msgs::std_msgs::StringMessage;
 use ferrobot_swarm::{FormationConfig, FormationReport, Shape, run_formation, run_formation_traced};
@@ -24,6 +24,8 @@ use crate::ros::ZenohArgs;
 
 /// The formation's tolerance (m), as the in-process one's.
 const TOLERANCE_M: f64 = 0.05;
+/// The policy's hand-over distance to the slot driver (m): the training env's goal tolerance.
+const POLICY_HANDOVER_M: f64 = 0.1;
 /// The LiDAR beams of the formation world's robots.
 const BEAMS: usize = 72;
 
@@ -74,6 +76,21 @@ pub struct FleetFormationArgs {
     /// Write each process's log (stderr) and the world file into this directory.
     #[arg(long, value_name = "DIR")]
     logs: Option<PathBuf>,
+    /// The followers' controller: `orca` (a straight wish to the slot, ORCA against the
+    /// others, the LiDAR's veto) or `policy` (the learned policy of `--policy-file` on the thesis's
+    /// 20-beam LiDAR observation, with the same arrival rule and veto).
+    #[arg(long, default_value = "orca", value_name = "orca|policy")]
+    controller: String,
+    /// The learned policy file of `--controller policy`, written by `ferrobot swarm train-formation
+    /// --algo ddpg --save FILE` (or td3, sac).
+    #[arg(long = "policy-file", value_name = "FILE")]
+    policy: Option<PathBuf>,
+    /// With `--controller policy`: the slot driver takes over within this distance of the slot
+    /// (m). The default is the training env's goal tolerance: the policy learned to come within
+    /// 0.1 m, where its episodes end, and never saw what lies inside; with 0 it drives all the
+    /// way and circles its slot (the formation's arrival needs 0.025 m).
+    #[arg(long, default_value_t = POLICY_HANDOVER_M, value_name = "METRES")]
+    handover: f64,
     /// Print one JSON object: the run's report.
     #[arg(long)]
     json: bool,
@@ -105,6 +122,13 @@ pub struct FormationFollowerArgs {
     /// The robot this follower process drives (its topics live under `/<ROBOT>`).
     #[arg(long)]
     robot: String,
+    /// Drive with this learned policy (see `fleet formation --controller policy`) instead of
+    /// the slot driver.
+    #[arg(long = "policy-file", value_name = "FILE")]
+    policy: Option<PathBuf>,
+    /// With `--policy-file`: the slot driver takes over within this distance of the slot (m).
+    #[arg(long, default_value_t = 0.0, value_name = "METRES")]
+    handover: f64,
     #[command(flatten)]
     zenoh: ZenohArgs,
 }
@@ -125,6 +149,10 @@ struct FleetFormationReport {
     leader: LeaderReport,
     seed: u64,
     spacing_m: f64,
+    /// The followers' controller: `orca` or `policy`.
+    controller: String,
+    /// The policy file and what it says of its training (`--controller policy`).
+    policy: Option<PolicyInfo>,
     kills: Vec<KillDone>,
     /// `ferrobot_swarm::run_formation` with TurtleBot3 Burger bodies (radius 0.105 m, 0.22 m/s),
     /// the same start positions, and the same follower going silent the same time after its
@@ -134,6 +162,22 @@ struct FleetFormationReport {
     time_ratio: f64,
     /// `ferrobot swarm form --shape S --robots N --seed S` as it is (radius 0.15 m, 0.5 m/s).
     in_process_default: FormationReport,
+}
+
+/// The policy a `--controller policy` run drove with.
+#[derive(Clone, Debug, Serialize)]
+struct PolicyInfo {
+    file: PathBuf,
+    /// The slot driver's hand-over distance (m; 0: none).
+    handover_m: f64,
+    algorithm: String,
+    steps: usize,
+    seed: u64,
+}
+
+/// Reads a policy file; what is wrong with it is one line naming the file.
+fn load_policy(path: &std::path::Path) -> anyhow::Result<ferrobot_swarm::SavedFormationPolicy> {
+    ferrobot_swarm::FormationPolicy::load(path).map_err(|e| anyhow::anyhow!("--policy-file {e}"))
 }
 
 fn shape_of(text: &str) -> anyhow::Result<Shape> {
@@ -210,6 +254,10 @@ pub fn follower(args: &FormationFollowerArgs) -> anyhow::Result<()> {
         step_s: world.step_s,
         tolerance_m: TOLERANCE_M,
         leader_timeout_s: 60.0,
+        controller: match &args.policy {
+            Some(path) => FollowerController::Policy(Box::new(load_policy(path)?), args.handover),
+            None => FollowerController::Orca,
+        },
     };
     let context = client_context(&args.zenoh)?;
     eprintln!("ferrobot fleet formation-follower: {}", args.robot);
@@ -282,6 +330,11 @@ pub fn formation(args: &FleetFormationArgs) -> anyhow::Result<()> {
         r.min_clearance_m.unwrap_or(f64::NAN),
         r.epochs
     );
+    outln!(
+        "followers: {}; path per robot: {}",
+        report.controller,
+        r.path_m.iter().map(|(robot, m)| format!("{robot} {m:.2} m")).collect::<Vec<_>>().join(", ")
+    );
     for l in &r.lost {
         outln!("  {} lost at {:.2} s; slots reassigned in epoch {}", l.robot, l.lost_s, l.epoch);
     }
@@ -305,6 +358,33 @@ fn run(args: &FleetFormationArgs) -> anyhow::Result<FleetFormationReport> {
     let radius = 0.105;
     spec_of(&args.shape, args.spacing, radius)?;
     let kills = args.kill.iter().map(|k| parse_kill(k, args.robots)).collect::<anyhow::Result<Vec<_>>>()?;
+    let policy = match (args.controller.as_str(), &args.policy) {
+        ("orca", None) => None,
+        ("orca", Some(_)) => anyhow::bail!("--policy-file is for --controller policy (the controller is orca)"),
+        ("policy", None) => {
+            anyhow::bail!(
+                "--controller policy needs --policy-file FILE (from `ferrobot swarm train-formation --save FILE`)"
+            )
+        }
+        ("policy", Some(path)) => {
+            let saved = load_policy(path)?;
+            // The followers read the file themselves: a relative path must mean the same to them.
+            let file = std::path::absolute(path).with_context(|| format!("--policy-file {}", path.display()))?;
+            Some(PolicyInfo {
+                file,
+                handover_m: args.handover,
+                algorithm: saved.algorithm,
+                steps: saved.steps,
+                seed: saved.seed,
+            })
+        }
+        (other, _) => anyhow::bail!("--controller {other}: expected orca or policy"),
+    };
+    anyhow::ensure!(
+        args.handover.is_finite() && args.handover >= 0.0,
+        "--handover {}: must be a distance ≥ 0 m",
+        args.handover
+    );
 
     // The in-process formation with the same bodies: its start positions are the world's.
     let mut config = FormationConfig::new(shape.clone(), args.robots, args.seed);
@@ -365,6 +445,10 @@ fn run(args: &FleetFormationArgs) -> anyhow::Result<FleetFormationReport> {
         let name = format!("robot_{i}");
         let mut cmd = vec!["fleet".to_string(), "formation-follower".into(), "--robot".into(), name.clone()];
         cmd.extend(world_flags.iter().cloned());
+        if let Some(p) = &policy {
+            cmd.extend(["--policy-file".to_string(), p.file.display().to_string()]);
+            cmd.extend(["--handover".to_string(), args.handover.to_string()]);
+        }
         cmd.extend(["--connect".to_string(), endpoint.clone()]);
         children.0.push((name.clone(), spawn(&cmd, logs, &name, false)?));
     }
@@ -443,6 +527,8 @@ fn run(args: &FleetFormationArgs) -> anyhow::Result<FleetFormationReport> {
         leader,
         seed: args.seed,
         spacing_m: args.spacing,
+        controller: args.controller.clone(),
+        policy,
         kills: done_kills,
         in_process,
         in_process_default,

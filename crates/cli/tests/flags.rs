@@ -24,6 +24,8 @@ const MEANINGS: &[(&str, &str)] = &[
     ("domain", "ROS domain id"),
     ("duration", "Seconds"),
     ("gif", "animated GIF"),
+    ("handover", "the slot driver takes over"),
+    ("policy-file", "learned policy"),
     ("json", "Print one JSON object"),
     ("kill", "with SIGKILL"),
     ("jsonl", "as JSON lines to this file"),

@@ -1,7 +1,7 @@
 //! The formation across processes, its pure parts: slot assignment, reassignment when a
 //! follower is lost, the completion rule, and a follower's driver (arrival, its LiDAR's veto).
 
-use ferrobot_core::hardware::LaserScan;
+use ferrobot_core::hardware::{Command, LaserScan};
 use ferrobot_core::{Pose2, Vec2};
 use ferrobot_fleet::formation::{
     FormationLeader, FormationSpec, MemberState, Role, SlotDriver, assign_slots, follower_node_name, plan_slots,
@@ -37,6 +37,7 @@ fn state(robot: &str, epoch: u32, x: f64, y: f64, arrived: bool) -> MemberState 
         arrived,
         scan_stops: 0,
         closest_ahead_m: None,
+        path_m: 0.0,
     }
 }
 
@@ -187,4 +188,124 @@ fn a_follower_stops_for_its_own_lidar_and_holds_its_slot() {
     assert!(driver.command(Pose2::new(1.96, 0.0, 0.0), still, goal, &[], None).arrived);
     assert!(!driver.command(Pose2::new(1.94, 0.0, 0.0), still, goal, &[], None).arrived);
     assert_eq!(follower_node_name("robot_2"), "formation_follower_robot_2");
+}
+
+/// A scan of `beams` rays from `angle_min_deg`, evenly around the robot, all reading `fill`.
+fn scan(beams: usize, angle_min_deg: f64, fill: f64) -> LaserScan {
+    LaserScan {
+        angle_min_rad: angle_min_deg.to_radians(),
+        angle_increment_rad: std::f64::consts::TAU / beams as f64,
+        range_min_m: 0.12,
+        range_max_m: 3.5,
+        ranges_m: vec![fill; beams],
+        stamp_s: 0.0,
+    }
+}
+
+#[test]
+fn the_policys_observation_from_odometry_and_scan_is_the_training_envs() {
+    use ferrobot_env::Env as _;
+    use ferrobot_fleet::formation::{POLICY_SPEED_SCALE, policy_observation};
+    let mut env = ferrobot_swarm::FormationEnv::new(ferrobot_swarm::FormationEnvConfig::default()).unwrap();
+    for seed in 0..10 {
+        let (mut obs, _) = env.reset(Some(seed));
+        for _ in 0..20 {
+            let (view, ranges) = env.follower_view();
+            // A 40-ray scan 9° apart whose front 20 rays are the env's beams; the rear ones
+            // (0.3 m, as if a robot stood behind) are not in the observation.
+            let mut s = scan(40, -175.5, 0.3);
+            s.ranges_m[10..30].copy_from_slice(&ranges);
+            let pose = Pose2::new(view.position.0, view.position.1, view.yaw);
+            let odometry = Command::new(view.v * POLICY_SPEED_SCALE, view.w * POLICY_SPEED_SCALE);
+            let goal = Vec2::new(view.goal.0, view.goal.1);
+            let mine = policy_observation(pose, odometry, goal, Some(&s), view.half_side_m);
+            assert_eq!(mine.len(), obs.len());
+            // Distance, bearing and beams bit for bit; the speeds through the scale's rounding.
+            assert_eq!(mine[..2], obs[..2], "seed {seed}");
+            assert_eq!(mine[4..], obs[4..], "seed {seed}");
+            assert!((mine[2] - obs[2]).abs() < 1e-6 && (mine[3] - obs[3]).abs() < 1e-6, "{mine:?} {obs:?}");
+            let step = env.step(&ferrobot_swarm::heading_policy(&obs));
+            if step.done() {
+                break;
+            }
+            obs = step.obs;
+        }
+    }
+}
+
+#[test]
+fn a_turtlebot_scan_is_downsampled_to_the_policys_twenty_beams() {
+    use ferrobot_fleet::formation::policy_beams;
+    // The world's 72 rays, 5° apart from straight ahead, nothing in range.
+    let mut s = scan(72, 0.0, f64::INFINITY);
+    s.ranges_m[2] = 1.0; // 10°: the beam at 13.5° (index 11)
+    s.ranges_m[70] = 0.05; // −10°, closer than the sensor's minimum: no reading
+    s.ranges_m[36] = 0.4; // straight behind: outside the front half
+    s.ranges_m[16] = 5.0; // 80°, past the LiDAR's range: capped (beam 18 at 76.5°)
+    s.ranges_m[17] = 2.0; // 85°: the beam at 85.5° (index 19)
+    let beams = policy_beams(&s);
+    let mut expected = [3.5; 20];
+    expected[11] = 1.0;
+    expected[19] = 2.0;
+    assert_eq!(beams, expected);
+    // Two rays in one beam's sector: the nearer one.
+    s.ranges_m[3] = 0.7; // 15°: also beam 11
+    assert_eq!(policy_beams(&s)[11], 0.7);
+}
+
+#[test]
+fn the_policys_action_keeps_its_curvature_at_turtlebot_speeds() {
+    use ferrobot_fleet::formation::policy_command;
+    let pi = std::f64::consts::PI;
+    let fast = policy_command(&[0.5, std::f32::consts::PI]);
+    assert!((fast.vx - 0.22).abs() < 1e-12 && (fast.omega - 0.44 * pi).abs() < 1e-6, "{fast:?}");
+    // Out of range: the env's clamp first (v ≥ 0.2, |ω| ≤ π), then the scale.
+    let slow = policy_command(&[0.0, -9.0]);
+    assert!((slow.vx - 0.088).abs() < 1e-12 && (slow.omega + 0.44 * pi).abs() < 1e-12, "{slow:?}");
+    let curve = policy_command(&[0.3, 1.2]);
+    assert!((curve.omega / curve.vx - 1.2 / 0.3).abs() < 1e-6, "the policy's turning radius: {curve:?}");
+    assert!(fast.omega.abs() <= 1.8 && fast.vx <= 0.22, "inside the Burger's limits");
+}
+
+#[test]
+fn the_policy_driver_arrives_holds_and_obeys_the_lidar_veto() {
+    use ferrobot_fleet::formation::PolicyDriver;
+    let config = ferrobot_swarm::FormationTrainConfig {
+        hidden: vec![8],
+        batch_size: 16,
+        episode_steps: 100,
+        ..ferrobot_swarm::FormationTrainConfig::new(ferrobot_swarm::FormationAlgorithm::Ddpg, 600, 3)
+    };
+    let (policy, _) = ferrobot_swarm::train_formation_policy(&config).unwrap();
+    let saved = ferrobot_swarm::SavedFormationPolicy {
+        policy,
+        algorithm: "ddpg".into(),
+        steps: 600,
+        seed: 3,
+        half_side_m: config.env.half_side_m,
+    };
+    let mut driver = PolicyDriver::new(&saved, 0.105, 0.05, 0.05);
+    let none = (Vec2::new(0.0, 0.0), &[][..]);
+    let pose = Pose2::new(0.0, 0.0, 0.0);
+    let goal = Some(Vec2::new(2.0, 0.0));
+    let free = driver.command(pose, Command::STOP, goal, Some(&scan_with_return_ahead(3.0)), none);
+    // The policy never stops while it drives: at least 0.2 m/s in its units.
+    assert!(free.command.vx >= 0.088 - 1e-12 && free.command.vx <= 0.22 + 1e-12, "{free:?}");
+    assert!(!free.arrived && !free.scan_stop);
+    let blocked = driver.command(pose, Command::STOP, goal, Some(&scan_with_return_ahead(0.13)), none);
+    assert_eq!(blocked.command.vx, 0.0);
+    assert!(blocked.scan_stop);
+    // The slot driver's arrival rule: within half the tolerance, held until past it.
+    let there = driver.command(Pose2::new(1.98, 0.0, 0.0), Command::STOP, goal, None, none);
+    assert!(there.arrived && there.command == Command::STOP, "{there:?}");
+    assert!(driver.command(Pose2::new(1.96, 0.0, 0.0), Command::STOP, goal, None, none).arrived);
+    assert!(!driver.command(Pose2::new(1.94, 0.0, 0.0), Command::STOP, goal, None, none).arrived);
+    // No slot: stand still.
+    assert_eq!(driver.command(pose, Command::STOP, None, None, none).command, Command::STOP);
+    // Handed over within 0.1 m: the slot driver's command (it turns toward the slot behind).
+    driver.handover_m = 0.1;
+    let near = driver.command(Pose2::new(2.08, 0.0, 0.0), Command::STOP, goal, None, none);
+    let mut slot = SlotDriver::new(0.105, 0.05, 0.05);
+    assert_eq!(near.command, slot.command(Pose2::new(2.08, 0.0, 0.0), Vec2::new(0.0, 0.0), goal, &[], None).command);
+    assert!(near.command.vx <= 0.0, "the policy would drive on at ≥ 0.088 m/s: {near:?}");
 }

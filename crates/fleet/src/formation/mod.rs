@@ -37,10 +37,13 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{FleetError, Result};
 
+mod policy;
 mod process;
 
+pub use policy::{POLICY_SPEED_SCALE, PolicyDriver, policy_beams, policy_command, policy_observation};
 pub use process::{
-    FollowerOptions, FollowerSummary, LeaderOptions, LeaderReport, LostFollower, run_follower, run_leader,
+    FollowerController, FollowerOptions, FollowerSummary, LeaderOptions, LeaderReport, LostFollower, run_follower,
+    run_leader,
 };
 
 /// The leader's targets.
@@ -135,6 +138,9 @@ pub struct MemberState {
     pub scan_stops: u32,
     /// The closest LiDAR return ahead in its latest scan (m from the sensor).
     pub closest_ahead_m: Option<f64>,
+    /// How far it has driven since its process started, from its odometry (m).
+    #[serde(default)]
+    pub path_m: f64,
 }
 
 /// The leader's formation: what it plans with.
@@ -357,6 +363,22 @@ impl FormationLeader {
     }
 }
 
+/// The LiDAR's forward veto on a forward speed `linear` (m/s) with the closest return ahead
+/// `closest_ahead_m` (m from the sensor), by `driver`'s radius and gaps: no forward motion
+/// within `stop_gap_m` of the body, slower within `slow_gap_m`. The speed to drive, and whether
+/// it stopped a forward motion.
+pub fn scan_veto(linear: f64, closest_ahead_m: Option<f64>, driver: &SlotDriver) -> (f64, bool) {
+    let Some(ahead) = closest_ahead_m else { return (linear, false) };
+    let gap = ahead - driver.radius_m;
+    if gap < driver.stop_gap_m {
+        (0.0, linear > 0.0)
+    } else if gap < driver.slow_gap_m {
+        (linear * (gap - driver.stop_gap_m) / (driver.slow_gap_m - driver.stop_gap_m), false)
+    } else {
+        (linear, false)
+    }
+}
+
 /// What [`SlotDriver::command`] decided.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DriveDecision {
@@ -427,6 +449,17 @@ impl SlotDriver {
         self.arrived = false;
     }
 
+    /// The arrival rule, `error` m from the goal: arrived within half the tolerance, held until
+    /// pushed past the tolerance. Whether the robot holds its goal now.
+    pub fn hold(&mut self, error: f64) -> bool {
+        if error <= 0.5 * self.tolerance_m {
+            self.arrived = true;
+        } else if error > self.tolerance_m {
+            self.arrived = false;
+        }
+        self.arrived
+    }
+
     /// The closest return within ±30° of straight ahead (m from the sensor).
     pub fn closest_ahead(scan: &LaserScan) -> Option<f64> {
         let cone = 30f64.to_radians();
@@ -459,12 +492,7 @@ impl SlotDriver {
             return DriveDecision { command: Command::STOP, arrived: false, scan_stop: false, closest_ahead_m };
         };
         let error = here.distance(goal);
-        if error <= 0.5 * self.tolerance_m {
-            self.arrived = true;
-        } else if error > self.tolerance_m {
-            self.arrived = false;
-        }
-        if self.arrived {
+        if self.hold(error) {
             return DriveDecision { command: Command::STOP, arrived: true, scan_stop: false, closest_ahead_m };
         }
         // Full speed far away, slowing over the last 0.3 m so it stops on the slot.
@@ -480,17 +508,7 @@ impl SlotDriver {
                 .unwrap_or((wish.x, wish.y))
         };
         let twist = diff_drive_command(ux, uy, pose.theta, &self.limits);
-        let mut linear = twist.linear;
-        let mut scan_stop = false;
-        if let Some(ahead) = closest_ahead_m {
-            let gap = ahead - self.radius_m;
-            if gap < self.stop_gap_m {
-                scan_stop = linear > 0.0;
-                linear = 0.0;
-            } else if gap < self.slow_gap_m {
-                linear *= (gap - self.stop_gap_m) / (self.slow_gap_m - self.stop_gap_m);
-            }
-        }
+        let (linear, scan_stop) = scan_veto(twist.linear, closest_ahead_m, self);
         DriveDecision { command: Command::new(linear, twist.angular), arrived: false, scan_stop, closest_ahead_m }
     }
 }

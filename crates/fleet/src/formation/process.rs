@@ -69,6 +69,35 @@ pub struct FollowerOptions {
     pub tolerance_m: f64,
     /// Give up when no leader has been heard for this long after the start (s).
     pub leader_timeout_s: f64,
+    /// How it drives to its slot.
+    pub controller: FollowerController,
+}
+
+/// A follower's controller.
+#[derive(Clone, Debug)]
+pub enum FollowerController {
+    /// The slot driver: a straight wish to the slot, ORCA against the other members' states,
+    /// the LiDAR's veto ([`SlotDriver`]).
+    Orca,
+    /// A learned policy on the thesis's LiDAR observation, with the same arrival rule and veto
+    /// ([`PolicyDriver`](super::PolicyDriver)), handing over to the slot driver within the
+    /// second value's distance of the slot (m; 0: never).
+    Policy(Box<ferrobot_swarm::SavedFormationPolicy>, f64),
+}
+
+/// The follower's driver, either kind.
+enum Driver {
+    Orca(SlotDriver),
+    Policy(Box<super::PolicyDriver>),
+}
+
+impl Driver {
+    fn reset(&mut self) {
+        match self {
+            Driver::Orca(d) => d.reset(),
+            Driver::Policy(d) => d.reset(),
+        }
+    }
 }
 
 /// How a follower process ended.
@@ -113,8 +142,18 @@ pub fn run_follower(context: &Context, options: FollowerOptions) -> Result<Follo
     let state_out = node.publisher::<StringMessage>(STATE_TOPIC, Qos::reliable(10))?;
     let mut leader = LeaderWatch { watch: context.watch_nodes()?, seen: false, gone_since: None };
     let mut robot = connect_robot(context, &options.robot, options.radius_m, options.step_s, options.prior.clone())?;
-    let mut driver = SlotDriver::new(options.radius_m, options.tolerance_m, options.step_s);
+    let mut driver = match &options.controller {
+        FollowerController::Orca => {
+            Driver::Orca(SlotDriver::new(options.radius_m, options.tolerance_m, options.step_s))
+        }
+        FollowerController::Policy(saved, handover_m) => {
+            let mut d = super::PolicyDriver::new(saved, options.radius_m, options.tolerance_m, options.step_s);
+            d.handover_m = *handover_m;
+            Driver::Policy(Box::new(d))
+        }
+    };
     let mut heard = Heard::default();
+    let mut path = PathLength::default();
     let mut target: Option<FormationTarget> = None;
     let mut slot: Option<Vec2> = None;
     let mut scan_stops = 0u32;
@@ -165,14 +204,19 @@ pub fn run_follower(context: &Context, options: FollowerOptions) -> Result<Follo
         let pose = robot.pose();
         let velocity = world_velocity(&robot);
         let scan = robot.last_scan();
-        let decision = driver.command(pose, velocity, slot, &others, scan.as_ref());
+        let decision = match &mut driver {
+            Driver::Orca(d) => d.command(pose, velocity, slot, &others, scan.as_ref()),
+            Driver::Policy(d) => d.command(pose, robot.velocity(), slot, scan.as_ref(), (velocity, &others)),
+        };
         scan_stops += u32::from(decision.scan_stop);
         drive_and_step(&mut robot, &decision.command)?;
+        path.add(robot.pose());
         if last_state.is_none_or(|t| t.elapsed().as_secs_f64() >= STATE_PERIOD_S) {
             last_state = Some(Instant::now());
             let pose = robot.pose();
             let v = world_velocity(&robot);
             let state = MemberState {
+                path_m: path.metres,
                 robot: options.robot.clone(),
                 role: Role::Follower,
                 stamp_s: now_s(),
@@ -188,6 +232,23 @@ pub fn run_follower(context: &Context, options: FollowerOptions) -> Result<Follo
             };
             publish_state(&state_out, &state);
         }
+    }
+}
+
+/// The length of a robot's path from its odometry, pose by pose.
+#[derive(Debug, Default)]
+struct PathLength {
+    last: Option<Vec2>,
+    metres: f64,
+}
+
+impl PathLength {
+    fn add(&mut self, pose: Pose2) {
+        let here = Vec2::new(pose.x, pose.y);
+        if let Some(last) = self.last {
+            self.metres += last.distance(here);
+        }
+        self.last = Some(here);
     }
 }
 
@@ -281,6 +342,9 @@ pub struct LeaderReport {
     pub scan_stops: u32,
     /// Member states heard.
     pub states_heard: u64,
+    /// How far each robot drove (m, from its odometry): the leader's own until it stopped, each
+    /// follower's from its last state.
+    pub path_m: BTreeMap<String, f64>,
     /// Why the run ended without completion.
     pub aborted: Option<String>,
 }
@@ -306,6 +370,8 @@ pub fn run_leader(context: &Context, options: LeaderOptions) -> Result<LeaderRep
     let mut leader = FormationLeader::new(options.spec.clone(), &options.followers);
     let mut driver = SlotDriver::new(radius, options.spec.tolerance_m, options.step_s);
     let mut heard = Heard::default();
+    let mut path = PathLength::default();
+    let mut last_paths: BTreeMap<String, f64> = BTreeMap::new();
     let mut contacts = Contacts::new();
     let mut lost: Vec<LostFollower> = Vec::new();
     let mut phase = Phase::Listening;
@@ -345,6 +411,9 @@ pub fn run_leader(context: &Context, options: LeaderOptions) -> Result<LeaderRep
         for r in states.drain() {
             let Ok(s) = serde_json::from_str::<MemberState>(&r.message.data) else { continue };
             states_heard += 1;
+            if s.role == Role::Follower {
+                last_paths.insert(s.robot.clone(), s.path_m);
+            }
             leader.on_state(s.clone());
             heard.take(s, &options.robot);
         }
@@ -467,6 +536,8 @@ pub fn run_leader(context: &Context, options: LeaderOptions) -> Result<LeaderRep
             }
             stop(&mut robot);
             let scan_stops = heard.states.values().map(|(s, _)| s.scan_stops).sum();
+            let mut path_m = last_paths.clone();
+            path_m.insert(options.robot.clone(), path.metres);
             return Ok(LeaderReport {
                 robots: options.followers.len() + 1,
                 shape: options.spec.shape_name.clone(),
@@ -483,6 +554,7 @@ pub fn run_leader(context: &Context, options: LeaderOptions) -> Result<LeaderRep
                 followers: leader.live().len(),
                 scan_stops,
                 states_heard,
+                path_m,
                 aborted,
             });
         }
@@ -490,6 +562,7 @@ pub fn run_leader(context: &Context, options: LeaderOptions) -> Result<LeaderRep
         let velocity = world_velocity(&robot);
         let decision = driver.command(here, velocity, goal, &others, scan.as_ref());
         drive_and_step(&mut robot, &decision.command)?;
+        path.add(robot.pose());
         if last_state.is_none_or(|t| t.elapsed().as_secs_f64() >= STATE_PERIOD_S) {
             last_state = Some(Instant::now());
             let pose = robot.pose();
@@ -507,6 +580,7 @@ pub fn run_leader(context: &Context, options: LeaderOptions) -> Result<LeaderRep
                 arrived: phase == Phase::Monitoring,
                 scan_stops: 0,
                 closest_ahead_m: decision.closest_ahead_m,
+                path_m: path.metres,
             };
             publish_state(&state_out, &state);
         }
