@@ -309,3 +309,19 @@ fn the_policy_driver_arrives_holds_and_obeys_the_lidar_veto() {
     assert_eq!(near.command, slot.command(Pose2::new(2.08, 0.0, 0.0), Vec2::new(0.0, 0.0), goal, &[], None).command);
     assert!(near.command.vx <= 0.0, "the policy would drive on at ≥ 0.088 m/s: {near:?}");
 }
+
+#[test]
+fn the_slot_driver_brakes_late_and_turns_at_the_burgers_rate() {
+    let mut driver = SlotDriver::new(0.105, 0.05, 0.05);
+    let still = Vec2::new(0.0, 0.0);
+    let at = |x: f64| Pose2::new(x, 0.0, 0.0);
+    let goal = Some(Vec2::new(1.0, 0.0));
+    // 10 cm out it still drives at full speed (a 0.5 m/s² stop needs 4.8 cm from 0.22 m/s)…
+    assert!((driver.command(at(0.9), still, goal, &[], None).command.vx - 0.22).abs() < 1e-9);
+    // …and 3 cm out as fast as that stop allows: √(2 · 0.5 · 0.03).
+    let near = driver.command(at(0.97), still, goal, &[], None).command.vx;
+    assert!((near - 0.03f64.sqrt()).abs() < 1e-9, "{near}");
+    // A slot behind it: it turns in place at the Burger's 2.84 rad/s.
+    let behind = driver.command(at(2.0), still, goal, &[], None).command;
+    assert!(behind.vx == 0.0 && (behind.omega.abs() - 2.84).abs() < 1e-9, "{behind:?}");
+}

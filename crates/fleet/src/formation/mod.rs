@@ -422,6 +422,9 @@ pub struct SlotDriver {
     pub stop_gap_m: f64,
     /// Slower with a return this close to the body ahead (m).
     pub slow_gap_m: f64,
+    /// The deceleration it plans its stop on the slot with (m/s²), well under the Burger's
+    /// 2.5 m/s² so the state's and command's latency (≈ 0.1 s) does not overshoot the slot.
+    pub brake_mps2: f64,
     arrived: bool,
 }
 
@@ -429,9 +432,11 @@ impl SlotDriver {
     /// A TurtleBot3 Burger's driver.
     pub fn new(radius_m: f64, tolerance_m: f64, step_s: f64) -> SlotDriver {
         SlotDriver {
+            // The Burger's own limits (ROBOTIS): 0.22 m/s and 2.84 rad/s; it turns toward the
+            // slot while it drives (forward speed times the cosine of the heading error).
             limits: DiffDriveLimits {
                 max_linear_mps: 0.22,
-                max_angular_radps: 1.8,
+                max_angular_radps: 2.84,
                 heading_gain: 3.0,
                 ..DiffDriveLimits::default()
             },
@@ -440,6 +445,7 @@ impl SlotDriver {
             step_s,
             stop_gap_m: 0.05,
             slow_gap_m: 0.25,
+            brake_mps2: 0.5,
             arrived: false,
         }
     }
@@ -495,8 +501,11 @@ impl SlotDriver {
         if self.hold(error) {
             return DriveDecision { command: Command::STOP, arrived: true, scan_stop: false, closest_ahead_m };
         }
-        // Full speed far away, slowing over the last 0.3 m so it stops on the slot.
-        let speed = self.limits.max_linear_mps.min(0.75 * error).max(0.02);
+        // Full speed until a braking distance from the slot, then as fast as a constant
+        // deceleration of `brake_mps2` allows to stop on it (the in-process agents reach their
+        // slot at full speed in one step; a linear slow-down over the last 0.3 m, as here
+        // before, spent some 2 s per robot creeping the last centimetres).
+        let speed = self.limits.max_linear_mps.min((2.0 * self.brake_mps2 * error).sqrt()).max(0.02);
         let wish = Vec2::new((goal.x - here.x) / error * speed, (goal.y - here.y) / error * speed);
         let near: Vec<&Other> = others.iter().filter(|o| o.position.distance(here) < 1.5).collect();
         let (ux, uy) = if near.is_empty() {
