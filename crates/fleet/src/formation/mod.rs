@@ -37,10 +37,13 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{FleetError, Result};
 
+mod policy;
 mod process;
 
+pub use policy::{POLICY_SPEED_SCALE, PolicyDriver, policy_beams, policy_command, policy_observation};
 pub use process::{
-    FollowerOptions, FollowerSummary, LeaderOptions, LeaderReport, LostFollower, run_follower, run_leader,
+    FollowerController, FollowerOptions, FollowerSummary, LeaderOptions, LeaderReport, LostFollower, run_follower,
+    run_leader,
 };
 
 /// The leader's targets.
@@ -135,6 +138,9 @@ pub struct MemberState {
     pub scan_stops: u32,
     /// The closest LiDAR return ahead in its latest scan (m from the sensor).
     pub closest_ahead_m: Option<f64>,
+    /// How far it has driven since its process started, from its odometry (m).
+    #[serde(default)]
+    pub path_m: f64,
 }
 
 /// The leader's formation: what it plans with.
@@ -357,6 +363,22 @@ impl FormationLeader {
     }
 }
 
+/// The LiDAR's forward veto on a forward speed `linear` (m/s) with the closest return ahead
+/// `closest_ahead_m` (m from the sensor), by `driver`'s radius and gaps: no forward motion
+/// within `stop_gap_m` of the body, slower within `slow_gap_m`. The speed to drive, and whether
+/// it stopped a forward motion.
+pub fn scan_veto(linear: f64, closest_ahead_m: Option<f64>, driver: &SlotDriver) -> (f64, bool) {
+    let Some(ahead) = closest_ahead_m else { return (linear, false) };
+    let gap = ahead - driver.radius_m;
+    if gap < driver.stop_gap_m {
+        (0.0, linear > 0.0)
+    } else if gap < driver.slow_gap_m {
+        (linear * (gap - driver.stop_gap_m) / (driver.slow_gap_m - driver.stop_gap_m), false)
+    } else {
+        (linear, false)
+    }
+}
+
 /// What [`SlotDriver::command`] decided.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DriveDecision {
@@ -400,6 +422,9 @@ pub struct SlotDriver {
     pub stop_gap_m: f64,
     /// Slower with a return this close to the body ahead (m).
     pub slow_gap_m: f64,
+    /// The deceleration it plans its stop on the slot with (m/s²), well under the Burger's
+    /// 2.5 m/s² so the state's and command's latency (≈ 0.1 s) does not overshoot the slot.
+    pub brake_mps2: f64,
     arrived: bool,
 }
 
@@ -407,9 +432,11 @@ impl SlotDriver {
     /// A TurtleBot3 Burger's driver.
     pub fn new(radius_m: f64, tolerance_m: f64, step_s: f64) -> SlotDriver {
         SlotDriver {
+            // The Burger's own limits (ROBOTIS): 0.22 m/s and 2.84 rad/s; it turns toward the
+            // slot while it drives (forward speed times the cosine of the heading error).
             limits: DiffDriveLimits {
                 max_linear_mps: 0.22,
-                max_angular_radps: 1.8,
+                max_angular_radps: 2.84,
                 heading_gain: 3.0,
                 ..DiffDriveLimits::default()
             },
@@ -418,6 +445,7 @@ impl SlotDriver {
             step_s,
             stop_gap_m: 0.05,
             slow_gap_m: 0.25,
+            brake_mps2: 0.5,
             arrived: false,
         }
     }
@@ -425,6 +453,17 @@ impl SlotDriver {
     /// Forgets the arrival (a new goal).
     pub fn reset(&mut self) {
         self.arrived = false;
+    }
+
+    /// The arrival rule, `error` m from the goal: arrived within half the tolerance, held until
+    /// pushed past the tolerance. Whether the robot holds its goal now.
+    pub fn hold(&mut self, error: f64) -> bool {
+        if error <= 0.5 * self.tolerance_m {
+            self.arrived = true;
+        } else if error > self.tolerance_m {
+            self.arrived = false;
+        }
+        self.arrived
     }
 
     /// The closest return within ±30° of straight ahead (m from the sensor).
@@ -459,16 +498,14 @@ impl SlotDriver {
             return DriveDecision { command: Command::STOP, arrived: false, scan_stop: false, closest_ahead_m };
         };
         let error = here.distance(goal);
-        if error <= 0.5 * self.tolerance_m {
-            self.arrived = true;
-        } else if error > self.tolerance_m {
-            self.arrived = false;
-        }
-        if self.arrived {
+        if self.hold(error) {
             return DriveDecision { command: Command::STOP, arrived: true, scan_stop: false, closest_ahead_m };
         }
-        // Full speed far away, slowing over the last 0.3 m so it stops on the slot.
-        let speed = self.limits.max_linear_mps.min(0.75 * error).max(0.02);
+        // Full speed until a braking distance from the slot, then as fast as a constant
+        // deceleration of `brake_mps2` allows to stop on it (the in-process agents reach their
+        // slot at full speed in one step; a linear slow-down over the last 0.3 m, as here
+        // before, spent some 2 s per robot creeping the last centimetres).
+        let speed = self.limits.max_linear_mps.min((2.0 * self.brake_mps2 * error).sqrt()).max(0.02);
         let wish = Vec2::new((goal.x - here.x) / error * speed, (goal.y - here.y) / error * speed);
         let near: Vec<&Other> = others.iter().filter(|o| o.position.distance(here) < 1.5).collect();
         let (ux, uy) = if near.is_empty() {
@@ -480,17 +517,7 @@ impl SlotDriver {
                 .unwrap_or((wish.x, wish.y))
         };
         let twist = diff_drive_command(ux, uy, pose.theta, &self.limits);
-        let mut linear = twist.linear;
-        let mut scan_stop = false;
-        if let Some(ahead) = closest_ahead_m {
-            let gap = ahead - self.radius_m;
-            if gap < self.stop_gap_m {
-                scan_stop = linear > 0.0;
-                linear = 0.0;
-            } else if gap < self.slow_gap_m {
-                linear *= (gap - self.stop_gap_m) / (self.slow_gap_m - self.stop_gap_m);
-            }
-        }
+        let (linear, scan_stop) = scan_veto(twist.linear, closest_ahead_m, self);
         DriveDecision { command: Command::new(linear, twist.angular), arrived: false, scan_stop, closest_ahead_m }
     }
 }
