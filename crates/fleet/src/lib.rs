@@ -43,6 +43,7 @@ pub mod carry;
 mod contacts;
 mod coordinator;
 pub mod dispatch;
+mod drive;
 mod error;
 pub mod floor;
 pub mod formation;

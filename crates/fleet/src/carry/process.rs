@@ -13,6 +13,7 @@ use ferrobot_sim::World;
 use serde::Serialize;
 
 use super::*;
+use crate::drive::{robot_error, stop};
 use crate::protocol::now_s;
 
 /// A partner not heard from for this long has stopped (s).
@@ -226,17 +227,6 @@ pub struct CarrierSummary {
     pub robot: String,
     /// Its last phase.
     pub phase: Phase,
-}
-
-fn robot_error(e: ferrobot_core::CoreError) -> FleetError {
-    FleetError::Parameter { name: "robot", message: e.to_string() }
-}
-
-fn stop(robot: &mut RosRobot) {
-    if let Some(drive) = robot.drive() {
-        let _ = drive.send_command(&Command::STOP);
-    }
-    let _ = robot.step();
 }
 
 /// What a carrier hears of the others.

@@ -3,6 +3,7 @@
 
 use super::*;
 use crate::contacts::Contacts;
+use crate::drive::{robot_error, stop};
 use crate::protocol::now_s;
 
 /// The robot's velocity in the map frame.
@@ -265,18 +266,6 @@ fn publish_state(out: &Publisher<StringMessage>, state: &MemberState) {
     if let Ok(data) = serde_json::to_string(state) {
         let _ = out.publish(&StringMessage { data });
     }
-}
-
-/// The robot's own failure (its odometry stopped: the world process is gone), said as such.
-fn robot_error(e: ferrobot_core::CoreError) -> FleetError {
-    FleetError::Parameter { name: "robot", message: e.to_string() }
-}
-
-fn stop(robot: &mut RosRobot) {
-    if let Some(drive) = robot.drive() {
-        let _ = drive.send_command(&Command::STOP);
-    }
-    let _ = robot.step();
 }
 
 /// How the leader process runs.
