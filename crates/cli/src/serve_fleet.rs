@@ -33,10 +33,11 @@ pub struct ServeFleet {
     logs: Option<PathBuf>,
     world: World,
     model: WorldModel,
-    /// Fleet task number → server task id.
+    /// Fleet task number → server task id, for the tasks not yet ended (only these are looked
+    /// at each round: the dispatcher keeps every task it was ever given).
     ids: BTreeMap<u32, i64>,
-    /// Fleet tasks whose end was reported.
-    reported: std::collections::BTreeSet<u32>,
+    /// The fleet's events of those tasks so far, for their reports.
+    task_events: BTreeMap<u32, Vec<TaskEvent>>,
     /// Events of the dispatcher already passed on.
     events_seen: usize,
     /// Agents whose process exited, and when.
@@ -81,7 +82,7 @@ impl ServeFleet {
             world,
             model,
             ids: BTreeMap::new(),
-            reported: Default::default(),
+            task_events: BTreeMap::new(),
             events_seen: 0,
             exited: BTreeMap::new(),
             pending: Vec::new(),
@@ -122,7 +123,7 @@ impl ServeFleet {
 
     /// The server's report of fleet task `id`: its last attempt's run as the robot reported
     /// it, with the fleet's events for the task in front.
-    fn report_of(&self, id: u32) -> Option<(TaskReport, Option<String>, bool)> {
+    fn report_of(&mut self, id: u32) -> Option<(TaskReport, Option<String>, bool)> {
         let task = self.coordinator.dispatcher().tasks().get(id as usize)?;
         let last = task.attempts.last();
         let heard = last.and_then(|a| self.coordinator.result_of(AttemptId { task: id, attempt: a.attempt }));
@@ -137,14 +138,7 @@ impl ServeFleet {
         } else {
             Some(last.and_then(|a| a.outcome.clone()).unwrap_or_else(|| "failed".to_owned()))
         };
-        let mut events: Vec<TaskEvent> = self
-            .coordinator
-            .dispatcher()
-            .events()
-            .iter()
-            .filter(|e| e.task == Some(id))
-            .map(|e| fleet_event(e.at_s, &e.what))
-            .collect();
+        let mut events = self.task_events.remove(&id).unwrap_or_default();
         events.append(&mut report.events);
         report.events = events;
         Some((report, last.map(|a| a.robot.clone()), task.state == TaskState::Cancelled))
@@ -211,24 +205,24 @@ impl Fleet for ServeFleet {
                 {
                     out.push(FleetUpdate::Assigned { task, robot: robot.clone() });
                 }
-                out.push(FleetUpdate::Event { task, event: fleet_event(e.at_s, &e.what) });
+                let event = fleet_event(e.at_s, &e.what);
+                self.task_events.entry(e.task.unwrap_or_default()).or_default().push(event.clone());
+                out.push(FleetUpdate::Event { task, event });
             }
         }
         self.events_seen = events.len();
+        let tasks = self.coordinator.dispatcher().tasks();
         let ended: Vec<u32> = self
-            .coordinator
-            .dispatcher()
-            .tasks()
-            .iter()
-            .filter(|t| t.state.is_settled() && !self.reported.contains(&t.id))
-            .map(|t| t.id)
+            .ids
+            .keys()
+            .copied()
+            .filter(|&id| tasks.get(id as usize).is_some_and(|t| t.state.is_settled()))
             .collect();
         for id in ended {
-            self.reported.insert(id);
-            let (Some(&task), Some((report, robot, cancelled))) = (self.ids.get(&id), self.report_of(id)) else {
-                continue;
-            };
-            out.push(FleetUpdate::Finished { task, robot, cancelled, report: Box::new(report) });
+            let Some(task) = self.ids.remove(&id) else { continue };
+            if let Some((report, robot, cancelled)) = self.report_of(id) {
+                out.push(FleetUpdate::Finished { task, robot, cancelled, report: Box::new(report) });
+            }
         }
         Ok(out)
     }

@@ -481,21 +481,21 @@ pub fn run_leader(context: &Context, options: LeaderOptions) -> Result<LeaderRep
         contacts.measure(&placed);
         let done = converged.is_some() || aborted.is_some();
         let timed_out = begun.elapsed().as_secs_f64() > options.time_limit_s;
+        let target = |finished: bool| FormationTarget {
+            epoch: leader.epoch(),
+            stamp_s: now_s(),
+            elapsed_s: elapsed(started),
+            shape: options.spec.shape_name.clone(),
+            spacing_m: options.spec.spacing_m,
+            leader: [here.x, here.y, here.theta],
+            slots: leader.slots().to_vec(),
+            keep_clear: leader.keep_clear().iter().map(|p| [p.x, p.y]).collect(),
+            complete: converged.is_some(),
+            finished,
+        };
         if done || timed_out || last_target.is_none_or(|t| t.elapsed().as_secs_f64() >= TARGET_PERIOD_S) {
             last_target = Some(Instant::now());
-            let target = FormationTarget {
-                epoch: leader.epoch(),
-                stamp_s: now_s(),
-                elapsed_s: elapsed(started),
-                shape: options.spec.shape_name.clone(),
-                spacing_m: options.spec.spacing_m,
-                leader: [here.x, here.y, here.theta],
-                slots: leader.slots().to_vec(),
-                keep_clear: leader.keep_clear().iter().map(|p| [p.x, p.y]).collect(),
-                complete: converged.is_some(),
-                finished: done || timed_out,
-            };
-            if let Ok(data) = serde_json::to_string(&target) {
+            if let Ok(data) = serde_json::to_string(&target(done || timed_out)) {
                 target_out.publish(&StringMessage { data })?;
             }
         }
@@ -507,19 +507,7 @@ pub fn run_leader(context: &Context, options: LeaderOptions) -> Result<LeaderRep
             // leave one driving), then stop.
             for _ in 0..5 {
                 std::thread::sleep(Duration::from_millis(100));
-                let target = FormationTarget {
-                    epoch: leader.epoch(),
-                    stamp_s: now_s(),
-                    elapsed_s: elapsed(started),
-                    shape: options.spec.shape_name.clone(),
-                    spacing_m: options.spec.spacing_m,
-                    leader: [here.x, here.y, here.theta],
-                    slots: leader.slots().to_vec(),
-                    keep_clear: leader.keep_clear().iter().map(|p| [p.x, p.y]).collect(),
-                    complete: converged.is_some(),
-                    finished: true,
-                };
-                if let Ok(data) = serde_json::to_string(&target) {
+                if let Ok(data) = serde_json::to_string(&target(true)) {
                     target_out.publish(&StringMessage { data })?;
                 }
             }
