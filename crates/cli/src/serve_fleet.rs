@@ -163,7 +163,9 @@ impl Fleet for ServeFleet {
             // The world is gone: take every task, to fail it with the reason at once.
             return 64;
         }
-        let queued = self.coordinator.dispatcher().tasks().iter().filter(|t| t.state == TaskState::Queued).count();
+        let tasks = self.coordinator.dispatcher().tasks();
+        let queued =
+            self.ids.keys().filter(|&&id| tasks.get(id as usize).is_some_and(|t| t.state == TaskState::Queued)).count();
         self.coordinator.alive().saturating_sub(queued)
     }
 
