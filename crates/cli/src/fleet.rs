@@ -53,12 +53,21 @@ pub struct FleetWorldArgs {
     /// Seed of the world (robot start poses, randomization) and of the generated tasks.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Also stream every robot's topics live over the Foxglove WebSocket protocol on this
+    /// address, from the world process (e.g. 127.0.0.1:8765; open it in Foxglove or Lichtblick).
+    #[arg(long, value_name = "ADDR")]
+    foxglove: Option<std::net::SocketAddr>,
 }
 
 impl FleetWorldArgs {
     /// The fleet of `robots` robots in `world` (the home world when `None`), seeded by `seed`.
-    pub(crate) fn new(world: Option<PathBuf>, robots: usize, seed: u64) -> FleetWorldArgs {
-        FleetWorldArgs { world, robots, seed }
+    pub(crate) fn new(
+        world: Option<PathBuf>,
+        robots: usize,
+        seed: u64,
+        foxglove: Option<std::net::SocketAddr>,
+    ) -> FleetWorldArgs {
+        FleetWorldArgs { world, robots, seed, foxglove }
     }
 
     fn scenario(&self) -> anyhow::Result<Scenario> {
@@ -322,6 +331,16 @@ pub(crate) fn world_flags(world: &FleetWorldArgs) -> Vec<String> {
     flags
 }
 
+/// The world process's command line: `sim ros` with every robot namespaced, on `endpoint`.
+pub(crate) fn world_process_args(world: &FleetWorldArgs, endpoint: &str) -> Vec<String> {
+    let mut args = vec!["sim".to_string(), "ros".into(), "--namespaced".into(), "--connect".into(), endpoint.into()];
+    args.extend(world_flags(world));
+    if let Some(address) = world.foxglove {
+        args.extend(["--foxglove".to_string(), address.to_string()]);
+    }
+    args
+}
+
 pub(crate) fn agent_args(world: &FleetWorldArgs, robot: &str, endpoint: &str) -> Vec<String> {
     let mut args = vec!["fleet".to_string(), "agent".into(), "--robot".into(), robot.to_string()];
     args.extend(world_flags(world));
@@ -368,9 +387,7 @@ pub fn run_fleet(args: &FleetRunArgs) -> anyhow::Result<FleetReport> {
     let mut coordinator = Coordinator::new(&context, floor, args.policy, &names)?;
     let logs = args.logs.as_deref();
     let mut children = Children(Vec::new());
-    let mut world_args =
-        vec!["sim".to_string(), "ros".into(), "--namespaced".into(), "--connect".into(), endpoint.clone()];
-    world_args.extend(world_flags(&args.world));
+    let world_args = world_process_args(&args.world, &endpoint);
     children.0.push(("world".into(), spawn(&world_args, logs, "world", false)?));
     if !args.external_agents {
         for name in &names {
@@ -562,7 +579,7 @@ fn bench(args: &FleetBenchArgs) -> anyhow::Result<()> {
     let (robots, tasks, kills, scales) =
         if args.quick { (4, 12, 4, vec![4, 8, 16]) } else { (8, 40, 20, vec![8, 16, 32, 50]) };
     let base = |robots: usize, tasks: usize, policy: Policy| FleetRunArgs {
-        world: FleetWorldArgs { world: None, robots, seed: 0 },
+        world: FleetWorldArgs { world: None, robots, seed: 0, foxglove: None },
         tasks: Some(tasks),
         task: Vec::new(),
         task_for: Vec::new(),
@@ -718,7 +735,7 @@ fn rss_mib(pid: u32) -> Option<f64> {
 /// Starts `agents` robots with no tasks and measures, over 10 s once they joined, whether the
 /// fleet keeps up: statuses heard per second and how fresh each agent's is.
 fn scale_point(agents: usize, logs: Option<&Path>) -> anyhow::Result<ScalePoint> {
-    let world_args = FleetWorldArgs { world: None, robots: agents, seed: 0 };
+    let world_args = FleetWorldArgs { world: None, robots: agents, seed: 0, foxglove: None };
     let world = world_args.world()?;
     let names: Vec<String> = world.robots.iter().map(|r| r.spec.name.clone()).collect();
     let endpoint = format!("tcp/127.0.0.1:{}", free_port()?);
@@ -734,9 +751,7 @@ fn scale_point(agents: usize, logs: Option<&Path>) -> anyhow::Result<ScalePoint>
         ferrobot_ros::wire::Qos::reliable(10_000),
     )?;
     let mut children = Children(Vec::new());
-    let mut world_cmd =
-        vec!["sim".to_string(), "ros".into(), "--namespaced".into(), "--connect".into(), endpoint.clone()];
-    world_cmd.extend(world_flags(&world_args));
+    let world_cmd = world_process_args(&world_args, &endpoint);
     children.0.push(("world".into(), spawn(&world_cmd, logs, &format!("scale{agents}-world"), false)?));
     for name in &names {
         children.0.push((

@@ -30,6 +30,15 @@ pub struct ReplayCommand {
     /// first message that differs. Exits 2 when they differ.
     #[arg(long)]
     check: bool,
+    /// Stream the recording over the Foxglove WebSocket protocol on this address (e.g.
+    /// 127.0.0.1:8765; port 0 picks a free one): every channel with its recorded schema, the
+    /// messages at their recorded pace / --speed (default 1×), once a client subscribes (waits
+    /// up to --wait seconds). Open it in Foxglove or Lichtblick as a live connection.
+    #[arg(long, value_name = "ADDR")]
+    foxglove: Option<std::net::SocketAddr>,
+    /// With --foxglove: how long to wait for a client to subscribe (s).
+    #[arg(long, default_value_t = 60.0, value_name = "S")]
+    wait: f64,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
@@ -43,6 +52,17 @@ pub fn run(command: ReplayCommand) -> anyhow::Result<()> {
     if command.check {
         anyhow::ensure!(command.speed.is_none(), "--check re-runs the task; --speed plays it: pick one");
         return check(path, &bytes, &recording);
+    }
+    if let Some(address) = command.foxglove {
+        let speed = command.speed.unwrap_or(1.0);
+        anyhow::ensure!(speed.is_finite() && speed > 0.0, "--speed must be a positive factor, got {speed}");
+        anyhow::ensure!(
+            command.wait.is_finite() && command.wait >= 0.0,
+            "--wait must be a number of seconds, got {}",
+            command.wait
+        );
+        let report = stream(&recording, address, speed, Duration::from_secs_f64(command.wait))?;
+        return crate::output::emit(command.json, &report);
     }
     if let Some(speed) = command.speed {
         anyhow::ensure!(speed.is_finite() && speed > 0.0, "--speed must be a positive factor, got {speed}");
@@ -98,6 +118,54 @@ fn play(recording: &Recording, speed: f64) -> anyhow::Result<()> {
         outln!("{t:9.3} {} #{} {body}", m.topic, m.sequence);
     }
     Ok(())
+}
+
+/// Serves `recording` on a Foxglove WebSocket at `address`: its channels as recorded (schema
+/// name, encoding and text), then, once a client subscribes to one (within `wait`), every
+/// message at its log time / `speed`, stamped with the wall clock of its turn.
+fn stream(recording: &Recording, address: std::net::SocketAddr, speed: f64, wait: Duration) -> anyhow::Result<Value> {
+    let server = ferrobot_record::FoxgloveServer::start(address, "ferrobot replay")?;
+    eprintln!("ferrobot replay: Foxglove WebSocket on ws://{}:{}", address.ip(), server.port());
+    for channel in &recording.channels {
+        let schema = recording
+            .schemas
+            .get(&channel.schema)
+            .map(|text| (channel.schema.as_str(), channel.schema_encoding.as_str(), text.as_bytes()));
+        server.advertise_raw(&channel.topic, &channel.message_encoding, schema)?;
+    }
+    let subscribed = || recording.channels.iter().any(|c| server.wanted(&c.topic));
+    let waiting = Instant::now();
+    while !subscribed() {
+        anyhow::ensure!(
+            waiting.elapsed() < wait,
+            "no Foxglove client subscribed to the recording's channels within {:.0} s (--wait)",
+            wait.as_secs_f64()
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // A client subscribes to its channels one message after another: give it a moment.
+    std::thread::sleep(Duration::from_millis(300));
+    let start = Instant::now();
+    let wall_start_ns =
+        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos() as u64);
+    let mut sent = 0u64;
+    for m in &recording.messages {
+        let offset_ns = (m.log_time_ns as f64 / speed).round() as u64;
+        if let Some(wait) = Duration::from_nanos(offset_ns).checked_sub(start.elapsed()) {
+            std::thread::sleep(wait);
+        }
+        server.log_raw(&m.topic, &m.data, wall_start_ns + offset_ns)?;
+        sent += 1;
+    }
+    Ok(json!({
+        "foxglove_port": server.port(),
+        "messages": sent,
+        "channels": recording.channels.len(),
+        "speed": speed,
+        "duration_s": recording.duration_ns() as f64 * 1e-9,
+        "wall_s": start.elapsed().as_secs_f64(),
+        "clients": server.clients(),
+    }))
 }
 
 /// Re-runs the recorded task and compares.

@@ -246,6 +246,7 @@ fn live(
     i: usize,
     step: u64,
     scan_every: u64,
+    image_every: u64,
     step_s: f64,
     grid: &ferrobot_ros::msgs::nav_msgs::OccupancyGrid,
 ) -> anyhow::Result<()> {
@@ -277,6 +278,36 @@ fn live(
     // Foxglove has no latched topics: the map again every 2 s (and at once for a new client).
     if step == 1 || step % ((2.0 / step_s).round() as u64).max(1) == 0 {
         fox.log(&map_topic, grid, now)?;
+    }
+    // The arm's joints every step, as the node publishes them.
+    if let Some(arm) = &robot.arm {
+        let joints_topic = topic("joint_states");
+        if step == 1 {
+            fox.advertise::<ferrobot_ros::msgs::sensor_msgs::JointState>(&joints_topic)?;
+        }
+        if fox.wanted(&joints_topic) {
+            let joints = ferrobot_ros::msgs::sensor_msgs::JointState {
+                header: ferrobot_ros::msgs::std_msgs::Header::at(state.time_s, &frames.base),
+                name: vec!["shoulder_joint".into(), "elbow_joint".into(), "gripper_joint".into()],
+                position: vec![arm.joints[0], arm.joints[1], arm.gripper_width_m],
+                velocity: Vec::new(),
+                effort: Vec::new(),
+            };
+            fox.log(&joints_topic, &joints, now)?;
+        }
+    }
+    // Camera images at 5 Hz, rendered only while someone watches (a frame costs a render).
+    if robot.spec.camera.is_some() {
+        let image_topic = topic("camera/image_raw");
+        if step == 1 {
+            fox.advertise::<ferrobot_ros::msgs::sensor_msgs::Image>(&image_topic)?;
+        }
+        if step % image_every == 0
+            && fox.wanted(&image_topic)
+            && let Some(image) = ferrobot_sim::capture_camera(world, i)
+        {
+            fox.log(&image_topic, &ferrobot_ros::bridge::image_message(&image, &frames.camera), now)?;
+        }
     }
     Ok(())
 }
@@ -477,7 +508,7 @@ pub fn sim_ros(args: SimRosArgs) -> anyhow::Result<()> {
                 node.publish_joints(t, &joints, &[arm.joints[0], arm.joints[1], arm.gripper_width_m])?;
             }
             if let Some(fox) = &foxglove {
-                live(fox, &nodes[i].1, nodes[i].0.frames(), &world, i, step, scan_every, step_s, &grid)?;
+                live(fox, &nodes[i].1, nodes[i].0.frames(), &world, i, step, scan_every, image_every, step_s, &grid)?;
             }
             let mut manipulated = false;
             for command in node.take_manipulator_commands() {

@@ -64,6 +64,13 @@ pub struct ServeCommand {
     /// not recorded (--record does not apply).
     #[arg(long, value_name = "N")]
     fleet: Option<usize>,
+    /// Also stream the robot live over the Foxglove WebSocket protocol on this address (e.g.
+    /// 127.0.0.1:8765; open it in Foxglove or Lichtblick): tf, odometry, scans, the map, planned
+    /// paths, and the task layer's status, behavior-tree transitions, safety interventions and
+    /// events, as each task's recording has them. With --fleet, the world process streams
+    /// every robot.
+    #[arg(long, value_name = "ADDR")]
+    foxglove: Option<SocketAddr>,
     /// With --fleet: write each fleet process's log (stderr) into this directory.
     #[arg(long, value_name = "DIR")]
     logs: Option<PathBuf>,
@@ -103,6 +110,7 @@ pub fn run(command: ServeCommand) -> anyhow::Result<()> {
             body_limit: command.body_limit,
             read_access: ReadAccess::for_address(command.addr, command.public_read),
             recordings,
+            foxglove: command.foxglove,
             alerts: ferrobot_server::AlertThresholds::default(),
         },
     };
@@ -119,7 +127,9 @@ pub fn run(command: ServeCommand) -> anyhow::Result<()> {
             let mut options = options;
             // A fleet's tasks run on robots in other processes: there is no robot here to record.
             options.config.recordings = None;
-            let args = crate::fleet::FleetWorldArgs::new(command.world, robots, command.seed);
+            // The fleet's robots are in the world process: it streams them.
+            options.config.foxglove = None;
+            let args = crate::fleet::FleetWorldArgs::new(command.world, robots, command.seed, command.foxglove);
             let logs = command.logs;
             // Check the world here, where the error reaches the user as one line.
             args.world()?;

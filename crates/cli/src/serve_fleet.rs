@@ -16,7 +16,7 @@ use ferrobot_server::{Fleet, FleetRobotView, FleetUpdate};
 use ferrobot_sim::{SimulatedRobot, World};
 use ferrobot_task::{Session, TaskEvent, TaskReport, TaskSpec, WorldModel};
 
-use crate::fleet::{Children, FleetWorldArgs, agent_args, free_port, router_and_session, spawn, world_flags};
+use crate::fleet::{Children, FleetWorldArgs, agent_args, free_port, router_and_session, spawn, world_process_args};
 
 /// How long after an agent process exits it is started again.
 const RESTART_AFTER: Duration = Duration::from_secs(1);
@@ -58,9 +58,7 @@ impl ServeFleet {
         let radius = world.robots.first().map_or(0.105, |r| r.spec.radius_m);
         let coordinator = Coordinator::new(&context, Arc::new(Floor::new(&world, radius)), policy, &names)?;
         let mut children = Children(Vec::new());
-        let mut world_args =
-            vec!["sim".to_string(), "ros".into(), "--namespaced".into(), "--connect".into(), endpoint.clone()];
-        world_args.extend(world_flags(&args));
+        let world_args = world_process_args(&args, &endpoint);
         children.0.push(("world".into(), spawn(&world_args, logs.as_deref(), "world", false)?));
         for name in &names {
             children.0.push((name.clone(), spawn(&agent_args(&args, name, &endpoint), logs.as_deref(), name, false)?));

@@ -10,7 +10,7 @@ use ferrobot_core::robot::Robot;
 use ferrobot_sim::{EpisodeRecorder, RenderOptions, SimulatedRobot, World};
 use ferrobot_task::{
     Detector, Faults, LlmPlanner, NoObserver, Observer, RunOptions, Session, TaskEvent, TaskMetrics, TaskReport,
-    TaskSpec, read_instructions, run_bench,
+    TaskSpec, read_instructions,
 };
 use serde_json::json;
 
@@ -138,6 +138,10 @@ pub enum TaskCommand {
         /// in the JSON; off by default so the report is the same bytes for a seed).
         #[arg(long)]
         parse_timing: bool,
+        /// Record every run as MCAP into this directory (`w<world>-<n>.mcap`, as `task run
+        /// --record` records one; the report is the same with or without).
+        #[arg(long, value_name = "DIR")]
+        record: Option<PathBuf>,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
@@ -244,7 +248,7 @@ pub fn run(command: TaskCommand) -> anyhow::Result<()> {
             }
         }
         TaskCommand::Shell { world, seed, speak } => shell(load(world.as_deref(), seed)?, speak),
-        TaskCommand::Bench { instructions, worlds, seed, log, detector, parse_timing, json } => {
+        TaskCommand::Bench { instructions, worlds, seed, log, detector, parse_timing, record, json } => {
             let detector = parse_detector(&detector)?;
             anyhow::ensure!(worlds >= 1, "--worlds must be at least 1");
             let list = read_instructions(&instructions)?;
@@ -259,7 +263,15 @@ pub fn run(command: TaskCommand) -> anyhow::Result<()> {
                 let (_, world) = built.iter().find(|(k, _)| *k == s).ok_or_else(|| format!("no world {s}"))?;
                 Ok(Box::new(SimulatedRobot::new(world.clone(), 0).map_err(|e| e.to_string())?))
             };
-            let (report, tasks) = run_bench(&list, worlds, seed, detector, &make)?;
+            let recorder = match &record {
+                Some(dir) => {
+                    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+                    Some(BenchRecorder { dir: dir.clone(), detector })
+                }
+                None => None,
+            };
+            let watch = recorder.as_ref().map(|r| r as &dyn ferrobot_task::BenchWatch);
+            let (report, tasks) = ferrobot_task::run_bench_watched(&list, worlds, seed, detector, &make, watch)?;
             if let Some(path) = &log {
                 let mut text = String::new();
                 for t in &tasks {
@@ -501,4 +513,78 @@ fn espeak_available() -> bool {
         .stderr(std::process::Stdio::null())
         .status()
         .is_ok_and(|s| s.success())
+}
+
+/// `bench tasks --record DIR`: each run's MCAP recording, `DIR/w<world>-<n>.mcap` (world
+/// index, instruction number from 1). A recording that cannot be written is reported on
+/// stderr and skipped: it never changes the bench.
+struct BenchRecorder {
+    dir: PathBuf,
+    detector: ferrobot_task::Detector,
+}
+
+/// One run being recorded.
+struct BenchRecording {
+    recorder: ferrobot_record::Recorder<std::io::BufWriter<std::fs::File>>,
+    path: PathBuf,
+}
+
+impl ferrobot_task::BenchWatch for BenchRecorder {
+    fn begin(
+        &self,
+        world: usize,
+        seed: u64,
+        index: usize,
+        instruction: &ferrobot_task::Instruction,
+        robot: &dyn Robot,
+    ) -> Option<Box<dyn ferrobot_task::BenchRun>> {
+        let path = self.dir.join(format!("w{world}-{:03}.mcap", index + 1));
+        let info = ferrobot_record::RunInfo {
+            source: "bench tasks".into(),
+            world: format!("random_home_world({seed})"),
+            seed,
+            command: instruction.text.clone(),
+            time_limit_s: RunOptions::default().time_limit_s,
+            detector: serde_json::to_value(self.detector).ok()?.as_str().unwrap_or("ground_truth").to_string(),
+            ..ferrobot_record::RunInfo::default()
+        };
+        let started = std::fs::File::create(&path).map_err(anyhow::Error::from).and_then(|file| {
+            let writer = std::io::BufWriter::with_capacity(ferrobot_record::WRITE_BUFFER_BYTES, file);
+            Ok(ferrobot_record::Recorder::new(writer, &info, robot)?)
+        });
+        match started {
+            Ok(recorder) => Some(Box::new(BenchRecording { recorder, path })),
+            Err(error) => {
+                eprintln!("bench tasks: recording {}: {error:#}", path.display());
+                None
+            }
+        }
+    }
+}
+
+impl ferrobot_task::Observer for BenchRecording {
+    fn on_step(&mut self, robot: &dyn Robot) {
+        self.recorder.step(robot);
+    }
+    fn on_event(&mut self, event: &ferrobot_task::TaskEvent) {
+        self.recorder.event(event);
+    }
+    fn on_path(&mut self, path: &[[f64; 2]]) {
+        self.recorder.path(path);
+    }
+}
+
+impl ferrobot_task::BenchRun for BenchRecording {
+    fn end(self: Box<Self>, robot: &dyn Robot, report: Option<&ferrobot_task::TaskReport>) {
+        let outcome = match report {
+            Some(report) => ferrobot_record::Outcome::of(report, if report.success { "succeeded" } else { "failed" }),
+            None => ferrobot_record::Outcome { status: "not run".into(), ..ferrobot_record::Outcome::default() },
+        };
+        let done = self.recorder.finish(robot, &outcome).map_err(anyhow::Error::from).and_then(|mut writer| {
+            Ok(writer.flush()?)
+        });
+        if let Err(error) = done {
+            eprintln!("bench tasks: recording {}: {error:#}", self.path.display());
+        }
+    }
 }

@@ -112,6 +112,21 @@ impl Capabilities {
     }
 }
 
+/// A robot's joints at one instant, as ROS's `sensor_msgs/JointState` has them: names with
+/// positions (rad, or m for a prismatic joint such as a gripper's opening), velocities (rad/s
+/// or m/s) and efforts (N·m or N); the lists are as long as the names.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct JointStates {
+    /// Joint names, as the robot's URDF names them.
+    pub names: Vec<String>,
+    /// Positions.
+    pub positions: Vec<f64>,
+    /// Velocities.
+    pub velocities: Vec<f64>,
+    /// Efforts.
+    pub efforts: Vec<f64>,
+}
+
 /// A robot a task can run on.
 ///
 /// Reads take `&self`; everything that moves the robot takes `&mut self`, so a holder of
@@ -192,6 +207,16 @@ pub trait Robot: Send + std::any::Any {
     }
     /// The wrist's force/torque sensor, if it has one.
     fn force_torque(&mut self) -> Option<&mut dyn ForceTorqueSensor> {
+        None
+    }
+    /// The joints as they are now, without asking for `&mut` (recordings and live views read
+    /// them after every step); `None` for a robot without joints to show.
+    fn joint_states(&self) -> Option<JointStates> {
+        None
+    }
+    /// The wrist force/torque sensor's reading now and the frame it is in, without asking for
+    /// `&mut`; `None` for a robot without one.
+    fn wrench_reading(&self) -> Option<(crate::hardware::Wrench, &str)> {
         None
     }
     /// The fleet's traffic layer between the robot's skills and its drive, when it has one

@@ -3,12 +3,13 @@
 use std::collections::BTreeMap;
 use std::io::{Seek, Write};
 
-use ferrobot_core::hardware::LaserScan as CoreScan;
 use ferrobot_core::robot::Robot;
 use ferrobot_core::scene::Scene;
 use ferrobot_core::{Command, Pose2};
 use ferrobot_ros::Message;
-use ferrobot_ros::bridge::{Frames, RobotState, odometry_message, scan_message, scene_occupancy, tf_message};
+use ferrobot_ros::bridge::{
+    Frames, RobotState, odometry_message, scan_message, scene_occupancy, tf_message, transform_stamped,
+};
 use ferrobot_ros::msgs::geometry_msgs::PoseStamped;
 use ferrobot_ros::msgs::nav_msgs::{OccupancyGrid, Odometry, Path};
 use ferrobot_ros::msgs::std_msgs::Header;
@@ -41,6 +42,10 @@ pub mod topics {
     pub const EVENTS: &str = "/task/events";
     /// JSON: the scene's movable objects when one moves or is picked up (at most 10 Hz).
     pub const OBJECTS: &str = "/objects";
+    /// `sensor_msgs/msg/JointState` at 50 Hz, for a robot with joints (the arm world's UR5).
+    pub const JOINT_STATES: &str = "/joint_states";
+    /// `geometry_msgs/msg/WrenchStamped` at 50 Hz: the wrist force/torque sensor's reading.
+    pub const WRENCH: &str = "/wrench";
 }
 
 /// Map resolution of the `/map` channel (m per cell), as `sim ros` publishes it.
@@ -50,6 +55,8 @@ const MAP_RESOLUTION_M: f64 = 0.05;
 const SCAN_PERIOD_S: f64 = 0.1;
 /// `/objects` at most at 10 Hz too: while the robot carries something every step moves it.
 const OBJECTS_PERIOD_S: f64 = 0.1;
+/// Joint states and wrenches at 50 Hz: the arm world steps at 500 Hz.
+const JOINTS_PERIOD_S: f64 = 0.02;
 
 /// The `/objects` message: every movable object's pose, holder and bin.
 /// One object as the `/objects` channel has it (keys sorted, as `serde_json` writes a map).
@@ -286,31 +293,150 @@ impl Outcome {
     }
 }
 
-/// Channel ids, in [`topics`] order.
-struct Channels {
-    tf: u16,
-    odom: u16,
-    scan: u16,
-    map: u16,
-    plan: u16,
-    status: u16,
-    transitions: u16,
-    interventions: u16,
-    events: u16,
-    objects: u16,
+/// A channel of a task's stream, recorded or live, in [`topics`] order (the order the
+/// recording declares their schemas and channels in).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub(crate) enum Topic {
+    Tf,
+    Odom,
+    Scan,
+    Map,
+    Plan,
+    Status,
+    Transitions,
+    Interventions,
+    Events,
+    Objects,
+    JointStates,
+    Wrench,
 }
 
-/// Records one task as MCAP. Feed it every step and event (it is an [`Observer`]; [`Tee`]
-/// puts it beside another), then [`Recorder::finish`]. A write error is kept and returned by
-/// `finish`; nothing is written after it.
-pub struct Recorder<W: Write + Seek> {
-    writer: mcap::Writer<W>,
-    channels: Channels,
-    sequences: BTreeMap<u16, u32>,
+impl Topic {
+    /// Every topic, in declaration order.
+    pub(crate) const ALL: [Topic; TOPICS] = [
+        Topic::Tf,
+        Topic::Odom,
+        Topic::Scan,
+        Topic::Map,
+        Topic::Plan,
+        Topic::Status,
+        Topic::Transitions,
+        Topic::Interventions,
+        Topic::Events,
+        Topic::Objects,
+        Topic::JointStates,
+        Topic::Wrench,
+    ];
+
+    /// Whether a stream for `robot` has this topic: every robot has the first ten; joint states
+    /// and the wrench only a robot that reports them.
+    pub(crate) fn present(self, robot: &dyn Robot) -> bool {
+        match self {
+            Topic::JointStates => robot.joint_states().is_some(),
+            Topic::Wrench => robot.wrench_reading().is_some(),
+            _ => true,
+        }
+    }
+
+    /// The topic's name (see [`topics`]).
+    pub(crate) fn name(self) -> &'static str {
+        match self {
+            Topic::Tf => topics::TF,
+            Topic::Odom => topics::ODOM,
+            Topic::Scan => topics::SCAN,
+            Topic::Map => topics::MAP,
+            Topic::Plan => topics::PLAN,
+            Topic::Status => topics::STATUS,
+            Topic::Transitions => topics::TRANSITIONS,
+            Topic::Interventions => topics::INTERVENTIONS,
+            Topic::Events => topics::EVENTS,
+            Topic::Objects => topics::OBJECTS,
+            Topic::JointStates => topics::JOINT_STATES,
+            Topic::Wrench => topics::WRENCH,
+        }
+    }
+
+    /// Its messages' encoding: `cdr` for the ROS 2 messages, `json` for the task layer's.
+    pub(crate) fn message_encoding(self) -> &'static str {
+        if self < Topic::Status || self >= Topic::JointStates { "cdr" } else { "json" }
+    }
+
+    /// Its schema: name, encoding (`ros2msg` or `jsonschema`) and text.
+    pub(crate) fn schema(self) -> (&'static str, &'static str, Vec<u8>) {
+        use ferrobot_ros::msgs::{geometry_msgs, nav_msgs, sensor_msgs, tf2_msgs};
+        fn ros<M: Message>() -> (&'static str, &'static str, Vec<u8>) {
+            (M::TYPE_NAME, "ros2msg", M::definition().into_bytes())
+        }
+        let t = json!({"type": "number", "description": "simulated time (s)"});
+        let text = json!({"type": "string"});
+        let json = |name, schema: Value| (name, "jsonschema", schema.to_string().into_bytes());
+        match self {
+            Topic::Tf => ros::<tf2_msgs::TfMessage>(),
+            Topic::Odom => ros::<nav_msgs::Odometry>(),
+            Topic::Scan => ros::<sensor_msgs::LaserScan>(),
+            Topic::Map => ros::<nav_msgs::OccupancyGrid>(),
+            Topic::Plan => ros::<nav_msgs::Path>(),
+            Topic::JointStates => ros::<sensor_msgs::JointState>(),
+            Topic::Wrench => ros::<geometry_msgs::WrenchStamped>(),
+            Topic::Status => json(
+                "ferrobot.TaskStatus",
+                event_schema(&["t_s", "status"], json!({"t_s": t, "status": text, "command": text})),
+            ),
+            Topic::Transitions => json(
+                "ferrobot.Transition",
+                event_schema(&["t_s", "node", "from", "to"], json!({"t_s": t, "node": text, "from": text, "to": text})),
+            ),
+            Topic::Interventions => json(
+                "ferrobot.Intervention",
+                event_schema(&["t_s", "action", "reason"], json!({"t_s": t, "action": text, "reason": text})),
+            ),
+            Topic::Events => json(
+                "ferrobot.TaskEvent",
+                event_schema(
+                    &["t_s", "event"],
+                    json!({"t_s": t, "event": text, "kind": text, "cause": text, "message": text}),
+                ),
+            ),
+            Topic::Objects => json(
+                "ferrobot.Objects",
+                event_schema(
+                    &["t_s", "objects"],
+                    json!({"t_s": t, "objects": {"type": "array", "items": {"type": "object"}}}),
+                ),
+            ),
+        }
+    }
+}
+
+/// How many topics a stream can have.
+pub(crate) const TOPICS: usize = 12;
+
+fn event_schema(required: &[&str], properties: Value) -> Value {
+    json!({"type": "object", "required": required, "properties": properties})
+}
+
+/// Where a task's messages go: an MCAP file ([`Recorder`]) or a live Foxglove server.
+pub(crate) trait Sink {
+    /// Whether a message on `topic` would be kept now (a live channel nobody subscribes to
+    /// is not: its message need not be built).
+    fn wants(&self, topic: Topic) -> bool;
+    /// Writes one message stamped with simulated time `t_s`.
+    fn write(&mut self, topic: Topic, t_s: f64, data: &[u8]);
+}
+
+/// What a task's stream is made of, whoever keeps it: tf and odometry every step, scans at
+/// 10 Hz, the objects when they change (at most 10 Hz), events and planned paths as they
+/// come. One copy of that logic for the recording and the live stream, so what Foxglove shows
+/// live is what the recording holds.
+pub(crate) struct Feed {
     frames: Frames,
-    /// Simulated time the task started (s): log time 0.
+    /// Whether every tf also carries the LiDAR's mount (`base → laser`, fixed): a live viewer
+    /// has no `tf_static` to learn it from.
+    pub(crate) mount_laser: bool,
+    /// Simulated time of the last step (s).
+    pub(crate) last_time_s: f64,
+    /// Nothing is stamped before this (the recording's log time 0).
     start_time_s: f64,
-    last_time_s: f64,
     last_scan_stamp_s: Option<f64>,
     /// The objects' poses and holders as last seen (what `/objects` changes on).
     object_state: Vec<(Pose2, Option<usize>)>,
@@ -319,159 +445,96 @@ pub struct Recorder<W: Write + Seek> {
     last_objects_s: Option<f64>,
     /// Each object's JSON as last written.
     object_json: ObjectCache,
-    error: Option<RecordError>,
+    /// When joint states and the wrench were last written.
+    last_joints_s: Option<f64>,
 }
 
-fn ros_schema<M: Message>(writer: &mut mcap::Writer<impl Write + Seek>) -> mcap::McapResult<u16> {
-    writer.add_schema(M::TYPE_NAME, "ros2msg", M::definition().as_bytes())
-}
-
-fn json_schema(writer: &mut mcap::Writer<impl Write + Seek>, name: &str, schema: Value) -> mcap::McapResult<u16> {
-    writer.add_schema(name, "jsonschema", schema.to_string().as_bytes())
-}
-
-fn event_schema(required: &[&str], properties: Value) -> Value {
-    json!({"type": "object", "required": required, "properties": properties})
-}
-
-impl<W: Write + Seek> Recorder<W> {
-    /// Starts a recording of a task about to run on `robot`: the header, schemas, channels, the
-    /// `ferrobot` metadata, the map and a `running` status at log time 0.
-    pub fn new(writer: W, info: &RunInfo, robot: &dyn Robot) -> Result<Recorder<W>> {
-        let options = mcap::WriteOptions::new()
-            .compression(None)
-            .profile("ros2")
-            .library(concat!("ferrobot-record ", env!("CARGO_PKG_VERSION")));
-        let mut w = options.create(writer).map_err(RecordError::write)?;
-        let channels = Self::declare(&mut w).map_err(RecordError::write)?;
-        let start_time_s = robot.time_s();
-        w.write_metadata(&mcap::records::Metadata { name: "ferrobot".into(), metadata: info.metadata(start_time_s) })
-            .map_err(RecordError::write)?;
-        let mut recorder = Recorder {
-            writer: w,
-            channels,
-            sequences: BTreeMap::new(),
-            frames: Frames::with_prefix(""),
-            start_time_s,
+impl Feed {
+    /// A feed for a task starting at simulated time `start_time_s`.
+    pub(crate) fn new(frames: Frames, start_time_s: f64) -> Feed {
+        Feed {
+            frames,
+            mount_laser: false,
             last_time_s: start_time_s,
+            start_time_s,
             last_scan_stamp_s: None,
             object_state: Vec::new(),
             objects_changed: false,
             last_objects_s: None,
             object_json: Vec::new(),
-            error: None,
-        };
-        let status =
-            json!({"t_s": start_time_s, "status": "running", "command": info.command, "task_id": info.task_id});
-        recorder.write_json(recorder.channels.status, start_time_s, &status);
-        let grid = occupancy(robot.scene(), start_time_s);
-        recorder.write(recorder.channels.map, start_time_s, &grid.to_cdr());
-        recorder.objects(robot.scene(), start_time_s);
-        match recorder.error.take() {
-            Some(error) => Err(error),
-            None => Ok(recorder),
+            last_joints_s: None,
         }
     }
 
-    fn declare(w: &mut mcap::Writer<W>) -> mcap::McapResult<Channels> {
-        use ferrobot_ros::msgs::{nav_msgs, sensor_msgs, tf2_msgs};
-        let none = BTreeMap::new();
-        let tf = ros_schema::<tf2_msgs::TfMessage>(w)?;
-        let odom = ros_schema::<nav_msgs::Odometry>(w)?;
-        let scan = ros_schema::<sensor_msgs::LaserScan>(w)?;
-        let map = ros_schema::<nav_msgs::OccupancyGrid>(w)?;
-        let plan = ros_schema::<nav_msgs::Path>(w)?;
-        let t = json!({"type": "number", "description": "simulated time (s)"});
-        let text = json!({"type": "string"});
-        let status = json_schema(
-            w,
-            "ferrobot.TaskStatus",
-            event_schema(&["t_s", "status"], json!({"t_s": t, "status": text, "command": text})),
-        )?;
-        let transition = json_schema(
-            w,
-            "ferrobot.Transition",
-            event_schema(&["t_s", "node", "from", "to"], json!({"t_s": t, "node": text, "from": text, "to": text})),
-        )?;
-        let intervention = json_schema(
-            w,
-            "ferrobot.Intervention",
-            event_schema(&["t_s", "action", "reason"], json!({"t_s": t, "action": text, "reason": text})),
-        )?;
-        let event = json_schema(
-            w,
-            "ferrobot.TaskEvent",
-            event_schema(
-                &["t_s", "event"],
-                json!({"t_s": t, "event": text, "kind": text, "cause": text, "message": text}),
-            ),
-        )?;
-        let objects = json_schema(
-            w,
-            "ferrobot.Objects",
-            event_schema(
-                &["t_s", "objects"],
-                json!({"t_s": t, "objects": {"type": "array", "items": {"type": "object"}}}),
-            ),
-        )?;
-        Ok(Channels {
-            tf: w.add_channel(tf, topics::TF, "cdr", &none)?,
-            odom: w.add_channel(odom, topics::ODOM, "cdr", &none)?,
-            scan: w.add_channel(scan, topics::SCAN, "cdr", &none)?,
-            map: w.add_channel(map, topics::MAP, "cdr", &none)?,
-            plan: w.add_channel(plan, topics::PLAN, "cdr", &none)?,
-            status: w.add_channel(status, topics::STATUS, "json", &none)?,
-            transitions: w.add_channel(transition, topics::TRANSITIONS, "json", &none)?,
-            interventions: w.add_channel(intervention, topics::INTERVENTIONS, "json", &none)?,
-            events: w.add_channel(event, topics::EVENTS, "json", &none)?,
-            objects: w.add_channel(objects, topics::OBJECTS, "json", &none)?,
-        })
-    }
-
-    /// Log time of simulated time `t_s`: ns since the task started (never before it).
-    fn log_time(&self, t_s: f64) -> u64 {
-        ((t_s - self.start_time_s).max(0.0) * 1e9).round() as u64
-    }
-
-    fn write(&mut self, channel: u16, t_s: f64, data: &[u8]) {
-        if self.error.is_some() {
-            return;
-        }
-        let log_time = self.log_time(t_s);
-        let sequence = self.sequences.entry(channel).or_insert(0);
-        *sequence += 1;
-        let header =
-            mcap::records::MessageHeader { channel_id: channel, sequence: *sequence, log_time, publish_time: log_time };
-        if let Err(error) = self.writer.write_to_known_channel(&header, data) {
-            self.error = Some(RecordError::write(error));
-        }
-    }
-
-    fn write_json(&mut self, channel: u16, t_s: f64, value: &Value) {
-        self.write(channel, t_s, value.to_string().as_bytes());
-    }
-
-    /// Records the robot after a step: tf and odometry always, the scan when there is a new
-    /// one, the objects when they changed.
-    pub fn step(&mut self, robot: &dyn Robot) {
+    /// The robot after a step: tf and odometry always, the scan when there is a new one, the
+    /// objects when they changed.
+    pub(crate) fn step(&mut self, sink: &mut impl Sink, robot: &dyn Robot) {
         let t = robot.time_s();
         self.last_time_s = t;
-        let pose = robot.pose();
-        let (odom, tf) = self.state_messages(t, pose, robot.velocity());
-        self.write(self.channels.tf, t, &tf.to_cdr());
-        self.write(self.channels.odom, t, &odom.to_cdr());
+        if sink.wants(Topic::Tf) || sink.wants(Topic::Odom) {
+            let pose = robot.pose();
+            let (odom, mut tf) = self.state_messages(t, pose, robot.velocity());
+            if self.mount_laser {
+                tf.transforms.push(transform_stamped(t, &self.frames.base, &self.frames.laser, Pose2::default()));
+            }
+            if sink.wants(Topic::Tf) {
+                sink.write(Topic::Tf, t, &tf.to_cdr());
+            }
+            if sink.wants(Topic::Odom) {
+                sink.write(Topic::Odom, t, &odom.to_cdr());
+            }
+        }
         // Half a step of slack: stamps are sums of steps, not exact multiples of the period.
         let due = |last: f64, stamp: f64| stamp - last >= SCAN_PERIOD_S - 0.5 * robot.step_s();
         // A scan is never stamped after the robot's clock: when the clock is not due, no scan
         // is, and the scan (a copy of every range) need not be asked for.
-        if self.last_scan_stamp_s.is_none_or(|last| due(last, t))
+        if sink.wants(Topic::Scan)
+            && self.last_scan_stamp_s.is_none_or(|last| due(last, t))
             && let Some(scan) = robot.last_scan()
             && self.last_scan_stamp_s.is_none_or(|last| due(last, scan.stamp_s))
         {
             self.last_scan_stamp_s = Some(scan.stamp_s);
-            self.scan(&scan, SCAN_PERIOD_S.max(robot.step_s()));
+            let message = scan_message(&scan, &self.frames.laser, SCAN_PERIOD_S.max(robot.step_s()));
+            sink.write(Topic::Scan, scan.stamp_s.max(self.start_time_s), &message.to_cdr());
         }
-        self.objects(robot.scene(), t);
+        self.objects(sink, robot.scene(), t);
+        self.joints(sink, robot, t);
+    }
+
+    /// Joint states and the wrist wrench at 50 Hz, for a robot that reports them.
+    fn joints(&mut self, sink: &mut impl Sink, robot: &dyn Robot, t: f64) {
+        if self.last_joints_s.is_some_and(|last| t - last < JOINTS_PERIOD_S - 0.5 * robot.step_s()) {
+            return;
+        }
+        let mut wrote = false;
+        if sink.wants(Topic::JointStates)
+            && let Some(joints) = robot.joint_states()
+        {
+            let message = ferrobot_ros::msgs::sensor_msgs::JointState {
+                header: Header::at(t, ""),
+                name: joints.names,
+                position: joints.positions,
+                velocity: joints.velocities,
+                effort: joints.efforts,
+            };
+            sink.write(Topic::JointStates, t, &message.to_cdr());
+            wrote = true;
+        }
+        if sink.wants(Topic::Wrench)
+            && let Some((wrench, frame)) = robot.wrench_reading()
+        {
+            use ferrobot_ros::msgs::geometry_msgs::{Vector3, Wrench, WrenchStamped};
+            let v = |a: [f64; 3]| Vector3 { x: a[0], y: a[1], z: a[2] };
+            let message = WrenchStamped {
+                header: Header::at(t, frame),
+                wrench: Wrench { force: v(wrench.force_n), torque: v(wrench.torque_nm) },
+            };
+            sink.write(Topic::Wrench, t, &message.to_cdr());
+            wrote = true;
+        }
+        if wrote {
+            self.last_joints_s = Some(t);
+        }
     }
 
     /// Odometry and tf as `sim ros` publishes them. The robot seam gives the true pose only,
@@ -481,15 +544,10 @@ impl<W: Write + Seek> Recorder<W> {
         (odometry_message(&state, &self.frames), tf_message(&state, &self.frames))
     }
 
-    fn scan(&mut self, scan: &CoreScan, scan_time_s: f64) {
-        let message = scan_message(scan, &self.frames.laser, scan_time_s);
-        self.write(self.channels.scan, scan.stamp_s.max(self.start_time_s), &message.to_cdr());
-    }
-
-    /// Records the objects when one moved or changed hands, at most at 10 Hz: a change waits for
-    /// its turn (and [`Recorder::finish`] writes one still waiting). Comparing poses first keeps
+    /// The objects when one moved or changed hands, at most at 10 Hz: a change waits for its
+    /// turn (and [`Feed::flush_objects`] writes one still waiting). Comparing poses first keeps
     /// the JSON, which asks the scene for each object's bin, off the steps where nothing moved.
-    fn objects(&mut self, scene: &dyn Scene, t: f64) {
+    pub(crate) fn objects(&mut self, sink: &mut impl Sink, scene: &dyn Scene, t: f64) {
         let objects = scene.objects();
         let unchanged = objects.len() == self.object_state.len()
             && objects.iter().zip(&self.object_state).all(|(o, (pose, held))| o.pose == *pose && o.held_by == *held);
@@ -498,29 +556,51 @@ impl<W: Write + Seek> Recorder<W> {
             self.objects_changed = true;
         }
         let due = self.last_objects_s.is_none_or(|last| t - last >= OBJECTS_PERIOD_S - 1e-9);
-        if self.objects_changed && due {
+        if self.objects_changed && due && sink.wants(Topic::Objects) {
             let text = objects_json(scene, t, &mut self.object_json);
-            self.write(self.channels.objects, t, text.as_bytes());
+            sink.write(Topic::Objects, t, text.as_bytes());
             self.objects_changed = false;
             self.last_objects_s = Some(t);
         }
     }
 
-    /// Records a task event on its channel.
-    pub fn event(&mut self, event: &TaskEvent) {
-        let (channel, t) = match event {
-            TaskEvent::Transition { t_s, .. } => (self.channels.transitions, *t_s),
-            TaskEvent::Intervention { t_s, .. } => (self.channels.interventions, *t_s),
-            TaskEvent::Recovery { t_s, .. } | TaskEvent::Log { t_s, .. } => (self.channels.events, *t_s),
-        };
-        match serde_json::to_value(event) {
-            Ok(value) => self.write_json(channel, t, &value),
-            Err(e) => self.error = Some(RecordError::Write { reason: format!("an event as JSON: {e}") }),
+    /// Writes the objects now when a change is still waiting for its turn.
+    pub(crate) fn flush_objects(&mut self, sink: &mut impl Sink, scene: &dyn Scene) {
+        if self.objects_changed && sink.wants(Topic::Objects) {
+            let text = objects_json(scene, self.last_time_s, &mut self.object_json);
+            sink.write(Topic::Objects, self.last_time_s, text.as_bytes());
+            self.objects_changed = false;
         }
     }
 
-    /// Records a planned path (world frame, m), stamped with the last step's time.
-    pub fn path(&mut self, path: &[[f64; 2]]) {
+    /// Writes the objects now, changed or not (a live client that just subscribed needs them).
+    pub(crate) fn all_objects(&mut self, sink: &mut impl Sink, scene: &dyn Scene, t: f64) {
+        self.objects_changed = true;
+        self.last_objects_s = None;
+        self.objects(sink, scene, t);
+    }
+
+    /// A task event on its channel.
+    pub(crate) fn event(&mut self, sink: &mut impl Sink, event: &TaskEvent) -> Result<()> {
+        let (topic, t) = match event {
+            TaskEvent::Transition { t_s, .. } => (Topic::Transitions, *t_s),
+            TaskEvent::Intervention { t_s, .. } => (Topic::Interventions, *t_s),
+            TaskEvent::Recovery { t_s, .. } | TaskEvent::Log { t_s, .. } => (Topic::Events, *t_s),
+        };
+        if !sink.wants(topic) {
+            return Ok(());
+        }
+        let value = serde_json::to_value(event)
+            .map_err(|e| RecordError::Write { reason: format!("an event as JSON: {e}") })?;
+        sink.write(topic, t, value.to_string().as_bytes());
+        Ok(())
+    }
+
+    /// A planned path (world frame, m), stamped with the last step's time.
+    pub(crate) fn path(&mut self, sink: &mut impl Sink, path: &[[f64; 2]]) {
+        if !sink.wants(Topic::Plan) {
+            return;
+        }
         let t = self.last_time_s;
         let header = Header::at(t, &self.frames.map);
         let poses = path
@@ -540,24 +620,145 @@ impl<W: Write + Seek> Recorder<W> {
             })
             .collect();
         let message = Path { header, poses };
-        self.write(self.channels.plan, t, &message.to_cdr());
+        sink.write(Topic::Plan, t, &message.to_cdr());
+    }
+
+    /// The map of `scene`'s statics (drawn once per world), stamped `t_s`.
+    pub(crate) fn map(&mut self, sink: &mut impl Sink, scene: &dyn Scene, t_s: f64) {
+        if sink.wants(Topic::Map) {
+            let grid = occupancy(scene, t_s);
+            sink.write(Topic::Map, t_s, &grid.to_cdr());
+        }
+    }
+}
+
+/// The MCAP side of a recording: channel ids, sequence numbers, the first write error.
+struct McapSink<W: Write + Seek> {
+    writer: mcap::Writer<W>,
+    /// Channel ids, in [`Topic::ALL`] order (`None`: the robot has no such topic).
+    channels: [Option<u16>; TOPICS],
+    sequences: [u32; TOPICS],
+    /// Simulated time the task started (s): log time 0.
+    start_time_s: f64,
+    error: Option<RecordError>,
+}
+
+impl<W: Write + Seek> McapSink<W> {
+    /// Declares every schema, then every channel, in [`Topic::ALL`] order: the topics `robot`
+    /// has (a mobile robot's recording is the ten it always had).
+    fn declare(w: &mut mcap::Writer<W>, robot: &dyn Robot) -> mcap::McapResult<[Option<u16>; TOPICS]> {
+        let none = BTreeMap::new();
+        let mut schemas = [None; TOPICS];
+        for (i, topic) in Topic::ALL.iter().enumerate() {
+            if topic.present(robot) {
+                let (name, encoding, data) = topic.schema();
+                schemas[i] = Some(w.add_schema(name, encoding, &data)?);
+            }
+        }
+        let mut channels = [None; TOPICS];
+        for (i, topic) in Topic::ALL.iter().enumerate() {
+            if let Some(schema) = schemas[i] {
+                channels[i] = Some(w.add_channel(schema, topic.name(), topic.message_encoding(), &none)?);
+            }
+        }
+        Ok(channels)
+    }
+
+    /// Log time of simulated time `t_s`: ns since the task started (never before it).
+    fn log_time(&self, t_s: f64) -> u64 {
+        ((t_s - self.start_time_s).max(0.0) * 1e9).round() as u64
+    }
+}
+
+impl<W: Write + Seek> Sink for McapSink<W> {
+    fn wants(&self, topic: Topic) -> bool {
+        // Everything the robot has is recorded until the first write error; after it nothing is.
+        self.error.is_none() && self.channels[topic as usize].is_some()
+    }
+
+    fn write(&mut self, topic: Topic, t_s: f64, data: &[u8]) {
+        let i = topic as usize;
+        let Some(channel_id) = self.channels[i].filter(|_| self.error.is_none()) else { return };
+        let log_time = self.log_time(t_s);
+        self.sequences[i] += 1;
+        let header = mcap::records::MessageHeader {
+            channel_id,
+            sequence: self.sequences[i],
+            log_time,
+            publish_time: log_time,
+        };
+        if let Err(error) = self.writer.write_to_known_channel(&header, data) {
+            self.error = Some(RecordError::write(error));
+        }
+    }
+}
+
+/// Records one task as MCAP. Feed it every step and event (it is an [`Observer`]; [`Tee`]
+/// puts it beside another), then [`Recorder::finish`]. A write error is kept and returned by
+/// `finish`; nothing is written after it.
+pub struct Recorder<W: Write + Seek> {
+    sink: McapSink<W>,
+    feed: Feed,
+}
+
+impl<W: Write + Seek> Recorder<W> {
+    /// Starts a recording of a task about to run on `robot`: the header, schemas, channels, the
+    /// `ferrobot` metadata, the map and a `running` status at log time 0.
+    pub fn new(writer: W, info: &RunInfo, robot: &dyn Robot) -> Result<Recorder<W>> {
+        let options = mcap::WriteOptions::new()
+            .compression(None)
+            .profile("ros2")
+            .library(concat!("ferrobot-record ", env!("CARGO_PKG_VERSION")));
+        let mut w = options.create(writer).map_err(RecordError::write)?;
+        let channels = McapSink::declare(&mut w, robot).map_err(RecordError::write)?;
+        let start_time_s = robot.time_s();
+        w.write_metadata(&mcap::records::Metadata { name: "ferrobot".into(), metadata: info.metadata(start_time_s) })
+            .map_err(RecordError::write)?;
+        let mut sink = McapSink { writer: w, channels, sequences: [0; TOPICS], start_time_s, error: None };
+        let mut feed = Feed::new(Frames::with_prefix(""), start_time_s);
+        let status =
+            json!({"t_s": start_time_s, "status": "running", "command": info.command, "task_id": info.task_id});
+        sink.write(Topic::Status, start_time_s, status.to_string().as_bytes());
+        feed.map(&mut sink, robot.scene(), start_time_s);
+        feed.objects(&mut sink, robot.scene(), start_time_s);
+        match sink.error.take() {
+            Some(error) => Err(error),
+            None => Ok(Recorder { sink, feed }),
+        }
+    }
+
+    /// Records the robot after a step: tf and odometry always, the scan when there is a new
+    /// one, the objects when they changed.
+    pub fn step(&mut self, robot: &dyn Robot) {
+        self.feed.step(&mut self.sink, robot);
+    }
+
+    /// Records a task event on its channel.
+    pub fn event(&mut self, event: &TaskEvent) {
+        if let Err(error) = self.feed.event(&mut self.sink, event)
+            && self.sink.error.is_none()
+        {
+            self.sink.error = Some(error);
+        }
+    }
+
+    /// Records a planned path (world frame, m), stamped with the last step's time.
+    pub fn path(&mut self, path: &[[f64; 2]]) {
+        self.feed.path(&mut self.sink, path);
     }
 
     /// Ends the recording of a task that ran on `robot`: the objects as they ended (when a
     /// change is still waiting), the final status, the `ferrobot.outcome` metadata, the summary.
     /// Returns the writer, or the first error met while recording.
     pub fn finish(mut self, robot: &dyn Robot, outcome: &Outcome) -> Result<W> {
-        let t = self.last_time_s;
-        if self.objects_changed {
-            let text = objects_json(robot.scene(), t, &mut self.object_json);
-            self.write(self.channels.objects, t, text.as_bytes());
-        }
+        let t = self.feed.last_time_s;
+        self.feed.flush_objects(&mut self.sink, robot.scene());
         let mut status = serde_json::to_value(outcome).unwrap_or(Value::Null);
         if let Value::Object(map) = &mut status {
             map.insert("t_s".into(), json!(t));
         }
-        self.write_json(self.channels.status, t, &status);
-        if let Some(error) = self.error.take() {
+        self.sink.write(Topic::Status, t, status.to_string().as_bytes());
+        if let Some(error) = self.sink.error.take() {
             return Err(error);
         }
         let mut metadata = BTreeMap::new();
@@ -572,16 +773,17 @@ impl<W: Write + Seek> Recorder<W> {
                 metadata.insert(key, text);
             }
         }
-        self.writer
+        let mut writer = self.sink.writer;
+        writer
             .write_metadata(&mcap::records::Metadata { name: "ferrobot.outcome".into(), metadata })
             .map_err(RecordError::write)?;
-        self.writer.finish().map_err(RecordError::write)?;
-        Ok(self.writer.into_inner())
+        writer.finish().map_err(RecordError::write)?;
+        Ok(writer.into_inner())
     }
 
     /// The first write error, if one happened (recording stopped there).
     pub fn error(&self) -> Option<&RecordError> {
-        self.error.as_ref()
+        self.sink.error.as_ref()
     }
 }
 

@@ -180,3 +180,50 @@ fn python_mcap_decodes_every_message_of_a_pick_and_place_and_agrees_with_the_rep
     assert_eq!(summary["status"], "succeeded");
     assert_eq!(summary["red_ball_bin"], "red_bin");
 }
+
+#[test]
+fn an_arm_task_records_its_joint_states_and_the_wrist_wrench_at_50_hz() {
+    use ferrobot_ros::msgs::geometry_msgs::WrenchStamped;
+    use ferrobot_ros::msgs::sensor_msgs::JointState;
+    let robot = ferrobot_sim3d::ArmRobot::bookshelf(7).expect("the bundled arm world loads");
+    let mut session = Session::new(Box::new(robot));
+    let command = "pick up the red book";
+    let spec = session.parse(command).expect("the command is understood");
+    let info = RunInfo { source: "task run".into(), command: command.into(), ..RunInfo::default() };
+    let mut recorder = Recorder::new(Cursor::new(Vec::new()), &info, session.robot()).expect("recording starts");
+    let report = session.run(command, &spec, &RunOptions::default(), &mut recorder);
+    assert!(report.success, "the pick succeeds: {:?}", report.failure_reason);
+    let bytes = recorder.finish(session.robot(), &Outcome::of(&report, "succeeded")).expect("finishes").into_inner();
+    let recording = read_recording(&bytes).expect("reads back");
+    let topics: Vec<&str> = recording.channels.iter().map(|c| c.topic.as_str()).collect();
+    assert_eq!(&topics[10..], [topics::JOINT_STATES, topics::WRENCH], "the arm's channels follow the ten");
+    let joints: Vec<JointState> =
+        recording.on(topics::JOINT_STATES).map(|m| JointState::from_cdr(&m.data).expect("decodes")).collect();
+    let names: Vec<&str> = joints[0].name.iter().map(String::as_str).collect();
+    assert_eq!(
+        names,
+        [
+            "shoulder_pan_joint",
+            "shoulder_lift_joint",
+            "elbow_joint",
+            "wrist_1_joint",
+            "wrist_2_joint",
+            "wrist_3_joint",
+            "gripper_joint"
+        ]
+    );
+    assert!(joints.iter().all(|j| j.position.len() == 7 && j.velocity.len() == 7 && j.effort.len() == 7));
+    // 50 Hz over the task's simulated time.
+    let expected = report.sim_time_s / 0.02;
+    assert!((joints.len() as f64 - expected).abs() <= 2.0, "{} joint states for {:.2} s", joints.len(), report.sim_time_s);
+    // The arm moved: the shoulder pan changed over the pick.
+    let pan: Vec<f64> = joints.iter().map(|j| j.position[0]).collect();
+    assert!(pan.iter().cloned().fold(f64::MIN, f64::max) - pan.iter().cloned().fold(f64::MAX, f64::min) > 0.05);
+    let wrenches: Vec<WrenchStamped> =
+        recording.on(topics::WRENCH).map(|m| WrenchStamped::from_cdr(&m.data).expect("decodes")).collect();
+    assert_eq!(wrenches.len(), joints.len());
+    assert_eq!(wrenches[0].header.frame_id, "tool0");
+    // Holding the book at the end: the sensor feels more than the gripper's own weight at the start.
+    let norm = |w: &WrenchStamped| (w.wrench.force.x.powi(2) + w.wrench.force.y.powi(2) + w.wrench.force.z.powi(2)).sqrt();
+    assert!(norm(wrenches.last().expect("a wrench")) > norm(&wrenches[0]) + 0.5, "the book's weight shows");
+}

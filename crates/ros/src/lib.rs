@@ -26,6 +26,8 @@ pub mod cdr;
 mod error;
 #[cfg(feature = "foxglove")]
 mod foxglove;
+#[cfg(feature = "foxglove")]
+mod foxglove_shim;
 #[cfg(feature = "zenoh")]
 pub mod manipulator;
 pub mod message;

@@ -21,6 +21,9 @@ pub struct ServerConfig {
     pub read_access: ReadAccess,
     /// Where each task's MCAP recording goes; `None` records nothing.
     pub recordings: Option<crate::recording::RecordingConfig>,
+    /// Where to serve a live Foxglove WebSocket stream of the robot (tf, odometry, scans, the
+    /// map, planned paths and the task layer's events; port 0 picks a free one); `None`: off.
+    pub foxglove: Option<std::net::SocketAddr>,
     /// Where the server's own alerts fire (the dashboard's and the WebSocket's `alerts` frames).
     pub alerts: crate::alerts::AlertThresholds,
 }
@@ -56,6 +59,7 @@ impl Default for ServerConfig {
             body_limit: 64 * 1024,
             read_access: ReadAccess::Token,
             recordings: None,
+            foxglove: None,
             alerts: crate::alerts::AlertThresholds::default(),
         }
     }

@@ -109,6 +109,12 @@ impl Server {
                 }
             },
         };
+        let foxglove = match config.foxglove {
+            Some(address) => Some(Arc::new(ferrobot_record::FoxgloveServer::start(address, "ferrobot serve").map_err(
+                |e| ServerError::Io { address: format!("--foxglove {address}"), message: e.to_string() },
+            )?)),
+            None => None,
+        };
         let (interrupted, requeued) = db.recover_interrupted(config.on_interrupt).await?;
         let (wake_tx, wake_rx) = channel();
         let (frames, _) = broadcast::channel(256);
@@ -121,6 +127,7 @@ impl Server {
             read_access: config.read_access,
             on_interrupt: config.on_interrupt,
             recordings: config.recordings,
+            foxglove,
             alert_thresholds: config.alerts,
             running_tasks: Mutex::new(BTreeSet::new()),
             parser,
@@ -171,6 +178,11 @@ impl Server {
     /// The bearer token POSTs need.
     pub fn token(&self) -> &str {
         &self.shared.token
+    }
+
+    /// The port of the live Foxglove stream, when the server serves one.
+    pub fn foxglove_port(&self) -> Option<u16> {
+        self.shared.foxglove.as_ref().map(|f| f.port())
     }
 
     /// Whether this start generated (and stored) the token.

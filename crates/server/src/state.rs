@@ -43,6 +43,8 @@ pub(crate) struct Shared {
     pub(crate) cors_origin: Option<String>,
     pub(crate) read_access: ReadAccess,
     pub(crate) on_interrupt: InterruptPolicy,
+    /// The live Foxglove stream's server (`None`: off).
+    pub(crate) foxglove: Option<Arc<ferrobot_record::FoxgloveServer>>,
     /// Where task recordings go (`None`: off).
     pub(crate) recordings: Option<crate::recording::RecordingConfig>,
     /// Where the server's own alerts fire.

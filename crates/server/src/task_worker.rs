@@ -33,9 +33,25 @@ struct Publisher {
     path: Vec<[f64; 2]>,
     /// The robot's name: the `robot` label of its metrics.
     robot_name: String,
+    /// The live Foxglove stream, when the server serves one.
+    live: Option<ferrobot_record::LiveStream>,
 }
 
 impl Publisher {
+    /// Streams a step (a task's or an idle one) to Foxglove.
+    fn stream_step(&mut self, robot: &dyn Robot) {
+        if let Some(live) = self.live.as_mut() {
+            live.step(robot);
+        }
+    }
+
+    /// Puts a task's status on Foxglove's `/task/status`.
+    fn stream_status(&mut self, status: serde_json::Value) {
+        if let Some(live) = self.live.as_mut() {
+            live.status(&status);
+        }
+    }
+
     fn count_step(&mut self, robot: &dyn Robot) {
         if let Some(scan) = robot.last_scan() {
             self.shared.metrics.sensor_frame(&self.robot_name, scan.stamp_s);
@@ -96,6 +112,7 @@ impl Observer for Watch<'_> {
         if let Some(recorder) = self.recorder.as_deref_mut() {
             recorder.step(robot);
         }
+        self.publisher.stream_step(robot);
         self.publisher.count_step(robot);
         let (wall_start, sim_start) = *self.start.get_or_insert((Instant::now(), robot.time_s()));
         // Sleep until wall time catches up with simulated time / speed; never sleep off a debt
@@ -112,6 +129,9 @@ impl Observer for Watch<'_> {
         if let Some(recorder) = self.recorder.as_deref_mut() {
             recorder.event(event);
         }
+        if let Some(live) = self.publisher.live.as_mut() {
+            live.event(event);
+        }
         let shared = &self.publisher.shared;
         if let TaskEvent::Intervention { action, .. } = event {
             shared.metrics.intervention(&self.publisher.robot_name, action);
@@ -125,6 +145,9 @@ impl Observer for Watch<'_> {
     fn on_path(&mut self, path: &[[f64; 2]]) {
         if let Some(recorder) = self.recorder.as_deref_mut() {
             recorder.path(path);
+        }
+        if let Some(live) = self.publisher.live.as_mut() {
+            live.path(path);
         }
         self.publisher.path = path.to_vec();
     }
@@ -179,6 +202,11 @@ pub(crate) fn spawn(
             last_objects: None,
             path: Vec::new(),
             robot_name: executor.robot().name().to_owned(),
+            live: shared.foxglove.as_ref().and_then(|server| {
+                ferrobot_record::LiveStream::new(server.clone(), "/", executor.robot())
+                    .map_err(|e| eprintln!("ferrobot-server: the Foxglove stream: {e}"))
+                    .ok()
+            }),
         };
         // The e-stop latch is the session's: the API presses it through this clone.
         let _ = shared.estop_slot.set(estop);
@@ -209,6 +237,7 @@ fn run_loop(
                 if let Err(error) = executor.step_idle() {
                     eprintln!("ferrobot-server: worker: idle step: {error}");
                 }
+                publisher.stream_step(executor.robot());
                 publisher.count_step(executor.robot());
                 publisher.publish(executor.robot(), false);
                 match wake.recv_timeout(IDLE_INTERVAL) {
@@ -232,6 +261,7 @@ fn run_task(
     runtime: &tokio::runtime::Handle,
 ) {
     shared.task_changed(&task);
+    publisher.stream_status(json!({"status": "running", "command": task.command, "task_id": task.id}));
     let outcome = match stored_spec(&task) {
         Ok(spec) => {
             let config = shared.recordings.as_ref();
@@ -284,6 +314,13 @@ fn run_task(
             report: "null".to_owned(),
         },
     };
+    publisher.stream_status(json!({
+        "status": outcome.status.as_str(),
+        "command": task.command,
+        "task_id": task.id,
+        "failure_reason": outcome.failure_reason,
+        "sim_time_s": outcome.sim_time_s,
+    }));
     let _ = shared.cancel_requested.compare_exchange(task.id, 0, Ordering::SeqCst, Ordering::SeqCst);
     // The world view and the parser's model first: whoever sees the task finished must also see
     // the world it left behind.

@@ -21,7 +21,7 @@ use ferrobot_core::hardware::{
     Camera as CameraDevice, CameraKind, CameraSpec, ColorImage, Command, ForceTorqueSensor, Manipulator,
     ManipulatorSpec, Wrench,
 };
-use ferrobot_core::robot::{Capabilities, Capability, Robot};
+use ferrobot_core::robot::{Capabilities, Capability, JointStates, Robot};
 use ferrobot_core::scene::{Bin, Object, Obstacle, RobotView, Scene, SceneData};
 use ferrobot_core::shape::{Shape, Vec2};
 use nalgebra::Vector3;
@@ -223,6 +223,23 @@ impl Robot for ArmRobot {
     }
     fn force_torque(&mut self) -> Option<&mut dyn ForceTorqueSensor> {
         Some(self)
+    }
+    /// The arm's six joints (the URDF's names), then the gripper's opening as one prismatic
+    /// `gripper_joint` (m; its effort the mean of the two pads' squeeze, N).
+    fn joint_states(&self) -> Option<JointStates> {
+        let mut names: Vec<String> = self.world.chain().joint_names().iter().map(|n| n.to_string()).collect();
+        let mut positions = self.world.joint_positions().to_vec();
+        let mut velocities = self.world.joint_velocities().to_vec();
+        let mut efforts = self.world.joint_torques().to_vec();
+        names.push("gripper_joint".into());
+        positions.push(self.world.finger_opening_m());
+        velocities.push(0.0);
+        let pads = self.world.pad_forces_n();
+        efforts.push(0.5 * (pads[0] + pads[1]));
+        Some(JointStates { names, positions, velocities, efforts })
+    }
+    fn wrench_reading(&self) -> Option<(Wrench, &str)> {
+        Some((self.world.wrist_wrench(), "tool0"))
     }
 }
 

@@ -16,7 +16,7 @@ use std::collections::BTreeMap;
 use crate::error::{Result, TaskError};
 use crate::goal::{Goal, Outcome, Start, Verdict, judge_run};
 use crate::metrics::{TaskMetrics, aggregate};
-use crate::report::NoObserver;
+use crate::report::{NoObserver, Observer, TaskReport};
 use crate::run_state::{Detector, RunOptions};
 use crate::session::Session;
 use crate::spec::ClarificationKind;
@@ -24,6 +24,27 @@ use crate::spec::ClarificationKind;
 /// Builds the robot of bench world `seed` in its starting state: called once per world to check
 /// it, then once per instruction, so that every instruction starts from the same state.
 pub type RobotFactory<'a> = dyn Fn(u64) -> std::result::Result<Box<dyn Robot>, String> + Sync + 'a;
+
+/// Watches every run of a bench, e.g. to record each one (`ferrobot bench tasks --record DIR`):
+/// shared by the worlds' threads, it hands out one observer per run.
+pub trait BenchWatch: Sync {
+    /// An observer for instruction `index` of the list in bench world `world` (seed `seed`),
+    /// about to run on `robot` in its starting state; `None` watches nothing.
+    fn begin(
+        &self,
+        world: usize,
+        seed: u64,
+        index: usize,
+        instruction: &Instruction,
+        robot: &dyn Robot,
+    ) -> Option<Box<dyn BenchRun>>;
+}
+
+/// One watched run of a bench: an [`Observer`] of everything the run does, told when it ends.
+pub trait BenchRun: Observer {
+    /// The run ended on `robot`, with its report when the instruction was understood and ran.
+    fn end(self: Box<Self>, robot: &dyn Robot, report: Option<&TaskReport>);
+}
 
 /// One benchmark instruction: the text, and optionally what it is meant to achieve.
 #[derive(Clone, Debug, PartialEq)]
@@ -177,19 +198,34 @@ fn clarification_outcome(kind: ClarificationKind) -> Outcome {
     }
 }
 
-/// Runs one instruction on a fresh robot and judges it.
-fn run_one(instruction: &Instruction, k: usize, robot: Box<dyn Robot>, options: &RunOptions) -> TaskMetrics {
+/// Runs one instruction on a fresh robot and judges it; `watch` sees the run (the confirming
+/// "yes" too) and is told its end.
+fn run_one(
+    instruction: &Instruction,
+    k: usize,
+    robot: Box<dyn Robot>,
+    options: &RunOptions,
+    mut watch: Option<Box<dyn BenchRun>>,
+) -> TaskMetrics {
     let start = Start::of(robot.as_ref());
     let mut session = Session::new(robot);
     let text = &instruction.text;
     // The bench plays a person who says "yes" to a yes/no offer ("Did you mean …?").
     let mut confirmed = false;
-    let mut answer = session.execute(text, options, &mut NoObserver);
+    let mut none = NoObserver;
+    let observer: &mut dyn Observer = match watch.as_deref_mut() {
+        Some(run) => run,
+        None => &mut none,
+    };
+    let mut answer = session.execute(text, options, &mut *observer);
     if let Err(c) = &answer
         && c.kind == ClarificationKind::Confirm
     {
         confirmed = true;
-        answer = session.execute("yes", options, &mut NoObserver);
+        answer = session.execute("yes", options, observer);
+    }
+    if let Some(run) = watch {
+        run.end(session.robot(), answer.as_ref().ok());
     }
     let mut metrics = match answer {
         Ok(report) => {
@@ -226,6 +262,19 @@ pub fn run_bench(
     detector: Detector,
     make_robot: &RobotFactory<'_>,
 ) -> Result<(BenchReport, Vec<TaskMetrics>)> {
+    run_bench_watched(instructions, worlds, seed, detector, make_robot, None)
+}
+
+/// [`run_bench`] with every run watched by `watch` (recorded, say). What it watches does not
+/// change the runs: the report is the same.
+pub fn run_bench_watched(
+    instructions: &[Instruction],
+    worlds: usize,
+    seed: u64,
+    detector: Detector,
+    make_robot: &RobotFactory<'_>,
+    watch: Option<&dyn BenchWatch>,
+) -> Result<(BenchReport, Vec<TaskMetrics>)> {
     let seeds: Vec<u64> = (0..worlds).map(|k| seed.wrapping_add(k as u64)).collect();
     for &s in &seeds {
         make_robot(s).map_err(|message| TaskError::BenchWorld { seed: s, message })?;
@@ -237,8 +286,12 @@ pub fn run_bench(
         .map(|(k, &world_seed)| {
             instructions
                 .iter()
-                .map(|instruction| match make_robot(world_seed) {
-                    Ok(robot) => run_one(instruction, k, robot, &options),
+                .enumerate()
+                .map(|(i, instruction)| match make_robot(world_seed) {
+                    Ok(robot) => {
+                        let run = watch.and_then(|w| w.begin(k, world_seed, i, instruction, robot.as_ref()));
+                        run_one(instruction, k, robot, &options, run)
+                    }
                     Err(e) => TaskMetrics::parse_failure(&instruction.text, k, &e),
                 })
                 .collect()

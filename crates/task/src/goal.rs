@@ -502,9 +502,12 @@ fn condition(text: &str) -> Result<Condition, String> {
             Ok(Condition::In(object(args[0])?, bin.trim().to_string()))
         }
         "on" => {
-            // A point argument has its own comma: on(red ball, (2, 1)).
-            let (o, p) = inner.split_once(',').ok_or_else(|| format!("`{text}`: on() takes 2 arguments"))?;
-            Ok(Condition::On(object(o.trim())?, place(p.trim())?))
+            // A point has its own comma, in either argument: on(red ball, (2, 1)),
+            // on(ball nearest (2, 1), home); `args` splits outside parentheses only.
+            if args.len() != 2 {
+                return Err(format!("`{text}`: on() takes 2 arguments"));
+            }
+            Ok(Condition::On(object(args[0])?, place(args[1])?))
         }
         "at" => Ok(Condition::At(place(inner.trim())?)),
         "holding" => {

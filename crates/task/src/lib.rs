@@ -68,7 +68,8 @@ mod world_model;
 // (module list: add `mod <name>;` above this line)
 
 pub use bench::{
-    BenchReport, Instruction, KindReport, Miss, RobotFactory, parse_instructions, read_instructions, run_bench,
+    BenchReport, BenchRun, BenchWatch, Instruction, KindReport, Miss, RobotFactory, parse_instructions,
+    read_instructions, run_bench, run_bench_watched,
 };
 pub use error::{Result, TaskError};
 pub use exec::run_plan;

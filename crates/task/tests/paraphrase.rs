@@ -79,6 +79,10 @@ fn goals_parse_and_wrong_goals_say_what_and_where() {
     ] {
         assert_eq!(goal.parse::<Goal>().expect_err(goal), message);
     }
+    // A point inside either argument keeps its comma.
+    for goal in ["on(red ball, (2, 1))", "on(red object nearest (2.5, 3), home)"] {
+        assert_eq!(goal.parse::<Goal>().expect(goal).to_string(), goal);
+    }
 }
 
 /// The judge tells a wrong action from a right one by the final world, not by the parse.

@@ -77,6 +77,7 @@ pub fn config(url: &str, speed: f64) -> ServerConfig {
         // As on loopback; the read-protection tests switch it.
         read_access: ReadAccess::Public,
         recordings: None,
+        foxglove: None,
         alerts: ferrobot_server::AlertThresholds::default(),
     }
 }

@@ -18,9 +18,10 @@ zport=$(free_port); fport=$(free_port)
 sim=$!
 trap 'kill $sim 2>/dev/null || true' EXIT
 for _ in $(seq 100); do (exec 3<>"/dev/tcp/127.0.0.1/$fport") 2>/dev/null && break; sleep 0.1; done
-# The foxglove crate's server speaks the protocol as `foxglove.sdk.v1` (what the Foxglove app
-# offers); @foxglove/ws-protocol's client names it `foxglove.websocket.v1` unless told.
-out=$(FOXGLOVE_SUBPROTOCOL=foxglove.sdk.v1 node "$here/client.mjs" "ws://127.0.0.1:$fport" 5)
+# @foxglove/ws-protocol's client offers the protocol's first name, `foxglove.websocket.v1` (as
+# Lichtblick does); ferrobot's front door renames it for the foxglove crate's server, which
+# speaks it as `foxglove.sdk.v1` (live.sh's client offers that name).
+out=$(node "$here/client.mjs" "ws://127.0.0.1:$fport" 5)
 echo "$out"
 python3 - "$out" <<'PY'
 import json, sys
