@@ -157,13 +157,16 @@ fn stream(recording: &Recording, address: std::net::SocketAddr, speed: f64, wait
         server.log_raw(&m.topic, &m.data, wall_start_ns + offset_ns)?;
         sent += 1;
     }
+    let wall_s = start.elapsed().as_secs_f64();
+    // The server sends from queues of its own: give them a second to drain before it closes.
+    std::thread::sleep(Duration::from_secs(1));
     Ok(json!({
         "foxglove_port": server.port(),
         "messages": sent,
         "channels": recording.channels.len(),
         "speed": speed,
         "duration_s": recording.duration_ns() as f64 * 1e-9,
-        "wall_s": start.elapsed().as_secs_f64(),
+        "wall_s": wall_s,
         "clients": server.clients(),
     }))
 }

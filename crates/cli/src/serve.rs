@@ -115,6 +115,9 @@ pub fn run(command: ServeCommand) -> anyhow::Result<()> {
         },
     };
     anyhow::ensure!(command.logs.is_none() || command.fleet.is_some(), "--logs goes with --fleet N");
+    if let Some(address) = command.foxglove {
+        eprintln!("ferrobot serve: Foxglove WebSocket on ws://{address} (open it in Foxglove or Lichtblick)");
+    }
     if let Some(robots) = command.fleet {
         anyhow::ensure!(robots >= 1, "--fleet {robots}: a fleet needs at least one robot");
         anyhow::ensure!(

@@ -43,11 +43,11 @@ impl FoxgloveServer {
     pub fn start(addr: SocketAddr, name: &str) -> Result<FoxgloveServer> {
         let context = Context::new();
         // The crate's server on a loopback port of its own, behind the front door on `addr`.
-        let handle = WebSocketServer::new()
-            .name(name)
-            .bind("127.0.0.1", 0)
-            .context(&context)
-            .start_blocking()
+        let server = WebSocketServer::new().name(name).bind("127.0.0.1", 0).context(&context);
+        // `start_blocking` runs a runtime of its own, which tokio forbids on a thread that is
+        // already driving one (the task server's): start it from a thread of its own.
+        let handle = std::thread::scope(|s| s.spawn(|| server.start_blocking()).join())
+            .map_err(|_| RosError::Foxglove { message: format!("cannot serve on {addr}: the start panicked") })?
             .map_err(|e| RosError::Foxglove { message: format!("cannot serve on {addr}: {e}") })?;
         let inner = SocketAddr::from(([127, 0, 0, 1], handle.port()));
         let shim = crate::foxglove_shim::Shim::start(addr, inner)
