@@ -710,10 +710,13 @@ impl<W: Write + Seek> Recorder<W> {
             .profile("ros2")
             .library(concat!("ferrobot-record ", env!("CARGO_PKG_VERSION")));
         let mut w = options.create(writer).map_err(RecordError::write)?;
-        let channels = McapSink::declare(&mut w, robot).map_err(RecordError::write)?;
         let start_time_s = robot.time_s();
+        // The metadata before the schemas and channels: a metadata record closes the open chunk,
+        // and a chunk of schemas and channels without messages trips indexed readers (Rerun's
+        // MCAP importer stops at its empty message index).
         w.write_metadata(&mcap::records::Metadata { name: "ferrobot".into(), metadata: info.metadata(start_time_s) })
             .map_err(RecordError::write)?;
+        let channels = McapSink::declare(&mut w, robot).map_err(RecordError::write)?;
         let mut sink = McapSink { writer: w, channels, sequences: [0; TOPICS], start_time_s, error: None };
         let mut feed = Feed::new(Frames::with_prefix(""), start_time_s);
         let status =
