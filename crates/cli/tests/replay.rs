@@ -98,3 +98,36 @@ fn replay_says_why_it_cannot_read_or_re_run_a_recording() {
         "--speed must be a positive factor, got 0",
     );
 }
+
+#[test]
+fn bench_tasks_records_every_run_without_changing_its_report() {
+    let list = scratch("two.txt", "go to the kitchen => at(kitchen)\nput the red ball in the red bin\n");
+    let dir = scratch("bench-recordings", "");
+    let _ = std::fs::remove_file(&dir);
+    let args = ["bench", "tasks", "--instructions", list.to_str().unwrap(), "--worlds", "2", "--seed", "3", "--json"];
+    let plain = ferrobot(&args);
+    assert!(plain.status.success(), "{}", String::from_utf8_lossy(&plain.stderr));
+    let recorded = ferrobot(&[&args[..], &["--record", dir.to_str().unwrap()]].concat());
+    assert!(recorded.status.success(), "{}", String::from_utf8_lossy(&recorded.stderr));
+    assert_eq!(plain.stdout, recorded.stdout, "recording changes nothing in the report");
+    let mut files: Vec<String> =
+        std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    files.sort();
+    assert_eq!(files, ["w0-001.mcap", "w0-002.mcap", "w1-001.mcap", "w1-002.mcap"]);
+    let summary = json(&ferrobot(&["replay", dir.join("w1-002.mcap").to_str().unwrap(), "--json"]));
+    assert_eq!(summary["metadata"]["ferrobot"]["command"], "put the red ball in the red bin");
+    assert_eq!(summary["metadata"]["ferrobot"]["seed"], "4", "world 1 of seed 3");
+    assert_eq!(summary["metadata"]["ferrobot"]["source"], "bench tasks");
+    assert_eq!(summary["metadata"]["ferrobot.outcome"]["status"], "succeeded");
+}
+
+#[test]
+fn replay_to_foxglove_waits_for_a_client_and_says_when_none_came() {
+    let file = scratch("wait.mcap", "");
+    let path = file.to_str().unwrap();
+    assert!(ferrobot(&["task", "run", "wait 1 second", "--record", path, "--json"]).status.success());
+    assert_one_error_line(
+        &ferrobot(&["replay", path, "--foxglove", "127.0.0.1:0", "--wait", "0.2"]),
+        "no Foxglove client subscribed to the recording's channels within 0 s (--wait)",
+    );
+}

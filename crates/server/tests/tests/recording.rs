@@ -108,3 +108,38 @@ fn recordings_go_beside_the_sqlite_file_and_nowhere_for_memory() {
     assert_eq!(RecordingConfig::default_dir("sqlite::memory:"), None);
     assert_eq!(RecordingConfig::default_dir("postgres://u:p@localhost/db"), Some(PathBuf::from("recordings")));
 }
+
+/// `--foxglove`: the server answers a Foxglove client's upgrade on its port while tasks run as
+/// before, and a port already taken is a start error that names the flag.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_live_foxglove_port_answers_and_a_taken_one_is_a_start_error() {
+    use std::io::{Read, Write};
+    let mut cfg = config(&sqlite_url(), 50.0);
+    cfg.foxglove = Some("127.0.0.1:0".parse().expect("address"));
+    let server = session_server(cfg).await;
+    let port = server.foxglove_port().expect("a Foxglove port");
+    let handshake = tokio::task::spawn_blocking(move || {
+        let mut stream = std::net::TcpStream::connect(("127.0.0.1", port)).expect("connects");
+        stream.set_read_timeout(Some(std::time::Duration::from_secs(5))).expect("timeout");
+        let request = format!(
+            "GET / HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n\
+             Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\
+             Sec-WebSocket-Protocol: foxglove.websocket.v1\r\n\r\n"
+        );
+        stream.write_all(request.as_bytes()).expect("sent");
+        let mut answer = [0u8; 512];
+        let n = stream.read(&mut answer).expect("answer");
+        String::from_utf8_lossy(&answer[..n]).into_owned()
+    })
+    .await
+    .expect("joined");
+    assert!(handshake.starts_with("HTTP/1.1 101"), "{handshake}");
+    assert!(handshake.to_ascii_lowercase().contains("sec-websocket-protocol: foxglove.websocket.v1"), "{handshake}");
+    submit(&server.router(), "go to the kitchen").await;
+    let mut taken = config(&sqlite_url(), 50.0);
+    taken.foxglove = Some(format!("127.0.0.1:{port}").parse().expect("address"));
+    let factory = ferrobot_server::SessionExecutor::factory(crate::common::home_robot());
+    let parser = std::sync::Arc::new(ferrobot_server::SessionParser::new());
+    let error = ferrobot_server::Server::start(taken, factory, parser).await.err().expect("refused");
+    assert!(error.to_string().starts_with(&format!("--foxglove 127.0.0.1:{port}: cannot serve on")), "{error}");
+}
