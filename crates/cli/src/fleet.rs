@@ -53,9 +53,9 @@ pub struct FleetWorldArgs {
     /// Seed of the world (robot start poses, randomization) and of the generated tasks.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Also stream every robot's topics live over the Foxglove WebSocket protocol on this
-    /// address, from the world process (e.g. 127.0.0.1:8765; open it in Foxglove or Lichtblick).
-    #[arg(long, value_name = "ADDR")]
+    /// Where the world process streams every robot live over Foxglove (`fleet run --foxglove`,
+    /// `serve --fleet N --foxglove`); agents have no such flag.
+    #[arg(skip)]
     foxglove: Option<std::net::SocketAddr>,
 }
 
@@ -92,6 +92,10 @@ pub struct FleetRunArgs {
     /// --task is given.
     #[arg(long)]
     tasks: Option<usize>,
+    /// Also stream every robot's topics live over the Foxglove WebSocket protocol on this
+    /// address, from the world process (e.g. 127.0.0.1:8765; open it in Foxglove or Lichtblick).
+    #[arg(long, value_name = "ADDR")]
+    foxglove: Option<std::net::SocketAddr>,
     /// A plain-language task for the fleet (repeatable), e.g. "go to the kitchen".
     #[arg(long = "task", value_name = "TEXT")]
     task: Vec<String>,
@@ -387,7 +391,7 @@ pub fn run_fleet(args: &FleetRunArgs) -> anyhow::Result<FleetReport> {
     let mut coordinator = Coordinator::new(&context, floor, args.policy, &names)?;
     let logs = args.logs.as_deref();
     let mut children = Children(Vec::new());
-    let world_args = world_process_args(&args.world, &endpoint);
+    let world_args = world_process_args(&FleetWorldArgs { foxglove: args.foxglove, ..args.world.clone() }, &endpoint);
     children.0.push(("world".into(), spawn(&world_args, logs, "world", false)?));
     if !args.external_agents {
         for name in &names {

@@ -33,12 +33,12 @@ pub struct ReplayCommand {
     /// Stream the recording over the Foxglove WebSocket protocol on this address (e.g.
     /// 127.0.0.1:8765; port 0 picks a free one): every channel with its recorded schema, the
     /// messages at their recorded pace / --speed (default 1×), once a client subscribes (waits
-    /// up to --wait seconds). Open it in Foxglove or Lichtblick as a live connection.
+    /// up to --timeout seconds). Open it in Foxglove or Lichtblick as a live connection.
     #[arg(long, value_name = "ADDR")]
     foxglove: Option<std::net::SocketAddr>,
-    /// With --foxglove: how long to wait for a client to subscribe (s).
+    /// With --foxglove: give up waiting for a client to subscribe after this many seconds.
     #[arg(long, default_value_t = 60.0, value_name = "S")]
-    wait: f64,
+    timeout: f64,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
@@ -57,11 +57,11 @@ pub fn run(command: ReplayCommand) -> anyhow::Result<()> {
         let speed = command.speed.unwrap_or(1.0);
         anyhow::ensure!(speed.is_finite() && speed > 0.0, "--speed must be a positive factor, got {speed}");
         anyhow::ensure!(
-            command.wait.is_finite() && command.wait >= 0.0,
-            "--wait must be a number of seconds, got {}",
-            command.wait
+            command.timeout.is_finite() && command.timeout >= 0.0,
+            "--timeout must be a number of seconds, got {}",
+            command.timeout
         );
-        let report = stream(&recording, address, speed, Duration::from_secs_f64(command.wait))?;
+        let report = stream(&recording, address, speed, Duration::from_secs_f64(command.timeout))?;
         return crate::output::emit(command.json, &report);
     }
     if let Some(speed) = command.speed {
@@ -138,7 +138,7 @@ fn stream(recording: &Recording, address: std::net::SocketAddr, speed: f64, wait
     while !subscribed() {
         anyhow::ensure!(
             waiting.elapsed() < wait,
-            "no Foxglove client subscribed to the recording's channels within {:.0} s (--wait)",
+            "no Foxglove client subscribed to the recording's channels within {} s (--timeout)",
             wait.as_secs_f64()
         );
         std::thread::sleep(Duration::from_millis(20));

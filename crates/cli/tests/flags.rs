@@ -37,6 +37,7 @@ const MEANINGS: &[(&str, &str)] = &[
     ("logs", "log"),
     ("map", "The map"),
     ("max-acc", "Acceleration limit"),
+    ("foxglove", "the Foxglove WebSocket protocol"),
     ("model", "model name"),
     ("node-models", "`<TreeNodesModel>` files"),
     ("nodes", "roadmap nodes"),

@@ -126,8 +126,15 @@ fn replay_to_foxglove_waits_for_a_client_and_says_when_none_came() {
     let file = scratch("wait.mcap", "");
     let path = file.to_str().unwrap();
     assert!(ferrobot(&["task", "run", "wait 1 second", "--record", path, "--json"]).status.success());
-    assert_one_error_line(
-        &ferrobot(&["replay", path, "--foxglove", "127.0.0.1:0", "--wait", "0.2"]),
-        "no Foxglove client subscribed to the recording's channels within 0 s (--wait)",
+    let out = ferrobot(&["replay", path, "--foxglove", "127.0.0.1:0", "--timeout", "0.2"]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    // The address it served on, then the one error line.
+    let lines: Vec<&str> = stderr.lines().collect();
+    assert_eq!(lines.len(), 2, "{stderr}");
+    assert!(lines[0].starts_with("ferrobot replay: Foxglove WebSocket on ws://127.0.0.1:"), "{stderr}");
+    assert!(
+        lines[1].contains("no Foxglove client subscribed to the recording's channels within 0.2 s (--timeout)"),
+        "{stderr}"
     );
 }

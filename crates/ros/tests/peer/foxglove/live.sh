@@ -61,7 +61,7 @@ kill "${pids[-1]}" 2>/dev/null || true
 "$bin" task run "pick up the red ball and put it in the red bin" --record "$work/task.mcap" --json >/dev/null
 "$bin" replay "$work/task.mcap" --json > "$work/summary.json"
 fport=$(free_port)
-"$bin" replay "$work/task.mcap" --foxglove "127.0.0.1:$fport" --speed 8 --wait 30 --json >"$work/replay.out" 2>"$work/replay.err" &
+"$bin" replay "$work/task.mcap" --foxglove "127.0.0.1:$fport" --speed 8 --timeout 30 --json >"$work/replay.out" 2>"$work/replay.err" &
 replay=$!
 wait_port "$fport"
 node "$here/stream.mjs" "ws://127.0.0.1:$fport" 12 '^/' >"$work/replay.json"
