@@ -42,6 +42,7 @@ mod serve;
 #[cfg(all(feature = "server", feature = "ros"))]
 mod serve_fleet;
 mod sim;
+mod spec;
 mod suggest;
 mod swarm;
 mod task;
@@ -117,6 +118,10 @@ enum Command {
     /// Task recordings (MCAP): summarize one, play it back at N×, or re-run its task and check
     /// that it records the same bytes (`--check`).
     Replay(replay::ReplayCommand),
+    /// The AI System Planner's specs: check one against this build, export it (DOCX, XLSX, PDF,
+    /// YAML, JSON), and run what it names.
+    #[command(subcommand)]
+    Spec(spec::SpecCommand),
     // (command list: add variants above this line)
 }
 
@@ -162,6 +167,7 @@ fn main() {
         Command::Fleet(command) => fleet_carry::run(command),
         Command::Arm(command) => arm::run(command),
         Command::Replay(command) => replay::run(command),
+        Command::Spec(command) => spec::run(command),
         // (dispatch: add arms above this line)
     };
     if let Err(error) = result {

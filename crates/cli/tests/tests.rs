@@ -229,6 +229,7 @@ mod ros;
 mod serve_fleet;
 #[cfg(feature = "server")]
 mod server;
+mod spec;
 mod task;
 
 /// `kin cspace-prm` writes its picture with `-o/--output` as every other picture command does;

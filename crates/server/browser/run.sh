@@ -4,7 +4,8 @@
 # Builds nothing: expects target/release/ferrobot or target/debug/ferrobot (or FERROBOT_BIN).
 # Needs node >= 20 and Debian's chromium (/usr/bin/chromium, or CHROMIUM_PATH).
 # Runs `npm ci` here if node_modules is absent, starts the server on a free loopback port with a
-# throwaway SQLite database, runs e2e.mjs, stops the server; then starts `serve --fleet 2` (two
+# throwaway SQLite database, runs e2e.mjs and planner.mjs (the AI System Planner page, its
+# screenshot in FERROBOT_PLANNER_SCREENSHOT, default docs/planner.png), stops the server; then starts `serve --fleet 2` (two
 # robot processes) on the same port, runs fleet.mjs, and exits with the tests' status.
 # The screenshot goes to FERROBOT_SCREENSHOT (default docs/dashboard.png under the repo root).
 set -euo pipefail
@@ -69,6 +70,13 @@ status=0
 FERROBOT_URL="$url" FERROBOT_TOKEN="$token" node "$here/e2e.mjs" || status=$?
 if [[ "$status" -ne 0 ]]; then
   echo "run.sh: browser test failed (exit $status); last lines of the server log:" >&2
+  tail -n 60 "$tmp/server.log" >&2
+  exit "$status"
+fi
+# The AI System Planner on the same server: draft in localStorage, exports, Run.
+FERROBOT_URL="$url" FERROBOT_TOKEN="$token" node "$here/planner.mjs" || status=$?
+if [[ "$status" -ne 0 ]]; then
+  echo "run.sh: planner browser test failed (exit $status); last lines of the server log:" >&2
   tail -n 60 "$tmp/server.log" >&2
   exit "$status"
 fi

@@ -181,6 +181,9 @@ pub(crate) fn routes() -> Vec<ApiRoute> {
         )
         .reply(200, Reply::Media("text exposition 0.0.4", "text/plain")),
     ]
+    .into_iter()
+    .chain(crate::planner::routes())
+    .collect()
 }
 
 /// The paths anyone may read, whatever [`ReadAccess`] says (the [`Access::Open`] routes).

@@ -12,6 +12,8 @@ mod fleet;
 mod layers;
 #[path = "tests/monitoring.rs"]
 mod monitoring;
+#[path = "tests/planner.rs"]
+mod planner;
 #[path = "tests/recording.rs"]
 mod recording;
 #[path = "tests/socket.rs"]

@@ -136,13 +136,19 @@ pub fn launches(spec: &SystemSpec) -> Vec<Launch> {
         }),
         kind if !d.tasks.is_empty() => {
             if spec.deployment.target == "ros2-zenoh" {
-                out.push(Launch::FleetTasks { robots: 1, world: r.world.clone(), seed: r.seed, tasks: d.tasks.clone() });
+                out.push(Launch::FleetTasks {
+                    robots: 1,
+                    world: r.world.clone(),
+                    seed: r.seed,
+                    tasks: d.tasks.clone(),
+                });
             } else {
-                let sight = match (spec.perception.detectors.first().map(String::as_str), spec.perception.camera.as_deref()) {
-                    (Some("colour-shape"), Some("overhead")) => Sight::Perception,
-                    (Some("colour-shape"), _) => Sight::Camera,
-                    _ => Sight::GroundTruth,
-                };
+                let sight =
+                    match (spec.perception.detectors.first().map(String::as_str), spec.perception.camera.as_deref()) {
+                        (Some("colour-shape"), Some("overhead")) => Sight::Perception,
+                        (Some("colour-shape"), _) => Sight::Camera,
+                        _ => Sight::GroundTruth,
+                    };
                 out.push(Launch::Tasks {
                     robot: kind.to_string(),
                     world: r.world.clone(),

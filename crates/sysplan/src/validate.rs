@@ -128,9 +128,15 @@ impl Checks {
 
     /// Checks a choice by id: known, for this robot kind, started by `spec run`. Returns the
     /// choice when it is all three.
-    fn choose<'c>(&mut self, field: &str, what: &str, value: &str, choices: &'c [Choice], kind: &str) -> Option<&'c Choice> {
-        let fitting: Vec<&str> =
-            choices.iter().filter(|c| c.applies_to(kind) && c.in_spec_run).map(|c| c.id).collect();
+    fn choose<'c>(
+        &mut self,
+        field: &str,
+        what: &str,
+        value: &str,
+        choices: &'c [Choice],
+        kind: &str,
+    ) -> Option<&'c Choice> {
+        let fitting: Vec<&str> = choices.iter().filter(|c| c.applies_to(kind) && c.in_spec_run).map(|c| c.id).collect();
         match choices.iter().find(|c| c.id == value) {
             None => {
                 let ids: Vec<&str> = choices.iter().map(|c| c.id).collect();
@@ -301,7 +307,10 @@ impl Checks {
                 if let Some(mock) = &bt.mock
                     && !mock.is_object()
                 {
-                    self.push("decision.behavior_tree.mock", "must be a mock specification object (ferrobot-bt's format)");
+                    self.push(
+                        "decision.behavior_tree.mock",
+                        "must be a mock specification object (ferrobot-bt's format)",
+                    );
                 }
             }
             (None, _) => {}
@@ -309,8 +318,7 @@ impl Checks {
         match (&d.fsm, framework) {
             (None, "fsm") => self.push("decision.fsm", "is missing: give `initial`, `transitions` and `events`"),
             (Some(fsm), _) => {
-                let states: Vec<&str> =
-                    fsm.transitions.iter().flat_map(|t| [t.from.as_str(), t.to.as_str()]).collect();
+                let states: Vec<&str> = fsm.transitions.iter().flat_map(|t| [t.from.as_str(), t.to.as_str()]).collect();
                 if fsm.transitions.is_empty() {
                     self.push("decision.fsm.transitions", "is empty");
                 }
@@ -334,7 +342,10 @@ impl Checks {
                     if fsm.transitions[..i].iter().any(|o| o.from == t.from && o.event == t.event) {
                         self.push(
                             format!("decision.fsm.transitions[{i}]"),
-                            format!("`{}` on `{}` is already defined (a transition table has one per pair)", t.from, t.event),
+                            format!(
+                                "`{}` on `{}` is already defined (a transition table has one per pair)",
+                                t.from, t.event
+                            ),
                         );
                     }
                 }
@@ -363,7 +374,8 @@ impl Checks {
     fn learning(&mut self, spec: &SystemSpec, cat: &Catalogue) {
         let Some(l) = &spec.learning else { return };
         let kind = spec.robot.kind.as_str();
-        let algorithm = self.choose("learning.algorithm", "algorithm", &l.algorithm, &cat.rl_algorithms, kind).is_some();
+        let algorithm =
+            self.choose("learning.algorithm", "algorithm", &l.algorithm, &cat.rl_algorithms, kind).is_some();
         let envs: Vec<Choice> = cat.rl_envs.iter().map(|e| e.choice.clone()).collect();
         let env = self.choose("learning.env", "environment", &l.env, &envs, kind).is_some();
         if algorithm
@@ -388,7 +400,9 @@ impl Checks {
         let kind = spec.robot.kind.as_str();
         match (&spec.swarm, kind) {
             (None, "swarm") => self.push("swarm", "is missing: a swarm needs `shape` (line, circle, square, triangle)"),
-            (Some(_), other) if other != "swarm" => self.push("swarm", format!("goes with robot.kind `swarm`, not `{other}`")),
+            (Some(_), other) if other != "swarm" => {
+                self.push("swarm", format!("goes with robot.kind `swarm`, not `{other}`"))
+            }
             (Some(s), _) => {
                 self.choose("swarm.shape", "shape", &s.shape, &cat.formation_shapes, kind);
                 self.choose("swarm.assignment", "assignment", &s.assignment, &cat.assignments, kind);

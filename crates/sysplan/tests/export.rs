@@ -32,12 +32,7 @@ fn every_format_writes_its_magic_bytes_and_the_same_bytes_twice() {
 fn the_document_names_what_implements_each_choice_and_its_figure() {
     let path = crate::shipped_specs().into_iter().find(|p| p.ends_with("delivery_robot.yaml")).expect("shipped");
     let doc = Document::of(&crate::read(&path));
-    let row = doc
-        .sections
-        .iter()
-        .flat_map(|s| &s.rows)
-        .find(|r| r.field == "planning.grid")
-        .expect("a planning row");
+    let row = doc.sections.iter().flat_map(|s| &s.rows).find(|r| r.field == "planning.grid").expect("a planning row");
     assert_eq!(row.value, "A* (astar)");
     assert!(row.figure.contains("100 % optimal on the shipped MovingAI maps"), "{}", row.figure);
     assert!(row.figure.contains("README.md § Maps and grid/graph planning"), "{}", row.figure);

@@ -49,7 +49,10 @@ fn delivery_robot() -> ferrobot_sysplan::SystemSpec {
 #[test]
 fn our_pdf_reads_back_with_pdftotext() {
     if tool(&["pdftotext"]).is_none() {
-        assert!(!required(), "FERROBOT_REQUIRE_OFFICE=1 but pdftotext is not installed (apt-get install poppler-utils)");
+        assert!(
+            !required(),
+            "FERROBOT_REQUIRE_OFFICE=1 but pdftotext is not installed (apt-get install poppler-utils)"
+        );
         eprintln!("skipped: pdftotext is not installed");
         return;
     }
@@ -61,7 +64,11 @@ fn our_pdf_reads_back_with_pdftotext() {
         let text = pdftotext(&pdf);
         let words = text.split_whitespace().collect::<Vec<_>>().join(" ");
         assert!(words.contains(&spec.name), "{}: the name is missing:\n{text}", path.display());
-        assert!(words.contains(&format!("robot.kind {}", catalogue_label(&spec.robot.kind))), "{}:\n{text}", path.display());
+        assert!(
+            words.contains(&format!("robot.kind {}", catalogue_label(&spec.robot.kind))),
+            "{}:\n{text}",
+            path.display()
+        );
     }
     assert_says(&pdftotext(&dir.join("delivery_robot.pdf")), "our PDF");
     let _ = std::fs::remove_dir_all(&dir);
@@ -88,7 +95,8 @@ fn libreoffice_opens_the_docx_and_the_xlsx() {
         let file = dir.join(format!("delivery_robot.{}", format.extension()));
         std::fs::write(&file, export(&spec, format).expect("exports")).expect("writes");
         // Its own profile folder: a first start writes one, and two tests must not share it.
-        let profile = format!("-env:UserInstallation=file://{}", dir.join(format!("profile-{}", format.extension())).display());
+        let profile =
+            format!("-env:UserInstallation=file://{}", dir.join(format!("profile-{}", format.extension())).display());
         let out = Command::new(&office)
             .arg(&profile)
             .args(["--headless", "--convert-to", "pdf", "--outdir"])

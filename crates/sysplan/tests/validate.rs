@@ -19,7 +19,9 @@ decision:
 
 fn problems(text: &str) -> Vec<(String, usize, String)> {
     match read_spec(text, Format::Yaml, "spec.yaml") {
-        Err(SysplanError::Invalid { problems, .. }) => problems.into_iter().map(|p| (p.field, p.line, p.message)).collect(),
+        Err(SysplanError::Invalid { problems, .. }) => {
+            problems.into_iter().map(|p| (p.field, p.line, p.message)).collect()
+        }
         Ok(_) => Vec::new(),
         Err(other) => panic!("expected problems, got {other}"),
     }
@@ -155,7 +157,8 @@ fn json_reads_the_same_spec() {
 
 #[test]
 fn a_swarm_needs_its_shape_and_has_no_tasks() {
-    let text = "name: s\nrobot: {kind: swarm, count: 4}\ndecision: {framework: leader-follower, tasks: [go to the kitchen]}\n";
+    let text =
+        "name: s\nrobot: {kind: swarm, count: 4}\ndecision: {framework: leader-follower, tasks: [go to the kitchen]}\n";
     let fields: Vec<String> = problems(text).into_iter().map(|p| p.0).collect();
     assert_eq!(fields, ["decision.tasks", "swarm"]);
 }

@@ -1,8 +1,6 @@
 //! The Word export (docx-rs): a title, the description and notes, one table per section.
 
-use docx_rs::{
-    Docx, PageMargin, Paragraph, Run, RunFonts, Shading, ShdType, Table, TableCell, TableRow, WidthType,
-};
+use docx_rs::{Docx, PageMargin, Paragraph, Run, RunFonts, Shading, ShdType, Table, TableCell, TableRow, WidthType};
 
 use super::{COLUMNS, Document};
 use crate::error::SysplanError;

@@ -76,8 +76,9 @@ pub fn export(spec: &SystemSpec, format: ExportFormat) -> Result<Vec<u8>, Syspla
         ExportFormat::Yaml => serde_norway::to_string(spec)
             .map(String::into_bytes)
             .map_err(|e| SysplanError::Export { format: "yaml", message: e.to_string() }),
-        ExportFormat::Json => serde_json::to_vec_pretty(spec)
-            .map_err(|e| SysplanError::Export { format: "json", message: e.to_string() }),
+        ExportFormat::Json => {
+            serde_json::to_vec_pretty(spec).map_err(|e| SysplanError::Export { format: "json", message: e.to_string() })
+        }
         ExportFormat::Docx => docx::write(&Document::of(spec)),
         ExportFormat::Xlsx => xlsx::write(&Document::of(spec)),
         ExportFormat::Pdf => pdf::write(&Document::of(spec)),
@@ -153,7 +154,8 @@ impl Document {
     pub fn of(spec: &SystemSpec) -> Document {
         let cat: Catalogue = catalogue();
         let r = &spec.robot;
-        let mut robot = vec![chosen("robot.kind", &r.kind, &cat.robot_kinds), plain("robot.count", r.count.to_string())];
+        let mut robot =
+            vec![chosen("robot.kind", &r.kind, &cat.robot_kinds), plain("robot.count", r.count.to_string())];
         let world = r.world.clone().unwrap_or_else(|| {
             match r.kind.as_str() {
                 "arm" => "bookshelf",
@@ -198,10 +200,18 @@ impl Document {
         if let Some(fsm) = &d.fsm {
             decision.push(plain(
                 "decision.fsm",
-                format!("starts in {}, {} transitions, {} events", fsm.initial, fsm.transitions.len(), fsm.events.len()),
+                format!(
+                    "starts in {}, {} transitions, {} events",
+                    fsm.initial,
+                    fsm.transitions.len(),
+                    fsm.events.len()
+                ),
             ));
             for (i, t) in fsm.transitions.iter().enumerate() {
-                decision.push(plain(&format!("decision.fsm.transitions[{i}]"), format!("{} —{}→ {}", t.from, t.event, t.to)));
+                decision.push(plain(
+                    &format!("decision.fsm.transitions[{i}]"),
+                    format!("{} —{}→ {}", t.from, t.event, t.to),
+                ));
             }
         }
         let p = &spec.planning;
@@ -292,7 +302,9 @@ impl Document {
 fn describe(launch: &crate::launch::Launch) -> String {
     use crate::launch::Launch;
     match launch {
-        Launch::Tasks { robot, tasks, .. } => format!("{} task(s) on the {robot} robot: {}", tasks.len(), tasks.join("; ")),
+        Launch::Tasks { robot, tasks, .. } => {
+            format!("{} task(s) on the {robot} robot: {}", tasks.len(), tasks.join("; "))
+        }
         Launch::FleetTasks { robots, tasks, .. } => {
             format!("{} task(s) on {robots} robot process(es) over ROS 2 / Zenoh: {}", tasks.len(), tasks.join("; "))
         }

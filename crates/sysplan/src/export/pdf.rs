@@ -178,7 +178,11 @@ fn draw(surface: &mut Surface<'_>, font: &Font, ops: &[Op]) {
                     surface.draw_path(&path);
                 }
                 surface.set_fill(None);
-                surface.set_stroke(Some(Stroke { width: 0.5, paint: rgb::Color::new(0x60, 0x60, 0x60).into(), ..Stroke::default() }));
+                surface.set_stroke(Some(Stroke {
+                    width: 0.5,
+                    paint: rgb::Color::new(0x60, 0x60, 0x60).into(),
+                    ..Stroke::default()
+                }));
                 surface.draw_path(&path);
             }
             Op::Text { x, y, size, text } => {
@@ -193,7 +197,8 @@ fn draw(surface: &mut Surface<'_>, font: &Font, ops: &[Op]) {
 pub(super) fn write(doc: &Document) -> Result<Vec<u8>, SysplanError> {
     let font = Font::new(FONT_DATA.to_vec().into(), 0).ok_or_else(|| failed("the embedded font does not load"))?;
     let face = rustybuzz::Face::from_slice(FONT_DATA, 0).ok_or_else(|| failed("the embedded font does not parse"))?;
-    let mut w = Writer { font: font.clone(), measure: Measure { face }, pages: Vec::new(), cursor: Cursor { y: MARGIN } };
+    let mut w =
+        Writer { font: font.clone(), measure: Measure { face }, pages: Vec::new(), cursor: Cursor { y: MARGIN } };
     w.new_page();
     w.paragraph(&doc.title, 18.0, 2.0);
     w.paragraph("AI system specification — ferrobot System Planner", 9.0, 6.0);
@@ -216,7 +221,9 @@ pub(super) fn write(doc: &Document) -> Result<Vec<u8>, SysplanError> {
     }
     let settings = PageSettings::from_wh(PAGE_W, PAGE_H).ok_or_else(|| failed("bad page size"))?;
     let mut pdf = Pdf::new();
-    pdf.set_metadata(krilla::metadata::Metadata::new().title(doc.title.clone()).creator("ferrobot System Planner".into()));
+    pdf.set_metadata(
+        krilla::metadata::Metadata::new().title(doc.title.clone()).creator("ferrobot System Planner".into()),
+    );
     for ops in &w.pages {
         let mut page = pdf.start_page_with(settings.clone());
         let mut surface = page.surface();
