@@ -160,6 +160,7 @@ fn export_writes_each_format_from_the_output_name_or_the_flag() {
         "yaml",
         "-o",
         path.to_str().expect("path"),
+        "--json",
     ]));
     assert!(std::fs::read_to_string(&path).expect("written").contains("kind: arm"));
     assert_one_error_line(

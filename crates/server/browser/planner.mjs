@@ -60,7 +60,7 @@ const TASK = 'go to the kitchen';
 async function main() {
   if (!baseUrl || !token) fail('FERROBOT_URL and FERROBOT_TOKEN are required');
   const browser = await chromium.launch({ executablePath, headless: true, args: ['--no-sandbox'] });
-  const context = await browser.newContext({ acceptDownloads: true, viewport: { width: 1400, height: 1050 } });
+  const context = await browser.newContext({ acceptDownloads: true, viewport: { width: 1400, height: 1250 } });
   const page = await context.newPage();
   const errors = [];
   page.on('pageerror', (e) => errors.push(String(e)));
@@ -78,6 +78,7 @@ async function main() {
 
     await step('fill in a delivery robot', async () => {
       await page.fill('#name', 'Browser delivery robot');
+      await page.fill('#description', 'Drives to the kitchen with a package; a DQN policy is trained on the side.');
       await page.selectOption('#kind', 'mobile');
       await page.selectOption('#world', 'home');
       await page.check('[data-testid="sensor-lidar"]');
@@ -154,9 +155,6 @@ async function main() {
       await page.fill('#tasks', TASK);
     });
 
-    await page.screenshot({ path: screenshot, fullPage: false });
-    log(`wrote ${screenshot}`);
-
     const ids = await step('Run queues the task on the server', async () => {
       await page.click('[data-testid="run"]');
       await page.waitForFunction(() => document.getElementById('status').dataset.state === 'ok', null, { timeout: 15000 });
@@ -164,6 +162,8 @@ async function main() {
       if (!text.includes(TASK) || !text.includes('training')) fail(`status: ${text}`);
       return (await page.getAttribute('#status', 'data-tasks')).split(',').map(Number);
     });
+    await page.screenshot({ path: screenshot, fullPage: false });
+    log(`wrote ${screenshot}`);
 
     await step('the queued task succeeds on the robot', async () => {
       if (ids.length !== 1) fail(`queued ${ids}`);

@@ -85,7 +85,8 @@
 //! [`SessionExecutor`], [`SessionParser`]); `state` (what handlers and the worker share); `body`
 //! (the JSON body extractor); `openapi`; `task_worker` (the thread that owns the robot and runs
 //! the queue); `fleet_worker` (the thread that owns a [`Fleet`] instead and hands it the queue);
-//! `planner` (the AI System Planner's page, catalogue, exports and Run, on ferrobot-sysplan); `api` (the route table and its handlers); `server` (start, router, shutdown);
+//! `planner` (the AI System Planner's page, catalogue, exports and Run, on ferrobot-sysplan);
+//! `api` (the route table and its handlers); `server` (start, router, shutdown);
 //! `launch` (`ferrobot serve`); `client` (`ferrobot client`).
 #![deny(missing_docs)]
 

@@ -144,11 +144,7 @@ fn file_stem(name: &str) -> String {
     if stem.is_empty() { "system_spec".into() } else { stem }
 }
 
-async fn export(
-    State(_): State<AppState>,
-    Query(query): Query<HashMap<String, String>>,
-    JsonBody(body): JsonBody<SpecBody>,
-) -> Response {
+async fn export(Query(query): Query<HashMap<String, String>>, JsonBody(body): JsonBody<SpecBody>) -> Response {
     let Some(name) = query.get("format") else {
         return ApiError::BadRequest("give `?format=docx|xlsx|pdf|yaml|json`".into()).into_response();
     };
