@@ -42,9 +42,10 @@ pub mod topics {
     pub const EVENTS: &str = "/task/events";
     /// JSON: the scene's movable objects when one moves or is picked up (at most 10 Hz).
     pub const OBJECTS: &str = "/objects";
-    /// `sensor_msgs/msg/JointState` at 50 Hz, for a robot with joints (the arm world's UR5).
+    /// `sensor_msgs/msg/JointState` at each observed step, at most 50 Hz, for a robot with joints
+    /// (the arm world's UR5).
     pub const JOINT_STATES: &str = "/joint_states";
-    /// `geometry_msgs/msg/WrenchStamped` at 50 Hz: the wrist force/torque sensor's reading.
+    /// `geometry_msgs/msg/WrenchStamped` with the joint states: the wrist force/torque reading.
     pub const WRENCH: &str = "/wrench";
 }
 

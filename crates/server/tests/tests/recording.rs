@@ -141,5 +141,6 @@ async fn the_live_foxglove_port_answers_and_a_taken_one_is_a_start_error() {
     let factory = ferrobot_server::SessionExecutor::factory(crate::common::home_robot());
     let parser = std::sync::Arc::new(ferrobot_server::SessionParser::new());
     let error = ferrobot_server::Server::start(taken, factory, parser).await.err().expect("refused");
-    assert!(error.to_string().starts_with(&format!("--foxglove 127.0.0.1:{port}: cannot serve on")), "{error}");
+    let text = error.to_string();
+    assert!(text.starts_with(&format!("--foxglove 127.0.0.1:{port}: ")) && text.contains("cannot serve on"), "{text}");
 }
