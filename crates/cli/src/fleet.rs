@@ -584,6 +584,7 @@ fn bench(args: &FleetBenchArgs) -> anyhow::Result<()> {
         if args.quick { (4, 12, 4, vec![4, 8, 16]) } else { (8, 40, 20, vec![8, 16, 32, 50]) };
     let base = |robots: usize, tasks: usize, policy: Policy| FleetRunArgs {
         world: FleetWorldArgs { world: None, robots, seed: 0, foxglove: None },
+        foxglove: None,
         tasks: Some(tasks),
         task: Vec::new(),
         task_for: Vec::new(),

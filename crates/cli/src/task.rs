@@ -580,9 +580,11 @@ impl ferrobot_task::BenchRun for BenchRecording {
             Some(report) => ferrobot_record::Outcome::of(report, if report.success { "succeeded" } else { "failed" }),
             None => ferrobot_record::Outcome { status: "not run".into(), ..ferrobot_record::Outcome::default() },
         };
-        let done = self.recorder.finish(robot, &outcome).map_err(anyhow::Error::from).and_then(|mut writer| {
-            Ok(writer.flush()?)
-        });
+        let done = self
+            .recorder
+            .finish(robot, &outcome)
+            .map_err(anyhow::Error::from)
+            .and_then(|mut writer| Ok(writer.flush()?));
         if let Err(error) = done {
             eprintln!("bench tasks: recording {}: {error:#}", self.path.display());
         }

@@ -30,9 +30,9 @@ mod read;
 mod write;
 
 pub use error::{RecordError, Result};
-pub use live::LiveStream;
 /// The Foxglove WebSocket server a [`LiveStream`] streams on.
 pub use ferrobot_ros::FoxgloveServer;
+pub use live::LiveStream;
 pub use read::{ChannelSummary, RecordedMessage, Recording, first_difference, read_recording};
 pub use write::{Outcome, Recorder, RunInfo, Tee, topics};
 

@@ -591,8 +591,8 @@ impl Feed {
         if !sink.wants(topic) {
             return Ok(());
         }
-        let value = serde_json::to_value(event)
-            .map_err(|e| RecordError::Write { reason: format!("an event as JSON: {e}") })?;
+        let value =
+            serde_json::to_value(event).map_err(|e| RecordError::Write { reason: format!("an event as JSON: {e}") })?;
         sink.write(topic, t, value.to_string().as_bytes());
         Ok(())
     }
@@ -682,12 +682,8 @@ impl<W: Write + Seek> Sink for McapSink<W> {
         let Some(channel_id) = self.channels[i].filter(|_| self.error.is_none()) else { return };
         let log_time = self.log_time(t_s);
         self.sequences[i] += 1;
-        let header = mcap::records::MessageHeader {
-            channel_id,
-            sequence: self.sequences[i],
-            log_time,
-            publish_time: log_time,
-        };
+        let header =
+            mcap::records::MessageHeader { channel_id, sequence: self.sequences[i], log_time, publish_time: log_time };
         if let Err(error) = self.writer.write_to_known_channel(&header, data) {
             self.error = Some(RecordError::write(error));
         }

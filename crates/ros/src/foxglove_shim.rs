@@ -38,11 +38,9 @@ impl Shim {
             while !flag.load(Ordering::Relaxed) {
                 match listener.accept() {
                     Ok((client, _)) => {
-                        let _ = std::thread::Builder::new()
-                            .name("foxglove-conn".into())
-                            .spawn(move || {
-                                let _ = serve(client, inner);
-                            });
+                        let _ = std::thread::Builder::new().name("foxglove-conn".into()).spawn(move || {
+                            let _ = serve(client, inner);
+                        });
                     }
                     Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
                         std::thread::sleep(Duration::from_millis(20));
@@ -113,9 +111,8 @@ fn rename_protocol(head: &str, rename: impl Fn(&str) -> Option<String>) -> (Stri
 fn request_offer(value: &str) -> Option<String> {
     let offers: Vec<&str> = value.split(',').map(str::trim).collect();
     let speaks_new = offers.iter().any(|o| o.starts_with(NEW_NAME));
-    (offers.contains(&OLD_NAME) && !speaks_new).then(|| {
-        offers.iter().map(|o| if *o == OLD_NAME { NEW_NAME } else { o }).collect::<Vec<_>>().join(", ")
-    })
+    (offers.contains(&OLD_NAME) && !speaks_new)
+        .then(|| offers.iter().map(|o| if *o == OLD_NAME { NEW_NAME } else { o }).collect::<Vec<_>>().join(", "))
 }
 
 /// One connection: the handshake renamed where the client needs it, then both directions copied.
@@ -161,7 +158,8 @@ mod tests {
 
     #[test]
     fn the_header_is_found_in_any_case_and_the_rest_kept() {
-        let head = "GET / HTTP/1.1\r\nHost: x\r\nsec-websocket-protocol: foxglove.websocket.v1\r\nUpgrade: websocket\r\n\r\n";
+        let head =
+            "GET / HTTP/1.1\r\nHost: x\r\nsec-websocket-protocol: foxglove.websocket.v1\r\nUpgrade: websocket\r\n\r\n";
         let (out, renamed) = rename_protocol(head, request_offer);
         assert!(renamed);
         assert_eq!(

@@ -110,9 +110,11 @@ impl Server {
             },
         };
         let foxglove = match config.foxglove {
-            Some(address) => Some(Arc::new(ferrobot_record::FoxgloveServer::start(address, "ferrobot serve").map_err(
-                |e| ServerError::Io { address: format!("--foxglove {address}"), message: e.to_string() },
-            )?)),
+            Some(address) => {
+                Some(Arc::new(ferrobot_record::FoxgloveServer::start(address, "ferrobot serve").map_err(|e| {
+                    ServerError::Io { address: format!("--foxglove {address}"), message: e.to_string() }
+                })?))
+            }
             None => None,
         };
         let (interrupted, requeued) = db.recover_interrupted(config.on_interrupt).await?;
