@@ -267,8 +267,11 @@ async function main() {
     });
 
     await step('the task\'s recording downloads as an MCAP file', async () => {
-      const button = await page.waitForSelector('[data-testid="task-recording"]', { timeout: 20000 });
-      const [download] = await Promise.all([page.waitForEvent('download', { timeout: 20000 }), button.click()]);
+      // A locator, not an element handle: the task panel re-renders as frames arrive, and a
+      // locator finds the button again instead of clicking one that was just replaced.
+      const button = page.locator('[data-testid="task-recording"]');
+      await button.waitFor({ timeout: 20000 });
+      const [download] = await Promise.all([page.waitForEvent('download', { timeout: 20000 }), button.click({ timeout: 20000 })]);
       const file = await download.path();
       const bytes = fs.readFileSync(file);
       const magic = Buffer.from([0x89, 0x4d, 0x43, 0x41, 0x50, 0x30, 0x0d, 0x0a]);
