@@ -104,7 +104,7 @@ pub struct Benchmark {
 
 /// Every benchmark of the CLI. `ferrobot bench <name> …` for one with an area runs
 /// `ferrobot <area> bench …` with the same flags.
-pub const BENCHMARKS: [Benchmark; 15] = [
+pub const BENCHMARKS: [Benchmark; 16] = [
     Benchmark {
         name: "grid",
         area: None,
@@ -179,6 +179,11 @@ pub const BENCHMARKS: [Benchmark; 15] = [
         name: "fleet",
         area: Some("fleet"),
         description: "a fleet of robot processes over ROS 2: 8 robots and 40 tasks by dispatch policy, failover after SIGKILL, scale",
+    },
+    Benchmark {
+        name: "speech",
+        area: Some("voice"),
+        description: "instruction lists spoken by espeak-ng in 6 voices × 3 speeds, clean and in noise: word error rate and task success against typed input",
     },
 ];
 

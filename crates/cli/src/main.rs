@@ -46,6 +46,7 @@ mod spec;
 mod suggest;
 mod swarm;
 mod task;
+mod voice;
 // (module list: add `mod <area>;` above this line)
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
@@ -122,6 +123,10 @@ enum Command {
     /// YAML, JSON), and run what it names.
     #[command(subcommand)]
     Spec(spec::SpecCommand),
+    /// Speech: say a sentence with espeak-ng, recognize a recording or the microphone with
+    /// PocketSphinx, and the speech benchmark (`ferrobot bench speech`).
+    #[command(subcommand)]
+    Voice(voice::VoiceCommand),
     // (command list: add variants above this line)
 }
 
@@ -168,6 +173,7 @@ fn main() {
         Command::Arm(command) => arm::run(command),
         Command::Replay(command) => replay::run(command),
         Command::Spec(command) => spec::run(command),
+        Command::Voice(command) => voice::run(command),
         // (dispatch: add arms above this line)
     };
     if let Err(error) = result {

@@ -80,7 +80,7 @@ pub use goal::{
 };
 pub use grounded_plan::{Action, Delivery, Destination, Plan};
 pub use guarded::{GuardedRobot, SendOutcome};
-pub use lang::{Context, parse_command, vocabulary};
+pub use lang::{Context, known_words, parse_command, vocabulary};
 pub use llm::LlmPlanner;
 pub use metrics::{Aggregate, TaskMetrics, aggregate, percentile};
 pub use order::{DISCOUNT, EXACT_MAX, OrderProblem, object_value};

@@ -332,6 +332,29 @@ const CHATTER: &[&str] = &[
     "before", "entire", "neat",
 ];
 
+/// Every word the lexicon lists — verbs, colours, object kinds and their plurals, drop zones,
+/// sizes, function words, chatter, places, numbers and units — for a speech recognizer's
+/// vocabulary (`ferrobot-voice` builds its language model over these). Sorted, no repeats.
+pub(crate) fn all_words() -> Vec<&'static str> {
+    let mut v: Vec<&'static str> = VERB_WORDS
+        .iter()
+        .chain(COLOURS)
+        .chain(FUNCTION_WORDS)
+        .chain(CHATTER)
+        .copied()
+        .chain(KINDS.iter().flat_map(|(s, p)| [*s, *p]))
+        .chain(["bin", "bins", "basket", "bucket", "container", "tray", "object", "objects", "thing", "things"])
+        .chain(["item", "items", "small", "little", "big", "large", "smallest", "biggest", "largest", "kitchen"])
+        .chain(["dock", "shelf", "door", "wall", "table", "pillar", "floor", "charger", "seconds", "second"])
+        .chain(["minute", "minutes", "meter", "meters", "metre", "metres", "hundred", "twenty", "thirty"])
+        .chain(["forty", "fifty", "zero", "two", "three", "four", "five", "six", "seven", "eight", "nine"])
+        .chain(["ten", "half", "now", "just", "quickly", "slowly", "carefully", "gently", "robot", "again"])
+        .collect();
+    v.sort_unstable();
+    v.dedup();
+    v
+}
+
 /// Whether `word` is known to the language at all (so it is not reported as unknown).
 pub(crate) fn is_known(word: &str) -> bool {
     CHATTER.contains(&word) || is_grammar_word(word) || is_verb_s_form(word)

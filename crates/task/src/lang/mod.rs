@@ -54,6 +54,12 @@ pub fn parse_command(text: &str, context: &Context) -> Result<TaskSpec, Clarific
     grammar::parse(text, context)
 }
 
+/// Every word the parser's lexicon lists (verbs, colours, kinds, function words, places,
+/// numbers), sorted: the vocabulary a speech recognizer is built over.
+pub fn known_words() -> Vec<&'static str> {
+    lexicon::all_words()
+}
+
 /// The verbs the parser knows, for "I can: pick up, put, …".
 pub fn vocabulary() -> Vec<&'static str> {
     lexicon::VOCABULARY.to_vec()

@@ -1,0 +1,42 @@
+//! espeak-ng and PocketSphinx end to end. They are Debian libraries: without them these tests
+//! say so and pass, unless FERROBOT_REQUIRE_VOICE=1 (CI installs them and sets it).
+
+use ferrobot_voice::{Recognizer, Voice, available, domain_spec, speak, spoken, word_errors};
+
+fn engines() -> bool {
+    match available() {
+        Ok(()) => true,
+        Err(e) if std::env::var("FERROBOT_REQUIRE_VOICE").as_deref() != Ok("1") => {
+            eprintln!("skipped: {e}");
+            false
+        }
+        Err(e) => panic!("FERROBOT_REQUIRE_VOICE=1 but {e}"),
+    }
+}
+
+#[test]
+fn espeak_speaks_and_pocketsphinx_hears_commands() {
+    if !engines() {
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("ferrobot-voice-test-{}", std::process::id()));
+    let (spec, model) = domain_spec(&dir).expect("domain model");
+    assert!(model.sentences > 300, "trained on {} sentences", model.sentences);
+    let mut ears = Recognizer::new(&spec).expect("decoder");
+    let mut errors = (0, 0);
+    for text in ["put the blue ball in the blue bin", "go to the kitchen", "bring me the red cube"] {
+        let audio = speak(text, &Voice::default()).expect("speaks");
+        assert_eq!(audio.rate, 22_050);
+        assert!(audio.duration_s() > 0.5, "{text}: {} s", audio.duration_s());
+        let heard = ears.recognize(&audio).expect("recognizes");
+        eprintln!("{text:?} -> {:?} ({:.2})", heard.text, heard.confidence);
+        let (e, n) = word_errors(&spoken(text), &heard.text);
+        errors = (errors.0 + e, errors.1 + n);
+        eprintln!("{:?}", heard.words);
+        for w in &heard.words {
+            assert!((0.0..=1.0).contains(&w.confidence) && w.start_s <= w.end_s, "{w:?}");
+        }
+    }
+    eprintln!("WER {}/{}", errors.0, errors.1);
+    let _ = std::fs::remove_dir_all(&dir);
+}

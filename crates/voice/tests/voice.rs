@@ -1,0 +1,5 @@
+//! ferrobot-voice's one integration-test binary.
+
+mod audio;
+mod speech;
+mod text;
