@@ -29,6 +29,7 @@
     worldName: $('world-name'), fit: $('fit-button'), cursorPos: $('cursor-pos'), robotInfo: $('robot-info'),
     showLidar: $('show-lidar'), showPath: $('show-path'), showLabels: $('show-labels'),
     commandForm: $('command-form'), commandInput: $('command-input'), commandSubmit: $('command-submit'),
+    talkButton: $('talk-button'), speechMute: $('speech-mute'),
     parseReply: $('parse-reply'), taskList: $('task-list'), taskTotal: $('task-total'),
     taskFilter: $('task-filter'), taskNewer: $('task-newer'), taskOlder: $('task-older'), taskRange: $('task-range'),
     detail: $('task-detail'), metricsText: $('metrics-text'),
@@ -894,6 +895,7 @@
       else renderDetail();
     }
     if (FINISHED.has(task.status)) refreshMetrics();
+    speakTaskReply(task);
   }
 
   function onEventFrame(frame) {
@@ -1038,6 +1040,7 @@
       }
       const task = t.data || {};
       if (isNum(task.id)) {
+        speech.mine.add(task.id);
         upsertTask(task);
         selectTask(task.id);
       }
@@ -1047,6 +1050,151 @@
       submitting = false;
       el.commandSubmit.disabled = false;
     }
+  }
+
+  // ---------------------------------------------------------------- speech
+  // Push-to-talk: click to record from the microphone, click again (or wait MAX_TALK_S) to send.
+  // The page records raw PCM through Web Audio and sends it as a 16-bit WAV, which the server
+  // reads at any rate. Replies about the tasks this page submitted are spoken unless muted.
+  const MAX_TALK_S = 8;
+  const speech = { rec: null, played: 0, lastHeard: null, mine: new Set(), spoken: new Set(), muted: false };
+  try { speech.muted = localStorage.getItem('ferrobot.mute') === '1'; } catch (_) { speech.muted = false; }
+
+  function wavBytes(chunks, rate) {
+    const n = chunks.reduce((a, c) => a + c.length, 0);
+    const buf = new ArrayBuffer(44 + 2 * n);
+    const v = new DataView(buf);
+    const text = (o, s) => { for (let i = 0; i < s.length; i++) v.setUint8(o + i, s.charCodeAt(i)); };
+    text(0, 'RIFF'); v.setUint32(4, 36 + 2 * n, true); text(8, 'WAVEfmt ');
+    v.setUint32(16, 16, true); v.setUint16(20, 1, true); v.setUint16(22, 1, true);
+    v.setUint32(24, rate, true); v.setUint32(28, 2 * rate, true); v.setUint16(32, 2, true); v.setUint16(34, 16, true);
+    text(36, 'data'); v.setUint32(40, 2 * n, true);
+    let o = 44;
+    for (const c of chunks) {
+      for (let i = 0; i < c.length; i++, o += 2) v.setInt16(o, Math.max(-1, Math.min(1, c[i])) * 32767, true);
+    }
+    return new Uint8Array(buf);
+  }
+
+  async function startTalking() {
+    if (!navigator.mediaDevices || !navigator.mediaDevices.getUserMedia) {
+      reply('error', 'This browser gives the page no microphone (it needs https or localhost).');
+      return;
+    }
+    let stream;
+    try {
+      stream = await navigator.mediaDevices.getUserMedia({ audio: { channelCount: 1, echoCancellation: false } });
+    } catch (e) {
+      reply('error', `No microphone: ${str(e && e.message) || e}`);
+      return;
+    }
+    const ctx = new (window.AudioContext || window.webkitAudioContext)();
+    const source = ctx.createMediaStreamSource(stream);
+    const node = ctx.createScriptProcessor(4096, 1, 1);
+    const chunks = [];
+    node.onaudioprocess = (ev) => chunks.push(new Float32Array(ev.inputBuffer.getChannelData(0)));
+    source.connect(node);
+    node.connect(ctx.destination);
+    speech.rec = { stream, ctx, source, node, chunks, timer: setTimeout(stopTalking, MAX_TALK_S * 1000) };
+    el.talkButton.classList.add('recording');
+    el.talkButton.setAttribute('aria-pressed', 'true');
+    el.talkButton.textContent = 'send';
+    reply('pending', 'listening… (click again to send)');
+  }
+
+  async function stopTalking() {
+    const rec = speech.rec;
+    if (!rec) return;
+    speech.rec = null;
+    clearTimeout(rec.timer);
+    rec.node.disconnect();
+    rec.source.disconnect();
+    rec.stream.getTracks().forEach((t) => t.stop());
+    const rate = rec.ctx.sampleRate;
+    rec.ctx.close();
+    el.talkButton.classList.remove('recording');
+    el.talkButton.setAttribute('aria-pressed', 'false');
+    el.talkButton.textContent = 'talk';
+    reply('pending', 'recognizing…');
+    const headers = { 'Content-Type': 'audio/wav' };
+    if (app.token) headers.Authorization = `Bearer ${app.token}`;
+    let r;
+    try {
+      r = await fetch(`/api/v1/speech?session=${encodeURIComponent(app.session)}`, { method: 'POST', headers, body: wavBytes(rec.chunks, rate) });
+    } catch (e) {
+      reply('error', `sending the recording failed: ${e}`);
+      return;
+    }
+    let data = null;
+    try { data = await r.json(); } catch (_) { data = null; }
+    if (!r.ok && r.status !== 201) {
+      if (r.status === 401) showUnauthorized(data && data.error);
+      reply('error', str(data && data.error && data.error.message) || `HTTP ${r.status}`);
+      return;
+    }
+    onHeard(data || {});
+  }
+
+  function onHeard(data) {
+    speech.lastHeard = data;
+    const heard = h('span', { 'data-testid': 'heard' }, `heard “${str(data.transcript)}”`);
+    const conf = isNum(data.confidence) ? ` (${Math.round(100 * data.confidence)} %)` : '';
+    if (data.action === 'task' && data.task && isNum(data.task.id)) {
+      speech.mine.add(data.task.id);
+      upsertTask(data.task);
+      selectTask(data.task.id);
+      reply('ok', heard, `${conf}: task #${data.task.id} is ${str(data.task.status) || 'queued'}.`);
+    } else if (data.action === 'confirm') {
+      const yes = h('button', { type: 'button', 'data-testid': 'heard-yes' }, 'yes');
+      const no = h('button', { type: 'button', 'data-testid': 'heard-no' }, 'no');
+      yes.addEventListener('click', () => submitCommand(str(data.command)));
+      no.addEventListener('click', () => reply('answer', 'Then say it again, or type it.'));
+      reply('clarification', heard, `${conf}. ${str(data.question)} `, yes, ' ', no);
+      say(str(data.question));
+    } else if (data.action === 'answer') {
+      reply('answer', heard, ': ', h('span', { 'data-testid': 'answer' }, str(data.answer)));
+      say(str(data.answer));
+    } else {
+      reply('clarification', heard, `${conf}. ${str(data.question)}`);
+      say(str(data.question));
+    }
+  }
+
+  async function playWav(path, init) {
+    if (speech.muted) return;
+    const headers = { ...(init && init.headers) };
+    if (app.token) headers.Authorization = `Bearer ${app.token}`;
+    try {
+      const r = await fetch(path, { ...init, headers });
+      if (!r.ok) return;
+      const url = URL.createObjectURL(await r.blob());
+      const audio = new Audio(url);
+      audio.addEventListener('ended', () => URL.revokeObjectURL(url));
+      await audio.play();
+      speech.played += 1;
+    } catch (_) {
+      // No audio output (a headless browser without autoplay): the reply is on screen anyway.
+    }
+  }
+
+  function say(text) {
+    if (!text) return Promise.resolve();
+    return playWav('/api/v1/speech/say', { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify({ text }) });
+  }
+
+  function speakTaskReply(task) {
+    if (!speech.mine.has(task.id) || speech.spoken.has(task.id) || !FINISHED.has(task.status)) return;
+    speech.spoken.add(task.id);
+    playWav(`/api/v1/tasks/${task.id}/speech`);
+  }
+
+  function initSpeech() {
+    el.speechMute.checked = speech.muted;
+    el.speechMute.addEventListener('change', () => {
+      speech.muted = el.speechMute.checked;
+      try { localStorage.setItem('ferrobot.mute', speech.muted ? '1' : '0'); } catch (_) { /* private mode */ }
+    });
+    el.talkButton.addEventListener('click', () => (speech.rec ? stopTalking() : startTalking()));
   }
 
   // ---------------------------------------------------------------- tasks
@@ -1476,6 +1624,7 @@
     el.estopButton.addEventListener('click', () => postEstop(true));
     el.estopReset.addEventListener('click', () => postEstop(false));
     initViewControls();
+    initSpeech();
     resizeCanvas();
     renderTaskList();
     renderMetrics();
@@ -1505,6 +1654,8 @@
     get hasToken() { return !!app.token; },
     get lastError() { return app.lastError; },
     get offset() { return app.offset; },
+    // Speech: replies played, the last recognition answer, whether muted.
+    get speech() { return { played: speech.played, lastHeard: speech.lastHeard, muted: speech.muted }; },
     // Screen boxes (CSS px) of the map labels last drawn: {x, y, w, h, text}.
     get labelBoxes() { return app.labelBoxes.map((b) => ({ ...b })); },
   });

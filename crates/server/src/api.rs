@@ -20,13 +20,13 @@ use serde_json::{Value, json};
 use tower_http::catch_panic::CatchPanicLayer;
 use tower_http::cors::{AllowOrigin, CorsLayer};
 
-use crate::body::{BodyShape, JsonBody, MAX_COMMAND_CHARS, json_kind, plain_serde_message};
+use crate::body::{BodyShape, JsonBody, json_kind, plain_serde_message};
 use crate::config::ReadAccess;
 use crate::db::{Task, TaskStatus};
 use crate::error::{ApiError, error_body};
 use crate::openapi::{id_parameter, schema_ref};
 use crate::route::{Access, Reply, Route, Verb};
-use crate::runner::Parsed;
+use crate::submit::{Submitted, check_command, parse_command, queue, submit_command};
 use crate::state::{AppState, Shared};
 
 type ApiResult = Result<Response, ApiError>;
@@ -183,6 +183,7 @@ pub(crate) fn routes() -> Vec<ApiRoute> {
     ]
     .into_iter()
     .chain(crate::planner::routes())
+    .chain(crate::speech::routes())
     .collect()
 }
 
@@ -365,7 +366,7 @@ async fn openapi() -> Response {
 #[serde(deny_unknown_fields)]
 struct CommandBody {
     command: String,
-    /// The conversation this command belongs to (see [`check_session`]).
+    /// The conversation this command belongs to (see [`crate::submit::check_session`]).
     #[serde(default)]
     session: Option<String>,
 }
@@ -382,53 +383,13 @@ struct SubmitBody {
     command: Option<String>,
     #[serde(default)]
     spec: Option<Value>,
-    /// The conversation a command belongs to (see [`check_session`]).
+    /// The conversation a command belongs to (see [`crate::submit::check_session`]).
     #[serde(default)]
     session: Option<String>,
 }
 
 impl BodyShape for SubmitBody {
     const SHAPE: &'static str = "a JSON object with a `command` field (text) or a `spec` field (a TaskSpec)";
-}
-
-fn check_command(command: &str) -> Result<&str, ApiError> {
-    let trimmed = command.trim();
-    if trimmed.is_empty() {
-        return Err(ApiError::BadRequest("`command` is empty; say what the robot should do".to_owned()));
-    }
-    let chars = trimmed.chars().count();
-    if chars > MAX_COMMAND_CHARS {
-        return Err(ApiError::BadRequest(format!(
-            "`command` is {chars} characters long; the limit is {MAX_COMMAND_CHARS}"
-        )));
-    }
-    if trimmed.chars().any(|c| c.is_control() && c != '\n' && c != '\t') {
-        return Err(ApiError::BadRequest("`command` contains control characters".to_owned()));
-    }
-    Ok(trimmed)
-}
-
-/// A session id is what a client picks to keep its own conversation ("it", "there", an open
-/// "which one?"): 1–64 letters, digits, `-`, `_` or `.`. Without one a command has no context.
-fn check_session(session: Option<&str>) -> Result<Option<&str>, ApiError> {
-    match session {
-        None => Ok(None),
-        Some(id)
-            if (1..=64).contains(&id.len())
-                && id.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.')) =>
-        {
-            Ok(Some(id))
-        }
-        Some(_) => Err(ApiError::BadRequest(
-            "`session` must be 1–64 letters, digits, `-`, `_` or `.` (any id your client keeps)".to_owned(),
-        )),
-    }
-}
-
-fn parse_command(shared: &Shared, session: Option<&str>, command: &str) -> Result<Parsed, ApiError> {
-    let command = check_command(command)?;
-    let session = check_session(session)?;
-    shared.parser.parse(session, command).map_err(ApiError::Clarification)
 }
 
 fn check_spec(spec: Value) -> Result<TaskSpec, ApiError> {
@@ -458,35 +419,22 @@ async fn parse(State(shared): State<AppState>, JsonBody(body): JsonBody<CommandB
 }
 
 async fn submit(State(shared): State<AppState>, JsonBody(body): JsonBody<SubmitBody>) -> ApiResult {
-    let (command, spec) = match (body.command, body.spec) {
+    let task = match (body.command, body.spec) {
         (Some(_), Some(_)) => return Err(ApiError::BadRequest("give `command` or `spec`, not both".to_owned())),
         (None, None) => {
             return Err(ApiError::BadRequest("the body needs `command` (text) or `spec` (a TaskSpec)".to_owned()));
         }
-        (Some(command), None) => {
-            if let Some(answer) = shared.parser.answer(check_command(&command)?) {
-                return Ok(json_response(StatusCode::OK, &json!({ "answer": answer })));
-            }
-            let parsed = parse_command(&shared, body.session.as_deref(), &command)?;
-            // An answer to "which one?" ("the cube near n5") is stored as the whole command it
-            // completes ("put the cube near n5 in the red bin"), so the task list reads true.
-            let text = if parsed.answered_question { parsed.spec.to_string() } else { command.trim().to_owned() };
-            (text, parsed.spec)
-        }
+        (Some(command), None) => match submit_command(&shared, body.session.as_deref(), &command).await? {
+            Submitted::Answer(answer) => return Ok(json_response(StatusCode::OK, &json!({ "answer": answer }))),
+            Submitted::Task(task) => task,
+        },
         (None, Some(spec)) => {
             let spec = check_spec(spec)?;
             shared.parser.check(&spec).map_err(ApiError::Clarification)?;
             // The task list shows what the spec says, as a command a person could have typed.
-            (spec.to_string(), spec)
+            queue(&shared, &spec.to_string(), &spec).await?
         }
     };
-    let spec = serde_json::to_value(&spec).map_err(|e| ApiError::Internal(e.to_string()))?;
-    // Committed before the 201 is sent: an acknowledged task survives a crash.
-    let gate = shared.queue_gate.read().await;
-    let task = shared.db.insert_task(&command, Some(&spec), None).await?;
-    shared.task_changed(&task);
-    drop(gate);
-    shared.wake_worker();
     Ok(json_response(StatusCode::CREATED, &task))
 }
 

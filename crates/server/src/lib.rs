@@ -108,7 +108,9 @@ mod route;
 mod runner;
 mod server;
 mod session_runner;
+mod speech;
 mod state;
+mod submit;
 mod task_worker;
 mod telemetry;
 

@@ -18,6 +18,8 @@ mod planner;
 mod recording;
 #[path = "tests/socket.rs"]
 mod socket;
+#[path = "tests/speech.rs"]
+mod speech;
 #[path = "tests/startup.rs"]
 mod startup;
 #[path = "tests/storage.rs"]
