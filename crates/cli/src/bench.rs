@@ -76,6 +76,8 @@ pub enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Our hand-gesture recogniser against the seed's rules on seeded synthetic landmark sequences.
+    Gestures(crate::gesture::GesturesArgs),
 }
 
 /// Runs a benchmark, or lists them.
@@ -87,6 +89,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         BenchCommand::Replan { map, seed, pairs, replans, rounds, json } => {
             bench_replan(map, seed, pairs, replans, rounds, json)
         }
+        BenchCommand::Gestures(args) => crate::gesture::run(args),
     }
 }
 
@@ -104,7 +107,7 @@ pub struct Benchmark {
 
 /// Every benchmark of the CLI. `ferrobot bench <name> …` for one with an area runs
 /// `ferrobot <area> bench …` with the same flags.
-pub const BENCHMARKS: [Benchmark; 15] = [
+pub const BENCHMARKS: [Benchmark; 16] = [
     Benchmark {
         name: "grid",
         area: None,
@@ -179,6 +182,11 @@ pub const BENCHMARKS: [Benchmark; 15] = [
         name: "fleet",
         area: Some("fleet"),
         description: "a fleet of robot processes over ROS 2: 8 robots and 40 tasks by dispatch policy, failover after SIGKILL, scale",
+    },
+    Benchmark {
+        name: "gestures",
+        area: None,
+        description: "hand gestures from landmarks: our recogniser against the seed's rules on rotated, noisy synthetic hands (accuracy, false triggers per minute)",
     },
 ];
 

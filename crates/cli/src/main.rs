@@ -25,6 +25,7 @@ mod fleet;
 mod fleet_carry;
 #[cfg(feature = "ros")]
 mod fleet_formation;
+mod gesture;
 mod kin;
 mod map;
 mod ml;

@@ -161,6 +161,7 @@ fn bench_lists_every_benchmark_and_each_name_runs() {
         "server",
         "ros",
         "fleet",
+        "gestures",
     ];
     let listing = json(&ferrobot(&["bench", "list", "--json"]));
     let listed: Vec<&str> =
