@@ -221,6 +221,7 @@ mod fleet;
 mod fleet_carry;
 #[cfg(feature = "ros")]
 mod fleet_formation;
+mod gesture;
 mod ml;
 mod ompl_log;
 mod replay;
