@@ -367,9 +367,7 @@ impl Recognizer {
         };
         // The hold window reaches back to the frame that covers the hold's start (the last one
         // at or before `t - hold`): frame times need not fall on a grid.
-        let Some(since) = self.labels.iter().rev().map(|l| l.t).find(|&lt| lt <= t - hold + 1e-9) else {
-            return None;
-        };
+        let since = self.labels.iter().rev().map(|l| l.t).find(|&lt| lt <= t - hold + 1e-9)?;
         let (n, hits) = self.count(g, since);
         if hits < min_frames || (hits as f64) < c.min_fraction * n as f64 {
             return None;
