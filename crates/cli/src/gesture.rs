@@ -19,6 +19,10 @@ pub struct GesturesArgs {
     /// Seed for the hands, their poses, rotations, motion, jitter and dropped frames.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Factor on the synthetic landmarks' true depth (MediaPipe's z is only roughly on x's
+    /// scale): 0.5 flattens it by half, 0 drops it; the recogniser is not told.
+    #[arg(long, default_value_t = 1.0)]
+    depth_scale: f64,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
@@ -43,7 +47,15 @@ pub fn run(args: GesturesArgs) -> anyhow::Result<()> {
     if args.sequences == 0 {
         bail!("--sequences: expected at least 1, found 0");
     }
-    let data = SynthConfig { seed: args.seed, sequences: args.sequences, ..SynthConfig::default() };
+    if !(args.depth_scale.is_finite() && args.depth_scale >= 0.0) {
+        bail!("--depth-scale: expected a factor of 0 or more, found {}", args.depth_scale);
+    }
+    let data = SynthConfig {
+        seed: args.seed,
+        sequences: args.sequences,
+        depth_scale: args.depth_scale,
+        ..SynthConfig::default()
+    };
     let sequences = generate(&data);
     let frames = sequences.iter().map(|s| s.frames.len()).sum();
     let config = RecognizerConfig::default();

@@ -19,7 +19,7 @@
 //! fingertips are level with their joints, so the seed sees no gesture, or the wrong one.
 
 use crate::classify::FrameClassifier;
-use crate::frame::HandFrame;
+use crate::frame::{HandFrame, ImageGeometry};
 use crate::recognizer::Gesture;
 
 /// The seed's per-frame rules (see the module's docs). A matched rule has confidence 1.
@@ -27,7 +27,7 @@ use crate::recognizer::Gesture;
 pub struct SeedRules;
 
 impl FrameClassifier for SeedRules {
-    fn classify(&self, frame: &HandFrame, _aspect_ratio: f64) -> (Gesture, f64) {
+    fn classify(&self, frame: &HandFrame, _geometry: ImageGeometry) -> (Gesture, f64) {
         let y = |i: usize| frame.landmarks()[i].y;
         let up = |tip: usize| y(tip) < y(tip - 2);
         let tips = [8, 12, 16, 20];

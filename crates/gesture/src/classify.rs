@@ -1,15 +1,15 @@
 //! Per-frame hand shape: invariant features and the classifier over them.
 
-use crate::frame::{HandFrame, LANDMARKS, landmark};
+use crate::frame::{HandFrame, ImageGeometry, LANDMARKS, landmark};
 use crate::geometry::{V3, add, angle, distance, dot, norm, ramp, scale, sub};
 use crate::recognizer::Gesture;
 
 /// A per-frame rule: one frame's hand shape as a gesture (never [`Gesture::Wave`], which needs
 /// time) with a confidence in 0..1. The [`Recognizer`](crate::Recognizer) adds time.
 pub trait FrameClassifier: Send + Sync {
-    /// The frame's static gesture and its confidence. `aspect_ratio` is the image's width over
-    /// its height (MediaPipe normalises x by the width, y by the height).
-    fn classify(&self, frame: &HandFrame, aspect_ratio: f64) -> (Gesture, f64);
+    /// The frame's static gesture and its confidence; `geometry` says how to make the frame's
+    /// coordinates isotropic ([`HandFrame::points`]).
+    fn classify(&self, frame: &HandFrame, geometry: ImageGeometry) -> (Gesture, f64);
 }
 
 /// The four fingers' landmark indices: MCP, PIP, DIP, TIP.
@@ -131,8 +131,8 @@ impl ShapeClassifier {
 const THUMB_ALONG: [f64; 2] = [0.85, 1.05];
 
 impl FrameClassifier for ShapeClassifier {
-    fn classify(&self, frame: &HandFrame, aspect_ratio: f64) -> (Gesture, f64) {
-        let shape = HandShape::of(&frame.points(aspect_ratio));
+    fn classify(&self, frame: &HandFrame, geometry: ImageGeometry) -> (Gesture, f64) {
+        let shape = HandShape::of(&frame.points(geometry));
         let mut best = (Gesture::None, 0.0);
         for (g, score) in self.scores(&shape) {
             if score > best.1 {

@@ -44,6 +44,21 @@ pub struct Landmark {
     pub z: f64,
 }
 
+/// How MediaPipe's normalised coordinates map to isotropic ones.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ImageGeometry {
+    /// The image's width over its height (MediaPipe normalises x by the width, y by the height).
+    pub aspect_ratio: f64,
+    /// A factor on z (MediaPipe's depth is only roughly on the scale of x).
+    pub depth_scale: f64,
+}
+
+impl Default for ImageGeometry {
+    fn default() -> Self {
+        Self { aspect_ratio: 1.0, depth_scale: 1.0 }
+    }
+}
+
 /// Which hand MediaPipe says it saw (its label; the recogniser does not need it).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Handedness {
@@ -132,8 +147,10 @@ impl HandFrame {
     }
 
     /// The landmarks as isotropic 3-D points: x and z scaled by the image's aspect ratio
-    /// (width / height), so that one unit is one image height on every axis.
-    pub(crate) fn points(&self, aspect: f64) -> [[f64; 3]; LANDMARKS] {
-        self.landmarks.map(|p| [p.x * aspect, p.y, p.z * aspect])
+    /// (width / height), so that one unit is one image height on every axis, z also by the
+    /// depth scale.
+    pub fn points(&self, geometry: ImageGeometry) -> [[f64; 3]; LANDMARKS] {
+        let ImageGeometry { aspect_ratio: a, depth_scale: d } = geometry;
+        self.landmarks.map(|p| [p.x * a, p.y, p.z * a * d])
     }
 }

@@ -53,5 +53,5 @@ pub mod synth;
 
 pub use classify::{FrameClassifier, ShapeClassifier};
 pub use error::GestureError;
-pub use frame::{HandFrame, Handedness, LANDMARKS, Landmark, landmark};
+pub use frame::{HandFrame, Handedness, ImageGeometry, LANDMARKS, Landmark, landmark};
 pub use recognizer::{Gesture, GestureEvent, Recognizer, RecognizerConfig};

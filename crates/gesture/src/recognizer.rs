@@ -3,7 +3,7 @@
 
 use crate::classify::{FrameClassifier, ShapeClassifier, palm_centre, palm_size};
 use crate::error::GestureError;
-use crate::frame::HandFrame;
+use crate::frame::{HandFrame, ImageGeometry};
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 
@@ -63,6 +63,10 @@ pub struct RecognizerConfig {
     /// The camera image's width over its height: MediaPipe normalises x by the width and y by
     /// the height, so a 640×480 webcam is 4/3. The synthetic data uses 1.
     pub aspect_ratio: f64,
+    /// A factor on MediaPipe's z before the features see it: 1 takes its "roughly the scale of
+    /// x" at its word. The shape features are 3-D, so a depth scale that is off costs accuracy
+    /// (README: z halved or zeroed raises the false triggers); calibrate it on recorded hands.
+    pub depth_scale: f64,
     /// A frame counts for a gesture only with at least this confidence (0..1).
     pub min_confidence: f64,
     /// How long a static gesture must hold before it fires (s).
@@ -95,6 +99,7 @@ impl Default for RecognizerConfig {
     fn default() -> Self {
         Self {
             aspect_ratio: 1.0,
+            depth_scale: 1.0,
             min_confidence: 0.6,
             hold_s: 0.4,
             min_fraction: 0.8,
@@ -119,6 +124,12 @@ impl RecognizerConfig {
         let positive = |v: f64| v.is_finite() && v > 0.0;
         let share = |v: f64| (0.0..=1.0).contains(&v);
         check("aspect_ratio", self.aspect_ratio, positive(self.aspect_ratio), "must be a positive number")?;
+        check(
+            "depth_scale",
+            self.depth_scale,
+            self.depth_scale.is_finite() && self.depth_scale >= 0.0,
+            "must be zero or more",
+        )?;
         check("min_confidence", self.min_confidence, share(self.min_confidence), "must be within 0..1")?;
         check("hold_s", self.hold_s, positive(self.hold_s), "must be a positive number of seconds")?;
         check("min_fraction", self.min_fraction, share(self.min_fraction), "must be within 0..1")?;
@@ -206,6 +217,10 @@ impl Recognizer {
         })
     }
 
+    fn geometry(&self) -> ImageGeometry {
+        ImageGeometry { aspect_ratio: self.config.aspect_ratio, depth_scale: self.config.depth_scale }
+    }
+
     /// Its settings.
     pub fn config(&self) -> &RecognizerConfig {
         &self.config
@@ -229,8 +244,8 @@ impl Recognizer {
     pub fn push(&mut self, frame: &HandFrame) -> Result<Option<GestureEvent>, GestureError> {
         let t = frame.t();
         self.advance_clock(t)?;
-        let points = frame.points(self.config.aspect_ratio);
-        let (gesture, confidence) = self.classifier.classify(frame, self.config.aspect_ratio);
+        let points = frame.points(self.geometry());
+        let (gesture, confidence) = self.classifier.classify(frame, self.geometry());
         let confident = confidence >= self.config.min_confidence;
         let centre = palm_centre(&points);
         self.motion.push_back(MotionSample {

@@ -33,11 +33,22 @@ pub struct SynthConfig {
     pub noise: f64,
     /// The chance that a frame has no hand (MediaPipe lost it); a few come in bursts.
     pub drop_rate: f64,
+    /// A factor on the true depth in the landmarks' z: MediaPipe's z is only roughly on the
+    /// scale of x, so 1 is an ideal tracker, 0.5 one that flattens depth by half, 0 none at all.
+    pub depth_scale: f64,
 }
 
 impl Default for SynthConfig {
     fn default() -> Self {
-        Self { seed: 1, sequences: 40, gestures_per_sequence: 6, fps: 30.0, noise: 0.003, drop_rate: 0.03 }
+        Self {
+            seed: 1,
+            sequences: 40,
+            gestures_per_sequence: 6,
+            fps: 30.0,
+            noise: 0.003,
+            drop_rate: 0.03,
+            depth_scale: 1.0,
+        }
     }
 }
 
@@ -283,7 +294,7 @@ fn skeleton(hand: &Hand, pose: &Pose) -> [V3; LANDMARKS] {
 }
 
 /// Projects a pose into MediaPipe's coordinates, with jitter.
-fn project(g: &mut Gen, hand: &Hand, pose: &Pose, noise: f64) -> [Landmark; LANDMARKS] {
+fn project(g: &mut Gen, hand: &Hand, pose: &Pose, noise: f64, depth_scale: f64) -> [Landmark; LANDMARKS] {
     let bones = skeleton(hand, pose);
     let camera = bones.map(|q| turn(q, pose.turn));
     // Place the palm's centre (wrist and knuckles' mean) where the pose says.
@@ -293,7 +304,7 @@ fn project(g: &mut Gen, hand: &Hand, pose: &Pose, noise: f64) -> [Landmark; LAND
     camera.map(|q| Landmark {
         x: cx + size * (q[0] - centre[0]) + noise * g.normal(),
         y: cy - size * (q[1] - centre[1]) + noise * g.normal(),
-        z: -size * (q[2] - camera[0][2]) + 2.0 * noise * g.normal(),
+        z: -size * (q[2] - camera[0][2]) * depth_scale + 2.0 * noise * g.normal(),
     })
 }
 
@@ -419,7 +430,7 @@ fn play(g: &mut Gen, hand: &Hand, config: &SynthConfig, stretches: &[Stretch]) -
             let hand_frame = if lost {
                 None
             } else {
-                let points = project(g, hand, &pose, config.noise);
+                let points = project(g, hand, &pose, config.noise, config.depth_scale);
                 let side = if hand.left { Handedness::Left } else { Handedness::Right };
                 // Finite by construction; a failure would be a generator bug, dropped as a lost frame.
                 HandFrame::new(t, &points, Some(side)).ok()
@@ -475,7 +486,7 @@ pub fn pose_frame(
     let base = if gesture == Gesture::ThumbsUp { 90.0 } else { 0.0 };
     pose.turn = [roll_deg, pitch_deg, yaw_deg, base].map(deg);
     pose.place = [0.5, 0.5, size];
-    let points = project(&mut g, &hand, &pose, 0.0);
+    let points = project(&mut g, &hand, &pose, 0.0, 1.0);
     let side = if left { Handedness::Left } else { Handedness::Right };
     HandFrame::new(t_s, &points, Some(side))
 }

@@ -5,8 +5,8 @@ use ferrobot_gesture::baseline::SeedRules;
 use ferrobot_gesture::eval::compare;
 use ferrobot_gesture::synth::{SynthConfig, generate, pose_frame};
 use ferrobot_gesture::{
-    FrameClassifier, Gesture, GestureError, GestureEvent, HandFrame, Landmark, Recognizer, RecognizerConfig,
-    ShapeClassifier,
+    FrameClassifier, Gesture, GestureError, GestureEvent, HandFrame, ImageGeometry, Landmark, Recognizer,
+    RecognizerConfig, ShapeClassifier,
 };
 
 /// How many of the 63 turned poses of `the_seed_rule_fails_a_rotated_palm_where_ours_holds` the
@@ -60,7 +60,7 @@ fn known_poses_classify_correctly_under_rotation_scale_and_mirroring() {
                     for size in [0.06, 0.25] {
                         for left in [false, true] {
                             let f = frame(g, [roll, pitch, yaw], size, left, 0.0);
-                            let (got, confidence) = ours.classify(&f, 1.0);
+                            let (got, confidence) = ours.classify(&f, ImageGeometry::default());
                             assert_eq!(
                                 got, g,
                                 "{g:?} at roll {roll}°, pitch {pitch}°, yaw {yaw}°, size {size}, left {left}"
@@ -79,7 +79,8 @@ fn known_poses_classify_correctly_under_rotation_scale_and_mirroring() {
     assert_eq!(checked, 3 * 7 * 3 * 3 * 2 * 2 + 3 * 3 * 3 * 2 * 2);
     // A relaxed, half-curled hand is no gesture, however it is turned.
     for roll in rolls(Gesture::None) {
-        let (got, confidence) = ours.classify(&frame(Gesture::None, [roll, 30.0, -30.0], 0.12, roll > 0.0, 0.0), 1.0);
+        let (got, confidence) =
+            ours.classify(&frame(Gesture::None, [roll, 30.0, -30.0], 0.12, roll > 0.0, 0.0), ImageGeometry::default());
         assert!(got == Gesture::None || confidence < 0.6, "relaxed hand at roll {roll}°: {got:?} {confidence}");
     }
 }
@@ -88,10 +89,11 @@ fn known_poses_classify_correctly_under_rotation_scale_and_mirroring() {
 fn thumbs_up_needs_the_thumb_up_in_the_image() {
     let ours = ShapeClassifier::default();
     let up = frame(Gesture::ThumbsUp, [0.0, 0.0, 0.0], 0.12, false, 0.0);
-    assert_eq!(ours.classify(&up, 1.0).0, Gesture::ThumbsUp);
+    assert_eq!(ours.classify(&up, ImageGeometry::default()).0, Gesture::ThumbsUp);
     // Thumb sideways or down: the same hand shape, but not "confirm".
     for roll in [90.0, -90.0, 180.0] {
-        let (got, _) = ours.classify(&frame(Gesture::ThumbsUp, [roll, 0.0, 0.0], 0.12, false, 0.0), 1.0);
+        let (got, _) =
+            ours.classify(&frame(Gesture::ThumbsUp, [roll, 0.0, 0.0], 0.12, false, 0.0), ImageGeometry::default());
         assert_eq!(got, Gesture::Fist, "thumb turned {roll}°");
     }
     // The tolerance is the documented one.
@@ -104,14 +106,22 @@ fn the_seed_rule_fails_a_rotated_palm_where_ours_holds() {
     let ours = ShapeClassifier::default();
     // Upright and facing the camera, the seed's rules are right: the baseline is implemented faithfully.
     for g in [Gesture::OpenPalm, Gesture::Fist, Gesture::Point, Gesture::ThumbsUp] {
-        assert_eq!(seed.classify(&frame(g, [0.0, 0.0, 0.0], 0.12, false, 0.0), 1.0).0, g, "upright {g:?}");
+        assert_eq!(
+            seed.classify(&frame(g, [0.0, 0.0, 0.0], 0.12, false, 0.0), ImageGeometry::default()).0,
+            g,
+            "upright {g:?}"
+        );
     }
     // Turned 90° in the image, the fingertips are level with their PIP joints (some fingers,
     // splayed, point below them): "tip above the joint below it" no longer says "open".
     for roll in [90.0, -90.0] {
         let palm = frame(Gesture::OpenPalm, [roll, 0.0, 0.0], 0.12, false, 0.0);
-        assert_ne!(seed.classify(&palm, 1.0).0, Gesture::OpenPalm, "seed on a palm turned {roll}°");
-        assert_eq!(ours.classify(&palm, 1.0).0, Gesture::OpenPalm);
+        assert_ne!(
+            seed.classify(&palm, ImageGeometry::default()).0,
+            Gesture::OpenPalm,
+            "seed on a palm turned {roll}°"
+        );
+        assert_eq!(ours.classify(&palm, ImageGeometry::default()).0, Gesture::OpenPalm);
     }
     // Over the benchmark's range of turns the seed is right only near upright; ours everywhere.
     let (mut seed_right, mut ours_right, mut total) = (0, 0, 0);
@@ -119,8 +129,8 @@ fn the_seed_rule_fails_a_rotated_palm_where_ours_holds() {
         for roll in rolls(g) {
             for pitch in [-60.0, 0.0, 60.0] {
                 let f = frame(g, [roll, pitch, 0.0], 0.12, false, 0.0);
-                seed_right += usize::from(seed.classify(&f, 1.0).0 == g);
-                ours_right += usize::from(ours.classify(&f, 1.0).0 == g);
+                seed_right += usize::from(seed.classify(&f, ImageGeometry::default()).0 == g);
+                ours_right += usize::from(ours.classify(&f, ImageGeometry::default()).0 == g);
                 total += 1;
             }
         }
@@ -130,8 +140,8 @@ fn the_seed_rule_fails_a_rotated_palm_where_ours_holds() {
     // And an idle, half-curled upright hand has its tips below its PIPs: the seed calls it a
     // fist (a false "ready"), ours calls it nothing.
     let relaxed = frame(Gesture::None, [0.0, 0.0, 0.0], 0.12, false, 0.0);
-    assert_eq!(seed.classify(&relaxed, 1.0).0, Gesture::Fist);
-    assert_eq!(ours.classify(&relaxed, 1.0).0, Gesture::None);
+    assert_eq!(seed.classify(&relaxed, ImageGeometry::default()).0, Gesture::Fist);
+    assert_eq!(ours.classify(&relaxed, ImageGeometry::default()).0, Gesture::None);
 }
 
 #[test]
@@ -311,4 +321,27 @@ fn bad_input_gets_a_sentence_naming_the_field() {
         Recognizer::new(bad).unwrap_err().to_string(),
         "RecognizerConfig.min_fraction: must be within 0..1, found 1.5"
     );
+}
+
+#[test]
+fn a_wide_image_is_made_isotropic_by_its_aspect_ratio() {
+    // MediaPipe divides x by the image's width: on a 640×480 webcam the same hand has x (and z)
+    // 3/4 of what an isotropic frame has. With the aspect ratio the features see the same hand.
+    let square = frame(Gesture::Point, [60.0, 20.0, -30.0], 0.15, false, 0.0);
+    let wide_points: Vec<Landmark> =
+        square.landmarks().iter().map(|p| Landmark { x: p.x * 0.75, y: p.y, z: p.z * 0.75 }).collect();
+    let wide = HandFrame::new(0.0, &wide_points, square.handedness()).unwrap();
+    let geometry = ImageGeometry { aspect_ratio: 4.0 / 3.0, depth_scale: 1.0 };
+    for (a, b) in wide.points(geometry).iter().zip(square.points(ImageGeometry::default())) {
+        for k in 0..3 {
+            assert!((a[k] - b[k]).abs() < 1e-12);
+        }
+    }
+    let ours = ShapeClassifier::default();
+    assert_eq!(ours.classify(&wide, geometry), ours.classify(&square, ImageGeometry::default()));
+    let config = RecognizerConfig { aspect_ratio: 4.0 / 3.0, ..RecognizerConfig::default() };
+    let frames: Vec<_> =
+        (0..20).map(|i| i as f64 / 30.0).map(|t| (t, Some(HandFrame::new(t, &wide_points, None).unwrap()))).collect();
+    let events = run(&mut Recognizer::new(config).unwrap(), &frames);
+    assert_eq!(events.iter().map(|e| e.gesture).collect::<Vec<_>>(), vec![Gesture::Point]);
 }
