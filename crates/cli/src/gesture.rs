@@ -23,6 +23,10 @@ pub struct GesturesArgs {
     /// scale): 0.5 flattens it by half, 0 drops it; the recogniser is not told.
     #[arg(long, default_value_t = 1.0)]
     depth_scale: f64,
+    /// Give the frames MediaPipe's world landmarks too (metres, true depth): the recogniser's
+    /// shape features then use them.
+    #[arg(long)]
+    world_landmarks: bool,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
@@ -54,6 +58,7 @@ pub fn run(args: GesturesArgs) -> anyhow::Result<()> {
         seed: args.seed,
         sequences: args.sequences,
         depth_scale: args.depth_scale,
+        world_landmarks: args.world_landmarks,
         ..SynthConfig::default()
     };
     let sequences = generate(&data);

@@ -57,7 +57,9 @@ pub(crate) fn palm_centre(p: &[V3; LANDMARKS]) -> V3 {
 }
 
 impl HandShape {
-    pub(crate) fn of(p: &[V3; LANDMARKS]) -> Self {
+    /// The features of a hand whose 3-D shape is `p` (isotropic image points or world
+    /// landmarks) and whose image is `image` (isotropic image points).
+    pub(crate) fn of(p: &[V3; LANDMARKS], image: &[V3; LANDMARKS]) -> Self {
         let wrist = p[landmark::WRIST];
         let palm = palm_size(p).max(f64::MIN_POSITIVE);
         let mut curl = [0.0; 4];
@@ -75,7 +77,7 @@ impl HandShape {
         let along = sub(p[landmark::MIDDLE_MCP], wrist);
         let thumb_along = dot(sub(tip, wrist), along) / (norm(along) * palm).max(f64::MIN_POSITIVE);
         let thumb_straight = distance(tip, mcp) / (distance(ip, mcp) + distance(tip, ip)).max(f64::MIN_POSITIVE);
-        let thumb = sub(tip, mcp);
+        let thumb = sub(image[4], image[2]);
         // Image up is -y (MediaPipe's y points down).
         let in_image = [thumb[0], thumb[1], 0.0];
         let thumb_from_up = angle(in_image, [0.0, -1.0, 0.0]);
@@ -132,7 +134,11 @@ const THUMB_ALONG: [f64; 2] = [0.85, 1.05];
 
 impl FrameClassifier for ShapeClassifier {
     fn classify(&self, frame: &HandFrame, geometry: ImageGeometry) -> (Gesture, f64) {
-        let shape = HandShape::of(&frame.points(geometry));
+        let image = frame.points(geometry);
+        let shape = match frame.world_landmarks() {
+            Some(world) => HandShape::of(&world.map(|p| [p.x, p.y, p.z]), &image),
+            None => HandShape::of(&image, &image),
+        };
         let mut best = (Gesture::None, 0.0);
         for (g, score) in self.scores(&shape) {
             if score > best.1 {

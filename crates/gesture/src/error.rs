@@ -5,17 +5,21 @@
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum GestureError {
-    /// `landmarks` does not hold MediaPipe Hands' 21 points.
+    /// `landmarks` (or `worldLandmarks`) does not hold MediaPipe Hands' 21 points.
     #[error(
-        "landmarks: expected 21 points (MediaPipe Hands' layout: wrist, thumb 1-4, index 5-8, middle 9-12, ring 13-16, pinky 17-20), found {found}"
+        "{field}: expected 21 points (MediaPipe Hands' layout: wrist, thumb 1-4, index 5-8, middle 9-12, ring 13-16, pinky 17-20), found {found}"
     )]
     PointCount {
+        /// `landmarks` or `worldLandmarks`.
+        field: &'static str,
         /// How many points the frame had.
         found: usize,
     },
     /// A coordinate is NaN or infinite.
-    #[error("landmarks[{index}].{axis}: expected a finite number, found {value}")]
+    #[error("{field}[{index}].{axis}: expected a finite number, found {value}")]
     NotFinite {
+        /// `landmarks` or `worldLandmarks`.
+        field: &'static str,
         /// The landmark's index (0 = wrist … 20 = pinky tip).
         index: usize,
         /// `x`, `y` or `z`.

@@ -72,7 +72,8 @@ pub enum Handedness {
 ///
 /// As JSON it is the shape a browser builds from `@mediapipe/hands`' results:
 /// `{"t": 1.25, "landmarks": [{"x": .., "y": .., "z": ..} ×21], "handedness": "Right"}`
-/// (`handedness` may be left out; other fields of a landmark, such as `visibility`, are ignored).
+/// (`handedness` may be left out; other fields of a landmark, such as `visibility`, are ignored),
+/// optionally with `"worldLandmarks": [{"x", "y", "z"} ×21]` (metres; see [`HandFrame::with_world`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "RawHandFrame")]
 pub struct HandFrame {
@@ -80,6 +81,22 @@ pub struct HandFrame {
     landmarks: [Landmark; LANDMARKS],
     #[serde(skip_serializing_if = "Option::is_none")]
     handedness: Option<Handedness>,
+    #[serde(rename = "worldLandmarks", skip_serializing_if = "Option::is_none")]
+    world: Option<[Landmark; LANDMARKS]>,
+}
+
+/// 21 finite points, or the error naming `field` and the point.
+fn checked(field: &'static str, points: &[Landmark]) -> Result<[Landmark; LANDMARKS], GestureError> {
+    let array: [Landmark; LANDMARKS] =
+        points.try_into().map_err(|_| GestureError::PointCount { field, found: points.len() })?;
+    for (index, p) in array.iter().enumerate() {
+        for (axis, value) in [("x", p.x), ("y", p.y), ("z", p.z)] {
+            if !value.is_finite() {
+                return Err(GestureError::NotFinite { field, index, axis, value });
+            }
+        }
+    }
+    Ok(array)
 }
 
 /// The frame as it arrives, before validation.
@@ -89,6 +106,8 @@ struct RawHandFrame {
     landmarks: Vec<Landmark>,
     #[serde(default)]
     handedness: Option<String>,
+    #[serde(default, rename = "worldLandmarks")]
+    world: Option<Vec<Landmark>>,
 }
 
 impl TryFrom<RawHandFrame> for HandFrame {
@@ -100,7 +119,11 @@ impl TryFrom<RawHandFrame> for HandFrame {
             Some("Right") => Some(Handedness::Right),
             Some(other) => return Err(GestureError::Handedness { found: other.to_string() }),
         };
-        HandFrame::new(raw.t, &raw.landmarks, handedness)
+        let frame = HandFrame::new(raw.t, &raw.landmarks, handedness)?;
+        match raw.world {
+            Some(world) => frame.with_world(&world),
+            None => Ok(frame),
+        }
     }
 }
 
@@ -110,16 +133,23 @@ impl HandFrame {
         if !t_s.is_finite() {
             return Err(GestureError::TimeNotFinite { value: t_s });
         }
-        let points: [Landmark; LANDMARKS] =
-            landmarks.try_into().map_err(|_| GestureError::PointCount { found: landmarks.len() })?;
-        for (index, p) in points.iter().enumerate() {
-            for (axis, value) in [("x", p.x), ("y", p.y), ("z", p.z)] {
-                if !value.is_finite() {
-                    return Err(GestureError::NotFinite { index, axis, value });
-                }
-            }
-        }
-        Ok(Self { t: t_s, landmarks: points, handedness })
+        let landmarks = checked("landmarks", landmarks)?;
+        Ok(Self { t: t_s, landmarks, handedness, world: None })
+    }
+
+    /// The same frame with MediaPipe's world landmarks (`multiHandWorldLandmarks` in its JS
+    /// API: metres, origin at the hand's centre). When a frame has them, the shape features use
+    /// them instead of the image landmarks, so the image's aspect ratio and MediaPipe's image
+    /// depth scale no longer matter to them; the thumb's direction and the palm's motion still
+    /// come from the image.
+    pub fn with_world(mut self, world: &[Landmark]) -> Result<Self, GestureError> {
+        self.world = Some(checked("worldLandmarks", world)?);
+        Ok(self)
+    }
+
+    /// MediaPipe's world landmarks (m), if the frame came with them.
+    pub fn world_landmarks(&self) -> Option<&[Landmark; LANDMARKS]> {
+        self.world.as_ref()
     }
 
     /// Reads one frame from MediaPipe-shaped JSON (see the type's docs).

@@ -10,7 +10,10 @@
 //!   when the hand turns in the image plane or out of it, moves, changes size or is a left hand:
 //!   each finger's curl (the sum of its bend angles at MCP, PIP and DIP, in 3-D) and its tip's
 //!   reach from the wrist over the finger's own length. Thumbs-up alone also needs the image's
-//!   up: the thumb (MCP → tip) must point within `thumb_up_tolerance_deg` (40°) of straight up.
+//!   up: the thumb (MCP → tip) must point within `thumb_up_tolerance_deg` (45°) of straight up.
+//!   The features are 3-D: from MediaPipe's image landmarks (x, y and its relative z, made
+//!   isotropic by [`ImageGeometry`]) or, when a frame carries them, its metric world landmarks
+//!   ([`HandFrame::with_world`]), which do not depend on the image's depth scale.
 //! - **Over time**, a gesture fires once it has held for [`RecognizerConfig::hold_s`] in most
 //!   frames, and stays until it has clearly ended, so a flicker is not a command; an open palm
 //!   must be still (a moving one may be a wave), and a wave is an open palm whose centre swings

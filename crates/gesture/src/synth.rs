@@ -36,6 +36,10 @@ pub struct SynthConfig {
     /// A factor on the true depth in the landmarks' z: MediaPipe's z is only roughly on the
     /// scale of x, so 1 is an ideal tracker, 0.5 one that flattens depth by half, 0 none at all.
     pub depth_scale: f64,
+    /// Whether frames carry world landmarks too (MediaPipe's `multiHandWorldLandmarks`: metres
+    /// from the hand's centre, here with the true depth whatever `depth_scale` is, and the same
+    /// jitter relative to the hand's size as the image landmarks).
+    pub world_landmarks: bool,
 }
 
 impl Default for SynthConfig {
@@ -48,6 +52,7 @@ impl Default for SynthConfig {
             noise: 0.003,
             drop_rate: 0.03,
             depth_scale: 1.0,
+            world_landmarks: false,
         }
     }
 }
@@ -308,6 +313,23 @@ fn project(g: &mut Gen, hand: &Hand, pose: &Pose, noise: f64, depth_scale: f64) 
     })
 }
 
+/// The pose's world landmarks: metres from the palm's centre, axes as the image's (x right,
+/// y down, z away from the camera), jittered like the image landmarks relative to the hand.
+fn world(g: &mut Gen, hand: &Hand, pose: &Pose, noise: f64) -> [Landmark; LANDMARKS] {
+    let camera = skeleton(hand, pose).map(|q| turn(q, pose.turn));
+    let ids = [0, 5, 9, 13, 17];
+    let centre = scale(ids.iter().fold([0.0; 3], |a, &i| add(a, camera[i])), 0.2);
+    let sigma = noise / pose.place[2] * PALM_M;
+    camera.map(|q| Landmark {
+        x: PALM_M * (q[0] - centre[0]) + sigma * g.normal(),
+        y: -PALM_M * (q[1] - centre[1]) + sigma * g.normal(),
+        z: -PALM_M * (q[2] - centre[2]) + 2.0 * sigma * g.normal(),
+    })
+}
+
+/// An adult palm's length, wrist to middle knuckle (m).
+const PALM_M: f64 = 0.09;
+
 /// Generates `config.sequences` labelled sequences.
 pub fn generate(config: &SynthConfig) -> Vec<Sequence> {
     let mut g = Gen { rng: ChaCha8Rng::seed_from_u64(config.seed) };
@@ -433,7 +455,13 @@ fn play(g: &mut Gen, hand: &Hand, config: &SynthConfig, stretches: &[Stretch]) -
                 let points = project(g, hand, &pose, config.noise, config.depth_scale);
                 let side = if hand.left { Handedness::Left } else { Handedness::Right };
                 // Finite by construction; a failure would be a generator bug, dropped as a lost frame.
-                HandFrame::new(t, &points, Some(side)).ok()
+                let frame = HandFrame::new(t, &points, Some(side)).ok();
+                if config.world_landmarks {
+                    let world = world(g, hand, &pose, config.noise);
+                    frame.and_then(|f| f.with_world(&world).ok())
+                } else {
+                    frame
+                }
             };
             frames.push(SynthFrame { t, hand: hand_frame, truth: s.gesture });
         }

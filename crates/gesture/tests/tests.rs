@@ -288,7 +288,7 @@ fn bad_input_gets_a_sentence_naming_the_field() {
     points[7].y = f64::NAN;
     assert!(matches!(
         HandFrame::new(0.0, &points, None),
-        Err(GestureError::NotFinite { index: 7, axis: "y", value }) if value.is_nan()
+        Err(GestureError::NotFinite { field: "landmarks", index: 7, axis: "y", value }) if value.is_nan()
     ));
     assert_eq!(
         HandFrame::new(0.0, &points, None).unwrap_err().to_string(),
@@ -344,4 +344,44 @@ fn a_wide_image_is_made_isotropic_by_its_aspect_ratio() {
         (0..20).map(|i| i as f64 / 30.0).map(|t| (t, Some(HandFrame::new(t, &wide_points, None).unwrap()))).collect();
     let events = run(&mut Recognizer::new(config).unwrap(), &frames);
     assert_eq!(events.iter().map(|e| e.gesture).collect::<Vec<_>>(), vec![Gesture::Point]);
+}
+
+#[test]
+fn world_landmarks_make_the_shape_independent_of_the_image_depth() {
+    // The image's z flattened away entirely: with world landmarks the shape features keep their
+    // 3-D; without them, relaxed hands facing the camera look like open palms.
+    let flat = SynthConfig { seed: 5, sequences: 8, depth_scale: 0.0, ..SynthConfig::default() };
+    let with_world = generate(&SynthConfig { world_landmarks: true, ..flat });
+    assert!(
+        with_world
+            .iter()
+            .flat_map(|s| &s.frames)
+            .filter_map(|f| f.hand.as_ref())
+            .all(|h| h.world_landmarks().is_some())
+    );
+    let world = compare(&with_world, RecognizerConfig::default()).unwrap().ours;
+    let image = compare(&generate(&flat), RecognizerConfig::default()).unwrap().ours;
+    assert!(world.accuracy >= 0.95 && world.false_triggers_per_minute < 1.0, "{world:?}");
+    assert!(image.false_triggers_per_minute > world.false_triggers_per_minute, "{image:?}");
+    // As JSON: MediaPipe's JS name, validated like the image landmarks.
+    let f = &with_world[0].frames.iter().find_map(|f| f.hand.clone()).unwrap();
+    let text = serde_json::to_string(f).unwrap();
+    assert!(text.contains(r#""worldLandmarks":[{"x":"#), "{text}");
+    let read = HandFrame::from_json(&text).unwrap();
+    assert_eq!(read.world_landmarks().map(|w| w.len()), Some(21));
+    let point = r#"{"x":0.5,"y":0.5,"z":0.0}"#;
+    let three =
+        format!(r#"{{"t":0,"landmarks":[{}],"worldLandmarks":[{}]}}"#, vec![point; 21].join(","), [point; 3].join(","));
+    assert_eq!(
+        HandFrame::from_json(&three).unwrap_err().to_string(),
+        "hand frame JSON: worldLandmarks: expected 21 points (MediaPipe Hands' layout: wrist, thumb 1-4, index 5-8, \
+         middle 9-12, ring 13-16, pinky 17-20), found 3"
+    );
+    let mut points = vec![Landmark { x: 0.0, y: 0.0, z: 0.0 }; 21];
+    points[20].z = f64::INFINITY;
+    let bare = HandFrame::new(0.0, &[Landmark { x: 0.5, y: 0.5, z: 0.0 }; 21], None).unwrap();
+    assert_eq!(
+        bare.with_world(&points).unwrap_err().to_string(),
+        "worldLandmarks[20].z: expected a finite number, found inf"
+    );
 }
