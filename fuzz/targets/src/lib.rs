@@ -38,6 +38,7 @@ pub const TARGETS: &[Target] = &[
     ("task_command", task_command),
     ("task_instructions", task_instructions),
     ("ros_message", ros_message),
+    ("hand_frame", hand_frame),
 ];
 
 /// The small robot mesh the omplapp targets pair with the fuzzed file (omplapp's car2).
@@ -250,5 +251,16 @@ pub fn ros_message(data: &[u8]) {
     }
     if let Ok(grid) = nav_msgs::OccupancyGrid::from_cdr(data) {
         let _ = ferrobot_ros::bridge::grid_map(&grid);
+    }
+}
+
+/// A hand frame as the dashboard posts it (MediaPipe Hands' JS shape), then through a recogniser.
+pub fn hand_frame(data: &[u8]) {
+    if let Some(text) = text(data)
+        && let Ok(frame) = ferrobot_gesture::HandFrame::from_json(text)
+        && let Ok(mut recognizer) = ferrobot_gesture::Recognizer::new(ferrobot_gesture::RecognizerConfig::default())
+    {
+        let _ = recognizer.push(&frame);
+        let _ = recognizer.push_none(frame.t());
     }
 }

@@ -210,6 +210,7 @@ fn seeds(target: &str) -> Vec<Vec<u8>> {
             "crates/ros/tests/data/cdr/joint_state.cdr",
             "crates/ros/tests/data/cdr/path.cdr",
         ],
+        "hand_frame" => &["fuzz/targets/tests/data/seeds/hand_frame.json"],
         other => panic!("no seeds for target `{other}`"),
     };
     let mut seeds: Vec<Vec<u8>> = files.iter().map(|f| read(f)).collect();
