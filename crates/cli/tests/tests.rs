@@ -161,6 +161,8 @@ fn bench_lists_every_benchmark_and_each_name_runs() {
         "server",
         "ros",
         "fleet",
+        "speech",
+        "gestures",
     ];
     let listing = json(&ferrobot(&["bench", "list", "--json"]));
     let listed: Vec<&str> =
@@ -220,6 +222,7 @@ mod fleet;
 mod fleet_carry;
 #[cfg(feature = "ros")]
 mod fleet_formation;
+mod gesture;
 mod ml;
 mod ompl_log;
 mod replay;
