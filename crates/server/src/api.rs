@@ -26,8 +26,8 @@ use crate::db::{Task, TaskStatus};
 use crate::error::{ApiError, error_body};
 use crate::openapi::{id_parameter, schema_ref};
 use crate::route::{Access, Reply, Route, Verb};
-use crate::submit::{Submitted, check_command, parse_command, queue, submit_command};
 use crate::state::{AppState, Shared};
+use crate::submit::{Submitted, check_command, parse_command, queue, submit_command};
 
 type ApiResult = Result<Response, ApiError>;
 
@@ -184,6 +184,7 @@ pub(crate) fn routes() -> Vec<ApiRoute> {
     .into_iter()
     .chain(crate::planner::routes())
     .chain(crate::speech::routes())
+    .chain(crate::gestures::routes())
     .collect()
 }
 

@@ -99,6 +99,7 @@ mod config;
 mod db;
 mod error;
 mod fleet_worker;
+mod gestures;
 mod launch;
 mod metrics;
 mod openapi;

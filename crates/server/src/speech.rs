@@ -100,7 +100,9 @@ fn speech_error(e: VoiceError) -> Response {
         VoiceError::BadAudio { .. } => (StatusCode::BAD_REQUEST, "bad_audio"),
         VoiceError::Unusable(_) => (StatusCode::UNPROCESSABLE_ENTITY, "unusable_audio"),
         VoiceError::Setting(_) => (StatusCode::BAD_REQUEST, "bad_request"),
-        VoiceError::Library { .. } | VoiceError::Model { .. } => (StatusCode::SERVICE_UNAVAILABLE, "speech_unavailable"),
+        VoiceError::Library { .. } | VoiceError::Model { .. } => {
+            (StatusCode::SERVICE_UNAVAILABLE, "speech_unavailable")
+        }
         VoiceError::Engine { .. } | VoiceError::Io { .. } => (StatusCode::INTERNAL_SERVER_ERROR, "internal"),
     };
     json_response(status, &crate::error::error_body(code, &e.to_string()))
@@ -147,7 +149,10 @@ async fn hear(State(shared): State<AppState>, Query(query): Query<HearQuery>, re
         .and_then(|v| v.to_str().ok())
         .map(|v| v.split(';').next().unwrap_or("").trim().to_ascii_lowercase());
     if let Some(media) = &declared {
-        if !matches!(media.as_str(), "audio/wav" | "audio/x-wav" | "audio/wave" | "audio/vnd.wave" | "application/octet-stream") {
+        if !matches!(
+            media.as_str(),
+            "audio/wav" | "audio/x-wav" | "audio/wave" | "audio/vnd.wave" | "application/octet-stream"
+        ) {
             return json_response(
                 StatusCode::UNSUPPORTED_MEDIA_TYPE,
                 &crate::error::error_body(

@@ -4,11 +4,11 @@
 
 use ferrobot_task::TaskSpec;
 
+use crate::body::MAX_COMMAND_CHARS;
 use crate::db::Task;
 use crate::error::ApiError;
 use crate::runner::Parsed;
 use crate::state::Shared;
-use crate::body::MAX_COMMAND_CHARS;
 
 pub(crate) fn check_command(command: &str) -> Result<&str, ApiError> {
     let trimmed = command.trim();
@@ -59,7 +59,11 @@ pub(crate) enum Submitted {
 }
 
 /// Parses and queues a typed (or spoken) command, as `POST /api/v1/tasks` with `command`.
-pub(crate) async fn submit_command(shared: &Shared, session: Option<&str>, command: &str) -> Result<Submitted, ApiError> {
+pub(crate) async fn submit_command(
+    shared: &Shared,
+    session: Option<&str>,
+    command: &str,
+) -> Result<Submitted, ApiError> {
     if let Some(answer) = shared.parser.answer(check_command(command)?) {
         return Ok(Submitted::Answer(answer));
     }
@@ -81,4 +85,3 @@ pub(crate) async fn queue(shared: &Shared, command: &str, spec: &TaskSpec) -> Re
     shared.wake_worker();
     Ok(task)
 }
-

@@ -8,6 +8,8 @@ mod api;
 mod common;
 #[path = "tests/fleet.rs"]
 mod fleet;
+#[path = "tests/gestures.rs"]
+mod gestures;
 #[path = "tests/layers.rs"]
 mod layers;
 #[path = "tests/monitoring.rs"]

@@ -24,7 +24,8 @@ fn engines() -> bool {
 }
 
 async fn upload(app: &Router, content_type: Option<&str>, bytes: Vec<u8>) -> (StatusCode, Value) {
-    let mut request = Request::builder().method("POST").uri("/api/v1/speech").header("authorization", format!("Bearer {TOKEN}"));
+    let mut request =
+        Request::builder().method("POST").uri("/api/v1/speech").header("authorization", format!("Bearer {TOKEN}"));
     if let Some(t) = content_type {
         request = request.header("content-type", t);
     }
@@ -62,20 +63,80 @@ async fn bad_uploads_are_clear_4xx_and_move_nothing() {
     let server = session_server(config(&sqlite_url(), 1e6)).await;
     let app = server.router();
     let cases: Vec<(&str, Option<&str>, Vec<u8>, u16, &str)> = vec![
-        ("empty", Some("audio/wav"), vec![], 400, "audio: 0 bytes is too short for a WAV header (12 at least) (at byte 0)"),
-        ("silent", Some("audio/wav"), Audio { rate: 16_000, samples: vec![0.0; 16_000] }.to_wav(), 422, "audio: nothing was heard: the level is -180.0 dBFS (silence)"),
-        ("clipped", Some("audio/wav"), tone(16_000, 1.0, 1.0).to_wav(), 422, "% of the samples are at full scale (clipped); lower the input gain"),
-        ("ten minutes", Some("audio/wav"), wav8(8_000, 8_000 * 600), 422, "audio: 600.0 s is longer than a command may be (30 s at most)"),
-        ("too large", Some("audio/wav"), tone(16_000, 600.0, 0.3).to_wav(), 413, "the request body is larger than 12582912 bytes"),
-        ("not audio", Some("audio/wav"), b"{\"command\": \"go to the kitchen\"}".to_vec(), 400, "audio: not a WAV file (no RIFF/WAVE header) (at byte 0)"),
-        ("webm", Some("audio/wav"), vec![0x1a, 0x45, 0xdf, 0xa3, 1, 2, 3, 4, 5, 6, 7, 8], 400, "it is WebM/Matroska: send WAV"),
-        ("wrong media type", Some("text/plain"), tone(16_000, 1.0, 0.3).to_wav(), 415, "the body must be a WAV file (`Content-Type: audio/wav`), not `text/plain`"),
-        ("wrong sample rate", Some("audio/wav"), Audio { rate: 4_000, samples: vec![0.1; 4_000] }.to_wav(), 400, "a sample rate of 4000 Hz (8000 to 192000 are read)"),
-        ("header lies", Some("audio/wav"), {
-            let mut b = tone(16_000, 0.5, 0.3).to_wav();
-            b[40..44].copy_from_slice(&1_000_000u32.to_le_bytes());
-            b
-        }, 400, "chunk 'data' says 1000000 bytes but only 16000 follow (a header that lies about its length)"),
+        (
+            "empty",
+            Some("audio/wav"),
+            vec![],
+            400,
+            "audio: 0 bytes is too short for a WAV header (12 at least) (at byte 0)",
+        ),
+        (
+            "silent",
+            Some("audio/wav"),
+            Audio { rate: 16_000, samples: vec![0.0; 16_000] }.to_wav(),
+            422,
+            "audio: nothing was heard: the level is -180.0 dBFS (silence)",
+        ),
+        (
+            "clipped",
+            Some("audio/wav"),
+            tone(16_000, 1.0, 1.0).to_wav(),
+            422,
+            "% of the samples are at full scale (clipped); lower the input gain",
+        ),
+        (
+            "ten minutes",
+            Some("audio/wav"),
+            wav8(8_000, 8_000 * 600),
+            422,
+            "audio: 600.0 s is longer than a command may be (30 s at most)",
+        ),
+        (
+            "too large",
+            Some("audio/wav"),
+            tone(16_000, 600.0, 0.3).to_wav(),
+            413,
+            "the request body is larger than 12582912 bytes",
+        ),
+        (
+            "not audio",
+            Some("audio/wav"),
+            b"{\"command\": \"go to the kitchen\"}".to_vec(),
+            400,
+            "audio: not a WAV file (no RIFF/WAVE header) (at byte 0)",
+        ),
+        (
+            "webm",
+            Some("audio/wav"),
+            vec![0x1a, 0x45, 0xdf, 0xa3, 1, 2, 3, 4, 5, 6, 7, 8],
+            400,
+            "it is WebM/Matroska: send WAV",
+        ),
+        (
+            "wrong media type",
+            Some("text/plain"),
+            tone(16_000, 1.0, 0.3).to_wav(),
+            415,
+            "the body must be a WAV file (`Content-Type: audio/wav`), not `text/plain`",
+        ),
+        (
+            "wrong sample rate",
+            Some("audio/wav"),
+            Audio { rate: 4_000, samples: vec![0.1; 4_000] }.to_wav(),
+            400,
+            "a sample rate of 4000 Hz (8000 to 192000 are read)",
+        ),
+        (
+            "header lies",
+            Some("audio/wav"),
+            {
+                let mut b = tone(16_000, 0.5, 0.3).to_wav();
+                b[40..44].copy_from_slice(&1_000_000u32.to_le_bytes());
+                b
+            },
+            400,
+            "chunk 'data' says 1000000 bytes but only 16000 follow (a header that lies about its length)",
+        ),
     ];
     for (what, media, bytes, status, message) in cases {
         let (got, body) = upload(&app, media, bytes).await;
@@ -100,7 +161,8 @@ async fn a_spoken_command_runs_and_the_reply_is_spoken() {
     let (status, heard) = upload(&app, Some("audio/wav"), audio.to_wav()).await;
     assert!(status == StatusCode::CREATED || status == StatusCode::OK, "{status}: {heard}");
     assert_eq!(heard["transcript"], "go to the kitchen", "{heard}");
-    let words: Vec<&str> = heard["words"].as_array().expect("words").iter().filter_map(|w| w["word"].as_str()).collect();
+    let words: Vec<&str> =
+        heard["words"].as_array().expect("words").iter().filter_map(|w| w["word"].as_str()).collect();
     assert_eq!(words, ["go", "to", "the", "kitchen"]);
     let id = match heard["action"].as_str() {
         Some("task") => heard["task"]["id"].as_i64().expect("id"),
