@@ -838,6 +838,7 @@
         case 'task': if (frame.task && typeof frame.task === 'object') onTaskFrame(frame.task); break;
         case 'event': onEventFrame(frame); break;
         case 'alerts': renderAlerts(frame.active); break;
+        case 'gesture': onGesture(frame); break;
         default: app.ws.unknown += 1;
       }
     } catch (e) {
@@ -1057,7 +1058,7 @@
   // The page records raw PCM through Web Audio and sends it as a 16-bit WAV, which the server
   // reads at any rate. Replies about the tasks this page submitted are spoken unless muted.
   const MAX_TALK_S = 8;
-  const speech = { rec: null, played: 0, lastHeard: null, mine: new Set(), spoken: new Set(), muted: false };
+  const speech = { rec: null, played: 0, lastHeard: null, mine: new Set(), spoken: new Set(), muted: false, gestures: [] };
   try { speech.muted = localStorage.getItem('ferrobot.mute') === '1'; } catch (_) { speech.muted = false; }
 
   function wavBytes(chunks, rate) {
@@ -1186,6 +1187,28 @@
     if (!speech.mine.has(task.id) || speech.spoken.has(task.id) || !FINISHED.has(task.status)) return;
     speech.spoken.add(task.id);
     playWav(`/api/v1/tasks/${task.id}/speech`);
+  }
+
+  // A gesture from any camera (POST /api/v1/gestures): the server already engaged the e-stop for
+  // an open palm; here a fist or point opens a voice command, thumbs-up answers "yes" to the
+  // question asked, a wave drops it.
+  function onGesture(frame) {
+    const e = frame.event || {};
+    speech.gestures.push({ gesture: str(e.gesture), source: str(frame.source) });
+    if (speech.gestures.length > 50) speech.gestures.shift();
+    const line = h('span', { 'data-testid': 'gesture' }, `gesture: ${str(e.gesture).replace('_', ' ')} — ${str(e.meaning)}`);
+    const pending = speech.lastHeard && speech.lastHeard.action === 'confirm' ? speech.lastHeard : null;
+    if (e.gesture === 'thumbs_up' && pending) {
+      speech.lastHeard = null;
+      submitCommand(str(pending.command));
+    } else if (e.gesture === 'wave' && pending) {
+      speech.lastHeard = null;
+      reply('answer', line);
+    } else if ((e.gesture === 'fist' || e.gesture === 'point') && !speech.rec) {
+      startTalking();
+    } else {
+      reply(e.gesture === 'open_palm' ? 'error' : 'answer', line);
+    }
   }
 
   function initSpeech() {
@@ -1655,7 +1678,7 @@
     get lastError() { return app.lastError; },
     get offset() { return app.offset; },
     // Speech: replies played, the last recognition answer, whether muted.
-    get speech() { return { played: speech.played, lastHeard: speech.lastHeard, muted: speech.muted }; },
+    get speech() { return { played: speech.played, lastHeard: speech.lastHeard, muted: speech.muted, gestures: speech.gestures.slice() }; },
     // Screen boxes (CSS px) of the map labels last drawn: {x, y, w, h, text}.
     get labelBoxes() { return app.labelBoxes.map((b) => ({ ...b })); },
   });

@@ -4,7 +4,8 @@
 # Builds nothing: expects target/release/ferrobot or target/debug/ferrobot (or FERROBOT_BIN).
 # Needs node >= 20 and Debian's chromium (/usr/bin/chromium, or CHROMIUM_PATH).
 # Runs `npm ci` here if node_modules is absent, starts the server on a free loopback port with a
-# throwaway SQLite database, runs e2e.mjs and planner.mjs (the AI System Planner page, its
+# throwaway SQLite database, runs e2e.mjs, voice.mjs (push-to-talk with a WAV as the microphone,
+# the spoken reply, an open palm's e-stop) and planner.mjs (the AI System Planner page, its
 # screenshot in FERROBOT_PLANNER_SCREENSHOT, default docs/planner.png), stops the server; then starts `serve --fleet 2` (two
 # robot processes) on the same port, runs fleet.mjs, and exits with the tests' status.
 # The screenshot goes to FERROBOT_SCREENSHOT (default docs/dashboard.png under the repo root).
@@ -79,6 +80,21 @@ if [[ "$status" -ne 0 ]]; then
   echo "run.sh: planner browser test failed (exit $status); last lines of the server log:" >&2
   tail -n 60 "$tmp/server.log" >&2
   exit "$status"
+fi
+
+# Voice and gestures on the same server: the microphone is a WAV of espeak-ng saying the command.
+if "$bin" voice say "go to the kitchen" --out "$tmp/command.wav" 2>"$tmp/say.log"; then
+  FERROBOT_URL="$url" FERROBOT_TOKEN="$token" FERROBOT_SPEECH_WAV="$tmp/command.wav" node "$here/voice.mjs" || status=$?
+  if [[ "$status" -ne 0 ]]; then
+    echo "run.sh: voice browser test failed (exit $status); last lines of the server log:" >&2
+    tail -n 60 "$tmp/server.log" >&2
+    exit "$status"
+  fi
+elif [[ "${FERROBOT_REQUIRE_VOICE:-}" == "1" ]]; then
+  echo "run.sh: FERROBOT_REQUIRE_VOICE=1 but espeak-ng could not speak: $(cat "$tmp/say.log")" >&2
+  exit 1
+else
+  echo "run.sh: voice test skipped: $(cat "$tmp/say.log")" >&2
 fi
 
 # The dashboard on a fleet: two robot processes and a world process behind the same page.

@@ -71,3 +71,17 @@ async fn bad_frames_name_the_frame_and_change_nothing() {
     assert_eq!(robots["robots"][0]["estop"], false, "{robots}");
     server.shutdown().await;
 }
+
+/// The browser test's frames (`browser/fixtures/open_palm.json`, posted by voice.mjs) are the
+/// synthetic generator's, byte for byte: regenerate with FERROBOT_WRITE_FIXTURES=1.
+#[test]
+fn the_browser_fixture_is_the_generators_open_palm() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("browser/fixtures/open_palm.json");
+    let text = serde_json::to_string(&json!({"source": "browser-test", "aspect_ratio": 1.0, "frames": frames(Gesture::OpenPalm, 0.0, 1.2)}))
+        .expect("json")
+        + "\n";
+    if std::env::var("FERROBOT_WRITE_FIXTURES").as_deref() == Ok("1") {
+        std::fs::write(&path, &text).expect("write fixture");
+    }
+    assert_eq!(std::fs::read_to_string(&path).expect("fixture"), text, "regenerate with FERROBOT_WRITE_FIXTURES=1");
+}
