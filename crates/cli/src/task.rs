@@ -65,6 +65,10 @@ pub enum TaskCommand {
         /// Include every event and the behavior tree's XML in the JSON.
         #[arg(long)]
         verbose: bool,
+        /// Say the outcome aloud with espeak-ng ("Done: …" or "Sorry, I could not …"): played
+        /// on the audio device, or written to ferrobot-speech.wav when there is none.
+        #[arg(long)]
+        speak: bool,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
@@ -113,7 +117,8 @@ pub enum TaskCommand {
         /// Seed of the world's noise.
         #[arg(long, default_value_t = 0)]
         seed: u64,
-        /// Read replies aloud with espeak-ng (when installed).
+        /// Read replies aloud with espeak-ng: played on the audio device, or written to
+        /// ferrobot-speech.wav when there is none.
         #[arg(long)]
         speak: bool,
     },
@@ -166,6 +171,7 @@ pub fn run(command: TaskCommand) -> anyhow::Result<()> {
             model,
             detector,
             verbose,
+            speak,
             json,
         } => {
             let detector = parse_detector(&detector)?;
@@ -218,6 +224,19 @@ pub fn run(command: TaskCommand) -> anyhow::Result<()> {
                 write_log(path, &report)?;
             }
             crate::output::emit(json, &report_json(&report, seed, detector, verbose))?;
+            if speak {
+                let sentence = if report.success {
+                    format!("Done: {}.", command.trim())
+                } else {
+                    format!(
+                        "Sorry, I could not {}: {}.",
+                        command.trim(),
+                        report.failure_reason.as_deref().unwrap_or("it did not finish")
+                    )
+                };
+                let audio = ferrobot_voice::speak(&sentence, &ferrobot_voice::Voice::default())?;
+                crate::voice::play_or_write(&audio, None)?;
+            }
             // The report is printed either way; the exit code says whether the task was done
             // (2, as `client submit` answers a command it could not run).
             if !report.success {
@@ -441,17 +460,22 @@ impl Observer for Watch<'_> {
 /// The REPL.
 fn shell(robot: Box<dyn Robot>, speak: bool) -> anyhow::Result<()> {
     let mut session = Session::new(robot);
-    let voice = speak && espeak_available();
-    if speak && !voice {
-        eprintln!(
-            "note: espeak-ng is not installed, so replies are printed only (install it with `apt-get install espeak-ng`)"
-        );
-    }
+    let voice = if speak {
+        match ferrobot_voice::available() {
+            Ok(()) => true,
+            Err(e) => {
+                eprintln!("note: replies are printed only: {e}");
+                false
+            }
+        }
+    } else {
+        false
+    };
     let say = |text: &str| {
         outln!("{text}");
         let _ = std::io::stdout().flush();
-        if voice {
-            let _ = std::process::Command::new("espeak-ng").arg(text).stdout(std::process::Stdio::null()).status();
+        if voice && let Ok(audio) = ferrobot_voice::speak(text, &ferrobot_voice::Voice::default()) {
+            let _ = crate::voice::play_or_write(&audio, None);
         }
     };
     say(&format!("Hello. I can: {}. Type `help` or `quit`.", ferrobot_task::vocabulary().join(", ")));
@@ -504,15 +528,6 @@ fn shell(robot: Box<dyn Robot>, speak: bool) -> anyhow::Result<()> {
         }
     }
     Ok(())
-}
-
-fn espeak_available() -> bool {
-    std::process::Command::new("espeak-ng")
-        .arg("--version")
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .status()
-        .is_ok_and(|s| s.success())
 }
 
 /// `bench tasks --record DIR`: each run's MCAP recording, `DIR/w<world>-<n>.mcap` (world

@@ -33,7 +33,7 @@ pub enum VoiceCommand {
         /// Words per minute (80 to 450).
         #[arg(long, default_value_t = 165)]
         rate: u32,
-        /// Write the WAV here instead of playing it.
+        /// Output WAV file, written instead of playing.
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -41,17 +41,17 @@ pub enum VoiceCommand {
     Hear {
         /// The recording.
         file: PathBuf,
-        /// `domain` (the task vocabulary's language model) or `general` (PocketSphinx's
-        /// US-English model).
+        /// The language model: `domain` (built from the task vocabulary) or `general`
+        /// (PocketSphinx's US-English model).
         #[arg(long, default_value = "domain")]
-        model: String,
+        lm: String,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
     },
     /// Record from the default input device (ALSA's `arecord`) until silence, then recognize.
     Listen {
-        /// Longest recording, s.
+        /// Seconds to record.
         #[arg(long, default_value_t = 6.0)]
         seconds: f64,
         /// Print one JSON object.
@@ -97,11 +97,11 @@ pub fn run(command: VoiceCommand) -> anyhow::Result<()> {
             let audio = speak(&text, &Voice { name: voice, rate_wpm: rate, pitch: 50 })?;
             play_or_write(&audio, out.as_deref())
         }
-        VoiceCommand::Hear { file, model, json } => {
+        VoiceCommand::Hear { file, lm, json } => {
             let bytes = std::fs::read(&file).with_context(|| format!("reading {}", file.display()))?;
             let audio = Audio::from_wav(&bytes).with_context(|| file.display().to_string())?;
             audio.check_utterance().with_context(|| file.display().to_string())?;
-            let mut ears = Recognizer::new(&model_spec(&model)?)?;
+            let mut ears = Recognizer::new(&model_spec(&lm)?)?;
             let heard = ears.recognize(&audio)?;
             report_heard(&heard, audio.duration_s(), json)
         }
@@ -121,7 +121,7 @@ fn model_spec(name: &str) -> anyhow::Result<ModelSpec> {
     match name {
         "domain" => Ok(domain_spec(&model_dir())?.0),
         "general" => Ok(ModelSpec::general()?),
-        other => bail!("unknown --model `{other}`: use `domain` or `general`"),
+        other => bail!("unknown --lm `{other}`: use `domain` or `general`"),
     }
 }
 
@@ -160,7 +160,7 @@ pub fn play_or_write(audio: &Audio, out: Option<&Path>) -> anyhow::Result<()> {
             }
         }
     }
-    let path = out.map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("ferrobot-say.wav"));
+    let path = out.map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("ferrobot-speech.wav"));
     std::fs::write(&path, wav).with_context(|| format!("writing {}", path.display()))?;
     eprintln!("no audio device to play on: wrote {} ({:.1} s)", path.display(), audio.duration_s());
     Ok(())

@@ -26,6 +26,7 @@ const MEANINGS: &[(&str, &str)] = &[
     ("gif", "animated GIF"),
     ("handover", "the slot driver takes over"),
     ("policy-file", "learned policy"),
+    ("instructions", "Instruction"),
     ("json", "Print one JSON object"),
     ("kill", "with SIGKILL"),
     ("jsonl", "as JSON lines to this file"),
@@ -63,6 +64,7 @@ const MEANINGS: &[(&str, &str)] = &[
     ("seed", "Seed"),
     ("shape", "line"),
     ("spacing", "Distance between neighbouring slots"),
+    ("speak", "aloud with espeak-ng"),
     ("speed", "Simulated seconds per wall-clock second"),
     ("steps", "steps"),
     ("task", "plain-language task"),
@@ -74,6 +76,7 @@ const MEANINGS: &[(&str, &str)] = &[
     ("urdf", "URDF"),
     ("url", "Server URL"),
     ("world", "Scenario YAML"),
+    ("worlds", "worlds"),
     ("zenoh-config", "Zenoh JSON5 configuration file"),
 ];
 

@@ -77,8 +77,10 @@ async fn bad_frames_name_the_frame_and_change_nothing() {
 #[test]
 fn the_browser_fixture_is_the_generators_open_palm() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("browser/fixtures/open_palm.json");
-    let text = serde_json::to_string(&json!({"source": "browser-test", "aspect_ratio": 1.0, "frames": frames(Gesture::OpenPalm, 0.0, 1.2)}))
-        .expect("json")
+    let text = serde_json::to_string(
+        &json!({"source": "browser-test", "aspect_ratio": 1.0, "frames": frames(Gesture::OpenPalm, 0.0, 1.2)}),
+    )
+    .expect("json")
         + "\n";
     if std::env::var("FERROBOT_WRITE_FIXTURES").as_deref() == Ok("1") {
         std::fs::write(&path, &text).expect("write fixture");
