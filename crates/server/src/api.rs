@@ -427,7 +427,7 @@ async fn submit(State(shared): State<AppState>, JsonBody(body): JsonBody<SubmitB
         }
         (Some(command), None) => match submit_command(&shared, body.session.as_deref(), &command).await? {
             Submitted::Answer(answer) => return Ok(json_response(StatusCode::OK, &json!({ "answer": answer }))),
-            Submitted::Task(task) => task,
+            Submitted::Task(task) => *task,
         },
         (None, Some(spec)) => {
             let spec = check_spec(spec)?;

@@ -55,7 +55,7 @@ pub(crate) enum Submitted {
     /// "what is in the red bin?" is answered, never queued.
     Answer(String),
     /// The stored task.
-    Task(Task),
+    Task(Box<Task>),
 }
 
 /// Parses and queues a typed (or spoken) command, as `POST /api/v1/tasks` with `command`.
@@ -71,7 +71,7 @@ pub(crate) async fn submit_command(
     // An answer to "which one?" ("the cube near n5") is stored as the whole command it
     // completes ("put the cube near n5 in the red bin"), so the task list reads true.
     let text = if parsed.answered_question { parsed.spec.to_string() } else { command.trim().to_owned() };
-    queue(shared, &text, &parsed.spec).await.map(Submitted::Task)
+    queue(shared, &text, &parsed.spec).await.map(|t| Submitted::Task(Box::new(t)))
 }
 
 /// Stores a task and wakes the worker; committed before the answer, so an acknowledged task

@@ -66,7 +66,7 @@ impl From<&str> for Instruction {
 }
 
 /// Reads an instruction list: one per line, optionally `<instruction> => <goal>` (the goal
-/// language of [`Goal`]); `## kind: NAME` starts a group of one kind of phrasing; blank lines
+/// language of [`Goal`]); `## kind: NAME` (or `# kind: NAME`) starts a group of one kind of phrasing; blank lines
 /// and other `#` comments are skipped. A goal that does not parse is an error at its line.
 pub fn read_instructions(path: &Path) -> Result<Vec<Instruction>> {
     let text =
@@ -80,7 +80,8 @@ pub fn parse_instructions(text: &str, path: &Path) -> Result<Vec<Instruction>> {
     let mut list = Vec::new();
     for (k, raw) in text.lines().enumerate() {
         let line = raw.trim();
-        if let Some(name) = line.strip_prefix("## kind:") {
+        // `## kind: NAME`, or `# kind: NAME` as the second outside set writes it.
+        if let Some(name) = line.strip_prefix("## kind:").or_else(|| line.strip_prefix("# kind:")) {
             kind = Some(name.trim().to_string());
             continue;
         }

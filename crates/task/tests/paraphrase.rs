@@ -71,6 +71,16 @@ fn goals_parse_and_wrong_goals_say_what_and_where() {
     assert_eq!(ok.len(), 2);
     assert_eq!((ok[0].line, ok[0].kind.as_deref()), (2, Some("direct")));
     assert_eq!(ok[1].goal.as_ref().map(ToString::to_string).as_deref(), Some("at(home) & still"));
+    // The second outside set writes its kinds as `# kind:`; other comments are not kinds.
+    let single = parse_instructions(
+        "# kind: polite_indirect
+# a comment
+go home => at(home)
+",
+        Path::new("y.txt"),
+    )
+    .expect("one line");
+    assert_eq!(single[0].kind.as_deref(), Some("polite_indirect"));
     for (goal, message) in [
         ("in(red ball)", "`in(red ball)`: in() takes 2 argument(s), got 1"),
         ("fly(kitchen)", "`fly` is not a goal condition: use in, on, at, holding, found, sorted, still, docked"),

@@ -166,8 +166,10 @@ struct Api {
     logmath_exp: unsafe extern "C" fn(*mut c_void, c_int) -> f64,
 }
 
-// Function pointers and library handles: safe to share; decoders are not shared.
+// SAFETY: the fields are C function pointers and library handles, which any thread may hold
+// and call; what is not thread-safe (a decoder) lives in `Recognizer`, not here.
 unsafe impl Send for Api {}
+// SAFETY: as for Send: nothing in `Api` is mutated after it is built.
 unsafe impl Sync for Api {}
 
 static API: OnceLock<std::result::Result<Api, String>> = OnceLock::new();
@@ -231,7 +233,8 @@ pub struct Recognizer {
     spec: ModelSpec,
 }
 
-// A decoder may move between threads; it is used by one at a time (`&mut self`).
+// SAFETY: a PocketSphinx decoder has no thread affinity; it may move between threads as long as
+// one uses it at a time, which `&mut self` on every call guarantees.
 unsafe impl Send for Recognizer {}
 
 impl std::fmt::Debug for Recognizer {

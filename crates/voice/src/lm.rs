@@ -149,9 +149,9 @@ fn arpa(corpus: &[Vec<String>], vocab: &BTreeSet<String>) -> String {
         let mut toks = vec!["<s>".to_string()];
         toks.extend(s.iter().cloned());
         toks.push("</s>".to_string());
-        for n in 1..=ORDER {
+        for (n, table) in counts.iter_mut().enumerate().skip(1) {
             for w in toks.windows(n) {
-                *counts[n].entry(w.to_vec()).or_insert(0.0) += 1.0;
+                *table.entry(w.to_vec()).or_insert(0.0) += 1.0;
             }
         }
     }

@@ -59,7 +59,8 @@ struct Engine {
     synchronize: unsafe extern "C" fn() -> c_int,
 }
 
-// The engine is only reached through ENGINE's lock.
+// SAFETY: the engine is function pointers into espeak-ng and its library handle; it is only
+// reached through ENGINE's lock, so its global state is used by one thread at a time.
 unsafe impl Send for Engine {}
 
 static ENGINE: OnceLock<std::result::Result<Mutex<Engine>, String>> = OnceLock::new();

@@ -58,11 +58,14 @@ fn wav8(rate: u32, samples: usize) -> Vec<u8> {
     out
 }
 
+/// An upload: what it is, its Content-Type, its bytes, the status and a part of the message.
+type Case = (&'static str, Option<&'static str>, Vec<u8>, u16, &'static str);
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn bad_uploads_are_clear_4xx_and_move_nothing() {
     let server = session_server(config(&sqlite_url(), 1e6)).await;
     let app = server.router();
-    let cases: Vec<(&str, Option<&str>, Vec<u8>, u16, &str)> = vec![
+    let cases: Vec<Case> = vec![
         (
             "empty",
             Some("audio/wav"),
