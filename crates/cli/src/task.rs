@@ -471,11 +471,20 @@ fn shell(robot: Box<dyn Robot>, speak: bool) -> anyhow::Result<()> {
     } else {
         false
     };
+    // Without a sound card each reply overwrites one WAV under the temp dir (said once).
+    let fallback = std::env::temp_dir().join("ferrobot-speech.wav");
+    let told = std::cell::Cell::new(false);
     let say = |text: &str| {
         outln!("{text}");
         let _ = std::io::stdout().flush();
         if voice && let Ok(audio) = ferrobot_voice::speak(text, &ferrobot_voice::Voice::default()) {
-            let _ = crate::voice::play_or_write(&audio, None);
+            if !crate::voice::play(&audio).unwrap_or(false)
+                && crate::voice::write_wav(&audio, &fallback).is_ok()
+                && !told.get()
+            {
+                told.set(true);
+                eprintln!("no audio device to play on: each reply is written to {}", fallback.display());
+            }
         }
     };
     say(&format!("Hello. I can: {}. Type `help` or `quit`.", ferrobot_task::vocabulary().join(", ")));

@@ -144,26 +144,42 @@ fn report_heard(heard: &Transcript, duration_s: f64, json: bool) -> anyhow::Resu
     Ok(())
 }
 
-/// Plays `audio` with ALSA's `aplay` when the machine has a sound card, else writes it.
+/// Plays `audio` with ALSA's `aplay` when the machine has a sound card, else writes it (to
+/// `out`, always, when given; else to ferrobot-speech.wav).
 pub fn play_or_write(audio: &Audio, out: Option<&Path>) -> anyhow::Result<()> {
-    let wav = audio.to_wav();
-    if out.is_none() && Path::new("/dev/snd").exists() {
-        use std::io::Write;
-        if let Ok(mut child) = std::process::Command::new("aplay").arg("-q").stdin(std::process::Stdio::piped()).spawn()
-        {
-            if let Some(stdin) = child.stdin.as_mut() {
-                stdin.write_all(&wav).context("playing with aplay")?;
+    match out {
+        Some(path) => write_wav(audio, path),
+        None => {
+            if !play(audio)? {
+                let path = Path::new("ferrobot-speech.wav");
+                write_wav(audio, path)?;
+                eprintln!("no audio device to play on: wrote {} ({:.1} s)", path.display(), audio.duration_s());
             }
-            drop(child.stdin.take());
-            if child.wait().is_ok_and(|s| s.success()) {
-                return Ok(());
-            }
+            Ok(())
         }
     }
-    let path = out.map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("ferrobot-speech.wav"));
-    std::fs::write(&path, wav).with_context(|| format!("writing {}", path.display()))?;
-    eprintln!("no audio device to play on: wrote {} ({:.1} s)", path.display(), audio.duration_s());
-    Ok(())
+}
+
+/// Plays `audio` on the sound card with `aplay`; `false` when there is none (or no `aplay`).
+pub fn play(audio: &Audio) -> anyhow::Result<bool> {
+    if !Path::new("/dev/snd").exists() {
+        return Ok(false);
+    }
+    use std::io::Write;
+    let Ok(mut child) = std::process::Command::new("aplay").arg("-q").stdin(std::process::Stdio::piped()).spawn()
+    else {
+        return Ok(false);
+    };
+    if let Some(stdin) = child.stdin.as_mut() {
+        stdin.write_all(&audio.to_wav()).context("playing with aplay")?;
+    }
+    drop(child.stdin.take());
+    Ok(child.wait().is_ok_and(|s| s.success()))
+}
+
+/// Writes `audio` as a WAV file.
+pub fn write_wav(audio: &Audio, path: &Path) -> anyhow::Result<()> {
+    std::fs::write(path, audio.to_wav()).with_context(|| format!("writing {}", path.display()))
 }
 
 /// Records `seconds` of 16 kHz mono from the default input device with `arecord`.
