@@ -164,6 +164,7 @@ struct Api {
     nbest_free: unsafe extern "C" fn(*mut c_void),
     logmath: unsafe extern "C" fn(*mut c_void) -> *mut c_void,
     logmath_exp: unsafe extern "C" fn(*mut c_void, c_int) -> f64,
+    log_to: unsafe extern "C" fn(*mut c_void),
 }
 
 // SAFETY: the fields are C function pointers and library handles, which any thread may hold
@@ -207,14 +208,26 @@ fn open() -> std::result::Result<Api, String> {
             nbest_free: sym!(lib, "ps_nbest_free"),
             logmath: sym!(lib, "ps_get_logmath"),
             logmath_exp: sym!(base, "logmath_exp"),
+            log_to: sym!(base, "err_set_logfp"),
             _base: base,
             _lib: lib,
         })
     }
 }
 
+/// Held while a decoder loads: PocketSphinx 5-prealpha's model loading is not thread-safe (two
+/// `ps_init` at once deadlocked in the bench, both closing the same FILE).
+static INIT: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 fn api() -> Result<&'static Api> {
-    match API.get_or_init(open) {
+    match API.get_or_init(|| {
+        let api = open()?;
+        // Logging off, once, for the process. Its log file is global: a `-logfn` per decoder
+        // would close the file other decoders write to as they finish utterances.
+        // SAFETY: err_set_logfp(NULL) only sets sphinxbase's global log stream to none.
+        unsafe { (api.log_to)(std::ptr::null_mut()) };
+        Ok(api)
+    }) {
         Ok(a) => Ok(a),
         Err(reason) => Err(VoiceError::Library { library: LIBRARY, package: PACKAGE, reason: reason.clone() }),
     }
@@ -264,8 +277,6 @@ impl Recognizer {
             path_arg(&spec.dict)?,
             CString::new("-lw").unwrap_or_default(),
             CString::new(lw).unwrap_or_default(),
-            CString::new("-logfn").unwrap_or_default(),
-            CString::new("/dev/null").unwrap_or_default(),
             CString::new("-bestpath").unwrap_or_default(),
             CString::new("yes").unwrap_or_default(),
             CString::new("-samprate").unwrap_or_default(),
@@ -292,6 +303,7 @@ impl Recognizer {
             }
         }
         let mut argv: Vec<*mut c_char> = args.iter().map(|a| a.as_ptr().cast_mut()).collect();
+        let _loading = INIT.lock().unwrap_or_else(|e| e.into_inner());
         // SAFETY: argv points into `args`, alive across the calls; cmd_ln copies the strings.
         unsafe {
             let config = (api.parse)(std::ptr::null_mut(), (api.args)(), argv.len() as i32, argv.as_mut_ptr(), 1);

@@ -40,3 +40,30 @@ fn espeak_speaks_and_pocketsphinx_hears_commands() {
     eprintln!("WER {}/{}", errors.0, errors.1);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn decoders_load_and_decode_on_several_threads_at_once() {
+    // PocketSphinx 5-prealpha's model loading and its global log file are not thread-safe: two
+    // decoders built at once deadlocked (both closing one FILE) before loading was serialized
+    // and logging turned off once for the process.
+    if !engines() {
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("ferrobot-voice-threads-{}", std::process::id()));
+    let (spec, _) = domain_spec(&dir).expect("domain model");
+    let audio = speak("go to the kitchen", &Voice::default()).expect("speaks");
+    let heard: Vec<String> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..3)
+            .map(|_| {
+                s.spawn(|| {
+                    let mut ears = Recognizer::new(&spec).expect("decoder");
+                    (0..2).map(|_| ears.recognize(&audio).expect("recognizes").text).last().unwrap_or_default()
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().expect("thread")).collect()
+    });
+    // Same audio, same model: every decoder hears the same words.
+    assert!(heard.windows(2).all(|w| w[0] == w[1]), "{heard:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
