@@ -22,6 +22,7 @@ import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
+import { logger, step as timedStep } from './common.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const baseUrl = (process.env.FERROBOT_URL || '').replace(/\/+$/, '');
@@ -29,21 +30,9 @@ const token = process.env.FERROBOT_TOKEN || '';
 const wav = process.env.FERROBOT_SPEECH_WAV || '';
 const executablePath = process.env.CHROMIUM_PATH || '/usr/bin/chromium';
 
-const started = Date.now();
-const log = (msg) => console.error(`[voice ${((Date.now() - started) / 1000).toFixed(1).padStart(6)}s] ${msg}`);
+const log = logger('voice');
 const fail = (message) => { throw new Error(message); };
-
-async function step(name, fn) {
-  const t0 = Date.now();
-  log(`${name} …`);
-  try {
-    const out = await fn();
-    log(`${name}: ok (${((Date.now() - t0) / 1000).toFixed(1)} s)`);
-    return out;
-  } catch (e) {
-    throw new Error(`step "${name}" failed: ${e && e.message ? e.message : e}`);
-  }
-}
+const step = (name, fn) => timedStep(log, name, fn);
 
 async function getJson(p) {
   const res = await fetch(baseUrl + p, { headers: { Accept: 'application/json', Authorization: `Bearer ${token}` } });
