@@ -129,7 +129,9 @@ async function main() {
     const foreign = [];
     page.on('request', (r) => {
       const u = r.url();
-      if (!u.startsWith(`${baseUrl}/`) && !u.startsWith(baseUrl.replace(/^http/, 'ws') + '/') && !u.startsWith('data:')) foreign.push(u);
+      // blob: URLs of this origin are the spoken replies the page fetched and plays.
+      if (!u.startsWith(`${baseUrl}/`) && !u.startsWith(baseUrl.replace(/^http/, 'ws') + '/') && !u.startsWith('data:')
+        && !u.startsWith(`blob:${baseUrl}/`)) foreign.push(u);
     });
     page.on('console', (m) => { if (m.type() === 'error') log(`console error: ${m.text()}`); });
     const state = () => page.evaluate(() => {
