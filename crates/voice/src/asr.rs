@@ -22,6 +22,9 @@ const PACKAGE: &str = "libpocketsphinx3 pocketsphinx-en-us";
 /// Where Debian's `pocketsphinx-en-us` puts the model (`FERROBOT_PS_MODEL` overrides it).
 pub const DEFAULT_MODEL_DIR: &str = "/usr/share/pocketsphinx/model/en-us";
 
+/// How far below the speech (dB) the noise floor [`Recognizer::recognize`] adds lies.
+pub const NOISE_FLOOR_DB: f64 = 40.0;
+
 /// Feature frames per second (PocketSphinx's default `-frate`).
 const FRAMES_PER_S: f64 = 100.0;
 
@@ -335,9 +338,16 @@ impl Recognizer {
         &self.spec
     }
 
-    /// Recognizes one whole utterance (resampled to 16 kHz first when it is not).
+    /// Recognizes one whole utterance (resampled to 16 kHz first when it is not, and given a
+    /// faint noise floor, [`NOISE_FLOOR_DB`] below the speech).
     pub fn recognize(&mut self, audio: &Audio) -> Result<Transcript> {
         let audio = if audio.rate == RECOGNIZER_RATE { audio.clone() } else { audio.resampled(RECOGNIZER_RATE) };
+        // Synthesized or gated audio has stretches of digital silence between words, which
+        // PocketSphinx's noise and silence estimates never see in a microphone's signal: on
+        // espeak-ng's voices the clean WER was 0.35 and with a floor 40 dB down 0.11 (6 bench
+        // lines × 18 voice/speed pairs). The floor is seeded, so the same audio gives the same
+        // transcript.
+        let audio = audio.with_noise(NOISE_FLOOR_DB, 0x5eed);
         // A quarter second of silence each side: the decoder's cepstral mean and its first
         // frames need a lead-in, or the first word is lost ("put the …" heard as "the …").
         // The lead-in is faint deterministic noise, not digital zero: log energies of zero

@@ -32,12 +32,13 @@ fn espeak_speaks_and_pocketsphinx_hears_commands() {
         eprintln!("{text:?} -> {:?} ({:.2})", heard.text, heard.confidence);
         let (e, n) = word_errors(&spoken(text), &heard.text);
         errors = (errors.0 + e, errors.1 + n);
-        eprintln!("{:?}", heard.words);
         for w in &heard.words {
             assert!((0.0..=1.0).contains(&w.confidence) && w.start_s <= w.end_s, "{w:?}");
         }
     }
-    eprintln!("WER {}/{}", errors.0, errors.1);
+    // Deterministic for a given espeak-ng and PocketSphinx build: all three heard word for word
+    // (Debian 12's 1.51 and 5-prealpha; allow one slip for other builds).
+    assert!(errors.0 <= 1, "word errors {}/{}", errors.0, errors.1);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
