@@ -477,14 +477,14 @@ fn shell(robot: Box<dyn Robot>, speak: bool) -> anyhow::Result<()> {
     let say = |text: &str| {
         outln!("{text}");
         let _ = std::io::stdout().flush();
-        if voice && let Ok(audio) = ferrobot_voice::speak(text, &ferrobot_voice::Voice::default()) {
-            if !crate::voice::play(&audio).unwrap_or(false)
-                && crate::voice::write_wav(&audio, &fallback).is_ok()
-                && !told.get()
-            {
-                told.set(true);
-                eprintln!("no audio device to play on: each reply is written to {}", fallback.display());
-            }
+        if voice
+            && let Ok(audio) = ferrobot_voice::speak(text, &ferrobot_voice::Voice::default())
+            && !crate::voice::play(&audio).unwrap_or(false)
+            && crate::voice::write_wav(&audio, &fallback).is_ok()
+            && !told.get()
+        {
+            told.set(true);
+            eprintln!("no audio device to play on: each reply is written to {}", fallback.display());
         }
     };
     say(&format!("Hello. I can: {}. Type `help` or `quit`.", ferrobot_task::vocabulary().join(", ")));

@@ -35,7 +35,9 @@ mod lm;
 mod spoken;
 mod tts;
 
-pub use asr::{ALTERNATIVES, DEFAULT_MODEL_DIR, NOISE_FLOOR_DB, LanguageModel, ModelSpec, Recognizer, Transcript, Word};
+pub use asr::{
+    ALTERNATIVES, DEFAULT_MODEL_DIR, LanguageModel, ModelSpec, NOISE_FLOOR_DB, Recognizer, Transcript, Word,
+};
 pub use audio::{Audio, MAX_CLIPPED_FRACTION, MAX_UTTERANCE_S, RECOGNIZER_RATE, SILENCE_RMS};
 pub use error::{Result, VoiceError};
 pub use lm::{
