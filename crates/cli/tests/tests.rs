@@ -234,6 +234,7 @@ mod serve_fleet;
 mod server;
 mod spec;
 mod task;
+mod voice;
 
 /// `kin cspace-prm` writes its picture with `-o/--output` as every other picture command does;
 /// `--out`, the spelling the README used, still works.
