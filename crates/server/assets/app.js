@@ -1043,6 +1043,7 @@
       if (isNum(task.id)) {
         speech.mine.add(task.id);
         upsertTask(task);
+        speakTaskReply(app.tasks.get(task.id) || task);
         selectTask(task.id);
       }
       reply('ok', `Understood: ${summary}. Task #${str(task.id)} is ${str(task.status) || 'queued'}.`);
@@ -1143,6 +1144,8 @@
     if (data.action === 'task' && data.task && isNum(data.task.id)) {
       speech.mine.add(data.task.id);
       upsertTask(data.task);
+      // It may have finished before this answer came (the robot was already there).
+      speakTaskReply(app.tasks.get(data.task.id) || data.task);
       selectTask(data.task.id);
       reply('ok', heard, `${conf}: task #${data.task.id} is ${str(data.task.status) || 'queued'}.`);
     } else if (data.action === 'confirm') {
@@ -1225,7 +1228,10 @@
   function upsertTask(task) {
     if (!task || !isNum(task.id)) return;
     const prev = app.tasks.get(task.id) || {};
-    app.tasks.set(task.id, { ...prev, ...task });
+    // A finished task never goes back: the POST's answer ("queued") can arrive after the
+    // WebSocket already said it finished (a task that ends at once).
+    const stale = FINISHED.has(prev.status) && !FINISHED.has(task.status);
+    app.tasks.set(task.id, stale ? { ...task, ...prev } : { ...prev, ...task });
     renderTaskList();
   }
 
