@@ -195,7 +195,11 @@ impl Fleet for ServeFleet {
 
     fn step(&mut self) -> Result<Vec<FleetUpdate>, String> {
         self.supervise();
+        let was_aborted = self.coordinator.aborted().is_some();
         self.coordinator.step().map_err(|e| e.to_string())?;
+        if !was_aborted && let Some(reason) = self.coordinator.aborted() {
+            eprintln!("ferrobot serve: {reason}; every task fails from now on");
+        }
         let mut out = std::mem::take(&mut self.pending);
         let events = self.coordinator.dispatcher().events();
         for e in &events[self.events_seen..] {

@@ -6,16 +6,26 @@
 use std::io::{BufRead as _, BufReader};
 use std::net::SocketAddr;
 use std::process::{Child, Command, Stdio};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
 
 use super::server::{TOKEN, http};
 
-pub(super) struct Server(pub(super) Child);
+/// The server process and what it has written on stderr so far (printed when a test fails, so
+/// a CI log shows what the fleet did).
+pub(super) struct Server(pub(super) Child, Arc<Mutex<Vec<String>>>);
 
 impl Drop for Server {
     fn drop(&mut self) {
+        if std::thread::panicking() {
+            let lines = self.1.lock().unwrap_or_else(|e| e.into_inner());
+            eprintln!("--- the server's stderr ({} lines) ---", lines.len());
+            for line in lines.iter() {
+                eprintln!("{line}");
+            }
+        }
         // SIGTERM: the server stops its fleet (the children die with it).
         let _ = Command::new("kill").args(["-TERM", &self.0.id().to_string()]).status();
         let start = Instant::now();
@@ -40,6 +50,9 @@ pub(super) fn start(args: &[&str]) -> (Server, SocketAddr) {
         .expect("the binary runs");
     let stderr = child.stderr.take().unwrap();
     let (tx, rx) = std::sync::mpsc::channel();
+    let log = Arc::new(Mutex::new(Vec::new()));
+    let kept = log.clone();
+    let started = Instant::now();
     std::thread::spawn(move || {
         let mut tx = Some(tx);
         for line in BufReader::new(stderr).lines().map_while(Result::ok) {
@@ -48,10 +61,12 @@ pub(super) fn start(args: &[&str]) -> (Server, SocketAddr) {
             {
                 let _ = tx.send(rest.trim().to_owned());
             }
+            let line = format!("{:7.2} s  {line}", started.elapsed().as_secs_f64());
+            kept.lock().unwrap_or_else(|e| e.into_inner()).push(line);
         }
     });
     let addr = rx.recv_timeout(Duration::from_secs(120)).expect("the server prints its address");
-    (Server(child), addr.parse().expect("a socket address"))
+    (Server(child, log), addr.parse().expect("a socket address"))
 }
 
 pub(super) fn get(addr: SocketAddr, path: &str) -> Value {

@@ -90,6 +90,12 @@ pub struct Coordinator {
     dispatcher: Dispatcher,
     start: Instant,
     latest: BTreeMap<String, AgentStatus>,
+    /// The publisher (GID) of each robot's latest status, and those of robots seen lost: a
+    /// status sent just before its agent died can be heard after the loss, and must not bring
+    /// the dead agent back (until its token is seen again: a robot cut off by the network
+    /// comes back with the same publisher).
+    status_gids: BTreeMap<String, [u8; 16]>,
+    dead_gids: BTreeMap<[u8; 16], String>,
     contacts: Contacts,
     world_nodes: BTreeSet<String>,
     world_seen: bool,
@@ -133,6 +139,8 @@ impl Coordinator {
             dispatcher: Dispatcher::new(floor, policy),
             start: Instant::now(),
             latest: BTreeMap::new(),
+            status_gids: BTreeMap::new(),
+            dead_gids: BTreeMap::new(),
             contacts: Contacts::new(),
             world_nodes: world_nodes.iter().cloned().collect(),
             world_seen: false,
@@ -209,6 +217,7 @@ impl Coordinator {
             let name = &event.node.node;
             if let Some(robot) = name.strip_prefix(AGENT_NODE_PREFIX) {
                 if event.alive {
+                    self.dead_gids.retain(|_, r| r != robot);
                     self.dispatcher.robot_joined(at, robot);
                 } else {
                     let held: Option<u32> = self
@@ -222,6 +231,9 @@ impl Coordinator {
                         .map(|t| t.id);
                     self.dispatcher.robot_lost(at, robot, "its liveliness token vanished (process gone)");
                     self.latest.remove(robot);
+                    if let Some(gid) = self.status_gids.remove(robot) {
+                        self.dead_gids.insert(gid, robot.to_string());
+                    }
                     self.failovers.push(Failover {
                         robot: robot.to_string(),
                         killed_s: self.kills.get(robot).copied(),
@@ -242,7 +254,11 @@ impl Coordinator {
             }
         }
         for received in self.statuses.drain() {
+            if self.dead_gids.contains_key(&received.attachment.gid) {
+                continue;
+            }
             if let Ok(status) = serde_json::from_str::<AgentStatus>(&received.message.data) {
+                self.status_gids.insert(status.robot.clone(), received.attachment.gid);
                 let was = self.latest.get(&status.robot).map(|s| s.state);
                 if status.state == AgentState::Holding && was != Some(AgentState::Holding) {
                     self.holds += 1;

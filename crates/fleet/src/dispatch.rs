@@ -395,6 +395,7 @@ impl Dispatcher {
         entry.status = Some(status);
         if let Some(id) = started
             && let Some(task) = self.tasks.get_mut(id.task as usize)
+            && !task.state.is_settled()
         {
             task.state = TaskState::Running;
             if let Some(a) = task.attempts.iter_mut().find(|a| a.attempt == id.attempt) {
@@ -670,6 +671,12 @@ impl Dispatcher {
 
     /// Ends every task not yet done as failed with `reason` (the fleet is stopping).
     pub fn fail_all(&mut self, now_s: f64, reason: &str) {
+        // No robot holds anything any more: a status that shows a robot starting its pending
+        // attempt must not bring the task back to running.
+        for robot in self.robots.values_mut() {
+            robot.pending = None;
+            robot.running = None;
+        }
         for t in 0..self.tasks.len() {
             let task = &mut self.tasks[t];
             if task.state.is_settled() {

@@ -242,3 +242,21 @@ fn a_cancelled_task_never_starts_or_stops_where_it_runs_and_a_late_result_change
     let kinds: Vec<&str> = d.events().iter().filter(|e| e.kind == "cancelled").map(|e| e.what.as_str()).collect();
     assert_eq!(kinds, ["task 1 cancelled: by a client", "task 0 cancelled: by a client"]);
 }
+
+#[test]
+fn a_task_failed_with_the_fleet_stays_failed_when_its_robot_reports_it_started() {
+    let mut d = Dispatcher::new(room(), Policy::Hungarian);
+    d.on_status(0.0, status("a", 0.5, 2.0, None));
+    d.submit(0.0, "east", None, vec![Vec2::new(5.0, 2.0)]);
+    let sent = d.tick(0.0, 100.0);
+    assert_eq!(sent.len(), 1);
+    // The world dies while the assignment is on its way; the robot then says it began it,
+    // and later that it failed (its odometry stopped).
+    d.fail_all(0.1, "the world process is gone");
+    d.on_status(0.2, status("a", 0.5, 2.0, Some(sent[0].id)));
+    assert_eq!(d.tasks()[0].state, TaskState::Failed);
+    d.on_result(0.3, &result("a", sent[0].id, false));
+    assert_eq!(d.tasks()[0].state, TaskState::Failed);
+    assert_eq!(d.tasks()[0].attempts[0].outcome.as_deref(), Some("the world process is gone"));
+    assert!(d.settled());
+}
