@@ -16,7 +16,9 @@ pub struct ServeCommand {
     /// Database URL: `sqlite://FILE` (created if absent, unless `?mode=ro` or `?mode=rw`) or `postgres://user:pass@host/db`.
     #[arg(long, default_value = "sqlite://ferrobot.db")]
     db: String,
-    /// Scenario YAML for the world (default: the simulator's built-in default world, crates/sim/worlds/home.yaml).
+    /// Scenario YAML for the world (default: the simulator's built-in default world,
+    /// crates/sim/worlds/home.yaml); `bookshelf` is the 3-D arm world (a UR5 at a table and a
+    /// bookcase, shown in 3-D on the dashboard).
     #[arg(long)]
     world: Option<PathBuf>,
     /// Seed of the world.
@@ -80,7 +82,18 @@ pub struct ServeCommand {
 }
 
 /// Runs `ferrobot serve` until Ctrl-C.
-pub fn run(command: ServeCommand) -> anyhow::Result<()> {
+pub fn run(mut command: ServeCommand) -> anyhow::Result<()> {
+    // `--world bookshelf` (with no such file here) is the bundled arm world: the arm is the robot.
+    if command.world.as_deref().is_some_and(|w| w.as_os_str() == "bookshelf" && !w.exists()) {
+        command.world = None;
+        if command.robot == "sim" {
+            command.robot = "arm".into();
+        }
+        anyhow::ensure!(
+            command.robot == "arm",
+            "--world bookshelf is the 3-D arm world: it goes with --robot arm (or leave --robot out)"
+        );
+    }
     anyhow::ensure!(command.record_keep >= 1, "--record-keep must be at least 1 (use --record off to record nothing)");
     let recordings = match &command.record {
         Some(dir) if dir.as_os_str() == "off" => None,

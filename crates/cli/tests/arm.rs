@@ -40,10 +40,15 @@ fn serve_runs_plain_language_tasks_on_the_arm_world() {
     use super::server::http;
     use std::time::Duration;
 
-    let (_server, addr) = start(&["--robot", "arm", "--speed", "100"]);
+    // `--world bookshelf` is the bundled arm world (the same as `--robot arm`).
+    let (_server, addr) = start(&["--world", "bookshelf", "--speed", "100"]);
     let world = get(addr, "/api/v1/world");
     let zones: Vec<&str> = world["bins"].as_array().unwrap().iter().filter_map(|b| b["name"].as_str()).collect();
     assert_eq!(zones, ["table", "top shelf"], "{world}");
+    // Its solids for the dashboard's 3-D view: one per object among the fixtures and links.
+    let bodies = world["scene3d"]["bodies"].as_array().expect("scene3d");
+    let objects = bodies.iter().filter(|b| b["role"] == "object").count();
+    assert_eq!(objects, world["objects"].as_array().unwrap().len(), "{bodies:?}");
     let run = |command: &str| {
         let (status, task) =
             http(addr, "POST", "/api/v1/tasks", Some(&format!(r#"{{"command": "{command}"}}"#))).unwrap();
@@ -60,4 +65,20 @@ fn serve_runs_plain_language_tasks_on_the_arm_world() {
     let task = run("go to (0.5, 0.2)");
     assert_eq!(task["status"], "failed", "{task}");
     assert_eq!(task["failure_reason"], "robot `ur5` has no drive base: it cannot go to (0.5, 0.2)", "{task}");
+}
+
+/// `--world bookshelf` with a robot other than the arm is refused with one line.
+#[cfg(feature = "server")]
+#[test]
+fn serve_refuses_the_bookshelf_for_another_robot() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_ferrobot"))
+        .args(["serve", "--world", "bookshelf", "--robot", "ros2:/", "--db", "sqlite::memory:"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("--world bookshelf is the 3-D arm world: it goes with --robot arm (or leave --robot out)"),
+        "{stderr}"
+    );
 }

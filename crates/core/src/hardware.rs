@@ -449,3 +449,18 @@ mod tests {
         assert_eq!(arm.joint_positions().unwrap(), vec![0.1, -0.2]);
     }
 }
+
+/// A robot's joints at one instant, as ROS's `sensor_msgs/JointState` has them: names with
+/// positions (rad, or m for a prismatic joint such as a gripper's opening), velocities (rad/s
+/// or m/s) and efforts (N·m or N); the lists are as long as the names.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct JointStates {
+    /// Joint names, as the robot's URDF names them.
+    pub names: Vec<String>,
+    /// Positions.
+    pub positions: Vec<f64>,
+    /// Velocities.
+    pub velocities: Vec<f64>,
+    /// Efforts.
+    pub efforts: Vec<f64>,
+}

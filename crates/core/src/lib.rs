@@ -30,6 +30,7 @@ pub mod scene;
 pub mod shape;
 pub mod stats;
 pub mod suggest;
+pub mod view3d;
 pub mod yaml;
 
 pub use error::{CoreError, Result};

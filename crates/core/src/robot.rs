@@ -112,20 +112,8 @@ impl Capabilities {
     }
 }
 
-/// A robot's joints at one instant, as ROS's `sensor_msgs/JointState` has them: names with
-/// positions (rad, or m for a prismatic joint such as a gripper's opening), velocities (rad/s
-/// or m/s) and efforts (N·m or N); the lists are as long as the names.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct JointStates {
-    /// Joint names, as the robot's URDF names them.
-    pub names: Vec<String>,
-    /// Positions.
-    pub positions: Vec<f64>,
-    /// Velocities.
-    pub velocities: Vec<f64>,
-    /// Efforts.
-    pub efforts: Vec<f64>,
-}
+pub use crate::hardware::JointStates;
+
 
 /// A robot a task can run on.
 ///
@@ -225,6 +213,21 @@ pub trait Robot: Send + std::any::Any {
     /// obstacles), and while it holds the robot back, skills wait instead of giving up.
     fn traffic(&self) -> Option<TrafficState> {
         None
+    }
+    /// The solids of its world in 3-D, for live views; `None` (the default) for a robot
+    /// seen from above only. [`Robot::poses_3d`] gives their poses, in this order.
+    fn bodies_3d(&self) -> Option<Vec<crate::view3d::Body3>> {
+        None
+    }
+    /// The poses of [`Robot::bodies_3d`] now.
+    fn poses_3d(&self) -> Option<Vec<crate::view3d::Pose3>> {
+        None
+    }
+    /// Hands the frames of motions that run inside one call (an arm's pick) to `sink`, or to
+    /// nobody with `None`. A robot whose calls all return within a step ignores it (the
+    /// default): its observers see every step anyway.
+    fn set_motion_sink(&mut self, sink: Option<crate::view3d::MotionSink>) {
+        let _ = sink;
     }
     /// Adds a static-for-now obstacle to the world (a simulator's fault injection).
     fn spawn_obstacle(&mut self, obstacle: Object) -> Result<()> {

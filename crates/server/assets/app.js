@@ -33,6 +33,7 @@
     parseReply: $('parse-reply'), taskList: $('task-list'), taskTotal: $('task-total'),
     taskFilter: $('task-filter'), taskNewer: $('task-newer'), taskOlder: $('task-older'), taskRange: $('task-range'),
     detail: $('task-detail'), metricsText: $('metrics-text'),
+    view3d: $('view3d'), viewToggle: $('view-toggle'), joints: $('joints'), cameras: $('cameras'),
     chartCompletion: $('chart-completion'), chartTimes: $('chart-times'),
   };
 
@@ -773,8 +774,106 @@
     const first = !app.world;
     app.world = r.data;
     el.worldName.textContent = `world: ${str(r.data.name) || 'unnamed'}`;
+    if (r.data.scene3d && typeof r.data.scene3d === 'object' && !app.view3d) mountView3d(r.data.scene3d);
     if (first && !app.view.userMoved) fitView();
     requestDraw();
+  }
+
+  // ---------------------------------------------------------------- 3-D view (the arm world)
+
+  // A world with solids (`scene3d`) is drawn in 3-D by view3d.js (three.js, loaded only then);
+  // the map from above stays one click away.
+  function mountView3d(scene3d) {
+    app.view3d = { pending: true };
+    import('/assets/view3d.js').then((m) => {
+      el.view3d.hidden = false;
+      el.canvas.parentElement.hidden = true;
+      el.viewToggle.hidden = false;
+      el.viewToggle.textContent = 'map';
+      app.view3d = m.mount(el.view3d, scene3d);
+      if (app.lastPoses) app.view3d.update(app.lastPoses);
+      startCameras();
+    }).catch((e) => {
+      app.view3d = null;
+      app.lastError = { view3d: String(e && e.message) };
+      showBanner(`the 3-D view could not start: ${String(e && e.message)}`, 'warn');
+    });
+  }
+
+  // The robot's cameras beside the 3-D view: each image fetched twice a second while the page
+  // is visible (the server renders them only while someone asks).
+  const CAMERA_POLL_MS = 500;
+  async function startCameras() {
+    const r = await api('GET', '/cameras');
+    const list = r.ok && r.data && Array.isArray(r.data.cameras) ? r.data.cameras : [];
+    if (!list.length) return;
+    const shown = new Map();
+    el.cameras.replaceChildren(...list.map((c) => {
+      const img = h('img', { alt: `${str(c.name)} camera`, 'data-camera': str(c.name) });
+      shown.set(str(c.name), img);
+      return h('figure', {}, img, h('figcaption', {}, `${str(c.name)} camera`));
+    }));
+    el.cameras.hidden = false;
+    const tick = async () => {
+      if (!document.hidden) {
+        for (const [name, img] of shown) {
+          try {
+            const res = await fetch(`${API}/cameras/${encodeURIComponent(name)}.png`, {
+              headers: app.token ? { Authorization: `Bearer ${app.token}` } : {},
+            });
+            if (!res.ok) continue;
+            const url = URL.createObjectURL(await res.blob());
+            const old = img.dataset.url;
+            img.src = url;
+            img.dataset.url = url;
+            img.dataset.loads = String((Number(img.dataset.loads) || 0) + 1);
+            if (old) URL.revokeObjectURL(old);
+          } catch (_) { /* the next tick tries again */ }
+        }
+      }
+      setTimeout(tick, CAMERA_POLL_MS);
+    };
+    tick();
+  }
+
+  function toggleView() {
+    const to3d = el.view3d.hidden;
+    el.view3d.hidden = !to3d;
+    el.canvas.parentElement.hidden = to3d;
+    el.viewToggle.textContent = to3d ? 'map' : '3-D';
+    if (to3d && app.view3d && app.view3d.resize) app.view3d.resize();
+    else { resizeCanvas(); requestDraw(); }
+  }
+
+  // Joints in degrees (the gripper's opening in mm), efforts in N·m (N), the wrist force in N.
+  function renderJoints(joints, wrench) {
+    if (!joints || !Array.isArray(joints.names)) return;
+    const rows = [h('tr', {}, h('th', {}, 'joint'), h('th', {}, 'position'), h('th', {}, 'effort'))];
+    joints.names.forEach((name, i) => {
+      const p = Array.isArray(joints.positions) ? joints.positions[i] : null;
+      const e = Array.isArray(joints.efforts) ? joints.efforts[i] : null;
+      const prismatic = /gripper|finger/.test(str(name));
+      const pos = !isNum(p) ? '?' : (prismatic ? `${(p * 1000).toFixed(1)} mm` : `${((p * 180) / Math.PI).toFixed(1)}°`);
+      const eff = !isNum(e) ? '' : `${e.toFixed(2)} ${prismatic ? 'N' : 'N·m'}`;
+      rows.push(h('tr', { 'data-joint': str(name) }, h('td', {}, str(name)), h('td', {}, pos), h('td', {}, eff)));
+    });
+    if (wrench && Array.isArray(wrench.force_n) && wrench.force_n.every(isNum)) {
+      const f = wrench.force_n;
+      rows.push(h('tr', { 'data-joint': 'wrench' }, h('td', {}, `wrist F (${str(wrench.frame)})`),
+        h('td', {}, `${Math.hypot(f[0], f[1], f[2]).toFixed(2)} N`),
+        h('td', {}, f.map((v) => v.toFixed(1)).join(' '))));
+    }
+    el.joints.replaceChildren(...rows);
+    el.joints.hidden = false;
+  }
+
+  // A state or motion frame's 3-D part.
+  function on3d(frame) {
+    if (!Array.isArray(frame.poses3d)) return;
+    app.lastPoses = frame.poses3d;
+    if (app.view3d && app.view3d.update) app.view3d.update(frame.poses3d);
+    renderJoints(frame.joints, frame.wrench);
+    if (isNum(frame.t_s)) el.simTime.textContent = `sim t = ${frame.t_s.toFixed(1)} s`;
   }
 
   // ---------------------------------------------------------------- WebSocket
@@ -834,7 +933,8 @@
     if (!frame || typeof frame !== 'object') { app.ws.unknown += 1; return; }
     try {
       switch (frame.type) {
-        case 'state': onState(frame); break;
+        case 'state': onState(frame); on3d(frame); break;
+        case 'motion': app.ws.motionFrames = (app.ws.motionFrames || 0) + 1; on3d(frame); break;
         case 'task': if (frame.task && typeof frame.task === 'object') onTaskFrame(frame.task); break;
         case 'event': onEventFrame(frame); break;
         case 'alerts': renderAlerts(frame.active); break;
@@ -1650,6 +1750,7 @@
     };
     el.taskNewer.addEventListener('click', () => turnPage(app.offset - TASK_PAGE));
     el.taskOlder.addEventListener('click', () => turnPage(app.offset + TASK_PAGE));
+    el.viewToggle.addEventListener('click', toggleView);
     el.estopButton.addEventListener('click', () => postEstop(true));
     el.estopReset.addEventListener('click', () => postEstop(false));
     initViewControls();
@@ -1677,6 +1778,9 @@
     get frames() { return app.ws.frames; },
     get stateFrames() { return app.ws.stateFrames; },
     get unknownFrames() { return app.ws.unknown; },
+    get motionFrames() { return app.ws.motionFrames || 0; },
+    get poses3d() { return app.lastPoses || null; },
+    get view3d() { return Boolean(app.view3d && app.view3d.update); },
     get drawCount() { return app.drawCount; },
     get worldDrawn() { return app.worldDrawn; },
     get view() { return { ...app.view }; },

@@ -6,8 +6,11 @@
 # Runs `npm ci` here if node_modules is absent, starts the server on a free loopback port with a
 # throwaway SQLite database, runs e2e.mjs, voice.mjs (push-to-talk with a WAV as the microphone,
 # the spoken reply, an open palm's e-stop) and planner.mjs (the AI System Planner page, its
-# screenshot in FERROBOT_PLANNER_SCREENSHOT, default docs/planner.png), stops the server; then starts `serve --fleet 2` (two
-# robot processes) on the same port, runs fleet.mjs, and exits with the tests' status.
+# screenshot in FERROBOT_PLANNER_SCREENSHOT, default docs/planner.png), stops the server; then
+# starts `serve --world bookshelf` (the 3-D arm world) and runs arm.mjs (the 3-D view, a pick's
+# motion frames; its screenshot in FERROBOT_ARM_SCREENSHOT, default docs/dashboard-arm.png); then
+# `serve --fleet 2` (two robot processes) on the same port, runs fleet.mjs, and exits with the
+# tests' status.
 # The screenshot goes to FERROBOT_SCREENSHOT (default docs/dashboard.png under the repo root).
 set -euo pipefail
 
@@ -95,6 +98,24 @@ elif [[ "${FERROBOT_REQUIRE_VOICE:-}" == "1" ]]; then
   exit 1
 else
   echo "run.sh: voice test skipped: $(cat "$tmp/say.log")" >&2
+fi
+
+# The dashboard on the 3-D arm world: the view in WebGL (SwiftShader), a pick's motion frames.
+kill "$server_pid" 2>/dev/null || true
+wait "$server_pid" 2>/dev/null || true
+echo "run.sh: starting $bin serve --world bookshelf on $url" >&2
+"$bin" serve --world bookshelf --addr "127.0.0.1:$port" --db "sqlite://$tmp/arm.db?mode=rwc" --token "$token" --speed 4 \
+  >"$tmp/arm.log" 2>&1 &
+server_pid=$!
+for _ in $(seq 300); do
+  if node -e 'fetch(process.argv[1]).then(r=>process.exit(r.ok?0:1),()=>process.exit(1))' "$url/api/v1/health"; then break; fi
+  sleep 0.2
+done
+FERROBOT_URL="$url" FERROBOT_TOKEN="$token" node "$here/arm.mjs" || status=$?
+if [[ "$status" -ne 0 ]]; then
+  echo "run.sh: arm browser test failed (exit $status); last lines of the server log:" >&2
+  tail -n 60 "$tmp/arm.log" >&2
+  exit "$status"
 fi
 
 # The dashboard on a fleet: two robot processes and a world process behind the same page.

@@ -36,6 +36,9 @@ mod assets {
     pub(super) const INDEX_HTML: &str = include_str!("../assets/index.html");
     pub(super) const APP_JS: &str = include_str!("../assets/app.js");
     pub(super) const STYLE_CSS: &str = include_str!("../assets/style.css");
+    pub(super) const VIEW3D_JS: &str = include_str!("../assets/view3d.js");
+    /// three.js r170 (npm `three` 0.170.0, MIT; see assets/vendor/SOURCE), for the 3-D view.
+    pub(super) const THREE_JS: &str = include_str!("../assets/vendor/three-0.170.0.module.min.js");
 }
 
 /// The API's route, its handler an axum `MethodRouter`.
@@ -66,6 +69,10 @@ pub(crate) fn routes() -> Vec<ApiRoute> {
             .reply(200, Reply::Media("JavaScript", "text/javascript")),
         get("/assets/style.css", Access::Open, "Dashboard style sheet", style_css)
             .reply(200, Reply::Media("CSS", "text/css")),
+        get("/assets/view3d.js", Access::Open, "The dashboard's 3-D view (an ES module)", view3d_js)
+            .reply(200, Reply::Media("JavaScript", "text/javascript")),
+        get("/assets/vendor/three-0.170.0.module.min.js", Access::Open, "three.js r170 (MIT), for the 3-D view", three_js)
+            .reply(200, Reply::Media("JavaScript", "text/javascript")),
         get("/api/v1/health", Access::Open, "Liveness", health).reply(
             200,
             Reply::Json(
@@ -166,7 +173,7 @@ pub(crate) fn routes() -> Vec<ApiRoute> {
         get(
             WEBSOCKET_PATH,
             Access::Read,
-            "WebSocket: text frames {type: state|task|event|alerts}; state ≈10 Hz with poses, LiDAR, paths, objects, estop; alerts when the firing set changes (and first, when any fire)",
+            "WebSocket: text frames {type: state|task|event|alerts|gesture|motion}; state ≈10 Hz with poses, LiDAR, paths, objects, estop (and, for a robot with a 3-D world, poses3d, joints, wrench); motion: 30 per simulated second of a motion that runs inside one robot call (an arm's pick); alerts when the firing set changes (and first, when any fire)",
             websocket,
         )
         .parameters(vec![
@@ -333,6 +340,23 @@ async fn index() -> Response {
 
 async fn app_js() -> Response {
     ([(header::CONTENT_TYPE, "text/javascript; charset=utf-8"), (header::CACHE_CONTROL, "no-cache")], assets::APP_JS)
+        .into_response()
+}
+
+async fn view3d_js() -> Response {
+    ([(header::CONTENT_TYPE, "text/javascript; charset=utf-8"), (header::CACHE_CONTROL, "no-cache")], assets::VIEW3D_JS)
+        .into_response()
+}
+
+async fn three_js() -> Response {
+    // The file's name carries its version: it never changes under that name.
+    (
+        [
+            (header::CONTENT_TYPE, "text/javascript; charset=utf-8"),
+            (header::CACHE_CONTROL, "public, max-age=31536000, immutable"),
+        ],
+        assets::THREE_JS,
+    )
         .into_response()
 }
 

@@ -20,6 +20,11 @@ pub trait Executor {
     fn run(&mut self, command: &str, spec: &TaskSpec, observer: &mut dyn Observer) -> TaskReport;
     /// One control step with the robot commanded still.
     fn step_idle(&mut self) -> Result<(), String>;
+    /// Where the robot hands the frames of motions that run inside one call (see
+    /// `Robot::set_motion_sink`); ignored by default.
+    fn set_motion_sink(&mut self, sink: Option<ferrobot_core::view3d::MotionSink>) {
+        let _ = sink;
+    }
 }
 
 /// Builds the executor on the worker thread (so it need not be `Send`).

@@ -49,6 +49,9 @@ impl Executor for SessionExecutor {
     fn step_idle(&mut self) -> Result<(), String> {
         self.session.step_idle().map_err(|e| e.to_string())
     }
+    fn set_motion_sink(&mut self, sink: Option<ferrobot_core::view3d::MotionSink>) {
+        self.session.set_motion_sink(sink);
+    }
 }
 
 /// How long a session's conversation context is kept after its last command.

@@ -61,6 +61,9 @@ pub(crate) struct Shared {
     pub(crate) estop_slot: OnceLock<EStop>,
     /// Id of the running task a client asked to cancel (0 = none).
     pub(crate) cancel_requested: AtomicI64,
+    /// Id of the task the worker runs now (0 = none): a long motion inside one robot call checks
+    /// it against `cancel_requested`.
+    pub(crate) running_task: AtomicI64,
     /// Running tasks clients asked to cancel, for a fleet (several run at once); `None` when
     /// the server runs one robot.
     pub(crate) fleet_cancels: Option<Mutex<Vec<i64>>>,

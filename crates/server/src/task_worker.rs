@@ -162,6 +162,33 @@ impl Observer for Watch<'_> {
     }
 }
 
+/// The sink of the robot's long motions (an arm's pick, inside one call): each frame goes to the
+/// WebSocket as a `motion` frame, paced to `--speed` like the steps the observer sees, and a
+/// pressed e-stop (or a cancel of the running task) stops the motion at that frame.
+fn motion_sink(shared: Arc<Shared>) -> ferrobot_core::view3d::MotionSink {
+    // (wall, simulated) time when this motion began; a motion begins after a pause in frames.
+    let mut anchor: Option<(Instant, f64)> = None;
+    let mut last = Instant::now();
+    Box::new(move |frame| {
+        let (wall_start, sim_start) = match anchor {
+            Some((wall, sim)) if last.elapsed() < FRAME_INTERVAL * 5 && frame.t_s >= sim => (wall, sim),
+            _ => *anchor.insert((Instant::now(), frame.t_s)),
+        };
+        let due = Duration::from_secs_f64(((frame.t_s - sim_start) / shared.speed).max(0.0));
+        let elapsed = wall_start.elapsed();
+        if due > elapsed {
+            std::thread::sleep((due - elapsed).min(FRAME_INTERVAL));
+        }
+        last = Instant::now();
+        if shared.frames.receiver_count() > 0 {
+            let _ = shared.frames.send(telemetry::motion_frame(frame).to_string().into());
+        }
+        let running = shared.running_task.load(Ordering::SeqCst);
+        let cancelled = running != 0 && shared.cancel_requested.load(Ordering::SeqCst) == running;
+        !shared.estop_pressed() && !cancelled && !shared.shutdown.load(Ordering::SeqCst)
+    })
+}
+
 /// Tells the server's start whether the worker came up (or why not).
 pub(crate) type Ready = tokio::sync::oneshot::Sender<Result<(), String>>;
 
@@ -194,8 +221,13 @@ pub(crate) fn spawn(
         let estop = executor.estop();
         let model = executor.model();
         shared.parser.update_model(model.clone());
+        let mut static_world = telemetry::world_static(executor.robot().scene(), &model);
+        if let Some(scene3d) = telemetry::scene3d(executor.robot()) {
+            static_world.insert("scene3d".into(), scene3d);
+            executor.set_motion_sink(Some(motion_sink(shared.clone())));
+        }
         let mut publisher = Publisher {
-            static_world: telemetry::world_static(executor.robot().scene(), &model),
+            static_world,
             shared: shared.clone(),
             last_frame: None,
             rate_window: (Instant::now(), 0),
@@ -274,7 +306,9 @@ fn run_task(
                 start: None,
                 recorder: recorder.as_mut(),
             };
+            shared.running_task.store(task.id, Ordering::SeqCst);
             let report = executor.run(&task.command, &spec, &mut watch);
+            shared.running_task.store(0, Ordering::SeqCst);
             // The path belonged to this task; the live view stops drawing it.
             publisher.path.clear();
             if shared.shutdown.load(Ordering::SeqCst) {

@@ -1,8 +1,10 @@
 //! The world as the API shows it: `/api/v1/world`, `/api/v1/robots` and the WebSocket's state
 //! frames, built on the worker thread from the robot's scene (world frame, metres, radians).
 
-use ferrobot_core::robot::Robot;
+use ferrobot_core::hardware::Wrench;
+use ferrobot_core::robot::{JointStates, Robot};
 use ferrobot_core::scene::{RobotView, Scene};
+use ferrobot_core::view3d::{MotionFrame, Pose3};
 use ferrobot_core::{Pose2, Shape};
 use ferrobot_task::WorldModel;
 use serde_json::{Value, json};
@@ -176,5 +178,45 @@ pub(crate) fn state_frame(robot: &dyn Robot, estop: bool, planned: &[[f64; 2]]) 
         .iter()
         .map(|o| json!({"name": o.name, "position": [o.pose.x, o.pose.y], "held_by": robot_name(&views, o.held_by)}))
         .collect();
-    json!({"type": "state", "t_s": robot.time_s(), "robots": robots, "objects": objects, "estop": estop})
+    let mut frame =
+        json!({"type": "state", "t_s": robot.time_s(), "robots": robots, "objects": objects, "estop": estop});
+    if let Some(poses) = robot.poses_3d() {
+        frame["poses3d"] = poses_json(&poses);
+        frame["joints"] = robot.joint_states().map_or(Value::Null, |j| joints_json(&j));
+        frame["wrench"] = robot.wrench_reading().map_or(Value::Null, |(w, f)| wrench_json(&w, f));
+    }
+    frame
+}
+
+/// The 3-D view's part of `/api/v1/world` (`scene3d`): every body with its shape and colour,
+/// in the order of the frames' `poses3d`; `None` for a robot seen from above only.
+pub(crate) fn scene3d(robot: &dyn Robot) -> Option<Value> {
+    let bodies = robot.bodies_3d()?;
+    Some(json!({"bodies": bodies, "frame": "world (REP-103: x forward, y left, z up; m)"}))
+}
+
+fn poses_json(poses: &[Pose3]) -> Value {
+    Value::Array(poses.iter().map(|p| json!(p.compact())).collect())
+}
+
+fn joints_json(j: &JointStates) -> Value {
+    let r = |v: &[f64]| v.iter().map(|x| (x * 1e4).round() / 1e4).collect::<Vec<f64>>();
+    json!({"names": j.names, "positions": r(&j.positions), "velocities": r(&j.velocities), "efforts": r(&j.efforts)})
+}
+
+fn wrench_json(w: &Wrench, frame: &str) -> Value {
+    let r = |v: [f64; 3]| v.map(|x| (x * 1e3).round() / 1e3);
+    json!({"frame": frame, "force_n": r(w.force_n), "torque_nm": r(w.torque_nm)})
+}
+
+/// A WebSocket `motion` frame: the 3-D poses, joints and wrench at one instant of a motion that
+/// runs inside one call of the robot (an arm's pick), between the worker's state frames.
+pub(crate) fn motion_frame(frame: &MotionFrame) -> Value {
+    json!({
+        "type": "motion",
+        "t_s": frame.t_s,
+        "poses3d": poses_json(&frame.poses),
+        "joints": frame.joints.as_ref().map_or(Value::Null, joints_json),
+        "wrench": frame.wrench.as_ref().map_or(Value::Null, |(w, f)| wrench_json(w, f)),
+    })
 }

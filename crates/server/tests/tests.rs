@@ -4,6 +4,8 @@
 
 #[path = "tests/api.rs"]
 mod api;
+#[path = "tests/arm.rs"]
+mod arm;
 #[path = "tests/common.rs"]
 mod common;
 #[path = "tests/fleet.rs"]

@@ -47,20 +47,29 @@ pub struct Cameras {
     flange_from_wrist: Isometry3<f64>,
 }
 
+/// A part's colour as the cameras (and the dashboard's 3-D view) show it; a book's is its cover.
+pub(crate) fn part_colour(part: &Part, world: &ArmWorld) -> [u8; 3] {
+    match part {
+        Part::Fixture(name) => match name.as_str() {
+            "floor" => [110, 110, 115],
+            "table" => [160, 120, 80],
+            "pedestal" => [60, 60, 65],
+            _ => [125, 90, 60],
+        },
+        Part::Link(_) => [185, 195, 205],
+        Part::Palm => [50, 50, 55],
+        Part::Pad(_) => [25, 25, 25],
+        Part::Object(i) => world.objects().get(*i).map_or([200, 200, 200], |o| o.colour),
+    }
+}
+
 fn material_for(part: &Part, world: &ArmWorld, scene: &mut Scene) -> Result<(Material, u32)> {
+    let colour = part_colour(part, world);
     Ok(match part {
-        Part::Fixture(name) => {
-            let colour = match name.as_str() {
-                "floor" => [110, 110, 115],
-                "table" => [160, 120, 80],
-                "pedestal" => [60, 60, 65],
-                _ => [125, 90, 60],
-            };
-            (Material::colour(colour), FIXTURE_ID)
-        }
-        Part::Link(_) => (Material::colour([185, 195, 205]), ARM_ID),
-        Part::Palm => (Material::colour([50, 50, 55]), ARM_ID + 10),
-        Part::Pad(i) => (Material::colour([25, 25, 25]), ARM_ID + 11 + *i as u32),
+        Part::Fixture(_) => (Material::colour(colour), FIXTURE_ID),
+        Part::Link(_) => (Material::colour(colour), ARM_ID),
+        Part::Palm => (Material::colour(colour), ARM_ID + 10),
+        Part::Pad(i) => (Material::colour(colour), ARM_ID + 11 + *i as u32),
         Part::Object(i) => {
             let o = &world.objects()[*i];
             let id = *i as u32 + 1;

@@ -72,6 +72,9 @@ pub fn solve_ik_branch(
     })
 }
 
+/// What [`Arm::tap`] holds: called with the world after each step; `false` stops the arm.
+pub type Tap<'w> = Box<dyn FnMut(&ArmWorld) -> bool + 'w>;
+
 /// The arm under its safety monitor, with an independent audit: every motion steps through here.
 pub struct Arm<'w> {
     /// The world.
@@ -84,6 +87,9 @@ pub struct Arm<'w> {
     pub speed_fraction: f64,
     /// Joint acceleration limit motions plan with (rad/s²).
     pub acceleration_rad_s2: f64,
+    /// Called after every step that passed the monitor (a live view, the robot seam's motion
+    /// sink); `false` is the emergency stop: the arm brakes and the step fails.
+    pub tap: Option<Tap<'w>>,
 }
 
 impl<'w> Arm<'w> {
@@ -95,6 +101,7 @@ impl<'w> Arm<'w> {
             audit: Audit::default(),
             speed_fraction: 0.3,
             acceleration_rad_s2: 3.0,
+            tap: None,
         }
     }
 
@@ -102,7 +109,14 @@ impl<'w> Arm<'w> {
     pub fn step(&mut self) -> Result<()> {
         let r = self.monitor.step(self.world);
         self.audit.observe(self.world, &self.monitor.limits);
-        r.map_err(|v| Sim3dError::SafetyStop(format!("{} at {:.3} s: {}", v.rule, v.time_s, v.detail)))
+        r.map_err(|v| Sim3dError::SafetyStop(format!("{} at {:.3} s: {}", v.rule, v.time_s, v.detail)))?;
+        if let Some(tap) = self.tap.as_mut()
+            && !tap(self.world)
+        {
+            self.world.brake();
+            return Err(Sim3dError::SafetyStop(format!("emergency stop at {:.3} s", self.world.time_s())));
+        }
+        Ok(())
     }
 
     /// Holds the current joint targets for `steps` steps.

@@ -21,6 +21,7 @@ pub mod safety;
 mod seam;
 pub mod skills;
 pub mod spec;
+mod view;
 mod world;
 
 pub use error::{Result, Sim3dError};

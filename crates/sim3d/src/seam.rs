@@ -24,6 +24,7 @@ use ferrobot_core::hardware::{
 use ferrobot_core::robot::{Capabilities, Capability, JointStates, Robot};
 use ferrobot_core::scene::{Bin, Object, Obstacle, RobotView, Scene, SceneData};
 use ferrobot_core::shape::{Shape, Vec2};
+use ferrobot_core::view3d::{Body3, MotionFrame, MotionSink, Pose3};
 use nalgebra::Vector3;
 
 use crate::camera::{CameraName, Cameras};
@@ -32,6 +33,7 @@ use crate::error::{Result, Sim3dError};
 use crate::safety::{Audit, SafetyMonitor};
 use crate::skills;
 use crate::spec::ObjectKind;
+use crate::view::View;
 use crate::world::ArmWorld;
 
 /// The wrist camera's image size.
@@ -45,6 +47,27 @@ pub struct ArmRobot {
     monitor: SafetyMonitor,
     audit: Audit,
     held: Option<usize>,
+    view: View,
+    /// Where the frames of a skill's motion go (see [`Robot::set_motion_sink`]).
+    sink: Option<MotionSink>,
+}
+
+/// Simulated time between the frames a skill hands its motion sink (30 per second).
+const MOTION_FRAME_S: f64 = 1.0 / 30.0;
+
+/// The arm's six joints (the URDF's names), then the gripper's opening as one prismatic
+/// `gripper_joint` (m; its effort the mean of the two pads' squeeze, N).
+fn joint_states_of(world: &ArmWorld) -> JointStates {
+    let mut names: Vec<String> = world.chain().joint_names().iter().map(|n| n.to_string()).collect();
+    let mut positions = world.joint_positions().to_vec();
+    let mut velocities = world.joint_velocities().to_vec();
+    let mut efforts = world.joint_torques().to_vec();
+    names.push("gripper_joint".into());
+    positions.push(world.finger_opening_m());
+    velocities.push(0.0);
+    let pads = world.pad_forces_n();
+    efforts.push(0.5 * (pads[0] + pads[1]));
+    JointStates { names, positions, velocities, efforts }
 }
 
 /// A skill's error as the seam's: the arm's own sentence.
@@ -98,8 +121,17 @@ impl ArmRobot {
                 pose: Pose2::new(s.center_xy[0], s.center_xy[1], 0.0),
             },
         ];
-        let mut robot =
-            ArmRobot { world, scene, cameras, monitor: SafetyMonitor::default(), audit: Audit::default(), held: None };
+        let view = View::new(&world);
+        let mut robot = ArmRobot {
+            world,
+            scene,
+            cameras,
+            monitor: SafetyMonitor::default(),
+            audit: Audit::default(),
+            held: None,
+            view,
+            sink: None,
+        };
         robot.refresh();
         Ok(robot)
     }
@@ -151,12 +183,36 @@ impl ArmRobot {
     }
 
     fn with_arm<T>(&mut self, f: impl FnOnce(&mut Arm) -> Result<T>) -> Result<T> {
+        let view = &self.view;
+        let sink = &mut self.sink;
         let mut arm = Arm::new(&mut self.world);
         arm.monitor = std::mem::take(&mut self.monitor);
         arm.audit = std::mem::take(&mut self.audit);
+        if let Some(sink) = sink.as_mut() {
+            // The motion's frames, every MOTION_FRAME_S of simulated time; the sink's `false`
+            // (the e-stop) brakes the arm at this step.
+            let mut next_s = f64::NEG_INFINITY;
+            arm.tap = Some(Box::new(move |world: &ArmWorld| {
+                let t = world.time_s();
+                if t < next_s {
+                    return true;
+                }
+                // On a fixed schedule, so steps that do not divide the period do not slow it.
+                next_s = if next_s + MOTION_FRAME_S > t { next_s + MOTION_FRAME_S } else { t + MOTION_FRAME_S };
+                sink(&MotionFrame {
+                    t_s: world.time_s(),
+                    poses: view.poses(world),
+                    joints: Some(joint_states_of(world)),
+                    wrench: Some((world.wrist_wrench(), "tool0".to_owned())),
+                })
+            }));
+        }
         let r = f(&mut arm);
-        self.monitor = std::mem::take(&mut arm.monitor);
-        self.audit = std::mem::take(&mut arm.audit);
+        let (monitor, audit) = (std::mem::take(&mut arm.monitor), std::mem::take(&mut arm.audit));
+        // The tap borrows the sink and the view: the arm goes before the robot is touched again.
+        drop(arm);
+        self.monitor = monitor;
+        self.audit = audit;
         self.held = self.world.held_object();
         self.refresh();
         r
@@ -227,19 +283,24 @@ impl Robot for ArmRobot {
     /// The arm's six joints (the URDF's names), then the gripper's opening as one prismatic
     /// `gripper_joint` (m; its effort the mean of the two pads' squeeze, N).
     fn joint_states(&self) -> Option<JointStates> {
-        let mut names: Vec<String> = self.world.chain().joint_names().iter().map(|n| n.to_string()).collect();
-        let mut positions = self.world.joint_positions().to_vec();
-        let mut velocities = self.world.joint_velocities().to_vec();
-        let mut efforts = self.world.joint_torques().to_vec();
-        names.push("gripper_joint".into());
-        positions.push(self.world.finger_opening_m());
-        velocities.push(0.0);
-        let pads = self.world.pad_forces_n();
-        efforts.push(0.5 * (pads[0] + pads[1]));
-        Some(JointStates { names, positions, velocities, efforts })
+        Some(joint_states_of(&self.world))
     }
     fn wrench_reading(&self) -> Option<(Wrench, &str)> {
         Some((self.world.wrist_wrench(), "tool0"))
+    }
+    /// The table, the bookcase's boards and panels, the pedestal, the arm's links, the palm and
+    /// pads, and every object, as the cameras draw them (the floor left out).
+    fn bodies_3d(&self) -> Option<Vec<Body3>> {
+        Some(self.view.bodies.clone())
+    }
+    fn poses_3d(&self) -> Option<Vec<Pose3>> {
+        Some(self.view.poses(&self.world))
+    }
+    /// A pick or place runs many physics steps inside one call: `sink` gets 30 frames per
+    /// simulated second of it, and its `false` brakes the arm (the call then fails with
+    /// "emergency stop at … s").
+    fn set_motion_sink(&mut self, sink: Option<MotionSink>) {
+        self.sink = sink;
     }
 }
 

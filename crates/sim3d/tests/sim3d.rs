@@ -273,3 +273,50 @@ fn the_arm_world_is_a_robot_behind_the_seam() {
     let image = robot.camera().unwrap().capture().unwrap();
     assert_eq!((image.width, image.height, image.rgb.len()), (320, 240, 320 * 240 * 3));
 }
+
+#[test]
+fn a_pick_shows_its_motion_to_the_sink_and_the_sink_can_stop_it() {
+    use std::sync::{Arc, Mutex};
+
+    use ferrobot_core::robot::Robot;
+    use ferrobot_core::view3d::{BodyRole, MotionFrame};
+    let mut arm = ferrobot_sim3d::ArmRobot::bookshelf(1).unwrap();
+    let robot: &mut dyn Robot = &mut arm;
+    let bodies = robot.bodies_3d().unwrap();
+    let red = robot.scene().objects().iter().position(|o| o.name == "red book").unwrap();
+    // One body per object, the six links, the palm and two pads, and the fixtures.
+    let objects = bodies.iter().filter(|b| b.role == BodyRole::Object).count();
+    assert_eq!(objects, robot.scene().objects().len());
+    assert_eq!(bodies.iter().filter(|b| b.role == BodyRole::Gripper).count(), 3);
+    assert!(bodies.iter().any(|b| b.role == BodyRole::Fixture && b.name == "table"), "{bodies:?}");
+    let red_body = bodies.iter().position(|b| b.object == Some(red)).unwrap();
+    let before = robot.poses_3d().unwrap();
+    assert_eq!(before.len(), bodies.len());
+    // The pick's frames reach the sink: 30 per simulated second, the book rising in them.
+    let frames: Arc<Mutex<Vec<MotionFrame>>> = Arc::default();
+    let kept = frames.clone();
+    robot.set_motion_sink(Some(Box::new(move |f: &MotionFrame| {
+        kept.lock().unwrap().push(f.clone());
+        true
+    })));
+    let t0 = robot.time_s();
+    robot.manipulator().unwrap().pick(red).unwrap();
+    let frames = std::mem::take(&mut *frames.lock().unwrap());
+    let duration = robot.time_s() - t0;
+    assert!((frames.len() as f64 - 30.0 * duration).abs() <= 2.0, "{} frames in {duration} s", frames.len());
+    assert!(frames.windows(2).all(|w| w[1].t_s > w[0].t_s));
+    let lifted = frames.last().unwrap().poses[red_body].position[2] - before[red_body].position[2];
+    assert!(lifted > 0.05, "the book rose {lifted} m");
+    assert_eq!(frames[0].joints.as_ref().unwrap().names.len(), 7);
+    // A sink that says stop (the e-stop) brakes the arm at once and the place fails.
+    let seen = Arc::new(Mutex::new(0usize));
+    let count = seen.clone();
+    robot.set_motion_sink(Some(Box::new(move |_: &MotionFrame| {
+        *count.lock().unwrap() += 1;
+        *count.lock().unwrap() < 5
+    })));
+    let err = robot.manipulator().unwrap().place(ferrobot_core::Vec2::new(0.1, 0.45)).unwrap_err();
+    assert!(err.to_string().starts_with("safety stop: emergency stop at "), "{err}");
+    assert_eq!(*seen.lock().unwrap(), 5);
+    assert!(arm.world().braked());
+}

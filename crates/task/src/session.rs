@@ -49,6 +49,14 @@ impl Session {
         self.robot.as_deref().expect("the robot is back after every run")
     }
 
+    /// Hands the frames of the robot's long motions (an arm's pick runs inside one call) to
+    /// `sink`: see [`Robot::set_motion_sink`]. A live view sets it between runs.
+    pub fn set_motion_sink(&mut self, sink: Option<ferrobot_core::view3d::MotionSink>) {
+        if let Some(robot) = self.robot.as_deref_mut() {
+            robot.set_motion_sink(sink);
+        }
+    }
+
     /// The robot back, when the session ends.
     pub fn into_robot(self) -> Box<dyn Robot> {
         self.robot.expect("the robot is back after every run")
