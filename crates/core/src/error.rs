@@ -100,7 +100,7 @@ pub enum CoreError {
     /// A picture could not be encoded: the message is the encoder's own reason.
     #[error("{message}")]
     Encode {
-        /// `GIF`.
+        /// `GIF`, `PNG`.
         format: &'static str,
         /// The encoder's reason.
         message: String,

@@ -113,6 +113,30 @@ pub struct ColorImage {
     pub stamp_s: f64,
 }
 
+impl ColorImage {
+    /// The image as a PNG file's bytes (8-bit RGB).
+    pub fn to_png(&self) -> Result<Vec<u8>> {
+        use image::ImageEncoder as _;
+        let expected = self.width as usize * self.height as usize * 3;
+        if self.rgb.len() != expected {
+            return Err(CoreError::Encode {
+                format: "PNG",
+                message: format!(
+                    "{} bytes for a {}×{} RGB image (want {expected})",
+                    self.rgb.len(),
+                    self.width,
+                    self.height
+                ),
+            });
+        }
+        let mut out = Vec::new();
+        image::codecs::png::PngEncoder::new(&mut out)
+            .write_image(&self.rgb, self.width, self.height, image::ExtendedColorType::Rgb8)
+            .map_err(|e| CoreError::Encode { format: "PNG", message: e.to_string() })?;
+        Ok(out)
+    }
+}
+
 /// Which way a camera looks.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum CameraKind {

@@ -114,7 +114,6 @@ impl Capabilities {
 
 pub use crate::hardware::JointStates;
 
-
 /// A robot a task can run on.
 ///
 /// Reads take `&self`; everything that moves the robot takes `&mut self`, so a holder of
@@ -222,6 +221,11 @@ pub trait Robot: Send + std::any::Any {
     /// The poses of [`Robot::bodies_3d`] now.
     fn poses_3d(&self) -> Option<Vec<crate::view3d::Pose3>> {
         None
+    }
+    /// Its cameras' images now, for live views (rendered by a simulator, the latest frames on
+    /// hardware); empty (the default) for a robot without cameras to show.
+    fn camera_views(&self) -> Vec<crate::view3d::CameraView> {
+        Vec::new()
     }
     /// Hands the frames of motions that run inside one call (an arm's pick) to `sink`, or to
     /// nobody with `None`. A robot whose calls all return within a step ignores it (the

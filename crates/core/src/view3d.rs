@@ -15,7 +15,7 @@
 
 use serde::Serialize;
 
-use crate::hardware::{JointStates, Wrench};
+use crate::hardware::{ColorImage, JointStates, Wrench};
 
 /// What a solid is, for a view's colours and picking.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -113,9 +113,32 @@ pub struct MotionFrame {
     pub joints: Option<JointStates>,
     /// The wrist force/torque reading and its frame.
     pub wrench: Option<(Wrench, String)>,
+    /// The robot's camera images, when the sink asked for them ([`MotionReply::views`]); at
+    /// most about 5 per simulated second, empty otherwise.
+    pub views: Vec<CameraView>,
+}
+
+/// One camera's image now, for a live view.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CameraView {
+    /// The camera's name ("overhead", "wrist").
+    pub name: String,
+    /// Its optical frame (ROS: z forward, x right, y down).
+    pub frame_id: String,
+    /// The image.
+    pub image: ColorImage,
+}
+
+/// A motion sink's answer to a frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MotionReply {
+    /// `false` stops the motion: the robot brakes and the call ends with an error (the
+    /// emergency stop, a cancel).
+    pub go_on: bool,
+    /// Whether the next frames should carry the cameras' images (someone is looking).
+    pub views: bool,
 }
 
 /// What a robot calls with the frames of a motion that runs inside one call (at most about
-/// 30 per simulated second). It may pace the motion (sleep); returning `false` stops it: the
-/// robot brakes and the call ends with an error (the emergency stop).
-pub type MotionSink = Box<dyn FnMut(&MotionFrame) -> bool + Send>;
+/// 30 per simulated second). It may pace the motion (sleep); its [`MotionReply`] can stop it.
+pub type MotionSink = Box<dyn FnMut(&MotionFrame) -> MotionReply + Send>;

@@ -133,6 +133,23 @@ pub(crate) fn routes() -> Vec<ApiRoute> {
         .reply(200, Reply::Media("MCAP file", RECORDING_MEDIA_TYPE))
         .reply(400, Reply::BAD_REQUEST)
         .reply(404, Reply::Error("no such task, or it has no recording (recording off, still running, or removed by the retention limit)")),
+        get("/api/v1/cameras", Access::Read, "The robot's cameras (name and image URL); empty for a robot without any", cameras)
+            .reply(
+                200,
+                Reply::Json(
+                    "the cameras",
+                    json!({"type": "object", "properties": {"cameras": {"type": "array", "items": {"type": "object", "properties": {"name": {"type": "string"}, "url": {"type": "string"}}}}}}),
+                ),
+            ),
+        get(
+            "/api/v1/cameras/{file}",
+            Access::Read,
+            "A camera's newest image as PNG (`overhead.png`, `wrist.png`); refreshed twice a second while clients ask",
+            camera_image,
+        )
+        .parameters(vec![json!({"name": "file", "in": "path", "required": true, "schema": {"type": "string"}, "description": "the camera's name and `.png`"})])
+        .reply(200, Reply::Media("PNG image", "image/png"))
+        .reply(404, Reply::Error("no such camera")),
         post("/api/v1/tasks/{id}/cancel", "Cancel: queued at once, running when the worker halts it", cancel)
             .parameters(vec![id_parameter()])
             .reply(200, Reply::Json("the task", task_ref()))
@@ -517,6 +534,36 @@ async fn get_task(State(shared): State<AppState>, Path(raw): Path<String>) -> Ap
 
 /// The media type of MCAP files (as Foxglove's docs register it).
 const RECORDING_MEDIA_TYPE: &str = "application/x-mcap";
+
+async fn cameras(State(shared): State<AppState>) -> ApiResult {
+    shared.want_cameras();
+    let names: Vec<String> =
+        shared.snapshot.read().unwrap_or_else(|e| e.into_inner()).cameras.keys().cloned().collect();
+    let list: Vec<Value> =
+        names.iter().map(|n| json!({"name": n, "url": format!("/api/v1/cameras/{n}.png")})).collect();
+    Ok(json_response(StatusCode::OK, &json!({"cameras": list})))
+}
+
+async fn camera_image(State(shared): State<AppState>, Path(file): Path<String>) -> ApiResult {
+    shared.want_cameras();
+    let (image, names) = {
+        let snapshot = shared.snapshot.read().unwrap_or_else(|e| e.into_inner());
+        let name = file.strip_suffix(".png").unwrap_or("");
+        (snapshot.cameras.get(name).cloned(), snapshot.cameras.keys().cloned().collect::<Vec<_>>())
+    };
+    match image {
+        Some(png) => Ok((
+            [(header::CONTENT_TYPE, "image/png".to_owned()), (header::CACHE_CONTROL, "no-store".to_owned())],
+            png.to_vec(),
+        )
+            .into_response()),
+        None if names.is_empty() => Err(ApiError::NotFound("this robot has no cameras to show".to_owned())),
+        None => Err(ApiError::NotFound(format!(
+            "no camera image `{file}` (this robot's: {})",
+            names.iter().map(|n| format!("{n}.png")).collect::<Vec<_>>().join(", ")
+        ))),
+    }
+}
 
 async fn get_recording(State(shared): State<AppState>, Path(raw): Path<String>) -> ApiResult {
     let id = task_id(&raw)?;

@@ -139,6 +139,7 @@ impl Server {
             estop_slot: OnceLock::new(),
             cancel_requested: AtomicI64::new(0),
             running_task: AtomicI64::new(0),
+            camera_demand: Mutex::new(None),
             fleet_cancels: matches!(robots, Robots::Fleet(_)).then(|| Mutex::new(Vec::new())),
             shutdown: AtomicBool::new(false),
             wake: Mutex::new(wake_tx),

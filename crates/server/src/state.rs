@@ -25,12 +25,19 @@ pub(crate) struct Snapshot {
     pub(crate) robots: Arc<str>,
     /// The newest WebSocket state frame (sent first to a new client).
     pub(crate) state_frame: Arc<str>,
+    /// The robot's cameras' newest images, PNG, by camera name (refreshed while someone asks).
+    pub(crate) cameras: std::collections::BTreeMap<String, Arc<[u8]>>,
 }
 
 impl Snapshot {
     /// Empty until the worker publishes.
     pub(crate) fn empty() -> Snapshot {
-        Snapshot { world: "{}".into(), robots: "{\"robots\":[]}".into(), state_frame: "{}".into() }
+        Snapshot {
+            world: "{}".into(),
+            robots: "{\"robots\":[]}".into(),
+            state_frame: "{}".into(),
+            cameras: Default::default(),
+        }
     }
 }
 
@@ -64,6 +71,9 @@ pub(crate) struct Shared {
     /// Id of the task the worker runs now (0 = none): a long motion inside one robot call checks
     /// it against `cancel_requested`.
     pub(crate) running_task: AtomicI64,
+    /// When a client last asked for a camera image: the worker renders them only for a while
+    /// after (see [`Shared::cameras_wanted`]).
+    pub(crate) camera_demand: Mutex<Option<std::time::Instant>>,
     /// Running tasks clients asked to cancel, for a fleet (several run at once); `None` when
     /// the server runs one robot.
     pub(crate) fleet_cancels: Option<Mutex<Vec<i64>>>,
@@ -124,6 +134,35 @@ impl Shared {
         (!active.is_empty()).then(|| {
             serde_json::json!({"type": "alerts", "active": active, "raised": [], "cleared": []}).to_string().into()
         })
+    }
+
+    /// Whether a client asked for a camera image in the last 5 s.
+    pub(crate) fn cameras_wanted(&self) -> bool {
+        self.camera_demand
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .is_some_and(|t| t.elapsed() < std::time::Duration::from_secs(5))
+    }
+
+    /// Notes that a client asked for a camera image now.
+    pub(crate) fn want_cameras(&self) {
+        *self.camera_demand.lock().unwrap_or_else(|e| e.into_inner()) = Some(std::time::Instant::now());
+    }
+
+    /// Keeps the newest images of the robot's cameras (PNG) for `GET /api/v1/cameras/{name}.png`.
+    pub(crate) fn store_views(&self, views: &[ferrobot_core::view3d::CameraView]) {
+        let encoded: Vec<(String, Arc<[u8]>)> = views
+            .iter()
+            .filter_map(|v| match v.image.to_png() {
+                Ok(png) => Some((v.name.clone(), Arc::from(png))),
+                Err(error) => {
+                    eprintln!("ferrobot-server: camera {}: {error}", v.name);
+                    None
+                }
+            })
+            .collect();
+        let mut snapshot = self.snapshot.write().unwrap_or_else(|e| e.into_inner());
+        snapshot.cameras.extend(encoded);
     }
 
     /// Asks the worker to halt running task `id`.

@@ -8,6 +8,7 @@ use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant};
 
 use ferrobot_core::robot::Robot;
+use ferrobot_core::view3d::MotionReply;
 use ferrobot_task::{Observer, TaskEvent, TaskSpec};
 use serde_json::json;
 
@@ -19,6 +20,8 @@ use crate::telemetry;
 
 /// Wall time between state frames (≈10 Hz).
 const FRAME_INTERVAL: Duration = Duration::from_millis(100);
+/// Wall time between camera images while a client asks for them (2 Hz).
+const CAMERA_INTERVAL: Duration = Duration::from_millis(500);
 /// Idle stepping and queue polling period.
 const IDLE_INTERVAL: Duration = Duration::from_millis(100);
 
@@ -35,6 +38,8 @@ struct Publisher {
     robot_name: String,
     /// The live Foxglove stream, when the server serves one.
     live: Option<ferrobot_record::LiveStream>,
+    /// When the cameras were last rendered for a client.
+    last_views: Option<Instant>,
 }
 
 impl Publisher {
@@ -93,6 +98,10 @@ impl Publisher {
         }
         if self.shared.frames.receiver_count() > 0 {
             let _ = self.shared.frames.send(frame);
+        }
+        if self.shared.cameras_wanted() && self.last_views.is_none_or(|t| t.elapsed() >= CAMERA_INTERVAL) {
+            self.last_views = Some(Instant::now());
+            self.shared.store_views(&robot.camera_views());
         }
     }
 }
@@ -183,9 +192,15 @@ fn motion_sink(shared: Arc<Shared>) -> ferrobot_core::view3d::MotionSink {
         if shared.frames.receiver_count() > 0 {
             let _ = shared.frames.send(telemetry::motion_frame(frame).to_string().into());
         }
+        if !frame.views.is_empty() {
+            shared.store_views(&frame.views);
+        }
         let running = shared.running_task.load(Ordering::SeqCst);
         let cancelled = running != 0 && shared.cancel_requested.load(Ordering::SeqCst) == running;
-        !shared.estop_pressed() && !cancelled && !shared.shutdown.load(Ordering::SeqCst)
+        MotionReply {
+            go_on: !shared.estop_pressed() && !cancelled && !shared.shutdown.load(Ordering::SeqCst),
+            views: shared.cameras_wanted(),
+        }
     })
 }
 
@@ -234,6 +249,7 @@ pub(crate) fn spawn(
             last_objects: None,
             path: Vec::new(),
             robot_name: executor.robot().name().to_owned(),
+            last_views: None,
             live: shared.foxglove.as_ref().and_then(|server| {
                 ferrobot_record::LiveStream::new(server.clone(), "/", executor.robot())
                     .map_err(|e| eprintln!("ferrobot-server: the Foxglove stream: {e}"))
@@ -242,6 +258,8 @@ pub(crate) fn spawn(
         };
         // The e-stop latch is the session's: the API presses it through this clone.
         let _ = shared.estop_slot.set(estop);
+        // One image of each camera at start: `GET /api/v1/cameras` lists them from there on.
+        shared.store_views(&executor.robot().camera_views());
         publisher.publish(executor.robot(), true);
         let _ = ready.send(Ok(()));
         run_loop(&shared, executor.as_mut(), &mut publisher, &wake, &runtime);

@@ -24,8 +24,9 @@ use ferrobot_core::hardware::{
 use ferrobot_core::robot::{Capabilities, Capability, JointStates, Robot};
 use ferrobot_core::scene::{Bin, Object, Obstacle, RobotView, Scene, SceneData};
 use ferrobot_core::shape::{Shape, Vec2};
-use ferrobot_core::view3d::{Body3, MotionFrame, MotionSink, Pose3};
+use ferrobot_core::view3d::{Body3, CameraView, MotionFrame, MotionSink, Pose3};
 use nalgebra::Vector3;
+use std::sync::Mutex;
 
 use crate::camera::{CameraName, Cameras};
 use crate::control::Arm;
@@ -43,7 +44,8 @@ const CAMERA_SIZE: (u32, u32) = (320, 240);
 pub struct ArmRobot {
     world: ArmWorld,
     scene: SceneData,
-    cameras: Cameras,
+    /// Behind a lock: live views render through `&self` ([`Robot::camera_views`]).
+    cameras: Mutex<Cameras>,
     monitor: SafetyMonitor,
     audit: Audit,
     held: Option<usize>,
@@ -54,6 +56,24 @@ pub struct ArmRobot {
 
 /// Simulated time between the frames a skill hands its motion sink (30 per second).
 const MOTION_FRAME_S: f64 = 1.0 / 30.0;
+/// Motion frames between two that carry camera images, when the sink wants them (5 per second).
+const VIEW_EVERY_FRAMES: u32 = 6;
+
+/// Both cameras of `world` rendered now.
+fn render_views(cameras: &Mutex<Cameras>, world: &ArmWorld) -> Vec<CameraView> {
+    let mut cameras = cameras.lock().unwrap_or_else(|e| e.into_inner());
+    [(CameraName::Overhead, "overhead"), (CameraName::Wrist, "wrist")]
+        .into_iter()
+        .filter_map(|(camera, name)| {
+            let frame = cameras.render(world, camera).ok()?;
+            Some(CameraView {
+                name: name.to_owned(),
+                frame_id: format!("{name}_camera_optical_frame"),
+                image: ColorImage { width: frame.width, height: frame.height, rgb: frame.rgb, stamp_s: world.time_s() },
+            })
+        })
+        .collect()
+}
 
 /// The arm's six joints (the URDF's names), then the gripper's opening as one prismatic
 /// `gripper_joint` (m; its effort the mean of the two pads' squeeze, N).
@@ -125,7 +145,7 @@ impl ArmRobot {
         let mut robot = ArmRobot {
             world,
             scene,
-            cameras,
+            cameras: Mutex::new(cameras),
             monitor: SafetyMonitor::default(),
             audit: Audit::default(),
             held: None,
@@ -185,6 +205,7 @@ impl ArmRobot {
     fn with_arm<T>(&mut self, f: impl FnOnce(&mut Arm) -> Result<T>) -> Result<T> {
         let view = &self.view;
         let sink = &mut self.sink;
+        let cameras = &self.cameras;
         let mut arm = Arm::new(&mut self.world);
         arm.monitor = std::mem::take(&mut self.monitor);
         arm.audit = std::mem::take(&mut self.audit);
@@ -192,6 +213,7 @@ impl ArmRobot {
             // The motion's frames, every MOTION_FRAME_S of simulated time; the sink's `false`
             // (the e-stop) brakes the arm at this step.
             let mut next_s = f64::NEG_INFINITY;
+            let (mut want_views, mut since_views) = (false, VIEW_EVERY_FRAMES);
             arm.tap = Some(Box::new(move |world: &ArmWorld| {
                 let t = world.time_s();
                 if t < next_s {
@@ -199,12 +221,22 @@ impl ArmRobot {
                 }
                 // On a fixed schedule, so steps that do not divide the period do not slow it.
                 next_s = if next_s + MOTION_FRAME_S > t { next_s + MOTION_FRAME_S } else { t + MOTION_FRAME_S };
-                sink(&MotionFrame {
+                since_views += 1;
+                let views = if want_views && since_views >= VIEW_EVERY_FRAMES {
+                    since_views = 0;
+                    render_views(cameras, world)
+                } else {
+                    Vec::new()
+                };
+                let reply = sink(&MotionFrame {
                     t_s: world.time_s(),
                     poses: view.poses(world),
                     joints: Some(joint_states_of(world)),
                     wrench: Some((world.wrist_wrench(), "tool0".to_owned())),
-                })
+                    views,
+                });
+                want_views = reply.views;
+                reply.go_on
             }));
         }
         let r = f(&mut arm);
@@ -302,6 +334,10 @@ impl Robot for ArmRobot {
     fn set_motion_sink(&mut self, sink: Option<MotionSink>) {
         self.sink = sink;
     }
+    /// The overhead and the wrist camera, 320 × 240, rendered now.
+    fn camera_views(&self) -> Vec<CameraView> {
+        render_views(&self.cameras, &self.world)
+    }
 }
 
 impl Manipulator for ArmRobot {
@@ -372,6 +408,8 @@ impl CameraDevice for ArmRobot {
     fn capture(&mut self) -> ferrobot_core::Result<ColorImage> {
         let frame = self
             .cameras
+            .get_mut()
+            .unwrap_or_else(|e| e.into_inner())
             .render(&self.world, CameraName::Wrist)
             .map_err(|e| CoreError::Hardware { device: "wrist camera", message: e.to_string() })?;
         Ok(ColorImage { width: frame.width, height: frame.height, rgb: frame.rgb, stamp_s: self.world.time_s() })

@@ -279,7 +279,7 @@ fn a_pick_shows_its_motion_to_the_sink_and_the_sink_can_stop_it() {
     use std::sync::{Arc, Mutex};
 
     use ferrobot_core::robot::Robot;
-    use ferrobot_core::view3d::{BodyRole, MotionFrame};
+    use ferrobot_core::view3d::{BodyRole, MotionFrame, MotionReply};
     let mut arm = ferrobot_sim3d::ArmRobot::bookshelf(1).unwrap();
     let robot: &mut dyn Robot = &mut arm;
     let bodies = robot.bodies_3d().unwrap();
@@ -297,7 +297,7 @@ fn a_pick_shows_its_motion_to_the_sink_and_the_sink_can_stop_it() {
     let kept = frames.clone();
     robot.set_motion_sink(Some(Box::new(move |f: &MotionFrame| {
         kept.lock().unwrap().push(f.clone());
-        true
+        MotionReply { go_on: true, views: true }
     })));
     let t0 = robot.time_s();
     robot.manipulator().unwrap().pick(red).unwrap();
@@ -308,12 +308,30 @@ fn a_pick_shows_its_motion_to_the_sink_and_the_sink_can_stop_it() {
     let lifted = frames.last().unwrap().poses[red_body].position[2] - before[red_body].position[2];
     assert!(lifted > 0.05, "the book rose {lifted} m");
     assert_eq!(frames[0].joints.as_ref().unwrap().names.len(), 7);
+    // Asked for, every sixth frame carries both cameras' images.
+    let with_views: Vec<&MotionFrame> = frames.iter().filter(|f| !f.views.is_empty()).collect();
+    assert!(
+        (with_views.len() as f64 - frames.len() as f64 / 6.0).abs() <= 2.0,
+        "{} of {}",
+        with_views.len(),
+        frames.len()
+    );
+    let names: Vec<&str> = with_views[0].views.iter().map(|v| v.name.as_str()).collect();
+    assert_eq!(names, ["overhead", "wrist"]);
+    assert!(
+        with_views[0]
+            .views
+            .iter()
+            .all(|v| (v.image.width, v.image.height, v.image.rgb.len()) == (320, 240, 320 * 240 * 3))
+    );
+    assert_eq!(robot.camera_views().len(), 2);
     // A sink that says stop (the e-stop) brakes the arm at once and the place fails.
     let seen = Arc::new(Mutex::new(0usize));
     let count = seen.clone();
-    robot.set_motion_sink(Some(Box::new(move |_: &MotionFrame| {
+    robot.set_motion_sink(Some(Box::new(move |f: &MotionFrame| {
+        assert!(f.views.is_empty(), "images nobody asked for");
         *count.lock().unwrap() += 1;
-        *count.lock().unwrap() < 5
+        MotionReply { go_on: *count.lock().unwrap() < 5, views: false }
     })));
     let err = robot.manipulator().unwrap().place(ferrobot_core::Vec2::new(0.1, 0.45)).unwrap_err();
     assert!(err.to_string().starts_with("safety stop: emergency stop at "), "{err}");

@@ -609,10 +609,20 @@ async fn reads_need_the_token_when_protected_and_not_when_public() {
         "/api/v1/robots",
         "/api/v1/world",
         "/api/v1/metrics/summary",
+        "/api/v1/cameras",
         "/api/v1/ws",
         "/metrics",
     ];
-    let open = ["/", "/assets/app.js", "/assets/style.css", "/api/v1/health", "/api/v1/ready", "/api/v1/openapi.json"];
+    let open = [
+        "/",
+        "/assets/app.js",
+        "/assets/style.css",
+        "/assets/view3d.js",
+        "/assets/vendor/three-0.170.0.module.min.js",
+        "/api/v1/health",
+        "/api/v1/ready",
+        "/api/v1/openapi.json",
+    ];
     let mut protected = config(&sqlite_url(), 1e6);
     protected.read_access = ferrobot_server::ReadAccess::Token;
     let server = session_server(protected).await;

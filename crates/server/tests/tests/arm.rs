@@ -46,6 +46,32 @@ async fn the_arm_world_streams_its_solids_and_a_picks_motion_and_the_estop_stops
     assert_eq!(bodies[red_body]["role"], "object");
     assert_eq!(bodies[red_body]["shape"]["type"], "box");
     assert!(bodies.iter().any(|b| b["name"] == "table" && b["role"] == "fixture"), "{bodies:?}");
+    // The cameras: listed, served as 320 × 240 PNGs, an unknown one named with the known ones.
+    let cameras: Value = reqwest::get(format!("{}/api/v1/cameras", live.base)).await.unwrap().json().await.unwrap();
+    assert_eq!(
+        cameras,
+        json!({"cameras": [
+            {"name": "overhead", "url": "/api/v1/cameras/overhead.png"},
+            {"name": "wrist", "url": "/api/v1/cameras/wrist.png"},
+        ]})
+    );
+    let png = |name: &'static str| {
+        let base = live.base.clone();
+        async move {
+            let res = reqwest::get(format!("{base}/api/v1/cameras/{name}")).await.unwrap();
+            assert_eq!(res.status(), 200, "{name}");
+            assert_eq!(res.headers()["content-type"], "image/png");
+            res.bytes().await.unwrap().to_vec()
+        }
+    };
+    let wrist_before = png("wrist.png").await;
+    assert_eq!(&wrist_before[..8], b"\x89PNG\r\n\x1a\n");
+    // IHDR: width and height, big-endian, at bytes 16..24.
+    assert_eq!(&wrist_before[16..24], &[0, 0, 1, 64, 0, 0, 0, 240]);
+    let missing = reqwest::get(format!("{}/api/v1/cameras/side.png", live.base)).await.unwrap();
+    assert_eq!(missing.status(), 404);
+    let body: Value = missing.json().await.unwrap();
+    assert_eq!(body["error"]["message"], "no camera image `side.png` (this robot's: overhead.png, wrist.png)");
     let mut ws = WsClient::connect(live.addr, "/api/v1/ws").await;
     let state = ws.until(50, |f| f["type"] == "state").await;
     let poses = state["poses3d"].as_array().expect("poses3d in state frames");
@@ -73,6 +99,8 @@ async fn the_arm_world_streams_its_solids_and_a_picks_motion_and_the_estop_stops
     assert!(t.windows(2).all(|w| w[1] > w[0]), "motion frames in time order");
     let top = motion.iter().map(|f| f["poses3d"][red_body][2].as_f64().unwrap()).fold(f64::MIN, f64::max);
     assert!(top - start_z > 0.05, "the book rose {} m in the frames", top - start_z);
+    // Asked for during the pick, the wrist camera's image moved with the arm.
+    assert_ne!(png("wrist.png").await, wrist_before, "the wrist camera's image after the pick");
 
     // The e-stop pressed while the arm moves the book to the shelf stops the motion: the task
     // fails, and no motion frame comes after the stop.
