@@ -18,3 +18,13 @@ export async function step(log, name, fn) {
     throw new Error(`step "${name}" failed: ${e && e.message ? e.message : e}`);
   }
 }
+
+/** `getJson(path)` for the server at `baseUrl` with `token`: the parsed body, or an error naming
+ * the path and the status. */
+export function jsonGetter(baseUrl, token) {
+  return async (p) => {
+    const res = await fetch(baseUrl + p, { headers: { Accept: 'application/json', Authorization: `Bearer ${token}` } });
+    if (!res.ok) throw new Error(`GET ${p} -> HTTP ${res.status}: ${await res.text()}`);
+    return res.json();
+  };
+}

@@ -27,6 +27,7 @@ import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
+import { jsonGetter } from './common.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const repoRoot = path.resolve(here, '..', '..', '..');
@@ -62,11 +63,7 @@ async function step(name, fn) {
   }
 }
 
-async function getJson(p) {
-  const res = await fetch(baseUrl + p, { headers: { Accept: 'application/json', Authorization: `Bearer ${token}` } });
-  if (!res.ok) fail(`GET ${p} -> HTTP ${res.status}: ${await res.text()}`);
-  return res.json();
-}
+const getJson = jsonGetter(baseUrl, token);
 
 async function postJson(p, body) {
   const res = await fetch(baseUrl + p, {

@@ -21,6 +21,7 @@ import { chromium } from 'playwright-core';
 import fs from 'node:fs';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
+import { jsonGetter } from './common.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const repoRoot = path.resolve(here, '..', '..', '..');
@@ -49,11 +50,7 @@ async function step(name, fn) {
   }
 }
 
-async function getJson(p) {
-  const res = await fetch(baseUrl + p, { headers: { Accept: 'application/json', Authorization: `Bearer ${token}` } });
-  if (!res.ok) fail(`GET ${p} -> HTTP ${res.status}: ${await res.text()}`);
-  return res.json();
-}
+const getJson = jsonGetter(baseUrl, token);
 
 const TASK = 'go to the kitchen';
 

@@ -100,38 +100,31 @@ else
   echo "run.sh: voice test skipped: $(cat "$tmp/say.log")" >&2
 fi
 
-# The dashboard on the 3-D arm world: the view in WebGL (SwiftShader), a pick's motion frames.
-kill "$server_pid" 2>/dev/null || true
-wait "$server_pid" 2>/dev/null || true
-echo "run.sh: starting $bin serve --world bookshelf on $url" >&2
-"$bin" serve --world bookshelf --addr "127.0.0.1:$port" --db "sqlite://$tmp/arm.db?mode=rwc" --token "$token" --speed 4 \
-  >"$tmp/arm.log" 2>&1 &
-server_pid=$!
-for _ in $(seq 300); do
-  if node -e 'fetch(process.argv[1]).then(r=>process.exit(r.ok?0:1),()=>process.exit(1))' "$url/api/v1/health"; then break; fi
-  sleep 0.2
-done
-FERROBOT_URL="$url" FERROBOT_TOKEN="$token" node "$here/arm.mjs" || status=$?
-if [[ "$status" -ne 0 ]]; then
-  echo "run.sh: arm browser test failed (exit $status); last lines of the server log:" >&2
-  tail -n 60 "$tmp/arm.log" >&2
-  exit "$status"
-fi
+# Stops the server and starts `serve NAME-ARGS…` on the same port (its log in $tmp/NAME.log),
+# waits until it answers, then runs NAME.mjs against it; a failure shows the log's end and exits.
+rerun_with() {
+  local name="$1"
+  shift
+  kill "$server_pid" 2>/dev/null || true
+  wait "$server_pid" 2>/dev/null || true
+  echo "run.sh: starting $bin serve $* on $url" >&2
+  "$bin" serve "$@" --addr "127.0.0.1:$port" --db "sqlite://$tmp/$name.db?mode=rwc" --token "$token" \
+    >"$tmp/$name.log" 2>&1 &
+  server_pid=$!
+  for _ in $(seq 300); do
+    if node -e 'fetch(process.argv[1]).then(r=>process.exit(r.ok?0:1),()=>process.exit(1))' "$url/api/v1/health"; then break; fi
+    sleep 0.2
+  done
+  FERROBOT_URL="$url" FERROBOT_TOKEN="$token" node "$here/$name.mjs" || status=$?
+  if [[ "$status" -ne 0 ]]; then
+    echo "run.sh: $name browser test failed (exit $status); last lines of the server log:" >&2
+    tail -n 60 "$tmp/$name.log" >&2
+    exit "$status"
+  fi
+}
 
+# The dashboard on the 3-D arm world: the view in WebGL (SwiftShader), a pick's motion frames.
+rerun_with arm --world bookshelf --speed 4
 # The dashboard on a fleet: two robot processes and a world process behind the same page.
-kill "$server_pid" 2>/dev/null || true
-wait "$server_pid" 2>/dev/null || true
-echo "run.sh: starting $bin serve --fleet 2 on $url" >&2
-"$bin" serve --fleet 2 --addr "127.0.0.1:$port" --db "sqlite://$tmp/fleet.db?mode=rwc" --token "$token" \
-  >"$tmp/fleet.log" 2>&1 &
-server_pid=$!
-for _ in $(seq 300); do
-  if node -e 'fetch(process.argv[1]).then(r=>process.exit(r.ok?0:1),()=>process.exit(1))' "$url/api/v1/health"; then break; fi
-  sleep 0.2
-done
-FERROBOT_URL="$url" FERROBOT_TOKEN="$token" node "$here/fleet.mjs" || status=$?
-if [[ "$status" -ne 0 ]]; then
-  echo "run.sh: fleet browser test failed (exit $status); last lines of the server log:" >&2
-  tail -n 60 "$tmp/fleet.log" >&2
-fi
+rerun_with fleet --fleet 2
 exit "$status"

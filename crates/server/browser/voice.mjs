@@ -22,7 +22,7 @@ import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { logger, step as timedStep } from './common.mjs';
+import { jsonGetter, logger, step as timedStep } from './common.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const baseUrl = (process.env.FERROBOT_URL || '').replace(/\/+$/, '');
@@ -34,11 +34,7 @@ const log = logger('voice');
 const fail = (message) => { throw new Error(message); };
 const step = (name, fn) => timedStep(log, name, fn);
 
-async function getJson(p) {
-  const res = await fetch(baseUrl + p, { headers: { Accept: 'application/json', Authorization: `Bearer ${token}` } });
-  if (!res.ok) fail(`GET ${p} -> HTTP ${res.status}: ${await res.text()}`);
-  return res.json();
-}
+const getJson = jsonGetter(baseUrl, token);
 
 async function main() {
   if (!baseUrl || !token) fail('FERROBOT_URL and FERROBOT_TOKEN must be set');
