@@ -507,9 +507,30 @@ impl Feed {
         if self.last_joints_s.is_some_and(|last| t - last < JOINTS_PERIOD_S - 0.5 * robot.step_s()) {
             return;
         }
+        let wrench = robot.wrench_reading().map(|(w, frame)| (w, frame.to_owned()));
+        self.write_joints(sink, t, robot.joint_states(), wrench);
+    }
+
+    /// A frame of a motion the robot ran inside one call (an arm's pick, 30 per simulated
+    /// second): its joint states and wrench, so a recording shows the arm moving, not only the
+    /// ends of the call.
+    pub(crate) fn motion(&mut self, sink: &mut impl Sink, frame: &ferrobot_core::view3d::MotionFrame) {
+        if frame.t_s < self.start_time_s {
+            return;
+        }
+        self.write_joints(sink, frame.t_s, frame.joints.clone(), frame.wrench.clone());
+    }
+
+    fn write_joints(
+        &mut self,
+        sink: &mut impl Sink,
+        t: f64,
+        joints: Option<ferrobot_core::robot::JointStates>,
+        wrench: Option<(ferrobot_core::hardware::Wrench, String)>,
+    ) {
         let mut wrote = false;
         if sink.wants(Topic::JointStates)
-            && let Some(joints) = robot.joint_states()
+            && let Some(joints) = joints
         {
             let message = ferrobot_ros::msgs::sensor_msgs::JointState {
                 header: Header::at(t, ""),
@@ -522,12 +543,12 @@ impl Feed {
             wrote = true;
         }
         if sink.wants(Topic::Wrench)
-            && let Some((wrench, frame)) = robot.wrench_reading()
+            && let Some((wrench, frame)) = wrench
         {
             use ferrobot_ros::msgs::geometry_msgs::{Vector3, Wrench, WrenchStamped};
             let v = |a: [f64; 3]| Vector3 { x: a[0], y: a[1], z: a[2] };
             let message = WrenchStamped {
-                header: Header::at(t, frame),
+                header: Header::at(t, &frame),
                 wrench: Wrench { force: v(wrench.force_n), torque: v(wrench.torque_nm) },
             };
             sink.write(Topic::Wrench, t, &message.to_cdr());
@@ -733,6 +754,11 @@ impl<W: Write + Seek> Recorder<W> {
         self.feed.step(&mut self.sink, robot);
     }
 
+    /// Records a frame of a motion the robot ran inside one call (joint states and wrench).
+    pub fn motion(&mut self, frame: &ferrobot_core::view3d::MotionFrame) {
+        self.feed.motion(&mut self.sink, frame);
+    }
+
     /// Records a task event on its channel.
     pub fn event(&mut self, event: &TaskEvent) {
         if let Err(error) = self.feed.event(&mut self.sink, event)
@@ -791,6 +817,9 @@ impl<W: Write + Seek> Observer for Recorder<W> {
     fn on_step(&mut self, robot: &dyn Robot) {
         self.step(robot);
     }
+    fn on_motion(&mut self, frame: &ferrobot_core::view3d::MotionFrame) {
+        self.motion(frame);
+    }
     fn on_event(&mut self, event: &TaskEvent) {
         self.event(event);
     }
@@ -799,7 +828,7 @@ impl<W: Write + Seek> Observer for Recorder<W> {
     }
 }
 
-/// Two observers as one: both see every step, event and path; the run is cancelled when
+/// Two observers as one: both see every step, motion frame, event and path; the run is cancelled when
 /// either says so.
 pub struct Tee<'a>(pub &'a mut dyn Observer, pub &'a mut dyn Observer);
 
@@ -807,6 +836,10 @@ impl Observer for Tee<'_> {
     fn on_step(&mut self, robot: &dyn Robot) {
         self.0.on_step(robot);
         self.1.on_step(robot);
+    }
+    fn on_motion(&mut self, frame: &ferrobot_core::view3d::MotionFrame) {
+        self.0.on_motion(frame);
+        self.1.on_motion(frame);
     }
     fn on_event(&mut self, event: &TaskEvent) {
         self.0.on_event(event);

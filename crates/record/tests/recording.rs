@@ -213,10 +213,18 @@ fn an_arm_task_records_its_joint_states_and_the_wrist_wrench() {
         ]
     );
     assert!(joints.iter().all(|j| j.position.len() == 7 && j.velocity.len() == 7 && j.effort.len() == 7));
-    // At each step the task layer sees, at most 50 Hz (the arm's pick runs its physics inside
-    // one call, so it shows as its ends); the arm moved between the first and the last.
-    assert!(joints.len() >= 2, "{} joint states", joints.len());
+    // At each step the task layer sees, at most 50 Hz, and through the pick, which runs its
+    // physics inside one call, 30 per simulated second from its motion frames: the arm is seen
+    // moving, not only at the ends of the call. Stamps never go back.
+    assert!(
+        joints.len() as f64 >= 0.9 * 30.0 * report.sim_time_s,
+        "{} joint states in {} s",
+        joints.len(),
+        report.sim_time_s
+    );
     assert!(joints.len() as f64 <= report.sim_time_s / 0.02 + 2.0);
+    let stamps: Vec<f64> = joints.iter().map(|j| j.header.stamp.as_secs_f64()).collect();
+    assert!(stamps.windows(2).all(|w| w[1] >= w[0]), "{stamps:?}");
     let (first, last) = (&joints[0].position, &joints[joints.len() - 1].position);
     assert!(first.iter().zip(last).any(|(a, b)| (a - b).abs() > 0.01), "{first:?} → {last:?}");
     let wrenches: Vec<WrenchStamped> =

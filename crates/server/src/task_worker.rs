@@ -134,6 +134,14 @@ impl Observer for Watch<'_> {
         self.publisher.publish(robot, false);
     }
 
+    fn on_motion(&mut self, frame: &ferrobot_core::view3d::MotionFrame) {
+        // The recording shows the arm moving inside a pick; the dashboard saw it live already
+        // (the robot's motion sink).
+        if let Some(recorder) = self.recorder.as_deref_mut() {
+            recorder.motion(frame);
+        }
+    }
+
     fn on_event(&mut self, event: &TaskEvent) {
         if let Some(recorder) = self.recorder.as_deref_mut() {
             recorder.event(event);

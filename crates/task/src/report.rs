@@ -114,6 +114,9 @@ impl TaskReport {
 pub trait Observer {
     /// Called after every control step, with the robot (read-only) as it is after the step.
     fn on_step(&mut self, _robot: &dyn ferrobot_core::robot::Robot) {}
+    /// Called with the frames of a motion the robot ran inside one call (an arm's pick: see
+    /// `Robot::set_motion_sink`), in time order, before the step that follows that call.
+    fn on_motion(&mut self, _frame: &ferrobot_core::view3d::MotionFrame) {}
     /// Called for every event, as it happens.
     fn on_event(&mut self, _event: &TaskEvent) {}
     /// Called when a skill plans a new path for the robot (world frame, m), for live views.

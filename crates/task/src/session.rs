@@ -1,7 +1,10 @@
 //! A task session: one robot, one conversation. Parse a command (ambiguity is
 //! answered before anything moves), run it, and keep "it"/"there" for the next one.
 
+use std::sync::{Arc, Mutex};
+
 use ferrobot_core::robot::Robot;
+use ferrobot_core::view3d::{MotionFrame, MotionReply, MotionSink};
 
 use crate::exec::run_plan_perceiving;
 use crate::lang::Context;
@@ -34,14 +37,79 @@ pub struct Session {
     estop: EStop,
     /// What perception has detected so far (kept between commands).
     perceived: Vec<ObjectInfo>,
+    /// The robot's motion frames: kept for the run's observer, and passed to the sink a live
+    /// view set (see [`Session::set_motion_sink`]).
+    motion: Arc<Mutex<Motion>>,
+}
+
+/// What the session's motion sink shares with the session.
+#[derive(Default)]
+struct Motion {
+    /// Frames not yet handed to the run's observer (kept only while a run is on).
+    frames: Vec<MotionFrame>,
+    running: bool,
+    /// The live view's own sink (pacing, e-stop), if one was set.
+    outer: Option<MotionSink>,
+}
+
+/// The run's observer, handed the robot's motion frames before each step.
+struct MotionRelay<'a> {
+    inner: &'a mut dyn Observer,
+    motion: Arc<Mutex<Motion>>,
+}
+
+impl Observer for MotionRelay<'_> {
+    fn on_step(&mut self, robot: &dyn Robot) {
+        let frames = std::mem::take(&mut self.motion.lock().unwrap_or_else(|e| e.into_inner()).frames);
+        for frame in &frames {
+            self.inner.on_motion(frame);
+        }
+        self.inner.on_step(robot);
+    }
+    fn on_motion(&mut self, frame: &MotionFrame) {
+        self.inner.on_motion(frame);
+    }
+    fn on_event(&mut self, event: &crate::TaskEvent) {
+        self.inner.on_event(event);
+    }
+    fn on_path(&mut self, path: &[[f64; 2]]) {
+        self.inner.on_path(path);
+    }
+    fn on_planned(&mut self, seconds: f64) {
+        self.inner.on_planned(seconds);
+    }
+    fn cancelled(&mut self) -> bool {
+        self.inner.cancelled()
+    }
 }
 
 impl Session {
     /// A session for `robot`; where it stands now is "home".
-    pub fn new(robot: Box<dyn Robot>) -> Session {
+    pub fn new(mut robot: Box<dyn Robot>) -> Session {
         let p = robot.pose();
         let home = [p.x, p.y, p.theta];
-        Session { robot: Some(robot), home, context: Context::default(), estop: EStop::new(), perceived: Vec::new() }
+        let motion = Arc::new(Mutex::new(Motion::default()));
+        let shared = motion.clone();
+        // A robot with long motions (an arm) hands their frames here: kept for the run's
+        // observer (a recording), and passed on to the live view's sink, which may stop them.
+        robot.set_motion_sink(Some(Box::new(move |frame: &MotionFrame| {
+            let mut motion = shared.lock().unwrap_or_else(|e| e.into_inner());
+            if motion.running {
+                motion.frames.push(frame.clone());
+            }
+            match motion.outer.as_mut() {
+                Some(outer) => outer(frame),
+                None => MotionReply { go_on: true, views: false },
+            }
+        })));
+        Session {
+            robot: Some(robot),
+            home,
+            context: Context::default(),
+            estop: EStop::new(),
+            perceived: Vec::new(),
+            motion,
+        }
     }
 
     /// The robot, read-only (its scene is the world as it knows it now).
@@ -51,10 +119,8 @@ impl Session {
 
     /// Hands the frames of the robot's long motions (an arm's pick runs inside one call) to
     /// `sink`: see [`Robot::set_motion_sink`]. A live view sets it between runs.
-    pub fn set_motion_sink(&mut self, sink: Option<ferrobot_core::view3d::MotionSink>) {
-        if let Some(robot) = self.robot.as_deref_mut() {
-            robot.set_motion_sink(sink);
-        }
+    pub fn set_motion_sink(&mut self, sink: Option<MotionSink>) {
+        self.motion.lock().unwrap_or_else(|e| e.into_inner()).outer = sink;
     }
 
     /// The robot back, when the session ends.
@@ -121,8 +187,19 @@ impl Session {
             }
         };
         let robot = self.robot.take().expect("the robot is back after every run");
+        self.motion.lock().unwrap_or_else(|e| e.into_inner()).running = true;
+        let mut relay = MotionRelay { inner: observer, motion: self.motion.clone() };
         let (report, robot) =
-            run_plan_perceiving(robot, command, spec, &plan, options, &self.estop, observer, &mut self.perceived);
+            run_plan_perceiving(robot, command, spec, &plan, options, &self.estop, &mut relay, &mut self.perceived);
+        drop(relay);
+        {
+            let mut motion = self.motion.lock().unwrap_or_else(|e| e.into_inner());
+            motion.running = false;
+            // Frames after the last step (a run that ended inside a pick) still reach it.
+            for frame in std::mem::take(&mut motion.frames) {
+                observer.on_motion(&frame);
+            }
+        }
         self.robot = Some(robot);
         report
     }
