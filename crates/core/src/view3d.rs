@@ -74,6 +74,21 @@ pub struct Body3 {
     pub colour: [u8; 3],
     /// For an object, its index among the scene's objects.
     pub object: Option<usize>,
+    /// Text printed on it: a book's title, down its spine (see [`Body3::spine_face`]).
+    pub label: Option<String>,
+}
+
+impl Body3 {
+    /// The face a book's spine is on, for a box: `-y` standing on a shelf (taller than thick),
+    /// `-x` lying on the table; `None` for other shapes. The dashboard prints the label there.
+    pub fn spine_face(&self) -> Option<&'static str> {
+        match self.shape {
+            Shape3::Box { half_extents } if self.label.is_some() => {
+                Some(if half_extents[2] > half_extents[0] { "-y" } else { "-x" })
+            }
+            _ => None,
+        }
+    }
 }
 
 /// A pose in the world frame (REP-103: x forward, y left, z up; m) with a unit quaternion.

@@ -30,6 +30,60 @@ function geometryOf(shape) {
   }
 }
 
+// three's BoxGeometry takes one material per face, in this order.
+const BOX_FACES = ['+x', '-x', '+y', '-y', '+z', '-z'];
+
+// A book's spine: its title down the face, ink light or dark against the cover's colour. The
+// canvas is as many pixels across the face's two sides as the face has millimetres, times 4.
+function spineTexture(label, colour, across, along) {
+  const canvas = document.createElement('canvas');
+  canvas.width = Math.max(8, Math.round(across * 4000));
+  canvas.height = Math.max(8, Math.round(along * 4000));
+  const g = canvas.getContext('2d');
+  g.fillStyle = `rgb(${colour[0] | 0}, ${colour[1] | 0}, ${colour[2] | 0})`;
+  g.fillRect(0, 0, canvas.width, canvas.height);
+  const light = colour[0] * 3 + colour[1] * 6 + colour[2] > 1280;
+  g.fillStyle = light ? '#19191e' : '#f0e8c8';
+  // Top to bottom, as English spines read: rotate a quarter turn clockwise about the centre.
+  g.translate(canvas.width / 2, canvas.height / 2);
+  g.rotate(Math.PI / 2);
+  let size = canvas.width * 0.62;
+  g.font = `${size}px "DejaVu Sans", sans-serif`;
+  const room = canvas.height * 0.9;
+  const width = g.measureText(label).width;
+  if (width > room) {
+    size *= room / width;
+    g.font = `${size}px "DejaVu Sans", sans-serif`;
+  }
+  g.textAlign = 'center';
+  g.textBaseline = 'middle';
+  g.fillText(label, 0, 0);
+  const texture = new THREE.CanvasTexture(canvas);
+  texture.colorSpace = THREE.SRGBColorSpace;
+  texture.anisotropy = 4;
+  return texture;
+}
+
+// The face materials of a labelled book: the cover's colour, its spine face carrying the title.
+function bookMaterials(b, base) {
+  const h = b.shape.half_extents;
+  const face = b.spine_face;
+  // Across and along the spine, as three lays the face's texture out (u, v): −y spans x (the
+  // thickness) and z (the height) of a standing book; −x spans z (the thickness) and y of a
+  // lying one.
+  const [across, along] = face === '-y' ? [2 * h[0], 2 * h[2]] : [2 * h[2], 2 * h[1]];
+  if (!(across > 0 && along > 0)) return base;
+  let spine;
+  try {
+    spine = base.clone();
+    spine.map = spineTexture(String(b.label), b.colour, across, along);
+    spine.color = new THREE.Color(0xffffff);
+  } catch (_) {
+    return base;
+  }
+  return BOX_FACES.map((f) => (f === face ? spine : base));
+}
+
 /// Mounts a 3-D view of `scene3d` in `container`; returns { update(poses), resize(), bodies }.
 export function mount(container, scene3d) {
   const bodies = Array.isArray(scene3d && scene3d.bodies) ? scene3d.bodies : [];
@@ -63,7 +117,8 @@ export function mount(container, scene3d) {
       roughness: ROLE_ROUGHNESS[b.role] || 0.7,
       metalness: b.role === 'link' ? 0.25 : 0.0,
     });
-    const mesh = new THREE.Mesh(geometry, material);
+    const labelled = b.shape && b.shape.type === 'box' && typeof b.label === 'string' && b.label && b.spine_face;
+    const mesh = new THREE.Mesh(geometry, labelled ? bookMaterials(b, material) : material);
     mesh.name = String(b.name || '');
     mesh.userData = { role: b.role, object: b.object };
     scene.add(mesh);

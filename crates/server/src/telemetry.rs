@@ -191,7 +191,17 @@ pub(crate) fn state_frame(robot: &dyn Robot, estop: bool, planned: &[[f64; 2]]) 
 /// The 3-D view's part of `/api/v1/world` (`scene3d`): every body with its shape and colour,
 /// in the order of the frames' `poses3d`; `None` for a robot seen from above only.
 pub(crate) fn scene3d(robot: &dyn Robot) -> Option<Value> {
-    let bodies = robot.bodies_3d()?;
+    let bodies: Vec<Value> = robot
+        .bodies_3d()?
+        .iter()
+        .map(|b| {
+            let mut v = serde_json::to_value(b).unwrap_or(Value::Null);
+            if let Some(face) = b.spine_face() {
+                v["spine_face"] = json!(face);
+            }
+            v
+        })
+        .collect();
     Some(json!({"bodies": bodies, "frame": "world (REP-103: x forward, y left, z up; m)"}))
 }
 

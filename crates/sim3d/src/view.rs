@@ -51,17 +51,17 @@ impl View {
                 continue;
             }
             let Some((shape, local)) = world.phys.colliders.get(h).and_then(|c| shape_of(c.shape())) else { continue };
-            let (name, role, object) = match &part {
-                Part::Fixture(n) => (n.clone(), BodyRole::Fixture, None),
-                Part::Link(n) => (n.clone(), BodyRole::Link, None),
-                Part::Palm => ("palm".to_owned(), BodyRole::Gripper, None),
-                Part::Pad(i) => (format!("pad_{i}"), BodyRole::Gripper, None),
+            let (name, role, object, label) = match &part {
+                Part::Fixture(n) => (n.clone(), BodyRole::Fixture, None, None),
+                Part::Link(n) => (n.clone(), BodyRole::Link, None, None),
+                Part::Palm => ("palm".to_owned(), BodyRole::Gripper, None, None),
+                Part::Pad(i) => (format!("pad_{i}"), BodyRole::Gripper, None, None),
                 Part::Object(i) => {
                     let o = &world.objects()[*i];
-                    (o.spec.title.clone().unwrap_or_else(|| o.spec.name.clone()), BodyRole::Object, Some(*i))
+                    (o.spec.name.clone(), BodyRole::Object, Some(*i), o.spec.title.clone())
                 }
             };
-            bodies.push(Body3 { name, role, shape, colour: part_colour(&part, world), object });
+            bodies.push(Body3 { name, role, shape, colour: part_colour(&part, world), object, label });
             frames.push((h, local));
         }
         View { bodies, frames }

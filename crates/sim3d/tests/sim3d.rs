@@ -290,6 +290,12 @@ fn a_pick_shows_its_motion_to_the_sink_and_the_sink_can_stop_it() {
     assert_eq!(bodies.iter().filter(|b| b.role == BodyRole::Gripper).count(), 3);
     assert!(bodies.iter().any(|b| b.role == BodyRole::Fixture && b.name == "table"), "{bodies:?}");
     let red_body = bodies.iter().position(|b| b.object == Some(red)).unwrap();
+    assert_eq!(bodies[red_body].name, "red book");
+    assert_eq!(bodies[red_body].label.as_deref(), Some("Swarm Intelligence"));
+    // Lying on the table, its spine is its −x face; a book standing on a shelf shows −y.
+    assert_eq!(bodies[red_body].spine_face(), Some("-x"));
+    let purple = bodies.iter().find(|b| b.name == "purple book").unwrap();
+    assert_eq!(purple.spine_face(), Some("-y"));
     let before = robot.poses_3d().unwrap();
     assert_eq!(before.len(), bodies.len());
     // The pick's frames reach the sink: 30 per simulated second, the book rising in them.

@@ -45,6 +45,9 @@ async fn the_arm_world_streams_its_solids_and_a_picks_motion_and_the_estop_stops
     let red_body = bodies.iter().position(|b| b["object"] == red).expect("a body for the red book");
     assert_eq!(bodies[red_body]["role"], "object");
     assert_eq!(bodies[red_body]["shape"]["type"], "box");
+    // Its title, for the spine the dashboard prints it on (−x: the book lies on the table).
+    assert_eq!(bodies[red_body]["label"], "Swarm Intelligence");
+    assert_eq!(bodies[red_body]["spine_face"], "-x");
     assert!(bodies.iter().any(|b| b["name"] == "table" && b["role"] == "fixture"), "{bodies:?}");
     // The cameras: listed, served as 320 × 240 PNGs, an unknown one named with the known ones.
     let cameras: Value = reqwest::get(format!("{}/api/v1/cameras", live.base)).await.unwrap().json().await.unwrap();
