@@ -90,26 +90,23 @@ impl Session {
         let home = [p.x, p.y, p.theta];
         let motion = Arc::new(Mutex::new(Motion::default()));
         let shared = motion.clone();
+        let estop = EStop::new();
+        let pressed = estop.clone();
         // A robot with long motions (an arm) hands their frames here: kept for the run's
-        // observer (a recording), and passed on to the live view's sink, which may stop them.
+        // observer (a recording), and passed on to the live view's sink, which may stop them;
+        // the session's e-stop stops them too (the arm brakes within the step it is seen in).
         robot.set_motion_sink(Some(Box::new(move |frame: &MotionFrame| {
             let mut motion = shared.lock().unwrap_or_else(|e| e.into_inner());
             if motion.running {
                 motion.frames.push(frame.clone());
             }
-            match motion.outer.as_mut() {
+            let reply = match motion.outer.as_mut() {
                 Some(outer) => outer(frame),
                 None => MotionReply { go_on: true, views: false },
-            }
+            };
+            MotionReply { go_on: reply.go_on && !pressed.is_pressed(), ..reply }
         })));
-        Session {
-            robot: Some(robot),
-            home,
-            context: Context::default(),
-            estop: EStop::new(),
-            perceived: Vec::new(),
-            motion,
-        }
+        Session { robot: Some(robot), home, context: Context::default(), estop, perceived: Vec::new(), motion }
     }
 
     /// The robot, read-only (its scene is the world as it knows it now).

@@ -359,3 +359,28 @@ fn a_stationary_arm_runs_pick_and_shelve_tasks_through_the_session() {
         report.failure_reason
     );
 }
+
+#[test]
+fn the_sessions_estop_stops_an_arm_inside_its_pick() {
+    use ferrobot_core::view3d::{MotionFrame, MotionReply};
+    let robot = ferrobot_sim3d::ArmRobot::bookshelf(7).expect("the bundled arm world loads");
+    let mut session = Session::new(Box::new(robot));
+    // A live view that presses the session's e-stop at the pick's tenth frame (a third of a
+    // simulated second in) and itself never asks to stop: the session's latch stops the arm.
+    let estop = session.estop();
+    let mut frames = 0;
+    session.set_motion_sink(Some(Box::new(move |_: &MotionFrame| {
+        frames += 1;
+        if frames == 10 {
+            estop.press();
+        }
+        MotionReply { go_on: true, views: false }
+    })));
+    let command = "pick up the red book";
+    let spec = session.parse(command).expect("the command parses");
+    let report = session.run(command, &spec, &RunOptions::default(), &mut NoObserver);
+    assert!(!report.success, "{report:?}");
+    assert!(report.sim_time_s < 2.0, "stopped inside the pick (a whole one is 5 s): {} s", report.sim_time_s);
+    assert_eq!(session.robot().manipulator_state().map(|(_, held)| held), Some(None), "nothing held");
+    assert_eq!(report.safety_violations, 0);
+}
