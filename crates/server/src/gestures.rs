@@ -162,11 +162,17 @@ async fn gestures(State(shared): State<AppState>, JsonBody(body): JsonBody<Gestu
         if body.reset {
             entry.1.reset();
         }
+        // A frame without a hand is stamped with the time of the last frame that had one (the
+        // page sends `null`, which carries no time).
+        let mut last_t = None;
         for (k, frame) in frames.iter().enumerate() {
             let pushed = match frame {
-                Some(f) => entry.1.push(f),
-                None => match frames[..k].iter().rev().flatten().next() {
-                    Some(prev) => entry.1.push_none(prev.t()),
+                Some(f) => {
+                    last_t = Some(f.t());
+                    entry.1.push(f)
+                }
+                None => match last_t {
+                    Some(t) => entry.1.push_none(t),
                     None => Ok(None),
                 },
             };
