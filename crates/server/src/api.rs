@@ -20,7 +20,7 @@ use serde_json::{Value, json};
 use tower_http::catch_panic::CatchPanicLayer;
 use tower_http::cors::{AllowOrigin, CorsLayer};
 
-use crate::body::{BodyShape, JsonBody, json_kind, plain_serde_message};
+use crate::body::{BodyShape, JsonBody, json_kind, json_response, plain_serde_message};
 use crate::config::ReadAccess;
 use crate::db::{Task, TaskStatus};
 use crate::error::{ApiError, error_body};
@@ -330,10 +330,6 @@ async fn authenticate(State((shared, open)): State<(AppState, OpenPaths)>, reque
         return ApiError::Unauthorized.into_response();
     }
     next.run(request).await
-}
-
-fn json_response(status: StatusCode, value: &impl serde::Serialize) -> Response {
-    (status, axum::Json(value)).into_response()
 }
 
 fn raw_json(body: Arc<str>) -> Response {

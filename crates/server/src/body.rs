@@ -116,6 +116,12 @@ impl<T: BodyShape> FromRequest<AppState> for JsonBody<T> {
     }
 }
 
+/// `value` as a JSON answer with `status`.
+pub(crate) fn json_response(status: StatusCode, value: &impl serde::Serialize) -> axum::response::Response {
+    use axum::response::IntoResponse as _;
+    (status, axum::Json(value)).into_response()
+}
+
 #[cfg(test)]
 mod tests {
     use super::plain_serde_message;

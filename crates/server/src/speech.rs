@@ -17,7 +17,7 @@ use ferrobot_voice::{ASK_BACK_BELOW, Audio, Recognizer, Transcript, Voice, Voice
 use serde::Deserialize;
 use serde_json::{Value, json};
 
-use crate::body::{BodyShape, JsonBody};
+use crate::body::{BodyShape, JsonBody, json_response};
 use crate::db::{Task, TaskStatus};
 use crate::error::ApiError;
 use crate::openapi::id_parameter;
@@ -88,10 +88,6 @@ pub(crate) fn routes() -> Vec<Route<MethodRouter<AppState>>> {
         .reply(404, Reply::NO_SUCH_TASK)
         .reply(503, Reply::Error("espeak-ng is not installed on this server")),
     ]
-}
-
-fn json_response(status: StatusCode, value: &impl serde::Serialize) -> Response {
-    (status, axum::Json(value)).into_response()
 }
 
 /// A speech error as an API answer: bad bytes 400, unusable audio 422, a missing engine 503.
