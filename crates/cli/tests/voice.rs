@@ -5,14 +5,7 @@
 use super::{assert_one_error_line, ferrobot, json, scratch};
 
 fn engines() -> bool {
-    match ferrobot_voice::available() {
-        Ok(()) => true,
-        Err(e) if std::env::var("FERROBOT_REQUIRE_VOICE").as_deref() != Ok("1") => {
-            eprintln!("skipped: {e}");
-            false
-        }
-        Err(e) => panic!("FERROBOT_REQUIRE_VOICE=1 but {e}"),
-    }
+    ferrobot_voice::available_or_skip().unwrap_or_else(|e| panic!("FERROBOT_REQUIRE_VOICE=1 but {e}"))
 }
 
 #[test]

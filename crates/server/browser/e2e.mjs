@@ -27,7 +27,7 @@ import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { jsonGetter } from './common.mjs';
+import { jsonGetter, logger, step as timedStep } from './common.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const repoRoot = path.resolve(here, '..', '..', '..');
@@ -42,8 +42,7 @@ const screenshot = path.resolve(repoRoot, process.env.FERROBOT_SCREENSHOT || 'do
 const executablePath = process.env.CHROMIUM_PATH || '/usr/bin/chromium';
 const taskTimeoutMs = 1000 * Number(process.env.FERROBOT_TASK_TIMEOUT_S || 240);
 
-const started = Date.now();
-const log = (msg) => console.error(`[e2e ${((Date.now() - started) / 1000).toFixed(1).padStart(6)}s] ${msg}`);
+const log = logger('e2e');
 
 function fail(message) {
   const err = new Error(message);
@@ -51,17 +50,7 @@ function fail(message) {
   throw err;
 }
 
-async function step(name, fn) {
-  const t0 = Date.now();
-  log(`${name} …`);
-  try {
-    const out = await fn();
-    log(`${name}: ok (${((Date.now() - t0) / 1000).toFixed(1)} s)`);
-    return out;
-  } catch (e) {
-    throw new Error(`step "${name}" failed: ${e && e.message ? e.message : e}`);
-  }
-}
+const step = (name, fn) => timedStep(log, name, fn);
 
 const getJson = jsonGetter(baseUrl, token);
 

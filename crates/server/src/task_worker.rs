@@ -123,14 +123,8 @@ impl Observer for Watch<'_> {
         }
         self.publisher.stream_step(robot);
         self.publisher.count_step(robot);
-        let (wall_start, sim_start) = *self.start.get_or_insert((Instant::now(), robot.time_s()));
-        // Sleep until wall time catches up with simulated time / speed; never sleep off a debt
-        // larger than one frame (a slow step must not make the next ones burst).
-        let due = Duration::from_secs_f64(((robot.time_s() - sim_start) / self.speed).max(0.0));
-        let elapsed = wall_start.elapsed();
-        if due > elapsed {
-            std::thread::sleep((due - elapsed).min(FRAME_INTERVAL));
-        }
+        let start = *self.start.get_or_insert((Instant::now(), robot.time_s()));
+        pace(start, robot.time_s(), self.speed);
         self.publisher.publish(robot, false);
     }
 
@@ -179,6 +173,17 @@ impl Observer for Watch<'_> {
     }
 }
 
+/// Sleeps until wall time since `start` (wall, simulated) catches up with simulated time `t_s`
+/// at `speed`; never sleeps off a debt larger than one frame (a slow step must not make the
+/// next ones burst).
+fn pace((wall_start, sim_start): (Instant, f64), t_s: f64, speed: f64) {
+    let due = Duration::from_secs_f64(((t_s - sim_start) / speed).max(0.0));
+    let elapsed = wall_start.elapsed();
+    if due > elapsed {
+        std::thread::sleep((due - elapsed).min(FRAME_INTERVAL));
+    }
+}
+
 /// The sink of the robot's long motions (an arm's pick, inside one call): each frame goes to the
 /// WebSocket as a `motion` frame, paced to `--speed` like the steps the observer sees, and a
 /// pressed e-stop (or a cancel of the running task) stops the motion at that frame.
@@ -187,15 +192,11 @@ fn motion_sink(shared: Arc<Shared>) -> ferrobot_core::view3d::MotionSink {
     let mut anchor: Option<(Instant, f64)> = None;
     let mut last = Instant::now();
     Box::new(move |frame| {
-        let (wall_start, sim_start) = match anchor {
+        let start = match anchor {
             Some((wall, sim)) if last.elapsed() < FRAME_INTERVAL * 5 && frame.t_s >= sim => (wall, sim),
             _ => *anchor.insert((Instant::now(), frame.t_s)),
         };
-        let due = Duration::from_secs_f64(((frame.t_s - sim_start) / shared.speed).max(0.0));
-        let elapsed = wall_start.elapsed();
-        if due > elapsed {
-            std::thread::sleep((due - elapsed).min(FRAME_INTERVAL));
-        }
+        pace(start, frame.t_s, shared.speed);
         last = Instant::now();
         if shared.frames.receiver_count() > 0 {
             let _ = shared.frames.send(telemetry::motion_frame(frame).to_string().into());

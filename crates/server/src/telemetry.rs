@@ -181,11 +181,22 @@ pub(crate) fn state_frame(robot: &dyn Robot, estop: bool, planned: &[[f64; 2]]) 
     let mut frame =
         json!({"type": "state", "t_s": robot.time_s(), "robots": robots, "objects": objects, "estop": estop});
     if let Some(poses) = robot.poses_3d() {
-        frame["poses3d"] = poses_json(&poses);
-        frame["joints"] = robot.joint_states().map_or(Value::Null, |j| joints_json(&j));
-        frame["wrench"] = robot.wrench_reading().map_or(Value::Null, |(w, f)| wrench_json(&w, f));
+        put_3d(&mut frame, &poses, robot.joint_states().as_ref(), robot.wrench_reading());
     }
     frame
+}
+
+/// A frame's 3-D part: `poses3d`, `joints` and `wrench` (state and motion frames alike).
+fn put_3d(frame: &mut Value, poses: &[Pose3], joints: Option<&JointStates>, wrench: Option<(Wrench, &str)>) {
+    frame["poses3d"] = Value::Array(poses.iter().map(|p| json!(p.compact())).collect());
+    frame["joints"] = joints.map_or(Value::Null, |j| {
+        let r = |v: &[f64]| v.iter().map(|x| (x * 1e4).round() / 1e4).collect::<Vec<f64>>();
+        json!({"names": j.names, "positions": r(&j.positions), "velocities": r(&j.velocities), "efforts": r(&j.efforts)})
+    });
+    frame["wrench"] = wrench.map_or(Value::Null, |(w, f)| {
+        let r = |v: [f64; 3]| v.map(|x| (x * 1e3).round() / 1e3);
+        json!({"frame": f, "force_n": r(w.force_n), "torque_nm": r(w.torque_nm)})
+    });
 }
 
 /// The 3-D view's part of `/api/v1/world` (`scene3d`): every body with its shape and colour,
@@ -205,28 +216,10 @@ pub(crate) fn scene3d(robot: &dyn Robot) -> Option<Value> {
     Some(json!({"bodies": bodies, "frame": "world (REP-103: x forward, y left, z up; m)"}))
 }
 
-fn poses_json(poses: &[Pose3]) -> Value {
-    Value::Array(poses.iter().map(|p| json!(p.compact())).collect())
-}
-
-fn joints_json(j: &JointStates) -> Value {
-    let r = |v: &[f64]| v.iter().map(|x| (x * 1e4).round() / 1e4).collect::<Vec<f64>>();
-    json!({"names": j.names, "positions": r(&j.positions), "velocities": r(&j.velocities), "efforts": r(&j.efforts)})
-}
-
-fn wrench_json(w: &Wrench, frame: &str) -> Value {
-    let r = |v: [f64; 3]| v.map(|x| (x * 1e3).round() / 1e3);
-    json!({"frame": frame, "force_n": r(w.force_n), "torque_nm": r(w.torque_nm)})
-}
-
 /// A WebSocket `motion` frame: the 3-D poses, joints and wrench at one instant of a motion that
 /// runs inside one call of the robot (an arm's pick), between the worker's state frames.
 pub(crate) fn motion_frame(frame: &MotionFrame) -> Value {
-    json!({
-        "type": "motion",
-        "t_s": frame.t_s,
-        "poses3d": poses_json(&frame.poses),
-        "joints": frame.joints.as_ref().map_or(Value::Null, joints_json),
-        "wrench": frame.wrench.as_ref().map_or(Value::Null, |(w, f)| wrench_json(w, f)),
-    })
+    let mut out = json!({"type": "motion", "t_s": frame.t_s});
+    put_3d(&mut out, &frame.poses, frame.joints.as_ref(), frame.wrench.as_ref().map(|(w, f)| (*w, f.as_str())));
+    out
 }

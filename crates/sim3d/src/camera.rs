@@ -14,7 +14,9 @@ use rapier3d::prelude::*;
 use crate::convert::from_pose;
 use crate::error::{Result, Sim3dError};
 use crate::spec::ObjectKind;
+use crate::view::shape_of;
 use crate::world::{ArmWorld, Part};
+use ferrobot_core::view3d::Shape3;
 
 /// Object ids of fixtures start here.
 pub const FIXTURE_ID: u32 = 1000;
@@ -105,30 +107,18 @@ fn material_for(part: &Part, world: &ArmWorld, scene: &mut Scene) -> Result<(Mat
     })
 }
 
-/// A render mesh for a collider's shape and the mesh's pose in the collider's frame.
+/// A render mesh for a collider's shape and the mesh's pose in the collider's frame: the 3-D
+/// view's shape ([`crate::view::shape_of`]) as triangles. Capsules are drawn as cylinders whose
+/// rounded ends are left flat (a few pixels at 320×240); balls are not drawn.
 fn mesh_for(shape: &dyn rapier3d::parry::shape::Shape) -> Option<(Mesh, Isometry3<f64>)> {
-    if let Some(c) = shape.as_cuboid() {
-        let h = c.half_extents;
-        return Mesh::cuboid([h.x as f64, h.y as f64, h.z as f64]).ok().map(|m| (m, Isometry3::identity()));
-    }
-    if let Some(c) = shape.as_cylinder() {
-        // rapier's cylinders stand on y, the renderer's on z.
-        let to_y = Isometry3::rotation(Vector3::x() * -std::f64::consts::FRAC_PI_2);
-        return Mesh::cylinder(c.radius as f64, c.half_height as f64, 24).ok().map(|m| (m, to_y));
-    }
-    if let Some(c) = shape.as_capsule() {
-        let (a, b) = (c.segment.a, c.segment.b);
-        let (a, b) = (Point3::new(a.x as f64, a.y as f64, a.z as f64), Point3::new(b.x as f64, b.y as f64, b.z as f64));
-        let axis = b - a;
-        let length = axis.norm();
-        let rot = UnitQuaternion::rotation_between(&Vector3::z(), &axis).unwrap_or_else(UnitQuaternion::identity);
-        let mid = Translation3::from(::nalgebra::center(&a, &b).coords);
-        // The capsule's body; its rounded ends are left flat (a few pixels at 320×240).
-        return Mesh::cylinder(c.radius as f64, (length / 2.0 + c.radius as f64 * 0.5).max(0.005), 16)
-            .ok()
-            .map(|m| (m, Isometry3::from_parts(mid, rot)));
-    }
-    None
+    let (shape, local) = shape_of(shape)?;
+    let mesh = match shape {
+        Shape3::Box { half_extents } => Mesh::cuboid(half_extents),
+        Shape3::Cylinder { radius, half_height } => Mesh::cylinder(radius, half_height, 24),
+        Shape3::Capsule { radius, half_height } => Mesh::cylinder(radius, (half_height + radius * 0.5).max(0.005), 16),
+        Shape3::Sphere { .. } => return None,
+    };
+    mesh.ok().map(|m| (m, local))
 }
 
 impl Cameras {

@@ -229,7 +229,7 @@ impl ArmRobot {
                     Vec::new()
                 };
                 let reply = sink(&MotionFrame {
-                    t_s: world.time_s(),
+                    t_s: t,
                     poses: view.poses(world),
                     joints: Some(joint_states_of(world)),
                     wrench: Some((world.wrist_wrench(), "tool0".to_owned())),

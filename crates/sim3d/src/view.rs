@@ -18,7 +18,7 @@ pub(crate) struct View {
 
 /// A collider's shape in the view's terms, with the shape's pose in the collider's frame (the
 /// view's cylinders and capsules stand on z, rapier's on y or along a segment).
-fn shape_of(shape: &dyn rapier3d::parry::shape::Shape) -> Option<(Shape3, Isometry3<f64>)> {
+pub(crate) fn shape_of(shape: &dyn rapier3d::parry::shape::Shape) -> Option<(Shape3, Isometry3<f64>)> {
     if let Some(c) = shape.as_cuboid() {
         let h = c.half_extents;
         return Some((Shape3::Box { half_extents: [h.x as f64, h.y as f64, h.z as f64] }, Isometry3::identity()));

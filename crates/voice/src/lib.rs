@@ -55,3 +55,17 @@ pub fn available() -> Result<()> {
     tts::available()?;
     asr::available()
 }
+
+/// For tests and checks that may skip without the engines: `Ok(true)` when [`available`];
+/// `Ok(false)`, after saying why on stderr, when they are missing and `FERROBOT_REQUIRE_VOICE`
+/// is not `1`; the error when it is (CI installs the engines and sets it).
+pub fn available_or_skip() -> Result<bool> {
+    match available() {
+        Ok(()) => Ok(true),
+        Err(e) if std::env::var("FERROBOT_REQUIRE_VOICE").as_deref() != Ok("1") => {
+            eprintln!("skipped: {e}");
+            Ok(false)
+        }
+        Err(e) => Err(e),
+    }
+}

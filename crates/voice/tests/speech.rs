@@ -1,17 +1,10 @@
 //! espeak-ng and PocketSphinx end to end. They are Debian libraries: without them these tests
 //! say so and pass, unless FERROBOT_REQUIRE_VOICE=1 (CI installs them and sets it).
 
-use ferrobot_voice::{Recognizer, Voice, available, domain_spec, speak, spoken, word_errors};
+use ferrobot_voice::{Recognizer, Voice, domain_spec, speak, spoken, word_errors};
 
 fn engines() -> bool {
-    match available() {
-        Ok(()) => true,
-        Err(e) if std::env::var("FERROBOT_REQUIRE_VOICE").as_deref() != Ok("1") => {
-            eprintln!("skipped: {e}");
-            false
-        }
-        Err(e) => panic!("FERROBOT_REQUIRE_VOICE=1 but {e}"),
-    }
+    ferrobot_voice::available_or_skip().unwrap_or_else(|e| panic!("FERROBOT_REQUIRE_VOICE=1 but {e}"))
 }
 
 #[test]

@@ -13,14 +13,7 @@ use tower::ServiceExt;
 use crate::common::{TOKEN, call, config, finished, get, post, session_server, sqlite_url, wait_for};
 
 fn engines() -> bool {
-    match ferrobot_voice::available() {
-        Ok(()) => true,
-        Err(e) if std::env::var("FERROBOT_REQUIRE_VOICE").as_deref() != Ok("1") => {
-            eprintln!("skipped: {e}");
-            false
-        }
-        Err(e) => panic!("FERROBOT_REQUIRE_VOICE=1 but {e}"),
-    }
+    ferrobot_voice::available_or_skip().unwrap_or_else(|e| panic!("FERROBOT_REQUIRE_VOICE=1 but {e}"))
 }
 
 async fn upload(app: &Router, content_type: Option<&str>, bytes: Vec<u8>) -> (StatusCode, Value) {
