@@ -107,7 +107,7 @@ pub struct Benchmark {
 
 /// Every benchmark of the CLI. `ferrobot bench <name> …` for one with an area runs
 /// `ferrobot <area> bench …` with the same flags.
-pub const BENCHMARKS: [Benchmark; 17] = [
+pub const BENCHMARKS: [Benchmark; 18] = [
     Benchmark {
         name: "grid",
         area: None,
@@ -192,6 +192,11 @@ pub const BENCHMARKS: [Benchmark; 17] = [
         name: "gestures",
         area: None,
         description: "hand gestures from landmarks: our recogniser against the seed's rules on rotated, noisy synthetic hands (accuracy, false triggers per minute)",
+    },
+    Benchmark {
+        name: "book-search",
+        area: Some("books"),
+        description: "the catalogue searched by meaning: recall@1/@5 of embedding (all-MiniLM-L6-v2 in Rust), BM25 and hybrid on a labelled query set",
     },
 ];
 

@@ -15,6 +15,7 @@ macro_rules! outln {
 mod arm;
 mod arm_world;
 mod bench;
+mod books;
 mod bt;
 #[cfg(feature = "server")]
 mod client;
@@ -128,6 +129,10 @@ enum Command {
     /// PocketSphinx, and the speech benchmark (`ferrobot bench speech`).
     #[command(subcommand)]
     Voice(voice::VoiceCommand),
+    /// The library of books: search the catalogue by meaning, check and export catalogues, and
+    /// the search benchmark (`ferrobot bench book-search`).
+    #[command(subcommand)]
+    Books(books::BooksCommand),
     // (command list: add variants above this line)
 }
 
@@ -175,6 +180,7 @@ fn main() {
         Command::Replay(command) => replay::run(command),
         Command::Spec(command) => spec::run(command),
         Command::Voice(command) => voice::run(command),
+        Command::Books(command) => books::run(command),
         // (dispatch: add arms above this line)
     };
     if let Err(error) = result {

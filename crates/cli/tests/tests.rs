@@ -163,6 +163,7 @@ fn bench_lists_every_benchmark_and_each_name_runs() {
         "fleet",
         "speech",
         "gestures",
+        "book-search",
     ];
     let listing = json(&ferrobot(&["bench", "list", "--json"]));
     let listed: Vec<&str> =

@@ -17,6 +17,9 @@ pub enum TensorData {
     F32(Vec<f32>),
     /// `F64` values (tabular action values).
     F64(Vec<f64>),
+    /// `I64` values (index buffers that PyTorch saves beside the weights, such as BERT's
+    /// `position_ids`).
+    I64(Vec<i64>),
 }
 
 impl TensorData {
@@ -24,13 +27,14 @@ impl TensorData {
         match self {
             TensorData::F32(v) => v.len(),
             TensorData::F64(v) => v.len(),
+            TensorData::I64(v) => v.len(),
         }
     }
 
     fn element_size(&self) -> usize {
         match self {
             TensorData::F32(_) => 4,
-            TensorData::F64(_) => 8,
+            TensorData::F64(_) | TensorData::I64(_) => 8,
         }
     }
 }
@@ -59,6 +63,7 @@ pub fn to_safetensors(tensors: &BTreeMap<String, Tensor>, metadata: &BTreeMap<St
         let dtype = match tensor.data {
             TensorData::F32(_) => "F32",
             TensorData::F64(_) => "F64",
+            TensorData::I64(_) => "I64",
         };
         header.insert(
             name.clone(),
@@ -78,12 +83,13 @@ pub fn to_safetensors(tensors: &BTreeMap<String, Tensor>, metadata: &BTreeMap<St
         match &tensor.data {
             TensorData::F32(values) => values.iter().for_each(|v| out.extend_from_slice(&v.to_le_bytes())),
             TensorData::F64(values) => values.iter().for_each(|v| out.extend_from_slice(&v.to_le_bytes())),
+            TensorData::I64(values) => values.iter().for_each(|v| out.extend_from_slice(&v.to_le_bytes())),
         }
     }
     out
 }
 
-/// Parses F32/F64 tensors and metadata from safetensors bytes; `path` names the input in errors.
+/// Parses F32/F64/I64 tensors and metadata from safetensors bytes; `path` names the input in errors.
 pub fn from_safetensors(bytes: &[u8], path: &Path) -> Result<SafetensorsContent, LearnError> {
     let bad = |message: String| LearnError::Parse { path: path.to_path_buf(), line: 1, message };
     let length = bytes
@@ -112,12 +118,13 @@ pub fn from_safetensors(bytes: &[u8], path: &Path) -> Result<SafetensorsContent,
             }
             continue;
         }
-        let element_size = match entry["dtype"].as_str() {
+        let dtype = entry["dtype"].as_str();
+        let element_size = match dtype {
             Some("F32") => 4,
-            Some("F64") => 8,
+            Some("F64" | "I64") => 8,
             _ => {
                 return Err(bad(format!(
-                    "tensor `{name}` has dtype {}; only F32 and F64 are supported",
+                    "tensor `{name}` has dtype {}; only F32, F64 and I64 are supported",
                     entry["dtype"]
                 )));
             }
@@ -138,10 +145,13 @@ pub fn from_safetensors(bytes: &[u8], path: &Path) -> Result<SafetensorsContent,
                 raw.len()
             )));
         }
-        let data = if element_size == 4 {
-            TensorData::F32(raw.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect())
-        } else {
-            TensorData::F64(raw.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap_or([0; 8]))).collect())
+        let eight = |c: &[u8]| <[u8; 8]>::try_from(c).unwrap_or([0; 8]);
+        let data = match dtype {
+            Some("F32") => {
+                TensorData::F32(raw.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect())
+            }
+            Some("F64") => TensorData::F64(raw.chunks_exact(8).map(|c| f64::from_le_bytes(eight(c))).collect()),
+            _ => TensorData::I64(raw.chunks_exact(8).map(|c| i64::from_le_bytes(eight(c))).collect()),
         };
         tensors.insert(name, Tensor { shape, data });
     }

@@ -35,6 +35,7 @@
     detail: $('task-detail'), metricsText: $('metrics-text'),
     view3d: $('view3d'), viewToggle: $('view-toggle'), joints: $('joints'), cameras: $('cameras'),
     chartCompletion: $('chart-completion'), chartTimes: $('chart-times'),
+    bookForm: $('book-form'), bookInput: $('book-input'), bookHits: $('book-hits'),
   };
 
   // This tab's conversation with the robot: "it", "there" and an open "which one?" are kept
@@ -777,6 +778,42 @@
     if (r.data.scene3d && typeof r.data.scene3d === 'object' && !app.view3d) mountView3d(r.data.scene3d);
     if (first && !app.view.userMoved) fitView();
     requestDraw();
+  }
+
+  // ---------------------------------------------------------------- the library
+
+  // The titles on the 3-D world's spines, to mark the hits that stand in this world.
+  function shelfTitles() {
+    const bodies = app.world && app.world.scene3d && Array.isArray(app.world.scene3d.bodies) ? app.world.scene3d.bodies : [];
+    const key = (t) => String(t || '').split(':')[0].trim().toLowerCase();
+    return new Map(bodies.filter((b) => typeof b.label === 'string' && b.label).map((b) => [key(b.label), str(b.name)]));
+  }
+
+  async function searchBooks(query) {
+    el.bookHits.textContent = '';
+    el.bookHits.dataset.state = 'searching';
+    const r = await api('GET', `/books?q=${encodeURIComponent(query)}&k=5`);
+    if (!r.ok || !r.data || !Array.isArray(r.data.hits)) {
+      el.bookHits.dataset.state = 'error';
+      el.bookHits.append(h('li', { class: 'muted' }, errorText(r)));
+      return;
+    }
+    const here = shelfTitles();
+    const key = (t) => String(t || '').split(':')[0].trim().toLowerCase();
+    const lit = [];
+    r.data.hits.forEach((hit) => {
+      const b = hit.book || {};
+      const object = here.get(key(b.title));
+      if (object) lit.push(b.title);
+      el.bookHits.append(h('li', { 'data-testid': 'book-hit', 'data-id': str(b.id), 'data-here': object ? 'true' : 'false' },
+        h('span', { class: 'book-title' }, str(b.title)), ' — ', str(b.author), ` (${Number(b.year) || ''})`,
+        object ? h('span', { class: 'pill pill-on small', title: `in this world: ${object}` }, 'here') : ''));
+    });
+    if (!r.data.hits.length) el.bookHits.append(h('li', { class: 'muted' }, 'no book matches'));
+    if (r.data.note) el.bookHits.append(h('li', { class: 'muted small' }, `by keyword only: ${str(r.data.note)}`));
+    el.bookHits.dataset.mode = str(r.data.mode);
+    el.bookHits.dataset.state = 'done';
+    if (app.view3d && app.view3d.highlight) app.view3d.highlight(lit);
   }
 
   // ---------------------------------------------------------------- 3-D view (the arm world)
@@ -1736,6 +1773,11 @@
       loadWorld();
       refreshTasks();
       refreshMetrics();
+    });
+    el.bookForm.addEventListener('submit', (e) => {
+      e.preventDefault();
+      const q = el.bookInput.value.trim();
+      if (q) searchBooks(q);
     });
     el.commandForm.addEventListener('submit', (e) => {
       e.preventDefault();

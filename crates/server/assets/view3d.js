@@ -231,7 +231,25 @@ export function mount(container, scene3d) {
     render();
   }
 
+  /// Lights up the books whose spine title is one of `titles` (the library's hits; a title
+  /// matches with or without its subtitle), and dims nothing else. Returns the bodies lit.
+  function highlight(titles) {
+    const key = (t) => String(t || '').split(':')[0].trim().toLowerCase();
+    const wanted = new Set((Array.isArray(titles) ? titles : []).map(key).filter(Boolean));
+    const lit = [];
+    meshes.forEach((m, i) => {
+      if (!m) return;
+      const on = typeof bodies[i].label === 'string' && wanted.has(key(bodies[i].label));
+      const materials = Array.isArray(m.material) ? m.material : [m.material];
+      materials.forEach((mat) => { if (mat.emissive) mat.emissive.setHex(on ? 0x6a5a00 : 0x000000); });
+      if (on) lit.push(m.name);
+    });
+    container.dataset.highlighted = lit.join('|');
+    render();
+    return lit;
+  }
+
   container.dataset.bodies = String(meshes.filter(Boolean).length);
   resize();
-  return { update, resize, render, bodies: meshes.length };
+  return { update, resize, render, highlight, bodies: meshes.length };
 }

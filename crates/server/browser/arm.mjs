@@ -10,8 +10,10 @@
 //   FERROBOT_ARM_SCREENSHOT where the screenshot goes (default docs/dashboard-arm.png)
 //
 // It opens the dashboard and checks the 3-D view came up with every body of /api/v1/world's
-// `scene3d` and drew them (pixels of the table's colour, not just the background); types "pick up
-// the red book"; checks `motion` frames arrive while the arm moves, the red book's pose in them
+// `scene3d` and drew them (pixels of the table's colour, not just the background); searches the
+// library for "the book about robots that flock" and checks the hit that stands in this world
+// (Swarm Intelligence, the red book) is marked and lit in the 3-D view; types "find the red book
+// and move it to the shelf"; checks `motion` frames arrive while the arm moves, the red book's pose in them
 // rises, the joint table follows, and the task succeeds; that the overhead and wrist cameras'
 // images (320 × 240) load and refresh; orbits the view by dragging; toggles to
 // the map and back; takes a screenshot. The page loads nothing from anywhere else. Any failure
@@ -109,9 +111,26 @@ async function main() {
     const before = await page.evaluate(() => window.__ferrobot.poses3d);
     const startZ = before[red][2];
     const jointsBefore = await page.textContent('[data-testid=joints]');
+    await step('the library search box finds a book by meaning and lights it on the shelf', async () => {
+      await page.fill('[data-testid=book-input]', 'the book about robots that flock');
+      await page.click('[data-testid=book-submit]');
+      const hits = await until('book hits', 30000, () => page.evaluate(() => {
+        const list = document.querySelector('[data-testid=book-hits]');
+        if (!list || list.dataset.state !== 'done') return null;
+        return [...list.querySelectorAll('[data-testid=book-hit]')].map((li) => ({
+          title: li.querySelector('.book-title').textContent, here: li.dataset.here === 'true' }));
+      }));
+      if (!hits.length) fail('the library search found nothing');
+      const here = hits.filter((b) => b.here).map((b) => b.title);
+      if (!here.includes('Swarm Intelligence')) fail(`Swarm Intelligence (the red book) is not marked here: ${JSON.stringify(hits)}`);
+      const lit = await page.getAttribute('[data-testid=view3d]', 'data-highlighted');
+      if (!String(lit).split('|').includes(String(bodies[red].name || ''))) fail(`the red book is not lit in the 3-D view: "${lit}"`);
+      log(`library: ${hits.map((b) => (b.here ? `${b.title} (here)` : b.title)).join('; ')}`);
+    });
+
     let taskId;
-    await step('type "pick up the red book"', async () => {
-      await page.fill('[data-testid=command-input]', 'pick up the red book');
+    await step('type "find the red book and move it to the shelf"', async () => {
+      await page.fill('[data-testid=command-input]', 'find the red book and move it to the shelf');
       const answer = page.waitForResponse((r) => r.url().endsWith('/api/v1/tasks') && r.request().method() === 'POST');
       await page.click('[data-testid=command-submit]');
       const res = await answer;

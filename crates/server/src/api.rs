@@ -209,6 +209,7 @@ pub(crate) fn routes() -> Vec<ApiRoute> {
     .chain(crate::planner::routes())
     .chain(crate::speech::routes())
     .chain(crate::gestures::routes())
+    .chain(crate::books_api::routes())
     .collect()
 }
 
@@ -796,7 +797,7 @@ mod tests {
             }
             // The middleware asks for the token on every method but GET/HEAD, so a POST is never
             // documented as a read, nor a GET as a change.
-            assert_eq!(route.access == Access::Write, route.verb == Verb::Post, "{}", route.path);
+            assert_eq!(route.access == Access::Write, route.verb != Verb::Get, "{}", route.path);
             assert_eq!(route.body.is_some(), operation.get("requestBody").is_some(), "{}", route.path);
             for (status, _) in &route.replies {
                 assert!(operation["responses"].get(status.to_string()).is_some(), "{} {status}", route.path);

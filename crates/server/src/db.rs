@@ -12,6 +12,7 @@ use std::str::FromStr;
 use std::time::Duration;
 
 use serde::{Deserialize, Serialize};
+use ferrobot_books::Book;
 use sqlx::any::{AnyPoolOptions, AnyRow};
 use sqlx::sqlite::SqliteConnectOptions;
 use sqlx::{AnyConnection, AnyPool, Connection as _, Executor as _, Row};
@@ -214,6 +215,30 @@ const MIGRATIONS: &[(i64, &str, &str)] = &[(
     );
     CREATE INDEX tasks_status_id ON tasks (status, id);
     CREATE TABLE settings (key TEXT PRIMARY KEY, value TEXT NOT NULL);",
+), (
+    2,
+    // The library's catalogue; `embedding` is the book's sentence embedding (384 little-endian
+    // f32), NULL until the model has embedded it or after the book was edited.
+    "CREATE TABLE books (
+        id TEXT PRIMARY KEY,
+        title TEXT NOT NULL,
+        author TEXT NOT NULL,
+        year BIGINT NOT NULL,
+        subject TEXT NOT NULL,
+        description TEXT NOT NULL,
+        embedding BLOB,
+        updated_at TEXT NOT NULL
+    )",
+    "CREATE TABLE books (
+        id TEXT PRIMARY KEY,
+        title TEXT NOT NULL,
+        author TEXT NOT NULL,
+        year BIGINT NOT NULL,
+        subject TEXT NOT NULL,
+        description TEXT NOT NULL,
+        embedding BYTEA,
+        updated_at TEXT NOT NULL
+    )",
 )];
 
 const TASK_COLUMNS: &str =
@@ -479,6 +504,96 @@ impl Db {
             .await
             .map_err(db_error("writing settings"))?;
         Ok(self.setting(key).await?.unwrap_or_else(|| value.to_owned()))
+    }
+
+    /// Every book, in id order, with its stored embedding.
+    pub async fn books(&self) -> Result<Vec<(Book, Option<Vec<f32>>)>, ServerError> {
+        let rows = sqlx::query("SELECT id, title, author, year, subject, description, embedding FROM books ORDER BY id")
+            .fetch_all(&self.pool)
+            .await
+            .map_err(db_error("reading books"))?;
+        rows.iter()
+            .map(|row| {
+                let book = Book {
+                    id: row.try_get(0)?,
+                    title: row.try_get(1)?,
+                    author: row.try_get(2)?,
+                    year: row.try_get::<i64, _>(3)? as i32,
+                    subject: row.try_get(4)?,
+                    description: row.try_get(5)?,
+                };
+                let blob: Option<Vec<u8>> = row.try_get(6)?;
+                let embedding = blob.filter(|b| b.len() == 4 * ferrobot_books::DIM).map(|b| {
+                    b.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect()
+                });
+                Ok((book, embedding))
+            })
+            .collect::<Result<_, sqlx::Error>>()
+            .map_err(db_error("reading books"))
+    }
+
+    /// Stores books in one transaction: a new id is added; an id already stored is replaced
+    /// (its embedding cleared) when `replace`, else the whole call fails and stores nothing.
+    /// Returns (added, replaced).
+    pub async fn put_books(&self, books: &[Book], replace: bool) -> Result<(usize, usize), ServerError> {
+        let mut tx = self.pool.begin().await.map_err(db_error("storing books"))?;
+        let (mut added, mut replaced) = (0, 0);
+        for book in books {
+            let exists: i64 = sqlx::query("SELECT COUNT(*) FROM books WHERE id = $1")
+                .bind(&book.id)
+                .fetch_one(&mut *tx)
+                .await
+                .and_then(|row| row.try_get(0))
+                .map_err(db_error("storing books"))?;
+            if exists > 0 && !replace {
+                return Err(ServerError::Conflict(format!("a book `{}` is already stored", book.id)));
+            }
+            let sql = if exists > 0 {
+                replaced += 1;
+                "UPDATE books SET title = $2, author = $3, year = $4, subject = $5, description = $6, embedding = NULL, updated_at = $7 WHERE id = $1"
+            } else {
+                added += 1;
+                "INSERT INTO books (id, title, author, year, subject, description, updated_at) VALUES ($1, $2, $3, $4, $5, $6, $7)"
+            };
+            sqlx::query(sql)
+                .bind(&book.id)
+                .bind(&book.title)
+                .bind(&book.author)
+                .bind(i64::from(book.year))
+                .bind(&book.subject)
+                .bind(&book.description)
+                .bind(now_rfc3339())
+                .execute(&mut *tx)
+                .await
+                .map_err(db_error("storing books"))?;
+        }
+        tx.commit().await.map_err(db_error("storing books"))?;
+        Ok((added, replaced))
+    }
+
+    /// Removes a book; whether it was there.
+    pub async fn delete_book(&self, id: &str) -> Result<bool, ServerError> {
+        let done = sqlx::query("DELETE FROM books WHERE id = $1")
+            .bind(id)
+            .execute(&self.pool)
+            .await
+            .map_err(db_error("deleting a book"))?;
+        Ok(done.rows_affected() > 0)
+    }
+
+    /// Stores books' embeddings (id, 384 values), for books not edited since they were read.
+    pub async fn store_embeddings(&self, embeddings: &[(String, Vec<f32>)]) -> Result<(), ServerError> {
+        let mut tx = self.pool.begin().await.map_err(db_error("storing embeddings"))?;
+        for (id, embedding) in embeddings {
+            let blob: Vec<u8> = embedding.iter().flat_map(|v| v.to_le_bytes()).collect();
+            sqlx::query("UPDATE books SET embedding = $2 WHERE id = $1")
+                .bind(id)
+                .bind(blob)
+                .execute(&mut *tx)
+                .await
+                .map_err(db_error("storing embeddings"))?;
+        }
+        tx.commit().await.map_err(db_error("storing embeddings"))
     }
 
     /// Stores a new queued task; it is committed when this returns.

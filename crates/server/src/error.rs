@@ -38,6 +38,9 @@ pub enum ServerError {
     /// The worker thread is gone.
     #[error("the task worker stopped: {0}")]
     Worker(String),
+    /// A write would overwrite what is stored (a book id already taken).
+    #[error("{0}")]
+    Conflict(String),
 }
 
 /// An error as the API returns it.
@@ -63,7 +66,10 @@ pub(crate) enum ApiError {
 
 impl From<ServerError> for ApiError {
     fn from(error: ServerError) -> Self {
-        ApiError::Internal(error.to_string())
+        match error {
+            ServerError::Conflict(message) => ApiError::Conflict(message),
+            other => ApiError::Internal(other.to_string()),
+        }
     }
 }
 

@@ -93,6 +93,7 @@
 mod alerts;
 mod api;
 mod body;
+mod books_api;
 mod client;
 mod clock;
 mod config;
@@ -101,6 +102,7 @@ mod error;
 mod fleet_worker;
 mod gestures;
 mod launch;
+mod library;
 mod metrics;
 mod openapi;
 mod planner;

@@ -12,6 +12,10 @@ pub(crate) enum Verb {
     Get,
     /// A change.
     Post,
+    /// A replacement of one resource.
+    Put,
+    /// A removal of one resource.
+    Delete,
 }
 
 impl Verb {
@@ -20,6 +24,8 @@ impl Verb {
         match self {
             Verb::Get => "get",
             Verb::Post => "post",
+            Verb::Put => "put",
+            Verb::Delete => "delete",
         }
     }
 }
@@ -32,7 +38,7 @@ pub(crate) enum Access {
     Open,
     /// A read of the robot or its history: the token when reads need it (`ReadAccess::Token`).
     Read,
-    /// A change: the token, always. Every POST is one.
+    /// A change: the token, always. Every POST, PUT and DELETE is one.
     Write,
 }
 

@@ -118,10 +118,12 @@ impl Server {
             None => None,
         };
         let (interrupted, requeued) = db.recover_interrupted(config.on_interrupt).await?;
+        let library = Arc::new(crate::library::Library::open(&db).await?);
         let (wake_tx, wake_rx) = channel();
         let (frames, _) = broadcast::channel(256);
         let shared = Arc::new(Shared {
             db,
+            library,
             token,
             speed: config.speed,
             body_limit: config.body_limit,
@@ -159,6 +161,7 @@ impl Server {
             Err(_) => return Err(ServerError::Worker("it ended before the world was built".to_owned())),
         }
         spawn_monitor(Arc::downgrade(&shared));
+        crate::library::Library::load_model_in_background(&shared.library, shared.db.clone());
         Ok(Server {
             shared,
             worker: Some(worker),

@@ -44,6 +44,8 @@ impl Snapshot {
 /// What every handler and the worker share.
 pub(crate) struct Shared {
     pub(crate) db: Db,
+    /// The library's books, their index and the sentence model.
+    pub(crate) library: Arc<crate::library::Library>,
     pub(crate) token: String,
     pub(crate) speed: f64,
     pub(crate) body_limit: usize,

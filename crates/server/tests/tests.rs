@@ -6,6 +6,8 @@
 mod api;
 #[path = "tests/arm.rs"]
 mod arm;
+#[path = "tests/books.rs"]
+mod books;
 #[path = "tests/common.rs"]
 mod common;
 #[path = "tests/fleet.rs"]

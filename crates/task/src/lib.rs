@@ -46,6 +46,7 @@ mod goal;
 mod grounded_plan;
 mod guarded;
 mod lang;
+mod library;
 mod llm;
 mod matching;
 mod metrics;

@@ -127,6 +127,7 @@ fn merge(ex: &mut Exec, colour: &str, kind: &str, position: [f64; 2], size_m: f6
         graspable: true,
         in_bin,
         held: false,
+        title: None,
     });
     ex.log(message);
 }

@@ -69,11 +69,24 @@ pub fn answer_question(text: &str, model: &WorldModel) -> Option<String> {
         let all = ObjectQuery { selector: Selector::All, ..ObjectQuery::default() };
         return Some(listing(model, &all, "object"));
     }
+    // which books are about X / what book is by X: the library's ranking of the books here
+    if (starts(&["which"]) || starts(&["what"])) && w.get(1).is_some_and(|x| matches!(*x, "book" | "books")) {
+        let tail = rest(2);
+        let tail = tail.strip_prefix("are ").or_else(|| tail.strip_prefix("is ")).unwrap_or(&tail);
+        let q = object_query(&format!("all the books {tail}")).filter(|q| q.about.is_some())?;
+        let about = q.about.clone().unwrap_or_default();
+        let found = found_books(model, &q);
+        return Some(match found.as_slice() {
+            [] => no_book(model, &about),
+            [one] => format!("{} is about {about}.", book_label(one)),
+            many => format!("These books are about {about}: {}.", and_list(many.iter().map(|o| book_label(o)).collect())),
+        });
+    }
     // how many X (are there | do you see | …)
     if starts(&["how", "many"]) {
         let phrase = strip_tail(&rest(2));
         let q = object_query(&phrase)?;
-        let found: Vec<&ObjectInfo> = model.objects.iter().filter(|o| matches(&q, o)).collect();
+        let found = found_books(model, &q);
         let what = describe(&ObjectQuery { selector: Selector::The, ..q.clone() }, false);
         return Some(match found.len() {
             0 => format!("There are no {}.", plural(&what)),
@@ -119,8 +132,9 @@ pub fn answer_question(text: &str, model: &WorldModel) -> Option<String> {
     if starts(&["is", "there"]) || starts(&["are", "there"]) {
         let phrase = strip_tail(&rest(2));
         let q = object_query(&phrase)?;
-        let found: Vec<&ObjectInfo> = model.objects.iter().filter(|o| matches(&q, o)).collect();
+        let found = found_books(model, &q);
         return Some(match found.len() {
+            0 if q.about.is_some() => format!("No. {}", no_book(model, q.about.as_deref().unwrap_or_default())),
             0 => format!("No, I can't see {}.", describe_any(&q)),
             _ => {
                 format!("Yes. {}", found.iter().map(|o| capitalize(&where_is(model, o))).collect::<Vec<_>>().join(" "))
@@ -128,6 +142,38 @@ pub fn answer_question(text: &str, model: &WorldModel) -> Option<String> {
         });
     }
     None
+}
+
+/// The objects `q` means: by name, colour and type, and for "a book about …" by the library's
+/// ranking of the titles here (every book that answers, best first).
+fn found_books<'m>(model: &'m WorldModel, q: &ObjectQuery) -> Vec<&'m ObjectInfo> {
+    let found: Vec<&ObjectInfo> = model.objects.iter().filter(|o| matches(q, o)).collect();
+    let Some(about) = q.about.as_deref() else { return found };
+    let titled: Vec<&ObjectInfo> = found.into_iter().filter(|o| o.title.is_some()).collect();
+    let titles: Vec<&str> = titled.iter().filter_map(|o| o.title.as_deref()).collect();
+    crate::library::shared().rank(about, &titles).into_iter().map(|r| titled[r.index]).collect()
+}
+
+/// "'Swarm Intelligence' (the red book)".
+fn book_label(o: &ObjectInfo) -> String {
+    match &o.title {
+        Some(t) => format!("'{t}' ({})", the(o)),
+        None => the(o),
+    }
+}
+
+/// No book here is about `about`: which are, and the catalogue's own answer.
+fn no_book(model: &WorldModel, about: &str) -> String {
+    let here: Vec<String> = model.objects.iter().filter(|o| o.title.is_some()).map(book_label).collect();
+    let catalogue = crate::library::shared()
+        .best(about)
+        .map(|b| format!(" The catalogue's best match is '{b}', which is not here."))
+        .unwrap_or_default();
+    if here.is_empty() {
+        format!("I can't read a title on any book here.{catalogue}")
+    } else {
+        format!("None of the books here is about {about} (I can see {}).{catalogue}", and_list(here))
+    }
 }
 
 /// "are there", "do you see", "can you see", "in the room", "here": what follows the noun.

@@ -497,6 +497,7 @@ impl<'a> Resolver<'a> {
     fn find(&mut self, q: &ObjectQuery) -> Result<Vec<Action>, Clarification> {
         let mut cands: Vec<&ObjectInfo> = self.model.objects.iter().filter(|o| matches(q, o)).collect();
         cands = size_filter(q.size, cands);
+        cands = self.about_filter(q, cands)?;
         let mut here = self.here;
         if let Some(near) = &q.near {
             let (d, _) = self.destination(near, None)?;
@@ -600,6 +601,10 @@ impl<'a> Resolver<'a> {
     fn select(&self, q: &ObjectQuery, verb: &str) -> Result<Vec<&'a ObjectInfo>, Clarification> {
         let base: Vec<&'a ObjectInfo> =
             size_filter(q.size, self.model.objects.iter().filter(|o| matches(q, o)).collect());
+        if let Some(book) = self.as_book(q, &base) {
+            return self.select(&book, verb);
+        }
+        let base = self.about_filter(q, base)?;
         let mut cands = base.clone();
         let mut here = self.here;
         if let Some(near) = &q.near {
@@ -645,6 +650,58 @@ impl<'a> Resolver<'a> {
                 return Err(self.ambiguous(q, &base, &cands));
             }
         })
+    }
+
+    /// "the Asimov", "the Dune": a type word no object has, in a world with titled books, is
+    /// what a book is about or its title or author.
+    fn as_book(&self, q: &ObjectQuery, matched: &[&ObjectInfo]) -> Option<ObjectQuery> {
+        let word = q.kind.as_deref()?;
+        let titled = self.model.objects.iter().any(|o| o.title.is_some());
+        (matched.is_empty() && q.about.is_none() && titled && !crate::lang::is_kind_word(word))
+            .then(|| ObjectQuery { kind: Some("book".into()), about: Some(word.to_string()), ..q.clone() })
+    }
+
+    /// "the book about swarms", "the Asimov": the books among `cands` whose title answers
+    /// `q.about` through the library's search, best first — all that answer for "all", else the
+    /// best one. Two that answer equally well get a question naming both titles; none gets "I
+    /// can't see a book about …" with the titles that are here and the catalogue's own answer.
+    fn about_filter<'o>(&self, q: &ObjectQuery, cands: Vec<&'o ObjectInfo>) -> Result<Vec<&'o ObjectInfo>, Clarification> {
+        let Some(about) = q.about.as_deref() else { return Ok(cands) };
+        let titled: Vec<&'o ObjectInfo> = cands.iter().copied().filter(|o| o.title.is_some()).collect();
+        let titles: Vec<&str> = titled.iter().filter_map(|o| o.title.as_deref()).collect();
+        let library = crate::library::shared();
+        let ranked = library.rank(about, &titles);
+        let Some(first) = ranked.first() else {
+            let here = if titles.is_empty() {
+                "I can't read a title on any of them".to_string()
+            } else {
+                format!("the books here are {}", titles.iter().map(|t| format!("'{t}'")).collect::<Vec<_>>().join(", "))
+            };
+            let catalogue = library.best(about).map(|b| format!(" (the catalogue's best match is '{b}', which is not here)")).unwrap_or_default();
+            return Err(clarify(
+                ClarificationKind::NotFound,
+                format!("I can't see a book about {about}: {here}{catalogue}."),
+                titles.iter().map(|t| format!("the book called {t}")).collect(),
+            ));
+        };
+        if q.selector == Selector::All {
+            return Ok(ranked.iter().map(|r| titled[r.index]).collect());
+        }
+        let ties: Vec<&str> = ranked
+            .iter()
+            .take_while(|r| r.score >= first.score * (1.0 - crate::library::TIE_SHARE))
+            .map(|r| titles[r.index])
+            .collect();
+        if ties.len() > 1 && q.selector == Selector::The {
+            *self.ambiguous.borrow_mut() = Some(q.clone());
+            let listed = ties.iter().map(|t| format!("'{t}'")).collect::<Vec<_>>().join(" or ");
+            return Err(clarify(
+                ClarificationKind::Ambiguous,
+                format!("More than one book here is about {about}: {listed}. Which one?"),
+                ties.iter().map(|t| format!("the book called {t}")).collect(),
+            ));
+        }
+        Ok(vec![titled[first.index]])
     }
 
     fn ambiguous(&self, q: &ObjectQuery, base: &[&ObjectInfo], cands: &[&ObjectInfo]) -> Clarification {

@@ -92,6 +92,9 @@ pub struct ObjectInfo {
     pub in_bin: Option<String>,
     /// Whether the robot is holding it.
     pub held: bool,
+    /// What is written on it (a book's spine), when the robot can read it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub title: Option<String>,
 }
 
 /// One drop zone.
@@ -164,7 +167,16 @@ impl WorldModel {
             has_arm: robot.manipulator_state().is_some(),
             radius_m: robot.footprint_radius_m(),
         };
-        WorldModel::from_scene(world, robot_info)
+        let mut model = WorldModel::from_scene(world, robot_info);
+        // A robot that draws its world in 3-D labels its bodies with what is written on them.
+        for body in robot.bodies_3d().unwrap_or_default() {
+            if let (Some(i), Some(label)) = (body.object, body.label)
+                && let Some(o) = model.objects.get_mut(i)
+            {
+                o.title = Some(label);
+            }
+        }
+        model
     }
 
     /// The world model of a scene for a robot described by `robot_info`.
@@ -183,6 +195,7 @@ impl WorldModel {
                 graspable: o.graspable,
                 in_bin: world.bin_of(i).map(|b| world.bins()[b].name.clone()),
                 held: o.held_by.is_some(),
+                title: None,
             })
             .collect();
         let bins = world

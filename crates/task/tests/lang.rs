@@ -562,6 +562,7 @@ fn tiny_world() -> WorldModel {
         graspable: kind != "cube",
         in_bin: None,
         held: false,
+        title: None,
     };
     WorldModel {
         source: ModelSource::GroundTruth,

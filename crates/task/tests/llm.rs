@@ -36,6 +36,7 @@ fn world() -> WorldModel {
             graspable: true,
             in_bin: None,
             held: false,
+            title: None,
         }],
         bins: vec![BinInfo { name: "red_bin".into(), colour: Some("red".into()), position: [1.35, 0.2] }],
         places: vec![PlaceInfo { name: "n4".into(), position: [2.1, 1.6], kind: PlaceKind::LineNode }],
@@ -377,6 +378,8 @@ fn hand_written_schema() -> Value {
                     "near": loc,
                     // Added with the exceptions of issue 18 ("everything except the red ones").
                     "except": {"type": "array", "items": obj},
+                    // Added with the library of issue 23 ("the book about swarms").
+                    "about": {"type": "string"},
                 },
             },
             "Location": {"oneOf": [

@@ -17,6 +17,7 @@ fn obj(name: &str, kind: &str, colour: &str, x: f64, y: f64) -> ObjectInfo {
         graspable: true,
         in_bin: None,
         held: false,
+        title: None,
     }
 }
 

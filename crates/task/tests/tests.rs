@@ -1,6 +1,7 @@
 //! ferrobot-task's integration tests: one binary, one module per area.
 
 mod bench;
+mod books;
 mod estop;
 mod exec;
 mod lang;

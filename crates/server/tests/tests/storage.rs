@@ -131,7 +131,7 @@ async fn a_generated_token_is_stored_and_reused_and_migrations_apply_once() {
         assert_eq!(status, StatusCode::OK);
         second.shutdown().await;
         let db = Db::connect(&url).await.unwrap();
-        assert_eq!(db.schema_version().await.unwrap(), 1, "{url}");
+        assert_eq!(db.schema_version().await.unwrap(), 2, "{url}");
         // An explicit token wins over the stored one.
         cfg.token = Some("explicit".to_owned());
         let third = session_server(cfg).await;

@@ -41,6 +41,10 @@ pub(crate) fn describe(q: &ObjectQuery, plural: bool) -> String {
         out.push(' ');
     }
     out.push_str(&noun);
+    if let Some(about) = &q.about {
+        out.push_str(" about ");
+        out.push_str(about);
+    }
     out
 }
 
@@ -149,6 +153,62 @@ impl Parser {
             self.ctx.objects = phrase.queries.clone();
         }
         Ok(Some(phrase))
+    }
+
+    /// What follows a book's noun to say which book: "about swarms", "on planning", "by Asimov",
+    /// "called Dune", "titled …", "written by …", "that is about …". "on" and "by" followed by a
+    /// determiner are places ("on the table", "by the door") and left to the caller. The words
+    /// run to the clause's end: a comma, "then", a verb after "and", or a preposition of place
+    /// followed by a determiner ("… to the top shelf").
+    ///
+    /// After a word that is not "book" ("the one about …") only the unmistakable leads count
+    /// ("about", "called", "written by"); "by colour", "by size" are orderings, not authors.
+    fn book_about(&mut self, q: &mut ObjectQuery, is_book: bool) {
+        let m = self.mark();
+        let _ = self.eat_seq(&["that", "is"]) || self.eat_seq(&["which", "is"]) || self.eat_seq(&["that's"]);
+        let ordering = |w: &str| {
+            matches!(w, "colour" | "color" | "colours" | "colors" | "size" | "height" | "weight" | "title" | "author"
+                | "name" | "type" | "kind" | "shape" | "year")
+        };
+        let lead = self.eat_seq(&["written", "by"])
+            || self.eat_any(&["about", "called", "titled", "named", "entitled", "concerning"])
+            || (is_book
+                && self.is_any(&["on", "by"])
+                && !self.word_at(1).is_some_and(|w| is_determiner(w) || ordering(w))
+                && {
+                    self.pos += 1;
+                    true
+                });
+        if !lead {
+            self.reset(m);
+            return;
+        }
+        let mut words: Vec<String> = Vec::new();
+        while let Some(Tok::Word(w)) = self.toks.get(self.pos) {
+            let w = w.clone();
+            let next_is_determiner = self.word_at(1).is_some_and(is_determiner);
+            let ends = w == "then"
+                || w == "please"
+                || (w == "and" && self.word_at(1).is_some_and(|x| lexicon::VERB_WORDS.contains(&x) || x == "then"))
+                || (matches!(
+                    w.as_str(),
+                    "to" | "onto" | "into" | "in" | "on" | "at" | "from" | "off" | "next" | "near" | "beside" | "back"
+                ) && (next_is_determiner || matches!(self.word_at(1), Some("to" | "top" | "here" | "there" | "me"))))
+                || (w == "and" && next_is_determiner && !words.is_empty() && self.word_at(2).is_some_and(|x| {
+                    lexicon::kind(x).is_some() || lexicon::colour(x).is_some()
+                }));
+            if ends {
+                break;
+            }
+            words.push(w);
+            self.pos += 1;
+        }
+        if words.is_empty() {
+            self.reset(m);
+            return;
+        }
+        q.kind.get_or_insert_with(|| "book".to_string());
+        q.about = Some(words.join(" "));
     }
 
     /// One object phrase; `modifiers` reads what may follow its noun ("near the box").
@@ -346,6 +406,10 @@ impl Parser {
         }
         if noun {
             self.pos += 1;
+            if q.kind.as_deref() == Some("book") || (q.kind.is_none() && q.name.is_none()) {
+                let is_book = q.kind.is_some();
+                self.book_about(&mut q, is_book);
+            }
         } else if !any_word {
             self.reset(m);
             return Ok(None);

@@ -102,6 +102,11 @@ pub struct ObjectQuery {
     /// (by name, colour and type) is not meant.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub except: Vec<ObjectQuery>,
+    /// What a book is about, its title or its author, as said ("swarms", "Asimov", "Dune"):
+    /// the resolver ranks the world's books by it through the library's search (title, author,
+    /// subject and description, by meaning and by keyword).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub about: Option<String>,
 }
 
 /// Size words.
@@ -254,6 +259,9 @@ impl std::fmt::Display for ObjectQuery {
         let measured_from = matches!(self.selector, Selector::Nearest | Selector::Farthest) && self.near.is_some();
         let lead = if measured_from { "the " } else { lead };
         write!(f, "{lead}{}", words.join(" "))?;
+        if let Some(about) = &self.about {
+            write!(f, " about {about}")?;
+        }
         if !self.except.is_empty() {
             let except: Vec<String> = self.except.iter().map(ToString::to_string).collect();
             write!(f, " except {}", except.join(" and "))?;
