@@ -110,7 +110,11 @@ impl Catalogue {
     pub fn from_csv(text: &str, path: &Path) -> Result<Catalogue> {
         let records = csv::records(text).map_err(|(line, m)| parse_error(path, line, m))?;
         let Some((header, rows)) = records.split_first() else {
-            return Err(parse_error(path, 1, format!("empty: the first line names the columns ({})", COLUMNS.join(","))));
+            return Err(parse_error(
+                path,
+                1,
+                format!("empty: the first line names the columns ({})", COLUMNS.join(",")),
+            ));
         };
         let mut column = [usize::MAX; 6];
         for (i, name) in header.fields.iter().enumerate() {
@@ -141,11 +145,10 @@ impl Catalogue {
             }
             let get = |k: usize| row.fields[column[k]].trim().to_string();
             let year = get(3);
-            let year = year.parse::<i32>().map_err(|_| {
-                parse_error(path, row.line, format!("`year` `{year}` is not a whole number"))
-            })?;
-            let book =
-                Book { id: get(0), title: get(1), author: get(2), year, subject: get(4), description: get(5) };
+            let year = year
+                .parse::<i32>()
+                .map_err(|_| parse_error(path, row.line, format!("`year` `{year}` is not a whole number")))?;
+            let book = Book { id: get(0), title: get(1), author: get(2), year, subject: get(4), description: get(5) };
             book.check().map_err(|m| parse_error(path, row.line, m))?;
             catalogue.push(book).map_err(|m| parse_error(path, row.line, m))?;
         }

@@ -44,14 +44,21 @@ pub(crate) fn records(text: &str) -> Result<Vec<Record>, (usize, String)> {
                 }
                 match chars.peek() {
                     None | Some(',') | Some('\n') | Some('\r') => {}
-                    Some(c) => return Err((line, format!("`{c}` after a closing quote (expected `,` or the line's end)"))),
+                    Some(c) => {
+                        return Err((line, format!("`{c}` after a closing quote (expected `,` or the line's end)")));
+                    }
                 }
                 // A quoted empty field still counts as a field that was written.
                 if field.is_empty() {
                     field.push('\u{0}');
                 }
             }
-            '"' => return Err((line, "a quote inside an unquoted field (quote the whole field and double the quote)".into())),
+            '"' => {
+                return Err((
+                    line,
+                    "a quote inside an unquoted field (quote the whole field and double the quote)".into(),
+                ));
+            }
             ',' => {
                 started = true;
                 fields.push(std::mem::take(&mut field));
@@ -60,7 +67,10 @@ pub(crate) fn records(text: &str) -> Result<Vec<Record>, (usize, String)> {
             '\n' | '\r' => {
                 if started || !field.is_empty() {
                     fields.push(std::mem::take(&mut field));
-                    out.push(Record { line: start, fields: std::mem::take(&mut fields).into_iter().map(unmark).collect() });
+                    out.push(Record {
+                        line: start,
+                        fields: std::mem::take(&mut fields).into_iter().map(unmark).collect(),
+                    });
                 }
                 started = false;
                 line += 1;

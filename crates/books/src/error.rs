@@ -28,6 +28,9 @@ pub enum BooksError {
     /// The sentence model is missing or its files are not all-MiniLM-L6-v2's.
     #[error("sentence model: {0}")]
     Model(String),
+    /// Tesseract is missing or failed.
+    #[error("ocr: {0}")]
+    Ocr(String),
     /// A book or query does not fit (an unknown id, an empty catalogue).
     #[error("{0}")]
     Invalid(String),

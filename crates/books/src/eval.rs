@@ -77,7 +77,10 @@ pub fn load_queries(text: &str, path: &Path, catalogue: &Catalogue) -> Result<Ve
         return Err(bad(1, "empty: the first line is `id,query,relevant,kind`".into()));
     };
     if header.fields != ["id", "query", "relevant", "kind"] {
-        return Err(bad(header.line, format!("the header is `{}`, expected `id,query,relevant,kind`", header.fields.join(","))));
+        return Err(bad(
+            header.line,
+            format!("the header is `{}`, expected `id,query,relevant,kind`", header.fields.join(",")),
+        ));
     }
     let mut out: Vec<Query> = Vec::new();
     for (i, row) in rows.iter().enumerate() {
@@ -151,7 +154,12 @@ pub struct Evaluation {
 
 /// Scores each mode on the split's queries. Modes that need embeddings are skipped without a
 /// model.
-pub fn evaluate(index: &BookIndex, model: Option<&SentenceModel>, queries: &[Query], split: Split) -> Result<Evaluation> {
+pub fn evaluate(
+    index: &BookIndex,
+    model: Option<&SentenceModel>,
+    queries: &[Query],
+    split: Split,
+) -> Result<Evaluation> {
     let queries: Vec<&Query> = queries.iter().filter(|q| split.holds(q)).collect();
     let started = Instant::now();
     let embeddings: Option<Vec<Vec<f32>>> = model.map(|m| queries.iter().map(|q| m.embed(&q.query)).collect());

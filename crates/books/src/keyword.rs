@@ -14,21 +14,65 @@ const B: f64 = 0.75;
 
 /// English function words that carry no subject (the common core of the SMART and NLTK lists).
 const STOPWORDS: &[&str] = &[
-    "a", "about", "an", "and", "any", "are", "as", "at", "be", "book", "books", "by", "can", "do", "does", "for",
-    "from", "has", "have", "i", "in", "into", "is", "it", "its", "me", "my", "of", "on", "one", "or", "s", "some",
-    "something", "t", "that", "the", "their", "them", "there", "these", "this", "those", "to", "was", "were", "what",
-    "which", "who", "with", "you", "your",
+    "a",
+    "about",
+    "an",
+    "and",
+    "any",
+    "are",
+    "as",
+    "at",
+    "be",
+    "book",
+    "books",
+    "by",
+    "can",
+    "do",
+    "does",
+    "for",
+    "from",
+    "has",
+    "have",
+    "i",
+    "in",
+    "into",
+    "is",
+    "it",
+    "its",
+    "me",
+    "my",
+    "of",
+    "on",
+    "one",
+    "or",
+    "s",
+    "some",
+    "something",
+    "t",
+    "that",
+    "the",
+    "their",
+    "them",
+    "there",
+    "these",
+    "this",
+    "those",
+    "to",
+    "was",
+    "were",
+    "what",
+    "which",
+    "who",
+    "with",
+    "you",
+    "your",
 ];
 
 /// The words BM25 counts in `text`.
 pub fn terms(text: &str) -> Vec<String> {
     let folded: String =
         text.nfd().filter(|&c| !unicode_normalization::char::is_combining_mark(c)).collect::<String>().to_lowercase();
-    folded
-        .split(|c: char| !c.is_alphanumeric())
-        .filter(|w| !w.is_empty() && !STOPWORDS.contains(w))
-        .map(stem)
-        .collect()
+    folded.split(|c: char| !c.is_alphanumeric()).filter(|w| !w.is_empty() && !STOPWORDS.contains(w)).map(stem).collect()
 }
 
 /// Plural to singular, the S-stemmer of Harman (1991): `-ies` → `-y`, `-es` → `-e`, `-s` → ``,

@@ -1,6 +1,7 @@
 //! ferrobot's library of books: a catalogue (title, author, year, subject, description) read
 //! from CSV or JSON, sentence embeddings computed in Rust (all-MiniLM-L6-v2, checked against
-//! sentence-transformers), BM25, and search by meaning that fuses the two.
+//! sentence-transformers), BM25, and search by meaning that fuses the two; and reading a book's
+//! spine from a wrist camera's picture ([`spine`], [`ocr`]: Tesseract 5 and the catalogue).
 //!
 //! ```
 //! use ferrobot_books::{BookIndex, Catalogue, Mode};
@@ -20,14 +21,19 @@ mod error;
 pub mod eval;
 mod keyword;
 mod minilm;
+pub mod ocr;
+mod reading;
 mod search;
+pub mod spine;
 mod wordpiece;
 
 pub use catalogue::{Book, CATALOGUE_CSV, COLUMNS, Catalogue};
 pub use error::{BooksError, Result};
 pub use keyword::{Bm25, terms};
 pub use minilm::{DIM, MAX_TOKENS, MODEL_DIR_VAR, SentenceModel, locate};
+pub use reading::{ReaderScore, ReadingConfig, ReadingMiss, ReadingReport, run_reading_bench};
 pub use search::{BookIndex, CATALOGUE_EMBEDDINGS, Hit, Mode, embeddings_file, read_embeddings_file};
+pub use spine::WristCamera;
 pub use wordpiece::WordPiece;
 
 /// For tests and checks that may skip without the model: the model when it loads; `None`,

@@ -43,10 +43,9 @@ impl Mode {
 impl FromStr for Mode {
     type Err = BooksError;
     fn from_str(s: &str) -> Result<Mode> {
-        Mode::ALL
-            .into_iter()
-            .find(|m| m.name() == s)
-            .ok_or_else(|| BooksError::Invalid(format!("unknown search mode `{s}` (known: embedding, keyword, hybrid)")))
+        Mode::ALL.into_iter().find(|m| m.name() == s).ok_or_else(|| {
+            BooksError::Invalid(format!("unknown search mode `{s}` (known: embedding, keyword, hybrid)"))
+        })
     }
 }
 
@@ -127,7 +126,9 @@ impl BookIndex {
                     mode.name()
                 )));
             }
-            (_, _, None) => return Err(BooksError::Invalid(format!("{} search needs the query's embedding", mode.name()))),
+            (_, _, None) => {
+                return Err(BooksError::Invalid(format!("{} search needs the query's embedding", mode.name())));
+            }
         };
         let score: Vec<f64> = match (mode, &cosine) {
             (Mode::Embedding, Some(c)) => c.clone(),

@@ -61,6 +61,10 @@ pub enum ArmCommand {
         /// Seed of the world's randomization.
         #[arg(long, default_value_t = 7)]
         seed: u64,
+        /// Take the books' titles from the wrist camera's pictures of their spines (Tesseract 5,
+        /// snapped to the catalogue) instead of the world's labels.
+        #[arg(long)]
+        read_spines: bool,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
@@ -117,8 +121,8 @@ pub fn run(command: ArmCommand) -> anyhow::Result<()> {
         ArmCommand::Calibrate { seed, noise_px, views, out, dump, json } => {
             calibrate(seed, noise_px, views, out.as_deref(), dump.as_deref(), json)
         }
-        ArmCommand::Run { command, world, seed, json } => {
-            crate::arm_world::run_command(&command, world.as_deref(), seed, json)
+        ArmCommand::Run { command, world, seed, read_spines, json } => {
+            crate::arm_world::run_command(&command, world.as_deref(), seed, read_spines, json)
         }
         ArmCommand::Bench { quick, seed, json } => crate::arm_world::bench(quick, seed, json),
         ArmCommand::Check { seed, json } => crate::arm_world::check(seed, json),

@@ -4,6 +4,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{Context, bail};
+use ferrobot_core::nalgebra::{Point3, Vector3};
 use ferrobot_sim3d::control::Arm;
 use ferrobot_sim3d::{ArmWorld, bench, checks, load_world_spec, skills};
 use ferrobot_task::{Location, ObjectQuery, Selector, Step};
@@ -23,7 +24,7 @@ pub(crate) fn load(world: Option<&Path>, seed: u64) -> anyhow::Result<ArmWorld> 
 }
 
 /// The object a query names, or a sentence saying why there is not exactly one.
-fn resolve(world: &ArmWorld, query: &ObjectQuery) -> anyhow::Result<usize> {
+fn resolve(world: &ArmWorld, titles: &[Option<String>], query: &ObjectQuery) -> anyhow::Result<usize> {
     let matches: Vec<usize> = (0..world.objects().len())
         .filter(|&i| {
             let o = &world.objects()[i].spec;
@@ -34,6 +35,10 @@ fn resolve(world: &ArmWorld, query: &ObjectQuery) -> anyhow::Result<usize> {
             name_ok && kind_ok && colour_ok
         })
         .collect();
+    let matches = match query.about.as_deref() {
+        Some(about) => about_filter(titles, query, about, matches)?,
+        None => matches,
+    };
     let said = [query.colour.as_deref(), Some(query.kind.as_deref().unwrap_or("object"))]
         .into_iter()
         .flatten()
@@ -78,6 +83,128 @@ struct RunOutput {
     safety_violations: u64,
     safety_stops: Vec<String>,
     trajectory_hash: String,
+    /// With `--read-spines`: what the wrist camera read on each book.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    spines: Option<Vec<SpineReading>>,
+}
+
+/// What the wrist camera read on one book's spine.
+#[derive(Serialize)]
+struct SpineReading {
+    object: String,
+    /// The title the world gave it (what the spine is printed with).
+    label: Option<String>,
+    /// Tesseract's line.
+    read: Option<String>,
+    /// The catalogue title it snapped to: what the resolver then uses.
+    title: Option<String>,
+}
+
+/// The books' titles as the wrist camera reads them: the camera held in front of each book's
+/// spine (placed there, not driven there by the arm; from up to three viewpoints until one
+/// reads), the spine cut from the picture, read by Tesseract 5 and snapped to the catalogue's
+/// titles. A book whose spine
+/// cannot be seen or read has no title.
+fn read_titles(world: &ArmWorld, seed: u64) -> anyhow::Result<(Vec<Option<String>>, Vec<SpineReading>)> {
+    use ferrobot_books::ocr::{SpineReader, Tesseract, prepare};
+    let tesseract = Tesseract::locate()?;
+    let catalogue = ferrobot_books::Catalogue::bundled()?;
+    let reader = SpineReader::new(&catalogue);
+    // Rendered at twice 640 × 480 and averaged, as `bench spines` does.
+    let mut cameras = ferrobot_sim3d::camera::Cameras::new(world, 1280, 960)?;
+    let intrinsics = ferrobot_render::Intrinsics::from_hfov(1280, 960, 70.0).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let mut rng = ferrobot_core::seeded_rng(seed);
+    // Viewpoints, tried in turn until one reads: square to the spine 30 cm away, then 22 cm
+    // away turned 25° to either side about the print's line (something may stand in front).
+    let views = [(0.30, 0.0f64), (0.22, 25.0), (0.22, -25.0)];
+    let mut crops = Vec::new();
+    // Per book: its object index and, per viewpoint, the index of its crop.
+    let mut books: Vec<(usize, Vec<usize>)> = Vec::new();
+    for (i, o) in world.objects().iter().enumerate() {
+        if o.spec.kind != ferrobot_sim3d::spec::ObjectKind::Book {
+            continue;
+        }
+        let pose = world.object_pose(i);
+        let he = o.half_extents;
+        // The camera faces the spine with the print's start at the image's top and its
+        // letters' tops to the right, as `cut_spine` expects. Standing, the spine is the −y
+        // face and the print starts at the top (+z); lying on the table, it is the −x face and
+        // the print starts at the +y end.
+        let (centre, normal, up) = if he[2] > he[0] {
+            (Point3::new(0.0, -he[1], 0.0), -Vector3::y(), Vector3::z())
+        } else {
+            (Point3::new(-he[0], 0.0, 0.0), -Vector3::x(), Vector3::y())
+        };
+        let (centre, normal, up) = (pose * centre, pose.rotation * normal, pose.rotation * up);
+        let mut seen = Vec::new();
+        for (distance, turn_deg) in views {
+            let turn = ferrobot_core::nalgebra::UnitQuaternion::from_axis_angle(
+                &ferrobot_core::nalgebra::Unit::new_normalize(up),
+                f64::to_radians(turn_deg),
+            );
+            let eye = centre + distance * (turn * normal);
+            let camera = ferrobot_render::Camera::look_at(intrinsics, 0.02, 4.0, eye, centre, up)
+                .map_err(|e| anyhow::anyhow!("{e}"))?;
+            let frame = cameras.render_from(world, &camera)?;
+            if let Some(crop) = ferrobot_books::spine::cut_spine(&frame, i as u32 + 1, 2.0, &mut rng) {
+                seen.push(crops.len());
+                crops.push(prepare(&crop)?);
+            }
+        }
+        books.push((i, seen));
+    }
+    let dir = std::env::temp_dir().join(format!("ferrobot-arm-spines-{}", std::process::id()));
+    let lines = tesseract.read_lines(&crops, &dir);
+    let _ = std::fs::remove_dir_all(&dir);
+    let lines = lines?;
+    let mut titles = vec![None; world.objects().len()];
+    let mut readings = Vec::new();
+    for (i, seen) in books {
+        let resolved = seen
+            .iter()
+            .find_map(|&k| reader.resolve_title(&catalogue, &lines[k]).map(|(title, _)| (lines[k].clone(), title)));
+        let (read, title) = match resolved {
+            Some((read, title)) => (Some(read), Some(title)),
+            None => (seen.first().map(|&k| lines[k].clone()), None),
+        };
+        titles[i] = title.clone();
+        let o = &world.objects()[i];
+        readings.push(SpineReading { object: o.spec.name.clone(), label: o.spec.title.clone(), read, title });
+    }
+    Ok((titles, readings))
+}
+
+/// "the book about swarms": the books among `matches` whose title answers `about` through the
+/// library's search (the task layer's rule): all that answer for "all", else the best, a
+/// question when two answer equally well, and the titles here when none does.
+fn about_filter(
+    titles: &[Option<String>],
+    query: &ObjectQuery,
+    about: &str,
+    matches: Vec<usize>,
+) -> anyhow::Result<Vec<usize>> {
+    let titled: Vec<usize> = matches.into_iter().filter(|&i| titles.get(i).is_some_and(Option::is_some)).collect();
+    let titles: Vec<&str> = titled.iter().filter_map(|&i| titles[i].as_deref()).collect();
+    let answer = ferrobot_task::titles_about(about, &titles);
+    if answer.ranked.is_empty() {
+        if titles.is_empty() {
+            bail!("I can't see a book about {about}: I can't read a title on any book here");
+        }
+        let here = titles.iter().map(|t| format!("'{t}'")).collect::<Vec<_>>().join(", ");
+        let best = answer
+            .catalogue_best
+            .map(|b| format!(" (the catalogue's best match is '{b}', which is not here)"))
+            .unwrap_or_default();
+        bail!("I can't see a book about {about}: the books here are {here}{best}");
+    }
+    if query.selector == Selector::All {
+        return Ok(answer.ranked.iter().map(|&k| titled[k]).collect());
+    }
+    if answer.tied > 1 && query.selector == Selector::The {
+        let listed = answer.ranked[..answer.tied].iter().map(|&k| format!("'{}'", titles[k])).collect::<Vec<_>>();
+        bail!("more than one book here is about {about}: {}. Which one?", listed.join(" or "));
+    }
+    Ok(vec![titled[answer.ranked[0]]])
 }
 
 /// Where a place step puts things: (x, y, surface) resolved against the world.
@@ -118,10 +245,10 @@ fn place(arm: &mut Arm, target: &Location, held: usize) -> anyhow::Result<String
     }
 }
 
-fn run_step(arm: &mut Arm, step: &Step) -> anyhow::Result<String> {
+fn run_step(arm: &mut Arm, titles: &[Option<String>], step: &Step) -> anyhow::Result<String> {
     match step {
         Step::Pick { object } => {
-            let i = resolve(arm.world, object)?;
+            let i = resolve(arm.world, titles, object)?;
             if arm.world.held_object() == Some(i) {
                 return Ok(format!("already holding the {}", arm.world.objects()[i].spec.name));
             }
@@ -140,9 +267,9 @@ fn run_step(arm: &mut Arm, step: &Step) -> anyhow::Result<String> {
         Step::Place { object, target } => {
             let mut picked = String::new();
             if let Some(q) = object {
-                let i = resolve(arm.world, q)?;
+                let i = resolve(arm.world, titles, q)?;
                 if arm.world.held_object() != Some(i) {
-                    picked = format!("{}; ", run_step(arm, &Step::Pick { object: q.clone() })?);
+                    picked = format!("{}; ", run_step(arm, titles, &Step::Pick { object: q.clone() })?);
                 }
             }
             let Some(held) = arm.world.held_object() else { bail!("the gripper holds nothing to put down") };
@@ -151,26 +278,45 @@ fn run_step(arm: &mut Arm, step: &Step) -> anyhow::Result<String> {
             Ok(format!("{picked}put the {name} {at}"))
         }
         Step::Bring { object, target } => {
-            run_step(arm, &Step::Place { object: Some(object.clone()), target: target.clone() })
+            run_step(arm, titles, &Step::Place { object: Some(object.clone()), target: target.clone() })
+        }
+        Step::Find { object } => {
+            let i = resolve(arm.world, titles, object)?;
+            let o = &arm.world.objects()[i].spec;
+            let p = arm.world.object_pose(i).translation.vector;
+            let title = titles[i].as_ref().map(|t| format!(" ('{t}')")).unwrap_or_default();
+            Ok(format!("found the {}{title} at ({:.2}, {:.2}, {:.2}) m", o.name, p.x, p.y, p.z))
         }
         other => bail!(
-            "the arm world runs pick and place steps; `{}` needs a mobile robot",
+            "the arm world runs find, pick and place steps; `{}` needs a mobile robot",
             serde_json::to_value(other)?.get("action").and_then(|a| a.as_str()).unwrap_or("this step")
         ),
     }
 }
 
 /// `ferrobot arm run "…"`.
-pub fn run_command(command: &str, world: Option<&Path>, seed: u64, json: bool) -> anyhow::Result<()> {
+pub fn run_command(
+    command: &str,
+    world: Option<&Path>,
+    seed: u64,
+    read_spines: bool,
+    json: bool,
+) -> anyhow::Result<()> {
     let spec = ferrobot_task::parse_command(command, &ferrobot_task::Context::default())
         .map_err(|c| anyhow::anyhow!("{}", c.error))?;
     let mut world = load(world, seed)?;
+    let (titles, spines) = if read_spines {
+        let (titles, spines) = read_titles(&world, seed)?;
+        (titles, Some(spines))
+    } else {
+        (world.objects().iter().map(|o| o.spec.title.clone()).collect(), None)
+    };
     let mut arm = Arm::new(&mut world);
     let mut steps = Vec::new();
     let mut done = true;
     for step in &spec.steps {
         let name = serde_json::to_value(step)?.get("action").and_then(|a| a.as_str()).unwrap_or("step").to_string();
-        match run_step(&mut arm, step) {
+        match run_step(&mut arm, &titles, step) {
             Ok(detail) => steps.push(StepOutcome { step: name, ok: true, detail, sim_time_s: arm.world.time_s() }),
             Err(e) => {
                 steps.push(StepOutcome {
@@ -198,6 +344,7 @@ pub fn run_command(command: &str, world: Option<&Path>, seed: u64, json: bool) -
             .collect(),
         trajectory_hash: arm.world.trajectory_hash(),
         steps,
+        spines,
     };
     if json {
         emit(true, &out)?;

@@ -45,7 +45,6 @@ pub enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
-    /// Incremental D* Lite against fresh A* while cells on the path close.
     /// The CPU rasterizer on the shelf scene (a table, a 3-shelf bookcase, 40 titled books, an
     /// 8-link arm): ms per RGB-D frame from an overhead and a wrist camera.
     Render {
@@ -56,6 +55,7 @@ pub enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Incremental D* Lite against fresh A* while cells on the path close.
     Replan {
         /// The map (a MovingAI .map file).
         #[arg(long)]
@@ -78,6 +78,28 @@ pub enum BenchCommand {
     },
     /// Our hand-gesture recogniser against the seed's rules on seeded synthetic landmark sequences.
     Gestures(crate::gesture::GesturesArgs),
+    /// Book spines photographed by a wrist camera (rendered, seven typefaces, noise), read by
+    /// Tesseract 5 alone and by ferrobot's reader (the crop made ready, snapped to the catalogue).
+    Spines {
+        /// How many spines (distinct books of the bundled catalogue).
+        #[arg(long, default_value_t = 100)]
+        spines: usize,
+        /// Seed for the books, their looks, the camera's pose and the noise.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// The camera's image size, WIDTHxHEIGHT.
+        #[arg(long, default_value = "640x480")]
+        pixels: String,
+        /// The camera's distance to the spine, metres: one value or NEAR-FAR.
+        #[arg(long, default_value = "0.25-0.40")]
+        distance: String,
+        /// Sensor noise, grey levels (standard deviation).
+        #[arg(long, default_value_t = 2.0)]
+        noise: f64,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 /// Runs a benchmark, or lists them.
@@ -90,6 +112,9 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
             bench_replan(map, seed, pairs, replans, rounds, json)
         }
         BenchCommand::Gestures(args) => crate::gesture::run(args),
+        BenchCommand::Spines { spines, seed, pixels, distance, noise, json } => {
+            crate::books::spines_bench(spines, seed, &pixels, &distance, noise, json)
+        }
     }
 }
 
@@ -107,7 +132,7 @@ pub struct Benchmark {
 
 /// Every benchmark of the CLI. `ferrobot bench <name> …` for one with an area runs
 /// `ferrobot <area> bench …` with the same flags.
-pub const BENCHMARKS: [Benchmark; 18] = [
+pub const BENCHMARKS: [Benchmark; 19] = [
     Benchmark {
         name: "grid",
         area: None,
@@ -197,6 +222,11 @@ pub const BENCHMARKS: [Benchmark; 18] = [
         name: "book-search",
         area: Some("books"),
         description: "the catalogue searched by meaning: recall@1/@5 of embedding (all-MiniLM-L6-v2 in Rust), BM25 and hybrid on a labelled query set",
+    },
+    Benchmark {
+        name: "spines",
+        area: None,
+        description: "book spines seen by a wrist camera, read by Tesseract 5 alone and by ferrobot's reader (made ready, snapped to the catalogue): titles named right, character accuracy",
     },
 ];
 

@@ -76,7 +76,9 @@ pub enum BooksCommand {
 /// Runs a `books` command.
 pub fn run(command: BooksCommand) -> anyhow::Result<()> {
     match command {
-        BooksCommand::Search { query, mode, hits, catalogue, json } => search(&query, &mode, hits, catalogue.as_deref(), json),
+        BooksCommand::Search { query, mode, hits, catalogue, json } => {
+            search(&query, &mode, hits, catalogue.as_deref(), json)
+        }
         BooksCommand::Export { catalogue, format } => export(catalogue.as_deref(), &format),
         BooksCommand::Embed { catalogue, out, json } => embed(catalogue.as_deref(), &out, json),
         BooksCommand::Bench { split, queries, catalogue, json } => {
@@ -97,7 +99,8 @@ struct EmbedReport {
 fn embed(catalogue: Option<&Path>, out: &Path, json: bool) -> anyhow::Result<()> {
     let (text, catalogue) = match catalogue {
         Some(path) => {
-            let text = std::fs::read_to_string(path).with_context(|| format!("--catalogue: cannot read {}", path.display()))?;
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("--catalogue: cannot read {}", path.display()))?;
             let catalogue = Catalogue::from_csv(&text, path)?;
             (text, catalogue)
         }
@@ -110,7 +113,13 @@ fn embed(catalogue: Option<&Path>, out: &Path, json: bool) -> anyhow::Result<()>
     let seconds = started.elapsed().as_secs_f64();
     let bytes = ferrobot_books::embeddings_file(&text, &embeddings);
     std::fs::write(out, &bytes).with_context(|| format!("--out: cannot write {}", out.display()))?;
-    let report = EmbedReport { books: catalogue.len(), out: out.display().to_string(), bytes: bytes.len(), seconds, machine: MachineInfo::read() };
+    let report = EmbedReport {
+        books: catalogue.len(),
+        out: out.display().to_string(),
+        bytes: bytes.len(),
+        seconds,
+        machine: MachineInfo::read(),
+    };
     emit(json, &report)
 }
 
@@ -191,7 +200,10 @@ fn bench(split: &str, queries: Option<&Path>, catalogue_path: Option<&Path>, jso
     let split = Split::parse(split).context("--split")?;
     let catalogue = load_catalogue(catalogue_path)?;
     let (text, path) = match queries {
-        Some(path) => (std::fs::read_to_string(path).with_context(|| format!("--queries: cannot read {}", path.display()))?, path.to_path_buf()),
+        Some(path) => (
+            std::fs::read_to_string(path).with_context(|| format!("--queries: cannot read {}", path.display()))?,
+            path.to_path_buf(),
+        ),
         None => (eval::QUERIES_CSV.to_string(), PathBuf::from("crates/books/data/queries.csv")),
     };
     let queries = eval::load_queries(&text, &path, &catalogue)?;
@@ -225,4 +237,41 @@ fn bench(split: &str, queries: Option<&Path>, catalogue_path: Option<&Path>, jso
         );
     }
     Ok(())
+}
+
+#[derive(Serialize)]
+struct SpinesOutput {
+    benchmark: &'static str,
+    machine: MachineInfo,
+    #[serde(flatten)]
+    report: ferrobot_books::ReadingReport,
+}
+
+/// `ferrobot bench spines`: book spines photographed by the wrist camera, read by Tesseract
+/// alone and by ferrobot's reader.
+pub fn spines_bench(
+    spines: usize,
+    seed: u64,
+    pixels: &str,
+    distance: &str,
+    noise: f64,
+    json: bool,
+) -> anyhow::Result<()> {
+    let (width, height) = pixels
+        .split_once('x')
+        .and_then(|(w, h)| Some((w.trim().parse::<u32>().ok()?, h.trim().parse::<u32>().ok()?)))
+        .with_context(|| format!("--pixels: expected WIDTHxHEIGHT such as 640x480, got `{pixels}`"))?;
+    let distance_m = distance
+        .split_once('-')
+        .and_then(|(a, b)| Some((a.trim().parse::<f64>().ok()?, b.trim().parse::<f64>().ok()?)))
+        .or_else(|| distance.trim().parse::<f64>().ok().map(|d| (d, d)))
+        .with_context(|| format!("--distance: expected metres or NEAR-FAR such as 0.25-0.40, got `{distance}`"))?;
+    let camera = ferrobot_books::WristCamera { width, height, distance_m, noise, ..Default::default() };
+    let config = ferrobot_books::ReadingConfig { spines, seed, camera };
+    let tesseract = ferrobot_books::ocr::Tesseract::locate()?;
+    let catalogue = Catalogue::bundled()?;
+    let dir = std::env::temp_dir().join(format!("ferrobot-spines-{}", std::process::id()));
+    let report = ferrobot_books::run_reading_bench(&catalogue, &config, &tesseract, &dir);
+    let _ = std::fs::remove_dir_all(&dir);
+    emit(json, &SpinesOutput { benchmark: "spines", machine: MachineInfo::read(), report: report? })
 }

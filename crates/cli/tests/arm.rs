@@ -82,3 +82,55 @@ fn serve_refuses_the_bookshelf_for_another_robot() {
         "{stderr}"
     );
 }
+
+/// Issue 23's request on the arm: the library's search picks the book whose title answers
+/// "about swarms", the arm puts it on the top shelf; a subject no book here has is refused
+/// with the titles that are here and the catalogue's own answer.
+#[test]
+fn arm_run_finds_the_book_about_swarms_and_shelves_it() {
+    let out = ferrobot(&["arm", "run", "find the book about swarms and put it on the top shelf", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let run = json(&out);
+    assert_eq!(run["done"], true, "{run}");
+    assert_eq!(run["safety_violations"], 0);
+    let steps = run["steps"].as_array().unwrap();
+    assert!(steps[0]["detail"].as_str().unwrap().contains("'Swarm Intelligence'"), "{run}");
+    assert!(steps[1]["detail"].as_str().unwrap().ends_with("on the top shelf at x = 0.07 m"), "{run}");
+    let out = ferrobot(&["arm", "run", "find the book about cooking", "--json"]);
+    assert!(!out.status.success());
+    let run: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let detail = run["steps"][0]["detail"].as_str().unwrap();
+    assert!(
+        detail.starts_with("I can't see a book about cooking: the books here are 'Swarm Intelligence'"),
+        "{detail}"
+    );
+}
+
+/// `--read-spines`: the titles come from the wrist camera's pictures read by Tesseract and
+/// snapped to the catalogue, not from the world's labels; the same request still finds the book.
+#[test]
+fn arm_run_reads_the_titles_off_the_spines() {
+    if std::env::var("FERROBOT_REQUIRE_TESSERACT").as_deref() != Ok("1")
+        && std::process::Command::new("tesseract").arg("--version").output().is_err()
+    {
+        eprintln!("skipped: no tesseract");
+        return;
+    }
+    let out =
+        ferrobot(&["arm", "run", "find the book about swarms and put it on the top shelf", "--read-spines", "--json"]);
+    let run = json(&out);
+    assert_eq!(run["done"], true, "{run}");
+    let spines = run["spines"].as_array().unwrap();
+    assert_eq!(spines.len(), 8, "{run}");
+    let mut read = 0;
+    for s in spines {
+        let label = s["label"].as_str().unwrap();
+        if let Some(title) = s["title"].as_str() {
+            // Never another book's title: the catalogue's title is the label, or the label and a subtitle.
+            assert!(title.starts_with(label), "{s}");
+            read += 1;
+        }
+    }
+    assert!(read >= 6, "{read} of 8 spines read: {run}");
+    assert_eq!(spines[0]["title"], "Swarm Intelligence", "{run}");
+}

@@ -44,6 +44,7 @@ const MEANINGS: &[(&str, &str)] = &[
     ("model", "model name"),
     ("node-models", "`<TreeNodesModel>` files"),
     ("nodes", "roadmap nodes"),
+    ("noise", "noise"),
     ("obstacles", "JSON file"),
     ("ompl-log", "OMPL's benchmark log format"),
     ("out", "Output"),

@@ -164,6 +164,7 @@ fn bench_lists_every_benchmark_and_each_name_runs() {
         "speech",
         "gestures",
         "book-search",
+        "spines",
     ];
     let listing = json(&ferrobot(&["bench", "list", "--json"]));
     let listed: Vec<&str> =

@@ -171,7 +171,11 @@ async fn add(State(shared): State<AppState>, JsonBody(body): JsonBody<AddBody>) 
     (StatusCode::OK, axum::Json(json!({"added": added, "replaced": replaced}))).into_response()
 }
 
-async fn replace(State(shared): State<AppState>, UrlPath(id): UrlPath<String>, JsonBody(book): JsonBody<Book>) -> Response {
+async fn replace(
+    State(shared): State<AppState>,
+    UrlPath(id): UrlPath<String>,
+    JsonBody(book): JsonBody<Book>,
+) -> Response {
     if book.id != id {
         return unprocessable(format!("the body's `id` `{}` is not the path's `{id}`", book.id));
     }

@@ -11,8 +11,8 @@ use std::path::{Path, PathBuf};
 use std::str::FromStr;
 use std::time::Duration;
 
-use serde::{Deserialize, Serialize};
 use ferrobot_books::Book;
+use serde::{Deserialize, Serialize};
 use sqlx::any::{AnyPoolOptions, AnyRow};
 use sqlx::sqlite::SqliteConnectOptions;
 use sqlx::{AnyConnection, AnyPool, Connection as _, Executor as _, Row};
@@ -181,9 +181,10 @@ pub struct FinishedTask {
 }
 
 /// Migrations: (version, SQLite DDL, PostgreSQL DDL). Append only; never edit a shipped one.
-const MIGRATIONS: &[(i64, &str, &str)] = &[(
-    1,
-    "CREATE TABLE tasks (
+const MIGRATIONS: &[(i64, &str, &str)] = &[
+    (
+        1,
+        "CREATE TABLE tasks (
         id INTEGER PRIMARY KEY AUTOINCREMENT,
         command TEXT NOT NULL,
         spec TEXT,
@@ -199,7 +200,7 @@ const MIGRATIONS: &[(i64, &str, &str)] = &[(
     );
     CREATE INDEX tasks_status_id ON tasks (status, id);
     CREATE TABLE settings (key TEXT PRIMARY KEY, value TEXT NOT NULL);",
-    "CREATE TABLE tasks (
+        "CREATE TABLE tasks (
         id BIGSERIAL PRIMARY KEY,
         command TEXT NOT NULL,
         spec TEXT,
@@ -215,11 +216,12 @@ const MIGRATIONS: &[(i64, &str, &str)] = &[(
     );
     CREATE INDEX tasks_status_id ON tasks (status, id);
     CREATE TABLE settings (key TEXT PRIMARY KEY, value TEXT NOT NULL);",
-), (
-    2,
-    // The library's catalogue; `embedding` is the book's sentence embedding (384 little-endian
-    // f32), NULL until the model has embedded it or after the book was edited.
-    "CREATE TABLE books (
+    ),
+    (
+        2,
+        // The library's catalogue; `embedding` is the book's sentence embedding (384 little-endian
+        // f32), NULL until the model has embedded it or after the book was edited.
+        "CREATE TABLE books (
         id TEXT PRIMARY KEY,
         title TEXT NOT NULL,
         author TEXT NOT NULL,
@@ -229,7 +231,7 @@ const MIGRATIONS: &[(i64, &str, &str)] = &[(
         embedding BLOB,
         updated_at TEXT NOT NULL
     )",
-    "CREATE TABLE books (
+        "CREATE TABLE books (
         id TEXT PRIMARY KEY,
         title TEXT NOT NULL,
         author TEXT NOT NULL,
@@ -239,7 +241,8 @@ const MIGRATIONS: &[(i64, &str, &str)] = &[(
         embedding BYTEA,
         updated_at TEXT NOT NULL
     )",
-)];
+    ),
+];
 
 const TASK_COLUMNS: &str =
     "id, command, spec, status, failure_reason, created_at, started_at, finished_at, sim_time_s, retries, rerun_of";
@@ -508,10 +511,11 @@ impl Db {
 
     /// Every book, in id order, with its stored embedding.
     pub async fn books(&self) -> Result<Vec<(Book, Option<Vec<f32>>)>, ServerError> {
-        let rows = sqlx::query("SELECT id, title, author, year, subject, description, embedding FROM books ORDER BY id")
-            .fetch_all(&self.pool)
-            .await
-            .map_err(db_error("reading books"))?;
+        let rows =
+            sqlx::query("SELECT id, title, author, year, subject, description, embedding FROM books ORDER BY id")
+                .fetch_all(&self.pool)
+                .await
+                .map_err(db_error("reading books"))?;
         rows.iter()
             .map(|row| {
                 let book = Book {
@@ -523,9 +527,9 @@ impl Db {
                     description: row.try_get(5)?,
                 };
                 let blob: Option<Vec<u8>> = row.try_get(6)?;
-                let embedding = blob.filter(|b| b.len() == 4 * ferrobot_books::DIM).map(|b| {
-                    b.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect()
-                });
+                let embedding = blob
+                    .filter(|b| b.len() == 4 * ferrobot_books::DIM)
+                    .map(|b| b.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect());
                 Ok((book, embedding))
             })
             .collect::<Result<_, sqlx::Error>>()

@@ -50,9 +50,10 @@ impl Library {
             if db.books().await?.is_empty() {
                 db.put_books(bundled.books(), false).await?;
                 // The shipped embeddings of the bundled books, so nothing waits for the model.
-                if let Some(embeddings) =
-                    ferrobot_books::read_embeddings_file(ferrobot_books::CATALOGUE_EMBEDDINGS, ferrobot_books::CATALOGUE_CSV)
-                {
+                if let Some(embeddings) = ferrobot_books::read_embeddings_file(
+                    ferrobot_books::CATALOGUE_EMBEDDINGS,
+                    ferrobot_books::CATALOGUE_CSV,
+                ) {
                     let ids = bundled.books().iter().map(|b| b.id.clone());
                     db.store_embeddings(&ids.zip(embeddings).collect::<Vec<_>>()).await?;
                 }
@@ -77,8 +78,12 @@ impl Library {
     pub(crate) async fn reload(&self, db: &Db) -> Result<(), ServerError> {
         let mut rows = db.books().await?;
         if let Some(model) = self.model.get().cloned() {
-            let missing: Vec<(usize, String)> =
-                rows.iter().enumerate().filter(|(_, (_, e))| e.is_none()).map(|(i, (b, _))| (i, b.embedding_text())).collect();
+            let missing: Vec<(usize, String)> = rows
+                .iter()
+                .enumerate()
+                .filter(|(_, (_, e))| e.is_none())
+                .map(|(i, (b, _))| (i, b.embedding_text()))
+                .collect();
             if !missing.is_empty() {
                 let texts: Vec<String> = missing.iter().map(|(_, t)| t.clone()).collect();
                 let embedded = tokio::task::spawn_blocking(move || model.embed_all(&texts))

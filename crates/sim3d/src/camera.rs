@@ -23,6 +23,10 @@ pub const FIXTURE_ID: u32 = 1000;
 /// Object ids of the arm's links, palm and pads start here.
 pub const ARM_ID: u32 = 2000;
 
+/// Texels of a spine's title per metre: fine enough that a camera held 25–40 cm from the spine
+/// can read it (a 2 cm spine carries 40 texels across).
+pub const SPINE_TEXELS_PER_M: f64 = 2000.0;
+
 /// Which camera.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -88,13 +92,20 @@ fn material_for(part: &Part, world: &ArmWorld, scene: &mut Scene) -> Result<(Mat
             };
             let spine = match &o.spec.title {
                 Some(title) => {
-                    let thickness = o.spec.size_m[0];
-                    let height = o.spec.size_m[2];
-                    let (tw, th) = (((thickness * 600.0) as u32).max(8), ((height * 600.0) as u32).max(8));
+                    // Texels along the spine and across it. Standing, the title runs down the
+                    // −y face (letters' tops towards +x); lying, along the −x face, whose
+                    // texture runs along −y with +z up.
+                    let along = ((o.spec.size_m[2] * SPINE_TEXELS_PER_M) as u32).max(8);
+                    let across = ((o.spec.size_m[0] * SPINE_TEXELS_PER_M) as u32).max(8);
                     let light = u32::from(cover[0]) * 3 + u32::from(cover[1]) * 6 + u32::from(cover[2]) > 1280;
                     let ink = if light { [25, 25, 30] } else { [240, 232, 200] };
-                    let style = TextStyle::new(tw as f32 * 0.8, ink, cover).with_direction(TextDirection::TopToBottom);
-                    Surface::Texture(scene.add_texture(Texture::text(title, &style, tw, th).map_err(render_err)?))
+                    let style = TextStyle::new(across as f32 * 0.8, ink, cover);
+                    let texture = if spine_face == CuboidFace::NegY {
+                        Texture::text(title, &style.with_direction(TextDirection::TopToBottom), across, along)
+                    } else {
+                        Texture::text(title, &style, along, across)
+                    };
+                    Surface::Texture(scene.add_texture(texture.map_err(render_err)?))
                 }
                 None => Surface::Colour(cover),
             };
@@ -168,12 +179,18 @@ impl Cameras {
 
     /// Renders camera `name` of `world` now.
     pub fn render(&mut self, world: &ArmWorld, name: CameraName) -> Result<RgbdImage> {
+        let camera = self.camera(world, name)?;
+        self.render_from(world, &camera)
+    }
+
+    /// Renders `world` now as `camera` sees it (a camera held anywhere: the wrist camera brought
+    /// to a spine, say).
+    pub fn render_from(&mut self, world: &ArmWorld, camera: &Camera) -> Result<RgbdImage> {
         for (h, item, local) in &self.items {
             if let Some(c) = world.phys.colliders.get(*h) {
                 self.scene.set_pose(*item, from_pose(c.position()) * local).map_err(render_err)?;
             }
         }
-        let camera = self.camera(world, name)?;
-        self.renderer.render(&self.scene, &camera).map_err(render_err)
+        self.renderer.render(&self.scene, camera).map_err(render_err)
     }
 }

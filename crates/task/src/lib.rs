@@ -82,6 +82,7 @@ pub use goal::{
 pub use grounded_plan::{Action, Delivery, Destination, Plan};
 pub use guarded::{GuardedRobot, SendOutcome};
 pub use lang::{Context, known_words, parse_command, vocabulary};
+pub use library::{TitlesAbout, titles_about};
 pub use llm::LlmPlanner;
 pub use metrics::{Aggregate, TaskMetrics, aggregate, percentile};
 pub use order::{DISCOUNT, EXACT_MAX, OrderProblem, object_value};

@@ -28,8 +28,8 @@ static LIBRARY: OnceLock<Library> = OnceLock::new();
 pub(crate) fn shared() -> &'static Library {
     LIBRARY.get_or_init(|| {
         let model = SentenceModel::shared().ok();
-        let index = BookIndex::bundled(model.as_deref())
-            .unwrap_or_else(|_| BookIndex::keyword_only(Catalogue::default()));
+        let index =
+            BookIndex::bundled(model.as_deref()).unwrap_or_else(|_| BookIndex::keyword_only(Catalogue::default()));
         // Without the books' embeddings the query's is of no use.
         let model = model.filter(|_| index.has_embeddings());
         Library { index, model }
@@ -71,7 +71,8 @@ impl Library {
     pub(crate) fn rank(&self, about: &str, titles: &[&str]) -> Vec<Ranked> {
         let embedding = self.model.as_ref().map(|m| m.embed(about));
         let mode = if embedding.is_some() { Mode::Hybrid } else { Mode::Keyword };
-        let hits = self.index.search(about, embedding.as_deref(), mode, self.index.catalogue().len()).unwrap_or_default();
+        let hits =
+            self.index.search(about, embedding.as_deref(), mode, self.index.catalogue().len()).unwrap_or_default();
         let wanted: Vec<String> = terms(about);
         let mut out: Vec<Ranked> = Vec::new();
         for (index, title) in titles.iter().enumerate() {
@@ -103,4 +104,28 @@ impl Library {
         let hits = self.index.search(about, embedding.as_deref(), mode, 1).ok()?;
         hits.first().map(|h| format!("{} by {}", h.book.title, h.book.author))
     }
+}
+
+/// Which of `titles` (the titles of books in a world) answer "the book about `about`", by the
+/// same rule the resolver uses: indices best first, and how many of them tie for first (their
+/// scores within 5 % of the best: the robot should ask which).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TitlesAbout {
+    /// Indices into the titles given, best first.
+    pub ranked: Vec<usize>,
+    /// How many of the first entries answer equally well (1 when one is best, 0 when none answers).
+    pub tied: usize,
+    /// The catalogue's own best answer ("Swarm Intelligence by …"), for saying what is not here.
+    pub catalogue_best: Option<String>,
+}
+
+/// Ranks `titles` for "the book about `about`" with the bundled catalogue (see [`TitlesAbout`]).
+pub fn titles_about(about: &str, titles: &[&str]) -> TitlesAbout {
+    let library = shared();
+    let ranked = library.rank(about, titles);
+    let tied = ranked
+        .first()
+        .map_or(0, |first| ranked.iter().take_while(|r| r.score >= first.score * (1.0 - TIE_SHARE)).count());
+    let catalogue_best = if ranked.is_empty() { library.best(about) } else { None };
+    TitlesAbout { ranked: ranked.iter().map(|r| r.index).collect(), tied, catalogue_best }
 }

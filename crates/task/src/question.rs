@@ -79,7 +79,9 @@ pub fn answer_question(text: &str, model: &WorldModel) -> Option<String> {
         return Some(match found.as_slice() {
             [] => no_book(model, &about),
             [one] => format!("{} is about {about}.", book_label(one)),
-            many => format!("These books are about {about}: {}.", and_list(many.iter().map(|o| book_label(o)).collect())),
+            many => {
+                format!("These books are about {about}: {}.", and_list(many.iter().map(|o| book_label(o)).collect()))
+            }
         });
     }
     // how many X (are there | do you see | …)

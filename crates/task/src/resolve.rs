@@ -657,15 +657,22 @@ impl<'a> Resolver<'a> {
     fn as_book(&self, q: &ObjectQuery, matched: &[&ObjectInfo]) -> Option<ObjectQuery> {
         let word = q.kind.as_deref()?;
         let titled = self.model.objects.iter().any(|o| o.title.is_some());
-        (matched.is_empty() && q.about.is_none() && titled && !crate::lang::is_kind_word(word))
-            .then(|| ObjectQuery { kind: Some("book".into()), about: Some(word.to_string()), ..q.clone() })
+        (matched.is_empty() && q.about.is_none() && titled && !crate::lang::is_kind_word(word)).then(|| ObjectQuery {
+            kind: Some("book".into()),
+            about: Some(word.to_string()),
+            ..q.clone()
+        })
     }
 
     /// "the book about swarms", "the Asimov": the books among `cands` whose title answers
     /// `q.about` through the library's search, best first — all that answer for "all", else the
     /// best one. Two that answer equally well get a question naming both titles; none gets "I
     /// can't see a book about …" with the titles that are here and the catalogue's own answer.
-    fn about_filter<'o>(&self, q: &ObjectQuery, cands: Vec<&'o ObjectInfo>) -> Result<Vec<&'o ObjectInfo>, Clarification> {
+    fn about_filter<'o>(
+        &self,
+        q: &ObjectQuery,
+        cands: Vec<&'o ObjectInfo>,
+    ) -> Result<Vec<&'o ObjectInfo>, Clarification> {
         let Some(about) = q.about.as_deref() else { return Ok(cands) };
         let titled: Vec<&'o ObjectInfo> = cands.iter().copied().filter(|o| o.title.is_some()).collect();
         let titles: Vec<&str> = titled.iter().filter_map(|o| o.title.as_deref()).collect();
@@ -677,7 +684,10 @@ impl<'a> Resolver<'a> {
             } else {
                 format!("the books here are {}", titles.iter().map(|t| format!("'{t}'")).collect::<Vec<_>>().join(", "))
             };
-            let catalogue = library.best(about).map(|b| format!(" (the catalogue's best match is '{b}', which is not here)")).unwrap_or_default();
+            let catalogue = library
+                .best(about)
+                .map(|b| format!(" (the catalogue's best match is '{b}', which is not here)"))
+                .unwrap_or_default();
             return Err(clarify(
                 ClarificationKind::NotFound,
                 format!("I can't see a book about {about}: {here}{catalogue}."),

@@ -32,7 +32,10 @@ fn the_parser_reads_what_a_book_is_about_by_and_called_and_leaves_places_alone()
     assert_eq!(spec.steps[0], Step::Find { object: book("swarms") });
     assert!(matches!(&spec.steps[1], Step::Place { .. }), "{spec:?}");
     let spec = parse_command("put the book about planning on the top shelf", &Context::default()).unwrap();
-    assert!(matches!(&spec.steps[0], Step::Place { object: Some(q), .. } if q.about.as_deref() == Some("planning")), "{spec:?}");
+    assert!(
+        matches!(&spec.steps[0], Step::Place { object: Some(q), .. } if q.about.as_deref() == Some("planning")),
+        "{spec:?}"
+    );
 }
 
 /// Needs the sentence model (CI installs it; elsewhere the test says why it skips): the
@@ -73,7 +76,11 @@ fn find_the_book_about_swarms_and_put_it_on_the_top_shelf() {
     assert_eq!(report.safety_violations, 0);
     let scene = session.robot().scene();
     let red = scene.objects().iter().position(|o| o.colour_name.as_deref() == Some("red")).expect("the red book");
-    assert_eq!(scene.bin_of(red).map(|b| scene.bins()[b].name.as_str()), Some("top shelf"), "Swarm Intelligence is shelved");
+    assert_eq!(
+        scene.bin_of(red).map(|b| scene.bins()[b].name.as_str()),
+        Some("top shelf"),
+        "Swarm Intelligence is shelved"
+    );
 }
 
 #[test]
@@ -89,7 +96,11 @@ fn a_book_that_is_not_here_gets_the_titles_that_are_and_the_catalogues_answer() 
     };
     let plan = plan("pick up the book about cooking").expect_err("no cookbook on these shelves");
     assert_eq!(plan.kind, ClarificationKind::NotFound);
-    assert!(plan.error.starts_with("I can't see a book about cooking: the books here are 'Swarm Intelligence'"), "{}", plan.error);
+    assert!(
+        plan.error.starts_with("I can't see a book about cooking: the books here are 'Swarm Intelligence'"),
+        "{}",
+        plan.error
+    );
     assert!(plan.error.contains("the catalogue's best match is"), "{}", plan.error);
     // A type word no object has, in a world of titled books, is what the book is about.
     let spec = parse_command("pick up the Asimov", &Context::default()).expect("parses");

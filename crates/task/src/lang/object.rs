@@ -167,8 +167,23 @@ impl Parser {
         let m = self.mark();
         let _ = self.eat_seq(&["that", "is"]) || self.eat_seq(&["which", "is"]) || self.eat_seq(&["that's"]);
         let ordering = |w: &str| {
-            matches!(w, "colour" | "color" | "colours" | "colors" | "size" | "height" | "weight" | "title" | "author"
-                | "name" | "type" | "kind" | "shape" | "year")
+            matches!(
+                w,
+                "colour"
+                    | "color"
+                    | "colours"
+                    | "colors"
+                    | "size"
+                    | "height"
+                    | "weight"
+                    | "title"
+                    | "author"
+                    | "name"
+                    | "type"
+                    | "kind"
+                    | "shape"
+                    | "year"
+            )
         };
         let lead = self.eat_seq(&["written", "by"])
             || self.eat_any(&["about", "called", "titled", "named", "entitled", "concerning"])
@@ -193,10 +208,12 @@ impl Parser {
                 || (matches!(
                     w.as_str(),
                     "to" | "onto" | "into" | "in" | "on" | "at" | "from" | "off" | "next" | "near" | "beside" | "back"
-                ) && (next_is_determiner || matches!(self.word_at(1), Some("to" | "top" | "here" | "there" | "me"))))
-                || (w == "and" && next_is_determiner && !words.is_empty() && self.word_at(2).is_some_and(|x| {
-                    lexicon::kind(x).is_some() || lexicon::colour(x).is_some()
-                }));
+                ) && (next_is_determiner
+                    || matches!(self.word_at(1), Some("to" | "top" | "here" | "there" | "me"))))
+                || (w == "and"
+                    && next_is_determiner
+                    && !words.is_empty()
+                    && self.word_at(2).is_some_and(|x| lexicon::kind(x).is_some() || lexicon::colour(x).is_some()));
             if ends {
                 break;
             }
