@@ -156,7 +156,7 @@ impl Bm25 {
     }
 
     /// Every book's score for the query, in catalogue order (0 where no term matches). A query
-    /// word no book has is read as its nearest catalogue word ([`Bm25::nearest_term`]).
+    /// word no book has is read as its nearest catalogue word.
     pub fn scores(&self, query: &str) -> Vec<f64> {
         let n = self.counts.len() as f64;
         let mut query_terms: Vec<String> = terms(query)

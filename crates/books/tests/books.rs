@@ -279,8 +279,8 @@ fn the_wrist_camera_sees_the_spine_upright_and_the_same_seed_gives_the_same_byte
     let (first, last) = (inked.iter().position(|&i| i).unwrap(), inked.iter().rposition(|&i| i).unwrap());
     assert!(first > 4 && last < crop.width as usize - 2, "the print keeps off the ends: {first}..{last}");
     let (mut widest, mut at, mut run) = (0, 0, 0);
-    for x in first..=last {
-        run = if inked[x] { 0 } else { run + 1 };
+    for (x, &ink) in inked.iter().enumerate().take(last + 1).skip(first) {
+        run = if ink { 0 } else { run + 1 };
         if run > widest {
             (widest, at) = (run, x + 1 - run / 2);
         }

@@ -284,7 +284,12 @@ fn run_step(arm: &mut Arm, titles: &[Option<String>], step: &Step) -> anyhow::Re
             let i = resolve(arm.world, titles, object)?;
             let o = &arm.world.objects()[i].spec;
             let p = arm.world.object_pose(i).translation.vector;
-            let title = titles[i].as_ref().map(|t| format!(" ('{t}')")).unwrap_or_default();
+            let title = match (&titles[i], &o.title) {
+                (Some(t), _) => format!(" ('{t}')"),
+                // A printed spine the camera could not read: found by what else was asked.
+                (None, Some(_)) => " (its spine could not be read: found by its colour and kind)".to_string(),
+                (None, None) => String::new(),
+            };
             Ok(format!("found the {}{title} at ({:.2}, {:.2}, {:.2}) m", o.name, p.x, p.y, p.z))
         }
         other => bail!(

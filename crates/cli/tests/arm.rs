@@ -133,4 +133,10 @@ fn arm_run_reads_the_titles_off_the_spines() {
     }
     assert!(read >= 6, "{read} of 8 spines read: {run}");
     assert_eq!(spines[0]["title"], "Swarm Intelligence", "{run}");
+    // A book whose spine did not read is still found by colour, and the answer says so.
+    let unread = spines.iter().find(|s| s["title"].is_null()).expect("the blue book is hidden from the camera");
+    let colour = unread["object"].as_str().unwrap();
+    let run = json(&ferrobot(&["arm", "run", &format!("find the {colour}"), "--read-spines", "--json"]));
+    let detail = run["steps"][0]["detail"].as_str().unwrap();
+    assert!(detail.starts_with(&format!("found the {colour} (its spine could not be read")), "{detail}");
 }

@@ -21,7 +21,7 @@ async fn hybrid_search(app: &axum::Router, q: &str) -> Option<Value> {
         }
         let note = body["note"].as_str().unwrap_or_default().to_owned();
         if note.contains("not installed") {
-            assert!(!ferrobot_books::model_or_skip().unwrap().is_some(), "the model is installed, yet: {note}");
+            assert!(ferrobot_books::model_or_skip().unwrap().is_none(), "the model is installed, yet: {note}");
             return None;
         }
         assert!(start.elapsed() < Duration::from_secs(60), "the model never served: {note}");
