@@ -93,6 +93,19 @@ pub enum ArmCommand {
         #[arg(long)]
         json: bool,
     },
+    /// The bookshelf's spines read by the wrist camera (Tesseract 5, snapped to the catalogue) in
+    /// worlds whose books carry random catalogue titles: right, wrong and unread.
+    Spines {
+        /// How many libraries (worlds with differently titled books).
+        #[arg(long, default_value_t = 5)]
+        libraries: usize,
+        /// Seed of the first library; the rest count up from it.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
     /// Step an arm world with the arm holding still and print its trajectory hash (the same
     /// seed gives the same hash), bodies and speed; optionally its cameras' images.
     World {
@@ -126,6 +139,7 @@ pub fn run(command: ArmCommand) -> anyhow::Result<()> {
         }
         ArmCommand::Bench { quick, seed, json } => crate::arm_world::bench(quick, seed, json),
         ArmCommand::Check { seed, json } => crate::arm_world::check(seed, json),
+        ArmCommand::Spines { libraries, seed, json } => crate::arm_world::spines(libraries, seed, json),
         ArmCommand::World { world, seed, seconds, png, json } => {
             crate::arm_world::world(world.as_deref(), seed, seconds, png.as_deref(), json)
         }

@@ -539,3 +539,95 @@ pub fn world(path: Option<&Path>, seed: u64, seconds: f64, png: Option<&Path>, j
         },
     )
 }
+
+#[derive(Serialize)]
+struct LibraryReading {
+    library: u64,
+    spines: Vec<SpineReading>,
+}
+
+#[derive(Serialize)]
+struct SpinesOutput {
+    benchmark: &'static str,
+    machine: MachineInfo,
+    libraries: usize,
+    seed: u64,
+    books: usize,
+    /// Spines whose title snapped to the catalogue title the book carries.
+    right: usize,
+    /// Spines read as another title.
+    wrong: usize,
+    /// Spines that did not read (hidden, too small, or too far from every title).
+    unread: usize,
+    wall_s: f64,
+    worlds: Vec<LibraryReading>,
+}
+
+/// The bookshelf with its books' titles drawn from the catalogue: `library` seeds which
+/// distinct catalogue books (their main titles) the world's books carry.
+pub(crate) fn library_world(library: u64, seed: u64) -> anyhow::Result<ArmWorld> {
+    use rand::Rng as _;
+    let mut spec = ferrobot_sim3d::spec::bookshelf();
+    let catalogue = ferrobot_books::Catalogue::bundled()?;
+    let mut rng = ferrobot_core::seeded_rng(library);
+    let mut order: Vec<usize> = (0..catalogue.len()).collect();
+    let mut k = 0;
+    for object in spec.objects.iter_mut().filter(|o| o.kind == ferrobot_sim3d::spec::ObjectKind::Book) {
+        let j = rng.random_range(k..order.len());
+        order.swap(k, j);
+        object.title = Some(catalogue.books()[order[k]].main_title().to_string());
+        k += 1;
+    }
+    Ok(ArmWorld::new(spec, seed, None)?)
+}
+
+/// `ferrobot arm spines`: the bookshelf's spines read by the wrist camera in `libraries` worlds
+/// whose books carry random catalogue titles.
+pub fn spines(libraries: usize, seed: u64, json: bool) -> anyhow::Result<()> {
+    anyhow::ensure!((1..=100).contains(&libraries), "--libraries: must be 1–100, got {libraries}");
+    let start = Instant::now();
+    let (mut right, mut wrong, mut unread, mut books) = (0, 0, 0, 0);
+    let mut worlds = Vec::new();
+    for library in seed..seed + libraries as u64 {
+        let world = library_world(library, 7)?;
+        let (_, spines) = read_titles(&world, library)?;
+        for s in &spines {
+            books += 1;
+            match (&s.title, &s.label) {
+                (None, _) => unread += 1,
+                (Some(t), Some(l)) if t == l => right += 1,
+                _ => wrong += 1,
+            }
+        }
+        worlds.push(LibraryReading { library, spines });
+    }
+    let out = SpinesOutput {
+        benchmark: "arm-spines",
+        machine: MachineInfo::read(),
+        libraries,
+        seed,
+        books,
+        right,
+        wrong,
+        unread,
+        wall_s: start.elapsed().as_secs_f64(),
+        worlds,
+    };
+    if json {
+        return emit(true, &out);
+    }
+    for w in &out.worlds {
+        for s in &w.spines {
+            outln!(
+                "library {}  {:14} {:50} read {:?} -> {:?}",
+                w.library,
+                s.object,
+                s.label.as_deref().unwrap_or("-"),
+                s.read.as_deref().unwrap_or("-"),
+                s.title.as_deref().unwrap_or("-")
+            );
+        }
+    }
+    outln!("{} of {} spines read right, {} wrong, {} unread", out.right, out.books, out.wrong, out.unread);
+    Ok(())
+}

@@ -140,3 +140,27 @@ fn arm_run_reads_the_titles_off_the_spines() {
     let detail = run["steps"][0]["detail"].as_str().unwrap();
     assert!(detail.starts_with(&format!("found the {colour} (its spine could not be read")), "{detail}");
 }
+
+/// `arm spines`: a library of random catalogue titles on the bookshelf's books, read back by the
+/// wrist camera; the counts add up and most spines read as the title they carry.
+#[test]
+fn arm_spines_reads_a_random_library() {
+    if std::env::var("FERROBOT_REQUIRE_TESSERACT").as_deref() != Ok("1")
+        && std::process::Command::new("tesseract").arg("--version").output().is_err()
+    {
+        eprintln!("skipped: no tesseract");
+        return;
+    }
+    let report = json(&ferrobot(&["arm", "spines", "--libraries", "1", "--seed", "3", "--json"]));
+    assert_eq!(report["books"], 8, "{report}");
+    let count = |k: &str| report[k].as_u64().unwrap();
+    assert_eq!(count("right") + count("wrong") + count("unread"), 8, "{report}");
+    assert!(count("right") >= 6, "{report}");
+    let spines = report["worlds"][0]["spines"].as_array().unwrap();
+    // The titles are the catalogue's, not the bundled world's labels.
+    assert!(spines.iter().any(|s| s["label"] != "Swarm Intelligence" && s["object"] == "red book"), "{report}");
+    let again = json(&ferrobot(&["arm", "spines", "--libraries", "1", "--seed", "3", "--json"]));
+    assert_eq!(again["worlds"], report["worlds"], "the same seed reads the same");
+    let out = ferrobot(&["arm", "spines", "--libraries", "0"]);
+    assert_one_error_line(&out, "--libraries: must be 1–100, got 0");
+}

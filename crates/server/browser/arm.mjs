@@ -112,7 +112,7 @@ async function main() {
     const startZ = before[red][2];
     const jointsBefore = await page.textContent('[data-testid=joints]');
     await step('the library search box finds a book by meaning and lights it on the shelf', async () => {
-      await page.fill('[data-testid=book-input]', 'the book about robots that flock');
+      await page.fill('[data-testid=book-input]', 'the book about swarms');
       await page.click('[data-testid=book-submit]');
       const hits = await until('book hits', 30000, () => page.evaluate(() => {
         const list = document.querySelector('[data-testid=book-hits]');

@@ -915,6 +915,12 @@ impl<'a> Resolver<'a> {
         }
         if n == "shelf" || n == "shelves" {
             let shelves: Vec<_> = self.model.places.iter().filter(|p| p.kind == PlaceKind::Shelf).collect();
+            // Where shelves are drop zones ("top shelf" of the arm world), "the shelf" is the
+            // one such zone.
+            let shelf_bins: Vec<_> = self.model.bins.iter().filter(|b| norm(&b.name).ends_with("shelf")).collect();
+            if shelves.is_empty() && shelf_bins.len() == 1 {
+                return Ok(self.bin_destination(shelf_bins[0]));
+            }
             match shelves.len() {
                 0 => {}
                 1 => {

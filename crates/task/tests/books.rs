@@ -107,3 +107,18 @@ fn a_book_that_is_not_here_gets_the_titles_that_are_and_the_catalogues_answer() 
     let plan = ferrobot_task::resolve(&spec, &model, &mut Context::default()).expect_err("no Asimov here");
     assert!(plan.error.starts_with("I can't see a book about asimov"), "{}", plan.error);
 }
+
+/// The capstone's own words: "the shelf" on the arm world, where the one shelf to put things
+/// on is the top board (a drop zone named "top shelf").
+#[test]
+fn find_the_red_book_and_move_it_to_the_shelf() {
+    let mut session = session();
+    let command = "find the red book and move it to the shelf";
+    let spec = session.parse(command).unwrap_or_else(|c| panic!("{}", c.error));
+    let report = session.run(command, &spec, &RunOptions::default(), &mut NoObserver);
+    assert!(report.success, "{:?}: {:#?}", report.failure_reason, report.events);
+    assert_eq!(report.safety_violations, 0);
+    let scene = session.robot().scene();
+    let red = scene.objects().iter().position(|o| o.colour_name.as_deref() == Some("red")).expect("the red book");
+    assert_eq!(scene.bin_of(red).map(|b| scene.bins()[b].name.as_str()), Some("top shelf"));
+}
