@@ -571,12 +571,11 @@ pub(crate) fn library_world(library: u64, seed: u64) -> anyhow::Result<ArmWorld>
     let catalogue = ferrobot_books::Catalogue::bundled()?;
     let mut rng = ferrobot_core::seeded_rng(library);
     let mut order: Vec<usize> = (0..catalogue.len()).collect();
-    let mut k = 0;
-    for object in spec.objects.iter_mut().filter(|o| o.kind == ferrobot_sim3d::spec::ObjectKind::Book) {
+    let books = spec.objects.iter_mut().filter(|o| o.kind == ferrobot_sim3d::spec::ObjectKind::Book);
+    for (k, object) in books.enumerate() {
         let j = rng.random_range(k..order.len());
         order.swap(k, j);
         object.title = Some(catalogue.books()[order[k]].main_title().to_string());
-        k += 1;
     }
     Ok(ArmWorld::new(spec, seed, None)?)
 }
