@@ -110,10 +110,7 @@ fn arm_run_finds_the_book_about_swarms_and_shelves_it() {
 /// snapped to the catalogue, not from the world's labels; the same request still finds the book.
 #[test]
 fn arm_run_reads_the_titles_off_the_spines() {
-    if std::env::var("FERROBOT_REQUIRE_TESSERACT").as_deref() != Ok("1")
-        && std::process::Command::new("tesseract").arg("--version").output().is_err()
-    {
-        eprintln!("skipped: no tesseract");
+    if !tesseract_present() {
         return;
     }
     let out =
@@ -145,10 +142,7 @@ fn arm_run_reads_the_titles_off_the_spines() {
 /// wrist camera; the counts add up and most spines read as the title they carry.
 #[test]
 fn arm_spines_reads_a_random_library() {
-    if std::env::var("FERROBOT_REQUIRE_TESSERACT").as_deref() != Ok("1")
-        && std::process::Command::new("tesseract").arg("--version").output().is_err()
-    {
-        eprintln!("skipped: no tesseract");
+    if !tesseract_present() {
         return;
     }
     let report = json(&ferrobot(&["arm", "spines", "--libraries", "1", "--seed", "3", "--json"]));
@@ -163,4 +157,15 @@ fn arm_spines_reads_a_random_library() {
     assert_eq!(again["worlds"], report["worlds"], "the same seed reads the same");
     let out = ferrobot(&["arm", "spines", "--libraries", "0"]);
     assert_one_error_line(&out, "--libraries: must be 1–100, got 0");
+}
+
+/// Tesseract runs here, or (unless CI requires it with `FERROBOT_REQUIRE_TESSERACT=1`) the test
+/// says why it skips.
+fn tesseract_present() -> bool {
+    let found = std::process::Command::new("tesseract").arg("--version").output().is_ok();
+    if !found && std::env::var("FERROBOT_REQUIRE_TESSERACT").as_deref() != Ok("1") {
+        eprintln!("skipped: no tesseract");
+        return false;
+    }
+    true
 }

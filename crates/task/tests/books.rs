@@ -68,19 +68,20 @@ fn find_the_book_about_swarms_and_put_it_on_the_top_shelf() {
     if !model_present() {
         return;
     }
+    assert_the_red_book_ends_on_the_top_shelf("find the book about swarms and put it on the top shelf");
+}
+
+/// Runs `command` on the bundled arm world; it succeeds without a safety violation and the red
+/// book (Swarm Intelligence) ends on the top shelf.
+fn assert_the_red_book_ends_on_the_top_shelf(command: &str) {
     let mut session = session();
-    let command = "find the book about swarms and put it on the top shelf";
     let spec = session.parse(command).unwrap_or_else(|c| panic!("{}", c.error));
     let report = session.run(command, &spec, &RunOptions::default(), &mut NoObserver);
-    assert!(report.success, "{:?}: {:#?}", report.failure_reason, report.events);
+    assert!(report.success, "{command}: {:?}: {:#?}", report.failure_reason, report.events);
     assert_eq!(report.safety_violations, 0);
     let scene = session.robot().scene();
     let red = scene.objects().iter().position(|o| o.colour_name.as_deref() == Some("red")).expect("the red book");
-    assert_eq!(
-        scene.bin_of(red).map(|b| scene.bins()[b].name.as_str()),
-        Some("top shelf"),
-        "Swarm Intelligence is shelved"
-    );
+    assert_eq!(scene.bin_of(red).map(|b| scene.bins()[b].name.as_str()), Some("top shelf"), "{command}");
 }
 
 #[test]
@@ -112,13 +113,5 @@ fn a_book_that_is_not_here_gets_the_titles_that_are_and_the_catalogues_answer() 
 /// on is the top board (a drop zone named "top shelf").
 #[test]
 fn find_the_red_book_and_move_it_to_the_shelf() {
-    let mut session = session();
-    let command = "find the red book and move it to the shelf";
-    let spec = session.parse(command).unwrap_or_else(|c| panic!("{}", c.error));
-    let report = session.run(command, &spec, &RunOptions::default(), &mut NoObserver);
-    assert!(report.success, "{:?}: {:#?}", report.failure_reason, report.events);
-    assert_eq!(report.safety_violations, 0);
-    let scene = session.robot().scene();
-    let red = scene.objects().iter().position(|o| o.colour_name.as_deref() == Some("red")).expect("the red book");
-    assert_eq!(scene.bin_of(red).map(|b| scene.bins()[b].name.as_str()), Some("top shelf"));
+    assert_the_red_book_ends_on_the_top_shelf("find the red book and move it to the shelf");
 }
