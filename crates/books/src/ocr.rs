@@ -127,7 +127,19 @@ pub fn character_accuracy(read: &str, truth: &str) -> f64 {
 /// Snaps a Tesseract reading to the catalogue's nearest spine line.
 #[derive(Clone, Debug)]
 pub struct SpineReader {
-    lines: Vec<(String, usize)>,
+    /// Per catalogue book, in catalogue order: its lines, folded.
+    books: Vec<SpineLines>,
+}
+
+/// One book's spine, folded for comparing with readings.
+#[derive(Clone, Debug)]
+struct SpineLines {
+    /// Main title and first author.
+    full: String,
+    /// The main title alone.
+    title: String,
+    /// The first author alone.
+    author: String,
 }
 
 /// The largest normalized edit distance (edits over the longer line's length) at which a
@@ -164,13 +176,16 @@ impl SpineReader {
     /// A reader for the spines of `catalogue`'s books: each book's full spine line, its main
     /// title and its first author.
     pub fn new(catalogue: &Catalogue) -> SpineReader {
-        let mut lines = Vec::new();
-        for (k, book) in catalogue.books().iter().enumerate() {
-            lines.push((fold(&book.spine_text()), k));
-            lines.push((fold(book.main_title()), k));
-            lines.push((fold(&book.spine_author()), k));
-        }
-        SpineReader { lines }
+        let books = catalogue
+            .books()
+            .iter()
+            .map(|book| SpineLines {
+                full: fold(&book.spine_text()),
+                title: fold(book.main_title()),
+                author: fold(&book.spine_author()),
+            })
+            .collect();
+        SpineReader { books }
     }
 
     /// The book a reading names, with the normalized distance, when one book is nearest: its
@@ -188,10 +203,10 @@ impl SpineReader {
         // author at the reading's end (a reading that garbled the rest), then the full line's
         // distance to tell apart two books of one title by their authors.
         let keys: Vec<(f64, f64)> = self
-            .lines
-            .chunks(3)
+            .books
+            .iter()
             .map(|lines| {
-                let full = distance(&lines[0].0);
+                let full = distance(&lines.full);
                 let partial = |line: &str, from_end: bool| {
                     let len = line.chars().count();
                     if len < PARTIAL_MIN_CHARS {
@@ -202,7 +217,7 @@ impl SpineReader {
                     let d = d as f64 / len as f64;
                     if d <= PARTIAL_MAX_DISTANCE { d } else { f64::INFINITY }
                 };
-                (full.min(partial(&lines[1].0, false)).min(partial(&lines[2].0, true)), full)
+                (full.min(partial(&lines.title, false)).min(partial(&lines.author, true)), full)
             })
             .collect();
         let d = keys.iter().map(|k| k.0).fold(f64::INFINITY, f64::min);
@@ -213,7 +228,7 @@ impl SpineReader {
         near.sort_by(|a, b| a.0.total_cmp(&b.0));
         let k = near.first()?.1;
         let tied = near.get(1).is_some_and(|second| second.0 < near[0].0 + 0.05);
-        (!tied && d <= MAX_DISTANCE).then(|| (&catalogue.books()[k], d))
+        if tied || d > MAX_DISTANCE { None } else { catalogue.books().get(k).map(|b| (b, d)) }
     }
 }
 
@@ -231,9 +246,9 @@ impl SpineReader {
         let mut scored: Vec<(f64, &str)> = catalogue
             .books()
             .iter()
-            .zip(self.lines.chunks(3))
+            .zip(&self.books)
             .map(|(book, lines)| {
-                let title = &lines[1].0;
+                let title = &lines.title;
                 (edit_distance(&read, title) as f64 / n.max(title.chars().count()) as f64, book.main_title())
             })
             .collect();

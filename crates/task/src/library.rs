@@ -15,7 +15,7 @@ use ferrobot_books::{BookIndex, Catalogue, Mode, SentenceModel, terms};
 const TOP: usize = 10;
 /// Two books whose scores differ by less than this share are equally good answers: the robot
 /// asks which one.
-pub(crate) const TIE_SHARE: f64 = 0.05;
+const TIE_SHARE: f64 = 0.05;
 
 pub(crate) struct Library {
     index: BookIndex,

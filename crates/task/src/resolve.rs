@@ -676,16 +676,15 @@ impl<'a> Resolver<'a> {
         let Some(about) = q.about.as_deref() else { return Ok(cands) };
         let titled: Vec<&'o ObjectInfo> = cands.iter().copied().filter(|o| o.title.is_some()).collect();
         let titles: Vec<&str> = titled.iter().filter_map(|o| o.title.as_deref()).collect();
-        let library = crate::library::shared();
-        let ranked = library.rank(about, &titles);
-        let Some(first) = ranked.first() else {
+        let answer = crate::library::titles_about(about, &titles);
+        if answer.ranked.is_empty() {
             let here = if titles.is_empty() {
                 "I can't read a title on any of them".to_string()
             } else {
                 format!("the books here are {}", titles.iter().map(|t| format!("'{t}'")).collect::<Vec<_>>().join(", "))
             };
-            let catalogue = library
-                .best(about)
+            let catalogue = answer
+                .catalogue_best
                 .map(|b| format!(" (the catalogue's best match is '{b}', which is not here)"))
                 .unwrap_or_default();
             return Err(clarify(
@@ -693,15 +692,11 @@ impl<'a> Resolver<'a> {
                 format!("I can't see a book about {about}: {here}{catalogue}."),
                 titles.iter().map(|t| format!("the book called {t}")).collect(),
             ));
-        };
-        if q.selector == Selector::All {
-            return Ok(ranked.iter().map(|r| titled[r.index]).collect());
         }
-        let ties: Vec<&str> = ranked
-            .iter()
-            .take_while(|r| r.score >= first.score * (1.0 - crate::library::TIE_SHARE))
-            .map(|r| titles[r.index])
-            .collect();
+        if q.selector == Selector::All {
+            return Ok(answer.ranked.iter().map(|&k| titled[k]).collect());
+        }
+        let ties: Vec<&str> = answer.ranked[..answer.tied].iter().map(|&k| titles[k]).collect();
         if ties.len() > 1 && q.selector == Selector::The {
             *self.ambiguous.borrow_mut() = Some(q.clone());
             let listed = ties.iter().map(|t| format!("'{t}'")).collect::<Vec<_>>().join(" or ");
@@ -711,7 +706,7 @@ impl<'a> Resolver<'a> {
                 ties.iter().map(|t| format!("the book called {t}")).collect(),
             ));
         }
-        Ok(vec![titled[first.index]])
+        Ok(vec![titled[answer.ranked[0]]])
     }
 
     fn ambiguous(&self, q: &ObjectQuery, base: &[&ObjectInfo], cands: &[&ObjectInfo]) -> Clarification {
